@@ -1,0 +1,77 @@
+//! The scene description for radiosity, and its loaders: Wavefront OBJ/MTL (through tobj) and
+//! the JSON scene format (through serde_json), with validation that names the file, line or
+//! value at fault.
+//!
+//! A [`Scene`] is a plain description, like pbrt-v4's scene description: [`Object`]s made of
+//! world-space [`Polygon`]s, [`Material`]s (diffuse reflectance, emitted radiance), [`Light`]s
+//! that are not surfaces (point, spot, directional), a [`Camera`], and the [`MeshSettings`] and
+//! [`SolverSettings`] later stages read. Every polygon carries its [`SourceLocation`]. Later
+//! crates build their working structures from it; serde types never leave this crate.
+//!
+//! Units: emission is emitted radiance Le in W·sr⁻¹·m⁻², as path tracers read MTL `Ke`;
+//! reflectance per channel is in [0, 1). Right-handed, y up; faces wind counter-clockwise seen
+//! from their front.
+//!
+//! ```
+//! # fn main() -> Result<(), radiosity_scene::Error> {
+//! let scene = radiosity_scene::Scene::load("../../scenes/cornell_box.json")?;
+//! assert_eq!(scene.objects.len(), 8);
+//! for warning in &scene.warnings {
+//!     eprintln!("warning: {warning}");
+//! }
+//! # Ok(()) }
+//! ```
+#![deny(missing_docs)]
+
+mod builder;
+mod error;
+mod geometry;
+mod json;
+mod obj;
+mod scene;
+mod warning;
+
+use std::path::Path;
+
+pub use error::{Error, Result};
+pub use scene::{
+    Camera, FormFactorMethod, Light, LightKind, Material, MaterialId, MeshSettings, Object,
+    Polygon, Quality, Rgb, Scene, SolverSettings, SourceLocation, Specular,
+};
+pub use warning::Warning;
+
+impl Scene {
+    /// Loads a `.json` scene or an `.obj` file (whose camera then frames its bounds, see
+    /// [`Camera::framing`]).
+    pub fn load(path: impl AsRef<Path>) -> Result<Scene> {
+        let path = path.as_ref();
+        let extension = path
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase());
+        match extension.as_deref() {
+            Some("json") => json::load_json(path),
+            Some("obj") => {
+                let mut builder = builder::SceneBuilder::new(path);
+                obj::load_obj(&mut builder, path, &glam::Affine3A::IDENTITY)?;
+                builder.finish(
+                    Vec::new(),
+                    None,
+                    MeshSettings::default(),
+                    SolverSettings::default(),
+                )
+            }
+            _ if path.is_dir() => Err(Error::NotAFile {
+                path: path.to_owned(),
+            }),
+            _ => Err(Error::UnknownFormat {
+                path: path.to_owned(),
+            }),
+        }
+    }
+
+    /// Parses JSON scene text. `path` names the file in messages and anchors the relative
+    /// paths inside it (OBJ files, textures).
+    pub fn from_json_str(text: &str, path: impl AsRef<Path>) -> Result<Scene> {
+        json::load_json_str(text, path.as_ref())
+    }
+}

@@ -1,0 +1,430 @@
+//! The plain scene description: objects, materials, lights, camera and settings.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use glam::Vec3;
+
+use crate::geometry;
+use crate::warning::Warning;
+
+/// A linear RGB triple. What it measures (reflectance, radiance, intensity) is said where it is used.
+pub type Rgb = Vec3;
+
+/// Where a piece of the scene came from, for messages: a file and, where known, a line.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct SourceLocation {
+    /// The file, as the user named it (relative paths are kept relative).
+    pub file: Arc<Path>,
+    /// The 1-based line, where the format has lines that matter (OBJ); `None` for JSON values,
+    /// whose messages name the JSON path instead.
+    pub line: Option<u32>,
+}
+
+impl SourceLocation {
+    /// A location in `file` at 1-based `line`.
+    pub fn new(file: Arc<Path>, line: Option<u32>) -> Self {
+        Self { file, line }
+    }
+}
+
+impl fmt::Display for SourceLocation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.line {
+            Some(line) => write!(f, "{}:{line}", self.file.display()),
+            None => write!(f, "{}", self.file.display()),
+        }
+    }
+}
+
+/// Index of a [`Material`] in [`Scene::materials`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct MaterialId(pub u32);
+
+impl MaterialId {
+    /// The index as a `usize`, for slicing.
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+}
+
+/// A diffuse material with optional emission and a specular term for display only.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    /// The name given in the MTL or JSON file.
+    pub name: String,
+    /// Diffuse reflectance ρ per channel, each in [0, 1) (MTL `Kd`).
+    pub reflectance: Rgb,
+    /// Emitted radiance Le in W·sr⁻¹·m⁻² per channel, ≥ 0 (MTL `Ke`), as path tracers read it.
+    /// The solver's emitted radiosity is π·Le.
+    pub emission: Rgb,
+    /// Phong highlight for images only; the radiosity solution ignores it.
+    pub specular: Option<Specular>,
+    /// Whether the back face reflects and emits like the front. One-sided surfaces still block
+    /// light from behind.
+    pub two_sided: bool,
+    /// Diffuse texture (`map_Kd`), resolved against the file that named it. Kept for later use;
+    /// the solver uses `reflectance`.
+    pub texture: Option<PathBuf>,
+    /// Where the material was defined.
+    pub source: SourceLocation,
+}
+
+impl Material {
+    /// The grey (ρ = 0.5) material given to faces whose material is missing.
+    pub fn default_grey(source: SourceLocation) -> Self {
+        Self {
+            name: "default".to_owned(),
+            reflectance: Vec3::splat(0.5),
+            emission: Vec3::ZERO,
+            specular: None,
+            two_sided: false,
+            texture: None,
+            source,
+        }
+    }
+
+    /// Whether any channel emits.
+    pub fn is_emissive(&self) -> bool {
+        self.emission.max_element() > 0.0
+    }
+}
+
+/// A Phong specular term, `Ks · (R·V)^Ns`, used only when rendering images.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Specular {
+    /// Specular colour `Ks`, each channel in [0, 1].
+    pub color: Rgb,
+    /// Phong exponent `Ns`, ≥ 0.
+    pub exponent: f32,
+}
+
+/// A planar polygon in world space, wound counter-clockwise seen from its front.
+///
+/// Loaders guarantee: at least three vertices, all finite, planar within 1e-4 of its diameter,
+/// convex, and of positive area. Concave and non-planar input polygons arrive triangulated.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Polygon {
+    /// Vertex positions in world space.
+    pub vertices: Vec<Vec3>,
+    /// Per-vertex shading normals (OBJ `vn`), unit length, if the file gave them.
+    pub normals: Option<Vec<Vec3>>,
+    /// The polygon's material.
+    pub material: MaterialId,
+    /// OBJ smoothing group (`s N`); 0 means none.
+    pub smoothing_group: u32,
+    /// Where the polygon was defined.
+    pub source: SourceLocation,
+}
+
+impl Polygon {
+    /// Unit geometric normal (Newell's method), the side the polygon faces.
+    pub fn normal(&self) -> Vec3 {
+        geometry::newell_normal(&self.vertices).normalize_or_zero()
+    }
+
+    /// Area in square scene units.
+    pub fn area(&self) -> f32 {
+        0.5 * geometry::newell_normal(&self.vertices).length()
+    }
+
+    /// Mean of the vertices.
+    pub fn centroid(&self) -> Vec3 {
+        self.vertices.iter().copied().sum::<Vec3>() / self.vertices.len() as f32
+    }
+}
+
+/// A named group of polygons (an OBJ `o`/`g`, or a JSON object).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Object {
+    /// Name from the file; unnamed OBJ groups get the file stem and an index.
+    pub name: String,
+    /// The object's polygons, in world space.
+    pub polygons: Vec<Polygon>,
+}
+
+impl Object {
+    /// Total area of the object's polygons.
+    pub fn area(&self) -> f64 {
+        self.polygons.iter().map(|p| f64::from(p.area())).sum()
+    }
+}
+
+/// A light that is not a surface.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Light {
+    /// Name from the scene file, or `light{index}`.
+    pub name: String,
+    /// What kind of light, with its parameters.
+    pub kind: LightKind,
+}
+
+/// The kinds of non-surface light.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LightKind {
+    /// Emits `intensity` (W/sr per channel) equally in all directions; irradiance at distance d
+    /// is I·cosθ/d².
+    Point {
+        /// Position in world space.
+        position: Vec3,
+        /// Radiant intensity, W·sr⁻¹, per channel.
+        intensity: Rgb,
+    },
+    /// A point light limited to a cone around `direction`, full intensity inside
+    /// `inner_angle_deg` and falling smoothly to zero at `outer_angle_deg` (both half-angles from
+    /// the axis, as Mitsuba's `beam_width` and `cutoff_angle`).
+    Spot {
+        /// Position in world space.
+        position: Vec3,
+        /// Unit axis of the cone.
+        direction: Vec3,
+        /// Half-angle of full intensity, degrees, in [0, outer].
+        inner_angle_deg: f32,
+        /// Half-angle beyond which nothing is emitted, degrees, in (0, 180).
+        outer_angle_deg: f32,
+        /// Radiant intensity on the axis, W·sr⁻¹, per channel.
+        intensity: Rgb,
+    },
+    /// Parallel light travelling along `direction`, like the sun.
+    Directional {
+        /// Unit direction the light travels in (from the light towards the scene).
+        direction: Vec3,
+        /// Irradiance on a surface facing the light, W·m⁻², per channel.
+        irradiance: Rgb,
+    },
+}
+
+impl LightKind {
+    /// Whether the light emits anything.
+    pub fn is_emitting(&self) -> bool {
+        match *self {
+            LightKind::Point { intensity, .. } | LightKind::Spot { intensity, .. } => {
+                intensity.max_element() > 0.0
+            }
+            LightKind::Directional { irradiance, .. } => irradiance.max_element() > 0.0,
+        }
+    }
+}
+
+/// A pinhole perspective camera.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    /// Eye position in world space.
+    pub position: Vec3,
+    /// Point looked at.
+    pub target: Vec3,
+    /// Up direction (need not be orthogonal to the view direction, only not parallel to it).
+    pub up: Vec3,
+    /// Vertical field of view in degrees, in (0, 180).
+    pub fov_y_deg: f32,
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+}
+
+impl Camera {
+    /// Default image width and height in pixels.
+    pub const DEFAULT_SIZE: u32 = 512;
+    /// Default vertical field of view in degrees for framed cameras.
+    pub const DEFAULT_FOV_Y_DEG: f32 = 45.0;
+
+    /// A camera that frames the axis-aligned box `min..max`: it looks along −z at the box's
+    /// centre from the +z side, up +y, with a 45° vertical field of view, far enough that the
+    /// box's bounding sphere fits the narrower field of view, at 512×512.
+    pub fn framing(min: Vec3, max: Vec3) -> Self {
+        let centre = 0.5 * (min + max);
+        let radius = (0.5 * (max - min).length()).max(f32::MIN_POSITIVE.sqrt());
+        let half_fov = (Self::DEFAULT_FOV_Y_DEG.to_radians()) * 0.5;
+        let distance = radius / half_fov.sin();
+        Self {
+            position: centre + Vec3::Z * distance,
+            target: centre,
+            up: Vec3::Y,
+            fov_y_deg: Self::DEFAULT_FOV_Y_DEG,
+            width: Self::DEFAULT_SIZE,
+            height: Self::DEFAULT_SIZE,
+        }
+    }
+}
+
+/// How to split surfaces into patches and elements. `None` sizes are derived by the mesher
+/// from the scene's size.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct MeshSettings {
+    /// Largest patch (shooter) edge, scene units. Default: derived from the scene's area.
+    pub patch_size: Option<f32>,
+    /// Largest element (receiver) edge, scene units. Default: derived from the scene's area.
+    pub element_size: Option<f32>,
+    /// Target total element count; sets both sizes when they are not given.
+    pub elements: Option<u32>,
+    /// Faces meeting at a dihedral angle below this many degrees shade smoothly across their
+    /// shared edge (OBJ smoothing groups and vertex normals also count). Default: 30°.
+    pub smooth_angle_deg: Option<f32>,
+}
+
+impl MeshSettings {
+    /// Default for [`MeshSettings::smooth_angle_deg`].
+    pub const DEFAULT_SMOOTH_ANGLE_DEG: f32 = 30.0;
+}
+
+/// The form-factor estimator, by name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum FormFactorMethod {
+    /// Ray-cast from receivers to shooter samples (Wallace, Elmquist & Haines 1989).
+    Raycast,
+    /// Hemicube at the shooter (Cohen & Greenberg 1985). The default: visibility by rasterising.
+    #[default]
+    Hemicube,
+    /// Exact point-to-polygon form factor with ray-cast visibility (Baum, Rushmeier & Winget 1989).
+    Analytic,
+}
+
+impl FormFactorMethod {
+    /// Every method, in documentation order.
+    pub const ALL: [FormFactorMethod; 3] = [Self::Raycast, Self::Hemicube, Self::Analytic];
+
+    /// The name used in scene files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Raycast => "raycast",
+            Self::Hemicube => "hemicube",
+            Self::Analytic => "analytic",
+        }
+    }
+
+    /// Parses a name as written by [`FormFactorMethod::name`].
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.name() == name)
+    }
+}
+
+/// A named quality preset for the solver and form factors.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Quality {
+    /// Quick previews.
+    Draft,
+    /// The balance the project tunes for: about 1% error on the Cornell box.
+    #[default]
+    Default,
+    /// Reference-grade results.
+    High,
+}
+
+impl Quality {
+    /// Every preset, in documentation order.
+    pub const ALL: [Quality; 3] = [Self::Draft, Self::Default, Self::High];
+
+    /// The name used in scene files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Draft => "draft",
+            Self::Default => "default",
+            Self::High => "high",
+        }
+    }
+
+    /// Parses a name as written by [`Quality::name`].
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|q| q.name() == name)
+    }
+}
+
+/// How to solve.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolverSettings {
+    /// Form-factor estimator. Default: hemicube.
+    pub form_factors: FormFactorMethod,
+    /// Quality preset. Default: `default`.
+    pub quality: Quality,
+    /// Stop when unshot power / emitted power falls below this. Default: 1e-3.
+    pub stop: f64,
+    /// Stop after this many shots. Default: no limit.
+    pub max_shots: Option<u64>,
+    /// Stop after this many seconds of shooting. Default: no limit.
+    pub time_limit_s: Option<f64>,
+    /// Seed for every random choice (sample jitter, hemicube rotation). Default: 0.
+    pub seed: u64,
+    /// Overshooting (Feda & Purgathofer 1992). Default: on.
+    pub overshoot: bool,
+}
+
+impl SolverSettings {
+    /// Default for [`SolverSettings::stop`].
+    pub const DEFAULT_STOP: f64 = 1e-3;
+}
+
+impl Default for SolverSettings {
+    fn default() -> Self {
+        Self {
+            form_factors: FormFactorMethod::default(),
+            quality: Quality::default(),
+            stop: Self::DEFAULT_STOP,
+            max_shots: None,
+            time_limit_s: None,
+            seed: 0,
+            overshoot: true,
+        }
+    }
+}
+
+/// A whole scene, as loaded and validated: the input of the mesher.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    /// The scene's objects; every polygon is in world space.
+    pub objects: Vec<Object>,
+    /// Materials, indexed by [`MaterialId`].
+    pub materials: Vec<Material>,
+    /// Lights that are not surfaces.
+    pub lights: Vec<Light>,
+    /// The camera from the file, or one that frames the scene's bounds.
+    pub camera: Camera,
+    /// Mesher settings.
+    pub mesh: MeshSettings,
+    /// Solver settings.
+    pub solver: SolverSettings,
+    /// What the loader noticed but could work around, each kind once with a count.
+    pub warnings: Vec<Warning>,
+    /// The file the scene was loaded from.
+    pub source: PathBuf,
+}
+
+impl Scene {
+    /// The material with this id.
+    pub fn material(&self, id: MaterialId) -> &Material {
+        &self.materials[id.index()]
+    }
+
+    /// All polygons of all objects.
+    pub fn polygons(&self) -> impl Iterator<Item = &Polygon> + '_ {
+        self.objects.iter().flat_map(|o| o.polygons.iter())
+    }
+
+    /// Number of polygons over all objects.
+    pub fn n_polygons(&self) -> usize {
+        self.objects.iter().map(|o| o.polygons.len()).sum()
+    }
+
+    /// Total surface area, square scene units.
+    pub fn total_area(&self) -> f64 {
+        self.objects.iter().map(Object::area).sum()
+    }
+
+    /// Axis-aligned bounds `(min, max)` of all polygon vertices.
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        geometry::bounds(self.polygons().flat_map(|p| p.vertices.iter().copied()))
+    }
+
+    /// Power emitted by emissive surfaces, W per channel: Σ π·Le·A (one-sided; two-sided
+    /// surfaces emit from both faces).
+    pub fn surface_emitted_power(&self) -> glam::DVec3 {
+        self.polygons()
+            .map(|p| {
+                let m = self.material(p.material);
+                let sides = if m.two_sided { 2.0 } else { 1.0 };
+                m.emission.as_dvec3() * std::f64::consts::PI * f64::from(p.area()) * sides
+            })
+            .sum()
+    }
+}

@@ -1,0 +1,128 @@
+//! Problems the loader worked around: each kind reported once, with a count.
+
+use std::fmt;
+use std::path::PathBuf;
+
+use crate::SourceLocation;
+
+/// Something the loader noticed and worked around. Each kind appears once per file with a
+/// count and its first location, never once per face.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Warning {
+    /// An `mtllib` file could not be read; its materials became the default grey.
+    MissingMtl {
+        /// The MTL path as resolved.
+        path: PathBuf,
+        /// The `mtllib` line.
+        at: SourceLocation,
+        /// Why it could not be read.
+        reason: String,
+    },
+    /// An `mtllib` names a file outside the scene's folder. It is read all the same.
+    MtlOutsideSceneFolder {
+        /// The MTL path as resolved.
+        path: PathBuf,
+        /// The `mtllib` line.
+        at: SourceLocation,
+    },
+    /// Faces used a material no MTL file defines; they got the default grey (ρ = 0.5).
+    MissingMaterial {
+        /// The material name after `usemtl`.
+        name: String,
+        /// How many faces used it.
+        n_faces: usize,
+        /// The first such face.
+        first: SourceLocation,
+    },
+    /// Faces of zero area (collinear or repeated vertices) were dropped.
+    ZeroAreaFaces {
+        /// How many.
+        n_faces: usize,
+        /// The first one.
+        first: SourceLocation,
+    },
+    /// OBJ lines (`l`), points (`p`) and faces of fewer than three vertices have no area and
+    /// were ignored.
+    IgnoredLinesAndPoints {
+        /// How many elements were ignored.
+        count: usize,
+        /// The first one.
+        first: SourceLocation,
+    },
+}
+
+impl fmt::Display for Warning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Warning::MissingMtl { path, at, reason } => write!(
+                f,
+                "{at}: material library {} could not be read ({reason}); its faces use the default grey material",
+                path.display()
+            ),
+            Warning::MtlOutsideSceneFolder { path, at } => write!(
+                f,
+                "{at}: material library {} is outside the scene's folder",
+                path.display()
+            ),
+            Warning::MissingMaterial { name, n_faces, first } => write!(
+                f,
+                "{first}: material '{name}' is not defined; {n_faces} face(s) use the default grey material"
+            ),
+            Warning::ZeroAreaFaces { n_faces, first } => write!(
+                f,
+                "{first}: dropped {n_faces} face(s) of zero area (first here)"
+            ),
+            Warning::IgnoredLinesAndPoints { count, first } => write!(
+                f,
+                "{first}: ignored {count} line(s), point(s) or face(s) with fewer than 3 vertices (first here)"
+            ),
+        }
+    }
+}
+
+/// Collects warnings by kind, so each kind is reported once with a count.
+#[derive(Debug, Default)]
+pub(crate) struct WarningLog {
+    pub(crate) warnings: Vec<Warning>,
+}
+
+impl WarningLog {
+    pub(crate) fn push(&mut self, w: Warning) {
+        self.warnings.push(w);
+    }
+
+    pub(crate) fn zero_area(&mut self, at: &SourceLocation, n: usize) {
+        for w in &mut self.warnings {
+            if let Warning::ZeroAreaFaces { n_faces, first } = w
+                && first.file == at.file
+            {
+                *n_faces += n;
+                return;
+            }
+        }
+        self.warnings.push(Warning::ZeroAreaFaces {
+            n_faces: n,
+            first: at.clone(),
+        });
+    }
+
+    pub(crate) fn missing_material(&mut self, name: &str, at: &SourceLocation) {
+        for w in &mut self.warnings {
+            if let Warning::MissingMaterial {
+                name: existing,
+                n_faces,
+                ..
+            } = w
+                && existing == name
+            {
+                *n_faces += 1;
+                return;
+            }
+        }
+        self.warnings.push(Warning::MissingMaterial {
+            name: name.to_owned(),
+            n_faces: 1,
+            first: at.clone(),
+        });
+    }
+}
