@@ -80,7 +80,11 @@ impl SceneBuilder {
         raw: RawPolygon<'_>,
         world_from_object: &Affine3A,
     ) -> Result<()> {
-        if let Some(bad) = raw.vertices.iter().flat_map(|v| v.to_array()).find(|c| !c.is_finite())
+        if let Some(bad) = raw
+            .vertices
+            .iter()
+            .flat_map(|v| v.to_array())
+            .find(|c| !c.is_finite())
         {
             return Err(Error::NonFiniteCoordinate {
                 at: raw.source,
@@ -94,7 +98,11 @@ impl SceneBuilder {
             .iter()
             .map(|&v| world_from_object.transform_point3(v))
             .collect();
-        if let Some(bad) = vertices.iter().flat_map(|v| v.to_array()).find(|c| !c.is_finite()) {
+        if let Some(bad) = vertices
+            .iter()
+            .flat_map(|v| v.to_array())
+            .find(|c| !c.is_finite())
+        {
             return Err(Error::NonFiniteCoordinate {
                 at: raw.source,
                 object: self.objects[object].name.clone(),
@@ -102,16 +110,20 @@ impl SceneBuilder {
                 value: format!("{bad} (after the object's transform)"),
             });
         }
-        let normal_from_object = glam::Mat3A::from(world_from_object.matrix3)
-            .inverse()
-            .transpose();
+        let normal_from_object = world_from_object.matrix3.inverse().transpose();
         let mut normals: Option<Vec<Vec3>> = raw.normals.and_then(|ns| {
             let out: Vec<Vec3> = ns
                 .iter()
-                .map(|&n| (normal_from_object * glam::Vec3A::from(n)).normalize_or_zero().into())
+                .map(|&n| {
+                    (normal_from_object * glam::Vec3A::from(n))
+                        .normalize_or_zero()
+                        .into()
+                })
                 .collect();
             // Unusable normals (zero, NaN) are simply not used.
-            out.iter().all(|n| n.is_finite() && *n != Vec3::ZERO).then_some(out)
+            out.iter()
+                .all(|n| n.is_finite() && *n != Vec3::ZERO)
+                .then_some(out)
         });
         // A mirroring transform turns counter-clockwise into clockwise: restore the winding.
         if world_from_object.matrix3.determinant() < 0.0 {
@@ -122,7 +134,9 @@ impl SceneBuilder {
         }
         let make = |idx: &[usize]| Polygon {
             vertices: idx.iter().map(|&i| vertices[i]).collect(),
-            normals: normals.as_ref().map(|ns| idx.iter().map(|&i| ns[i]).collect()),
+            normals: normals
+                .as_ref()
+                .map(|ns| idx.iter().map(|&i| ns[i]).collect()),
             material: raw.material,
             smoothing_group: raw.smoothing_group,
             source: raw.source.clone(),
@@ -283,7 +297,8 @@ pub(crate) fn validate_camera(c: &Camera, at: &SourceLocation) -> Result<()> {
             c.position.to_array()
         )));
     }
-    if c.up.cross(forward).length_squared() <= 1e-12 * forward.length_squared() * c.up.length_squared()
+    if c.up.cross(forward).length_squared()
+        <= 1e-12 * forward.length_squared() * c.up.length_squared()
     {
         return Err(err(format!(
             "up {:?} is zero or parallel to the view direction",
@@ -311,10 +326,18 @@ pub(crate) fn validate_light(light: &Light, at: &SourceLocation, what: &str) -> 
             intensity,
         } => {
             if !position.is_finite() {
-                return Err(bad("position", format!("{:?}", position.to_array()), "must be finite"));
+                return Err(bad(
+                    "position",
+                    format!("{:?}", position.to_array()),
+                    "must be finite",
+                ));
             }
             if !rgb_ok(intensity) {
-                return Err(bad("intensity", format!("{:?}", intensity.to_array()), "each channel must be finite and ≥ 0"));
+                return Err(bad(
+                    "intensity",
+                    format!("{:?}", intensity.to_array()),
+                    "each channel must be finite and ≥ 0",
+                ));
             }
         }
         LightKind::Spot {
@@ -325,19 +348,39 @@ pub(crate) fn validate_light(light: &Light, at: &SourceLocation, what: &str) -> 
             intensity,
         } => {
             if !position.is_finite() {
-                return Err(bad("position", format!("{:?}", position.to_array()), "must be finite"));
+                return Err(bad(
+                    "position",
+                    format!("{:?}", position.to_array()),
+                    "must be finite",
+                ));
             }
             if !direction.is_finite() || direction == Vec3::ZERO {
-                return Err(bad("direction", format!("{:?}", direction.to_array()), "must be a finite non-zero vector"));
+                return Err(bad(
+                    "direction",
+                    format!("{:?}", direction.to_array()),
+                    "must be a finite non-zero vector",
+                ));
             }
             if !(outer_angle_deg > 0.0 && outer_angle_deg < 180.0) {
-                return Err(bad("outer_angle_deg", format!("{outer_angle_deg}"), "must be in (0, 180)"));
+                return Err(bad(
+                    "outer_angle_deg",
+                    format!("{outer_angle_deg}"),
+                    "must be in (0, 180)",
+                ));
             }
             if !(inner_angle_deg >= 0.0 && inner_angle_deg <= outer_angle_deg) {
-                return Err(bad("inner_angle_deg", format!("{inner_angle_deg}"), "must be in [0, outer_angle_deg]"));
+                return Err(bad(
+                    "inner_angle_deg",
+                    format!("{inner_angle_deg}"),
+                    "must be in [0, outer_angle_deg]",
+                ));
             }
             if !rgb_ok(intensity) {
-                return Err(bad("intensity", format!("{:?}", intensity.to_array()), "each channel must be finite and ≥ 0"));
+                return Err(bad(
+                    "intensity",
+                    format!("{:?}", intensity.to_array()),
+                    "each channel must be finite and ≥ 0",
+                ));
             }
         }
         LightKind::Directional {
@@ -345,10 +388,18 @@ pub(crate) fn validate_light(light: &Light, at: &SourceLocation, what: &str) -> 
             irradiance,
         } => {
             if !direction.is_finite() || direction == Vec3::ZERO {
-                return Err(bad("direction", format!("{:?}", direction.to_array()), "must be a finite non-zero vector"));
+                return Err(bad(
+                    "direction",
+                    format!("{:?}", direction.to_array()),
+                    "must be a finite non-zero vector",
+                ));
             }
             if !rgb_ok(irradiance) {
-                return Err(bad("irradiance", format!("{:?}", irradiance.to_array()), "each channel must be finite and ≥ 0"));
+                return Err(bad(
+                    "irradiance",
+                    format!("{:?}", irradiance.to_array()),
+                    "each channel must be finite and ≥ 0",
+                ));
             }
         }
     }

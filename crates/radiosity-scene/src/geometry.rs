@@ -50,7 +50,10 @@ pub(crate) enum Prepared {
     Keep(Vec<usize>),
     /// Concave or non-planar: these triangles (vertex indices into the input) replace it.
     /// Triangles of zero area are left out; `n_dropped` counts them.
-    Triangulated { triangles: Vec<[usize; 3]>, n_dropped: usize },
+    Triangulated {
+        triangles: Vec<[usize; 3]>,
+        n_dropped: usize,
+    },
     /// No area at all.
     ZeroArea,
 }
@@ -75,7 +78,7 @@ pub(crate) fn prepare(vertices: &[Vec3]) -> Prepared {
     let sub: Vec<Vec3> = keep.iter().map(|&i| vertices[i]).collect();
     let n = newell_normal_f64(&sub);
     let area = 0.5 * n.length();
-    if !(area > ZERO_AREA_TOLERANCE * size * size) {
+    if area.is_nan() || area <= ZERO_AREA_TOLERANCE * size * size {
         return Prepared::ZeroArea;
     }
     let normal = n / n.length();
@@ -232,7 +235,11 @@ mod tests {
             v(1., 2., 0.),
             v(0., 2., 0.),
         ];
-        let Prepared::Triangulated { triangles, n_dropped } = prepare(&l) else {
+        let Prepared::Triangulated {
+            triangles,
+            n_dropped,
+        } = prepare(&l)
+        else {
             panic!("an L is concave");
         };
         assert_eq!(n_dropped, 0);
@@ -257,8 +264,14 @@ mod tests {
 
     #[test]
     fn degenerate_polygons_are_zero_area() {
-        assert_eq!(prepare(&[v(0., 0., 0.), v(1., 0., 0.), v(2., 0., 0.)]), Prepared::ZeroArea);
-        assert_eq!(prepare(&[v(0., 0., 0.), v(0., 0., 0.), v(1., 1., 1.)]), Prepared::ZeroArea);
+        assert_eq!(
+            prepare(&[v(0., 0., 0.), v(1., 0., 0.), v(2., 0., 0.)]),
+            Prepared::ZeroArea
+        );
+        assert_eq!(
+            prepare(&[v(0., 0., 0.), v(0., 0., 0.), v(1., 1., 1.)]),
+            Prepared::ZeroArea
+        );
         assert_eq!(prepare(&[v(0., 0., 0.), v(1., 0., 0.)]), Prepared::ZeroArea);
     }
 

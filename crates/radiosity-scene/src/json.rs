@@ -164,7 +164,7 @@ impl Checker {
 
     fn positive(&self, what: &str, x: f64) -> Result<f32> {
         let y = self.f32(what, x)?;
-        if !(y > 0.0) {
+        if y <= 0.0 {
             return Err(self.invalid(what, x, "must be > 0"));
         }
         Ok(y)
@@ -215,14 +215,20 @@ pub(crate) fn load_json_str(text: &str, path: &Path) -> Result<crate::Scene> {
                 let obj_path = resolve(&dir, obj);
                 let ids = crate::obj::load_obj(&mut builder, &obj_path, &world_from_object)?;
                 for (name, spec) in &object.materials {
-                    let matching: Vec<MaterialId> =
-                        ids.iter().filter(|(n, _)| n == name).map(|(_, id)| *id).collect();
+                    let matching: Vec<MaterialId> = ids
+                        .iter()
+                        .filter(|(n, _)| n == name)
+                        .map(|(_, id)| *id)
+                        .collect();
                     if matching.is_empty() {
                         return Err(Error::Undefined {
                             at: at.clone(),
-                            what: "material",
-                            name: format!("{name}' (in {what}.materials, not in {obj}"),
-                            hint: known(ids.iter().map(|(n, _)| n.as_str())),
+                            what: "material override",
+                            name: format!("{what}.materials.{name}"),
+                            hint: format!(
+                                " in {obj}{}",
+                                known(ids.iter().map(|(n, _)| n.as_str()))
+                            ),
                         });
                     }
                     for id in matching {
@@ -295,7 +301,9 @@ pub(crate) fn load_json_str(text: &str, path: &Path) -> Result<crate::Scene> {
             _ => {
                 return Err(Error::Invalid {
                     at: at.clone(),
-                    message: format!("{what}: give either \"obj\" (a file) or \"polygons\" (inline), not both or neither"),
+                    message: format!(
+                        "{what}: give either \"obj\" (a file) or \"polygons\" (inline), not both or neither"
+                    ),
                 });
             }
         }
@@ -328,7 +336,11 @@ pub(crate) fn load_json_str(text: &str, path: &Path) -> Result<crate::Scene> {
     };
 
     let mesh = MeshSettings {
-        patch_size: file.mesh.patch_size.map(|x| check.positive("mesh.patch_size", x)).transpose()?,
+        patch_size: file
+            .mesh
+            .patch_size
+            .map(|x| check.positive("mesh.patch_size", x))
+            .transpose()?,
         element_size: file
             .mesh
             .element_size
@@ -361,13 +373,21 @@ pub(crate) fn load_json_str(text: &str, path: &Path) -> Result<crate::Scene> {
         form_factors: match &s.form_factors {
             None => defaults.form_factors,
             Some(n) => FormFactorMethod::from_name(n).ok_or_else(|| {
-                check.invalid("solver.form_factors", format!("\"{n}\""), "one of \"raycast\", \"hemicube\", \"analytic\"")
+                check.invalid(
+                    "solver.form_factors",
+                    format!("\"{n}\""),
+                    "one of \"raycast\", \"hemicube\", \"analytic\"",
+                )
             })?,
         },
         quality: match &s.quality {
             None => defaults.quality,
             Some(n) => Quality::from_name(n).ok_or_else(|| {
-                check.invalid("solver.quality", format!("\"{n}\""), "one of \"draft\", \"default\", \"high\"")
+                check.invalid(
+                    "solver.quality",
+                    format!("\"{n}\""),
+                    "one of \"draft\", \"default\", \"high\"",
+                )
             })?,
         },
         stop: match s.stop {
@@ -410,7 +430,13 @@ fn resolve(dir: &Path, relative: &str) -> PathBuf {
     dir.join(relative)
 }
 
-fn apply(m: &mut Material, spec: &MaterialSpec, check: &Checker, what: &str, dir: &Path) -> Result<()> {
+fn apply(
+    m: &mut Material,
+    spec: &MaterialSpec,
+    check: &Checker,
+    what: &str,
+    dir: &Path,
+) -> Result<()> {
     if let Some(r) = spec.reflectance {
         m.reflectance = check.vec3(&format!("{what}.reflectance"), r)?;
     }
@@ -446,11 +472,19 @@ fn transform(spec: Option<&TransformSpec>, check: &Checker, what: &str) -> Resul
     let Some(t) = spec else {
         return Ok(Affine3A::IDENTITY);
     };
-    let translate = check.vec3(&format!("{what}.transform.translate"), t.translate.unwrap_or([0.0; 3]))?;
-    let r = check.vec3(&format!("{what}.transform.rotate_deg"), t.rotate_deg.unwrap_or([0.0; 3]))?;
+    let translate = check.vec3(
+        &format!("{what}.transform.translate"),
+        t.translate.unwrap_or([0.0; 3]),
+    )?;
+    let r = check.vec3(
+        &format!("{what}.transform.rotate_deg"),
+        t.rotate_deg.unwrap_or([0.0; 3]),
+    )?;
     let scale = match t.scale {
         None => Vec3::ONE,
-        Some(ScaleSpec::Uniform(s)) => Vec3::splat(check.f32(&format!("{what}.transform.scale"), s)?),
+        Some(ScaleSpec::Uniform(s)) => {
+            Vec3::splat(check.f32(&format!("{what}.transform.scale"), s)?)
+        }
         Some(ScaleSpec::PerAxis(s)) => check.vec3(&format!("{what}.transform.scale"), s)?,
     };
     if scale.x == 0.0 || scale.y == 0.0 || scale.z == 0.0 {
@@ -467,7 +501,9 @@ fn transform(spec: Option<&TransformSpec>, check: &Checker, what: &str) -> Resul
         r.y.to_radians(),
         r.x.to_radians(),
     );
-    Ok(Affine3A::from_scale_rotation_translation(scale, rotation, translate))
+    Ok(Affine3A::from_scale_rotation_translation(
+        scale, rotation, translate,
+    ))
 }
 
 fn light(spec: &LightSpec, check: &Checker, what: &str, k: usize) -> Result<Light> {

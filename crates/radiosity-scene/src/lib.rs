@@ -75,3 +75,7 @@ impl Scene {
         json::load_json_str(text, path.as_ref())
     }
 }
+
+/// The JSON Schema (draft 2020-12) of the scene format, for editors and validators. The
+/// `radiosity schema` command prints it; docs/scene-format.md describes every key.
+pub const JSON_SCHEMA: &str = include_str!("../scene.schema.json");

@@ -39,7 +39,8 @@ pub(crate) fn read_text(path: &Path) -> Result<String> {
     if let Some(nul) = bytes.iter().position(|&b| b == 0) {
         return Err(not_text(nul));
     }
-    let text = String::from_utf8(bytes.clone()).map_err(|e| not_text(e.utf8_error().valid_up_to()))?;
+    let text =
+        String::from_utf8(bytes.clone()).map_err(|e| not_text(e.utf8_error().valid_up_to()))?;
     Ok(match text.strip_prefix('\u{feff}') {
         Some(rest) => rest.to_owned(),
         None => text,
@@ -103,9 +104,8 @@ fn pre_scan(text: &str, file: &Arc<Path>, stem: &str) -> Result<PreScan> {
         let mut rewritten: Option<String> = None;
         match keyword {
             "v" => {
-                let nums = parse_floats(line, "v").map_err(|t| {
-                    syntax(format!("vertex: '{t}' is not a number"))
-                })?;
+                let nums = parse_floats(line, "v")
+                    .map_err(|t| syntax(format!("vertex: '{t}' is not a number")))?;
                 match nums.len() {
                     3 => {}
                     4 => {
@@ -126,9 +126,8 @@ fn pre_scan(text: &str, file: &Arc<Path>, stem: &str) -> Result<PreScan> {
                 n_v += 1;
             }
             "vt" => {
-                let nums = parse_floats(line, "vt").map_err(|t| {
-                    syntax(format!("texture coordinate: '{t}' is not a number"))
-                })?;
+                let nums = parse_floats(line, "vt")
+                    .map_err(|t| syntax(format!("texture coordinate: '{t}' is not a number")))?;
                 if nums.is_empty() || nums.len() > 3 {
                     return Err(syntax(format!(
                         "texture coordinate: expected u [v [w]], found {} number(s)",
@@ -157,8 +156,11 @@ fn pre_scan(text: &str, file: &Arc<Path>, stem: &str) -> Result<PreScan> {
                 let mut has_normals = true;
                 for token in line.split_whitespace().skip(1) {
                     let mut parts = token.split('/');
-                    let kinds: [(&'static str, usize); 3] =
-                        [("vertex", n_v), ("texture coordinate", n_vt), ("normal", n_vn)];
+                    let kinds: [(&'static str, usize); 3] = [
+                        ("vertex", n_v),
+                        ("texture coordinate", n_vt),
+                        ("normal", n_vn),
+                    ];
                     for (slot, (kind, count)) in kinds.into_iter().enumerate() {
                         match parts.next() {
                             Some("") if slot > 0 => {
@@ -186,7 +188,9 @@ fn pre_scan(text: &str, file: &Arc<Path>, stem: &str) -> Result<PreScan> {
                             }
                             None => {
                                 if slot == 0 {
-                                    return Err(syntax(format!("face: empty vertex reference '{token}'")));
+                                    return Err(syntax(format!(
+                                        "face: empty vertex reference '{token}'"
+                                    )));
                                 }
                                 if slot == 2 {
                                     has_normals = false;
@@ -237,8 +241,9 @@ fn pre_scan(text: &str, file: &Arc<Path>, stem: &str) -> Result<PreScan> {
                 smoothing_group = if arg == "off" {
                     0
                 } else {
-                    arg.parse()
-                        .map_err(|_| syntax(format!("smoothing group '{arg}' is not 'off' or a number")))?
+                    arg.parse().map_err(|_| {
+                        syntax(format!("smoothing group '{arg}' is not 'off' or a number"))
+                    })?
                 };
             }
             "usemtl" => {
@@ -304,7 +309,6 @@ pub(crate) fn load_obj(
         single_index: false,
         ignore_points: true,
         ignore_lines: true,
-        ..Default::default()
     };
     let loaded = tobj::load_obj_buf(&mut scan.cleaned.as_bytes(), &options, |mtl: &Path| {
         let resolved = dir.join(mtl);
@@ -362,8 +366,7 @@ pub(crate) fn load_obj(
             }),
         }
     }
-    let by_name: HashMap<&str, MaterialId> =
-        ids.iter().map(|(n, id)| (n.as_str(), *id)).collect();
+    let by_name: HashMap<&str, MaterialId> = ids.iter().map(|(n, id)| (n.as_str(), *id)).collect();
 
     // Geometry, face by face in file order.
     let mut records = scan.faces.iter();
@@ -469,7 +472,10 @@ impl std::fmt::Display for MtlError {
     }
 }
 
-type MtlData = (Vec<tobj::Material>, std::collections::HashMap<String, usize>);
+type MtlData = (
+    Vec<tobj::Material>,
+    std::collections::HashMap<String, usize>,
+);
 
 fn load_mtl(path: &Path) -> std::result::Result<(String, MtlData), MtlError> {
     let text = match read_text(path) {
@@ -480,7 +486,8 @@ fn load_mtl(path: &Path) -> std::result::Result<(String, MtlData), MtlError> {
         }
         Err(e) => return Err(MtlError::Syntax(e)),
     };
-    let data = tobj::load_mtl_buf(&mut text.as_bytes()).map_err(|e| {
+    let cleaned = clean_mtl(&text, path).map_err(MtlError::Syntax)?;
+    let data = tobj::load_mtl_buf(&mut cleaned.as_bytes()).map_err(|e| {
         MtlError::Syntax(Error::Syntax {
             at: SourceLocation::new(Arc::from(path), None),
             message: format!("cannot parse MTL: {e}"),
@@ -489,13 +496,52 @@ fn load_mtl(path: &Path) -> std::result::Result<(String, MtlData), MtlError> {
     Ok((text, data))
 }
 
+/// Checks the colour lines of an MTL file with their line numbers and gives tobj a copy it
+/// can parse: tobj panics on a colour with fewer than three numbers, and the format allows
+/// `Kd r` to mean grey (`Kd r r r`).
+fn clean_mtl(text: &str, path: &Path) -> Result<String> {
+    let file: Arc<Path> = Arc::from(path);
+    let mut cleaned = String::with_capacity(text.len());
+    for (i, raw) in text.split('\n').enumerate() {
+        let line = raw.trim_end_matches('\r').trim();
+        let keyword = line.split_whitespace().next().unwrap_or("");
+        if matches!(keyword, "Ka" | "Kd" | "Ks" | "Ke" | "Tf") {
+            let syntax = |message: String| Error::Syntax {
+                at: SourceLocation::new(file.clone(), Some(i as u32 + 1)),
+                message,
+            };
+            let nums = parse_floats(line, keyword).map_err(|t| {
+                syntax(format!(
+                    "{keyword}: '{t}' is not a number (spectral and xyz colours are not supported)"
+                ))
+            })?;
+            match nums[..] {
+                [r] => cleaned.push_str(&format!("{keyword} {r} {r} {r}")),
+                [r, g, b] => cleaned.push_str(&format!("{keyword} {r} {g} {b}")),
+                _ => {
+                    return Err(syntax(format!(
+                        "{keyword}: expected r g b (or one grey value), found {} number(s)",
+                        nums.len()
+                    )));
+                }
+            }
+        } else {
+            cleaned.push_str(line);
+        }
+        cleaned.push('\n');
+    }
+    Ok(cleaned)
+}
+
 /// The line of each `newmtl`, by material name.
 fn newmtl_lines(text: &str) -> HashMap<String, u32> {
     let mut lines = HashMap::new();
     for (i, line) in text.split('\n').enumerate() {
         let line = line.trim();
         if line.starts_with("newmtl") && line[6..].starts_with(char::is_whitespace) {
-            lines.entry(line[6..].trim().to_owned()).or_insert(i as u32 + 1);
+            lines
+                .entry(line[6..].trim().to_owned())
+                .or_insert(i as u32 + 1);
         }
     }
     lines
@@ -513,7 +559,12 @@ fn is_outside(path: &Path, dir: &Path) -> bool {
     }
 }
 
-fn convert_material(m: &tobj::Material, file: &Arc<Path>, line: Option<u32>, dir: &Path) -> Material {
+fn convert_material(
+    m: &tobj::Material,
+    file: &Arc<Path>,
+    line: Option<u32>,
+    dir: &Path,
+) -> Material {
     let rgb = |c: Option<[f32; 3]>, default: f32| c.map(Vec3::from).unwrap_or(Vec3::splat(default));
     let ks = rgb(m.specular, 0.0);
     Material {

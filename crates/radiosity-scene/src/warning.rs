@@ -64,7 +64,11 @@ impl fmt::Display for Warning {
                 "{at}: material library {} is outside the scene's folder",
                 path.display()
             ),
-            Warning::MissingMaterial { name, n_faces, first } => write!(
+            Warning::MissingMaterial {
+                name,
+                n_faces,
+                first,
+            } => write!(
                 f,
                 "{first}: material '{name}' is not defined; {n_faces} face(s) use the default grey material"
             ),

@@ -1,0 +1,57 @@
+//! Shared test fixtures: the repository's paths and small scene files written on the fly.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+/// The repository root.
+pub fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// A shipped scene, by file name.
+pub fn scene_path(name: &str) -> PathBuf {
+    repo().join("scenes").join(name)
+}
+
+/// Writes `files` (relative path, contents) into a fresh folder under the target directory
+/// named after `test`, and returns the folder.
+pub fn write_files(test: &str, files: &[(&str, &[u8])]) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(test);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    for (name, contents) in files {
+        let path = dir.join(name);
+        if let Some(parent) = path.parent() {
+            std::fs::create_dir_all(parent).unwrap();
+        }
+        std::fs::write(path, contents).unwrap();
+    }
+    dir
+}
+
+/// A tiny deterministic generator (xorshift64*) for mutation tests.
+pub struct Rng(pub u64);
+
+impl Rng {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
+    }
+
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() % n as u64) as usize
+    }
+}
+
+/// An OBJ with one emissive unit square facing +z at z = 0 and a material library, for tests
+/// that need a minimal valid scene; `extra` is appended to the OBJ.
+pub fn lit_square_obj(extra: &str) -> String {
+    format!(
+        "mtllib lit.mtl\no square\nusemtl lamp\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n{extra}"
+    )
+}
+
+/// The material library [`lit_square_obj`] names.
+pub const LIT_MTL: &str = "newmtl lamp\nKd 0.5 0.5 0.5\nKe 1 1 1\n";
