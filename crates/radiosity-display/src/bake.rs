@@ -1,0 +1,121 @@
+//! A baked mesh: per-object vertices with outgoing radiance, ready to export or render.
+
+use glam::Vec3;
+
+/// One scene object's display mesh: welded within smooth surfaces, duplicated across creases
+/// and material boundaries.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct BakedObject {
+    /// The scene object's name.
+    pub name: String,
+    /// Vertex positions, world space.
+    pub positions: Vec<Vec3>,
+    /// Unit vertex normals.
+    pub normals: Vec<Vec3>,
+    /// Outgoing radiance L = B/π at each vertex, W·sr⁻¹·m⁻², linear RGB.
+    pub radiance: Vec<Vec3>,
+    /// Whether each vertex belongs to an emitting surface (left out of automatic exposure).
+    pub emissive: Vec<bool>,
+    /// Triangles, counter-clockwise seen from the front, indexing this object's vertices.
+    pub triangles: Vec<[u32; 3]>,
+}
+
+/// A whole baked scene.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Bake {
+    /// The objects, in scene order.
+    pub objects: Vec<BakedObject>,
+}
+
+impl Bake {
+    /// Number of vertices over all objects.
+    pub fn n_vertices(&self) -> usize {
+        self.objects.iter().map(|o| o.positions.len()).sum()
+    }
+
+    /// Number of triangles over all objects.
+    pub fn n_triangles(&self) -> usize {
+        self.objects.iter().map(|o| o.triangles.len()).sum()
+    }
+
+    /// The exposure scale that puts the brightest channel of the brightest non-emitting vertex
+    /// at 1 (1 when nothing non-emitting is lit).
+    pub fn auto_exposure(&self) -> f32 {
+        let brightest = self
+            .objects
+            .iter()
+            .flat_map(|o| o.radiance.iter().zip(&o.emissive))
+            .filter(|(_, e)| !**e)
+            .map(|(l, _)| l.max_element())
+            .fold(0.0f32, f32::max);
+        if brightest > 0.0 && brightest.is_finite() {
+            1.0 / brightest
+        } else {
+            1.0
+        }
+    }
+}
+
+/// How display colours are scaled from radiance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Exposure {
+    /// Brightest non-emitting surface at 1 ([`Bake::auto_exposure`]).
+    Auto,
+    /// Photographic exposure value: colours are radiance × 2^EV.
+    Ev(f32),
+}
+
+impl Exposure {
+    /// The linear scale from radiance to display colour.
+    pub fn scale(self, bake: &Bake) -> f32 {
+        match self {
+            Exposure::Auto => bake.auto_exposure(),
+            Exposure::Ev(ev) => ev.exp2(),
+        }
+    }
+}
+
+/// The sRGB transfer function (IEC 61966-2-1) of a linear value in [0, 1].
+pub fn srgb_encode(linear: f32) -> f32 {
+    let x = linear.clamp(0.0, 1.0);
+    if x <= 0.003_130_8 {
+        12.92 * x
+    } else {
+        1.055 * x.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// A linear value in [0, 1] as an 8-bit sRGB code.
+pub fn srgb_u8(linear: f32) -> u8 {
+    (srgb_encode(linear) * 255.0 + 0.5) as u8
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn srgb_matches_the_standard_at_known_points() {
+        assert_eq!(srgb_u8(0.0), 0);
+        assert_eq!(srgb_u8(1.0), 255);
+        // 18% grey encodes to about 118 (0.4614 · 255).
+        assert_eq!(srgb_u8(0.18), 118);
+        // Continuity at the knee.
+        let below = 12.92 * 0.003_130_8;
+        let above = 1.055 * 0.003_130_8f32.powf(1.0 / 2.4) - 0.055;
+        assert!((below - above).abs() < 1e-4);
+    }
+
+    #[test]
+    fn auto_exposure_ignores_emitters() {
+        let bake = Bake {
+            objects: vec![BakedObject {
+                radiance: vec![Vec3::new(0.5, 2.0, 0.1), Vec3::splat(100.0)],
+                emissive: vec![false, true],
+                ..BakedObject::default()
+            }],
+        };
+        assert_eq!(bake.auto_exposure(), 0.5);
+        assert_eq!(Exposure::Ev(-1.0).scale(&bake), 0.5);
+    }
+}
