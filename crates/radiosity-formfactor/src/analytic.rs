@@ -1,0 +1,211 @@
+//! Analytic point-to-polygon form factors (Lambert's contour integral, Baum, Rushmeier & Winget
+//! 1989) times a ray-estimated visible fraction: the oracle the other estimators are checked by.
+
+use glam::Vec3;
+
+use crate::geometry::{MAX_SHOOTER_VERTICES, Shooter, clip_to_half_space};
+use crate::sampling::{PolygonSampler, Rng, grid_side, hash3};
+use crate::visibility::Visibility;
+
+/// Settings of the analytic estimator.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AnalyticParams {
+    /// Rays per receiver that estimate the visible fraction (rounded up to a square grid of strata
+    /// on the shooter). 0 treats everything as visible.
+    pub visibility_rays: u32,
+    /// Seed of the stratified jitter.
+    pub seed: u64,
+}
+
+impl AnalyticParams {
+    /// Few visibility rays: exact where nothing occludes, noisy in penumbrae.
+    pub const fn fast() -> Self {
+        Self {
+            visibility_rays: 4,
+            seed: 0x0a7a_1e71,
+        }
+    }
+
+    /// Many visibility rays: the reference setting.
+    pub const fn accurate() -> Self {
+        Self {
+            visibility_rays: 64,
+            seed: 0x0a7a_1e71,
+        }
+    }
+}
+
+impl Default for AnalyticParams {
+    /// 16 visibility rays per receiver.
+    fn default() -> Self {
+        Self {
+            visibility_rays: 16,
+            seed: 0x0a7a_1e71,
+        }
+    }
+}
+
+/// The exact unoccluded form factor from a differential area at `p` with unit normal `n` to the
+/// polygon `polygon` (any orientation, convex, at most [`MAX_SHOOTER_VERTICES`] vertices):
+///
+/// F = (1/2π) |Σₖ βₖ (n · Γₖ)|, βₖ the angle that edge k subtends at `p` and Γₖ the unit normal
+/// of the triangle (p, vₖ, vₖ₊₁), over the part of the polygon above the tangent plane of `p`.
+///
+/// This ignores which side of the polygon faces `p`; [`point_to_shooter`] applies that.
+pub fn point_to_polygon(p: Vec3, n: Vec3, polygon: &[Vec3]) -> f32 {
+    debug_assert!(polygon.len() <= MAX_SHOOTER_VERTICES);
+    let mut clipped = [Vec3::ZERO; MAX_SHOOTER_VERTICES + 1];
+    let count = clip_to_half_space(polygon, p, n, &mut clipped);
+    if count == 0 {
+        return 0.0;
+    }
+    let mut sum = 0.0f32;
+    let mut a = clipped[count - 1] - p;
+    for &v in &clipped[..count] {
+        let b = v - p;
+        let c = a.cross(b);
+        let len = c.length();
+        if len > 0.0 {
+            let beta = len.atan2(a.dot(b));
+            sum += beta * n.dot(c) / len;
+        }
+        a = b;
+    }
+    (sum.abs() * (0.5 * std::f32::consts::FRAC_1_PI)).min(1.0)
+}
+
+/// [`point_to_polygon`] for a shooter: zero when `p` is behind a one-sided shooter or in its
+/// plane.
+pub fn point_to_shooter(p: Vec3, n: Vec3, shooter: &Shooter<'_>) -> f32 {
+    if shooter.facing_normal(p).is_none() {
+        return 0.0;
+    }
+    point_to_polygon(p, n, shooter.vertices())
+}
+
+/// One receiver: the exact unoccluded value times the visible fraction, weighted by the point
+/// kernel cosθᵢ·cosθⱼ/r² of every stratified sample. Returns (F_j→i, rays traced).
+pub(crate) fn receiver(
+    params: &AnalyticParams,
+    vis: &Visibility,
+    shooter: &Shooter<'_>,
+    sampler: &PolygonSampler,
+    j: usize,
+    p: Vec3,
+    n: Vec3,
+) -> (f32, u64) {
+    let Some(n_i) = shooter.facing_normal(p) else {
+        return (0.0, 0);
+    };
+    let f = point_to_polygon(p, n, shooter.vertices());
+    if f == 0.0 || params.visibility_rays == 0 || vis.is_empty() {
+        return (f, 0);
+    }
+    let m = grid_side(params.visibility_rays as f32);
+    let mut rng = Rng::new(hash3(params.seed, shooter.patch_idx() as u64, j as u64));
+    let (mut total, mut visible, mut rays) = (0.0f32, 0.0f32, 0u64);
+    for k in 0..m * m {
+        let (s, da) = sampler.sample(k, m, rng.next_f32(), rng.next_f32());
+        let d = s - p;
+        let r2 = d.length_squared();
+        let cos_j = n.dot(d);
+        let cos_i = -n_i.dot(d);
+        if cos_j <= 0.0 || cos_i <= 0.0 || r2 == 0.0 {
+            continue;
+        }
+        let w = da * cos_i * cos_j / (r2 * r2);
+        total += w;
+        rays += 1;
+        if vis.is_visible(p, n, s, n_i) {
+            visible += w;
+        }
+    }
+    if total > 0.0 {
+        return (f * (visible / total), rays);
+    }
+    // Every sample fell below the tangent plane though a sliver is above: ask about its centre.
+    let mut clipped = [Vec3::ZERO; MAX_SHOOTER_VERTICES + 1];
+    let count = clip_to_half_space(shooter.vertices(), p, n, &mut clipped);
+    let centre = clipped[..count].iter().copied().sum::<Vec3>() / count.max(1) as f32;
+    let seen = vis.is_visible(p, n, centre, n_i);
+    (if seen { f } else { 0.0 }, rays + 1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::vec3;
+
+    /// Differential area parallel to an a×b rectangle at distance c below one corner
+    /// (Howell's catalogue, REFERENCE.md): F = (1/2π)[A/√(1+A²)·atan(B/√(1+A²)) + B/√(1+B²)·atan(A/√(1+B²))].
+    fn corner(a: f64, b: f64, c: f64) -> f64 {
+        let (x, y) = (a / c, b / c);
+        let sx = (1.0 + x * x).sqrt();
+        let sy = (1.0 + y * y).sqrt();
+        (x / sx * (y / sx).atan() + y / sy * (x / sy).atan()) / (2.0 * std::f64::consts::PI)
+    }
+
+    #[test]
+    fn corner_of_unit_square_matches_the_closed_form_and_ignores_orientation() {
+        let ccw = [
+            vec3(0.0, 0.0, 1.0),
+            vec3(1.0, 0.0, 1.0),
+            vec3(1.0, 1.0, 1.0),
+            vec3(0.0, 1.0, 1.0),
+        ];
+        let f = point_to_polygon(Vec3::ZERO, Vec3::Z, &ccw) as f64;
+        assert!(
+            (f - 0.138532).abs() < 1e-6 && (f - corner(1.0, 1.0, 1.0)).abs() < 1e-6,
+            "{f}"
+        );
+        let mut cw = ccw;
+        cw.reverse();
+        assert_eq!(point_to_polygon(Vec3::ZERO, Vec3::Z, &cw), f as f32);
+    }
+
+    #[test]
+    fn polygon_below_or_in_the_tangent_plane_gives_zero_and_straddling_is_clipped() {
+        let sq = |z: f32| {
+            [
+                vec3(-1.0, -1.0, z),
+                vec3(1.0, -1.0, z),
+                vec3(1.0, 1.0, z),
+                vec3(-1.0, 1.0, z),
+            ]
+        };
+        assert_eq!(point_to_polygon(Vec3::ZERO, Vec3::Z, &sq(-1.0)), 0.0);
+        assert_eq!(point_to_polygon(Vec3::ZERO, Vec3::Z, &sq(0.0)), 0.0);
+        // A vertical square straddling the tangent plane: only its upper half counts.
+        let wall = [
+            vec3(-1.0, 1.0, -1.0),
+            vec3(1.0, 1.0, -1.0),
+            vec3(1.0, 1.0, 1.0),
+            vec3(-1.0, 1.0, 1.0),
+        ];
+        let upper = [
+            vec3(-1.0, 1.0, 0.0),
+            vec3(1.0, 1.0, 0.0),
+            vec3(1.0, 1.0, 1.0),
+            vec3(-1.0, 1.0, 1.0),
+        ];
+        let a = point_to_polygon(Vec3::ZERO, Vec3::Z, &wall);
+        let b = point_to_polygon(Vec3::ZERO, Vec3::Z, &upper);
+        assert!(a > 0.0 && (a - b).abs() < 1e-6);
+    }
+
+    #[test]
+    fn one_sided_shooters_do_not_light_their_back() {
+        let v = [
+            vec3(0.0, 0.0, 1.0),
+            vec3(0.0, 1.0, 1.0),
+            vec3(1.0, 1.0, 1.0),
+            vec3(1.0, 0.0, 1.0),
+        ];
+        let down = Shooter::try_new(0, &v, false).unwrap();
+        assert!(down.normal().z < 0.0);
+        assert!(point_to_shooter(Vec3::ZERO, Vec3::Z, &down) > 0.13);
+        assert_eq!(point_to_shooter(vec3(0.0, 0.0, 2.0), -Vec3::Z, &down), 0.0);
+        let both = Shooter::try_new(0, &v, true).unwrap();
+        assert!(point_to_shooter(vec3(0.0, 0.0, 2.0), -Vec3::Z, &both) > 0.13);
+    }
+}

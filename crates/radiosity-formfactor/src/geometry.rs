@@ -1,0 +1,415 @@
+//! The plain geometry a shot needs: the shooting polygon and the receivers, as slices.
+
+use glam::Vec3;
+
+use crate::{Error, Result};
+
+/// The most vertices a [`Shooter`] may have. Kernels clip the polygon into fixed-size stack
+/// buffers, so that no shot allocates.
+pub const MAX_SHOOTER_VERTICES: usize = 32;
+
+/// The element id that marks an occluder triangle which belongs to no receiving element.
+pub const NO_ELEMENT: u32 = u32::MAX;
+
+/// A shooting patch: a convex planar polygon that sends light.
+///
+/// Vertices are listed counter-clockwise seen from the front, so that the right-hand rule gives
+/// the front normal. A one-sided shooter emits only into the half-space its normal points to; a
+/// two-sided one emits from both faces.
+#[derive(Clone, Copy, Debug)]
+pub struct Shooter<'a> {
+    patch_idx: u32,
+    vertices: &'a [Vec3],
+    normal: Vec3,
+    centroid: Vec3,
+    area: f32,
+    radius: f32,
+    two_sided: bool,
+}
+
+impl<'a> Shooter<'a> {
+    /// A shooter from its polygon. `patch_idx` names it in errors and seeds its random numbers
+    /// (the same patch index always gives the same samples and hemicube rotation).
+    ///
+    /// Fails if the polygon has fewer than 3 or more than [`MAX_SHOOTER_VERTICES`] vertices,
+    /// non-finite coordinates, no area, or is not convex and planar (within 1e-3 of its size).
+    pub fn try_new(patch_idx: u32, vertices: &'a [Vec3], two_sided: bool) -> Result<Self> {
+        let n = vertices.len();
+        if !(3..=MAX_SHOOTER_VERTICES).contains(&n) {
+            return Err(Error::ShooterVertexCount {
+                patch_idx,
+                n_vertices: n,
+            });
+        }
+        if vertices.iter().any(|v| !v.is_finite()) {
+            return Err(Error::NonFinite {
+                what: "shooter vertex",
+                index: patch_idx as usize,
+            });
+        }
+        // Newell's method: robust normal and area for any planar polygon.
+        let mut newell = Vec3::ZERO;
+        for k in 0..n {
+            newell += vertices[k].cross(vertices[(k + 1) % n]);
+        }
+        let twice_area = newell.length();
+        let size = bounding_radius(vertices, vertices[0]).max(f32::MIN_POSITIVE);
+        if twice_area.is_nan() || twice_area <= 1e-12 * size * size {
+            return Err(Error::DegenerateShooter {
+                patch_idx,
+                area: 0.5 * twice_area,
+            });
+        }
+        let normal = newell / twice_area;
+        let area = 0.5 * twice_area;
+        // Area-weighted centroid of the fan triangles.
+        let mut centroid = Vec3::ZERO;
+        for k in 1..n - 1 {
+            let a = (vertices[k] - vertices[0])
+                .cross(vertices[k + 1] - vertices[0])
+                .dot(normal);
+            centroid += a * (vertices[0] + vertices[k] + vertices[k + 1]);
+        }
+        let centroid = centroid / (3.0 * twice_area);
+        let tolerance = 1e-3 * size;
+        for (k, v) in vertices.iter().enumerate() {
+            let off_plane = (*v - centroid).dot(normal).abs();
+            let a = vertices[(k + n - 1) % n];
+            let b = vertices[(k + 1) % n];
+            let turn = (*v - a).cross(b - *v).dot(normal);
+            if off_plane > tolerance || turn < -tolerance * size {
+                return Err(Error::NotConvexPlanar {
+                    patch_idx,
+                    vertex: k,
+                });
+            }
+        }
+        Ok(Self {
+            patch_idx,
+            vertices,
+            normal,
+            centroid,
+            area,
+            radius: bounding_radius(vertices, centroid),
+            two_sided,
+        })
+    }
+
+    /// The patch index given at construction.
+    pub fn patch_idx(&self) -> u32 {
+        self.patch_idx
+    }
+
+    /// The polygon's vertices, counter-clockwise about [`Shooter::normal`].
+    pub fn vertices(&self) -> &'a [Vec3] {
+        self.vertices
+    }
+
+    /// Unit front normal.
+    pub fn normal(&self) -> Vec3 {
+        self.normal
+    }
+
+    /// Area centroid, where the hemicube is placed.
+    pub fn centroid(&self) -> Vec3 {
+        self.centroid
+    }
+
+    /// Area (scene units squared) of one face.
+    pub fn area(&self) -> f32 {
+        self.area
+    }
+
+    /// Largest distance from the centroid to a vertex.
+    pub fn radius(&self) -> f32 {
+        self.radius
+    }
+
+    /// Whether the shooter emits from both faces.
+    pub fn is_two_sided(&self) -> bool {
+        self.two_sided
+    }
+
+    /// The normal of the face that looks at `p`, or `None` if `p` is behind a one-sided shooter
+    /// or in its plane.
+    pub(crate) fn facing_normal(&self, p: Vec3) -> Option<Vec3> {
+        let h = (p - self.centroid).dot(self.normal);
+        if h > 0.0 {
+            Some(self.normal)
+        } else if h < 0.0 && self.two_sided {
+            Some(-self.normal)
+        } else {
+            None
+        }
+    }
+}
+
+fn bounding_radius(vertices: &[Vec3], centre: Vec3) -> f32 {
+    vertices
+        .iter()
+        .map(|v| v.distance(centre))
+        .fold(0.0, f32::max)
+}
+
+/// Which element (or elements) each receiver point stands for: the hemicube computes one value
+/// per element and needs this link; the point methods ignore it.
+#[derive(Clone, Copy, Debug)]
+pub enum ReceiverLinks<'a> {
+    /// Receiver `j` is element `j`'s centre: `points.len() == element_areas.len()`.
+    Centres,
+    /// Receiver `j` is a mesh vertex shared by the elements
+    /// `elements[offsets[j]..offsets[j + 1]]` (compressed rows, `offsets.len() == n + 1`).
+    Vertices {
+        /// Row starts into `elements`, one more than there are receivers.
+        offsets: &'a [u32],
+        /// Element ids adjacent to each vertex, row after row.
+        elements: &'a [u32],
+    },
+}
+
+/// The points that receive a shot: positions, unit normals (the receiving side), and the areas of
+/// the elements the [`crate::Visibility`] triangles are tagged with.
+///
+/// Receivers may be element centres ([`Receivers::at_element_centres`]) or element vertices
+/// ([`Receivers::at_vertices`]); centres are the more accurate (see the crate documentation).
+#[derive(Clone, Copy, Debug)]
+pub struct Receivers<'a> {
+    /// Receiver positions.
+    pub points: &'a [Vec3],
+    /// Unit normals; a receiver gathers only from the half-space its normal points to.
+    pub normals: &'a [Vec3],
+    /// Area of every element, indexed by the element id of the visibility triangles.
+    pub element_areas: &'a [f32],
+    /// How receivers map to elements.
+    pub links: ReceiverLinks<'a>,
+}
+
+impl<'a> Receivers<'a> {
+    /// Receivers at element centres: receiver `j` is element `j`.
+    pub fn at_element_centres(
+        centres: &'a [Vec3],
+        normals: &'a [Vec3],
+        element_areas: &'a [f32],
+    ) -> Self {
+        Self {
+            points: centres,
+            normals,
+            element_areas,
+            links: ReceiverLinks::Centres,
+        }
+    }
+
+    /// Receivers at mesh vertices, with the elements around each vertex in compressed rows.
+    pub fn at_vertices(
+        points: &'a [Vec3],
+        normals: &'a [Vec3],
+        element_areas: &'a [f32],
+        offsets: &'a [u32],
+        elements: &'a [u32],
+    ) -> Self {
+        Self {
+            points,
+            normals,
+            element_areas,
+            links: ReceiverLinks::Vertices { offsets, elements },
+        }
+    }
+
+    /// Number of receivers.
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// Whether there are no receivers.
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    /// Checks that the slices agree in length, normals are unit, areas positive and links in range.
+    pub fn validate(&self) -> Result<()> {
+        let n = self.points.len();
+        if self.normals.len() != n {
+            return Err(Error::LengthMismatch {
+                what: "receiver normals",
+                expected: n,
+                actual: self.normals.len(),
+            });
+        }
+        for (j, (p, nrm)) in self.points.iter().zip(self.normals).enumerate() {
+            if !p.is_finite() {
+                return Err(Error::NonFinite {
+                    what: "receiver point",
+                    index: j,
+                });
+            }
+            if nrm.is_nan() || (nrm.length_squared() - 1.0).abs() >= 1e-3 {
+                return Err(Error::NotUnitNormal {
+                    index: j,
+                    length: nrm.length(),
+                });
+            }
+        }
+        for (e, a) in self.element_areas.iter().enumerate() {
+            if !(*a > 0.0 && a.is_finite()) {
+                return Err(Error::BadElementArea {
+                    element: e,
+                    area: *a,
+                });
+            }
+        }
+        let n_elements = self.element_areas.len();
+        match self.links {
+            ReceiverLinks::Centres => {
+                if n_elements != n {
+                    return Err(Error::LengthMismatch {
+                        what: "element areas (receivers at centres)",
+                        expected: n,
+                        actual: n_elements,
+                    });
+                }
+            }
+            ReceiverLinks::Vertices { offsets, elements } => {
+                if offsets.len() != n + 1 {
+                    return Err(Error::LengthMismatch {
+                        what: "vertex link offsets",
+                        expected: n + 1,
+                        actual: offsets.len(),
+                    });
+                }
+                if offsets.windows(2).any(|w| w[0] > w[1])
+                    || offsets
+                        .last()
+                        .is_some_and(|&o| o as usize != elements.len())
+                {
+                    return Err(Error::BadLinks {
+                        reason: "offsets must rise to elements.len()",
+                    });
+                }
+                if let Some(&e) = elements.iter().find(|&&e| e as usize >= n_elements) {
+                    return Err(Error::ElementOutOfRange {
+                        element: e,
+                        n_elements,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Clips the convex polygon `poly` to the half-space `dot(plane_normal, x - plane_point) > 0`
+/// and writes the result to `out`, returning its vertex count (0 when nothing is left).
+/// `out` must hold `poly.len() + 1` vertices.
+pub(crate) fn clip_to_half_space(
+    poly: &[Vec3],
+    plane_point: Vec3,
+    plane_normal: Vec3,
+    out: &mut [Vec3],
+) -> usize {
+    let n = poly.len();
+    let mut count = 0;
+    for k in 0..n {
+        let a = poly[k];
+        let b = poly[(k + 1) % n];
+        let ha = (a - plane_point).dot(plane_normal);
+        let hb = (b - plane_point).dot(plane_normal);
+        if ha > 0.0 {
+            out[count] = a;
+            count += 1;
+        }
+        if (ha > 0.0) != (hb > 0.0) && ha != hb {
+            let t = ha / (ha - hb);
+            out[count] = a + (b - a) * t;
+            count += 1;
+        }
+    }
+    if count < 3 { 0 } else { count }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::vec3;
+
+    #[test]
+    fn square_shooter_has_area_normal_centroid() {
+        let v = [
+            vec3(0.0, 0.0, 0.0),
+            vec3(2.0, 0.0, 0.0),
+            vec3(2.0, 1.0, 0.0),
+            vec3(0.0, 1.0, 0.0),
+        ];
+        let s = Shooter::try_new(7, &v, false).unwrap();
+        assert!((s.area() - 2.0).abs() < 1e-6);
+        assert!((s.normal() - Vec3::Z).length() < 1e-6);
+        assert!((s.centroid() - vec3(1.0, 0.5, 0.0)).length() < 1e-6);
+        assert_eq!(s.patch_idx(), 7);
+    }
+
+    #[test]
+    fn degenerate_and_nonconvex_shooters_are_refused() {
+        let line = [Vec3::ZERO, Vec3::X, 2.0 * Vec3::X];
+        assert!(matches!(
+            Shooter::try_new(0, &line, false),
+            Err(Error::DegenerateShooter { .. })
+        ));
+        let dart = [
+            Vec3::ZERO,
+            vec3(2.0, 0.0, 0.0),
+            vec3(1.0, 0.2, 0.0),
+            vec3(1.0, 2.0, 0.0),
+        ];
+        assert!(matches!(
+            Shooter::try_new(0, &dart, false),
+            Err(Error::NotConvexPlanar { vertex: 2, .. })
+        ));
+        assert!(matches!(
+            Shooter::try_new(3, &[Vec3::ZERO; 2], false),
+            Err(Error::ShooterVertexCount {
+                patch_idx: 3,
+                n_vertices: 2
+            })
+        ));
+    }
+
+    #[test]
+    fn clipping_keeps_the_positive_side() {
+        let sq = [
+            vec3(-1.0, -1.0, 0.0),
+            vec3(1.0, -1.0, 0.0),
+            vec3(1.0, 1.0, 0.0),
+            vec3(-1.0, 1.0, 0.0),
+        ];
+        let mut out = [Vec3::ZERO; 5];
+        let n = clip_to_half_space(&sq, Vec3::ZERO, Vec3::X, &mut out);
+        assert_eq!(n, 4);
+        assert!(out[..n].iter().all(|v| v.x >= 0.0));
+        assert_eq!(clip_to_half_space(&sq, Vec3::ZERO, Vec3::Z, &mut out), 0);
+    }
+
+    #[test]
+    fn receivers_validate_lengths_and_links() {
+        let p = [Vec3::ZERO; 2];
+        let n = [Vec3::Z; 2];
+        let a = [1.0; 2];
+        Receivers::at_element_centres(&p, &n, &a)
+            .validate()
+            .unwrap();
+        assert!(
+            Receivers::at_element_centres(&p, &n[..1], &a)
+                .validate()
+                .is_err()
+        );
+        let off = [0, 1, 3];
+        Receivers::at_vertices(&p, &n, &a, &off, &[0, 0, 1])
+            .validate()
+            .unwrap();
+        assert!(matches!(
+            Receivers::at_vertices(&p, &n, &a, &off, &[0, 0, 5]).validate(),
+            Err(Error::ElementOutOfRange {
+                element: 5,
+                n_elements: 2
+            })
+        ));
+    }
+}

@@ -1,0 +1,507 @@
+//! The hemicube (Cohen & Greenberg 1985): every element scan-converted from the shooter's centre
+//! onto five z-buffered faces, each pixel weighted by its precomputed delta form factor.
+
+use std::f32::consts::TAU;
+
+use glam::{Vec2, Vec3};
+use rayon::prelude::*;
+
+use crate::geometry::{NO_ELEMENT, ReceiverLinks, Receivers, Shooter};
+use crate::sampling::{Rng, hash3};
+use crate::visibility::Visibility;
+use crate::{Error, Result};
+
+/// Settings of the hemicube estimator.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HemicubeParams {
+    /// Pixels across the top face (even, at least 8); side faces are this wide and half as tall.
+    pub resolution: u32,
+    /// Seed of the random rotation about the shooter's normal, drawn anew for every patch.
+    pub seed: u64,
+}
+
+impl HemicubeParams {
+    /// 128 pixels across: aliasing of small, distant elements shows.
+    pub const fn fast() -> Self {
+        Self {
+            resolution: 128,
+            seed: 0x4e41_cbe5,
+        }
+    }
+
+    /// 512 pixels across.
+    pub const fn accurate() -> Self {
+        Self {
+            resolution: 512,
+            seed: 0x4e41_cbe5,
+        }
+    }
+
+    pub(crate) fn validate(&self) -> Result<()> {
+        if self.resolution < 8 || self.resolution % 2 != 0 || self.resolution > 8192 {
+            return Err(Error::BadParameter {
+                name: "hemicube resolution",
+                value: self.resolution as f64,
+            });
+        }
+        Ok(())
+    }
+}
+
+impl Default for HemicubeParams {
+    /// 256 pixels across the top face.
+    fn default() -> Self {
+        Self {
+            resolution: 256,
+            seed: 0x4e41_cbe5,
+        }
+    }
+}
+
+/// Delta form factors of the top face, `res × res` cells over [-1, 1]² at height 1 (row-major):
+/// ΔA / (π (x² + y² + 1)²) at each cell centre.
+pub fn top_delta_form_factors(res: u32) -> Vec<f32> {
+    let h = 2.0 / res as f64;
+    let mut out = Vec::with_capacity((res * res) as usize);
+    for py in 0..res {
+        let y = -1.0 + (py as f64 + 0.5) * h;
+        for px in 0..res {
+            let x = -1.0 + (px as f64 + 0.5) * h;
+            let q = x * x + y * y + 1.0;
+            out.push((h * h / (std::f64::consts::PI * q * q)) as f32);
+        }
+    }
+    out
+}
+
+/// Delta form factors of one side face, `res` cells wide (y over [-1, 1]) and `res / 2` tall
+/// (z over [0, 1]), row-major from the base: z·ΔA / (π (y² + z² + 1)²) at each cell centre.
+pub fn side_delta_form_factors(res: u32) -> Vec<f32> {
+    let h = 2.0 / res as f64;
+    let mut out = Vec::with_capacity((res * res / 2) as usize);
+    for pz in 0..res / 2 {
+        let z = (pz as f64 + 0.5) * h;
+        for py in 0..res {
+            let y = -1.0 + (py as f64 + 0.5) * h;
+            let q = y * y + z * z + 1.0;
+            out.push((z * h * h / (std::f64::consts::PI * q * q)) as f32);
+        }
+    }
+    out
+}
+
+/// Which face of the hemicube, and how local (x, y, z) maps to its (across, up, depth).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum FaceKind {
+    Top,
+    PosX,
+    NegX,
+    PosY,
+    NegY,
+}
+
+impl FaceKind {
+    #[inline(always)]
+    fn to_face(self, v: Vec3) -> Vec3 {
+        match self {
+            FaceKind::Top => v,
+            FaceKind::PosX => Vec3::new(v.y, v.z, v.x),
+            FaceKind::NegX => Vec3::new(-v.y, v.z, -v.x),
+            FaceKind::PosY => Vec3::new(-v.x, v.z, v.y),
+            FaceKind::NegY => Vec3::new(v.x, v.z, -v.y),
+        }
+    }
+}
+
+/// One face's z-buffer (1/depth, larger is nearer) and item buffer (element ids).
+#[derive(Debug)]
+struct Face {
+    kind: FaceKind,
+    width: u32,
+    height: u32,
+    inv_depth: Vec<f32>,
+    items: Vec<u32>,
+}
+
+/// The most vertices a triangle has after clipping at the near plane and the horizon.
+const MAX_CLIPPED: usize = 5;
+
+impl Face {
+    fn new(kind: FaceKind, res: u32) -> Self {
+        let height = if kind == FaceKind::Top { res } else { res / 2 };
+        let n = (res * height) as usize;
+        Self {
+            kind,
+            width: res,
+            height,
+            inv_depth: vec![0.0; n],
+            items: vec![NO_ELEMENT; n],
+        }
+    }
+
+    /// Scan-converts every triangle (in hemicube coordinates) into this face.
+    fn render(&mut self, local: &[[Vec3; 3]], tags: &[u32], near: f32) {
+        self.inv_depth.fill(0.0);
+        self.items.fill(NO_ELEMENT);
+        let side = self.kind != FaceKind::Top;
+        let half_w = 0.5 * self.width as f32;
+        // Side faces map z/depth in [0, 1] onto their height; the top maps [-1, 1].
+        let (y_scale, y_offset) = if side {
+            (self.height as f32, 0.0)
+        } else {
+            (half_w, 1.0)
+        };
+        for (tri, &tag) in local.iter().zip(tags) {
+            let v = [
+                self.kind.to_face(tri[0]),
+                self.kind.to_face(tri[1]),
+                self.kind.to_face(tri[2]),
+            ];
+            // Outside one of the frustum's planes entirely (each a half-space through the eye).
+            let all = |f: &dyn Fn(Vec3) -> bool| f(v[0]) && f(v[1]) && f(v[2]);
+            if all(&|p| p.z < near)
+                || all(&|p| p.x > p.z)
+                || all(&|p| p.x < -p.z)
+                || all(&|p| p.y > p.z)
+                || (side && all(&|p| p.y < 0.0))
+                || (!side && all(&|p| p.y < -p.z))
+            {
+                continue;
+            }
+            // Clip at the near plane (keeping what is just in front of the eye: the nearest
+            // neighbours matter most) and, on side faces, at the horizon.
+            let mut a = [Vec3::ZERO; MAX_CLIPPED];
+            let mut b = [Vec3::ZERO; MAX_CLIPPED];
+            let mut n = clip(&v, &mut a, |p| p.z - near);
+            if side && n > 0 {
+                n = clip(&a[..n], &mut b, |p| p.y);
+                a[..n].copy_from_slice(&b[..n]);
+            }
+            if n < 3 {
+                continue;
+            }
+            let mut screen = [(Vec2::ZERO, 0.0f32); MAX_CLIPPED];
+            for k in 0..n {
+                let inv_w = 1.0 / a[k].z;
+                let x = (a[k].x * inv_w + 1.0) * half_w;
+                let y = (a[k].y * inv_w + y_offset) * y_scale;
+                screen[k] = (Vec2::new(x, y), inv_w);
+            }
+            for k in 1..n - 1 {
+                self.raster_triangle(screen[0], screen[k], screen[k + 1], tag);
+            }
+        }
+    }
+
+    /// Edge-function rasterisation of one screen triangle; a pixel whose centre is inside (or on
+    /// an edge) takes the tag if it is nearer than what the pixel holds.
+    #[inline]
+    fn raster_triangle(&mut self, p0: (Vec2, f32), p1: (Vec2, f32), p2: (Vec2, f32), tag: u32) {
+        let (mut a, mut b, c) = (p0, p1, p2);
+        let mut area = (b.0 - a.0).perp_dot(c.0 - a.0);
+        if area < 0.0 {
+            std::mem::swap(&mut a, &mut b);
+            area = -area;
+        }
+        let (a, b) = (a, b);
+        if area.is_nan() || area <= 1e-12 {
+            return;
+        }
+        let lo = a.0.min(b.0).min(c.0);
+        let hi = a.0.max(b.0).max(c.0);
+        let x0 = (lo.x - 0.5).ceil().max(0.0);
+        let y0 = (lo.y - 0.5).ceil().max(0.0);
+        let x1 = (hi.x - 0.5).floor().min(self.width as f32 - 1.0);
+        let y1 = (hi.y - 0.5).floor().min(self.height as f32 - 1.0);
+        if x0 > x1 || y0 > y1 {
+            return;
+        }
+        let (x0, y0, x1, y1) = (x0 as u32, y0 as u32, x1 as u32, y1 as u32);
+        // Edge k is opposite vertex k; e_k(p) = (q - p_from) ⟂· (p - p_from) ≥ 0 inside.
+        let edges = [(b.0, c.0), (c.0, a.0), (a.0, b.0)];
+        let inv_area = 1.0 / area;
+        let start = Vec2::new(x0 as f32 + 0.5, y0 as f32 + 0.5);
+        let mut e_row = [0.0f32; 3];
+        let mut dx = [0.0f32; 3];
+        let mut dy = [0.0f32; 3];
+        for (k, (from, to)) in edges.iter().enumerate() {
+            let d = *to - *from;
+            e_row[k] = d.perp_dot(start - *from);
+            dx[k] = -d.y;
+            dy[k] = d.x;
+        }
+        // 1/w is affine in screen space: its plane through the three vertices.
+        let z = [a.1, b.1, c.1];
+        let z_at = |e: [f32; 3]| (e[0] * z[0] + e[1] * z[1] + e[2] * z[2]) * inv_area;
+        let dzdx = z_at(dx);
+        let dzdy = z_at(dy);
+        let mut z_row = z_at(e_row);
+        let width = self.width as usize;
+        for y in y0..=y1 {
+            let mut e = e_row;
+            let mut zz = z_row;
+            let row = y as usize * width;
+            for x in x0..=x1 {
+                if e[0] >= 0.0 && e[1] >= 0.0 && e[2] >= 0.0 {
+                    let idx = row + x as usize;
+                    if zz > self.inv_depth[idx] {
+                        self.inv_depth[idx] = zz;
+                        self.items[idx] = tag;
+                    }
+                }
+                e[0] += dx[0];
+                e[1] += dx[1];
+                e[2] += dx[2];
+                zz += dzdx;
+            }
+            e_row[0] += dy[0];
+            e_row[1] += dy[1];
+            e_row[2] += dy[2];
+            z_row += dzdy;
+        }
+    }
+}
+
+/// Sutherland–Hodgman clip of a convex polygon to `dist(p) ≥ 0`; returns the vertex count.
+#[inline]
+fn clip(poly: &[Vec3], out: &mut [Vec3; MAX_CLIPPED], dist: impl Fn(Vec3) -> f32) -> usize {
+    let n = poly.len();
+    let mut count = 0;
+    for k in 0..n {
+        let p = poly[k];
+        let q = poly[(k + 1) % n];
+        let (dp, dq) = (dist(p), dist(q));
+        if dp >= 0.0 {
+            out[count] = p;
+            count += 1;
+        }
+        if (dp >= 0.0) != (dq >= 0.0) {
+            out[count] = p + (q - p) * (dp / (dp - dq));
+            count += 1;
+        }
+    }
+    if count < 3 { 0 } else { count }
+}
+
+/// The hemicube's reusable buffers: five faces, the triangles in hemicube coordinates and one
+/// row of F_i→e per element. Allocated on the first shot and when the scene grows, never per
+/// shot otherwise.
+#[derive(Debug)]
+pub(crate) struct Hemicube {
+    params: HemicubeParams,
+    top_df: Vec<f32>,
+    side_df: Vec<f32>,
+    faces: Vec<Face>,
+    local: Vec<[Vec3; 3]>,
+    tags: Vec<u32>,
+    row: Vec<f32>,
+}
+
+impl Hemicube {
+    pub(crate) fn new(params: HemicubeParams) -> Self {
+        let res = params.resolution;
+        let faces = [
+            FaceKind::Top,
+            FaceKind::PosX,
+            FaceKind::NegX,
+            FaceKind::PosY,
+            FaceKind::NegY,
+        ]
+        .into_iter()
+        .map(|k| Face::new(k, res))
+        .collect();
+        Self {
+            params,
+            top_df: top_delta_form_factors(res),
+            side_df: side_delta_form_factors(res),
+            faces,
+            local: Vec::new(),
+            tags: Vec::new(),
+            row: Vec::new(),
+        }
+    }
+
+    /// F_i→e from the shooter's centre to every element e, left in `self.row`.
+    fn compute_row(
+        &mut self,
+        vis: &Visibility,
+        shooter: &Shooter<'_>,
+        n_elements: usize,
+    ) -> Result<()> {
+        let tris = vis.triangles();
+        let elements = vis.elements();
+        if let Some(&e) = elements
+            .iter()
+            .find(|&&e| e != NO_ELEMENT && e as usize >= n_elements)
+        {
+            return Err(Error::ElementOutOfRange {
+                element: e,
+                n_elements,
+            });
+        }
+        self.local.resize(tris.len(), [Vec3::ZERO; 3]);
+        self.tags.resize(tris.len(), NO_ELEMENT);
+        self.row.clear();
+        self.row.resize(n_elements, 0.0);
+        let centre = shooter.centroid();
+        let near = vis.epsilon().max(1e-6 * shooter.area().sqrt());
+        let mut rng = Rng::new(hash3(self.params.seed, shooter.patch_idx() as u64, 0));
+        let angle = TAU * rng.next_f32();
+        let (t0, b0) = shooter.normal().any_orthonormal_pair();
+        let (s, c) = angle.sin_cos();
+        let t = t0 * c + b0 * s;
+        let sides: &[f32] = if shooter.is_two_sided() {
+            &[1.0, -1.0]
+        } else {
+            &[1.0]
+        };
+        for &sign in sides {
+            let n = shooter.normal() * sign;
+            let b = n.cross(t);
+            self.local
+                .par_iter_mut()
+                .zip(self.tags.par_iter_mut())
+                .zip(tris.par_iter().zip(elements))
+                .with_min_len(4096)
+                .for_each(|((local, tag), (tri, &element))| {
+                    let to_local = |p: Vec3| {
+                        let d = p - centre;
+                        Vec3::new(d.dot(t), d.dot(b), d.dot(n))
+                    };
+                    *local = [to_local(tri[0]), to_local(tri[1]), to_local(tri[2])];
+                    // Seen from its back, an element occludes but does not receive.
+                    let normal = (local[1] - local[0]).cross(local[2] - local[0]);
+                    *tag = if normal.dot(-local[0]) > 0.0 {
+                        element
+                    } else {
+                        NO_ELEMENT
+                    };
+                });
+            let (local, tags) = (&self.local, &self.tags);
+            self.faces
+                .par_iter_mut()
+                .for_each(|face| face.render(local, tags, near));
+            for face in &self.faces {
+                let df = if face.kind == FaceKind::Top {
+                    &self.top_df
+                } else {
+                    &self.side_df
+                };
+                for (&item, &d) in face.items.iter().zip(df) {
+                    if let Some(f) = self.row.get_mut(item as usize) {
+                        *f += d;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// One shot: F_j→i for every receiver through reciprocity, F_j→i = F_i→j·A_i/A_j.
+    pub(crate) fn shoot(
+        &mut self,
+        vis: &Visibility,
+        shooter: &Shooter<'_>,
+        receivers: &Receivers<'_>,
+        out: &mut [f32],
+    ) -> Result<()> {
+        let areas = receivers.element_areas;
+        self.compute_row(vis, shooter, areas.len())?;
+        let a_i = shooter.area();
+        let row = &self.row;
+        match receivers.links {
+            ReceiverLinks::Centres => {
+                if areas.len() != out.len() {
+                    return Err(Error::LengthMismatch {
+                        what: "element areas (receivers at centres)",
+                        expected: out.len(),
+                        actual: areas.len(),
+                    });
+                }
+                out.par_iter_mut()
+                    .zip(row.par_iter().zip(areas))
+                    .with_min_len(4096)
+                    .for_each(|(o, (f, a))| *o = f * a_i / a);
+            }
+            ReceiverLinks::Vertices { offsets, elements } => {
+                if offsets.len() != out.len() + 1 {
+                    return Err(Error::LengthMismatch {
+                        what: "vertex link offsets",
+                        expected: out.len() + 1,
+                        actual: offsets.len(),
+                    });
+                }
+                // Area-weighted mean of the adjacent elements' F_e→i = F_i→e·A_i/A_e, which is
+                // A_i·ΣF_i→e / ΣA_e.
+                out.par_iter_mut()
+                    .enumerate()
+                    .with_min_len(4096)
+                    .for_each(|(j, o)| {
+                        let range = offsets[j] as usize..offsets[j + 1] as usize;
+                        let (mut f, mut a) = (0.0f32, 0.0f32);
+                        for &e in elements.get(range).unwrap_or(&[]) {
+                            f += row.get(e as usize).copied().unwrap_or(0.0);
+                            a += areas.get(e as usize).copied().unwrap_or(0.0);
+                        }
+                        *o = if a > 0.0 { a_i * f / a } else { 0.0 };
+                    });
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn delta_form_factors_sum_to_one() {
+        // Cohen & Greenberg 1985: the delta form factors of the whole hemicube sum to 1 (the
+        // unit hemisphere's projected solid angle over π); midpoint cells err by O(1/res²).
+        for res in [64, 256] {
+            let top: f64 = top_delta_form_factors(res).iter().map(|&d| d as f64).sum();
+            let side: f64 = side_delta_form_factors(res).iter().map(|&d| d as f64).sum();
+            let total = top + 4.0 * side;
+            let tol = if res == 256 { 1e-4 } else { 2e-3 };
+            assert!((total - 1.0).abs() < tol, "res {res}: {total}");
+        }
+        // The top face alone is 4 × the corner form factor of a unit square at distance 1.
+        let top: f64 = top_delta_form_factors(256).iter().map(|&d| d as f64).sum();
+        assert!((top - 4.0 * 0.138532).abs() < 1e-4, "{top}");
+    }
+
+    #[test]
+    fn bad_resolutions_are_refused() {
+        assert!(
+            HemicubeParams {
+                resolution: 7,
+                seed: 0
+            }
+            .validate()
+            .is_err()
+        );
+        assert!(
+            HemicubeParams {
+                resolution: 0,
+                seed: 0
+            }
+            .validate()
+            .is_err()
+        );
+        HemicubeParams::default().validate().unwrap();
+    }
+
+    #[test]
+    fn clipping_at_the_near_plane_keeps_the_front_part() {
+        let tri = [
+            Vec3::new(0.0, 0.0, -1.0),
+            Vec3::new(1.0, 0.0, 1.0),
+            Vec3::new(0.0, 1.0, 1.0),
+        ];
+        let mut out = [Vec3::ZERO; MAX_CLIPPED];
+        let n = clip(&tri, &mut out, |p| p.z - 0.5);
+        assert_eq!(n, 4);
+        assert!(out[..n].iter().all(|p| p.z >= 0.5 - 1e-6));
+    }
+}

@@ -1,0 +1,439 @@
+//! Form factors for progressive radiosity: from one shooting patch to every receiver, visibility
+//! included, by ray casting, the hemicube or the analytic point-to-polygon formula.
+//!
+//! # Main types
+//! - [`Visibility`]: an obvhs CWBVH over the element triangles, each tagged with its element id;
+//!   closest-hit and occlusion queries with offsets against self-shadowing.
+//! - [`Shooter`]: the shooting patch, a convex planar polygon.
+//! - [`Receivers`]: receiver points (element centres or element vertices), their normals and the
+//!   element areas, all plain slices of the mesher's structure of arrays.
+//! - [`Method`]: the estimator, by name ([`MethodKind`]: `raycast`, `hemicube`, `analytic`) with
+//!   presets [`Method::fast`], [`Method::accurate`] and a default.
+//! - [`FormFactors`]: the estimator with its reusable buffers; [`FormFactors::shoot`] fills one
+//!   shot and returns a [`ShotReport`].
+//!
+//! # Direction convention
+//! `F_ij` is the fraction of the power leaving patch i (diffusely) that arrives at j. A shot
+//! from shooter `i` writes, for every receiver `j`, **`F_ji`: the form factor from the receiver
+//! to the shooter** — the factor in the shooting update `B_j += ρ_j · ΔB_i · F_ji`. For a point
+//! receiver it is the differential-area-to-polygon form factor `F_dAj→Ai`; the hemicube computes
+//! `F_ij` per element and converts it by reciprocity, `F_ji = F_ij · A_i / A_j` (exact in energy:
+//! no clamping, so a tiny element next to a shooter may read above 1).
+//!
+//! # Receivers: centres or vertices
+//! Both are supported. As quadrature points for a surface's mean form factor, element centres
+//! are the midpoint rule and vertices the trapezoidal rule; on the parallel unit squares at
+//! distance 1 with 8 × 8 elements and the analytic method, centres err by 0.24% and vertices by
+//! 0.47% (ray-cast: 0.16% and 0.58%; the test `centres_are_more_accurate_than_vertices`
+//! measures this), so centres are the default and the
+//! more accurate choice, while vertex values suit Gouraud display without resampling.
+//!
+//! # Determinism and parallelism
+//! Point methods run in parallel over receivers, the hemicube over its five faces. Every random
+//! number comes from a hash of (seed, patch index, receiver index), so results are bit-identical
+//! for any thread count. No shot allocates once the buffers have grown to the scene.
+//!
+//! # Example
+//! ```
+//! use glam::vec3;
+//! use radiosity_formfactor::{FormFactors, Method, MethodKind, Receivers, Shooter, Visibility};
+//!
+//! // A unit square light at height 1, facing down, and one receiver right below its corner.
+//! let light = [vec3(0.0, 0.0, 1.0), vec3(0.0, 1.0, 1.0), vec3(1.0, 1.0, 1.0), vec3(1.0, 0.0, 1.0)];
+//! let shooter = Shooter::try_new(0, &light, false)?;
+//! let vis = Visibility::try_new(&[[light[0], light[1], light[2]], [light[0], light[2], light[3]]], &[1, 1])?;
+//! let (points, normals, areas) = ([vec3(0.0, 0.0, 0.0)], [vec3(0.0, 0.0, 1.0)], [1e-4]);
+//! let receivers = Receivers::at_element_centres(&points, &normals, &areas);
+//!
+//! let mut ff = FormFactors::try_new(Method::new(MethodKind::Analytic))?;
+//! let mut f = [0.0];
+//! let report = ff.shoot(&vis, &shooter, &receivers, &mut f)?;
+//! assert!((f[0] - 0.138532).abs() < 1e-5); // Howell's corner formula
+//! assert!(report.n_rays > 0);
+//! # Ok::<(), radiosity_formfactor::Error>(())
+//! ```
+//!
+//! # References
+//! - M. F. Cohen, D. P. Greenberg, "The Hemi-Cube: a radiosity solution for complex
+//!   environments", SIGGRAPH 1985.
+//! - J. R. Wallace, K. A. Elmquist, E. A. Haines, "A ray tracing algorithm for progressive
+//!   radiosity", SIGGRAPH 1989.
+//! - D. R. Baum, H. E. Rushmeier, J. M. Winget, "Improving radiosity solutions through the use
+//!   of analytically determined form-factors", SIGGRAPH 1989.
+//! - M. F. Cohen, S. E. Chen, J. R. Wallace, D. P. Greenberg, "A progressive refinement approach
+//!   to fast radiosity image generation", SIGGRAPH 1988.
+//! - J. R. Howell, "A catalog of radiation heat transfer configuration factors" (test values).
+#![deny(missing_docs)]
+
+mod analytic;
+mod geometry;
+mod hemicube;
+mod raycast;
+mod sampling;
+mod visibility;
+
+use std::fmt;
+use std::str::FromStr;
+
+use rayon::prelude::*;
+
+pub use analytic::{AnalyticParams, point_to_polygon, point_to_shooter};
+pub use geometry::{MAX_SHOOTER_VERTICES, NO_ELEMENT, ReceiverLinks, Receivers, Shooter};
+pub use hemicube::{HemicubeParams, side_delta_form_factors, top_delta_form_factors};
+pub use raycast::RayCastParams;
+pub use visibility::{DEFAULT_RELATIVE_EPSILON, Hit, Visibility};
+
+use hemicube::Hemicube;
+use sampling::PolygonSampler;
+
+/// Everything that can go wrong computing form factors.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum Error {
+    /// A shooter polygon has too few or too many vertices.
+    #[error("shooter patch {patch_idx} has {n_vertices} vertices, expected 3 to {max}", max = MAX_SHOOTER_VERTICES)]
+    ShooterVertexCount {
+        /// The patch.
+        patch_idx: u32,
+        /// Its vertex count.
+        n_vertices: usize,
+    },
+    /// A shooter polygon has no area.
+    #[error("shooter patch {patch_idx} is degenerate (area {area})")]
+    DegenerateShooter {
+        /// The patch.
+        patch_idx: u32,
+        /// Its area.
+        area: f32,
+    },
+    /// A shooter polygon is concave or not planar.
+    #[error("shooter patch {patch_idx} is not convex and planar at vertex {vertex}")]
+    NotConvexPlanar {
+        /// The patch.
+        patch_idx: u32,
+        /// The first offending vertex.
+        vertex: usize,
+    },
+    /// A coordinate is NaN or infinite.
+    #[error("{what} {index} is not finite")]
+    NonFinite {
+        /// What kind of input.
+        what: &'static str,
+        /// Its index.
+        index: usize,
+    },
+    /// Two inputs that must have equal lengths do not.
+    #[error("{what}: expected {expected} entries, got {actual}")]
+    LengthMismatch {
+        /// Which input.
+        what: &'static str,
+        /// The length it must have.
+        expected: usize,
+        /// The length it has.
+        actual: usize,
+    },
+    /// A receiver normal is not of unit length.
+    #[error("receiver normal {index} has length {length}, expected 1")]
+    NotUnitNormal {
+        /// The receiver.
+        index: usize,
+        /// The normal's length.
+        length: f32,
+    },
+    /// An element area is not positive and finite.
+    #[error("element {element} has area {area}, expected a positive number")]
+    BadElementArea {
+        /// The element.
+        element: usize,
+        /// Its area.
+        area: f32,
+    },
+    /// A triangle tag or vertex link names an element that has no area entry.
+    #[error("element id {element} is out of range (there are {n_elements} elements)")]
+    ElementOutOfRange {
+        /// The element id.
+        element: u32,
+        /// The number of element areas given.
+        n_elements: usize,
+    },
+    /// Compressed vertex links are malformed.
+    #[error("bad receiver links: {reason}")]
+    BadLinks {
+        /// What is wrong.
+        reason: &'static str,
+    },
+    /// A parameter is out of its range.
+    #[error("parameter {name} = {value} is out of range")]
+    BadParameter {
+        /// The parameter.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// More triangles than 32-bit indices can name.
+    #[error("{n_triangles} triangles are more than the BVH can index")]
+    TooManyTriangles {
+        /// The count given.
+        n_triangles: usize,
+    },
+    /// A method name that is not `raycast`, `hemicube` or `analytic`.
+    #[error("unknown form-factor method {name:?}, expected raycast, hemicube or analytic")]
+    UnknownMethod {
+        /// The name given.
+        name: String,
+    },
+}
+
+/// The crate's result type.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// The three estimators, by name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum MethodKind {
+    /// Ray-cast sampling of the shooter (Wallace, Elmquist & Haines 1989): `raycast`.
+    RayCast,
+    /// The hemicube (Cohen & Greenberg 1985): `hemicube`.
+    Hemicube,
+    /// Analytic point-to-polygon with ray-estimated visibility (Baum et al. 1989): `analytic`.
+    Analytic,
+}
+
+impl MethodKind {
+    /// All methods, in a fixed order.
+    pub const ALL: [MethodKind; 3] = [
+        MethodKind::RayCast,
+        MethodKind::Hemicube,
+        MethodKind::Analytic,
+    ];
+
+    /// The method's name as the command line spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            MethodKind::RayCast => "raycast",
+            MethodKind::Hemicube => "hemicube",
+            MethodKind::Analytic => "analytic",
+        }
+    }
+}
+
+impl fmt::Display for MethodKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for MethodKind {
+    type Err = Error;
+
+    fn from_str(s: &str) -> Result<Self> {
+        MethodKind::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| Error::UnknownMethod { name: s.to_owned() })
+    }
+}
+
+/// An estimator with its settings. Build one with [`Method::new`], [`Method::fast`] or
+/// [`Method::accurate`]; the fields of each variant's parameters are public for tuning.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Method {
+    /// Ray casting.
+    RayCast(RayCastParams),
+    /// The hemicube.
+    Hemicube(HemicubeParams),
+    /// Analytic point-to-polygon.
+    Analytic(AnalyticParams),
+}
+
+impl Method {
+    /// The method with its default settings.
+    pub fn new(kind: MethodKind) -> Self {
+        match kind {
+            MethodKind::RayCast => Method::RayCast(RayCastParams::default()),
+            MethodKind::Hemicube => Method::Hemicube(HemicubeParams::default()),
+            MethodKind::Analytic => Method::Analytic(AnalyticParams::default()),
+        }
+    }
+
+    /// The method's quick setting.
+    pub fn fast(kind: MethodKind) -> Self {
+        match kind {
+            MethodKind::RayCast => Method::RayCast(RayCastParams::fast()),
+            MethodKind::Hemicube => Method::Hemicube(HemicubeParams::fast()),
+            MethodKind::Analytic => Method::Analytic(AnalyticParams::fast()),
+        }
+    }
+
+    /// The method's careful setting.
+    pub fn accurate(kind: MethodKind) -> Self {
+        match kind {
+            MethodKind::RayCast => Method::RayCast(RayCastParams::accurate()),
+            MethodKind::Hemicube => Method::Hemicube(HemicubeParams::accurate()),
+            MethodKind::Analytic => Method::Analytic(AnalyticParams::accurate()),
+        }
+    }
+
+    /// Which estimator this is.
+    pub fn kind(&self) -> MethodKind {
+        match self {
+            Method::RayCast(_) => MethodKind::RayCast,
+            Method::Hemicube(_) => MethodKind::Hemicube,
+            Method::Analytic(_) => MethodKind::Analytic,
+        }
+    }
+
+    /// Checks the settings' ranges.
+    pub fn validate(&self) -> Result<()> {
+        match self {
+            Method::RayCast(p) => {
+                if !(p.samples_per_steradian >= 0.0 && p.samples_per_steradian.is_finite()) {
+                    return Err(Error::BadParameter {
+                        name: "samples per steradian",
+                        value: p.samples_per_steradian as f64,
+                    });
+                }
+                if p.max_samples == 0 || p.max_samples > 1 << 20 || p.min_samples > p.max_samples {
+                    return Err(Error::BadParameter {
+                        name: "max samples",
+                        value: p.max_samples as f64,
+                    });
+                }
+                if !(p.split_ratio >= 0.0 && p.split_ratio.is_finite()) || p.max_splits > 8 {
+                    return Err(Error::BadParameter {
+                        name: "split ratio or max splits",
+                        value: if p.max_splits > 8 {
+                            p.max_splits as f64
+                        } else {
+                            p.split_ratio as f64
+                        },
+                    });
+                }
+                Ok(())
+            }
+            Method::Hemicube(p) => p.validate(),
+            Method::Analytic(p) => {
+                if p.visibility_rays > 1 << 20 {
+                    return Err(Error::BadParameter {
+                        name: "visibility rays",
+                        value: p.visibility_rays as f64,
+                    });
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+impl Default for Method {
+    /// The hemicube at 256 pixels across: the fastest per shot on large meshes.
+    fn default() -> Self {
+        Method::new(MethodKind::Hemicube)
+    }
+}
+
+/// What one shot cost.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ShotReport {
+    /// Visibility rays traced (0 for the hemicube, which scan-converts instead).
+    pub n_rays: u64,
+    /// Receivers written.
+    pub n_receivers: usize,
+}
+
+/// A form-factor estimator and its reusable buffers (one per solver; shots take `&mut self`).
+#[derive(Debug)]
+pub struct FormFactors {
+    method: Method,
+    hemicube: Option<Hemicube>,
+}
+
+impl FormFactors {
+    /// An estimator for `method`, after checking its settings.
+    pub fn try_new(method: Method) -> Result<Self> {
+        method.validate()?;
+        let hemicube = match method {
+            Method::Hemicube(p) => Some(Hemicube::new(p)),
+            _ => None,
+        };
+        Ok(Self { method, hemicube })
+    }
+
+    /// The method in use.
+    pub fn method(&self) -> &Method {
+        &self.method
+    }
+
+    /// One shot from `shooter`: writes `out[j] = F_ji`, the form factor from receiver `j` to the
+    /// shooter, visibility included (see the crate documentation for the convention).
+    ///
+    /// `out` must have one entry per receiver; the hemicube also needs the triangles of `vis`
+    /// tagged with ids below `receivers.element_areas.len()` (or [`NO_ELEMENT`]). Call
+    /// [`Receivers::validate`] once per mesh to check the receivers' contents.
+    pub fn shoot(
+        &mut self,
+        vis: &Visibility,
+        shooter: &Shooter<'_>,
+        receivers: &Receivers<'_>,
+        out: &mut [f32],
+    ) -> Result<ShotReport> {
+        let n = receivers.points.len();
+        if receivers.normals.len() != n {
+            return Err(Error::LengthMismatch {
+                what: "receiver normals",
+                expected: n,
+                actual: receivers.normals.len(),
+            });
+        }
+        if out.len() != n {
+            return Err(Error::LengthMismatch {
+                what: "output",
+                expected: n,
+                actual: out.len(),
+            });
+        }
+        let n_rays = match (&self.method, &mut self.hemicube) {
+            (Method::Hemicube(_), Some(hemicube)) => {
+                hemicube.shoot(vis, shooter, receivers, out)?;
+                0
+            }
+            (Method::RayCast(p), _) => {
+                let sampler = PolygonSampler::new(shooter.vertices(), shooter.area());
+                each_receiver(receivers, out, |j, pt, nrm| {
+                    raycast::receiver(p, vis, shooter, &sampler, j, pt, nrm)
+                })
+            }
+            (Method::Analytic(p), _) => {
+                let sampler = PolygonSampler::new(shooter.vertices(), shooter.area());
+                each_receiver(receivers, out, |j, pt, nrm| {
+                    analytic::receiver(p, vis, shooter, &sampler, j, pt, nrm)
+                })
+            }
+            (Method::Hemicube(p), slot @ None) => {
+                let hemicube = slot.insert(Hemicube::new(*p));
+                hemicube.shoot(vis, shooter, receivers, out)?;
+                0
+            }
+        };
+        Ok(ShotReport {
+            n_rays,
+            n_receivers: n,
+        })
+    }
+}
+
+/// Runs a point kernel over all receivers in parallel and sums the rays it traced.
+fn each_receiver(
+    receivers: &Receivers<'_>,
+    out: &mut [f32],
+    kernel: impl Fn(usize, glam::Vec3, glam::Vec3) -> (f32, u64) + Sync,
+) -> u64 {
+    out.par_iter_mut()
+        .zip(receivers.points.par_iter().zip(receivers.normals))
+        .enumerate()
+        .with_min_len(64)
+        .map(|(j, (o, (p, n)))| {
+            let (f, rays) = kernel(j, *p, *n);
+            *o = f;
+            rays
+        })
+        .sum()
+}

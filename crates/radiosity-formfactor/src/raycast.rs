@@ -1,0 +1,161 @@
+//! Ray-cast form factors (Wallace, Elmquist & Haines 1989): stratified samples on the shooter,
+//! each a small disc seen from the receiver, times its visibility ray.
+
+use std::f32::consts::{PI, TAU};
+
+use glam::Vec3;
+
+use crate::geometry::Shooter;
+use crate::sampling::{PolygonSampler, Rng, grid_side, hash3};
+use crate::visibility::Visibility;
+
+/// Settings of the ray-cast estimator.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RayCastParams {
+    /// Samples per steradian of the solid angle the shooter subtends (estimated from its area and
+    /// its nearest possible distance), before clamping and rounding up to a square grid.
+    pub samples_per_steradian: f32,
+    /// Fewest samples per receiver.
+    pub min_samples: u32,
+    /// Most samples per receiver.
+    pub max_samples: u32,
+    /// A sample's cell is split into 2 × 2 while its area ΔA exceeds this fraction of π r²
+    /// (the disc form's relative bias is about ΔA/(π r²), so this bounds the near-field bias).
+    pub split_ratio: f32,
+    /// Most times a cell is split (each split traces up to 4 rays for 1).
+    pub max_splits: u32,
+    /// Seed of the stratified jitter; a shooter–receiver pair always draws the same samples.
+    pub seed: u64,
+}
+
+impl RayCastParams {
+    /// Few rays: visible noise in penumbrae, about 1% bias next to shared edges.
+    pub const fn fast() -> Self {
+        Self {
+            samples_per_steradian: 16.0,
+            min_samples: 1,
+            max_samples: 64,
+            split_ratio: 0.05,
+            max_splits: 2,
+            seed: 0x5eed_ca57,
+        }
+    }
+
+    /// Many rays: the reference setting.
+    pub const fn accurate() -> Self {
+        Self {
+            samples_per_steradian: 256.0,
+            min_samples: 16,
+            max_samples: 1024,
+            split_ratio: 0.001,
+            max_splits: 6,
+            seed: 0x5eed_ca57,
+        }
+    }
+}
+
+impl Default for RayCastParams {
+    /// 64 samples per steradian, between 4 and 256 per receiver, cells split down to 0.5% of π r².
+    fn default() -> Self {
+        Self {
+            samples_per_steradian: 64.0,
+            min_samples: 4,
+            max_samples: 256,
+            split_ratio: 0.005,
+            max_splits: 4,
+            seed: 0x5eed_ca57,
+        }
+    }
+}
+
+/// One receiver: Σₖ Vₖ·ΔAₖ·cosθᵢ·cosθⱼ / (π r² + ΔAₖ), the disc form of Wallace et al., which
+/// stays finite as r → 0. Returns (F_j→i, rays traced).
+pub(crate) fn receiver(
+    params: &RayCastParams,
+    vis: &Visibility,
+    shooter: &Shooter<'_>,
+    sampler: &PolygonSampler,
+    j: usize,
+    p: Vec3,
+    n: Vec3,
+) -> (f32, u64) {
+    let Some(n_i) = shooter.facing_normal(p) else {
+        return (0.0, 0);
+    };
+    // Nothing of the shooter above the receiver's tangent plane: nothing arrives.
+    if shooter.vertices().iter().all(|v| n.dot(*v - p) <= 0.0) {
+        return (0.0, 0);
+    }
+    // Solid angle bound from the nearest point of the shooter's bounding sphere.
+    let near = (p.distance(shooter.centroid()) - shooter.radius()).max(1e-6 * shooter.radius());
+    let omega = (shooter.area() / (near * near)).min(TAU);
+    let wanted = (params.samples_per_steradian * omega).clamp(
+        params.min_samples.max(1) as f32,
+        params.max_samples.max(1) as f32,
+    );
+    let m = grid_side(wanted);
+    let mut cx = Cell {
+        params,
+        vis,
+        sampler,
+        p,
+        n,
+        n_i,
+        rng: Rng::new(hash3(params.seed, shooter.patch_idx() as u64, j as u64)),
+        check_visibility: !vis.is_empty(),
+        f: 0.0,
+        rays: 0,
+    };
+    let size = 1.0 / m as f32;
+    for k in 0..m * m {
+        cx.cell((k % m) as f32 * size, (k / m) as f32 * size, size, 0);
+    }
+    (cx.f.min(1.0), cx.rays)
+}
+
+/// The state of one receiver's adaptive sampling of the shooter's parameter square.
+struct Cell<'a> {
+    params: &'a RayCastParams,
+    vis: &'a Visibility,
+    sampler: &'a PolygonSampler,
+    p: Vec3,
+    n: Vec3,
+    n_i: Vec3,
+    rng: Rng,
+    check_visibility: bool,
+    f: f32,
+    rays: u64,
+}
+
+impl Cell<'_> {
+    /// One jittered sample in the cell [u0, u0 + size] × [v0, v0 + size], split into four where
+    /// the sample's disc is large against its distance (Wallace et al.'s near-field subdivision).
+    fn cell(&mut self, u0: f32, v0: f32, size: f32, depth: u32) {
+        let (s, density) = self.sampler.map(
+            u0 + self.rng.next_f32() * size,
+            v0 + self.rng.next_f32() * size,
+        );
+        let da = density * size * size;
+        let d = s - self.p;
+        let r2 = d.length_squared();
+        if depth < self.params.max_splits && da > self.params.split_ratio * PI * r2 {
+            let half = 0.5 * size;
+            for (du, dv) in [(0.0, 0.0), (half, 0.0), (0.0, half), (half, half)] {
+                self.cell(u0 + du, v0 + dv, half, depth + 1);
+            }
+            return;
+        }
+        let cos_j = self.n.dot(d);
+        let cos_i = -self.n_i.dot(d);
+        if cos_j <= 0.0 || cos_i <= 0.0 {
+            return;
+        }
+        if self.check_visibility {
+            self.rays += 1;
+            if !self.vis.is_visible(self.p, self.n, s, self.n_i) {
+                return;
+            }
+        }
+        self.f += da * cos_i * cos_j / (r2 * (PI * r2 + da));
+    }
+}

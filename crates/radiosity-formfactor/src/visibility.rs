@@ -1,0 +1,387 @@
+//! Visibility between points: an obvhs compressed wide BVH (CWBVH) over element triangles, with
+//! closest-hit and occlusion queries and the ray offsets that keep surfaces from shadowing
+//! themselves.
+
+use std::time::Duration;
+
+use glam::{Vec3, Vec3A};
+use obvhs::{
+    BvhBuildParams,
+    cwbvh::{CwBvh, builder::build_cwbvh_from_tris},
+    ray::{Ray, RayHit},
+    rt_triangle::RtTriangle,
+    triangle::Triangle,
+};
+
+use crate::{Error, Result};
+
+/// Default ray-offset scale: offsets are this fraction of the scene's bounding-box diagonal.
+pub const DEFAULT_RELATIVE_EPSILON: f32 = 1e-5;
+
+/// The closest surface a ray meets.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// Element id the hit triangle is tagged with ([`crate::NO_ELEMENT`] for pure occluders).
+    pub element: u32,
+    /// Index of the hit triangle in the order given to [`Visibility::try_new`].
+    pub triangle_idx: u32,
+    /// Distance along the (unit) ray direction.
+    pub t: f32,
+}
+
+/// The scene's occluders: triangles tagged with the element they belong to, in a CWBVH.
+///
+/// Build it once per mesh with [`Visibility::try_new`] and call [`Visibility::rebuild`] after
+/// refinement (it reuses its buffers). Triangles should be wound counter-clockwise about their
+/// element's front normal: the hemicube uses the winding to tell which face it sees.
+pub struct Visibility {
+    bvh: Option<CwBvh>,
+    /// Triangles in BVH leaf order, so that traversal indexes them directly.
+    bvh_triangles: Vec<RtTriangle>,
+    /// Input index of each BVH-ordered triangle.
+    bvh_sources: Vec<u32>,
+    /// Triangles and tags in input order (the hemicube scan-converts these).
+    triangles: Vec<[Vec3; 3]>,
+    elements: Vec<u32>,
+    epsilon: f32,
+    diagonal: f32,
+}
+
+impl std::fmt::Debug for Visibility {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Visibility")
+            .field("n_triangles", &self.triangles.len())
+            .field(
+                "n_bvh_nodes",
+                &self.bvh.as_ref().map_or(0, |b| b.nodes.len()),
+            )
+            .field("epsilon", &self.epsilon)
+            .field("diagonal", &self.diagonal)
+            .finish()
+    }
+}
+
+impl Visibility {
+    /// Builds the BVH over `triangles`, each tagged with `elements[k]` (an element id, or
+    /// [`crate::NO_ELEMENT`] for geometry that only occludes).
+    pub fn try_new(triangles: &[[Vec3; 3]], elements: &[u32]) -> Result<Self> {
+        let mut vis = Self {
+            bvh: None,
+            bvh_triangles: Vec::new(),
+            bvh_sources: Vec::new(),
+            triangles: Vec::new(),
+            elements: Vec::new(),
+            epsilon: 0.0,
+            diagonal: 0.0,
+        };
+        vis.rebuild(triangles, elements)?;
+        Ok(vis)
+    }
+
+    /// Replaces the geometry and rebuilds the BVH, reusing the allocations.
+    pub fn rebuild(&mut self, triangles: &[[Vec3; 3]], elements: &[u32]) -> Result<()> {
+        if triangles.len() != elements.len() {
+            return Err(Error::LengthMismatch {
+                what: "triangle element ids",
+                expected: triangles.len(),
+                actual: elements.len(),
+            });
+        }
+        if let Some(k) = triangles
+            .iter()
+            .position(|t| t.iter().any(|v| !v.is_finite()))
+        {
+            return Err(Error::NonFinite {
+                what: "occluder triangle",
+                index: k,
+            });
+        }
+        if triangles.len() >= u32::MAX as usize {
+            return Err(Error::TooManyTriangles {
+                n_triangles: triangles.len(),
+            });
+        }
+        self.triangles.clear();
+        self.triangles.extend_from_slice(triangles);
+        self.elements.clear();
+        self.elements.extend_from_slice(elements);
+        let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+        for v in triangles.iter().flatten() {
+            lo = lo.min(*v);
+            hi = hi.max(*v);
+        }
+        self.diagonal = if triangles.is_empty() {
+            0.0
+        } else {
+            (hi - lo).length()
+        };
+        self.epsilon = (DEFAULT_RELATIVE_EPSILON * self.diagonal).max(f32::MIN_POSITIVE);
+        self.bvh_triangles.clear();
+        self.bvh_sources.clear();
+        self.bvh = None;
+        if triangles.is_empty() {
+            return Ok(());
+        }
+        let tris = to_obvhs(triangles);
+        let bvh = build_cwbvh_from_tris(
+            &tris,
+            BvhBuildParams::medium_build(),
+            &mut Duration::default(),
+        );
+        self.bvh_sources.extend_from_slice(&bvh.primitive_indices);
+        self.bvh_triangles.extend(
+            bvh.primitive_indices
+                .iter()
+                .map(|&k| RtTriangle::from(&tris[k as usize])),
+        );
+        self.bvh = Some(bvh);
+        Ok(())
+    }
+
+    /// Number of triangles.
+    pub fn n_triangles(&self) -> usize {
+        self.triangles.len()
+    }
+
+    /// Whether there is nothing to occlude.
+    pub fn is_empty(&self) -> bool {
+        self.triangles.is_empty()
+    }
+
+    /// The triangles in input order.
+    pub fn triangles(&self) -> &[[Vec3; 3]] {
+        &self.triangles
+    }
+
+    /// The element id of every triangle, in input order.
+    pub fn elements(&self) -> &[u32] {
+        &self.elements
+    }
+
+    /// Length of the scene's bounding-box diagonal.
+    pub fn diagonal(&self) -> f32 {
+        self.diagonal
+    }
+
+    /// The ray offset (scene units): [`DEFAULT_RELATIVE_EPSILON`] times the diagonal unless set.
+    pub fn epsilon(&self) -> f32 {
+        self.epsilon
+    }
+
+    /// Sets the ray offset. Larger hides more contact shadow; smaller risks self-shadowing.
+    pub fn set_epsilon(&mut self, epsilon: f32) -> Result<()> {
+        if !(epsilon > 0.0 && epsilon.is_finite()) {
+            return Err(Error::BadParameter {
+                name: "epsilon",
+                value: epsilon as f64,
+            });
+        }
+        self.epsilon = epsilon;
+        Ok(())
+    }
+
+    /// The closest triangle along the unit `direction` from `origin` within `t_max`.
+    pub fn closest_hit(&self, origin: Vec3, direction: Vec3, t_max: f32) -> Option<Hit> {
+        let bvh = self.bvh.as_ref()?;
+        let ray = make_ray(origin.into(), direction.into(), t_max);
+        let mut hit = RayHit::none();
+        if bvh.ray_traverse(ray, &mut hit, |r, k| self.bvh_triangles[k].intersect(r)) {
+            let source = self.bvh_sources[hit.primitive_id as usize];
+            Some(Hit {
+                element: self.elements[source as usize],
+                triangle_idx: source,
+                t: hit.t,
+            })
+        } else {
+            None
+        }
+    }
+
+    /// Whether anything lies on the segment from `origin` along the unit `direction` within
+    /// `t_max` (any hit, stops at the first).
+    #[inline]
+    pub fn is_occluded(&self, origin: Vec3, direction: Vec3, t_max: f32) -> bool {
+        self.is_occluded_a(origin.into(), direction.into(), t_max)
+    }
+
+    #[inline]
+    fn is_occluded_a(&self, origin: Vec3A, direction: Vec3A, t_max: f32) -> bool {
+        match &self.bvh {
+            None => false,
+            Some(bvh) => !bvh.ray_traverse_miss(make_ray(origin, direction, t_max), |r, k| {
+                self.bvh_triangles[k].intersect(r)
+            }),
+        }
+    }
+
+    /// Whether the point `p` on a surface with normal `n_p` sees the point `q` on a surface with
+    /// normal `n_q`. Both ends are lifted by [`Visibility::epsilon`] along their normals (which
+    /// must face each other's side), so that neither surface shadows itself, while surfaces that
+    /// touch still block each other beyond the offset.
+    #[inline]
+    pub fn is_visible(&self, p: Vec3, n_p: Vec3, q: Vec3, n_q: Vec3) -> bool {
+        let from = p + n_p * self.epsilon;
+        let to = q + n_q * self.epsilon;
+        let d = to - from;
+        let len = d.length();
+        if len.is_nan() || len <= self.epsilon {
+            return true;
+        }
+        !self.is_occluded(from, d / len, len)
+    }
+
+    /// Checks the BVH against its triangles (obvhs' own validation) and the tags' consistency.
+    pub fn validate(&self) -> Result<()> {
+        if let Some(bvh) = &self.bvh {
+            let tris = to_obvhs(&self.triangles);
+            bvh.validate(&tris, false);
+        }
+        if self
+            .bvh_sources
+            .iter()
+            .any(|&k| k as usize >= self.triangles.len())
+        {
+            return Err(Error::BadLinks {
+                reason: "bvh primitive index out of range",
+            });
+        }
+        Ok(())
+    }
+}
+
+fn to_obvhs(triangles: &[[Vec3; 3]]) -> Vec<Triangle> {
+    triangles
+        .iter()
+        .map(|t| Triangle {
+            v0: t[0].into(),
+            v1: t[1].into(),
+            v2: t[2].into(),
+        })
+        .collect()
+}
+
+/// A ray for obvhs. Negative zeros in the direction are made positive: obvhs picks the octant
+/// from the sign test `d < 0` but inverts `-0.0` to a negative infinity, and the mismatch makes
+/// axis-aligned rays miss.
+#[inline(always)]
+fn make_ray(origin: Vec3A, direction: Vec3A, t_max: f32) -> Ray {
+    Ray::new(origin, direction + Vec3A::ZERO, 0.0, t_max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::vec3;
+
+    fn unit_square(z: f32, id: u32) -> [([Vec3; 3], u32); 2] {
+        let [a, b, c, d] = [
+            vec3(0.0, 0.0, z),
+            vec3(1.0, 0.0, z),
+            vec3(1.0, 1.0, z),
+            vec3(0.0, 1.0, z),
+        ];
+        [([a, b, c], id), ([a, c, d], id)]
+    }
+
+    fn build(items: &[([Vec3; 3], u32)]) -> Visibility {
+        let tris: Vec<_> = items.iter().map(|x| x.0).collect();
+        let ids: Vec<_> = items.iter().map(|x| x.1).collect();
+        let v = Visibility::try_new(&tris, &ids).unwrap();
+        v.validate().unwrap();
+        v
+    }
+
+    #[test]
+    fn closest_hit_finds_the_nearer_square_and_its_element() {
+        let mut items = unit_square(1.0, 3).to_vec();
+        items.extend(unit_square(2.0, 9));
+        let v = build(&items);
+        let hit = v
+            .closest_hit(vec3(0.3, 0.6, 0.0), Vec3::Z, f32::INFINITY)
+            .unwrap();
+        assert_eq!(hit.element, 3);
+        assert!((hit.t - 1.0).abs() < 1e-5);
+        let hit = v
+            .closest_hit(vec3(0.3, 0.6, 3.0), -Vec3::Z, f32::INFINITY)
+            .unwrap();
+        assert_eq!(hit.element, 9);
+        assert!(
+            v.closest_hit(vec3(2.0, 2.0, 0.0), Vec3::Z, f32::INFINITY)
+                .is_none()
+        );
+    }
+
+    #[test]
+    fn brute_force_agrees_with_the_bvh_on_occlusion() {
+        // A small grid of squares at several heights, rays in many directions.
+        let mut items = Vec::new();
+        for k in 0..20 {
+            let mut sq = unit_square(0.5 + 0.1 * k as f32, k);
+            for (t, _) in &mut sq {
+                for p in t.iter_mut() {
+                    *p += vec3((k % 5) as f32 * 0.7, (k / 5) as f32 * 0.6, 0.0);
+                }
+            }
+            items.extend(sq);
+        }
+        let v = build(&items);
+        let mut rng = crate::sampling::Rng::new(11);
+        for _ in 0..500 {
+            let o = vec3(rng.next_f32() * 4.0, rng.next_f32() * 3.0, 0.0);
+            let d = vec3(
+                rng.next_f32() - 0.5,
+                rng.next_f32() - 0.5,
+                0.5 + rng.next_f32(),
+            )
+            .normalize();
+            let t_max = 3.0 * rng.next_f32();
+            let brute = items.iter().any(|(t, _)| {
+                let tri = RtTriangle::new(t[0].into(), t[1].into(), t[2].into());
+                tri.intersect(&Ray::new(o.into(), d.into(), 0.0, t_max)) < t_max
+            });
+            assert_eq!(v.is_occluded(o, d, t_max), brute);
+        }
+    }
+
+    #[test]
+    fn offsets_keep_a_surface_from_shadowing_itself_and_touching_blocks_still_block() {
+        let floor = unit_square(0.0, 0);
+        // A wall standing on the floor at x = 0.5, from y = 0 to 1 and z = 0 to 1.
+        let wall = [
+            (
+                [
+                    vec3(0.5, 0.0, 0.0),
+                    vec3(0.5, 1.0, 0.0),
+                    vec3(0.5, 1.0, 1.0),
+                ],
+                1,
+            ),
+            (
+                [
+                    vec3(0.5, 0.0, 0.0),
+                    vec3(0.5, 1.0, 1.0),
+                    vec3(0.5, 0.0, 1.0),
+                ],
+                1,
+            ),
+        ];
+        let mut items = floor.to_vec();
+        items.extend(wall);
+        let v = build(&items);
+        // Two floor points on the same side see each other along the floor.
+        assert!(v.is_visible(vec3(0.1, 0.5, 0.0), Vec3::Z, vec3(0.4, 0.5, 0.0), Vec3::Z));
+        // Floor points on opposite sides of the wall do not, even right at its foot.
+        assert!(!v.is_visible(vec3(0.49, 0.5, 0.0), Vec3::Z, vec3(0.51, 0.5, 0.0), Vec3::Z));
+        assert!(!v.is_visible(vec3(0.2, 0.5, 0.0), Vec3::Z, vec3(0.9, 0.5, 0.5), Vec3::Z));
+    }
+
+    #[test]
+    fn empty_scene_occludes_nothing_and_mismatched_tags_are_refused() {
+        let v = Visibility::try_new(&[], &[]).unwrap();
+        assert!(v.is_empty() && !v.is_occluded(Vec3::ZERO, Vec3::Z, 1.0));
+        assert!(matches!(
+            Visibility::try_new(&[[Vec3::ZERO, Vec3::X, Vec3::Y]], &[]),
+            Err(Error::LengthMismatch { .. })
+        ));
+    }
+}

@@ -1,0 +1,183 @@
+//! Receiver placement (element centres against element vertices), determinism across thread
+//! counts, and degenerate input, for every estimator.
+
+mod support;
+
+use glam::{Vec3, vec3};
+use radiosity_formfactor::{
+    Error, FormFactors, Method, MethodKind, Receivers, Shooter, Visibility,
+};
+use support::*;
+
+/// Trapezoid-rule mean of F_j→top over the bottom square's (n + 1)² vertices, the vertices
+/// linked to the elements around them.
+fn vertex_form_factor(method: Method, scene: &Scene, n: usize, top: usize) -> f64 {
+    let vis = scene.visibility();
+    let m = n + 1;
+    let mut points = Vec::new();
+    let mut offsets = vec![0u32];
+    let mut links = Vec::new();
+    let mut weights = Vec::new();
+    for b in 0..m {
+        for a in 0..m {
+            points.push(vec3(
+                -0.5 + a as f32 / n as f32,
+                -0.5 + b as f32 / n as f32,
+                0.0,
+            ));
+            for j in b.saturating_sub(1)..b.min(n - 1) + 1 {
+                for i in a.saturating_sub(1)..a.min(n - 1) + 1 {
+                    links.push((j * n + i) as u32);
+                }
+            }
+            offsets.push(links.len() as u32);
+            let edge = |k: usize| if k == 0 || k == n { 0.5 } else { 1.0 };
+            weights.push(edge(a) * edge(b) / (n * n) as f64);
+        }
+    }
+    let normals = vec![Vec3::Z; points.len()];
+    let receivers = Receivers::at_vertices(&points, &normals, &scene.areas, &offsets, &links);
+    receivers.validate().unwrap();
+    let mut ff = FormFactors::try_new(method).unwrap();
+    let mut out = vec![0.0; points.len()];
+    let mut total = 0.0;
+    for i in scene.surfaces[top].clone() {
+        let shooter = Shooter::try_new(i as u32, &scene.polys[i], false).unwrap();
+        ff.shoot(&vis, &shooter, &receivers, &mut out).unwrap();
+        total += out
+            .iter()
+            .zip(&weights)
+            .map(|(f, w)| *f as f64 * w)
+            .sum::<f64>();
+    }
+    total
+}
+
+#[test]
+fn centres_are_more_accurate_than_vertices() {
+    // Howell's parallel opposed unit squares at d = 1 (0.199825), receivers on an 8 × 8 grid:
+    // element centres integrate by the midpoint rule, vertices by the trapezoidal rule.
+    let n = 8;
+    let (scene, bottom, top) = opposed_squares(1.0, n);
+    let want = parallel_rectangles(1.0, 1.0, 1.0);
+    for kind in MethodKind::ALL {
+        let method = Method::new(kind);
+        let centres = scene.form_factor(method, bottom, top);
+        let vertices = vertex_form_factor(method, &scene, n, top);
+        let (ec, ev) = (
+            (centres - want).abs() / want,
+            (vertices - want).abs() / want,
+        );
+        eprintln!(
+            "{kind:<9} centres {centres:.6} ({:.3}%), vertices {vertices:.6} ({:.3}%)",
+            100.0 * ec,
+            100.0 * ev
+        );
+        if kind == MethodKind::Hemicube {
+            // Vertex values are means of the adjacent elements' values: smoothed, not sampled.
+            assert!(ev < 0.02, "{kind}: {vertices}");
+        } else {
+            assert!(ec < ev, "{kind}: centres {centres}, vertices {vertices}");
+        }
+    }
+}
+
+#[test]
+fn shots_are_bit_identical_on_one_and_two_threads() {
+    let scene = cornell_room(0.1);
+    let vis = scene.visibility();
+    let receivers = scene.receivers();
+    let light = [
+        vec3(0.4, 0.4, 0.999),
+        vec3(0.4, 0.6, 0.999),
+        vec3(0.6, 0.6, 0.999),
+        vec3(0.6, 0.4, 0.999),
+    ];
+    let shooter = Shooter::try_new(3, &light, false).unwrap();
+    for kind in MethodKind::ALL {
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let mut ff = FormFactors::try_new(Method::new(kind)).unwrap();
+                let mut out = vec![0.0f32; receivers.len()];
+                let report = ff.shoot(&vis, &shooter, &receivers, &mut out).unwrap();
+                // A second shot through the same buffers gives the same bits.
+                let mut again = vec![0.0f32; receivers.len()];
+                ff.shoot(&vis, &shooter, &receivers, &mut again).unwrap();
+                assert_eq!(out, again);
+                (out.iter().map(|f| f.to_bits()).collect::<Vec<_>>(), report)
+            })
+        };
+        let (one, r1) = run(1);
+        let (two, r2) = run(2);
+        assert_eq!(one, two, "{kind}");
+        assert_eq!(r1, r2, "{kind}");
+        assert!(
+            one.iter().any(|&b| f32::from_bits(b) > 0.0),
+            "{kind}: nothing lit"
+        );
+        if kind != MethodKind::Hemicube {
+            assert!(r1.n_rays > 0, "{kind}: no rays counted");
+        }
+    }
+}
+
+#[test]
+fn degenerate_input_is_refused_or_gives_zero() {
+    let scene = closed_cube(2);
+    let vis = scene.visibility();
+    let receivers = scene.receivers();
+    let floor = &scene.polys[0];
+    for kind in MethodKind::ALL {
+        for method in [
+            Method::fast(kind),
+            Method::new(kind),
+            Method::accurate(kind),
+        ] {
+            let mut ff = FormFactors::try_new(method).unwrap();
+            let shooter = Shooter::try_new(0, floor, false).unwrap();
+            // Wrong output length.
+            let mut short = vec![0.0; receivers.len() - 1];
+            assert!(matches!(
+                ff.shoot(&vis, &shooter, &receivers, &mut short),
+                Err(Error::LengthMismatch { .. })
+            ));
+            // No receivers at all.
+            let none = Receivers::at_element_centres(&[], &[], &[]);
+            let report = ff
+                .shoot(
+                    &Visibility::try_new(&[], &[]).unwrap(),
+                    &shooter,
+                    &none,
+                    &mut [],
+                )
+                .unwrap();
+            assert_eq!(report.n_receivers, 0);
+            // Receivers behind a one-sided shooter, and in its plane, get nothing.
+            let points = [vec3(0.25, 0.25, -1.0), vec3(0.75, 0.25, 0.0)];
+            let normals = [Vec3::Z, Vec3::Z];
+            let areas = [0.25, 0.25];
+            let behind = Receivers::at_element_centres(&points, &normals, &areas);
+            let empty = Visibility::try_new(&[], &[]).unwrap();
+            let mut out = [1.0; 2];
+            ff.shoot(&empty, &shooter, &behind, &mut out).unwrap();
+            assert_eq!(out, [0.0, 0.0], "{kind}");
+        }
+    }
+    // Bad settings.
+    let bad = radiosity_formfactor::HemicubeParams {
+        resolution: 3,
+        ..Default::default()
+    };
+    assert!(FormFactors::try_new(Method::Hemicube(bad)).is_err());
+    assert!(matches!(
+        "radiance".parse::<MethodKind>(),
+        Err(Error::UnknownMethod { .. })
+    ));
+    for kind in MethodKind::ALL {
+        assert_eq!(kind.name().parse::<MethodKind>().unwrap(), kind);
+    }
+}
