@@ -1,0 +1,97 @@
+//! The radiosity mesher: turns a scene's polygons into the patches that shoot and the elements
+//! that receive, welded, conforming and adaptively refinable, laid out as flat arrays for the
+//! solver's hot loops.
+//!
+//! Two-level substructuring (Cohen, Greenberg, Immel & Brock 1986, "An efficient radiosity
+//! approach for realistic image synthesis"): every polygon is split into patches no larger than
+//! the patch size, every patch into elements no larger than the element size. Quads become
+//! grids of quads aligned with the quad, triangles regular subdivisions of k² triangles, other
+//! convex polygons a fan of triangles around their centroid first. Elements of one surface
+//! share vertices, also across adjacent coplanar polygons of one material and across the smooth
+//! edges of curved tessellations, never across a crease or a material boundary (see
+//! [`WELD_TOLERANCE`]). Adaptive refinement splits elements into four on request, in the manner
+//! of Cohen et al. 1986 and of the adaptive subdivision of Cohen, Chen, Wallace & Greenberg
+//! 1988, and keeps the display triangulation free of T-vertices (Baum, Mann, Smith & Winget
+//! 1991, "Making radiosity usable").
+//!
+//! Main types:
+//! - [`Mesher`] welds a [`Scene`](radiosity_scene::Scene) once, resolves [`MeshSizes`] from
+//!   its [`MeshSettings`](radiosity_scene::MeshSettings), [estimates](Mesher::estimate) the
+//!   counts and memory, and [builds](Mesher::build) a [`Mesh`].
+//! - [`Mesh`] holds per-vertex, per-element and per-patch arrays indexed by [`VertexId`],
+//!   [`ElementId`] and [`PatchId`]; [`Mesh::refine`] splits elements and reports a
+//!   [`Refinement`]; [`Mesh::display`] gives the conforming [`DisplayMesh`];
+//!   [`Mesh::validate`] checks every invariant.
+//! - [`Error`] says why meshing was refused: bad sizes, an unreachable element target, or a
+//!   mesh too large for the machine ([`Error::TooLarge`], checked before allocating).
+//!
+//! The solver shoots from patches ([`Mesh::patch_corners`], [`Mesh::patch_centres`],
+//! [`Mesh::patch_areas`]) to leaf elements ([`Mesh::leaves`], [`Mesh::patch_elements`],
+//! [`Mesh::element_centres`], ...), and after refinement gathers for
+//! [`Refinement::new_elements`]. Meshing is deterministic: the same scene and sizes give the
+//! same arrays.
+//!
+//! ```
+//! use std::sync::Arc;
+//! use glam::Vec3;
+//! use radiosity_mesh::{ElementId, Mesh};
+//! use radiosity_scene::*;
+//!
+//! # fn main() -> Result<(), radiosity_mesh::Error> {
+//! // A 2 × 1 wall built from two unit quads of one material.
+//! let at = SourceLocation::new(Arc::from(std::path::Path::new("wall.json")), None);
+//! let quad = |x: f32| Polygon {
+//!     vertices: vec![
+//!         Vec3::new(x, 0.0, 0.0), Vec3::new(x + 1.0, 0.0, 0.0),
+//!         Vec3::new(x + 1.0, 1.0, 0.0), Vec3::new(x, 1.0, 0.0),
+//!     ],
+//!     normals: None,
+//!     material: MaterialId(0),
+//!     smoothing_group: 0,
+//!     source: at.clone(),
+//! };
+//! let mut material = Material::default_grey(at.clone());
+//! material.emission = Vec3::ONE;
+//! let scene = Scene {
+//!     objects: vec![Object { name: "wall".into(), polygons: vec![quad(0.0), quad(1.0)] }],
+//!     materials: vec![material],
+//!     lights: vec![],
+//!     camera: Camera::framing(Vec3::ZERO, Vec3::new(2.0, 1.0, 0.0)),
+//!     mesh: MeshSettings { patch_size: Some(0.5), element_size: Some(0.25), ..Default::default() },
+//!     solver: SolverSettings::default(),
+//!     warnings: vec![],
+//!     source: "wall.json".into(),
+//! };
+//!
+//! let mut mesh = Mesh::from_scene(&scene)?;
+//! assert_eq!(mesh.n_patches(), 2 * 2 * 2);
+//! assert_eq!(mesh.n_elements(), 8 * 4);
+//! // One welded 8 × 4 grid: (8 + 1) × (4 + 1) vertices, the shared edge's counted once.
+//! assert_eq!(mesh.n_vertices(), 9 * 5);
+//!
+//! let refinement = mesh.refine(&[ElementId(5)])?;
+//! assert_eq!(refinement.new_elements.len(), 4);
+//! mesh.validate()?; // still conforming: the neighbours include the new midpoints
+//! # Ok(()) }
+//! ```
+#![deny(missing_docs)]
+
+mod build;
+mod display;
+mod error;
+mod ids;
+mod mesh;
+mod refine;
+mod sizes;
+mod topology;
+mod validate;
+
+pub use build::Mesher;
+pub use display::DisplayMesh;
+pub use error::{Error, Result};
+pub use ids::{ElementId, PatchId, VertexId};
+pub use mesh::Mesh;
+pub use refine::Refinement;
+pub use sizes::{MeshEstimate, MeshSizes};
+pub use topology::WELD_TOLERANCE;
+pub use validate::AREA_TOLERANCE;

@@ -1,0 +1,503 @@
+//! Welding and conforming subdivision classes: which polygon corners and edges share vertices,
+//! and which edges must be divided alike, computed once per scene and independent of sizes.
+//!
+//! Welding works on the input polygons, before any subdivision, so that it is exact afterwards:
+//! corners are matched by quantized position, an edge shared by two polygons is *welded* when
+//! both sides belong to one surface, and a welded edge owns one run of vertices that both
+//! polygons use. Conformity follows from divisions: every edge in a *class* (the edges that
+//! must be divided alike: both sides of a welded edge, opposite sides of a quad, the three sides
+//! of a triangle) gets the same number of divisions, so vertices along welded edges coincide.
+
+use std::collections::HashMap;
+
+use glam::{DVec3, Vec3};
+use radiosity_scene::{MaterialId, Scene};
+
+use crate::error::{Error, Result};
+
+/// Corner welding tolerance, relative to the diagonal of the scene's bounding box. Corners of
+/// different polygons closer than this are one point. 1e-6 is about 16 f32 ulps at the
+/// scene's extent: it absorbs the rounding of exported and transformed coordinates and is far
+/// below any feature a radiosity mesh resolves. Corners of one polygon are never merged.
+pub const WELD_TOLERANCE: f64 = 1e-6;
+
+/// Polygons whose unit normals differ by less than about 1 mrad (0.06°) are coplanar. The
+/// loaders accept polygons planar within 1e-4 of their diameter, so normals of one flat wall
+/// agree far better than this, while the gentlest curved tessellation bends far more.
+const COPLANAR_COS: f64 = 1.0 - 5e-7;
+
+/// Vertex normals closer than about 1.4° count as the same normal when deciding whether an
+/// edge is smooth (exporters write normals with 4–6 decimals).
+const SAME_NORMAL_COS: f64 = 1.0 - 3e-4;
+
+/// "No index" in the `u32` tables below.
+pub(crate) const NONE: u32 = u32::MAX;
+
+/// A quad or triangle that is subdivided as a regular lattice.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Piece {
+    /// Index of the source polygon in scene order.
+    pub(crate) polygon: u32,
+    /// 3 or 4.
+    pub(crate) n_corners: u8,
+    /// Corner vertices, counter-clockwise seen from the front.
+    pub(crate) corners: [u32; 4],
+    /// Edge groups; edge `k` runs from corner `k` to corner `k + 1`.
+    pub(crate) edges: [u32; 4],
+}
+
+/// An edge that owns one run of vertices: a welded pair of polygon edges, a free polygon edge,
+/// or an internal spoke of a fan-triangulated polygon.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct EdgeGroup {
+    /// Endpoint corner vertices, `a < b`: the run is laid out from `a` to `b`.
+    pub(crate) a: u32,
+    /// See `a`.
+    pub(crate) b: u32,
+    /// The division class.
+    pub(crate) class: u32,
+}
+
+/// What the mesher keeps about each input polygon.
+#[derive(Clone, Debug)]
+pub(crate) struct PolygonInfo {
+    pub(crate) object: u32,
+    pub(crate) material: MaterialId,
+    /// Unit geometric normal (Newell), f64.
+    pub(crate) normal: DVec3,
+    /// Area from the input vertices, f64.
+    pub(crate) area: f64,
+    /// Range into `Topology::slot_positions` and `slot_welded`.
+    pub(crate) first_slot: u32,
+    pub(crate) n_corners: u32,
+}
+
+/// The size-independent structure of a scene's mesh.
+#[derive(Clone, Debug)]
+pub(crate) struct Topology {
+    pub(crate) polygons: Vec<PolygonInfo>,
+    /// Input corner positions, one per polygon corner ("slot").
+    pub(crate) slot_positions: Vec<Vec3>,
+    /// Whether the edge from slot `k` to the next corner is welded to a neighbour.
+    pub(crate) slot_welded: Vec<bool>,
+    /// Position and shading normal of each corner vertex (welded corners, then fan centres).
+    pub(crate) corner_positions: Vec<Vec3>,
+    pub(crate) corner_normals: Vec<Vec3>,
+    pub(crate) edges: Vec<EdgeGroup>,
+    pub(crate) pieces: Vec<Piece>,
+    /// Longest edge of each division class, which fixes the class's divisions.
+    pub(crate) class_max_length: Vec<f64>,
+    pub(crate) total_area: f64,
+}
+
+/// Union-find with the smallest index as root, so results do not depend on union order.
+#[derive(Debug)]
+pub(crate) struct UnionFind {
+    parent: Vec<u32>,
+}
+
+impl UnionFind {
+    pub(crate) fn new(n: usize) -> Self {
+        Self {
+            parent: (0..n as u32).collect(),
+        }
+    }
+
+    pub(crate) fn find(&mut self, mut x: u32) -> u32 {
+        while self.parent[x as usize] != x {
+            let grand = self.parent[self.parent[x as usize] as usize];
+            self.parent[x as usize] = grand;
+            x = grand;
+        }
+        x
+    }
+
+    pub(crate) fn union(&mut self, a: u32, b: u32) {
+        let (ra, rb) = (self.find(a), self.find(b));
+        let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
+        self.parent[hi as usize] = lo;
+    }
+}
+
+/// Newell's vector (twice the vector area) in f64, relative to the first vertex so that
+/// coordinates far from the origin keep their precision.
+pub(crate) fn newell(points: impl Iterator<Item = DVec3> + Clone) -> DVec3 {
+    let mut it = points.clone();
+    let Some(o) = it.next() else {
+        return DVec3::ZERO;
+    };
+    let pts: Vec<DVec3> = points.map(|p| p - o).collect();
+    let mut n = DVec3::ZERO;
+    for i in 0..pts.len() {
+        n += pts[i].cross(pts[(i + 1) % pts.len()]);
+    }
+    n
+}
+
+impl Topology {
+    /// Welds the scene's polygons and finds the division classes.
+    pub(crate) fn new(scene: &Scene, smooth_angle_deg: f32) -> Result<Self> {
+        if scene.n_polygons() == 0 {
+            return Err(Error::EmptyScene);
+        }
+        let smooth_cos = f64::from(smooth_angle_deg).to_radians().cos();
+
+        // Polygons and their corner slots, in scene order.
+        let mut polygons = Vec::with_capacity(scene.n_polygons());
+        let mut slot_positions = Vec::new();
+        let mut slot_given_normals: Vec<Option<Vec3>> = Vec::new();
+        let mut slot_polygon = Vec::new();
+        let mut smoothing = Vec::with_capacity(scene.n_polygons());
+        let mut has_normals = Vec::with_capacity(scene.n_polygons());
+        for (object_idx, object) in scene.objects.iter().enumerate() {
+            for polygon in &object.polygons {
+                let first_slot = slot_positions.len() as u32;
+                let n = newell(polygon.vertices.iter().map(|v| v.as_dvec3()));
+                polygons.push(PolygonInfo {
+                    object: object_idx as u32,
+                    material: polygon.material,
+                    normal: n.normalize_or_zero(),
+                    area: 0.5 * n.length(),
+                    first_slot,
+                    n_corners: polygon.vertices.len() as u32,
+                });
+                smoothing.push(polygon.smoothing_group);
+                has_normals.push(polygon.normals.is_some());
+                for (k, &v) in polygon.vertices.iter().enumerate() {
+                    slot_positions.push(v);
+                    slot_given_normals
+                        .push(polygon.normals.as_ref().and_then(|ns| ns.get(k).copied()));
+                    slot_polygon.push((polygons.len() - 1) as u32);
+                }
+            }
+        }
+        let n_slots = slot_positions.len();
+        let next_slot = |s: usize| -> usize {
+            let p = &polygons[slot_polygon[s] as usize];
+            let k = s as u32 - p.first_slot;
+            (p.first_slot + (k + 1) % p.n_corners) as usize
+        };
+
+        // 1. Points: corners matched by quantized position on a grid of cell size eps,
+        //    searching the 27 neighbouring cells so that points straddling a cell boundary match.
+        let (lo, hi) = scene.bounds();
+        let diagonal = (hi - lo).as_dvec3().length();
+        let eps = (WELD_TOLERANCE * diagonal).max(f64::MIN_POSITIVE);
+        let cell_of = |p: Vec3| -> [i64; 3] {
+            let q = (p.as_dvec3() - lo.as_dvec3()) / eps;
+            [q.x.floor() as i64, q.y.floor() as i64, q.z.floor() as i64]
+        };
+        let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
+        let mut point_positions: Vec<DVec3> = Vec::new();
+        let mut slot_point = vec![NONE; n_slots];
+        for s in 0..n_slots {
+            let p = slot_positions[s].as_dvec3();
+            let c = cell_of(slot_positions[s]);
+            let own = &polygons[slot_polygon[s] as usize];
+            let own_points = &slot_point[own.first_slot as usize..s];
+            let mut best = NONE;
+            for dx in -1..=1 {
+                for dy in -1..=1 {
+                    for dz in -1..=1 {
+                        let key = [c[0] + dx, c[1] + dy, c[2] + dz];
+                        for &q in grid.get(&key).map(Vec::as_slice).unwrap_or(&[]) {
+                            if q < best
+                                && point_positions[q as usize].distance_squared(p) <= eps * eps
+                                && !own_points.contains(&q)
+                            {
+                                best = q;
+                            }
+                        }
+                    }
+                }
+            }
+            if best == NONE {
+                best = point_positions.len() as u32;
+                point_positions.push(p);
+                grid.entry(c).or_default().push(best);
+            }
+            slot_point[s] = best;
+        }
+        drop(grid);
+
+        // 2. Edges: polygon edges with the same two points, found by sorting (deterministic).
+        let mut edge_keys: Vec<(u64, u32)> = (0..n_slots)
+            .map(|s| {
+                let (a, b) = (slot_point[s], slot_point[next_slot(s)]);
+                let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+                ((u64::from(lo) << 32) | u64::from(hi), s as u32)
+            })
+            .collect();
+        edge_keys.sort_unstable();
+        let mut partner = vec![NONE; n_slots];
+        let mut i = 0;
+        while i < edge_keys.len() {
+            let mut j = i + 1;
+            while j < edge_keys.len() && edge_keys[j].0 == edge_keys[i].0 {
+                j += 1;
+            }
+            // Exactly two uses: a manifold edge. Three or more (fins, stacked walls) never weld,
+            // so that every welded edge has exactly two sides.
+            if j - i == 2 {
+                let (s, t) = (edge_keys[i].1 as usize, edge_keys[i + 1].1 as usize);
+                let weld = {
+                    let (ps, pt) = (slot_polygon[s] as usize, slot_polygon[t] as usize);
+                    let opposite = slot_point[s] == slot_point[next_slot(t)]
+                        && slot_point[t] == slot_point[next_slot(s)];
+                    ps != pt
+                        && opposite
+                        && polygons[ps].material == polygons[pt].material
+                        && is_smooth_edge(
+                            &polygons[ps],
+                            &polygons[pt],
+                            [smoothing[ps], smoothing[pt]],
+                            [has_normals[ps], has_normals[pt]],
+                            // Normals at the shared corners, from both sides.
+                            [
+                                (slot_given_normals[s], slot_given_normals[next_slot(t)]),
+                                (slot_given_normals[next_slot(s)], slot_given_normals[t]),
+                            ],
+                            smooth_cos,
+                        )
+                };
+                if weld {
+                    partner[s] = t as u32;
+                    partner[t] = s as u32;
+                }
+            }
+            i = j;
+        }
+        drop(edge_keys);
+        let slot_welded: Vec<bool> = partner.iter().map(|&p| p != NONE).collect();
+
+        // 3. Corner vertices: corner slots joined across welded edges. A corner shared by a
+        //    crease and a smooth edge is shared only on the smooth side.
+        let mut corners_uf = UnionFind::new(n_slots);
+        for (s, &t) in partner.iter().enumerate() {
+            let t = t as usize;
+            if t != NONE as usize && s < t {
+                corners_uf.union(s as u32, next_slot(t) as u32);
+                corners_uf.union(next_slot(s) as u32, t as u32);
+            }
+        }
+        let mut root_vertex = vec![NONE; n_slots];
+        let mut slot_vertex = vec![NONE; n_slots];
+        let mut corner_positions = Vec::new();
+        let mut normal_sums: Vec<DVec3> = Vec::new();
+        for s in 0..n_slots {
+            let r = corners_uf.find(s as u32) as usize;
+            if root_vertex[r] == NONE {
+                root_vertex[r] = corner_positions.len() as u32;
+                // The first slot's position: welded corners agree within the tolerance.
+                corner_positions.push(slot_positions[s]);
+                normal_sums.push(DVec3::ZERO);
+            }
+            let v = root_vertex[r];
+            slot_vertex[s] = v;
+            // Given normals as they are; otherwise the face normal weighted by the corner
+            // angle, so that a vertex normal does not depend on how a face was split.
+            let contribution = match slot_given_normals[s] {
+                Some(n) => n.as_dvec3(),
+                None => {
+                    let p = &polygons[slot_polygon[s] as usize];
+                    let k = s as u32 - p.first_slot;
+                    let prev = (p.first_slot + (k + p.n_corners - 1) % p.n_corners) as usize;
+                    let here = slot_positions[s].as_dvec3();
+                    let e1 = slot_positions[prev].as_dvec3() - here;
+                    let e2 = slot_positions[next_slot(s)].as_dvec3() - here;
+                    p.normal * e1.angle_between(e2).max(1e-12)
+                }
+            };
+            normal_sums[v as usize] += contribution;
+        }
+        let mut corner_normals: Vec<Vec3> = normal_sums
+            .iter()
+            .enumerate()
+            .map(|(v, n)| {
+                let n = n.normalize_or_zero();
+                if n == DVec3::ZERO {
+                    // Opposite normals cancelled (cannot happen across welded edges, which
+                    // bend less than 180°): fall back to the first slot's face normal.
+                    let s = slot_vertex.iter().position(|&x| x == v as u32).unwrap_or(0);
+                    polygons[slot_polygon[s] as usize].normal.as_vec3()
+                } else {
+                    n.as_vec3()
+                }
+            })
+            .collect();
+
+        // 4. Edge groups for polygon edges: a welded pair shares the group of its first slot.
+        let mut edges: Vec<EdgeGroup> = Vec::with_capacity(n_slots);
+        let mut slot_edge = vec![NONE; n_slots];
+        let new_edge = |edges: &mut Vec<EdgeGroup>, a: u32, b: u32| -> u32 {
+            let (a, b) = if a < b { (a, b) } else { (b, a) };
+            edges.push(EdgeGroup { a, b, class: NONE });
+            (edges.len() - 1) as u32
+        };
+        for s in 0..n_slots {
+            let t = partner[s];
+            slot_edge[s] = if t != NONE && (t as usize) < s {
+                slot_edge[t as usize]
+            } else {
+                new_edge(&mut edges, slot_vertex[s], slot_vertex[next_slot(s)])
+            };
+        }
+
+        // 5. Pieces: triangles and quads as they are, larger convex polygons as a fan around
+        //    their area centroid, whose spokes are internal edges shared by two triangles. A
+        //    centroid fan keeps regular polygons (tessellated discs) free of the slivers a fan
+        //    from one corner makes.
+        let mut pieces = Vec::with_capacity(polygons.len());
+        for (pi, p) in polygons.iter().enumerate() {
+            let first = p.first_slot as usize;
+            let n = p.n_corners as usize;
+            let vertex = |k: usize| slot_vertex[first + k % n];
+            let edge = |k: usize| slot_edge[first + k % n];
+            if n <= 4 {
+                let mut corners = [NONE; 4];
+                let mut piece_edges = [NONE; 4];
+                for k in 0..n {
+                    corners[k] = vertex(k);
+                    piece_edges[k] = edge(k);
+                }
+                pieces.push(Piece {
+                    polygon: pi as u32,
+                    n_corners: n as u8,
+                    corners,
+                    edges: piece_edges,
+                });
+                continue;
+            }
+            let pts: Vec<DVec3> = (0..n)
+                .map(|k| slot_positions[first + k].as_dvec3())
+                .collect();
+            let centre = area_centroid(&pts);
+            let centre_normal = (0..n)
+                .map(|k| corner_normals[vertex(k) as usize].as_dvec3())
+                .sum::<DVec3>()
+                .normalize_or(p.normal);
+            let c = corner_positions.len() as u32;
+            corner_positions.push(centre.as_vec3());
+            corner_normals.push(centre_normal.as_vec3());
+            let spokes: Vec<u32> = (0..n).map(|k| new_edge(&mut edges, c, vertex(k))).collect();
+            for k in 0..n {
+                pieces.push(Piece {
+                    polygon: pi as u32,
+                    n_corners: 3,
+                    corners: [c, vertex(k), vertex(k + 1), NONE],
+                    edges: [spokes[k], edge(k), spokes[(k + 1) % n], NONE],
+                });
+            }
+        }
+
+        // 6. Division classes.
+        let mut classes = UnionFind::new(edges.len());
+        for piece in &pieces {
+            let e = piece.edges;
+            if piece.n_corners == 4 {
+                classes.union(e[0], e[2]);
+                classes.union(e[1], e[3]);
+            } else {
+                classes.union(e[0], e[1]);
+                classes.union(e[1], e[2]);
+            }
+        }
+        let mut root_class = vec![NONE; edges.len()];
+        let mut class_max_length: Vec<f64> = Vec::new();
+        for (e, edge) in edges.iter_mut().enumerate() {
+            let r = classes.find(e as u32) as usize;
+            if root_class[r] == NONE {
+                root_class[r] = class_max_length.len() as u32;
+                class_max_length.push(0.0);
+            }
+            let class = root_class[r];
+            edge.class = class;
+            let (a, b) = (edge.a as usize, edge.b as usize);
+            let length = corner_positions[a]
+                .as_dvec3()
+                .distance(corner_positions[b].as_dvec3());
+            let max = &mut class_max_length[class as usize];
+            *max = max.max(length);
+        }
+
+        let total_area = polygons.iter().map(|p| p.area).sum();
+        Ok(Self {
+            polygons,
+            slot_positions,
+            slot_welded,
+            corner_positions,
+            corner_normals,
+            edges,
+            pieces,
+            class_max_length,
+            total_area,
+        })
+    }
+}
+
+/// Whether two same-material polygons sharing an edge are one surface there.
+fn is_smooth_edge(
+    p: &PolygonInfo,
+    q: &PolygonInfo,
+    smoothing: [u32; 2],
+    has_normals: [bool; 2],
+    shared_normals: [(Option<Vec3>, Option<Vec3>); 2],
+    smooth_cos: f64,
+) -> bool {
+    let cos = p.normal.dot(q.normal);
+    if cos >= COPLANAR_COS {
+        // A flat surface built from several polygons is always one surface.
+        return true;
+    }
+    if has_normals[0] && has_normals[1] {
+        // The file said how it shades: smooth exactly where both sides give the same normal.
+        return shared_normals.iter().all(|&(a, b)| match (a, b) {
+            (Some(a), Some(b)) => a.as_dvec3().dot(b.as_dvec3()) >= SAME_NORMAL_COS,
+            _ => false,
+        });
+    }
+    if smoothing[0] != 0 && smoothing[1] != 0 {
+        return smoothing[0] == smoothing[1];
+    }
+    cos > smooth_cos
+}
+
+/// Area centroid of a convex polygon (f64).
+pub(crate) fn area_centroid(pts: &[DVec3]) -> DVec3 {
+    let o = pts[0];
+    let mut weighted = DVec3::ZERO;
+    let mut total = 0.0;
+    for k in 1..pts.len() - 1 {
+        let a = 0.5 * (pts[k] - o).cross(pts[k + 1] - o).length();
+        weighted += a * (o + pts[k] + pts[k + 1]) / 3.0;
+        total += a;
+    }
+    if total > 0.0 {
+        weighted / total
+    } else {
+        pts.iter().sum::<DVec3>() / pts.len() as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn union_find_roots_at_the_smallest_index() {
+        let mut uf = UnionFind::new(6);
+        uf.union(5, 3);
+        uf.union(3, 4);
+        uf.union(4, 1);
+        assert_eq!(uf.find(5), 1);
+        assert_eq!(uf.find(0), 0);
+        assert_eq!(uf.find(2), 2);
+    }
+
+    #[test]
+    fn area_centroid_of_a_square_is_its_centre() {
+        let pts = [DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y];
+        assert!(area_centroid(&pts).distance(DVec3::new(0.5, 0.5, 0.0)) < 1e-12);
+        assert!((0.5 * newell(pts.iter().copied()).length() - 1.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,384 @@
+//! Scenes built in code for the mesher's tests: the Cornell box from the published data, a
+//! furnace box, tessellated spheres, walls and creases, and closed-form area helpers.
+#![allow(dead_code)]
+
+use std::path::Path;
+use std::sync::Arc;
+
+use glam::{DVec3, Vec3};
+use radiosity_scene::{
+    Camera, Material, MaterialId, MeshSettings, Object, Polygon, Scene, SolverSettings,
+    SourceLocation,
+};
+
+pub fn at() -> SourceLocation {
+    SourceLocation::new(Arc::from(Path::new("test.json")), None)
+}
+
+pub fn material(name: &str, reflectance: Vec3, emission: Vec3) -> Material {
+    let mut m = Material::default_grey(at());
+    m.name = name.to_owned();
+    m.reflectance = reflectance;
+    m.emission = emission;
+    m
+}
+
+pub fn polygon(vertices: &[[f32; 3]], material: u32) -> Polygon {
+    Polygon {
+        vertices: vertices.iter().map(|&v| Vec3::from(v)).collect(),
+        normals: None,
+        material: MaterialId(material),
+        smoothing_group: 0,
+        source: at(),
+    }
+}
+
+/// A grey (ρ = 0.5), emitting (Le = 1) material.
+pub fn grey() -> Material {
+    material("grey", Vec3::splat(0.5), Vec3::ONE)
+}
+
+/// The unit square in z = 0, facing +z, in the grey material.
+pub fn unit_square(mesh: MeshSettings) -> Scene {
+    let corners = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 1.0, 0.0],
+    ];
+    scene(
+        vec![object("square", vec![polygon(&corners, 0)])],
+        vec![grey()],
+        mesh,
+    )
+}
+
+/// The right triangle with unit legs in z = 0, facing +z, in the grey material.
+pub fn unit_triangle(mesh: MeshSettings) -> Scene {
+    let corners = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+    scene(
+        vec![object("triangle", vec![polygon(&corners, 0)])],
+        vec![grey()],
+        mesh,
+    )
+}
+
+/// A scene from objects and materials with the given mesh settings.
+pub fn scene(objects: Vec<Object>, materials: Vec<Material>, mesh: MeshSettings) -> Scene {
+    let mut scene = Scene {
+        objects,
+        materials,
+        lights: Vec::new(),
+        camera: Camera::framing(Vec3::ZERO, Vec3::ONE),
+        mesh,
+        solver: SolverSettings::default(),
+        warnings: Vec::new(),
+        source: "test.json".into(),
+    };
+    let (lo, hi) = scene.bounds();
+    scene.camera = Camera::framing(lo, hi);
+    scene
+}
+
+pub fn object(name: &str, polygons: Vec<Polygon>) -> Object {
+    Object {
+        name: name.to_owned(),
+        polygons,
+    }
+}
+
+/// Sizes only (no target, default smoothing).
+pub fn sizes(patch: f32, element: f32) -> MeshSettings {
+    MeshSettings {
+        patch_size: Some(patch),
+        element_size: Some(element),
+        ..Default::default()
+    }
+}
+
+/// The Cornell box (Cornell University Program of Computer Graphics, "Cornell Box Data"), in
+/// mm: white floor, ceiling and back wall, red left wall, green right wall, the light lowered
+/// to y = 548.7 and the two blocks. The left wall of the published data is not planar (3 mm
+/// out), so it arrives as two triangles, as the loaders would deliver it.
+pub fn cornell_box(mesh: MeshSettings) -> Scene {
+    const WHITE: u32 = 0;
+    const RED: u32 = 1;
+    const GREEN: u32 = 2;
+    const LIGHT: u32 = 3;
+    let materials = vec![
+        material("white", Vec3::new(0.725, 0.71, 0.68), Vec3::ZERO),
+        material("red", Vec3::new(0.63, 0.065, 0.05), Vec3::ZERO),
+        material("green", Vec3::new(0.14, 0.45, 0.091), Vec3::ZERO),
+        material("light", Vec3::splat(0.78), Vec3::new(17.0, 12.0, 4.0)),
+    ];
+    let left = [
+        [552.8, 0.0, 0.0],
+        [549.6, 0.0, 559.2],
+        [556.0, 548.8, 559.2],
+        [556.0, 548.8, 0.0],
+    ];
+    let objects = vec![
+        object(
+            "floor",
+            vec![polygon(
+                &[
+                    [552.8, 0.0, 0.0],
+                    [0.0, 0.0, 0.0],
+                    [0.0, 0.0, 559.2],
+                    [549.6, 0.0, 559.2],
+                ],
+                WHITE,
+            )],
+        ),
+        object(
+            "ceiling",
+            vec![polygon(
+                &[
+                    [556.0, 548.8, 0.0],
+                    [556.0, 548.8, 559.2],
+                    [0.0, 548.8, 559.2],
+                    [0.0, 548.8, 0.0],
+                ],
+                WHITE,
+            )],
+        ),
+        object(
+            "back_wall",
+            vec![polygon(
+                &[
+                    [549.6, 0.0, 559.2],
+                    [0.0, 0.0, 559.2],
+                    [0.0, 548.8, 559.2],
+                    [556.0, 548.8, 559.2],
+                ],
+                WHITE,
+            )],
+        ),
+        object(
+            "right_wall",
+            vec![polygon(
+                &[
+                    [0.0, 0.0, 559.2],
+                    [0.0, 0.0, 0.0],
+                    [0.0, 548.8, 0.0],
+                    [0.0, 548.8, 559.2],
+                ],
+                GREEN,
+            )],
+        ),
+        object(
+            "left_wall",
+            vec![
+                polygon(&[left[0], left[1], left[2]], RED),
+                polygon(&[left[0], left[2], left[3]], RED),
+            ],
+        ),
+        object(
+            "light",
+            vec![polygon(
+                &[
+                    [343.0, 548.7, 227.0],
+                    [343.0, 548.7, 332.0],
+                    [213.0, 548.7, 332.0],
+                    [213.0, 548.7, 227.0],
+                ],
+                LIGHT,
+            )],
+        ),
+        object(
+            "short_block",
+            vec![
+                polygon(
+                    &[
+                        [130.0, 165.0, 65.0],
+                        [82.0, 165.0, 225.0],
+                        [240.0, 165.0, 272.0],
+                        [290.0, 165.0, 114.0],
+                    ],
+                    WHITE,
+                ),
+                polygon(
+                    &[
+                        [290.0, 0.0, 114.0],
+                        [290.0, 165.0, 114.0],
+                        [240.0, 165.0, 272.0],
+                        [240.0, 0.0, 272.0],
+                    ],
+                    WHITE,
+                ),
+                polygon(
+                    &[
+                        [130.0, 0.0, 65.0],
+                        [130.0, 165.0, 65.0],
+                        [290.0, 165.0, 114.0],
+                        [290.0, 0.0, 114.0],
+                    ],
+                    WHITE,
+                ),
+                polygon(
+                    &[
+                        [82.0, 0.0, 225.0],
+                        [82.0, 165.0, 225.0],
+                        [130.0, 165.0, 65.0],
+                        [130.0, 0.0, 65.0],
+                    ],
+                    WHITE,
+                ),
+                polygon(
+                    &[
+                        [240.0, 0.0, 272.0],
+                        [240.0, 165.0, 272.0],
+                        [82.0, 165.0, 225.0],
+                        [82.0, 0.0, 225.0],
+                    ],
+                    WHITE,
+                ),
+            ],
+        ),
+        object(
+            "tall_block",
+            vec![
+                polygon(
+                    &[
+                        [423.0, 330.0, 247.0],
+                        [265.0, 330.0, 296.0],
+                        [314.0, 330.0, 456.0],
+                        [472.0, 330.0, 406.0],
+                    ],
+                    WHITE,
+                ),
+                polygon(
+                    &[
+                        [423.0, 0.0, 247.0],
+                        [423.0, 330.0, 247.0],
+                        [472.0, 330.0, 406.0],
+                        [472.0, 0.0, 406.0],
+                    ],
+                    WHITE,
+                ),
+                polygon(
+                    &[
+                        [472.0, 0.0, 406.0],
+                        [472.0, 330.0, 406.0],
+                        [314.0, 330.0, 456.0],
+                        [314.0, 0.0, 456.0],
+                    ],
+                    WHITE,
+                ),
+                polygon(
+                    &[
+                        [314.0, 0.0, 456.0],
+                        [314.0, 330.0, 456.0],
+                        [265.0, 330.0, 296.0],
+                        [265.0, 0.0, 296.0],
+                    ],
+                    WHITE,
+                ),
+                polygon(
+                    &[
+                        [265.0, 0.0, 296.0],
+                        [265.0, 330.0, 296.0],
+                        [423.0, 330.0, 247.0],
+                        [423.0, 0.0, 247.0],
+                    ],
+                    WHITE,
+                ),
+            ],
+        ),
+    ];
+    scene(objects, materials, mesh)
+}
+
+/// A closed cube `[0, side]³` whose six faces look inwards, all of one emitting, reflecting
+/// material: the furnace.
+pub fn furnace_box(side: f32, mesh: MeshSettings) -> Scene {
+    let s = side;
+    let faces = [
+        [[0.0, 0.0, 0.0], [s, 0.0, 0.0], [s, 0.0, s], [0.0, 0.0, s]], // floor, +y
+        [[0.0, s, 0.0], [0.0, s, s], [s, s, s], [s, s, 0.0]],         // ceiling, −y
+        [[0.0, 0.0, 0.0], [0.0, 0.0, s], [0.0, s, s], [0.0, s, 0.0]], // x = 0, +x
+        [[s, 0.0, 0.0], [s, s, 0.0], [s, s, s], [s, 0.0, s]],         // x = s, −x
+        [[0.0, 0.0, 0.0], [0.0, s, 0.0], [s, s, 0.0], [s, 0.0, 0.0]], // z = 0, +z
+        [[0.0, 0.0, s], [s, 0.0, s], [s, s, s], [0.0, s, s]],         // z = s, −z
+    ];
+    let polygons = faces.iter().map(|f| polygon(f, 0)).collect();
+    scene(
+        vec![object("furnace", polygons)],
+        vec![material("furnace", Vec3::splat(0.5), Vec3::ONE)],
+        mesh,
+    )
+}
+
+/// A UV sphere of radius `r` with `n_lon` segments and `n_lat` stacks: quads, and triangles
+/// at the poles, wound outwards; with `normals`, each vertex carries its exact normal.
+pub fn uv_sphere(r: f32, n_lon: usize, n_lat: usize, normals: bool, mesh: MeshSettings) -> Scene {
+    let point = |i: usize, j: usize| -> Vec3 {
+        let theta = std::f64::consts::PI * i as f64 / n_lat as f64;
+        let phi = 2.0 * std::f64::consts::PI * (j % n_lon) as f64 / n_lon as f64;
+        let (st, ct) = theta.sin_cos();
+        let (sp, cp) = phi.sin_cos();
+        // Exact poles, so that every pole triangle names the same point.
+        if i == 0 {
+            return Vec3::new(0.0, r, 0.0);
+        }
+        if i == n_lat {
+            return Vec3::new(0.0, -r, 0.0);
+        }
+        (DVec3::new(st * cp, ct, st * sp) * f64::from(r)).as_vec3()
+    };
+    let mut polygons = Vec::new();
+    for i in 0..n_lat {
+        for j in 0..n_lon {
+            let mut v = vec![
+                point(i, j),
+                point(i, j + 1),
+                point(i + 1, j + 1),
+                point(i + 1, j),
+            ];
+            if i == 0 {
+                v.remove(0); // (0, j) and (0, j + 1) are both the north pole
+            } else if i == n_lat - 1 {
+                v.remove(2); // (n, j) and (n, j + 1) are both the south pole
+            }
+            polygons.push(Polygon {
+                normals: normals.then(|| v.iter().map(|p| p.normalize()).collect()),
+                vertices: v,
+                material: MaterialId(0),
+                smoothing_group: 0,
+                source: at(),
+            });
+        }
+    }
+    scene(
+        vec![object("sphere", polygons)],
+        vec![material("sphere", Vec3::splat(0.5), Vec3::ONE)],
+        mesh,
+    )
+}
+
+/// Every vertex of every polygon scaled by `factor` about the origin.
+pub fn scaled(mut scene: Scene, factor: f32) -> Scene {
+    for o in &mut scene.objects {
+        for p in &mut o.polygons {
+            for v in &mut p.vertices {
+                *v *= factor;
+            }
+        }
+    }
+    let (lo, hi) = scene.bounds();
+    scene.camera = Camera::framing(lo, hi);
+    scene
+}
+
+/// Area of a planar polygon from its vertices, in f64 (Newell's method): the reference the
+/// mesh is checked against.
+pub fn polygon_area(p: &Polygon) -> f64 {
+    let o = p.vertices[0].as_dvec3();
+    let mut n = DVec3::ZERO;
+    for k in 0..p.vertices.len() {
+        let a = p.vertices[k].as_dvec3() - o;
+        let b = p.vertices[(k + 1) % p.vertices.len()].as_dvec3() - o;
+        n += a.cross(b);
+    }
+    0.5 * n.length()
+}
