@@ -302,6 +302,7 @@ fn build(scene: &Scene, topo: &Topology, sizes: &MeshSizes, estimate: &MeshEstim
         polygon_corners: topo.slot_positions.clone(),
         polygon_edge_welded: topo.slot_welded.clone(),
         midpoints: Default::default(),
+        split_endpoint: Vec::new(),
     };
     mesh.patch_leaf_offsets.push(0);
 

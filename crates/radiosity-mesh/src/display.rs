@@ -65,6 +65,10 @@ impl Mesh {
 
     /// Pushes the vertices strictly inside edge `a`→`b`, in order from `a`.
     fn push_hanging(&self, a: VertexId, b: VertexId, ring: &mut Vec<RingVertex>) {
+        let marked = |v: VertexId| self.split_endpoint.get(v.index()).copied().unwrap_or(false);
+        if !(marked(a) && marked(b)) {
+            return;
+        }
         if let Some(&m) = self.midpoints.get(&edge_key(a, b)) {
             self.push_hanging(a, m, ring);
             ring.push(RingVertex {

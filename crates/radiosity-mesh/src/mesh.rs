@@ -70,6 +70,9 @@ pub struct Mesh {
     /// Midpoint vertex of each split element edge, keyed by its endpoints (smaller id first):
     /// how a neighbour finds the vertices refinement put on its edges.
     pub(crate) midpoints: HashMap<u64, VertexId>,
+    /// Per vertex: whether it ends some split edge. The display looks an edge up in
+    /// `midpoints` only when both its ends are marked, which skips almost every lookup.
+    pub(crate) split_endpoint: Vec<bool>,
 }
 
 /// Heap bytes per element: the per-element arrays plus the leaf list.
@@ -337,6 +340,7 @@ impl Mesh {
             + b(&self.polygon_first_corner)
             + b(&self.polygon_corners)
             + b(&self.polygon_edge_welded)
+            + b(&self.split_endpoint)
             // A hash table slot holds the key, the value and a control byte.
             + self.midpoints.capacity() * (size_of::<u64>() + size_of::<VertexId>() + 1)
     }

@@ -120,6 +120,12 @@ impl Mesh {
         );
         let m = self.add_vertex(pa.midpoint(pb), (na + nb).try_normalize().unwrap_or(na));
         self.midpoints.insert(key, m);
+        if self.split_endpoint.len() < self.positions.len() {
+            self.split_endpoint.resize(self.positions.len(), false);
+        }
+        for v in [a, b] {
+            self.split_endpoint[v.index()] = true;
+        }
         m
     }
 

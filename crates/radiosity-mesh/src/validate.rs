@@ -33,6 +33,20 @@ impl Mesh {
         self.validate_display()
     }
 
+    /// How far an area computed from element `e`'s f32 vertices may be off: `relative` of its
+    /// area, plus its perimeter times the rounding of a coordinate (new midpoints are rounded
+    /// to f32, which moves them off their edge by up to half an ulp of the coordinates).
+    fn rounding_tolerance(&self, e: ElementId, relative: f64) -> f64 {
+        let v = self.element_vertices(e);
+        let magnitude = v
+            .iter()
+            .map(|x| self.positions[x.index()].abs().max_element())
+            .fold(0.0, f32::max);
+        let perimeter = 4.0 * self.element_longest_edge(e);
+        relative * f64::from(self.element_areas[e.index()])
+            + 2.0 * f64::from(perimeter * magnitude * f32::EPSILON)
+    }
+
     fn validate_structure(&self) -> Result<()> {
         let ne = self.n_elements();
         let lens = [
@@ -133,7 +147,7 @@ impl Mesh {
                     .iter()
                     .map(|c| f64::from(self.element_areas[c.index()]))
                     .sum();
-                if (sum - f64::from(a)).abs() > 1e-5 * f64::from(a) {
+                if (sum - f64::from(a)).abs() > self.rounding_tolerance(ElementId(e as u32), 1e-6) {
                     return Err(invalid(
                         "area conservation",
                         format!("children of element {e} have area {sum}, the element {a}"),
@@ -265,7 +279,7 @@ impl Mesh {
         }
         for &e in &self.leaves {
             let (got, want) = (covered[e.index()], f64::from(self.element_areas[e.index()]));
-            if (got - want).abs() > 1e-4 * want {
+            if (got - want).abs() > self.rounding_tolerance(e, 1e-5) {
                 return Err(invalid(
                     "display triangles",
                     format!("element {e} has area {want}, its triangles cover {got}"),
