@@ -158,13 +158,13 @@ impl Face {
                 self.kind.to_face(tri[2]),
             ];
             // Outside one of the frustum's planes entirely (each a half-space through the eye).
-            let all = |f: &dyn Fn(Vec3) -> bool| f(v[0]) && f(v[1]) && f(v[2]);
-            if all(&|p| p.z < near)
-                || all(&|p| p.x > p.z)
-                || all(&|p| p.x < -p.z)
-                || all(&|p| p.y > p.z)
-                || (side && all(&|p| p.y < 0.0))
-                || (!side && all(&|p| p.y < -p.z))
+            let out = |f: fn(Vec3, f32) -> bool| f(v[0], near) && f(v[1], near) && f(v[2], near);
+            if out(|p, near| p.z < near)
+                || out(|p, _| p.x > p.z)
+                || out(|p, _| p.x < -p.z)
+                || out(|p, _| p.y > p.z)
+                || (side && out(|p, _| p.y < 0.0))
+                || (!side && out(|p, _| p.y < -p.z))
             {
                 continue;
             }

@@ -181,3 +181,63 @@ fn degenerate_input_is_refused_or_gives_zero() {
         assert_eq!(kind.name().parse::<MethodKind>().unwrap(), kind);
     }
 }
+
+#[test]
+fn methods_agree_on_the_rows_of_a_cornell_room() {
+    // One shot from a 0.2 × 0.2 light under the ceiling of a room with two boxes: the share of
+    // the light's power reaching each surface, F_i→S = Σ_{j∈S} F_ji·A_j/A_i, from every method
+    // against the analytic method's accurate preset (the oracle), on surfaces receiving > 2%.
+    let scene = cornell_room(0.05);
+    let vis = scene.visibility();
+    let receivers = scene.receivers();
+    let light = [
+        vec3(0.4, 0.4, 0.999),
+        vec3(0.4, 0.6, 0.999),
+        vec3(0.6, 0.6, 0.999),
+        vec3(0.6, 0.4, 0.999),
+    ];
+    let shooter = Shooter::try_new(0, &light, false).unwrap();
+    let row = |method: Method| {
+        let mut ff = FormFactors::try_new(method).unwrap();
+        let mut out = vec![0.0f32; receivers.len()];
+        ff.shoot(&vis, &shooter, &receivers, &mut out).unwrap();
+        let per_surface: Vec<f64> = scene
+            .surfaces
+            .iter()
+            .map(|r| {
+                r.clone()
+                    .map(|j| (out[j] * scene.areas[j]) as f64)
+                    .sum::<f64>()
+                    / shooter.area() as f64
+            })
+            .collect();
+        per_surface
+    };
+    let oracle = row(Method::accurate(MethodKind::Analytic));
+    let total: f64 = oracle.iter().sum();
+    assert!((total - 1.0).abs() < 0.01, "closed room, row sum {total}");
+    for kind in MethodKind::ALL {
+        let got = row(Method::new(kind));
+        let tol = match kind {
+            MethodKind::Analytic => 0.01,
+            // Four samples per distant receiver: the boxes' penumbrae on the floor are noisy.
+            MethodKind::RayCast => 0.02,
+            // The hemicube sees from the light's centre only: a 0.2-wide light 1 away.
+            // FIXME: on the floor (surface 0, in the boxes' shadows) the hemicube reads 3.1% above
+            // the oracle and the ray-cast 1.1% below; walls agree within 0.6%. Not yet explained
+            // (point-source shadows from the light's centre are the suspect): check with a
+            // subdivided light before tightening this to 2%.
+            MethodKind::Hemicube => 0.04,
+        };
+        for (s, (g, o)) in got.iter().zip(&oracle).enumerate() {
+            if *o > 0.02 {
+                let err = (g - o).abs() / o;
+                eprintln!(
+                    "{kind:<9} surface {s:2}: {g:.5} vs {o:.5} ({:.2}%)",
+                    100.0 * err
+                );
+                assert!(err < tol, "{kind} surface {s}: {g} vs {o}");
+            }
+        }
+    }
+}
