@@ -313,11 +313,52 @@ fn build(scene: &Scene, topo: &Topology, sizes: &MeshSizes, estimate: &MeshEstim
             mesh.positions.len() as u128,
             u128::from(lattice.interior) + counts.interior_vertices
         );
+        let (first_element, first_patch) = (mesh.element_areas.len(), mesh.patch_areas.len());
         emit_elements(scene, topo, piece, &lattice, &div, &mut mesh);
+        let corners: Vec<Vec3> = piece.corners[..usize::from(piece.n_corners)]
+            .iter()
+            .map(|&c| topo.corner_positions[c as usize])
+            .collect();
+        conserve_area(
+            &mut mesh,
+            first_element,
+            first_patch,
+            polygon_geometry(&corners).1,
+        );
     }
     debug_assert_eq!(mesh.element_areas.len(), n_elements);
     debug_assert_eq!(mesh.positions.len(), n_vertices);
     mesh
+}
+
+/// Scales the areas of the elements from `first_element` on so that they add up to `area`,
+/// and sets the patches from `first_patch` on to the sum of their elements.
+///
+/// Element areas come from f32 vertex positions, and a rounded vertex on a polygon's edge lies
+/// off it by up to half an ulp of its coordinates, which on a small polygon far from the origin
+/// is a relative area error above 1e-6. The lattice tiles the piece exactly, so its ideal
+/// element areas add up to the piece's area (computed in f64 from its own corners): the
+/// scaling, a few parts in 10⁶ at most, restores that, and the solver's energy bookkeeping sees
+/// exactly the scene's areas.
+pub(crate) fn conserve_area(mesh: &mut Mesh, first_element: usize, first_patch: usize, area: f64) {
+    let areas = &mut mesh.element_areas[first_element..];
+    let sum: f64 = areas.iter().map(|&a| f64::from(a)).sum();
+    if sum > 0.0 && area > 0.0 {
+        let factor = area / sum;
+        for a in areas.iter_mut() {
+            *a = (f64::from(*a) * factor) as f32;
+        }
+    }
+    for p in first_patch..mesh.patch_areas.len() {
+        let (a, b) = (
+            mesh.patch_leaf_offsets[p] as usize,
+            mesh.patch_leaf_offsets[p + 1] as usize,
+        );
+        mesh.patch_areas[p] = mesh.element_areas[a..b]
+            .iter()
+            .map(|&x| f64::from(x))
+            .sum::<f64>() as f32;
+    }
 }
 
 /// Creates the piece's interior vertices and returns where its lattice vertices are.

@@ -169,13 +169,30 @@ impl Mesh {
         };
         let first = ElementId(self.n_elements() as u32);
         let i = e.index();
-        for child in children {
+        // Children's areas from their f32 corners, scaled to add up to the parent's area
+        // exactly (see `conserve_area`: the rounded midpoints lie slightly off the edges).
+        let raw: [f64; 4] = children.map(|child| {
+            let n = if child[3] == VertexId::NONE { 3 } else { 4 };
+            let pts: Vec<Vec3> = child[..n]
+                .iter()
+                .map(|v| self.positions[v.index()])
+                .collect();
+            polygon_geometry(&pts).1
+        });
+        let sum: f64 = raw.iter().sum();
+        let parent_area = f64::from(self.element_areas[i]);
+        for (child, raw_area) in children.into_iter().zip(raw) {
             let n = if child[3] == VertexId::NONE { 3 } else { 4 };
             let mut pts = [Vec3::ZERO; 4];
             for k in 0..n {
                 pts[k] = self.positions[child[k].index()];
             }
-            let (centre, area) = polygon_geometry(&pts[..n]);
+            let (centre, _) = polygon_geometry(&pts[..n]);
+            let area = if sum > 0.0 {
+                raw_area * parent_area / sum
+            } else {
+                0.25 * parent_area
+            };
             self.element_vertices.push(child);
             self.element_centres.push(centre);
             self.element_areas.push(area as f32);

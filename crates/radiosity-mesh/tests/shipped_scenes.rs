@@ -25,6 +25,21 @@ fn every_shipped_scene_meshes_and_conserves_area() {
         let mesh = Mesh::from_scene(&scene).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         mesh.validate()
             .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        if path.ends_with("cornell_box.json") {
+            // The defaults are calibrated for the Cornell box: about 500 patches and 10,000
+            // elements.
+            let (n_p, n_e) = (mesh.n_patches() as f64, mesh.n_elements() as f64);
+            assert!((n_e / 10_000.0 - 1.0).abs() <= 0.1, "{n_e} elements");
+            assert!((n_p / 500.0 - 1.0).abs() <= 0.2, "{n_p} patches");
+        }
+        println!(
+            "{}: {} polygons, {} patches, {} elements, {} vertices",
+            path.display(),
+            mesh.n_polygons(),
+            mesh.n_patches(),
+            mesh.n_elements(),
+            mesh.n_vertices()
+        );
         let mut sums = vec![0.0f64; mesh.n_polygons()];
         for &e in mesh.leaves() {
             sums[mesh.element_polygon()[e.index()] as usize] +=
