@@ -18,12 +18,7 @@ fn bench(c: &mut Criterion) {
         .num_threads(1)
         .build()
         .expect("pool");
-    let light = [
-        vec3(0.4, 0.4, 0.999),
-        vec3(0.4, 0.6, 0.999),
-        vec3(0.6, 0.6, 0.999),
-        vec3(0.6, 0.4, 0.999),
-    ];
+    let light = support::CEILING_LIGHT;
     let shooter = Shooter::try_new(0, &light, false).expect("light");
     for target in [1_000usize, 10_000, 100_000] {
         let scene = support::cornell_room((ROOM_AREA / target as f32).sqrt());

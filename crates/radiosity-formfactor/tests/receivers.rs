@@ -87,12 +87,7 @@ fn shots_are_bit_identical_on_one_and_two_threads() {
     let scene = cornell_room(0.1);
     let vis = scene.visibility();
     let receivers = scene.receivers();
-    let light = [
-        vec3(0.4, 0.4, 0.999),
-        vec3(0.4, 0.6, 0.999),
-        vec3(0.6, 0.6, 0.999),
-        vec3(0.6, 0.4, 0.999),
-    ];
+    let light = CEILING_LIGHT;
     let shooter = Shooter::try_new(3, &light, false).unwrap();
     for kind in MethodKind::ALL {
         let run = |threads: usize| {
@@ -190,12 +185,7 @@ fn methods_agree_on_the_rows_of_a_cornell_room() {
     let scene = cornell_room(0.05);
     let vis = scene.visibility();
     let receivers = scene.receivers();
-    let light = [
-        vec3(0.4, 0.4, 0.999),
-        vec3(0.4, 0.6, 0.999),
-        vec3(0.6, 0.6, 0.999),
-        vec3(0.6, 0.4, 0.999),
-    ];
+    let light = CEILING_LIGHT;
     let shooter = Shooter::try_new(0, &light, false).unwrap();
     let row = |method: Method| {
         let mut ff = FormFactors::try_new(method).unwrap();

@@ -309,6 +309,14 @@ pub fn closed_cube(n: usize) -> Scene {
     s
 }
 
+/// A 0.2 × 0.2 light just under the ceiling of [`cornell_room`], facing down.
+pub const CEILING_LIGHT: [Vec3; 4] = [
+    vec3(0.4, 0.4, 0.999),
+    vec3(0.4, 0.6, 0.999),
+    vec3(0.6, 0.6, 0.999),
+    vec3(0.6, 0.4, 0.999),
+];
+
 /// A Cornell-box-like room: the inside of a closed unit cube with two boxes standing on the floor
 /// (z up), every quad subdivided into elements of about `size` across.
 pub fn cornell_room(size: f32) -> Scene {
