@@ -31,6 +31,16 @@
 //! [`Refinement::new_elements`]. Meshing is deterministic: the same scene and sizes give the
 //! same arrays.
 //!
+//! Invariants ([`Mesh::validate`] checks them): leaf areas add up to each polygon's area
+//! within 1e-6 (in f64; element areas are scaled by at most a few parts in 10⁶ to absorb the
+//! rounding of f32 vertices), every leaf lies in its patch, and the display mesh has no T-vertex
+//! inside a welded surface. Elements know nothing about light: no radiosity lives here.
+//!
+//! Known limits: polygons that meet in a T-junction (one polygon's edge spans two of its
+//! neighbours') are not welded there, so that seam stays a boundary; an edge shared by three or
+//! more polygons never welds; OBJ smoothing groups are honoured as given, so a cube in one
+//! smoothing group shades smoothly round its corners.
+//!
 //! ```
 //! use std::sync::Arc;
 //! use glam::Vec3;
