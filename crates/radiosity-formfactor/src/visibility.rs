@@ -265,7 +265,19 @@ fn to_obvhs(triangles: &[[Vec3; 3]]) -> Vec<Triangle> {
 /// axis-aligned rays miss.
 #[inline(always)]
 fn make_ray(origin: Vec3A, direction: Vec3A, t_max: f32) -> Ray {
-    Ray::new(origin, direction + Vec3A::ZERO, 0.0, t_max)
+    // obvhs 0.4 misses along rays with a zero (or denormal-small) direction component:
+    // axis-aligned shadow rays, such as a directional light straight down, went through
+    // boxes. Tilting such components to ±1e-6 (an angle of 1e-6 rad) avoids it.
+    const MIN_COMPONENT: f32 = 1e-6;
+    let nudge = |c: f32| {
+        if c.abs() < MIN_COMPONENT {
+            MIN_COMPONENT.copysign(c)
+        } else {
+            c
+        }
+    };
+    let d = Vec3A::new(nudge(direction.x), nudge(direction.y), nudge(direction.z));
+    Ray::new(origin, d, 0.0, t_max)
 }
 
 #[cfg(test)]
