@@ -1,0 +1,655 @@
+//! The progressive-refinement shooting loop (Cohen, Chen, Wallace & Greenberg 1988).
+
+use std::ops::ControlFlow;
+use std::time::{Duration, Instant};
+
+use glam::{DVec3, Vec3};
+use radiosity_formfactor::{FormFactors, Method, MethodKind, Receivers, Shooter, Visibility};
+use radiosity_mesh::{ElementId, Mesh, PatchId};
+use radiosity_scene::{FormFactorMethod, Light, LightKind, Quality, Scene};
+use rayon::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::lights;
+
+/// Receivers per chunk for the parallel passes: fixed, so sums reduce in the same order on
+/// any number of threads.
+const CHUNK: usize = 4096;
+
+/// How to solve: the form-factor method, stopping, overshooting and the seed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolverOptions {
+    /// The form-factor estimator and its parameters.
+    pub method: Method,
+    /// Stop when the unshot power is below this fraction of the emitted power.
+    pub stop: f64,
+    /// Stop after this many shots (lights included).
+    pub max_shots: Option<u64>,
+    /// Stop after this much time in [`Solver::run`].
+    pub time_limit: Option<Duration>,
+    /// Overshooting (Feda & Purgathofer 1992): each patch also shoots the ambient estimate of
+    /// the light it has yet to receive, so fewer shots reach the same stop.
+    pub overshoot: bool,
+    /// Seed for every random choice of the form-factor pass.
+    pub seed: u64,
+}
+
+impl SolverOptions {
+    /// The options a scene's [`radiosity_scene::SolverSettings`] describe.
+    pub fn from_scene(scene: &Scene) -> Self {
+        let s = &scene.solver;
+        let kind = match s.form_factors {
+            FormFactorMethod::Raycast => MethodKind::RayCast,
+            FormFactorMethod::Hemicube => MethodKind::Hemicube,
+            FormFactorMethod::Analytic => MethodKind::Analytic,
+        };
+        let mut method = match s.quality {
+            Quality::Draft => Method::fast(kind),
+            Quality::Default => Method::new(kind),
+            Quality::High => Method::accurate(kind),
+        };
+        set_seed(&mut method, s.seed);
+        Self {
+            method,
+            stop: s.stop,
+            max_shots: s.max_shots,
+            time_limit: s.time_limit_s.map(Duration::from_secs_f64),
+            overshoot: s.overshoot,
+            seed: s.seed,
+        }
+    }
+}
+
+fn set_seed(method: &mut Method, seed: u64) {
+    match method {
+        Method::RayCast(p) => p.seed = seed,
+        Method::Hemicube(p) => p.seed = seed,
+        Method::Analytic(p) => p.seed = seed,
+    }
+}
+
+/// What a step shot.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Shot {
+    /// A patch shot its unshot radiosity (plus the overshoot, if on).
+    Patch {
+        /// The patch.
+        patch: PatchId,
+        /// Radiosity shot, W·m⁻² per channel (unshot plus overshoot).
+        radiosity: DVec3,
+    },
+    /// A point, spot or directional light shot (lights shoot first, once each).
+    Light {
+        /// Index into the scene's lights.
+        light: usize,
+    },
+}
+
+/// What one [`Solver::step`] did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepReport {
+    /// What was shot.
+    pub shot: Shot,
+    /// Shots so far, this one included.
+    pub shots: u64,
+    /// Unshot power / emitted power after the step.
+    pub unshot_fraction: f64,
+    /// Time spent in steps so far.
+    pub elapsed: Duration,
+    /// Visibility rays this step traced.
+    pub rays: u64,
+}
+
+/// Why [`Solver::run`] returned.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StopReason {
+    /// The unshot fraction fell below the stop threshold.
+    Converged,
+    /// The shot limit was reached.
+    MaxShots,
+    /// The time limit was reached.
+    TimeLimit,
+    /// The progress callback asked to stop.
+    Cancelled,
+    /// Nothing is left to shoot (every unshot value is zero).
+    NothingToShoot,
+}
+
+/// Power bookkeeping, W per channel (with scene units of metres): at every step
+/// `emitted = absorbed + escaped + unshot` (see [`Energy::imbalance`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Energy {
+    /// Power emitted by emissive surfaces (π·Le·A) and lights (4π·I for a point light; for a
+    /// directional light, what reaches the scene).
+    pub emitted: DVec3,
+    /// Power absorbed by surfaces, (1 − ρ) of what they received.
+    pub absorbed: DVec3,
+    /// Power shot that no receiver took: what leaves an open scene, plus form-factor error.
+    pub escaped: DVec3,
+    /// Power reflected or emitted but not yet shot (negative where overshooting ran ahead).
+    pub unshot: DVec3,
+}
+
+impl Energy {
+    /// |emitted − absorbed − escaped − unshot| / emitted, the largest over the channels.
+    pub fn imbalance(&self) -> f64 {
+        let residual = self.emitted - self.absorbed - self.escaped - self.unshot;
+        let mut worst: f64 = 0.0;
+        for c in 0..3 {
+            if self.emitted[c] > 0.0 {
+                worst = worst.max(residual[c].abs() / self.emitted[c]);
+            }
+        }
+        worst
+    }
+}
+
+/// A progressive-refinement radiosity solution in progress: valid at every step.
+///
+/// State per leaf element: radiosity B and unshot radiosity ΔB (W·m⁻², f64 per channel);
+/// per patch: its unshot power, the area-weighted sum of its leaves' ΔB. A step shoots the
+/// patch with the most unshot power (the sum of its three channels, so that no channel is
+/// favoured) to every leaf: `B_j += ρ_j · ΔB_i · F_ji`.
+#[derive(Debug)]
+pub struct Solver {
+    mesh: Mesh,
+    options: SolverOptions,
+    form_factors: FormFactors,
+    visibility: Visibility,
+    lights: Vec<Light>,
+    next_light: usize,
+    far: f32,
+
+    // Per receiver (leaf element, in `mesh.leaves()` order).
+    leaf_ids: Vec<ElementId>,
+    centres: Vec<Vec3>,
+    normals: Vec<Vec3>,
+    areas: Vec<f32>,
+    reflectance: Vec<DVec3>,
+    leaf_patch: Vec<u32>,
+    radiosity: Vec<DVec3>,
+    unshot: Vec<DVec3>,
+    element_areas_by_tag: Vec<f32>,
+
+    // Per patch.
+    /// `patch_leaf_list[patch_leaf_offsets[p]..patch_leaf_offsets[p + 1]]`: receiver indices.
+    patch_leaf_offsets: Vec<u32>,
+    patch_leaf_list: Vec<u32>,
+    /// 2 for two-sided patches (they emit and shoot from both faces), else 1.
+    patch_sides: Vec<f64>,
+    patch_unshot_power: Vec<DVec3>,
+    patch_reflectance: Vec<DVec3>,
+
+    factors: Vec<f32>,
+    energy: Energy,
+    shots: u64,
+    rays: u64,
+    elapsed: Duration,
+    mean_reflectance: DVec3,
+    total_area: f64,
+}
+
+impl Solver {
+    /// Meshes `scene` with its own settings and prepares a solve with its solver settings.
+    pub fn from_scene(scene: &Scene) -> Result<Self> {
+        let mesh = Mesh::from_scene(scene)?;
+        Self::new(scene, mesh, SolverOptions::from_scene(scene))
+    }
+
+    /// Prepares a solve of `mesh` (built from `scene`) with `options`: emission becomes the
+    /// initial radiosity and unshot radiosity; the scene's lights shoot first.
+    pub fn new(scene: &Scene, mesh: Mesh, options: SolverOptions) -> Result<Self> {
+        if !(options.stop > 0.0 && options.stop < 1.0) {
+            return Err(Error::Settings(format!(
+                "stop = {} must be in (0, 1)",
+                options.stop
+            )));
+        }
+        let form_factors = FormFactors::try_new(options.method)?;
+        let mut solver = Self {
+            mesh,
+            options,
+            form_factors,
+            visibility: Visibility::try_new(&[], &[])?,
+            lights: scene.lights.clone(),
+            next_light: 0,
+            far: 1.0,
+            leaf_ids: Vec::new(),
+            centres: Vec::new(),
+            normals: Vec::new(),
+            areas: Vec::new(),
+            reflectance: Vec::new(),
+            leaf_patch: Vec::new(),
+            radiosity: Vec::new(),
+            unshot: Vec::new(),
+            element_areas_by_tag: Vec::new(),
+            patch_leaf_offsets: Vec::new(),
+            patch_leaf_list: Vec::new(),
+            patch_sides: Vec::new(),
+            patch_unshot_power: Vec::new(),
+            patch_reflectance: Vec::new(),
+            factors: Vec::new(),
+            energy: Energy::default(),
+            shots: 0,
+            rays: 0,
+            elapsed: Duration::ZERO,
+            mean_reflectance: DVec3::ZERO,
+            total_area: 0.0,
+        };
+        solver.rebuild_receivers()?;
+        // Emission: B = ΔB = π·Le on every leaf.
+        let emission: Vec<DVec3> = solver
+            .leaf_ids
+            .iter()
+            .map(|&e| solver.mesh.element_emission()[e.index()].as_dvec3() * std::f64::consts::PI)
+            .collect();
+        solver.radiosity.clone_from(&emission);
+        solver.unshot = emission;
+        solver.update_patch_power();
+        solver.energy.emitted = solver.energy.unshot;
+        for light in &solver.lights {
+            if let Some(p) = lights::emitted_power(&light.kind) {
+                solver.energy.emitted += p;
+            }
+        }
+        solver.update_patch_power();
+        Ok(solver)
+    }
+
+    /// Rebuilds the receiver arrays and the visibility structure from the mesh's leaves.
+    fn rebuild_receivers(&mut self) -> Result<()> {
+        let mesh = &self.mesh;
+        self.leaf_ids = mesh.leaves().to_vec();
+        let n = self.leaf_ids.len();
+        let mut leaf_of = vec![u32::MAX; mesh.n_elements()];
+        for (k, e) in self.leaf_ids.iter().enumerate() {
+            leaf_of[e.index()] = k as u32;
+        }
+        self.centres = self
+            .leaf_ids
+            .iter()
+            .map(|e| mesh.element_centres()[e.index()])
+            .collect();
+        self.normals = self
+            .leaf_ids
+            .iter()
+            .map(|e| mesh.element_normals()[e.index()])
+            .collect();
+        self.areas = self
+            .leaf_ids
+            .iter()
+            .map(|e| mesh.element_areas()[e.index()])
+            .collect();
+        self.reflectance = self
+            .leaf_ids
+            .iter()
+            .map(|e| mesh.element_reflectance()[e.index()].as_dvec3())
+            .collect();
+        self.leaf_patch = self
+            .leaf_ids
+            .iter()
+            .map(|e| mesh.element_patch()[e.index()].0)
+            .collect();
+        self.element_areas_by_tag.clone_from(&self.areas);
+        // Patches: the receiver indices of each patch's leaves, in compressed rows.
+        self.patch_leaf_offsets = Vec::with_capacity(mesh.n_patches() + 1);
+        self.patch_leaf_list = Vec::with_capacity(n);
+        self.patch_leaf_offsets.push(0);
+        for p in 0..mesh.n_patches() {
+            let leaves = mesh.patch_elements(PatchId(p as u32));
+            self.patch_leaf_list
+                .extend(leaves.iter().map(|e| leaf_of[e.index()]));
+            self.patch_leaf_offsets
+                .push(self.patch_leaf_list.len() as u32);
+        }
+        self.patch_sides = mesh
+            .patch_two_sided()
+            .iter()
+            .map(|&t| if t { 2.0 } else { 1.0 })
+            .collect();
+        self.patch_reflectance = mesh
+            .patch_reflectance()
+            .iter()
+            .map(|r| r.as_dvec3())
+            .collect();
+        self.patch_unshot_power = vec![DVec3::ZERO; mesh.n_patches()];
+        // Visibility: the display triangles, tagged with their leaf's receiver index.
+        let display = mesh.display();
+        let positions = mesh.positions();
+        let triangles: Vec<[Vec3; 3]> = display
+            .triangles
+            .iter()
+            .map(|t| t.map(|v| positions[v.index()]))
+            .collect();
+        let tags: Vec<u32> = display
+            .triangle_element
+            .iter()
+            .map(|e| leaf_of[e.index()])
+            .collect();
+        self.visibility = Visibility::try_new(&triangles, &tags)?;
+        self.far = self.visibility.diagonal() * 4.0 + 1.0;
+        self.factors = vec![0.0; n];
+        self.total_area = self.areas.iter().map(|&a| f64::from(a)).sum();
+        let weighted: DVec3 = chunked_sum(&self.reflectance, &self.areas);
+        self.mean_reflectance = if self.total_area > 0.0 {
+            weighted / self.total_area
+        } else {
+            DVec3::ZERO
+        };
+        Ok(())
+    }
+
+    /// The receiver indices of patch `p`'s leaves.
+    fn patch_receivers(&self, p: usize) -> &[u32] {
+        let (a, b) = (self.patch_leaf_offsets[p], self.patch_leaf_offsets[p + 1]);
+        &self.patch_leaf_list[a as usize..b as usize]
+    }
+
+    /// Per patch, the area-weighted sum of its leaves' unshot radiosity, times its sides;
+    /// and the total.
+    fn update_patch_power(&mut self) {
+        let (unshot, areas) = (&self.unshot, &self.areas);
+        let (offsets, list, sides) = (
+            &self.patch_leaf_offsets,
+            &self.patch_leaf_list,
+            &self.patch_sides,
+        );
+        self.patch_unshot_power
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(p, power)| {
+                let leaves = &list[offsets[p] as usize..offsets[p + 1] as usize];
+                let sum: DVec3 = leaves
+                    .iter()
+                    .map(|&k| unshot[k as usize] * f64::from(areas[k as usize]))
+                    .sum();
+                *power = sum * sides[p];
+            });
+        self.energy.unshot = self.patch_unshot_power.iter().copied().sum();
+    }
+
+    /// The mesh being solved.
+    pub fn mesh(&self) -> &Mesh {
+        &self.mesh
+    }
+
+    /// The visibility structure over the current leaves (for shadow rays in display passes).
+    pub fn visibility(&self) -> &Visibility {
+        &self.visibility
+    }
+
+    /// The options in use.
+    pub fn options(&self) -> &SolverOptions {
+        &self.options
+    }
+
+    /// Leaf elements, in the order of [`Solver::radiosity`].
+    pub fn leaves(&self) -> &[ElementId] {
+        &self.leaf_ids
+    }
+
+    /// Radiosity B of each leaf, W·m⁻² per channel, in [`Solver::leaves`] order.
+    pub fn radiosity(&self) -> &[DVec3] {
+        &self.radiosity
+    }
+
+    /// Unshot radiosity ΔB of each leaf, W·m⁻² per channel.
+    pub fn unshot(&self) -> &[DVec3] {
+        &self.unshot
+    }
+
+    /// The ambient term of Cohen et al. 1988: the unshot power spread over the scene and
+    /// multiplied by the interreflection factor 1 / (1 − ρ̄) of the area-weighted mean
+    /// reflectance. Zero once converged.
+    pub fn ambient(&self) -> DVec3 {
+        if self.total_area <= 0.0 {
+            return DVec3::ZERO;
+        }
+        let unshot = self.energy.unshot / self.total_area;
+        unshot / (DVec3::ONE - self.mean_reflectance)
+    }
+
+    /// Radiosity for display of an intermediate solution: B + ρ·ambient per leaf.
+    pub fn radiosity_with_ambient(&self) -> Vec<DVec3> {
+        let ambient = self.ambient();
+        self.radiosity
+            .iter()
+            .zip(&self.reflectance)
+            .map(|(b, r)| *b + *r * ambient)
+            .collect()
+    }
+
+    /// Power bookkeeping after the last step.
+    pub fn energy(&self) -> Energy {
+        self.energy
+    }
+
+    /// Unshot power / emitted power, summed over channels, counting overshoot (negative
+    /// unshot) by its magnitude.
+    pub fn unshot_fraction(&self) -> f64 {
+        let emitted = self.energy.emitted.element_sum();
+        if emitted <= 0.0 {
+            return 0.0;
+        }
+        let pending: f64 = self.lights[self.next_light..]
+            .iter()
+            .filter_map(|l| lights::emitted_power(&l.kind))
+            .map(|p| p.element_sum())
+            .sum();
+        let magnitude: f64 = self
+            .patch_unshot_power
+            .iter()
+            .map(|p| p.abs().element_sum())
+            .sum();
+        (magnitude + pending) / emitted
+    }
+
+    /// Shots so far (lights included).
+    pub fn shots(&self) -> u64 {
+        self.shots
+    }
+
+    /// Visibility rays traced so far.
+    pub fn rays(&self) -> u64 {
+        self.rays
+    }
+
+    /// Time spent in steps so far.
+    pub fn elapsed(&self) -> Duration {
+        self.elapsed
+    }
+
+    /// One shot: the next light that has not shot, or else the patch with the most unshot
+    /// power. `None` when nothing is left to shoot.
+    pub fn step(&mut self) -> Result<Option<StepReport>> {
+        let start = Instant::now();
+        let (shot, rays) = if self.next_light < self.lights.len() {
+            let light = self.next_light;
+            self.next_light += 1;
+            (Shot::Light { light }, self.shoot_light(light))
+        } else {
+            match self.brightest_patch() {
+                None => return Ok(None),
+                Some(p) => {
+                    let (radiosity, rays) = self.shoot_patch(p)?;
+                    (
+                        Shot::Patch {
+                            patch: PatchId(p as u32),
+                            radiosity,
+                        },
+                        rays,
+                    )
+                }
+            }
+        };
+        self.shots += 1;
+        self.rays += rays;
+        self.elapsed += start.elapsed();
+        Ok(Some(StepReport {
+            shot,
+            shots: self.shots,
+            unshot_fraction: self.unshot_fraction(),
+            elapsed: self.elapsed,
+            rays,
+        }))
+    }
+
+    /// Steps until a stop criterion holds. `progress` sees every step's report and may
+    /// return `ControlFlow::Break(())` to cancel; the solution stays valid.
+    pub fn run(
+        &mut self,
+        mut progress: impl FnMut(&StepReport) -> ControlFlow<()>,
+    ) -> Result<StopReason> {
+        let started = self.elapsed;
+        loop {
+            if self.unshot_fraction() < self.options.stop {
+                return Ok(StopReason::Converged);
+            }
+            if self.options.max_shots.is_some_and(|m| self.shots >= m) {
+                return Ok(StopReason::MaxShots);
+            }
+            if self
+                .options
+                .time_limit
+                .is_some_and(|t| self.elapsed - started >= t)
+            {
+                return Ok(StopReason::TimeLimit);
+            }
+            match self.step()? {
+                None => return Ok(StopReason::NothingToShoot),
+                Some(report) => {
+                    if progress(&report).is_break() {
+                        return Ok(StopReason::Cancelled);
+                    }
+                }
+            }
+        }
+    }
+
+    /// The patch with the most unshot power by the magnitude of its channel sum (negative
+    /// where overshooting ran ahead, and then shot back), lowest index on ties; `None` when
+    /// all is shot.
+    fn brightest_patch(&self) -> Option<usize> {
+        let mut best: Option<(usize, f64)> = None;
+        for (p, power) in self.patch_unshot_power.iter().enumerate() {
+            let w = power.element_sum().abs();
+            if w > 0.0 && best.is_none_or(|(_, b)| w > b) {
+                best = Some((p, w));
+            }
+        }
+        best.map(|(p, _)| p)
+    }
+
+    fn shoot_patch(&mut self, p: usize) -> Result<(DVec3, u64)> {
+        let area = f64::from(self.mesh.patch_areas()[p]);
+        let sides = self.patch_sides[p];
+        let unshot = self.patch_unshot_power[p] / (area * sides);
+        let overshoot = if self.options.overshoot && unshot.element_sum() > 0.0 {
+            // The light this patch will still receive, by the ambient estimate, reflected:
+            // shooting it now saves shooting it later (Feda & Purgathofer 1992).
+            (self.patch_reflectance[p] * self.ambient_excluding(p)).max(DVec3::ZERO)
+        } else {
+            DVec3::ZERO
+        };
+        let shot = unshot + overshoot;
+        let corners = self.mesh.patch_corners(PatchId(p as u32));
+        let two_sided = self.mesh.patch_two_sided()[p];
+        let shooter = Shooter::try_new(p as u32, corners, two_sided)?;
+        let receivers =
+            Receivers::at_element_centres(&self.centres, &self.normals, &self.element_areas_by_tag);
+        let report =
+            self.form_factors
+                .shoot(&self.visibility, &shooter, &receivers, &mut self.factors)?;
+        // The shooter's own leaves receive nothing from it (a planar patch does not see itself)
+        // and keep only the overshoot they have shot ahead, as negative unshot.
+        for i in 0..self.patch_receivers(p).len() {
+            let k = self.patch_receivers(p)[i] as usize;
+            self.factors[k] = 0.0;
+            self.unshot[k] = -overshoot;
+        }
+        let incident = self.receive(|_, f| shot * f64::from(f));
+        self.energy.escaped += shot * area * sides - incident;
+        self.update_patch_power();
+        Ok((shot, report.n_rays))
+    }
+
+    /// The ambient estimate without the patch's own unshot power (it is being shot).
+    fn ambient_excluding(&self, p: usize) -> DVec3 {
+        if self.total_area <= 0.0 {
+            return DVec3::ZERO;
+        }
+        let unshot = (self.energy.unshot - self.patch_unshot_power[p]).max(DVec3::ZERO);
+        unshot / self.total_area / (DVec3::ONE - self.mean_reflectance)
+    }
+
+    /// Adds irradiance `irradiance(k, factor_k)` (W·m⁻²) to every receiver k: B and ΔB grow
+    /// by ρ·E; the absorbed power by (1 − ρ)·E·A. Returns the incident power Σ E·A.
+    fn receive(&mut self, irradiance: impl Fn(usize, f32) -> DVec3 + Sync) -> DVec3 {
+        let factors = &self.factors;
+        let (areas, reflectance) = (&self.areas, &self.reflectance);
+        let partials: Vec<(DVec3, DVec3)> = self
+            .radiosity
+            .par_chunks_mut(CHUNK)
+            .zip(self.unshot.par_chunks_mut(CHUNK))
+            .enumerate()
+            .map(|(c, (b, u))| {
+                let mut incident = DVec3::ZERO;
+                let mut absorbed = DVec3::ZERO;
+                for i in 0..b.len() {
+                    let k = c * CHUNK + i;
+                    let f = factors[k];
+                    if f == 0.0 {
+                        continue;
+                    }
+                    let e = irradiance(k, f);
+                    let reflected = reflectance[k] * e;
+                    b[i] += reflected;
+                    u[i] += reflected;
+                    let a = f64::from(areas[k]);
+                    incident += e * a;
+                    absorbed += (e - reflected) * a;
+                }
+                (incident, absorbed)
+            })
+            .collect();
+        let mut incident = DVec3::ZERO;
+        for (i, a) in partials {
+            incident += i;
+            self.energy.absorbed += a;
+        }
+        incident
+    }
+
+    fn shoot_light(&mut self, index: usize) -> u64 {
+        let kind: LightKind = self.lights[index].kind;
+        let (centres, normals, far) = (&self.centres, &self.normals, self.far);
+        let vis = &self.visibility;
+        let irradiance: Vec<Vec3> = centres
+            .par_iter()
+            .zip(normals.par_iter())
+            .map(|(&p, &n)| lights::irradiance(&kind, vis, p, n, far))
+            .collect();
+        // Factors mark who receives; the irradiance itself is read by index.
+        for (f, e) in self.factors.iter_mut().zip(&irradiance) {
+            *f = if e.max_element() > 0.0 { 1.0 } else { 0.0 };
+        }
+        let incident = self.receive(|k, _| irradiance[k].as_dvec3());
+        match lights::emitted_power(&kind) {
+            Some(p) => self.energy.escaped += p - incident,
+            // A directional light's power is what reaches the scene.
+            None => self.energy.emitted += incident,
+        }
+        self.update_patch_power();
+        self.centres.len() as u64
+    }
+}
+
+/// Σ values·areas over fixed chunks, reduced in chunk order: the same bits on any thread count.
+fn chunked_sum(values: &[DVec3], areas: &[f32]) -> DVec3 {
+    let partials: Vec<DVec3> = values
+        .par_chunks(CHUNK)
+        .zip(areas.par_chunks(CHUNK))
+        .map(|(v, a)| v.iter().zip(a).map(|(v, &a)| *v * f64::from(a)).sum())
+        .collect();
+    partials.into_iter().sum()
+}
