@@ -128,6 +128,8 @@ struct SolverSpec {
     time_limit_s: Option<f64>,
     seed: Option<u64>,
     overshoot: Option<bool>,
+    refine_threshold: Option<f64>,
+    refine_passes: Option<u32>,
 }
 
 /// Checks the JSON numbers one value at a time, naming each by its path.
@@ -404,6 +406,13 @@ pub(crate) fn load_json_str(text: &str, path: &Path) -> Result<crate::Scene> {
         },
         seed: s.seed.unwrap_or(defaults.seed),
         overshoot: s.overshoot.unwrap_or(defaults.overshoot),
+        refine_threshold: match s.refine_threshold {
+            Some(t) if !(t > 0.0 && t.is_finite()) => {
+                return Err(check.invalid("solver.refine_threshold", t, "must be > 0"));
+            }
+            t => t,
+        },
+        refine_passes: s.refine_passes.unwrap_or(defaults.refine_passes),
     };
 
     builder.finish(lights, camera, mesh, solver)

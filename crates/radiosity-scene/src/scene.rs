@@ -348,11 +348,18 @@ pub struct SolverSettings {
     pub seed: u64,
     /// Overshooting (Feda & Purgathofer 1992). Default: on.
     pub overshoot: bool,
+    /// Adaptive refinement: split elements whose luminance differs from a neighbour's by more
+    /// than this fraction of the scene's mean reflected luminance. Default: off (`None`).
+    pub refine_threshold: Option<f64>,
+    /// Refinement passes when refinement is on. Default: 2.
+    pub refine_passes: u32,
 }
 
 impl SolverSettings {
     /// Default for [`SolverSettings::stop`].
     pub const DEFAULT_STOP: f64 = 1e-3;
+    /// Default for [`SolverSettings::refine_passes`].
+    pub const DEFAULT_REFINE_PASSES: u32 = 2;
 }
 
 impl Default for SolverSettings {
@@ -365,6 +372,8 @@ impl Default for SolverSettings {
             time_limit_s: None,
             seed: 0,
             overshoot: true,
+            refine_threshold: None,
+            refine_passes: Self::DEFAULT_REFINE_PASSES,
         }
     }
 }

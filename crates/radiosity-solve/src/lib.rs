@@ -35,4 +35,5 @@ pub mod lights;
 mod solver;
 
 pub use error::{Error, Result};
+pub use solver::refine::{RefineOptions, RefineReport};
 pub use solver::{Energy, Shot, Solver, SolverOptions, StepReport, StopReason};

@@ -12,6 +12,8 @@ use rayon::prelude::*;
 use crate::error::{Error, Result};
 use crate::lights;
 
+pub mod refine;
+
 /// Receivers per chunk for the parallel passes: fixed, so sums reduce in the same order on
 /// any number of threads.
 const CHUNK: usize = 4096;
@@ -30,6 +32,8 @@ pub struct SolverOptions {
     /// Overshooting (Feda & Purgathofer 1992): each patch also shoots the ambient estimate of
     /// the light it has yet to receive, so fewer shots reach the same stop.
     pub overshoot: bool,
+    /// Adaptive refinement, or `None` for the uniform mesh.
+    pub refine: Option<refine::RefineOptions>,
     /// Seed for every random choice of the form-factor pass.
     pub seed: u64,
 }
@@ -55,6 +59,10 @@ impl SolverOptions {
             max_shots: s.max_shots,
             time_limit: s.time_limit_s.map(Duration::from_secs_f64),
             overshoot: s.overshoot,
+            refine: s.refine_threshold.map(|threshold| refine::RefineOptions {
+                threshold,
+                passes: s.refine_passes,
+            }),
             seed: s.seed,
         }
     }
@@ -83,6 +91,9 @@ pub enum Shot {
         /// Index into the scene's lights.
         light: usize,
     },
+    /// Adaptive refinement split elements where radiosity changes fast and gathered for the
+    /// new ones from everything shot so far (not a shot: it shoots nothing).
+    Refinement(refine::RefineReport),
 }
 
 /// What one [`Solver::step`] did.
@@ -169,6 +180,9 @@ pub struct Solver {
     leaf_patch: Vec<u32>,
     radiosity: Vec<DVec3>,
     unshot: Vec<DVec3>,
+    /// Irradiance received so far, W·m⁻² (B = π·Le + ρ·received): what refinement needs to
+    /// keep the books exact when children replace a parent.
+    received: Vec<DVec3>,
     element_areas_by_tag: Vec<f32>,
 
     // Per patch.
@@ -181,6 +195,10 @@ pub struct Solver {
     patch_reflectance: Vec<DVec3>,
 
     factors: Vec<f32>,
+    /// Radiosity shot by each patch so far, summed over its shots, and the lights shot:
+    /// enough to gather exactly for elements that refinement creates.
+    pub(crate) history: Vec<(u32, DVec3)>,
+    refine_passes_done: u32,
     energy: Energy,
     shots: u64,
     rays: u64,
@@ -222,6 +240,9 @@ impl Solver {
             leaf_patch: Vec::new(),
             radiosity: Vec::new(),
             unshot: Vec::new(),
+            received: Vec::new(),
+            history: Vec::new(),
+            refine_passes_done: 0,
             element_areas_by_tag: Vec::new(),
             patch_leaf_offsets: Vec::new(),
             patch_leaf_list: Vec::new(),
@@ -244,6 +265,7 @@ impl Solver {
             .map(|&e| solver.mesh.element_emission()[e.index()].as_dvec3() * std::f64::consts::PI)
             .collect();
         solver.radiosity.clone_from(&emission);
+        solver.received = vec![DVec3::ZERO; emission.len()];
         solver.unshot = emission;
         solver.update_patch_power();
         solver.energy.emitted = solver.energy.unshot;
@@ -467,6 +489,8 @@ impl Solver {
             let light = self.next_light;
             self.next_light += 1;
             (Shot::Light { light }, self.shoot_light(light))
+        } else if let Some(split) = self.due_refinement()? {
+            split
         } else {
             match self.brightest_patch() {
                 None => return Ok(None),
@@ -482,7 +506,9 @@ impl Solver {
                 }
             }
         };
-        self.shots += 1;
+        if !matches!(shot, Shot::Refinement(_)) {
+            self.shots += 1;
+        }
         self.rays += rays;
         self.elapsed += start.elapsed();
         Ok(Some(StepReport {
@@ -570,6 +596,10 @@ impl Solver {
         let incident = self.receive(|_, f| shot * f64::from(f));
         self.energy.escaped += shot * area * sides - incident;
         self.update_patch_power();
+        match self.history.iter_mut().find(|(q, _)| *q == p as u32) {
+            Some((_, total)) => *total += shot,
+            None => self.history.push((p as u32, shot)),
+        }
         Ok((shot, report.n_rays))
     }
 
@@ -591,8 +621,9 @@ impl Solver {
             .radiosity
             .par_chunks_mut(CHUNK)
             .zip(self.unshot.par_chunks_mut(CHUNK))
+            .zip(self.received.par_chunks_mut(CHUNK))
             .enumerate()
-            .map(|(c, (b, u))| {
+            .map(|(c, ((b, u), r))| {
                 let mut incident = DVec3::ZERO;
                 let mut absorbed = DVec3::ZERO;
                 for i in 0..b.len() {
@@ -605,6 +636,7 @@ impl Solver {
                     let reflected = reflectance[k] * e;
                     b[i] += reflected;
                     u[i] += reflected;
+                    r[i] += e;
                     let a = f64::from(areas[k]);
                     incident += e * a;
                     absorbed += (e - reflected) * a;
