@@ -38,6 +38,9 @@ mod error;
 mod export;
 mod image_io;
 mod raster;
+mod report;
+mod specular;
+mod vertex;
 
 pub use atomic::{temporary_path, write_atomically};
 pub use bake::{Bake, BakedObject, Exposure, srgb_encode, srgb_u8};
@@ -45,3 +48,6 @@ pub use error::{Error, Result};
 pub use export::{BAKE_EXTENSIONS, ExportOptions, write_bake, write_glb, write_obj, write_ply};
 pub use image_io::{Tonemap, auto_exposure, luminance, write_exr, write_png};
 pub use raster::{Fragment, Image, RenderMesh, RenderOptions, Shading, render};
+pub use report::{Report, SolverSummary, write_report};
+pub use specular::Highlights;
+pub use vertex::{Boundary, DisplayOptions, ObjectSummary, Shaded, vertex_radiosity};

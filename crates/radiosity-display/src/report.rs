@@ -1,0 +1,102 @@
+//! The JSON report of a solve: per-object area-weighted means and the solver's numbers.
+
+use std::io::Write;
+use std::path::Path;
+
+use radiosity_solve::Solver;
+use serde_json::json;
+
+use crate::atomic::write_atomically;
+use crate::error::Result;
+use crate::vertex::ObjectSummary;
+
+/// The solver's side of a [`Report`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolverSummary {
+    /// The form-factor method's name (`raycast`, `hemicube`, `analytic`).
+    pub form_factors: String,
+    /// Shots so far, lights included.
+    pub shots: u64,
+    /// Unshot power / emitted power.
+    pub unshot_fraction: f64,
+    /// Time spent shooting, seconds.
+    pub seconds: f64,
+    /// Number of patches (shooters).
+    pub n_patches: usize,
+    /// Number of leaf elements (receivers).
+    pub n_elements: usize,
+    /// Visibility rays traced.
+    pub rays: u64,
+    /// Emitted power, W per channel (scene in metres).
+    pub emitted_power: [f64; 3],
+    /// Absorbed power, W per channel.
+    pub absorbed_power: [f64; 3],
+    /// Power that left the scene (or was lost to form-factor error), W per channel.
+    pub escaped_power: [f64; 3],
+}
+
+impl SolverSummary {
+    /// The numbers of `solver`'s current state.
+    pub fn from_solver(solver: &Solver) -> Self {
+        let energy = solver.energy();
+        Self {
+            form_factors: solver.options().method.kind().name().to_owned(),
+            shots: solver.shots(),
+            unshot_fraction: solver.unshot_fraction(),
+            seconds: solver.elapsed().as_secs_f64(),
+            n_patches: solver.mesh().n_patches(),
+            n_elements: solver.mesh().n_leaves(),
+            rays: solver.rays(),
+            emitted_power: energy.emitted.to_array(),
+            absorbed_power: energy.absorbed.to_array(),
+            escaped_power: energy.escaped.to_array(),
+        }
+    }
+}
+
+/// What `--report` writes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Report {
+    /// One entry per scene object, in scene order.
+    pub objects: Vec<ObjectSummary>,
+    /// The solver's numbers.
+    pub solver: SolverSummary,
+}
+
+impl Report {
+    /// The report as JSON: `{"objects": [{"name", "material", "area", "n_elements",
+    /// "radiosity", "radiance"}...], "solver": {...}}`, radiosity in W·m⁻², radiance in
+    /// W·sr⁻¹·m⁻².
+    pub fn to_json(&self) -> serde_json::Value {
+        let s = &self.solver;
+        json!({
+            "objects": self.objects.iter().map(|o| json!({
+                "name": o.name,
+                "material": o.material,
+                "area": o.area,
+                "n_elements": o.n_elements,
+                "radiosity": o.radiosity.to_array(),
+                "radiance": o.radiance.to_array(),
+            })).collect::<Vec<_>>(),
+            "solver": {
+                "form_factors": s.form_factors,
+                "shots": s.shots,
+                "unshot_fraction": s.unshot_fraction,
+                "seconds": s.seconds,
+                "n_patches": s.n_patches,
+                "n_elements": s.n_elements,
+                "rays": s.rays,
+                "emitted_power": s.emitted_power,
+                "absorbed_power": s.absorbed_power,
+                "escaped_power": s.escaped_power,
+            }
+        })
+    }
+}
+
+/// Writes `report` as pretty JSON to `path`, whole or not at all.
+pub fn write_report(path: &Path, report: &Report) -> Result<()> {
+    let mut bytes = serde_json::to_vec_pretty(&report.to_json()).expect("a JSON value serialises");
+    bytes.push(b'\n');
+    write_atomically(path, |w| w.write_all(&bytes))
+}

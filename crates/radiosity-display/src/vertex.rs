@@ -1,0 +1,398 @@
+//! From a radiosity solution per leaf element to what is displayed: radiosity at the vertices
+//! (for Gouraud shading and vertex-colour bakes), per-element and per-object radiance, and the
+//! [`Bake`] and [`RenderMesh`] built from them.
+//!
+//! A vertex takes the area-weighted mean radiosity of the leaf elements around it. The mesher
+//! never shares a vertex across a crease or a material boundary, so the mean stays within one
+//! smooth surface. At a surface's boundary the mean is biased towards the interior (all the
+//! elements lie on one side), so by default boundary vertices are extrapolated instead, in
+//! the manner of 2·B_element − B_interior clamped at 0 (Cohen & Wallace 1993): from each
+//! element around the vertex along a least-squares gradient of its neighbourhood, which is
+//! that rule on a regular grid and stays defined on any mesh. On a regular grid both rules
+//! reproduce a linear field exactly inside; only the extrapolation does at the boundary. Measured on a floor under a point light against the closed form
+//! (`tests/vertex_radiosity.rs` of this crate), extrapolation is the closer of the two.
+
+use glam::{DVec3, Vec3};
+use radiosity_mesh::{DisplayMesh, ElementId, Mesh, VertexId};
+use radiosity_scene::Scene;
+use radiosity_solve::Solver;
+
+use crate::bake::{Bake, BakedObject};
+use crate::raster::RenderMesh;
+
+/// How vertices on a surface's boundary get their radiosity.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Boundary {
+    /// The area-weighted mean of the elements around the vertex, as inside.
+    Mean,
+    /// Linear extrapolation from each element around the vertex, B_e + ∇B·(x_v − c_e), clamped
+    /// at 0 and averaged by area, with ∇B the least-squares gradient over the elements that
+    /// share a vertex with e. On a regular grid this is 2·B_element − B_interior with
+    /// B_interior the value at the corner opposite the vertex. The default (measured closer).
+    #[default]
+    Extrapolate,
+}
+
+/// What to display of a solver's state.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct DisplayOptions {
+    /// The boundary rule for vertex radiosity.
+    pub boundary: Boundary,
+    /// Add the ambient term of Cohen et al. 1988 (ρ × the unshot power spread over the
+    /// scene), so that an unfinished solution looks like the converged one. Zero once
+    /// converged.
+    pub ambient: bool,
+}
+
+impl Default for DisplayOptions {
+    fn default() -> Self {
+        Self {
+            boundary: Boundary::Extrapolate,
+            ambient: true,
+        }
+    }
+}
+
+/// Vertex radiosity over a mesh's display triangulation, W·m⁻² per channel, indexed by
+/// [`VertexId`]. `leaf_radiosity` is in [`Mesh::leaves`] order. Vertices no leaf touches
+/// get zero.
+pub fn vertex_radiosity(
+    mesh: &Mesh,
+    display: &DisplayMesh,
+    leaf_radiosity: &[DVec3],
+    boundary: Boundary,
+) -> Vec<DVec3> {
+    let n = mesh.n_vertices();
+    let rings = element_rings(mesh, display);
+    let leaf_index = leaf_index(mesh);
+    let areas = mesh.element_areas();
+    let mut sum = vec![DVec3::ZERO; n];
+    let mut weight = vec![0.0f64; n];
+    for (e, ring) in &rings {
+        let a = f64::from(areas[e.index()]);
+        let b = leaf_radiosity[leaf_index[e.index()] as usize];
+        for v in ring {
+            sum[v.index()] += b * a;
+            weight[v.index()] += a;
+        }
+    }
+    let mean: Vec<DVec3> = sum
+        .iter()
+        .zip(&weight)
+        .map(|(s, &w)| if w > 0.0 { *s / w } else { DVec3::ZERO })
+        .collect();
+    if boundary == Boundary::Mean {
+        return mean;
+    }
+    let on_boundary = boundary_vertices(n, display);
+    // Elements around each vertex, to find an element's neighbours (those sharing a vertex).
+    let mut around: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for (r, (_, ring)) in rings.iter().enumerate() {
+        for v in ring {
+            around[v.index()].push(r as u32);
+        }
+    }
+    let centres = mesh.element_centres();
+    let normals = mesh.element_normals();
+    let mut sum = vec![DVec3::ZERO; n];
+    let mut weight = vec![0.0f64; n];
+    let mut neighbours: Vec<u32> = Vec::new();
+    for (r, (e, ring)) in rings.iter().enumerate() {
+        if !ring.iter().any(|v| on_boundary[v.index()]) {
+            continue;
+        }
+        neighbours.clear();
+        for v in ring {
+            neighbours.extend(&around[v.index()]);
+        }
+        neighbours.sort_unstable();
+        neighbours.dedup();
+        let c = centres[e.index()].as_dvec3();
+        let b = leaf_radiosity[leaf_index[e.index()] as usize];
+        let (t1, t2) = normals[e.index()].as_dvec3().any_orthonormal_pair();
+        // Weighted least squares for the gradient g in the element's plane:
+        // min Σ A_k (B_k − B_e − g·d_k)², d_k the tangent offset of neighbour k's centre.
+        let (mut m, mut rhs) = ([[0.0f64; 2]; 2], [DVec3::ZERO; 2]);
+        for &k in neighbours.iter().filter(|&&k| k as usize != r) {
+            let ek = rings[k as usize].0;
+            let d = centres[ek.index()].as_dvec3() - c;
+            let d = [d.dot(t1), d.dot(t2)];
+            let w = f64::from(areas[ek.index()]);
+            let db = leaf_radiosity[leaf_index[ek.index()] as usize] - b;
+            for i in 0..2 {
+                for j in 0..2 {
+                    m[i][j] += w * d[i] * d[j];
+                }
+                rhs[i] += db * (w * d[i]);
+            }
+        }
+        // A small ridge keeps one-element-wide strips (collinear centres) solvable: the
+        // gradient across the strip is then zero.
+        let ridge = 1e-9 * (m[0][0] + m[1][1]) + f64::MIN_POSITIVE;
+        m[0][0] += ridge;
+        m[1][1] += ridge;
+        let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+        let g = [
+            (rhs[0] * m[1][1] - rhs[1] * m[0][1]) / det,
+            (rhs[1] * m[0][0] - rhs[0] * m[1][0]) / det,
+        ];
+        let a = f64::from(areas[e.index()]);
+        for v in ring.iter().filter(|v| on_boundary[v.index()]) {
+            let d = mesh.positions()[v.index()].as_dvec3() - c;
+            let extrapolated = (b + g[0] * d.dot(t1) + g[1] * d.dot(t2)).max(DVec3::ZERO);
+            sum[v.index()] += extrapolated * a;
+            weight[v.index()] += a;
+        }
+    }
+    (0..n)
+        .map(|v| {
+            if on_boundary[v] && weight[v] > 0.0 {
+                sum[v] / weight[v]
+            } else {
+                mean[v]
+            }
+        })
+        .collect()
+}
+
+/// Position of every leaf in [`Mesh::leaves`], by element id (`u32::MAX` for split parents).
+fn leaf_index(mesh: &Mesh) -> Vec<u32> {
+    let mut index = vec![u32::MAX; mesh.n_elements()];
+    for (k, e) in mesh.leaves().iter().enumerate() {
+        index[e.index()] = k as u32;
+    }
+    index
+}
+
+/// Each leaf with the vertices of its display triangles (its corners and the vertices its
+/// neighbours' refinement put on its edges), each once.
+fn element_rings(mesh: &Mesh, display: &DisplayMesh) -> Vec<(ElementId, Vec<VertexId>)> {
+    let mut rings: Vec<(ElementId, Vec<VertexId>)> = Vec::with_capacity(mesh.n_leaves());
+    for (t, &e) in display.triangles.iter().zip(&display.triangle_element) {
+        if rings.last().is_none_or(|(last, _)| *last != e) {
+            rings.push((e, Vec::with_capacity(4)));
+        }
+        let ring = &mut rings.last_mut().expect("pushed above").1;
+        for v in t {
+            if !ring.contains(v) {
+                ring.push(*v);
+            }
+        }
+    }
+    rings
+}
+
+/// Whether each vertex lies on a surface boundary: on an edge that only one display triangle
+/// uses. The display mesh is conforming, so inside a welded surface every edge has two.
+fn boundary_vertices(n_vertices: usize, display: &DisplayMesh) -> Vec<bool> {
+    let mut edges: Vec<u64> = display
+        .triangles
+        .iter()
+        .flat_map(|t| {
+            (0..3).map(move |k| {
+                let (a, b) = (t[k].0, t[(k + 1) % 3].0);
+                let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+                (u64::from(lo) << 32) | u64::from(hi)
+            })
+        })
+        .collect();
+    edges.sort_unstable();
+    let mut on_boundary = vec![false; n_vertices];
+    let mut i = 0;
+    while i < edges.len() {
+        let mut j = i + 1;
+        while j < edges.len() && edges[j] == edges[i] {
+            j += 1;
+        }
+        if j - i == 1 {
+            on_boundary[(edges[i] >> 32) as usize] = true;
+            on_boundary[(edges[i] & 0xffff_ffff) as usize] = true;
+        }
+        i = j;
+    }
+    on_boundary
+}
+
+/// A solution ready to display: radiosity per leaf and per vertex, with the display
+/// triangulation they refer to. Build it with [`Shaded::from_solver`] (or [`Shaded::new`]
+/// from any per-leaf radiosity), then ask for a [`Bake`], a [`RenderMesh`] or per-object
+/// means.
+#[derive(Clone, Debug)]
+pub struct Shaded {
+    /// Radiosity B of each leaf, W·m⁻², in [`Mesh::leaves`] order.
+    pub leaf_radiosity: Vec<DVec3>,
+    /// Radiosity at each mesh vertex, W·m⁻², indexed by [`VertexId`].
+    pub vertex_radiosity: Vec<DVec3>,
+    /// The conforming triangulation of the leaves.
+    pub display: DisplayMesh,
+}
+
+/// Area-weighted means over one scene object.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObjectSummary {
+    /// The object's name.
+    pub name: String,
+    /// Its materials' names, in order of first use, joined by ", ".
+    pub material: String,
+    /// Area, square scene units.
+    pub area: f64,
+    /// Number of leaf elements.
+    pub n_elements: usize,
+    /// Area-weighted mean radiosity, W·m⁻².
+    pub radiosity: DVec3,
+    /// Area-weighted mean outgoing radiance L = B/π, W·sr⁻¹·m⁻².
+    pub radiance: DVec3,
+}
+
+impl Shaded {
+    /// Vertex radiosity for `leaf_radiosity` (in [`Mesh::leaves`] order) on `mesh`.
+    pub fn new(mesh: &Mesh, leaf_radiosity: Vec<DVec3>, boundary: Boundary) -> Self {
+        assert_eq!(
+            leaf_radiosity.len(),
+            mesh.n_leaves(),
+            "one radiosity per leaf"
+        );
+        let display = mesh.display();
+        let vertex_radiosity = vertex_radiosity(mesh, &display, &leaf_radiosity, boundary);
+        Self {
+            leaf_radiosity,
+            vertex_radiosity,
+            display,
+        }
+    }
+
+    /// The solver's current solution (with the ambient term if `options.ambient`).
+    pub fn from_solver(solver: &Solver, options: &DisplayOptions) -> Self {
+        let leaf_radiosity = if options.ambient {
+            solver.radiosity_with_ambient()
+        } else {
+            solver.radiosity().to_vec()
+        };
+        Self::new(solver.mesh(), leaf_radiosity, options.boundary)
+    }
+
+    /// Per scene object: area, element count and area-weighted mean radiosity and radiance.
+    pub fn object_summaries(&self, mesh: &Mesh, scene: &Scene) -> Vec<ObjectSummary> {
+        let n = scene.objects.len();
+        let mut area = vec![0.0f64; n];
+        let mut count = vec![0usize; n];
+        let mut sum = vec![DVec3::ZERO; n];
+        for (k, e) in mesh.leaves().iter().enumerate() {
+            let o = mesh.element_object()[e.index()] as usize;
+            let a = f64::from(mesh.element_areas()[e.index()]);
+            area[o] += a;
+            count[o] += 1;
+            sum[o] += self.leaf_radiosity[k] * a;
+        }
+        scene
+            .objects
+            .iter()
+            .enumerate()
+            .map(|(o, object)| {
+                let mut materials: Vec<&str> = Vec::new();
+                for p in &object.polygons {
+                    let name = scene.material(p.material).name.as_str();
+                    if !materials.contains(&name) {
+                        materials.push(name);
+                    }
+                }
+                let radiosity = if area[o] > 0.0 {
+                    sum[o] / area[o]
+                } else {
+                    DVec3::ZERO
+                };
+                ObjectSummary {
+                    name: object.name.clone(),
+                    material: materials.join(", "),
+                    area: area[o],
+                    n_elements: count[o],
+                    radiosity,
+                    radiance: radiosity / std::f64::consts::PI,
+                }
+            })
+            .collect()
+    }
+
+    /// One [`BakedObject`] per scene object (objects without elements are empty), with
+    /// outgoing radiance L = B/π at the vertices.
+    pub fn to_bake(&self, mesh: &Mesh, scene: &Scene) -> Bake {
+        let mut objects: Vec<BakedObject> = scene
+            .objects
+            .iter()
+            .map(|o| BakedObject {
+                name: o.name.clone(),
+                ..BakedObject::default()
+            })
+            .collect();
+        // Per object, mesh vertex → local index, filled as triangles reach the vertex.
+        let mut local = vec![u32::MAX; mesh.n_vertices()];
+        let mut local_owner = vec![u32::MAX; mesh.n_vertices()];
+        for (t, &e) in self
+            .display
+            .triangles
+            .iter()
+            .zip(&self.display.triangle_element)
+        {
+            let o = mesh.element_object()[e.index()];
+            let emits = mesh.element_emission()[e.index()].max_element() > 0.0;
+            let object = &mut objects[o as usize];
+            let tri = t.map(|v| {
+                let i = v.index();
+                if local_owner[i] != o {
+                    local_owner[i] = o;
+                    local[i] = object.positions.len() as u32;
+                    object.positions.push(mesh.positions()[i]);
+                    object.normals.push(mesh.vertex_normals()[i]);
+                    object.radiance.push(radiance(self.vertex_radiosity[i]));
+                    object.emissive.push(false);
+                }
+                let l = local[i];
+                object.emissive[l as usize] |= emits;
+                l
+            });
+            object.triangles.push(tri);
+        }
+        Bake { objects }
+    }
+
+    /// Triangles for [`crate::render`]: vertex radiance for Gouraud, element radiance for flat,
+    /// object means for constant shading.
+    pub fn to_render_mesh(&self, mesh: &Mesh, scene: &Scene) -> RenderMesh {
+        let leaf_index = leaf_index(mesh);
+        let elements = &self.display.triangle_element;
+        RenderMesh {
+            positions: mesh.positions().to_vec(),
+            normals: mesh.vertex_normals().to_vec(),
+            vertex_radiance: self.vertex_radiosity.iter().map(|&b| radiance(b)).collect(),
+            triangles: self
+                .display
+                .triangles
+                .iter()
+                .map(|t| t.map(|v| v.0))
+                .collect(),
+            triangle_radiance: elements
+                .iter()
+                .map(|e| radiance(self.leaf_radiosity[leaf_index[e.index()] as usize]))
+                .collect(),
+            triangle_element: elements.iter().map(|e| e.0).collect(),
+            triangle_object: elements
+                .iter()
+                .map(|e| mesh.element_object()[e.index()])
+                .collect(),
+            triangle_two_sided: elements
+                .iter()
+                .map(|e| mesh.element_two_sided()[e.index()])
+                .collect(),
+            object_radiance: self
+                .object_summaries(mesh, scene)
+                .iter()
+                .map(|s| s.radiance.as_vec3())
+                .collect(),
+        }
+    }
+}
+
+/// Outgoing radiance L = B/π of a Lambertian surface of radiosity B.
+fn radiance(b: DVec3) -> Vec3 {
+    (b / std::f64::consts::PI).as_vec3()
+}
