@@ -1,13 +1,15 @@
 //! The hemicube (Cohen & Greenberg 1985): every element scan-converted from the shooter's centre
-//! onto five z-buffered faces, each pixel weighted by its precomputed delta form factor.
+//! onto five z-buffered faces, each pixel weighted by its precomputed delta form factor, used as
+//! the visibility oracle for exact point-to-polygon form factors (Baum, Rushmeier & Winget 1989).
 
 use std::f32::consts::TAU;
 
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
+use crate::analytic::{self, AnalyticParams, point_to_polygon};
 use crate::geometry::{NO_ELEMENT, ReceiverLinks, Receivers, Shooter};
-use crate::sampling::{Rng, hash3};
+use crate::sampling::{PolygonSampler, Rng, hash3};
 use crate::visibility::Visibility;
 use crate::{Error, Result};
 
@@ -16,8 +18,18 @@ use crate::{Error, Result};
 pub struct HemicubeParams {
     /// Pixels across the top face (even, at least 8); side faces are this wide and half as tall.
     pub resolution: u32,
-    /// Seed of the random rotation about the shooter's normal, drawn anew for every patch.
+    /// Seed of the random rotation about the shooter's normal, drawn anew for every patch, and of
+    /// the near-field visibility rays.
     pub seed: u64,
+    /// Receivers closer to the shooter's centre than this many shooter radii are in its near
+    /// field: their visible fraction comes from stratified rays to the whole shooter instead of
+    /// the z-buffer seen from its centre (point-source shadows are worst there). Every receiver
+    /// gets the exact unoccluded point-to-polygon form factor whatever this is; 0 uses the
+    /// z-buffer everywhere.
+    pub near_field_radii: f32,
+    /// Visibility rays per near-field receiver (rounded up to a square grid of strata on the
+    /// shooter); 0 treats the near field as unoccluded.
+    pub near_field_rays: u32,
 }
 
 impl HemicubeParams {
@@ -26,6 +38,8 @@ impl HemicubeParams {
         Self {
             resolution: 128,
             seed: 0x4e41_cbe5,
+            near_field_radii: DEFAULT_NEAR_FIELD_RADII,
+            near_field_rays: 4,
         }
     }
 
@@ -34,10 +48,24 @@ impl HemicubeParams {
         Self {
             resolution: 512,
             seed: 0x4e41_cbe5,
+            near_field_radii: DEFAULT_NEAR_FIELD_RADII,
+            near_field_rays: 64,
         }
     }
 
     pub(crate) fn validate(&self) -> Result<()> {
+        if !(self.near_field_radii >= 0.0 && self.near_field_radii <= 1e3) {
+            return Err(Error::BadParameter {
+                name: "hemicube near-field radii",
+                value: self.near_field_radii as f64,
+            });
+        }
+        if self.near_field_rays > 1 << 20 {
+            return Err(Error::BadParameter {
+                name: "hemicube near-field rays",
+                value: self.near_field_rays as f64,
+            });
+        }
         if self.resolution < 8 || self.resolution % 2 != 0 || self.resolution > 8192 {
             return Err(Error::BadParameter {
                 name: "hemicube resolution",
@@ -54,9 +82,18 @@ impl Default for HemicubeParams {
         Self {
             resolution: 256,
             seed: 0x4e41_cbe5,
+            near_field_radii: DEFAULT_NEAR_FIELD_RADII,
+            near_field_rays: 16,
         }
     }
 }
+
+/// The default near field, in shooter radii (see [`HemicubeParams::near_field_radii`]). Within
+/// 2 radii the shooter's bounding sphere spans more than 60° seen from a receiver, so visibility
+/// from its centre stands poorly for visibility of the whole; beyond, the z-buffer is used. The
+/// receivers within reach are few (on a surface through the shooter, a disc of about 2π shooter
+/// areas), so the rays cost little next to the rendering.
+pub const DEFAULT_NEAR_FIELD_RADII: f32 = 2.0;
 
 /// Delta form factors of the top face, `res × res` cells over [-1, 1]² at height 1 (row-major):
 /// ΔA / (π (x² + y² + 1)²) at each cell centre.
@@ -121,6 +158,9 @@ struct Face {
     height: u32,
     inv_depth: Vec<f32>,
     items: Vec<u32>,
+    /// (element, Σ ΔF over the pixels its triangle covers before the depth test) per rendered
+    /// receiving triangle: the denominator of the visible fraction.
+    covered: Vec<(u32, f32)>,
 }
 
 /// The most vertices a triangle has after clipping at the near plane and the horizon.
@@ -136,13 +176,15 @@ impl Face {
             height,
             inv_depth: vec![0.0; n],
             items: vec![NO_ELEMENT; n],
+            covered: Vec::new(),
         }
     }
 
     /// Scan-converts every triangle (in hemicube coordinates) into this face.
-    fn render(&mut self, local: &[[Vec3; 3]], tags: &[u32], near: f32) {
+    fn render(&mut self, local: &[[Vec3; 3]], tags: &[u32], near: f32, df: &[f32]) {
         self.inv_depth.fill(0.0);
         self.items.fill(NO_ELEMENT);
+        self.covered.clear();
         let side = self.kind != FaceKind::Top;
         let half_w = 0.5 * self.width as f32;
         // Side faces map z/depth in [0, 1] onto their height; the top maps [-1, 1].
@@ -187,16 +229,28 @@ impl Face {
                 let y = (a[k].y * inv_w + y_offset) * y_scale;
                 screen[k] = (Vec2::new(x, y), inv_w);
             }
+            let mut covered = 0.0;
             for k in 1..n - 1 {
-                self.raster_triangle(screen[0], screen[k], screen[k + 1], tag);
+                covered += self.raster_triangle(screen[0], screen[k], screen[k + 1], tag, df);
+            }
+            if tag != NO_ELEMENT && covered > 0.0 {
+                self.covered.push((tag, covered));
             }
         }
     }
 
     /// Edge-function rasterisation of one screen triangle; a pixel whose centre is inside (or on
-    /// an edge) takes the tag if it is nearer than what the pixel holds.
+    /// an edge) takes the tag if it is nearer than what the pixel holds. Returns the sum of the
+    /// delta form factors `df` of the pixels inside, occluded or not.
     #[inline]
-    fn raster_triangle(&mut self, p0: (Vec2, f32), p1: (Vec2, f32), p2: (Vec2, f32), tag: u32) {
+    fn raster_triangle(
+        &mut self,
+        p0: (Vec2, f32),
+        p1: (Vec2, f32),
+        p2: (Vec2, f32),
+        tag: u32,
+        df: &[f32],
+    ) -> f32 {
         let (mut a, mut b, c) = (p0, p1, p2);
         let mut area = (b.0 - a.0).perp_dot(c.0 - a.0);
         if area < 0.0 {
@@ -205,7 +259,7 @@ impl Face {
         }
         let (a, b) = (a, b);
         if area.is_nan() || area <= 1e-12 {
-            return;
+            return 0.0;
         }
         let lo = a.0.min(b.0).min(c.0);
         let hi = a.0.max(b.0).max(c.0);
@@ -214,7 +268,7 @@ impl Face {
         let x1 = (hi.x - 0.5).floor().min(self.width as f32 - 1.0);
         let y1 = (hi.y - 0.5).floor().min(self.height as f32 - 1.0);
         if x0 > x1 || y0 > y1 {
-            return;
+            return 0.0;
         }
         let (x0, y0, x1, y1) = (x0 as u32, y0 as u32, x1 as u32, y1 as u32);
         // Edge k is opposite vertex k; e_k(p) = (q - p_from) ⟂· (p - p_from) ≥ 0 inside.
@@ -237,6 +291,7 @@ impl Face {
         let dzdy = z_at(dy);
         let mut z_row = z_at(e_row);
         let width = self.width as usize;
+        let mut covered = 0.0f32;
         for y in y0..=y1 {
             let mut e = e_row;
             let mut zz = z_row;
@@ -244,6 +299,7 @@ impl Face {
             for x in x0..=x1 {
                 if e[0] >= 0.0 && e[1] >= 0.0 && e[2] >= 0.0 {
                     let idx = row + x as usize;
+                    covered += df[idx];
                     if zz > self.inv_depth[idx] {
                         self.inv_depth[idx] = zz;
                         self.items[idx] = tag;
@@ -259,6 +315,7 @@ impl Face {
             e_row[2] += dy[2];
             z_row += dzdy;
         }
+        covered
     }
 }
 
@@ -283,9 +340,9 @@ fn clip(poly: &[Vec3], out: &mut [Vec3; MAX_CLIPPED], dist: impl Fn(Vec3) -> f32
     if count < 3 { 0 } else { count }
 }
 
-/// The hemicube's reusable buffers: five faces, the triangles in hemicube coordinates and one
-/// row of F_i→e per element. Allocated on the first shot and when the scene grows, never per
-/// shot otherwise.
+/// The hemicube's reusable buffers: five faces, the triangles in hemicube coordinates, and per
+/// element the delta form factors its triangles cover and those that survive the z-buffer.
+/// Allocated on the first shot and when the scene grows, never per shot otherwise.
 #[derive(Debug)]
 pub(crate) struct Hemicube {
     params: HemicubeParams,
@@ -294,7 +351,11 @@ pub(crate) struct Hemicube {
     faces: Vec<Face>,
     local: Vec<[Vec3; 3]>,
     tags: Vec<u32>,
-    row: Vec<f32>,
+    /// Σ ΔF over the pixels that show element e: the classic hemicube's F_i→e.
+    seen: Vec<f32>,
+    /// Σ ΔF over the pixels element e covers before the depth test: F_i→e unoccluded, as the
+    /// same pixels measure it.
+    covered: Vec<f32>,
 }
 
 impl Hemicube {
@@ -317,17 +378,14 @@ impl Hemicube {
             faces,
             local: Vec::new(),
             tags: Vec::new(),
-            row: Vec::new(),
+            seen: Vec::new(),
+            covered: Vec::new(),
         }
     }
 
-    /// F_i→e from the shooter's centre to every element e, left in `self.row`.
-    fn compute_row(
-        &mut self,
-        vis: &Visibility,
-        shooter: &Shooter<'_>,
-        n_elements: usize,
-    ) -> Result<()> {
+    /// Renders every element from the shooter's centre and leaves, per element, the delta form
+    /// factors seen and covered in `self.seen` and `self.covered`.
+    fn render(&mut self, vis: &Visibility, shooter: &Shooter<'_>, n_elements: usize) -> Result<()> {
         let tris = vis.triangles();
         let elements = vis.elements();
         if let Some(&e) = elements
@@ -341,8 +399,10 @@ impl Hemicube {
         }
         self.local.resize(tris.len(), [Vec3::ZERO; 3]);
         self.tags.resize(tris.len(), NO_ELEMENT);
-        self.row.clear();
-        self.row.resize(n_elements, 0.0);
+        self.seen.clear();
+        self.seen.resize(n_elements, 0.0);
+        self.covered.clear();
+        self.covered.resize(n_elements, 0.0);
         let centre = shooter.centroid();
         let near = vis.epsilon().max(1e-6 * shooter.area().sqrt());
         let mut rng = Rng::new(hash3(self.params.seed, shooter.patch_idx() as u64, 0));
@@ -378,9 +438,15 @@ impl Hemicube {
                     };
                 });
             let (local, tags) = (&self.local, &self.tags);
-            self.faces
-                .par_iter_mut()
-                .for_each(|face| face.render(local, tags, near));
+            let (top_df, side_df) = (&self.top_df, &self.side_df);
+            self.faces.par_iter_mut().for_each(|face| {
+                let df = if face.kind == FaceKind::Top {
+                    top_df
+                } else {
+                    side_df
+                };
+                face.render(local, tags, near, df)
+            });
             for face in &self.faces {
                 let df = if face.kind == FaceKind::Top {
                     &self.top_df
@@ -388,27 +454,30 @@ impl Hemicube {
                     &self.side_df
                 };
                 for (&item, &d) in face.items.iter().zip(df) {
-                    if let Some(f) = self.row.get_mut(item as usize) {
+                    if let Some(f) = self.seen.get_mut(item as usize) {
                         *f += d;
                     }
+                }
+                for &(e, d) in &face.covered {
+                    self.covered[e as usize] += d;
                 }
             }
         }
         Ok(())
     }
 
-    /// One shot: F_j→i for every receiver through reciprocity, F_j→i = F_i→j·A_i/A_j.
+    /// One shot: for every receiver, the exact unoccluded point-to-polygon form factor F_j→i
+    /// times the fraction of its element(s) the hemicube saw (Baum, Rushmeier & Winget 1989);
+    /// in the near field, or where the element covers no pixel, the visible fraction comes from
+    /// rays instead. Returns the rays traced.
     pub(crate) fn shoot(
         &mut self,
         vis: &Visibility,
         shooter: &Shooter<'_>,
         receivers: &Receivers<'_>,
         out: &mut [f32],
-    ) -> Result<()> {
+    ) -> Result<u64> {
         let areas = receivers.element_areas;
-        self.compute_row(vis, shooter, areas.len())?;
-        let a_i = shooter.area();
-        let row = &self.row;
         match receivers.links {
             ReceiverLinks::Centres => {
                 if areas.len() != out.len() {
@@ -418,12 +487,8 @@ impl Hemicube {
                         actual: areas.len(),
                     });
                 }
-                out.par_iter_mut()
-                    .zip(row.par_iter().zip(areas))
-                    .with_min_len(4096)
-                    .for_each(|(o, (f, a))| *o = f * a_i / a);
             }
-            ReceiverLinks::Vertices { offsets, elements } => {
+            ReceiverLinks::Vertices { offsets, .. } => {
                 if offsets.len() != out.len() + 1 {
                     return Err(Error::LengthMismatch {
                         what: "vertex link offsets",
@@ -431,23 +496,65 @@ impl Hemicube {
                         actual: offsets.len(),
                     });
                 }
-                // Area-weighted mean of the adjacent elements' F_e→i = F_i→e·A_i/A_e, which is
-                // A_i·ΣF_i→e / ΣA_e.
-                out.par_iter_mut()
-                    .enumerate()
-                    .with_min_len(4096)
-                    .for_each(|(j, o)| {
-                        let range = offsets[j] as usize..offsets[j + 1] as usize;
-                        let (mut f, mut a) = (0.0f32, 0.0f32);
-                        for &e in elements.get(range).unwrap_or(&[]) {
-                            f += row.get(e as usize).copied().unwrap_or(0.0);
-                            a += areas.get(e as usize).copied().unwrap_or(0.0);
-                        }
-                        *o = if a > 0.0 { a_i * f / a } else { 0.0 };
-                    });
             }
         }
-        Ok(())
+        self.render(vis, shooter, areas.len())?;
+        let p = &self.params;
+        let reach = p.near_field_radii * shooter.radius();
+        let reach_squared = reach * reach;
+        let centre = shooter.centroid();
+        let near_field = AnalyticParams {
+            visibility_rays: p.near_field_rays,
+            seed: p.seed,
+        };
+        let sampler = PolygonSampler::new(shooter.vertices(), shooter.area());
+        let (seen, covered) = (&self.seen, &self.covered);
+        let links = receivers.links;
+        let rays = out
+            .par_iter_mut()
+            .zip(receivers.points.par_iter().zip(receivers.normals))
+            .enumerate()
+            .with_min_len(256)
+            .map(|(j, (o, (&pt, &nrm)))| {
+                *o = 0.0;
+                let Some(n_i) = shooter.facing_normal(pt) else {
+                    return 0;
+                };
+                if pt.distance_squared(centre) < reach_squared {
+                    let (f, rays) =
+                        analytic::receiver(&near_field, vis, shooter, &sampler, j, pt, nrm);
+                    *o = f;
+                    return rays;
+                }
+                let f = point_to_polygon(pt, nrm, shooter.vertices());
+                if f == 0.0 {
+                    return 0;
+                }
+                let (s, c) = match links {
+                    ReceiverLinks::Centres => (seen[j], covered[j]),
+                    ReceiverLinks::Vertices { offsets, elements } => {
+                        let range = offsets[j] as usize..offsets[j + 1] as usize;
+                        let (mut s, mut c) = (0.0f32, 0.0f32);
+                        for &e in elements.get(range).unwrap_or(&[]) {
+                            s += seen.get(e as usize).copied().unwrap_or(0.0);
+                            c += covered.get(e as usize).copied().unwrap_or(0.0);
+                        }
+                        (s, c)
+                    }
+                };
+                if c > 0.0 {
+                    *o = f * (s / c).min(1.0);
+                    0
+                } else {
+                    // Smaller than a pixel: one ray, to where the hemicube looks from.
+                    if vis.is_visible(pt, nrm, centre, n_i) {
+                        *o = f;
+                    }
+                    1
+                }
+            })
+            .sum();
+        Ok(rays)
     }
 }
 
@@ -476,7 +583,7 @@ mod tests {
         assert!(
             HemicubeParams {
                 resolution: 7,
-                seed: 0
+                ..Default::default()
             }
             .validate()
             .is_err()
@@ -484,7 +591,7 @@ mod tests {
         assert!(
             HemicubeParams {
                 resolution: 0,
-                seed: 0
+                ..Default::default()
             }
             .validate()
             .is_err()

@@ -16,9 +16,23 @@
 //! `F_ij` is the fraction of the power leaving patch i (diffusely) that arrives at j. A shot
 //! from shooter `i` writes, for every receiver `j`, **`F_ji`: the form factor from the receiver
 //! to the shooter** — the factor in the shooting update `B_j += ρ_j · ΔB_i · F_ji`. For a point
-//! receiver it is the differential-area-to-polygon form factor `F_dAj→Ai`; the hemicube computes
-//! `F_ij` per element and converts it by reciprocity, `F_ji = F_ij · A_i / A_j` (exact in energy:
-//! no clamping, so a tiny element next to a shooter may read above 1).
+//! receiver it is the differential-area-to-polygon form factor `F_dAj→Ai`, for every method.
+//!
+//! # The hemicube and its near field
+//! The classic hemicube reads `F_ij` per element from the shooter's centre and converts it by
+//! reciprocity, `F_ji = F_ij · A_i / A_j`. That is the point kernel at the shooter's centre times
+//! `A_i` — the midpoint rule over the shooter — and it fails next to the shooter: in a closed
+//! cube of 4 × 4 patches of 5 × 5 elements per face, the per-receiver sums Σ_i F_ji, which must be
+//! 1, ranged from 0.48 to 1.24 (receivers across the shooter's edges and corners), and a furnace
+//! came out ±25% non-uniform. Following Baum, Rushmeier & Winget (1989), the hemicube here only
+//! decides visibility: every receiver gets the exact point-to-polygon form factor times the
+//! fraction of its element's pixels that survive the z-buffer (the same pixels measure the
+//! element occluded and unoccluded, so aliasing cancels and an unoccluded element reads exactly
+//! 1). Within [`HemicubeParams::near_field_radii`] shooter radii of the centre, where the view
+//! from the centre says little about what a receiver sees of the whole shooter, the visible
+//! fraction comes from stratified rays instead; an element too small to cover a pixel centre
+//! asks one ray towards the shooter's centre. The per-receiver sums are then 1 within 0.04% (the
+//! test `every_receiver_in_a_closed_cube_sees_a_total_form_factor_of_one`).
 //!
 //! # Receivers: centres or vertices
 //! Both are supported. As quadrature points for a surface's mean form factor, element centres
@@ -79,7 +93,9 @@ use rayon::prelude::*;
 
 pub use analytic::{AnalyticParams, point_to_polygon, point_to_shooter};
 pub use geometry::{MAX_SHOOTER_VERTICES, NO_ELEMENT, ReceiverLinks, Receivers, Shooter};
-pub use hemicube::{HemicubeParams, side_delta_form_factors, top_delta_form_factors};
+pub use hemicube::{
+    DEFAULT_NEAR_FIELD_RADII, HemicubeParams, side_delta_form_factors, top_delta_form_factors,
+};
 pub use raycast::RayCastParams;
 pub use visibility::{DEFAULT_RELATIVE_EPSILON, Hit, Visibility};
 
@@ -333,7 +349,7 @@ impl Default for Method {
 /// What one shot cost.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct ShotReport {
-    /// Visibility rays traced (0 for the hemicube, which scan-converts instead).
+    /// Visibility rays traced (for the hemicube: its near field and sub-pixel elements only).
     pub n_rays: u64,
     /// Receivers written.
     pub n_receivers: usize,
@@ -392,8 +408,7 @@ impl FormFactors {
         }
         let n_rays = match (&self.method, &mut self.hemicube) {
             (Method::Hemicube(_), Some(hemicube)) => {
-                hemicube.shoot(vis, shooter, receivers, out)?;
-                0
+                hemicube.shoot(vis, shooter, receivers, out)?
             }
             (Method::RayCast(p), _) => {
                 let sampler = PolygonSampler::new(shooter.vertices(), shooter.area());
@@ -409,8 +424,7 @@ impl FormFactors {
             }
             (Method::Hemicube(p), slot @ None) => {
                 let hemicube = slot.insert(Hemicube::new(*p));
-                hemicube.shoot(vis, shooter, receivers, out)?;
-                0
+                hemicube.shoot(vis, shooter, receivers, out)?
             }
         };
         Ok(ShotReport {

@@ -7,20 +7,6 @@ use glam::{Vec3, vec3};
 use radiosity_formfactor::{Method, MethodKind};
 use support::*;
 
-/// The presets every test runs over.
-fn presets() -> Vec<(&'static str, Method)> {
-    MethodKind::ALL
-        .into_iter()
-        .flat_map(|k| {
-            [
-                ("fast", Method::fast(k)),
-                ("default", Method::new(k)),
-                ("accurate", Method::accurate(k)),
-            ]
-        })
-        .collect()
-}
-
 /// Relative tolerance of a method and preset on unoccluded surface-to-surface values: the
 /// issue's figures (analytic 0.2%, ray-cast 1% at default samples, hemicube 2% at 256) for the
 /// default and accurate presets, looser ones for the fast presets.

@@ -6,7 +6,23 @@ use std::f64::consts::PI;
 use std::ops::Range;
 
 use glam::{Vec3, vec3};
-use radiosity_formfactor::{FormFactors, Method, NO_ELEMENT, Receivers, Shooter, Visibility};
+use radiosity_formfactor::{
+    FormFactors, Method, MethodKind, NO_ELEMENT, Receivers, Shooter, Visibility,
+};
+
+/// Every method at every preset, named: the set each test runs over.
+pub fn presets() -> Vec<(&'static str, Method)> {
+    MethodKind::ALL
+        .into_iter()
+        .flat_map(|k| {
+            [
+                ("fast", Method::fast(k)),
+                ("default", Method::new(k)),
+                ("accurate", Method::accurate(k)),
+            ]
+        })
+        .collect()
+}
 
 // ---------------------------------------------------------------------------------------------
 // Closed forms (Howell's catalogue of configuration factors, as given in shared/REFERENCE.md).
@@ -346,4 +362,54 @@ pub fn cornell_room(size: f32) -> Scene {
         rect(&mut s, lo + dy, dz, dx); // y = hi, facing +y
     }
     s
+}
+
+/// The inside of the unit cube meshed the way the mesher does it: every face `patches ×
+/// patches` square patches (one surface each, in face order floor, ceiling, x = 0, x = 1, y = 0,
+/// y = 1), every patch `elements × elements` elements. Returns the scene and each patch's
+/// polygon, counter-clockwise about its inward normal.
+pub fn patched_cube(patches: usize, elements: usize) -> (Scene, Vec<[Vec3; 4]>) {
+    let mut s = Scene::new();
+    let mut polys = Vec::new();
+    let faces = [
+        (Vec3::ZERO, Vec3::X, Vec3::Y),
+        (Vec3::Z, Vec3::Y, Vec3::X),
+        (Vec3::ZERO, Vec3::Y, Vec3::Z),
+        (Vec3::X, Vec3::Z, Vec3::Y),
+        (Vec3::ZERO, Vec3::Z, Vec3::X),
+        (Vec3::Y, Vec3::X, Vec3::Z),
+    ];
+    let step = 1.0 / patches as f32;
+    for (origin, eu, ev) in faces {
+        for b in 0..patches {
+            for a in 0..patches {
+                let o = origin + eu * (a as f32 * step) + ev * (b as f32 * step);
+                let (du, dv) = (eu * step, ev * step);
+                s.add_rect(o, du, dv, elements, elements);
+                polys.push([o, o + du, o + du + dv, o + dv]);
+            }
+        }
+    }
+    (s, polys)
+}
+
+/// Every patch of [`patched_cube`] shoots once; returns, for every receiver in `receivers`,
+/// Σ_i F_j→i over all shooters i (1 in a closed enclosure).
+pub fn receiver_row_sums(
+    method: Method,
+    vis: &Visibility,
+    patches: &[[Vec3; 4]],
+    receivers: &Receivers<'_>,
+) -> Vec<f64> {
+    let mut ff = FormFactors::try_new(method).expect("valid method");
+    let mut out = vec![0.0f32; receivers.len()];
+    let mut sum = vec![0.0f64; receivers.len()];
+    for (i, poly) in patches.iter().enumerate() {
+        let shooter = Shooter::try_new(i as u32, poly, false).expect("valid shooter");
+        ff.shoot(vis, &shooter, receivers, &mut out).expect("shot");
+        for (s, f) in sum.iter_mut().zip(&out) {
+            *s += *f as f64;
+        }
+    }
+    sum
 }
