@@ -56,10 +56,7 @@ fn assert_furnace(solver: &Solver, exact: DVec3, tolerance: f64, what: &str) {
     assert!(worst < tolerance, "{what}: worst element error {worst:.5}");
 }
 
-// FIXME: the hemicube's near-field form factors make the furnace non-uniform (±25% at
-// elements next to a shooter's edges); it joins these tests when the form-factor crate's
-// near-field correction lands.
-const FURNACE_METHODS: [MethodKind; 2] = [MethodKind::Analytic, MethodKind::RayCast];
+const FURNACE_METHODS: [MethodKind; 3] = MethodKind::ALL;
 
 /// Worst element error allowed in the furnace (ρ = 0.5) and the tinted furnace (ρ up to 0.8,
 /// which multiplies form-factor row-sum errors by ρ/(1 − ρ) = 4).
