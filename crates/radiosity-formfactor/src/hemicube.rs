@@ -139,13 +139,44 @@ enum FaceKind {
 
 impl FaceKind {
     #[inline(always)]
-    fn to_face(self, v: Vec3) -> Vec3 {
+    fn face_from_local(self, v: Vec3) -> Vec3 {
         match self {
             FaceKind::Top => v,
             FaceKind::PosX => Vec3::new(v.y, v.z, v.x),
             FaceKind::NegX => Vec3::new(-v.y, v.z, -v.x),
             FaceKind::PosY => Vec3::new(-v.x, v.z, v.y),
             FaceKind::NegY => Vec3::new(v.x, v.z, -v.y),
+        }
+    }
+
+    /// The inverse of [`FaceKind::face_from_local`].
+    #[inline(always)]
+    fn local_from_face(self, f: Vec3) -> Vec3 {
+        match self {
+            FaceKind::Top => f,
+            FaceKind::PosX => Vec3::new(f.z, f.x, f.y),
+            FaceKind::NegX => Vec3::new(-f.z, -f.x, f.y),
+            FaceKind::PosY => Vec3::new(-f.x, f.z, f.y),
+            FaceKind::NegY => Vec3::new(f.x, -f.z, f.y),
+        }
+    }
+
+    /// The face that the direction `v` (hemicube coordinates, z ≥ 0) passes through.
+    #[inline]
+    fn of_direction(v: Vec3) -> Self {
+        let (ax, ay) = (v.x.abs(), v.y.abs());
+        if v.z >= ax && v.z >= ay {
+            FaceKind::Top
+        } else if ax >= ay {
+            if v.x > 0.0 {
+                FaceKind::PosX
+            } else {
+                FaceKind::NegX
+            }
+        } else if v.y > 0.0 {
+            FaceKind::PosY
+        } else {
+            FaceKind::NegY
         }
     }
 }
@@ -195,9 +226,9 @@ impl Face {
         };
         for (tri, &tag) in local.iter().zip(tags) {
             let v = [
-                self.kind.to_face(tri[0]),
-                self.kind.to_face(tri[1]),
-                self.kind.to_face(tri[2]),
+                self.kind.face_from_local(tri[0]),
+                self.kind.face_from_local(tri[1]),
+                self.kind.face_from_local(tri[2]),
             ];
             // Outside one of the frustum's planes entirely (each a half-space through the eye).
             let out = |f: fn(Vec3, f32) -> bool| f(v[0], near) && f(v[1], near) && f(v[2], near);
@@ -237,6 +268,44 @@ impl Face {
                 self.covered.push((tag, covered));
             }
         }
+    }
+
+    /// Whether the pixel that the hemicube-space point `p` (on a receiver with hemicube-space
+    /// unit normal `n`) projects to shows `p`'s plane or something behind it: a shadow-map test
+    /// against the receiver's own plane, so that it needs no depth bias. `None` when the pixel's
+    /// ray does not meet the plane from its front.
+    fn sees(&self, p: Vec3, n: Vec3) -> Option<bool> {
+        let f = self.kind.face_from_local(p);
+        let half_w = 0.5 * self.width as f32;
+        let across = ((f.x / f.z + 1.0) * half_w)
+            .floor()
+            .clamp(0.0, self.width as f32 - 1.0);
+        let up = if self.kind == FaceKind::Top {
+            (f.y / f.z + 1.0) * half_w
+        } else {
+            f.y / f.z * self.height as f32
+        }
+        .floor()
+        .clamp(0.0, self.height as f32 - 1.0);
+        let pixel_up = if self.kind == FaceKind::Top {
+            (up + 0.5) / half_w - 1.0
+        } else {
+            (up + 0.5) / self.height as f32
+        };
+        let dir =
+            self.kind
+                .local_from_face(Vec3::new((across + 0.5) / half_w - 1.0, pixel_up, 1.0));
+        let facing = dir.dot(n);
+        if facing >= 0.0 {
+            return None;
+        }
+        // The ray through the pixel centre meets the receiver's plane at depth w.
+        let inv_w = facing / p.dot(n);
+        if inv_w.is_nan() || inv_w <= 0.0 {
+            return None;
+        }
+        let idx = up as usize * self.width as usize + across as usize;
+        Some(self.inv_depth[idx] <= inv_w * (1.0 + 1e-3))
     }
 
     /// Edge-function rasterisation of one screen triangle; a pixel whose centre is inside (or on
@@ -356,6 +425,8 @@ pub(crate) struct Hemicube {
     /// Σ ΔF over the pixels element e covers before the depth test: F_i→e unoccluded, as the
     /// same pixels measure it.
     covered: Vec<f32>,
+    /// World-from-hemicube axes (tangent, bitangent, normal) of the last pass rendered.
+    frame: [Vec3; 3],
 }
 
 impl Hemicube {
@@ -380,6 +451,7 @@ impl Hemicube {
             tags: Vec::new(),
             seen: Vec::new(),
             covered: Vec::new(),
+            frame: [Vec3::X, Vec3::Y, Vec3::Z],
         }
     }
 
@@ -418,6 +490,7 @@ impl Hemicube {
         for &sign in sides {
             let n = shooter.normal() * sign;
             let b = n.cross(t);
+            self.frame = [t, b, n];
             self.local
                 .par_iter_mut()
                 .zip(self.tags.par_iter_mut())
@@ -510,6 +583,9 @@ impl Hemicube {
         let sampler = PolygonSampler::new(shooter.vertices(), shooter.area());
         let (seen, covered) = (&self.seen, &self.covered);
         let links = receivers.links;
+        let [t, b, n] = self.frame;
+        let faces = &self.faces;
+        let one_sided = !shooter.is_two_sided();
         let rays = out
             .par_iter_mut()
             .zip(receivers.points.par_iter().zip(receivers.normals))
@@ -526,10 +602,6 @@ impl Hemicube {
                     *o = f;
                     return rays;
                 }
-                let f = point_to_polygon(pt, nrm, shooter.vertices());
-                if f == 0.0 {
-                    return 0;
-                }
                 let (s, c) = match links {
                     ReceiverLinks::Centres => (seen[j], covered[j]),
                     ReceiverLinks::Vertices { offsets, elements } => {
@@ -542,15 +614,45 @@ impl Hemicube {
                         (s, c)
                     }
                 };
+                if c > 0.0 && s == 0.0 {
+                    return 0; // covered pixels, all hidden: no need for the exact value
+                }
+                let f = point_to_polygon(pt, nrm, shooter.vertices());
+                if f == 0.0 {
+                    return 0;
+                }
                 if c > 0.0 {
                     *o = f * (s / c).min(1.0);
-                    0
+                    return 0;
+                }
+                // Smaller than a pixel: look the receiver up in the z-buffer (one-sided
+                // shooters, whose last pass is the only one), else ask one ray to where the
+                // hemicube looks from.
+                let d = pt - centre;
+                let local = Vec3::new(d.dot(t), d.dot(b), d.dot(n));
+                let n_local = Vec3::new(nrm.dot(t), nrm.dot(b), nrm.dot(n));
+                let lookup = if one_sided && local.z > 0.0 {
+                    faces
+                        .iter()
+                        .find(|face| face.kind == FaceKind::of_direction(local))
+                        .and_then(|face| face.sees(local, n_local))
                 } else {
-                    // Smaller than a pixel: one ray, to where the hemicube looks from.
-                    if vis.is_visible(pt, nrm, centre, n_i) {
+                    None
+                };
+                // The z-buffer is trusted when it sees the receiver's plane; a pixel that shows
+                // something nearer may be an occluder or, at grazing angles, a neighbour of the
+                // receiver that the pixel's ray meets first: a ray decides.
+                match lookup {
+                    Some(true) => {
                         *o = f;
+                        0
                     }
-                    1
+                    _ => {
+                        if vis.is_visible(pt, nrm, centre, n_i) {
+                            *o = f;
+                        }
+                        1
+                    }
                 }
             })
             .sum();

@@ -6,7 +6,8 @@ mod support;
 
 use glam::{Vec3, vec3};
 use radiosity_formfactor::{
-    FormFactors, Method, MethodKind, Receivers, Shooter, Visibility, point_to_shooter,
+    FormFactors, HemicubeParams, Method, MethodKind, Receivers, Shooter, Visibility,
+    point_to_shooter,
 };
 use support::*;
 
@@ -79,7 +80,8 @@ fn every_receiver_in_a_closed_cube_sees_a_total_form_factor_of_one() {
 fn hemicube_receivers_smaller_than_a_pixel_keep_their_form_factor() {
     // A unit square light at height 1 and, below it, receivers far smaller than a pixel of the
     // hemicube (side 1e-4 at distance ≥ 1, against 2/res across): none covers a pixel centre, so
-    // their visibility comes from a ray, and each reads the exact point-to-polygon value.
+    // their visibility comes from the z-buffer lookup (or a ray, in the near field), and each
+    // reads the exact point-to-polygon value.
     let light = [
         vec3(0.0, 0.0, 1.0),
         vec3(0.0, 1.0, 1.0),
@@ -107,15 +109,23 @@ fn hemicube_receivers_smaller_than_a_pixel_keep_their_form_factor() {
     let areas = vec![4.0 * h * h; points.len()];
     let receivers = Receivers::at_element_centres(&points, &normals, &areas);
     let shooter = Shooter::try_new(0, &light, false).unwrap();
+    let far = |p: HemicubeParams| {
+        Method::Hemicube(HemicubeParams {
+            near_field_radii: 0.0,
+            ..p
+        })
+    };
     for method in [
         Method::fast(MethodKind::Hemicube),
         Method::new(MethodKind::Hemicube),
         Method::accurate(MethodKind::Hemicube),
+        far(HemicubeParams::fast()),
+        far(HemicubeParams::default()),
+        far(HemicubeParams::accurate()),
     ] {
         let mut ff = FormFactors::try_new(method).unwrap();
         let mut out = vec![0.0; points.len()];
-        let report = ff.shoot(&vis, &shooter, &receivers, &mut out).unwrap();
-        assert!(report.n_rays >= points.len() as u64);
+        ff.shoot(&vis, &shooter, &receivers, &mut out).unwrap();
         for (f, p) in out.iter().zip(&points) {
             let want = point_to_shooter(*p, Vec3::Z, &shooter);
             assert!((f - want).abs() < 1e-6 * want.max(1.0), "{f} vs {want}");
