@@ -299,8 +299,14 @@ fn edge(a: Vec2, b: Vec2, p: Vec2) -> f32 {
 }
 
 /// Fills the samples of rows `y0..y1` that the triangle covers, one scanline at a time: the
-/// span on each row comes from the edges, and samples within it are tested by edge functions
-/// with a top-left rule so that shared edges are drawn once.
+/// span on each row comes from the edges, and samples within it are tested by edge functions.
+///
+/// A sample exactly on an edge that two triangles share must not be lost to rounding: the
+/// two triangles' edge functions and span ends are computed from different corners and need
+/// not agree to the last bit, so a strict top-left rule left holes where mesh vertices fell on
+/// sample centres (the furnace image showed one). Instead both triangles accept samples
+/// within a relative 1e-6 of their edges, and the depth test picks one of the two (the first
+/// drawn on a tie), which leaves no hole.
 fn scan_triangle(p: &Projected, rows: &mut [Item], w: u32, y0: u32, y1: u32) {
     let [a, mut b, mut c] = p.screen;
     let mut order = [0usize, 1, 2];
@@ -315,12 +321,8 @@ fn scan_triangle(p: &Projected, rows: &mut [Item], w: u32, y0: u32, y1: u32) {
     }
     let area = area.abs();
     let inv_area = 1.0 / area;
-    let is_top_left = |from: Vec2, to: Vec2| {
-        let d = to - from;
-        (d.y == 0.0 && d.x > 0.0) || d.y < 0.0
-    };
     let edges = [(b, c), (c, a), (a, b)];
-    let bias = edges.map(|(f, t)| if is_top_left(f, t) { 0.0 } else { f32::EPSILON });
+    let tolerance = -1e-6 * area;
     let row_lo = (p.y_min.floor().max(y0 as f32)) as u32;
     let row_hi = ((p.y_max.ceil()) as u32).min(y1);
     let inv_depth = order.map(|k| p.inv_depth[k]);
@@ -345,8 +347,9 @@ fn scan_triangle(p: &Projected, rows: &mut [Item], w: u32, y0: u32, y1: u32) {
         if x_lo > x_hi {
             continue;
         }
-        let first = (x_lo - 0.5).ceil().max(0.0) as u32;
-        let last = ((x_hi - 0.5).floor()).min(w as f32 - 1.0);
+        // Widened by a little: the edge functions below decide.
+        let first = (x_lo - 0.5 - 1e-3).ceil().max(0.0) as u32;
+        let last = ((x_hi - 0.5 + 1e-3).floor()).min(w as f32 - 1.0);
         if last < 0.0 {
             continue;
         }
@@ -354,7 +357,7 @@ fn scan_triangle(p: &Projected, rows: &mut [Item], w: u32, y0: u32, y1: u32) {
         for x in first..=last as u32 {
             let s = Vec2::new(x as f32 + 0.5, sy);
             let l = [edge(b, c, s), edge(c, a, s), edge(a, b, s)];
-            if l[0] < bias[0] || l[1] < bias[1] || l[2] < bias[2] {
+            if l[0] < tolerance || l[1] < tolerance || l[2] < tolerance {
                 continue;
             }
             let l = Vec3::new(l[0], l[1], l[2]) * inv_area;
