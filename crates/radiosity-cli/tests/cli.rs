@@ -108,3 +108,698 @@ fn schema_prints_the_json_schema() {
     assert_eq!(v["title"], "radiosity scene");
     assert_eq!(v["$schema"], "https://json-schema.org/draft/2020-12/schema");
 }
+
+/// A fresh folder for one test's outputs, under the target directory.
+fn out_dir(test: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(test);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// Files in `dir` whose names mark them as temporaries of an atomic write.
+fn temporaries(dir: &Path) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".tmp"))
+        .collect()
+}
+
+/// The furnace, quickly: analytic form factors on a coarse mesh, converged far.
+const FURNACE: &[&str] = &[
+    "scenes/furnace.json",
+    "--form-factors",
+    "analytic",
+    "--elements",
+    "96",
+    "--stop",
+    "1e-6",
+];
+
+fn with<'a>(base: &[&'a str], more: &[&'a str]) -> Vec<&'a str> {
+    base.iter().chain(more).copied().collect()
+}
+
+#[test]
+fn bake_writes_every_format_with_the_furnace_radiance_and_a_report() {
+    let dir = out_dir("bake_formats");
+    let glb = dir.join("furnace.glb");
+    let report = dir.join("furnace.json");
+    let mut args = vec!["bake"];
+    args.extend(with(
+        FURNACE,
+        &["-o", s(&glb), "--report", s(&report), "--quiet"],
+    ));
+    let o = radiosity(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // glTF: _RADIANCE is L = Le / (1 − ρ) = 2 at every vertex; COLOR_0 the exposed colour.
+    let (doc, buffers, _) = gltf::import(&glb).unwrap();
+    let mesh = doc.meshes().next().unwrap();
+    assert_eq!(mesh.name(), Some("box"));
+    let prim = mesh.primitives().next().unwrap();
+    let radiance = prim
+        .attributes()
+        .find(|(s, _)| matches!(s, gltf::Semantic::Extras(n) if n == "RADIANCE"))
+        .expect("_RADIANCE attribute")
+        .1;
+    let view = radiance.view().unwrap();
+    let bytes = &buffers[view.buffer().index()][view.offset()..view.offset() + view.length()];
+    assert_eq!(bytes.len(), radiance.count() * 12);
+    for c in bytes.chunks(4) {
+        let v = f32::from_le_bytes(c.try_into().unwrap());
+        assert!((v / 2.0 - 1.0).abs() < 2e-3, "{v}");
+    }
+    let reader = prim.reader(|b| Some(&buffers[b.index()]));
+    match reader.read_colors(0).unwrap() {
+        gltf::mesh::util::ReadColors::RgbF32(it) => {
+            // Every surface emits: auto exposure scales by 1, so colours clip at 1.
+            for c in it {
+                assert_eq!(c, [1.0, 1.0, 1.0]);
+            }
+        }
+        _ => panic!("COLOR_0 is float RGB"),
+    }
+    // The report: per-object means and balanced power books.
+    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    let box_ = &r["objects"][0];
+    assert_eq!(box_["name"], "box");
+    assert_eq!(box_["material"], "grey");
+    assert!((box_["area"].as_f64().unwrap() - 6.0).abs() < 1e-5);
+    assert_eq!(box_["n_elements"], 96);
+    for c in 0..3 {
+        let l = box_["radiance"][c].as_f64().unwrap();
+        let b = box_["radiosity"][c].as_f64().unwrap();
+        assert!((l / 2.0 - 1.0).abs() < 1e-3, "{l}");
+        assert!((b / l - std::f64::consts::PI).abs() < 1e-9);
+    }
+    let solver = &r["solver"];
+    assert_eq!(solver["form_factors"], "analytic");
+    assert_eq!(solver["n_elements"], 96);
+    for key in ["shots", "n_patches", "rays", "seconds", "unshot_fraction"] {
+        assert!(solver[key].is_number(), "{key}");
+    }
+    assert!(solver["unshot_fraction"].as_f64().unwrap() < 1e-6);
+    for c in 0..3 {
+        let emitted = solver["emitted_power"][c].as_f64().unwrap();
+        let absorbed = solver["absorbed_power"][c].as_f64().unwrap();
+        let escaped = solver["escaped_power"][c].as_f64().unwrap();
+        // π·Le·A = 6π W emitted; a closed box absorbs nearly all of it.
+        assert!((emitted / (6.0 * std::f64::consts::PI) - 1.0).abs() < 1e-5);
+        assert!(((absorbed + escaped) / emitted - 1.0).abs() < 1e-5);
+    }
+    // PLY (binary and ASCII) and OBJ from the same command.
+    for (name, extra) in [
+        ("furnace.ply", &[][..]),
+        ("furnace-ascii.ply", &["--ascii"][..]),
+        ("furnace.obj", &[][..]),
+    ] {
+        let out = dir.join(name);
+        let mut args = vec!["bake"];
+        args.extend(with(FURNACE, &["-o", s(&out), "--quiet"]));
+        args.extend(extra);
+        let o = radiosity(&args);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        let bytes = std::fs::read(&out).unwrap();
+        let text = String::from_utf8_lossy(&bytes);
+        if name.ends_with(".ply") {
+            assert!(text.starts_with("ply\nformat "), "{name}");
+            assert_eq!(text.contains("format ascii"), !extra.is_empty(), "{name}");
+        } else {
+            // v x y z r g b, colours clipped at 1.
+            let v: Vec<&str> = text.lines().filter(|l| l.starts_with("v ")).collect();
+            assert!(!v.is_empty());
+            assert!(v.iter().all(|l| l.ends_with(" 1 1 1")), "{}", v[0]);
+            assert!(dir.join("furnace.mtl").exists());
+        }
+    }
+    assert!(temporaries(&dir).is_empty());
+}
+
+#[test]
+fn bake_exposure_scales_the_colours() {
+    let dir = out_dir("bake_exposure");
+    let out = dir.join("furnace.obj");
+    let mut args = vec!["bake"];
+    args.extend(with(
+        FURNACE,
+        &["-o", s(&out), "--quiet", "--exposure", "-2"],
+    ));
+    let o = radiosity(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // L = 2, times 2^−2: 0.5.
+    let text = std::fs::read_to_string(&out).unwrap();
+    for l in text.lines().filter(|l| l.starts_with("v ")) {
+        let c: Vec<f32> = l.split(' ').skip(4).map(|x| x.parse().unwrap()).collect();
+        assert!(c.iter().all(|c| (c - 0.5).abs() < 1e-3), "{l}");
+    }
+}
+
+#[test]
+fn render_writes_exr_radiance_and_png_in_every_shading_mode() {
+    let dir = out_dir("render_modes");
+    let exr = dir.join("furnace.exr");
+    let mut args = vec!["render"];
+    args.extend(with(
+        FURNACE,
+        &["-o", s(&exr), "--width", "24", "--height", "16", "--quiet"],
+    ));
+    let o = radiosity(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let img = image::open(&exr).unwrap().into_rgb32f();
+    assert_eq!(img.dimensions(), (24, 16));
+    for p in img.pixels() {
+        assert!(
+            p.0.iter().all(|c| (c / 2.0 - 1.0).abs() < 2e-3),
+            "{:?}",
+            p.0
+        );
+    }
+    for shading in ["constant", "flat", "gouraud", "wireframe"] {
+        let png = dir.join(format!("{shading}.png"));
+        let mut args = vec!["render"];
+        args.extend(with(
+            FURNACE,
+            &[
+                "-o",
+                s(&png),
+                "--width",
+                "32",
+                "--height",
+                "32",
+                "--shading",
+                shading,
+                "--tonemap",
+                "reinhard",
+                "--supersampling",
+                "2",
+                "--quiet",
+                "--camera-position",
+                "0.5,0.5,0.9",
+                "--camera-target",
+                "0.5,0.4,0",
+                "--camera-up",
+                "0,1,0",
+                "--fov-y",
+                "70",
+                "--specular",
+            ],
+        ));
+        let o = radiosity(&args);
+        assert!(o.status.success(), "{shading}: {}", stderr(&o));
+        let img = image::open(&png).unwrap().into_rgb8();
+        assert_eq!(img.dimensions(), (32, 32));
+        let lit = img.pixels().filter(|p| p.0[0] > 0).count();
+        if shading == "wireframe" {
+            assert!(lit > 0 && lit < 32 * 32 / 2, "{shading}: {lit}");
+        } else {
+            // Automatic exposure puts the uniform image at 1, Reinhard at 0.5: sRGB 188.
+            assert!(img.pixels().all(|p| p.0 == [188, 188, 188]), "{shading}");
+        }
+    }
+}
+
+#[test]
+fn specular_adds_highlights_on_shiny_surfaces_only() {
+    // The lamp room's table is shiny (Ks 0.3, Ns 40) under a point lamp: look at the point
+    // of the table top where the lamp's mirror image is.
+    let dir = out_dir("render_specular");
+    let render = |name: &str, specular: bool| {
+        let out = dir.join(name);
+        let mut args = vec![
+            "render",
+            "scenes/lamp_room.json",
+            "-o",
+            s(&out),
+            "--width",
+            "48",
+            "--height",
+            "36",
+            "--elements",
+            "600",
+            "--form-factors",
+            "analytic",
+            "--quality",
+            "draft",
+            "--quiet",
+            "--supersampling",
+            "1",
+            "--camera-position",
+            "2,1.2,1.9",
+            "--camera-target",
+            "2,0.72,2.11",
+        ];
+        if specular {
+            args.push("--specular");
+        }
+        let o = radiosity(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        image::open(&out).unwrap().into_rgb32f()
+    };
+    let plain = render("plain.exr", false);
+    let shiny = render("shiny.exr", true);
+    let mut brighter = 0;
+    for (a, b) in plain.pixels().zip(shiny.pixels()) {
+        for c in 0..3 {
+            assert!(b.0[c] >= a.0[c], "highlights only add light");
+        }
+        if b.0[0] > a.0[0] * 1.01 {
+            brighter += 1;
+        }
+    }
+    assert!(brighter > 0, "some highlight is visible");
+    assert!(brighter < 48 * 36 / 2, "{brighter}: highlights are local");
+}
+
+#[test]
+fn bad_flags_exit_2_naming_the_value() {
+    let dir = out_dir("bad_flags");
+    let glb = dir.join("x.glb");
+    for (args, needle) in [
+        (
+            vec![
+                "bake",
+                "scenes/furnace.json",
+                "-o",
+                s(&glb),
+                "--stop",
+                "1.5",
+            ],
+            "'1.5'",
+        ),
+        (
+            vec![
+                "bake",
+                "scenes/furnace.json",
+                "-o",
+                s(&glb),
+                "--form-factors",
+                "magic",
+            ],
+            "'magic'",
+        ),
+        (
+            vec![
+                "bake",
+                "scenes/furnace.json",
+                "-o",
+                s(&glb),
+                "--quality",
+                "best",
+            ],
+            "'best'",
+        ),
+        (
+            vec![
+                "bake",
+                "scenes/furnace.json",
+                "-o",
+                s(&glb),
+                "--elements",
+                "0",
+            ],
+            "'0'",
+        ),
+        (
+            vec![
+                "bake",
+                "scenes/furnace.json",
+                "-o",
+                s(&glb),
+                "--element-size",
+                "-1",
+            ],
+            "'-1'",
+        ),
+        (
+            vec![
+                "bake",
+                "scenes/furnace.json",
+                "-o",
+                s(&glb),
+                "--patch-size",
+                "nan",
+            ],
+            "'nan'",
+        ),
+        (
+            vec![
+                "bake",
+                "scenes/furnace.json",
+                "-o",
+                s(&glb),
+                "--time-limit",
+                "0",
+            ],
+            "'0'",
+        ),
+        (
+            vec![
+                "bake",
+                "scenes/furnace.json",
+                "-o",
+                s(&glb),
+                "--threads",
+                "0",
+            ],
+            "'0'",
+        ),
+        (
+            vec![
+                "bake",
+                "scenes/furnace.json",
+                "-o",
+                s(&glb),
+                "--max-shots",
+                "many",
+            ],
+            "'many'",
+        ),
+        (
+            vec![
+                "bake",
+                "scenes/furnace.json",
+                "-o",
+                s(&glb),
+                "--progress",
+                "xml",
+            ],
+            "'xml'",
+        ),
+        (
+            vec![
+                "bake",
+                "scenes/furnace.json",
+                "-o",
+                s(&glb),
+                "--exposure",
+                "inf",
+            ],
+            "'inf'",
+        ),
+        (vec!["bake", "scenes/furnace.json"], "--output"),
+        (
+            vec!["bake", "scenes/furnace.json", "-o", "out.xyz"],
+            "out.xyz: unknown bake format",
+        ),
+        (
+            vec!["render", "scenes/furnace.json", "-o", "out.glb"],
+            "out.glb: unknown image format",
+        ),
+        (
+            vec![
+                "render",
+                "scenes/furnace.json",
+                "-o",
+                "x.png",
+                "--shading",
+                "phong",
+            ],
+            "'phong'",
+        ),
+        (
+            vec![
+                "render",
+                "scenes/furnace.json",
+                "-o",
+                "x.png",
+                "--tonemap",
+                "filmic",
+            ],
+            "'filmic'",
+        ),
+        (
+            vec![
+                "render",
+                "scenes/furnace.json",
+                "-o",
+                "x.png",
+                "--width",
+                "0",
+            ],
+            "'0'",
+        ),
+        (
+            vec![
+                "render",
+                "scenes/furnace.json",
+                "-o",
+                "x.png",
+                "--fov-y",
+                "180",
+            ],
+            "'180'",
+        ),
+        (
+            vec![
+                "render",
+                "scenes/furnace.json",
+                "-o",
+                "x.png",
+                "--supersampling",
+                "0",
+            ],
+            "'0'",
+        ),
+        (
+            vec![
+                "render",
+                "scenes/furnace.json",
+                "-o",
+                "x.png",
+                "--camera-up",
+                "1,2",
+            ],
+            "'1,2'",
+        ),
+        (
+            vec![
+                "render",
+                "scenes/furnace.json",
+                "-o",
+                "x.png",
+                "--camera-target",
+                "0.5,0.5,0.95",
+            ],
+            "equals its target",
+        ),
+        (
+            vec!["bake", "scenes/missing.json", "-o", s(&glb)],
+            "scenes/missing.json",
+        ),
+    ] {
+        let o = radiosity(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains(needle),
+            "{args:?}: {needle} not in {}",
+            stderr(&o)
+        );
+    }
+    assert!(!glb.exists());
+    assert!(
+        std::fs::read_dir(&dir).unwrap().next().is_none(),
+        "nothing written"
+    );
+}
+
+#[test]
+fn an_unwritable_output_exits_1_and_leaves_no_file() {
+    let dir = out_dir("unwritable");
+    // A folder that does not exist, and a path that is a folder.
+    let missing = dir.join("no/such/folder/out.glb");
+    std::fs::create_dir_all(dir.join("taken.ply")).unwrap();
+    let taken = dir.join("taken.ply");
+    for out in [&missing, &taken] {
+        let mut args = vec!["bake"];
+        args.extend(with(FURNACE, &["-o", s(out), "--quiet"]));
+        let o = radiosity(&args);
+        assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+        assert!(stderr(&o).contains("cannot write"), "{}", stderr(&o));
+        assert!(stderr(&o).contains(s(out)), "{}", stderr(&o));
+    }
+    assert!(!missing.exists());
+    assert!(taken.is_dir());
+    assert!(temporaries(&dir).is_empty());
+    let report_missing = dir.join("no/report.json");
+    let mut args = vec!["render"];
+    let png = dir.join("ok.png");
+    args.extend(with(
+        FURNACE,
+        &[
+            "-o",
+            s(&png),
+            "--width",
+            "8",
+            "--height",
+            "8",
+            "--report",
+            s(&report_missing),
+        ],
+    ));
+    let o = radiosity(&args);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("cannot write the report"));
+}
+
+#[test]
+fn progress_json_prints_one_object_per_line() {
+    let dir = out_dir("progress_json");
+    let out = dir.join("f.ply");
+    let mut args = vec!["bake"];
+    args.extend(with(FURNACE, &["-o", s(&out), "--progress", "json"]));
+    let o = radiosity(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let lines: Vec<serde_json::Value> = stderr(&o)
+        .lines()
+        .filter(|l| l.starts_with('{'))
+        .map(|l| serde_json::from_str(l).expect("each line is JSON"))
+        .collect();
+    assert!(!lines.is_empty());
+    let last = lines.last().unwrap();
+    assert_eq!(last["done"], true);
+    assert!(last["unshot_fraction"].as_f64().unwrap() < 1e-6);
+    assert!(last["shots"].as_u64().unwrap() > 0);
+    // Not a terminal: no bar, only the summary line besides the JSON.
+    let o = radiosity(&with(&["bake"], &with(FURNACE, &["-o", s(&out)])));
+    assert!(stderr(&o).starts_with("converged:"), "{}", stderr(&o));
+    let o = radiosity(&with(
+        &["bake"],
+        &with(FURNACE, &["-o", s(&out), "--quiet"]),
+    ));
+    assert_eq!(stderr(&o), "");
+}
+
+#[test]
+fn stop_flags_limit_the_solve() {
+    let dir = out_dir("stop_flags");
+    let report = dir.join("r.json");
+    let out = dir.join("f.glb");
+    for (flags, check) in [
+        (&["--max-shots", "3"][..], "shots"),
+        (&["--time-limit", "0.001", "--stop", "1e-12"][..], "time"),
+        (&["--stop", "0.5"][..], "stop"),
+    ] {
+        let mut args = vec![
+            "bake",
+            "scenes/furnace.json",
+            "--elements",
+            "96",
+            "--form-factors",
+            "raycast",
+            "--quality",
+            "draft",
+            "--seed",
+            "7",
+            "--patch-size",
+            "0.5",
+            "-o",
+            s(&out),
+            "--report",
+            s(&report),
+            "--quiet",
+        ];
+        args.extend(flags);
+        let o = radiosity(&args);
+        assert!(o.status.success(), "{flags:?}: {}", stderr(&o));
+        let r: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+        let shots = r["solver"]["shots"].as_u64().unwrap();
+        let unshot = r["solver"]["unshot_fraction"].as_f64().unwrap();
+        match check {
+            "shots" => assert_eq!(shots, 3),
+            "time" => assert!(shots >= 1 && unshot > 1e-12, "{shots}"),
+            _ => assert!(unshot < 0.5 && unshot > 1e-3, "{unshot}"),
+        }
+        assert_eq!(r["solver"]["form_factors"], "raycast");
+    }
+}
+
+#[test]
+fn one_or_two_threads_give_the_same_bytes() {
+    let dir = out_dir("threads");
+    let bake = |threads: &str| {
+        let out = dir.join(format!("cornell-{threads}.glb"));
+        let o = radiosity(&[
+            "bake",
+            "scenes/cornell_box.json",
+            "-o",
+            s(&out),
+            "--elements",
+            "800",
+            "--form-factors",
+            "raycast",
+            "--quality",
+            "draft",
+            "--seed",
+            "3",
+            "--threads",
+            threads,
+            "--quiet",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        std::fs::read(&out).unwrap()
+    };
+    assert_eq!(bake("1"), bake("2"));
+}
+
+#[test]
+fn ctrl_c_writes_the_solution_so_far_and_exits_130() {
+    let dir = out_dir("interrupt");
+    let out = dir.join("cornell.glb");
+    let report = dir.join("report.json");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_radiosity"))
+        .args([
+            "bake",
+            "scenes/cornell_box.json",
+            "-o",
+            s(&out),
+            "--report",
+            s(&report),
+            "--stop",
+            "1e-12",
+            "--max-shots",
+            "100000000",
+            "--progress",
+            "json",
+        ])
+        .current_dir(repo())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until it is shooting (a progress line), then send a real SIGINT.
+    let mut err = std::io::BufReader::new(child.stderr.take().unwrap());
+    let mut line = String::new();
+    loop {
+        line.clear();
+        let n = std::io::BufRead::read_line(&mut err, &mut line).unwrap();
+        assert!(n > 0, "the bake ended before shooting");
+        if line.starts_with('{') {
+            break;
+        }
+    }
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let mut rest = String::new();
+    std::io::Read::read_to_string(&mut err, &mut rest).unwrap();
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130), "{rest}");
+    assert!(
+        rest.contains("interrupted: wrote the solution so far to"),
+        "{rest}"
+    );
+    // The file is complete and valid glTF with every object; no temporary remains.
+    let (doc, _, _) = gltf::import(&out).expect("a complete .glb");
+    assert_eq!(doc.meshes().count(), 8);
+    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    let shots = r["solver"]["shots"].as_u64().unwrap();
+    assert!((1..100_000_000).contains(&shots));
+    assert!(temporaries(&dir).is_empty());
+}
