@@ -156,6 +156,9 @@ impl Cell<'_> {
                 return;
             }
         }
-        self.f += da * cos_i * cos_j / (r2 * (PI * r2 + da));
+        // With unit-length cosines, so that tiny scenes (1e-6 units) do not underflow f32:
+        // the raw product da·(d·nᵢ)·(d·nⱼ) is about length⁶.
+        let (cos_i, cos_j) = (cos_i / r2.sqrt(), cos_j / r2.sqrt());
+        self.f += da * cos_i * cos_j / (PI * r2 + da);
     }
 }

@@ -45,6 +45,10 @@ pub struct Visibility {
     elements: Vec<u32>,
     epsilon: f32,
     diagonal: f32,
+    /// The BVH holds `(v − centre) · scale`: obvhs misses rays in scenes of about 1e-6 units,
+    /// so it always sees a scene of diagonal 1 around the origin.
+    centre: Vec3A,
+    scale: f32,
 }
 
 impl std::fmt::Debug for Visibility {
@@ -73,6 +77,8 @@ impl Visibility {
             elements: Vec::new(),
             epsilon: 0.0,
             diagonal: 0.0,
+            centre: Vec3A::ZERO,
+            scale: 1.0,
         };
         vis.rebuild(triangles, elements)?;
         Ok(vis)
@@ -116,13 +122,23 @@ impl Visibility {
             (hi - lo).length()
         };
         self.epsilon = (DEFAULT_RELATIVE_EPSILON * self.diagonal).max(f32::MIN_POSITIVE);
+        self.centre = if triangles.is_empty() {
+            Vec3A::ZERO
+        } else {
+            (0.5 * (lo + hi)).into()
+        };
+        self.scale = if self.diagonal > 0.0 {
+            1.0 / self.diagonal
+        } else {
+            1.0
+        };
         self.bvh_triangles.clear();
         self.bvh_sources.clear();
         self.bvh = None;
         if triangles.is_empty() {
             return Ok(());
         }
-        let tris = to_obvhs(triangles);
+        let tris = self.normalized_triangles();
         let bvh = build_cwbvh_from_tris(
             &tris,
             BvhBuildParams::medium_build(),
@@ -136,6 +152,17 @@ impl Visibility {
         );
         self.bvh = Some(bvh);
         Ok(())
+    }
+
+    /// The triangles as the BVH holds them: centred and scaled to a diagonal of 1.
+    fn normalized_triangles(&self) -> Vec<Triangle> {
+        let (c, s) = (Vec3::from(self.centre), self.scale);
+        let normalized: Vec<[Vec3; 3]> = self
+            .triangles
+            .iter()
+            .map(|t| t.map(|v| (v - c) * s))
+            .collect();
+        to_obvhs(&normalized)
     }
 
     /// Number of triangles.
@@ -183,14 +210,14 @@ impl Visibility {
     /// The closest triangle along the unit `direction` from `origin` within `t_max`.
     pub fn closest_hit(&self, origin: Vec3, direction: Vec3, t_max: f32) -> Option<Hit> {
         let bvh = self.bvh.as_ref()?;
-        let ray = make_ray(origin.into(), direction.into(), t_max);
+        let ray = self.normalized_ray(origin.into(), direction.into(), t_max);
         let mut hit = RayHit::none();
         if bvh.ray_traverse(ray, &mut hit, |r, k| self.bvh_triangles[k].intersect(r)) {
             let source = self.bvh_sources[hit.primitive_id as usize];
             Some(Hit {
                 element: self.elements[source as usize],
                 triangle_idx: source,
-                t: hit.t,
+                t: hit.t / self.scale,
             })
         } else {
             None
@@ -208,9 +235,10 @@ impl Visibility {
     fn is_occluded_a(&self, origin: Vec3A, direction: Vec3A, t_max: f32) -> bool {
         match &self.bvh {
             None => false,
-            Some(bvh) => !bvh.ray_traverse_miss(make_ray(origin, direction, t_max), |r, k| {
-                self.bvh_triangles[k].intersect(r)
-            }),
+            Some(bvh) => !bvh
+                .ray_traverse_miss(self.normalized_ray(origin, direction, t_max), |r, k| {
+                    self.bvh_triangles[k].intersect(r)
+                }),
         }
     }
 
@@ -233,7 +261,7 @@ impl Visibility {
     /// Checks the BVH against its triangles (obvhs' own validation) and the tags' consistency.
     pub fn validate(&self) -> Result<()> {
         if let Some(bvh) = &self.bvh {
-            let tris = to_obvhs(&self.triangles);
+            let tris = self.normalized_triangles();
             bvh.validate(&tris, false);
         }
         if self
@@ -260,9 +288,19 @@ fn to_obvhs(triangles: &[[Vec3; 3]]) -> Vec<Triangle> {
         .collect()
 }
 
-/// A ray for obvhs. Negative zeros in the direction are made positive: obvhs picks the octant
-/// from the sign test `d < 0` but inverts `-0.0` to a negative infinity, and the mismatch makes
-/// axis-aligned rays miss.
+impl Visibility {
+    /// A world-space ray in the BVH's normalized frame.
+    #[inline(always)]
+    fn normalized_ray(&self, origin: Vec3A, direction: Vec3A, t_max: f32) -> Ray {
+        make_ray(
+            (origin - self.centre) * self.scale,
+            direction,
+            t_max * self.scale,
+        )
+    }
+}
+
+/// A ray for obvhs, with no direction component near zero (see the comment inside).
 #[inline(always)]
 fn make_ray(origin: Vec3A, direction: Vec3A, t_max: f32) -> Ray {
     // obvhs 0.4 misses along rays with a zero (or denormal-small) direction component:
@@ -395,5 +433,30 @@ mod tests {
             Visibility::try_new(&[[Vec3::ZERO, Vec3::X, Vec3::Y]], &[]),
             Err(Error::LengthMismatch { .. })
         ));
+    }
+
+    #[test]
+    fn occlusion_and_hit_distance_do_not_depend_on_the_unit() {
+        // A roof over a floor, seen from below at 1e-6 to 1e6 units: obvhs alone misses the
+        // roof at 1e-6.
+        for scale in [1e-6f32, 1e-3, 1.0, 1e3, 1e6] {
+            let t = |x: f32, y: f32, z: f32| vec3(x, y, z) * scale;
+            let v = build(&[
+                ([t(-0.5, 1.0, 0.5), t(0.5, 1.0, 0.5), t(0.5, 1.0, -0.5)], 0),
+                (
+                    [t(-0.5, 1.0, 0.5), t(0.5, 1.0, -0.5), t(-0.5, 1.0, -0.5)],
+                    0,
+                ),
+                ([t(-2.0, 0.0, 2.0), t(2.0, 0.0, 2.0), t(2.0, 0.0, -2.0)], 1),
+            ]);
+            let (o, d) = (t(-0.1, 0.01, 0.1), vec3(0.05, 1.0, 0.02).normalize());
+            assert!(v.is_occluded(o, d, 10.0 * scale), "scale {scale}");
+            let hit = v.closest_hit(o, d, 10.0 * scale).unwrap();
+            assert!(
+                (hit.t / scale - 0.99 / d.y).abs() < 1e-4,
+                "scale {scale}: {}",
+                hit.t / scale
+            );
+        }
     }
 }

@@ -1,6 +1,7 @@
 //! What both loaders share: turning raw polygons into checked [`Polygon`]s and a whole
 //! [`Scene`], with the validation that does not depend on the file format.
 
+use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
 use glam::{Affine3A, Vec3};
@@ -32,6 +33,9 @@ pub(crate) struct SceneBuilder {
     pub(crate) materials: Vec<Material>,
     pub(crate) log: WarningLog,
     default_material: Option<MaterialId>,
+    /// Every polygon kept so far, as its vertices' bits from the smallest vertex on, so that
+    /// exact repeats are found.
+    seen: HashSet<Vec<[u32; 3]>>,
 }
 
 impl SceneBuilder {
@@ -42,6 +46,7 @@ impl SceneBuilder {
             materials: Vec::new(),
             log: WarningLog::default(),
             default_material: None,
+            seen: HashSet::new(),
         }
     }
 
@@ -144,7 +149,7 @@ impl SceneBuilder {
         match geometry::prepare(&vertices) {
             Prepared::Keep(idx) => {
                 let p = make(&idx);
-                self.objects[object].polygons.push(p);
+                self.push(object, p);
             }
             Prepared::Triangulated {
                 triangles,
@@ -152,7 +157,7 @@ impl SceneBuilder {
             } => {
                 for t in &triangles {
                     let p = make(t);
-                    self.objects[object].polygons.push(p);
+                    self.push(object, p);
                 }
                 if n_dropped > 0 {
                     self.log.zero_area(&raw.source, n_dropped);
@@ -161,6 +166,24 @@ impl SceneBuilder {
             Prepared::ZeroArea => self.log.zero_area(&raw.source, 1),
         }
         Ok(())
+    }
+
+    /// Keeps a polygon unless it repeats one already kept (same vertices, same winding).
+    fn push(&mut self, object: usize, polygon: Polygon) {
+        let bits: Vec<[u32; 3]> = polygon
+            .vertices
+            .iter()
+            .map(|v| v.to_array().map(f32::to_bits))
+            .collect();
+        let start = (0..bits.len()).min_by_key(|&i| bits[i]).unwrap_or(0);
+        let key: Vec<[u32; 3]> = (0..bits.len())
+            .map(|i| bits[(start + i) % bits.len()])
+            .collect();
+        if self.seen.insert(key) {
+            self.objects[object].polygons.push(polygon);
+        } else {
+            self.log.duplicate(&polygon.source);
+        }
     }
 
     /// Validates and returns the scene. A `camera` of `None` frames the bounds.

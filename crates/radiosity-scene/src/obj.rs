@@ -252,6 +252,8 @@ fn pre_scan(text: &str, file: &Arc<Path>, stem: &str) -> Result<PreScan> {
                     return Err(syntax("usemtl without a material name".into()));
                 }
                 usemtl = Some(intern(&mut scan.usemtl_names, name));
+                // tobj splits at the first space: a tab after the keyword would lose the name.
+                rewritten = Some(format!("usemtl {name}"));
             }
             "mtllib" => {
                 let name = rest_of(line, "mtllib");

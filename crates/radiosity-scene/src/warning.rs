@@ -41,6 +41,14 @@ pub enum Warning {
         /// The first one.
         first: SourceLocation,
     },
+    /// Faces that repeat another face exactly (same vertices, same winding) were dropped: a
+    /// duplicate would count its area and light twice.
+    DuplicateFaces {
+        /// How many.
+        n_faces: usize,
+        /// The first one.
+        first: SourceLocation,
+    },
     /// OBJ lines (`l`), points (`p`) and faces of fewer than three vertices have no area and
     /// were ignored.
     IgnoredLinesAndPoints {
@@ -76,6 +84,10 @@ impl fmt::Display for Warning {
                 f,
                 "{first}: dropped {n_faces} face(s) of zero area (first here)"
             ),
+            Warning::DuplicateFaces { n_faces, first } => write!(
+                f,
+                "{first}: dropped {n_faces} face(s) that repeat another face exactly (first here)"
+            ),
             Warning::IgnoredLinesAndPoints { count, first } => write!(
                 f,
                 "{first}: ignored {count} line(s), point(s) or face(s) with fewer than 3 vertices (first here)"
@@ -106,6 +118,21 @@ impl WarningLog {
         }
         self.warnings.push(Warning::ZeroAreaFaces {
             n_faces: n,
+            first: at.clone(),
+        });
+    }
+
+    pub(crate) fn duplicate(&mut self, at: &SourceLocation) {
+        for w in &mut self.warnings {
+            if let Warning::DuplicateFaces { n_faces, first } = w
+                && first.file == at.file
+            {
+                *n_faces += 1;
+                return;
+            }
+        }
+        self.warnings.push(Warning::DuplicateFaces {
+            n_faces: 1,
             first: at.clone(),
         });
     }

@@ -1,3 +1,4 @@
+use glam::DVec3;
 use std::ops::ControlFlow;
 fn main() {
     let path = std::env::args().nth(1).unwrap();
@@ -7,6 +8,16 @@ fn main() {
     }
     if let Some(m) = std::env::args().nth(3) {
         scene.solver.form_factors = radiosity_scene::FormFactorMethod::from_name(&m).unwrap();
+    }
+    if let Some(p) = std::env::args().nth(4) {
+        let p: f32 = p.parse().unwrap();
+        let sizes = radiosity_mesh::MeshSizes::resolve(&scene, &scene.mesh).unwrap();
+        scene.mesh.patch_size = Some(p);
+        scene.mesh.element_size = Some(sizes.element_size);
+        scene.mesh.elements = None;
+    }
+    if std::env::var("OS0").is_ok() {
+        scene.solver.overshoot = false;
     }
     let t = std::time::Instant::now();
     let mut s = radiosity_solve::Solver::from_scene(&scene).unwrap();
@@ -41,6 +52,22 @@ fn main() {
     let (mn, mx) = b
         .iter()
         .fold((f64::MAX, f64::MIN), |(a, c), v| (a.min(v.x), c.max(v.x)));
+    let objs = s.mesh().element_object();
+    let mut per = vec![(DVec3::ZERO, 0.0f64); scene.objects.len()];
+    for (k, e) in s.leaves().iter().enumerate() {
+        let a = s.mesh().element_areas()[e.index()] as f64;
+        per[objs[e.index()] as usize].0 += b[k] * a;
+        per[objs[e.index()] as usize].1 += a;
+    }
+    for (o, (sum, a)) in scene.objects.iter().zip(&per) {
+        println!(
+            "  {:12} {:?}",
+            o.name,
+            (*sum / *a)
+                .to_array()
+                .map(|x| (x * 1000.0).round() / 1000.0)
+        );
+    }
     let mean: f64 = b
         .iter()
         .zip(s.leaves())

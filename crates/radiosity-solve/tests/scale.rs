@@ -1,0 +1,42 @@
+//! One scene at 1e-6, 1 and 1e6 scene units gives the same radiosity: nothing in the
+//! pipeline depends on the unit of length.
+
+use std::ops::ControlFlow;
+use std::path::Path;
+
+use glam::DVec3;
+use radiosity_scene::{FormFactorMethod, Scene};
+use radiosity_solve::Solver;
+
+fn object_means(name: &str, method: FormFactorMethod) -> Vec<DVec3> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/data/odd")
+        .join(name);
+    let mut scene = Scene::load(path).unwrap();
+    scene.solver.form_factors = method;
+    let mut solver = Solver::from_scene(&scene).unwrap();
+    solver.run(|_| ControlFlow::Continue(())).unwrap();
+    let mesh = solver.mesh();
+    let mut sums = vec![(DVec3::ZERO, 0.0); scene.objects.len()];
+    for (k, e) in solver.leaves().iter().enumerate() {
+        let a = f64::from(mesh.element_areas()[e.index()]);
+        let o = mesh.element_object()[e.index()] as usize;
+        sums[o].0 += solver.radiosity()[k] * a;
+        sums[o].1 += a;
+    }
+    sums.into_iter().map(|(s, a)| s / a).collect()
+}
+
+#[test]
+fn radiosity_does_not_depend_on_the_unit_of_length() {
+    for method in FormFactorMethod::ALL {
+        let unit = object_means("scale_unit.json", method);
+        for name in ["scale_tiny.json", "scale_huge.json"] {
+            let other = object_means(name, method);
+            for (a, b) in unit.iter().zip(&other) {
+                let err = ((*a - *b).abs() / a.max(DVec3::splat(1e-9))).max_element();
+                assert!(err < 1e-3, "{} {name}: {a} vs {b}", method.name());
+            }
+        }
+    }
+}
