@@ -4,6 +4,12 @@
 //! shading, with an extra term for Phong highlights (Phong 1975); images are written as linear
 //! OpenEXR or tone-mapped PNG.
 //!
+//! From a solved [`radiosity_solve::Solver`], [`Shaded`] gives radiosity at the vertices (the
+//! area-weighted mean of the elements around each vertex within one smooth surface,
+//! extrapolated at a surface's boundary, see [`Boundary`]) and builds the [`Bake`], the
+//! [`RenderMesh`] and the per-object means of a [`Report`]. [`Highlights`] adds the
+//! view-dependent Phong term Is on top of the radiosity, which computes Ia + Id globally.
+//!
 //! Every file is written under a temporary name and renamed when complete, so a failed or
 //! interrupted run leaves no partial file.
 //!
