@@ -194,7 +194,7 @@ fn bom_crlf_tabs_and_negative_indices_load_like_plain_obj() {
 
 #[test]
 fn unnamed_groups_get_the_file_stem_and_an_index() {
-    let obj = "mtllib lit.mtl\nusemtl lamp\nv 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\ng\nf 1 2 3\n";
+    let obj = "mtllib lit.mtl\nusemtl lamp\nv 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\ng\nf 1 3 2\n";
     let dir = write_files(
         "unnamed",
         &[
@@ -265,8 +265,8 @@ fn zero_area_faces_are_dropped_with_one_warning_that_counts_them() {
 
 #[test]
 fn missing_mtl_and_missing_material_warn_once_and_use_grey() {
-    let obj = "mtllib nowhere.mtl\nmtllib lit.mtl\nusemtl lamp\nv 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n\
-               usemtl ghost\nf 1 2 3\nf 1 2 3\n";
+    let obj = "mtllib nowhere.mtl\nmtllib lit.mtl\nusemtl lamp\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\n\
+               usemtl ghost\nf 1 3 4\nf 2 4 1\n";
     let dir = write_files(
         "missing_mtl",
         &[("s.obj", obj.as_bytes()), ("lit.mtl", LIT_MTL.as_bytes())],
@@ -280,7 +280,10 @@ fn missing_mtl_and_missing_material_warn_once_and_use_grey() {
             n_faces,
             first,
         } => {
-            assert_eq!((name.as_str(), *n_faces, first.line), ("ghost", 2, Some(9)));
+            assert_eq!(
+                (name.as_str(), *n_faces, first.line),
+                ("ghost", 2, Some(10))
+            );
         }
         w => panic!("unexpected warning {w}"),
     }
@@ -308,7 +311,7 @@ fn lines_and_points_are_ignored_with_a_warning() {
 
 #[test]
 fn smoothing_groups_and_vertex_normals_are_kept() {
-    let obj = "mtllib lit.mtl\nusemtl lamp\nv 0 0 0\nv 1 0 0\nv 1 1 0\nvn 0 0 2\ns 3\nf 1//1 2//1 3//1\ns off\nf 1 2 3\n";
+    let obj = "mtllib lit.mtl\nusemtl lamp\nv 0 0 0\nv 1 0 0\nv 1 1 0\nvn 0 0 2\ns 3\nf 1//1 2//1 3//1\ns off\nf 1 3 2\n";
     let dir = write_files(
         "smooth",
         &[("s.obj", obj.as_bytes()), ("lit.mtl", LIT_MTL.as_bytes())],
