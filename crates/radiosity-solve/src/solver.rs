@@ -68,6 +68,28 @@ impl SolverOptions {
     }
 }
 
+/// `method` with its resolution or sample counts divided by 2^`level` (down to the smallest
+/// that still works): the estimator for weak shots.
+fn coarsened(method: Method, level: u32) -> Method {
+    let f = 1u32 << level;
+    match method {
+        Method::Hemicube(mut p) => {
+            p.resolution = (p.resolution / f).max(32) & !1;
+            p.near_field_rays = (p.near_field_rays / f).max(4);
+            Method::Hemicube(p)
+        }
+        Method::RayCast(mut p) => {
+            p.samples_per_steradian /= f as f32;
+            p.max_samples = (p.max_samples / f).max(p.min_samples.max(1));
+            Method::RayCast(p)
+        }
+        Method::Analytic(mut p) => {
+            p.visibility_rays = (p.visibility_rays / f).max(4);
+            Method::Analytic(p)
+        }
+    }
+}
+
 fn set_seed(method: &mut Method, seed: u64) {
     match method {
         Method::RayCast(p) => p.seed = seed,
@@ -165,7 +187,10 @@ impl Energy {
 pub struct Solver {
     mesh: Mesh,
     options: SolverOptions,
-    form_factors: FormFactors,
+    /// The estimator at full accuracy and at two coarser tiers for weak shots.
+    form_factors: [FormFactors; 3],
+    /// The largest power any patch has shot so far, W (channel sum).
+    max_shot_power: f64,
     visibility: Visibility,
     lights: Vec<Light>,
     next_light: usize,
@@ -223,11 +248,16 @@ impl Solver {
                 options.stop
             )));
         }
-        let form_factors = FormFactors::try_new(options.method)?;
+        let form_factors = [
+            FormFactors::try_new(coarsened(options.method, 0))?,
+            FormFactors::try_new(coarsened(options.method, 1))?,
+            FormFactors::try_new(coarsened(options.method, 2))?,
+        ];
         let mut solver = Self {
             mesh,
             options,
             form_factors,
+            max_shot_power: 0.0,
             visibility: Visibility::try_new(&[], &[])?,
             lights: scene.lights.clone(),
             next_light: 0,
@@ -583,9 +613,24 @@ impl Solver {
         let shooter = Shooter::try_new(p as u32, corners, two_sided)?;
         let receivers =
             Receivers::at_element_centres(&self.centres, &self.normals, &self.element_areas_by_tag);
-        let report =
-            self.form_factors
-                .shoot(&self.visibility, &shooter, &receivers, &mut self.factors)?;
+        // Weak shots carry little of the answer: they use a coarser estimator (a tenth of the
+        // strongest shot's power or less: half the resolution or samples; a hundredth: a
+        // quarter), which is where most of the shots of a converging solve are.
+        let power = (shot * area * sides).element_sum().abs();
+        self.max_shot_power = self.max_shot_power.max(power);
+        let tier = if power >= 0.1 * self.max_shot_power {
+            0
+        } else if power >= 0.01 * self.max_shot_power {
+            1
+        } else {
+            2
+        };
+        let report = self.form_factors[tier].shoot(
+            &self.visibility,
+            &shooter,
+            &receivers,
+            &mut self.factors,
+        )?;
         // The shooter's own leaves receive nothing from it (a planar patch does not see itself)
         // and keep only the overshoot they have shot ahead, as negative unshot.
         for i in 0..self.patch_receivers(p).len() {
