@@ -803,3 +803,91 @@ fn ctrl_c_writes_the_solution_so_far_and_exits_130() {
     assert!((1..100_000_000).contains(&shots));
     assert!(temporaries(&dir).is_empty());
 }
+
+#[test]
+fn two_bakes_racing_for_one_path_leave_a_complete_file() {
+    let dir = out_dir("race");
+    let out = dir.join("furnace.ply");
+    let spawn = |elements: &str| {
+        Command::new(env!("CARGO_BIN_EXE_radiosity"))
+            .args([
+                "bake",
+                "scenes/furnace.json",
+                "-o",
+                s(&out),
+                "--form-factors",
+                "analytic",
+            ])
+            .args(["--elements", elements, "--stop", "1e-4", "--quiet"])
+            .current_dir(repo())
+            .spawn()
+            .unwrap()
+    };
+    for _ in 0..3 {
+        let (mut a, mut b) = (spawn("96"), spawn("150"));
+        assert!(a.wait().unwrap().success() && b.wait().unwrap().success());
+        // Whichever finished last, the file is one whole PLY: its header's counts match the
+        // bytes that follow (39 per vertex, 13 per triangle).
+        let bytes = std::fs::read(&out).unwrap();
+        let end = bytes
+            .windows(11)
+            .position(|w| w == b"end_header\n")
+            .unwrap()
+            + 11;
+        let header = std::str::from_utf8(&bytes[..end]).unwrap();
+        let count = |e: &str| -> usize {
+            header
+                .lines()
+                .find_map(|l| l.strip_prefix(&format!("element {e} ")))
+                .unwrap()
+                .parse()
+                .unwrap()
+        };
+        assert_eq!(bytes.len() - end, 39 * count("vertex") + 13 * count("face"));
+        assert!(temporaries(&dir).is_empty());
+    }
+}
+
+#[test]
+fn requests_beyond_the_machine_are_refused_with_the_numbers() {
+    let dir = out_dir("too_large");
+    let out = dir.join("room.glb");
+    let o = radiosity(&[
+        "bake",
+        "scenes/cornell_box.json",
+        "-o",
+        s(&out),
+        "--element-size",
+        "1e-6",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("elements"), "{err}");
+    assert!(err.chars().any(|c| c.is_ascii_digit()), "{err}");
+    assert!(!out.exists());
+    // A million lights are refused before any solving.
+    let lights: Vec<String> = (0..1_000_000)
+        .map(|i| {
+            format!(
+                r#"{{"type": "point", "position": [{}, 1, 0], "intensity": [1, 1, 1]}}"#,
+                i % 7
+            )
+        })
+        .collect();
+    let scene = dir.join("lights.json");
+    std::fs::write(
+        &scene,
+        format!(
+            r#"{{"materials": {{"m": {{}}}}, "objects": [{{"name": "floor", "material": "m", "polygons": [[[0,0,0],[0,0,1],[1,0,1],[1,0,0]]]}}], "lights": [{}]}}"#,
+            lights.join(",")
+        ),
+    )
+    .unwrap();
+    let o = radiosity(&["bake", s(&scene), "-o", s(&out)]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("1000000 lights is more than the 65536"),
+        "{}",
+        stderr(&o)
+    );
+}

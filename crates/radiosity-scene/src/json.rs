@@ -17,6 +17,9 @@ use crate::{
 
 type Vec3Spec = [f64; 3];
 
+/// The most point, spot and directional lights a scene may have.
+pub(crate) const MAX_LIGHTS: usize = 65_536;
+
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct SceneFile {
@@ -311,6 +314,16 @@ pub(crate) fn load_json_str(text: &str, path: &Path) -> Result<crate::Scene> {
         }
     }
 
+    if file.lights.len() > MAX_LIGHTS {
+        return Err(Error::Invalid {
+            at: at.clone(),
+            message: format!(
+                "{} lights is more than the {MAX_LIGHTS} this tool accepts: every light shoots once to every element (with 10,000 elements that is {:.1e} shadow rays); merge lights or make them emissive surfaces",
+                file.lights.len(),
+                file.lights.len() as f64 * 1e4
+            ),
+        });
+    }
     let mut lights = Vec::with_capacity(file.lights.len());
     for (k, spec) in file.lights.iter().enumerate() {
         let what = format!("lights[{k}]");
