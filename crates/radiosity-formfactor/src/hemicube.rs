@@ -270,11 +270,12 @@ impl Face {
         }
     }
 
-    /// Whether the pixel that the hemicube-space point `p` (on a receiver with hemicube-space
-    /// unit normal `n`) projects to shows `p`'s plane or something behind it: a shadow-map test
-    /// against the receiver's own plane, so that it needs no depth bias. `None` when the pixel's
-    /// ray does not meet the plane from its front.
-    fn sees(&self, p: Vec3, n: Vec3) -> Option<bool> {
+    /// What the pixel that the hemicube-space point `p` (on a receiver with hemicube-space unit
+    /// normal `n`) projects to shows: `Ok(())` when it shows `p`'s plane or something behind it
+    /// (a shadow-map test against the receiver's own plane, so that it needs no depth bias),
+    /// `Err(item)` with the nearer item it shows instead. `None` when the pixel's ray does not
+    /// meet the plane from its front.
+    fn sees(&self, p: Vec3, n: Vec3) -> Option<Result<(), u32>> {
         let f = self.kind.face_from_local(p);
         let half_w = 0.5 * self.width as f32;
         let across = ((f.x / f.z + 1.0) * half_w)
@@ -305,7 +306,11 @@ impl Face {
             return None;
         }
         let idx = up as usize * self.width as usize + across as usize;
-        Some(self.inv_depth[idx] <= inv_w * (1.0 + 1e-3))
+        if self.inv_depth[idx] <= inv_w * (1.0 + 1e-3) {
+            Some(Ok(()))
+        } else {
+            Some(Err(self.items[idx]))
+        }
     }
 
     /// Edge-function rasterisation of one screen triangle; a pixel whose centre is inside (or on
@@ -586,6 +591,9 @@ impl Hemicube {
         let [t, b, n] = self.frame;
         let faces = &self.faces;
         let one_sided = !shooter.is_two_sided();
+        let plane_tolerance = 4.0 * vis.epsilon();
+        // A pixel's width at unit distance, on the top face's finest part.
+        let pixel_angle = 2.0 / p.resolution as f32;
         let rays = out
             .par_iter_mut()
             .zip(receivers.points.par_iter().zip(receivers.normals))
@@ -639,14 +647,38 @@ impl Hemicube {
                 } else {
                     None
                 };
-                // The z-buffer is trusted when it sees the receiver's plane; a pixel that shows
-                // something nearer may be an occluder or, at grazing angles, a neighbour of the
-                // receiver that the pixel's ray meets first: a ray decides.
+                // The z-buffer is trusted when it sees the receiver's plane. A pixel that shows
+                // something nearer is an occluder, unless it is (at grazing angles) a coplanar
+                // neighbour of the receiver that the pixel's ray meets first: then the receiver
+                // is visible too. Only what the z-buffer cannot tell apart costs a ray.
+                let far_from = |item: u32, depth: f32| {
+                    matches!(links, ReceiverLinks::Centres)
+                        && receivers.points.get(item as usize).is_some_and(|&q| {
+                            let sizes = areas.get(item as usize).map_or(0.0, |a| a.sqrt())
+                                + areas.get(j).map_or(0.0, |a| a.sqrt());
+                            q.distance(pt) > 2.0 * (sizes + depth * pixel_angle)
+                        })
+                };
+                let coplanar = |item: u32| {
+                    matches!(links, ReceiverLinks::Centres)
+                        && receivers.points.get(item as usize).is_some_and(|&q| {
+                            let m = receivers.normals[item as usize];
+                            m.dot(nrm) > 0.9999 && (q - pt).dot(nrm).abs() <= plane_tolerance
+                        })
+                };
                 match lookup {
-                    Some(true) => {
+                    Some(Ok(())) => {
                         *o = f;
                         0
                     }
+                    Some(Err(item)) if item != NO_ELEMENT && coplanar(item) => {
+                        *o = f;
+                        0
+                    }
+                    // An occluder well away from the receiver (beyond both elements' sizes and
+                    // the pixel's footprint there) hides it; one close by may be a neighbour
+                    // round a corner that only the pixel's offset ray meets.
+                    Some(Err(item)) if item != NO_ELEMENT && far_from(item, local.length()) => 0,
                     _ => {
                         if vis.is_visible(pt, nrm, centre, n_i) {
                             *o = f;
