@@ -21,12 +21,23 @@ use crate::error::{Error, Result};
 use crate::warning::Warning;
 use crate::{Material, MaterialId, SourceLocation, Specular};
 
-/// Reads a text file: refuses directories, binary data and invalid UTF-8; drops a UTF-8 BOM.
+/// Reads a text file: refuses directories, devices, FIFOs and sockets (`/dev/zero` would fill
+/// the memory, a FIFO block for ever), binary data and invalid UTF-8; drops a UTF-8 BOM.
 pub(crate) fn read_text(path: &Path) -> Result<String> {
     if path.is_dir() {
         return Err(Error::NotAFile {
             path: path.to_owned(),
         });
+    }
+    let io = |source| Error::Io {
+        path: path.to_owned(),
+        source,
+    };
+    if !std::fs::metadata(path).map_err(io)?.is_file() {
+        return Err(io(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "not a regular file (a device, FIFO or socket)",
+        )));
     }
     let bytes = std::fs::read(path).map_err(|source| Error::Io {
         path: path.to_owned(),
@@ -580,5 +591,44 @@ fn convert_material(
         two_sided: false,
         texture: m.diffuse_texture.as_ref().map(|t| dir.join(t)),
         source: SourceLocation::new(file.clone(), line),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::{Scene, Warning};
+
+    /// Found while fuzzing: `mtllib /dev/zero` (or `"obj": "/dev/zero"`) read until the memory
+    /// ran out, and a FIFO would block for ever. Both are refused before reading.
+    #[cfg(unix)]
+    #[test]
+    fn devices_are_refused_before_reading() {
+        let dir = std::env::temp_dir().join(format!("radiosity-devices-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("lamp.mtl"), "newmtl lamp\nKe 1 1 1\n").unwrap();
+        let obj = dir.join("zero.obj");
+        std::fs::write(
+            &obj,
+            "mtllib lamp.mtl\nmtllib /dev/zero\nusemtl lamp\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+        )
+        .unwrap();
+        let scene = Scene::load(&obj).unwrap();
+        assert!(
+            scene
+                .warnings
+                .iter()
+                .any(|w| matches!(w, Warning::MissingMtl { reason, .. }
+                if reason.contains("not a regular file"))),
+            "{:?}",
+            scene.warnings
+        );
+        let json = r#"{"objects": [{"obj": "/dev/zero"}]}"#;
+        let err = Scene::from_json_str(json, dir.join("zero.json")).unwrap_err();
+        let message = err.to_string();
+        std::fs::remove_dir_all(&dir).ok();
+        assert!(
+            message.contains("/dev/zero") && message.contains("not a regular file"),
+            "{message}"
+        );
     }
 }
