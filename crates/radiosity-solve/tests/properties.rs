@@ -1,0 +1,411 @@
+//! Property tests: random small closed rooms (per-wall reflectance and emission, optionally a
+//! block and a point light inside) keep the power books balanced at every step, lose no
+//! light, keep B finite and ≥ 0, and random furnaces match π·Le/(1 − ρ); plus the scenes the
+//! fuzzers found (tests/data/fuzz/), each asserted against the invariant it broke.
+//!
+//! Cases are few and seeded (`RngSeed::Fixed`, no failure files), so the file is deterministic
+//! and quick under `cargo test --release`.
+
+use std::f64::consts::PI;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use glam::{DVec3, Vec3};
+use proptest::prelude::*;
+use proptest::test_runner::{Config, RngSeed};
+use radiosity_formfactor::{Method, MethodKind};
+use radiosity_mesh::Mesh;
+use radiosity_scene::{MeshSettings, Scene};
+use radiosity_solve::{Solver, SolverOptions};
+
+/// Cases per property: bounded here, whatever `PROPTEST_CASES` says.
+fn config(cases: u32, seed: u64) -> Config {
+    Config {
+        cases,
+        rng_seed: RngSeed::Fixed(seed),
+        failure_persistence: None,
+        max_shrink_iters: 64,
+        ..Config::default()
+    }
+}
+
+/// A diffuse material of the generated scenes.
+#[derive(Clone, Debug)]
+struct Surface {
+    reflectance: [f32; 3],
+    emission: [f32; 3],
+}
+
+/// An axis-aligned room facing inwards, with an optional block (facing outwards) and an
+/// optional point light above the block.
+#[derive(Clone, Debug)]
+struct Room {
+    extent: [f32; 3],
+    /// −y, +y, −x, +x, −z, +z.
+    walls: [Surface; 6],
+    /// Lower corner and size of the block as fractions of the room's extent (it ends below
+    /// 0.55 of the height).
+    block: Option<([f32; 3], [f32; 3], Surface)>,
+    /// Position as fractions of the extent (above the block, at least a quarter of the
+    /// extent from every wall), intensity W·sr⁻¹.
+    light: Option<([f32; 3], [f32; 3])>,
+    elements: u32,
+    kind: MethodKind,
+    overshoot: bool,
+    seed: u64,
+}
+
+fn rgb(range: std::ops::Range<f32>) -> impl Strategy<Value = [f32; 3]> {
+    [range.clone(), range.clone(), range]
+}
+
+fn surface() -> impl Strategy<Value = Surface> {
+    (
+        rgb(0.0..0.95),
+        prop_oneof![2 => Just([0.0; 3]), 1 => rgb(0.0..2.0)],
+    )
+        .prop_map(|(reflectance, emission)| Surface {
+            reflectance,
+            emission,
+        })
+}
+
+fn method() -> impl Strategy<Value = MethodKind> {
+    prop_oneof![Just(MethodKind::Analytic), Just(MethodKind::Hemicube)]
+}
+
+fn room() -> impl Strategy<Value = Room> {
+    (
+        rgb(0.5..2.0),
+        (
+            surface(),
+            // The ceiling always emits, so every room has a source besides the light.
+            (rgb(0.0..0.95), rgb(0.1..2.0)).prop_map(|(reflectance, emission)| Surface {
+                reflectance,
+                emission,
+            }),
+            surface(),
+            surface(),
+            surface(),
+            surface(),
+        )
+            .prop_map(|(a, b, c, d, e, f)| [a, b, c, d, e, f]),
+        proptest::option::of((rgb(0.15..0.3), rgb(0.15..0.25), surface())),
+        proptest::option::of(([0.3f32..0.7, 0.6..0.75, 0.3..0.7], rgb(0.0..1.0))),
+        200u32..600,
+        method(),
+        any::<bool>(),
+        0u64..1000,
+    )
+        .prop_map(
+            |(extent, walls, block, light, elements, kind, overshoot, seed)| Room {
+                extent,
+                walls,
+                block,
+                light,
+                elements,
+                kind,
+                overshoot,
+                seed,
+            },
+        )
+}
+
+fn vec3(v: Vec3) -> String {
+    format!("[{:?}, {:?}, {:?}]", v.x, v.y, v.z)
+}
+
+/// The six faces of the box `lo..hi`, wound counter-clockwise seen from inside (−y, +y, −x,
+/// +x, −z, +z), or from outside when `outwards`.
+fn box_faces(lo: Vec3, hi: Vec3, outwards: bool) -> Vec<Vec<Vec3>> {
+    let c = |x: f32, y: f32, z: f32| lo + (hi - lo) * Vec3::new(x, y, z);
+    let mut faces = vec![
+        vec![c(0., 0., 0.), c(0., 0., 1.), c(1., 0., 1.), c(1., 0., 0.)],
+        vec![c(0., 1., 0.), c(1., 1., 0.), c(1., 1., 1.), c(0., 1., 1.)],
+        vec![c(0., 0., 0.), c(0., 1., 0.), c(0., 1., 1.), c(0., 0., 1.)],
+        vec![c(1., 0., 0.), c(1., 0., 1.), c(1., 1., 1.), c(1., 1., 0.)],
+        vec![c(0., 0., 0.), c(1., 0., 0.), c(1., 1., 0.), c(0., 1., 0.)],
+        vec![c(0., 0., 1.), c(0., 1., 1.), c(1., 1., 1.), c(1., 0., 1.)],
+    ];
+    if outwards {
+        for f in &mut faces {
+            f.reverse();
+        }
+    }
+    faces
+}
+
+impl Room {
+    /// The room as a JSON scene, so that it passes the loader's validation.
+    fn to_json(&self) -> String {
+        let e = Vec3::from(self.extent);
+        let mut materials = Vec::new();
+        let mut objects = Vec::new();
+        let mut add = |name: String, face: &[Vec3], s: &Surface| {
+            let corners: Vec<String> = face.iter().map(|&p| vec3(p)).collect();
+            materials.push(format!(
+                "\"{name}\": {{\"reflectance\": {}, \"emission\": {}}}",
+                vec3(Vec3::from(s.reflectance)),
+                vec3(Vec3::from(s.emission))
+            ));
+            objects.push(format!(
+                "{{\"name\": \"{name}\", \"material\": \"{name}\", \"polygons\": [[{}]]}}",
+                corners.join(", ")
+            ));
+        };
+        for (f, face) in box_faces(Vec3::ZERO, e, false).iter().enumerate() {
+            add(format!("wall{f}"), face, &self.walls[f]);
+        }
+        if let Some((lo, size, s)) = &self.block {
+            let lo = Vec3::from(*lo) * e;
+            let hi = lo + Vec3::from(*size) * e;
+            for (f, face) in box_faces(lo, hi, true).iter().enumerate() {
+                add(format!("block{f}"), face, s);
+            }
+        }
+        let mut json = format!(
+            "{{\"materials\": {{{}}},\n\"objects\": [{}],\n\"lights\": [",
+            materials.join(", "),
+            objects.join(",\n")
+        );
+        if let Some((at, intensity)) = &self.light {
+            let _ = write!(
+                json,
+                "{{\"type\": \"point\", \"position\": {}, \"intensity\": {}}}",
+                vec3(Vec3::from(*at) * e),
+                vec3(Vec3::from(*intensity))
+            );
+        }
+        let _ = write!(
+            json,
+            "],\n\"camera\": {{\"position\": {}, \"target\": {}}}}}",
+            vec3(e * 0.5 + Vec3::new(0.0, 0.0, 0.4 * e.z)),
+            vec3(e * 0.5)
+        );
+        json
+    }
+
+    fn solver(&self) -> Solver {
+        let json = self.to_json();
+        let scene = Scene::from_json_str(&json, Path::new("room.json"))
+            .unwrap_or_else(|e| panic!("{e}\n{json}"));
+        let mesh = Mesh::from_scene_with(
+            &scene,
+            &MeshSettings {
+                elements: Some(self.elements),
+                ..MeshSettings::default()
+            },
+        )
+        .unwrap();
+        mesh.validate().unwrap();
+        let mut options = SolverOptions::from_scene(&scene);
+        options.method = Method::new(self.kind);
+        options.overshoot = self.overshoot;
+        options.seed = self.seed;
+        Solver::new(&scene, mesh, options).unwrap()
+    }
+}
+
+/// Emitted = absorbed + escaped + unshot within 1e-6; B finite and ≥ 0, and so is what is
+/// displayed of an unfinished solution, B + ρ·ambient.
+fn check_step(solver: &Solver, step: usize) -> Result<(), TestCaseError> {
+    let energy = solver.energy();
+    prop_assert!(
+        energy.imbalance() < 1e-6,
+        "step {step}: imbalance {:e}: {energy:?}",
+        energy.imbalance()
+    );
+    for (k, b) in solver.radiosity().iter().enumerate() {
+        prop_assert!(
+            b.is_finite() && b.min_element() >= 0.0,
+            "step {step}: leaf {k} B = {b}"
+        );
+    }
+    for (k, b) in solver.radiosity_with_ambient().iter().enumerate() {
+        prop_assert!(
+            b.is_finite() && b.min_element() >= 0.0,
+            "step {step}: leaf {k} B + ρ·ambient = {b} (ambient {})",
+            solver.ambient()
+        );
+    }
+    Ok(())
+}
+
+/// Escaped / emitted, the worst channel: in a closed room only form-factor error (rows that do
+/// not sum to 1) and the point-sampled irradiance of a light let power escape, either way.
+fn escaped_fraction(solver: &Solver) -> f64 {
+    let e = solver.energy();
+    (0..3)
+        .filter(|&c| e.emitted[c] > 0.0)
+        .map(|c| (e.escaped[c] / e.emitted[c]).abs())
+        .fold(0.0, f64::max)
+}
+
+/// Escaped power allowed in a closed room after 40 shots, as a fraction of the emitted power:
+/// form-factor error only (rows that do not sum to 1, either way). Measured over these cases:
+/// analytic at most 0.28%, hemicube 1.3% (with a block inside; 0.2% without).
+fn closed_room_escape(kind: MethodKind) -> f64 {
+    match kind {
+        MethodKind::Analytic => 0.005,
+        _ => 0.02,
+    }
+}
+
+/// Added with a point light inside, at least a quarter of the room from every wall (measured:
+/// no more than without). Nearer walls, see
+/// `a_point_light_near_a_wall_loses_power_to_centre_sampling`.
+const LIGHT_ESCAPE: f64 = 0.005;
+
+proptest! {
+    #![proptest_config(config(24, 0x5eed_0001))]
+
+    /// Forty shots of a random closed room: balanced books, no lost light, B ≥ 0 throughout.
+    #[test]
+    fn closed_rooms_conserve_energy_and_keep_radiosity_non_negative(room in room()) {
+        let mut solver = room.solver();
+        if let Some((_, intensity)) = room.light {
+            // FIXME: before the lights have shot, their power is in `emitted` but in no other
+            // account (`unshot` holds only surfaces), so the books are off by exactly 4π·I.
+            let e = solver.energy();
+            let pending = DVec3::from(intensity.map(f64::from)) * 4.0 * PI;
+            let residual = e.emitted - e.absorbed - e.escaped - e.unshot - pending;
+            prop_assert!(residual.abs().max_element() < 1e-6 * e.emitted.max_element(), "{e:?}");
+        } else {
+            check_step(&solver, 0)?;
+        }
+        for step in 1..=40 {
+            if solver.step().unwrap().is_none() {
+                break;
+            }
+            check_step(&solver, step)?;
+        }
+        let escaped = escaped_fraction(&solver);
+        let allowed = closed_room_escape(room.kind) + if room.light.is_some() { LIGHT_ESCAPE } else { 0.0 };
+        prop_assert!(escaped < allowed, "escaped {escaped:e}: {:?}", solver.energy());
+    }
+
+    /// A random box (not a cube) of one material: B = π·Le / (1 − ρ) per channel everywhere,
+    /// within 1%, once converged.
+    #[test]
+    fn random_furnaces_match_the_closed_form(
+        extent in rgb(0.5..2.0),
+        reflectance in rgb(0.0..0.9),
+        emission in rgb(0.1..2.0),
+        elements in 200u32..600,
+        kind in method(),
+        overshoot in any::<bool>(),
+        seed in 0u64..1000,
+    ) {
+        let walls = std::array::from_fn(|_| Surface { reflectance, emission });
+        let room = Room { extent, walls, block: None, light: None, elements, kind, overshoot, seed };
+        let mut solver = room.solver();
+        let mut shots = 0;
+        while solver.unshot_fraction() > 1e-4 && shots < 5000 {
+            if solver.step().unwrap().is_none() {
+                break;
+            }
+            shots += 1;
+        }
+        check_step(&solver, shots)?;
+        let exact = DVec3::from(emission.map(f64::from)) * PI
+            / (DVec3::ONE - DVec3::from(reflectance.map(f64::from)));
+        let mut worst: f64 = 0.0;
+        for b in solver.radiosity() {
+            for c in 0..3 {
+                worst = worst.max((b[c] / exact[c] - 1.0).abs());
+            }
+        }
+        prop_assert!(worst < 0.01, "worst element error {worst:.4} after {shots} shots, exact {exact}");
+    }
+}
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/data/fuzz")
+        .join(name)
+}
+
+/// Found by the `pipeline` fuzz target (tests/data/fuzz/two_sided_energy.pipeline.bin): a
+/// closed room with two-sided walls.
+///
+/// FIXME: a two-sided receiver's unshot power counts both faces (`patch_sides`), so light
+/// that arrives on one face is reflected from two while only (1 − ρ) of it is absorbed: the
+/// books are off by ρ·E·A per two-sided receiver after the first shot (0.22% here, 10% in
+/// the unminimised input). When the solver is fixed this must read `< 1e-6`.
+#[test]
+fn two_sided_receivers_keep_the_books() {
+    let scene = Scene::load(fixture("two_sided_energy.json")).unwrap();
+    let mut solver = Solver::from_scene(&scene).unwrap();
+    assert!(solver.energy().imbalance() < 1e-6);
+    solver.step().unwrap().unwrap();
+    let imbalance = solver.energy().imbalance();
+    assert!(imbalance > 1e-3, "FIXME fixed? imbalance {imbalance:e}");
+}
+
+/// Found by the `pipeline` fuzz target (tests/data/fuzz/negative_ambient.pipeline.bin): a
+/// room whose walls reflect 99.6% of red, one of them two-sided, with overshooting.
+///
+/// FIXME: the two-sided floor's unshot power counts both faces, so the overshoot it shoots
+/// ahead comes back as twice the negative residual, the total unshot red power turns negative
+/// and with it the ambient term: B + ρ·ambient is −844 W·m⁻² on some leaves, and the bake
+/// and images show negative radiance. The same room with a one-sided floor stays ≥ 0. When
+/// the two-sided books are fixed this must read `>= 0`.
+#[test]
+fn a_two_sided_wall_can_turn_the_ambient_term_negative() {
+    let scene = Scene::load(fixture("negative_ambient.json")).unwrap();
+    let mut solver = Solver::from_scene(&scene).unwrap();
+    let mut worst = DVec3::ZERO;
+    for _ in 0..8 {
+        solver.step().unwrap().unwrap();
+        for b in solver.radiosity() {
+            assert!(b.min_element() >= 0.0, "B = {b}");
+        }
+        for b in solver.radiosity_with_ambient() {
+            worst = worst.min(b);
+        }
+    }
+    assert!(worst.x < -1.0, "FIXME fixed? B + ρ·ambient ≥ {worst}");
+
+    let mut one_sided = scene.clone();
+    for m in &mut one_sided.materials {
+        m.two_sided = false;
+    }
+    let mut solver = Solver::from_scene(&one_sided).unwrap();
+    for _ in 0..8 {
+        solver.step().unwrap().unwrap();
+        for b in solver.radiosity_with_ambient() {
+            assert!(b.min_element() >= 0.0, "one-sided: B + ρ·ambient = {b}");
+        }
+    }
+}
+
+/// A point light 5% of the room below the ceiling of a black room: its one shot should put
+/// all 4π·I into the walls.
+///
+/// FIXME: irradiance is sampled at element centres (I·cosθ/d²), far from an element's mean
+/// near the light, so the books show the difference as escaped (or created) power: 10% of
+/// 4π·I here (400 elements). The exact power a light sends to an element is I·Ω, with Ω the element's solid
+/// angle seen from the light. When fixed this must read `< 0.005`.
+#[test]
+fn a_point_light_near_a_wall_loses_power_to_centre_sampling() {
+    let black = Surface {
+        reflectance: [0.0; 3],
+        emission: [0.0; 3],
+    };
+    let room = Room {
+        extent: [1.0; 3],
+        walls: std::array::from_fn(|_| black.clone()),
+        block: None,
+        light: Some(([0.5, 0.95, 0.5], [1.0; 3])),
+        elements: 400,
+        kind: MethodKind::Analytic,
+        overshoot: false,
+        seed: 0,
+    };
+    let mut solver = room.solver();
+    solver.step().unwrap().unwrap();
+    let escaped = escaped_fraction(&solver);
+    eprintln!("near light: escaped {escaped:e}");
+    assert!(solver.energy().imbalance() < 1e-6);
+    assert!(escaped > 0.05, "FIXME fixed? escaped {escaped:e}");
+}
