@@ -1,0 +1,137 @@
+#!/usr/bin/env python3
+"""Writes docs/validation.md (and its images under docs/validation/) from the JSON and EXR
+files that the `validation` example writes:
+
+    cargo run --release -p radiosity-solve --example validation -- \
+        scenes/cornell_box.json cornell_box target/validation hemicube analytic:5000 raycast:1500
+    cargo run --release -p radiosity-solve --example validation -- \
+        scenes/spot_gallery.json spot_gallery target/validation hemicube analytic:2000
+    python3 tools/reference/make_validation.py target/validation
+
+Needs numpy, matplotlib and mitsuba (only to read the EXR files)."""
+
+import glob
+import json
+import os
+import sys
+
+import numpy as np
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
+DOCS = os.path.join(ROOT, "docs")
+IMG = os.path.join(DOCS, "validation")
+
+
+def read_exr(path):
+    import mitsuba as mi
+
+    mi.set_variant("scalar_rgb")
+    return np.array(mi.Bitmap(path), dtype=np.float64)[..., :3]
+
+
+def png(path, img, scale):
+    from PIL import Image
+
+    x = np.clip(img * scale, 0, None)
+    x = np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
+    Image.fromarray((np.clip(x, 0, 1) * 255 + 0.5).astype(np.uint8)).save(path)
+
+
+def main():
+    src = sys.argv[1] if len(sys.argv) > 1 else os.path.join(ROOT, "target", "validation")
+    os.makedirs(IMG, exist_ok=True)
+    runs = [json.load(open(p)) for p in sorted(glob.glob(os.path.join(src, "*.json")))]
+    scenes = []
+    for r in runs:
+        if r["scene"] not in scenes:
+            scenes.append(r["scene"])
+    out = ["# Validation against a path tracer", "",
+           "How close radiosity's solutions are to an independent reference: Mitsuba 3's `path`",
+           "integrator (unbounded depth) run on the same scene files by",
+           "[`tools/reference/reference.py`](../tools/reference/reference.py); its numbers, seeds and",
+           "commands are in [`tests/data/reference/`](../tests/data/reference/README.md). The tests",
+           "in `crates/radiosity-solve/tests/cornell*.rs` assert these figures in CI. This page is",
+           "made by `tools/reference/make_validation.py` from the output of the `validation` example:",
+           "", "```sh",
+           "cargo run --release -p radiosity-solve --example validation -- scenes/cornell_box.json cornell_box target/validation hemicube analytic:5000 raycast:1500",
+           "cargo run --release -p radiosity-solve --example validation -- scenes/spot_gallery.json spot_gallery target/validation hemicube analytic:2000",
+           "python3 tools/reference/make_validation.py target/validation", "```", "",
+           "Errors are ours / reference − 1 per channel (R, G, B); the reference's standard error is",
+           "about 0.1% or less per object. `method:N` runs used a target of N elements instead of",
+           "the default mesh, to keep the tests' time down; times are one solve on a shared 2-core",
+           "machine. Point errors compare the leaf element containing each reference point.", ""]
+    for scene in scenes:
+        stem = os.path.splitext(os.path.basename(scene))[0]
+        sr = [r for r in runs if r["scene"] == scene]
+        out += [f"## `{scene}`", ""]
+        for r in sr:
+            pts = np.array([p["error"] for p in r["points"]])
+            pw = np.abs(pts).max(1)
+            out += [f"### {r['method']}: {r['elements']} elements, {r['patches']} patches, "
+                    f"{r['shots']} shots, {r['solve_seconds']:.1f} s", "",
+                    "| object | reference B (W·m⁻²) | ours | error |", "| --- | --- | --- | --- |"]
+            for o in r["objects"]:
+                f3 = lambda v: "(" + ", ".join(f"{x:.4g}" for x in v) + ")"
+                out.append(f"| {o['name']} | {f3(o['reference'])} | {f3(o['ours'])} | "
+                           + ", ".join(f"{100 * e:+.2f}%" for e in o["error"]) + " |")
+            out += ["", f"Surface points ({len(pw)}): median |error| {100 * np.median(pw):.2f}%, "
+                        f"worst {100 * pw.max():.2f}% (on {r['points'][int(pw.argmax())]['object']}). "
+                        f"Render: relative RMSE {100 * r['render_relative_rmse']:.2f}% "
+                        f"(reference noise {100 * r['reference_image_noise']:.2f}%).", ""]
+        # Images: reference, ours (first run), difference.
+        ref = read_exr(os.path.join(ROOT, "tests", "data", "reference", stem, "image.exr"))
+        scale = 0.18 / max(np.median(ref.mean(-1)), 1e-12)
+        png(os.path.join(IMG, f"{stem}_reference.png"), ref, scale)
+        cells = [f"![reference](validation/{stem}_reference.png)"]
+        heads = ["Mitsuba 3 (reference)"]
+        for r in sr:
+            ours = read_exr(os.path.join(src, f"{stem}_{r['method']}.exr"))
+            png(os.path.join(IMG, f"{stem}_{r['method']}.png"), ours, scale)
+            diff = np.abs(ours - ref).mean(-1) / max(ref.mean(), 1e-12)
+            fig = plt.figure(figsize=(ref.shape[1] / 100, ref.shape[0] / 100), dpi=100)
+            ax = fig.add_axes([0, 0, 1, 1])
+            ax.imshow(diff, cmap="magma", vmin=0, vmax=0.5)
+            ax.axis("off")
+            fig.savefig(os.path.join(IMG, f"{stem}_{r['method']}_difference.png"))
+            plt.close(fig)
+            cells += [f"![{r['method']}](validation/{stem}_{r['method']}.png)",
+                      f"![difference](validation/{stem}_{r['method']}_difference.png)"]
+            heads += [f"ours ({r['method']})", f"|ours − ref| / mean ref ({r['method']}, 0 to 0.5)"]
+        out += ["Same exposure for all images (sRGB); the difference is per pixel, scaled by the "
+                "reference's mean radiance.", "", "| " + " | ".join(heads) + " |",
+                "|" + " --- |" * len(heads), "| " + " | ".join(cells) + " |", ""]
+        # Convergence.
+        fig, ax = plt.subplots(figsize=(6.4, 4))
+        for r in sr:
+            c = r["convergence"]
+            t = [max(x["seconds"], 1e-3) for x in c]
+            line, = ax.loglog(t, [max(x["rms_error"], 1e-5) for x in c], label=f"{r['method']} ({r['elements']} el.)")
+            ax.loglog(t, [max(x["rms_error_ambient"], 1e-5) for x in c], "--", color=line.get_color())
+        ax.set_xlabel("solve time (s)")
+        ax.set_ylabel("RMS per-object error vs reference")
+        ax.set_title(f"{stem}: solid B, dashed B + ambient term")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend()
+        fig.tight_layout()
+        fig.savefig(os.path.join(IMG, f"{stem}_convergence.png"), dpi=100)
+        plt.close(fig)
+        out += [f"![convergence](validation/{stem}_convergence.png)", "",
+                "RMS over objects and channels of the per-object error, against solve time, as shooting "
+                "proceeds (solid: radiosity shot so far; dashed: with the ambient term of Cohen et al. 1988).", ""]
+    out += ["## Known disagreements", "",
+            "- The Cornell box's blocks come out low by 2–3% at the default mesh (more on coarser meshes,",
+            "  and up to ~25% at points on their sides near the floor), with every method: floor patches",
+            "  that straddle a block's footprint average their unshot radiosity over the part under the",
+            "  block and shoot it into the block's closed interior. The tests assert this as it is (FIXME).",
+            "- Ray-cast reads about 1% below analytic on the same mesh on every wall of the Cornell box.", ""]
+    with open(os.path.join(DOCS, "validation.md"), "w") as f:
+        f.write("\n".join(out))
+    print("wrote docs/validation.md")
+
+
+if __name__ == "__main__":
+    main()
