@@ -22,6 +22,7 @@ pub struct Shooter<'a> {
     vertices: &'a [Vec3],
     normal: Vec3,
     centroid: Vec3,
+    eye: Vec3,
     area: f32,
     radius: f32,
     two_sided: bool,
@@ -89,10 +90,27 @@ impl<'a> Shooter<'a> {
             vertices,
             normal,
             centroid,
+            eye: centroid,
             area,
             radius: bounding_radius(vertices, centroid),
             two_sided,
         })
+    }
+
+    /// The same shooter with the hemicube placed at `eye` (a point of the polygon) instead of
+    /// the centroid: where part of a patch is buried (under a box standing on it), the solver
+    /// places it in the part whose light can get out.
+    pub fn with_eye(mut self, eye: Vec3) -> Self {
+        let on_plane = eye - self.normal * (eye - self.centroid).dot(self.normal);
+        if on_plane.is_finite() {
+            self.eye = on_plane;
+        }
+        self
+    }
+
+    /// Where the hemicube looks from: the centroid unless [`Shooter::with_eye`] moved it.
+    pub fn eye(&self) -> Vec3 {
+        self.eye
     }
 
     /// The patch index given at construction.

@@ -480,7 +480,7 @@ impl Hemicube {
         self.seen.resize(n_elements, 0.0);
         self.covered.clear();
         self.covered.resize(n_elements, 0.0);
-        let centre = shooter.centroid();
+        let centre = shooter.eye();
         let near = vis.epsilon().max(1e-6 * shooter.area().sqrt());
         let mut rng = Rng::new(hash3(self.params.seed, shooter.patch_idx() as u64, 0));
         let angle = TAU * rng.next_f32();
@@ -580,7 +580,8 @@ impl Hemicube {
         let p = &self.params;
         let reach = p.near_field_radii * shooter.radius();
         let reach_squared = reach * reach;
-        let centre = shooter.centroid();
+        let centroid = shooter.centroid();
+        let centre = shooter.eye();
         let near_field = AnalyticParams {
             visibility_rays: p.near_field_rays,
             seed: p.seed,
@@ -604,7 +605,7 @@ impl Hemicube {
                 let Some(n_i) = shooter.facing_normal(pt) else {
                     return 0;
                 };
-                if pt.distance_squared(centre) < reach_squared {
+                if pt.distance_squared(centroid) < reach_squared {
                     let (f, rays) =
                         analytic::receiver(&near_field, vis, shooter, &sampler, j, pt, nrm);
                     *o = f;

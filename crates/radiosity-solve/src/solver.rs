@@ -216,6 +216,11 @@ pub struct Solver {
     patch_leaf_list: Vec<u32>,
     /// 2 for two-sided patches (they emit and shoot from both faces), else 1.
     patch_sides: Vec<f64>,
+    /// Area of each patch's leaves that are not buried, and their area centroid.
+    patch_open_area: Vec<f64>,
+    patch_open_centroid: Vec<Vec3>,
+    /// Per receiver: enclosed by back faces in every direction (the floor under a box).
+    buried: Vec<bool>,
     patch_unshot_power: Vec<DVec3>,
     patch_reflectance: Vec<DVec3>,
 
@@ -277,6 +282,9 @@ impl Solver {
             patch_leaf_offsets: Vec::new(),
             patch_leaf_list: Vec::new(),
             patch_sides: Vec::new(),
+            patch_open_area: Vec::new(),
+            patch_open_centroid: Vec::new(),
+            buried: Vec::new(),
             patch_unshot_power: Vec::new(),
             patch_reflectance: Vec::new(),
             factors: Vec::new(),
@@ -380,6 +388,38 @@ impl Solver {
             .collect();
         self.visibility = Visibility::try_new(&triangles, &tags)?;
         self.far = self.visibility.diagonal() * 4.0 + 1.0;
+        let (vis, far) = (&self.visibility, self.far);
+        self.buried = self
+            .centres
+            .par_iter()
+            .zip(self.normals.par_iter())
+            .map(|(&p, &n)| is_buried(vis, p, n, far))
+            .collect();
+        self.patch_open_area = Vec::with_capacity(mesh.n_patches());
+        self.patch_open_centroid = Vec::with_capacity(mesh.n_patches());
+        for p in 0..mesh.n_patches() {
+            let (a, b) = (
+                self.patch_leaf_offsets[p] as usize,
+                self.patch_leaf_offsets[p + 1] as usize,
+            );
+            let (mut open, mut weighted) = (0.0f64, DVec3::ZERO);
+            for &k in &self.patch_leaf_list[a..b] {
+                if !self.buried[k as usize] {
+                    let area = f64::from(self.areas[k as usize]);
+                    open += area;
+                    weighted += self.centres[k as usize].as_dvec3() * area;
+                }
+            }
+            let total = f64::from(mesh.patch_areas()[p]);
+            // A patch wholly buried (or nearly, by rounding) shoots as it is.
+            if open <= 1e-9 * total || open >= total * (1.0 - 1e-9) {
+                self.patch_open_area.push(total);
+                self.patch_open_centroid.push(mesh.patch_centres()[p]);
+            } else {
+                self.patch_open_area.push(open);
+                self.patch_open_centroid.push((weighted / open).as_vec3());
+            }
+        }
         self.factors = vec![0.0; n];
         self.total_area = self.areas.iter().map(|&a| f64::from(a)).sum();
         let weighted: DVec3 = chunked_sum(&self.reflectance, &self.areas);
@@ -599,28 +639,38 @@ impl Solver {
     fn shoot_patch(&mut self, p: usize) -> Result<(DVec3, u64)> {
         let area = f64::from(self.mesh.patch_areas()[p]);
         let sides = self.patch_sides[p];
-        let unshot = self.patch_unshot_power[p] / (area * sides);
-        let overshoot = if self.options.overshoot && unshot.element_sum() > 0.0 {
+        // Where a box stands on a patch, the buried part holds no light (its leaves keep no
+        // overshoot) and none can leave from it.
+        let open = self.patch_open_area[p];
+        let overshoot = if self.options.overshoot && self.patch_unshot_power[p].element_sum() > 0.0
+        {
             // The light this patch will still receive, by the ambient estimate, reflected:
             // shooting it now saves shooting it later (Feda & Purgathofer 1992).
             (self.patch_reflectance[p] * self.ambient_excluding(p)).max(DVec3::ZERO)
         } else {
             DVec3::ZERO
         };
-        let shot = unshot + overshoot;
+        let power = self.patch_unshot_power[p] + overshoot * open * sides;
         let corners = self.mesh.patch_corners(PatchId(p as u32));
         let two_sided = self.mesh.patch_two_sided()[p];
-        let shooter = Shooter::try_new(p as u32, corners, two_sided)?;
+        let mut shooter = Shooter::try_new(p as u32, corners, two_sided)?;
+        // The hemicube multiplies the whole polygon's exact form factor by what it sees from
+        // its eye, so the eye must be where light can leave: in the open part. (The point
+        // methods sample the whole polygon with visibility.)
+        if open < area && matches!(self.options.method, Method::Hemicube(_)) {
+            shooter = shooter.with_eye(self.patch_open_centroid[p]);
+        }
+        let shot = power / (area * sides);
         let receivers =
             Receivers::at_element_centres(&self.centres, &self.normals, &self.element_areas_by_tag);
         // Weak shots carry little of the answer: they use a coarser estimator (a tenth of the
         // strongest shot's power or less: half the resolution or samples; a hundredth: a
         // quarter), which is where most of the shots of a converging solve are.
-        let power = (shot * area * sides).element_sum().abs();
-        self.max_shot_power = self.max_shot_power.max(power);
-        let tier = if power >= 0.1 * self.max_shot_power {
+        let strength = power.element_sum().abs();
+        self.max_shot_power = self.max_shot_power.max(strength);
+        let tier = if strength >= 0.1 * self.max_shot_power {
             0
-        } else if power >= 0.01 * self.max_shot_power {
+        } else if strength >= 0.01 * self.max_shot_power {
             1
         } else {
             2
@@ -636,10 +686,14 @@ impl Solver {
         for i in 0..self.patch_receivers(p).len() {
             let k = self.patch_receivers(p)[i] as usize;
             self.factors[k] = 0.0;
-            self.unshot[k] = -overshoot;
+            self.unshot[k] = if self.buried[k] {
+                DVec3::ZERO
+            } else {
+                -overshoot
+            };
         }
         let incident = self.receive(|_, f| shot * f64::from(f));
-        self.energy.escaped += shot * area * sides - incident;
+        self.energy.escaped += power - incident;
         self.update_patch_power();
         match self.history.iter_mut().find(|(q, _)| *q == p as u32) {
             Some((_, total)) => *total += shot,
@@ -719,6 +773,31 @@ impl Solver {
         self.update_patch_power();
         self.centres.len() as u64
     }
+}
+
+/// Whether a receiver is enclosed: rays along its normal and at 60° around it all meet the
+/// back of a surface (the floor under a box standing on it). Light neither reaches nor leaves
+/// such a point.
+fn is_buried(vis: &Visibility, p: Vec3, n: Vec3, far: f32) -> bool {
+    let origin = p + n * vis.epsilon();
+    let (t, b) = n.any_orthonormal_pair();
+    let (sin, cos) = (60f32.to_radians().sin(), 60f32.to_radians().cos());
+    let directions = [
+        n,
+        n * cos + t * sin,
+        n * cos - t * sin,
+        n * cos + b * sin,
+        n * cos - b * sin,
+    ];
+    directions
+        .iter()
+        .all(|&d| match vis.closest_hit(origin, d, far) {
+            None => false,
+            Some(hit) => {
+                let [a, b, c] = vis.triangles()[hit.triangle_idx as usize];
+                (b - a).cross(c - a).dot(d) > 0.0
+            }
+        })
 }
 
 /// Σ values·areas over fixed chunks, reduced in chunk order: the same bits on any thread count.
