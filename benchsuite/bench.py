@@ -40,7 +40,7 @@ def mode_config(quick):
     if quick:
         return {"sizes": ["2.5k", "10k", "40k"], "budget": 120.0, "ref_points": 800, "ref_spp": 16384,
                 "mitsuba_spp": [4, 16, 64, 256, 1024], "cycles_samples": [16, 64, 256], "cycles_seeds": [1, 2],
-                "scale": [1000, 10000, 100000, 1000000], "scale_limit": 120.0}
+                "scale": [1000, 10000, 100000], "scale_limit": 60.0}
     return {"sizes": ["2.5k", "10k", "40k"], "budget": 180.0, "ref_points": 1500, "ref_spp": 65536,
             "mitsuba_spp": [4, 16, 64, 256, 1024, 4096], "cycles_samples": [16, 64, 256, 1024],
             "cycles_seeds": [1, 2], "scale": [1000, 10000, 100000, 1000000], "scale_limit": 600.0}
@@ -262,6 +262,8 @@ def blender_input(ply, scene, path, scale=1e-3):
     if (owner < 0).any():
         # A vertex on no polygon (should not happen): give it its triangle's other corners' polygon.
         print(f"warning: {(owner < 0).sum()} vertices not on a polygon", flush=True)
+    if (np.max(owner[tris], axis=1) < 0).any():
+        raise ValueError("a triangle has no vertex on a scene polygon: its material is unknown")
     tri_owner = np.max(owner[tris], axis=1)
     mats = sorted({p["object"] for p in polys})
     obj_mat = {}

@@ -67,7 +67,7 @@ def _segment_distance(p, a, b):
     return np.linalg.norm(p - (a + t[:, None] * ab), axis=1)
 
 
-def polygon_distance(p, poly):
+def polygon_distance(p, poly, scale):
     """3-D distance from points p (n,3) to a planar convex polygon, and the in-plane distance
     to its edges (for points inside it)."""
     c, n = poly["corners"], poly["normal"]
@@ -77,7 +77,8 @@ def polygon_distance(p, poly):
     edge = np.full(len(p), np.inf)
     for k in range(len(c)):
         a, b = c[k], c[(k + 1) % len(c)]
-        inside &= (np.cross(b - a, q - a) @ n) >= -1e-9 * np.linalg.norm(b - a) ** 2
+        # Points on an edge count as inside (f32 positions stray off it, and the red wall is 0.8 mm non-planar).
+        inside &= (np.cross(b - a, q - a) @ n) >= -1e-3 * scale * np.linalg.norm(b - a)
         edge = np.minimum(edge, _segment_distance(q, a, b))
     dist = np.where(inside, np.abs(h), np.sqrt(h**2 + edge**2))
     return dist, edge, inside
@@ -95,10 +96,10 @@ def classify_vertices(scene, pos, nrm, crease_tol):
     best = np.full(n, np.inf)
     dists = []
     for k, poly in enumerate(polys):
-        d, edge, inside = polygon_distance(pos, poly)
+        d, edge, inside = polygon_distance(pos, poly, diag)
         dists.append((d, edge))
         facing = (nrm @ poly["normal"]) > 0.99
-        on = facing & inside & (d < 1e-3 * diag) & (d < best)  # the red wall is 0.8 mm non-planar
+        on = facing & inside & (d < 3e-3 * diag) & (d < best)  # the red wall is 0.8 mm non-planar
         owner[on] = k
         best[on] = d[on]
     ok = owner >= 0
