@@ -127,7 +127,11 @@ def main():
             "  and up to ~25% at points on their sides near the floor), with every method: floor patches",
             "  that straddle a block's footprint average their unshot radiosity over the part under the",
             "  block and shoot it into the block's closed interior. The tests assert this as it is (FIXME).",
-            "- Ray-cast reads about 1% below analytic on the same mesh on every wall of the Cornell box.", ""]
+            "- Ray-cast reads about 1% below analytic on the same mesh on every wall of the Cornell box.",
+            "- The spot gallery's partition and sculpture (both standing on another surface) come out low",
+            "  for the same reason (hemicube: −2.4% and −3.5% red). Its render differs by 6.6% relative",
+            "  RMSE, over the issue's 5%: the point lamp's hot spot on the ceiling 0.4 m above it, the spot's",
+            "  pool on the pedestal and the sharp shadows are wider than the 0.16 m elements resolve.", ""]
     with open(os.path.join(DOCS, "validation.md"), "w") as f:
         f.write("\n".join(out))
     print("wrote docs/validation.md")
