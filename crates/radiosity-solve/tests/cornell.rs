@@ -14,26 +14,27 @@ mod cornell_support;
 use cornell_support as support;
 use radiosity_scene::FormFactorMethod;
 
-/// Objects whose mean radiosity is known to come out low (see [`check`]).
+/// Objects on the blocks, for the point check (see [`Tolerances::block_points_mean_low`]).
 const BLOCKS: [&str; 2] = ["short_block", "tall_block"];
 
+/// A known disagreement, asserted as it is (FIXME): every channel's relative error of the
+/// named object lies in `[low, high]`.
+type Known = (&'static str, f64, f64);
+
 struct Tolerances {
-    /// Largest |relative error| per channel of a per-object mean (objects other than blocks).
+    /// Largest |relative error| per channel of a per-object mean (objects not in `known`).
     objects: f64,
-    /// FIXME: the blocks' means come out low, by up to this much. Floor patches that straddle
-    /// a block's footprint average their unshot radiosity over the part under the block and
-    /// shoot it into the block's closed interior, so the light of the floor next to the block
-    /// never reaches its sides (all three methods agree, and the deficit shrinks as the mesh is
-    /// refined). When the mesher splits polygons along contact lines this must fall to
-    /// `objects`.
-    blocks_low: f64,
+    /// FIXME: per-object means that disagree beyond `objects`, asserted as they are; each
+    /// test says why. When one comes within `objects`, its test fails: drop it from the list.
+    known: &'static [Known],
     /// Largest |relative error| per channel at a reference point (points on the blocks aside),
     /// compared with the leaf that contains it. Only at the default mesh: the points were
     /// chosen smooth over 2.5% of the scene's diagonal, about one default element, and a
     /// coarser mesh's piecewise-constant leaves are wider than that.
     points: Option<f64>,
-    /// FIXME (same cause as `blocks_low`): points on the blocks' sides near the floor come out
-    /// low; their mean error is asserted negative and above this.
+    /// FIXME: points on the blocks' sides near the floor come out low (up to 24% at 26 mm
+    /// above the floor with the hemicube); their mean error is asserted negative and above
+    /// minus this.
     block_points_mean_low: f64,
     /// Relative RMSE of our render against the reference image.
     render: f64,
@@ -54,11 +55,10 @@ fn check(method: FormFactorMethod, elements: Option<u32>, tol: &Tolerances) {
             tol.objects >= 3.0 * se.max_element(),
             "{what}: tolerance below 3 standard errors for {name}"
         );
-        if BLOCKS.contains(&name.as_str()) {
+        if let Some((_, low, high)) = tol.known.iter().find(|k| k.0 == name) {
             assert!(
-                err.max_element() < 0.0 && err.min_element() > -tol.blocks_low,
-                "{what}: {name} no longer low by less than {}% (FIXME in Tolerances):\n{table}",
-                tol.blocks_low * 100.0
+                err.min_element() >= *low && err.max_element() <= *high,
+                "{what}: {name} no longer within its known [{low}, {high}] (FIXME in Tolerances):\n{table}"
             );
         } else {
             assert!(
@@ -107,16 +107,21 @@ fn check(method: FormFactorMethod, elements: Option<u32>, tol: &Tolerances) {
     );
 }
 
-/// The default mesh. Achieved: objects within 0.93%, blocks low by 2.97% and 2.08%, points
-/// within 4.93%, block points 6.7% low on average, render 1.78%.
+/// The default mesh. Achieved: objects within 0.57% (blocks aside), points within 4.50%,
+/// block points 6.2% low on average, render 1.78%.
+///
+/// FIXME: the blocks come out low (short −2.61%, tall −1.91%, worst channel): the light of the
+/// floor next to them reaches their sides short. Floor patches that straddle a block's
+/// footprint average their unshot radiosity over the part under the block; since 7f2903d the
+/// hemicube shoots from the open part, which halved the deficit but did not remove it.
 #[test]
 fn cornell_hemicube_matches_path_tracer() {
     check(
         FormFactorMethod::Hemicube,
         None,
         &Tolerances {
-            objects: 0.013,
-            blocks_low: 0.035,
+            objects: 0.009,
+            known: &[("short_block", -0.03, 0.0), ("tall_block", -0.025, 0.0)],
             points: Some(0.05),
             block_points_mean_low: 0.10,
             render: 0.03,
@@ -125,7 +130,11 @@ fn cornell_hemicube_matches_path_tracer() {
 }
 
 /// Analytic (Lambert's contour formula) at 5,000 elements (5,059 leaves). Achieved: objects
-/// within 1.26%, blocks low by 4.20% and 2.46%, render 1.81%.
+/// within 1.29% (blocks aside; floor, green), render 1.81%.
+///
+/// FIXME: the blocks come out low (short −4.23%, tall −2.48%), as with the hemicube before
+/// 7f2903d: patches straddling a block's footprint shoot part of their light into its closed
+/// interior.
 #[test]
 fn cornell_analytic_matches_path_tracer() {
     check(
@@ -133,7 +142,7 @@ fn cornell_analytic_matches_path_tracer() {
         Some(5000),
         &Tolerances {
             objects: 0.016,
-            blocks_low: 0.045,
+            known: &[("short_block", -0.045, 0.0), ("tall_block", -0.03, 0.0)],
             points: None,
             block_points_mean_low: 0.0,
             render: 0.03,
@@ -141,21 +150,29 @@ fn cornell_analytic_matches_path_tracer() {
     );
 }
 
-/// Ray-cast at 1,500 elements (1,609 leaves). Achieved: objects within 3.20% (green wall,
-/// green), blocks low by 6.86% and 4.44%, render 1.91%.
+/// Ray-cast at 1,500 elements (1,609 leaves). Achieved: ceiling and light within 1.00%,
+/// render 1.91%.
 ///
-/// FIXME: ray-cast reads about 1% lower than analytic on the same mesh for every wall (floor
-/// −2.83/−3.05/−2.29% against analytic's −1.70/−2.10/−1.44% at 1,609 leaves), so its objects
-/// are asserted at 3.5%, beyond the 2%, as they are: the 2% holds once that deficit
-/// and the coarse mesh's own (analytic at 5,000 elements: 1.26%) are gone.
+/// FIXME: on this coarse mesh the walls and floor come out low by 2.3–3.2% and the blocks by
+/// up to 6.9%, beyond the 2%: the blocks as with analytic (whose walls are within
+/// 1.3% at 5,000 elements), and ray-cast reads about 1% below analytic on the same mesh for
+/// every wall (floor −2.82/−3.07/−2.31% against analytic's −1.70/−2.10/−1.44% at 1,609
+/// leaves). The default mesh would take minutes here.
 #[test]
 fn cornell_raycast_matches_path_tracer() {
     check(
         FormFactorMethod::Raycast,
         Some(1500),
         &Tolerances {
-            objects: 0.035,
-            blocks_low: 0.075,
+            objects: 0.02,
+            known: &[
+                ("back_wall", -0.026, 0.0),
+                ("floor", -0.034, 0.0),
+                ("green_wall", -0.035, 0.0),
+                ("red_wall", -0.027, 0.0),
+                ("short_block", -0.072, 0.0),
+                ("tall_block", -0.048, 0.0),
+            ],
             points: None,
             block_points_mean_low: 0.0,
             render: 0.03,
