@@ -123,10 +123,11 @@ def main():
                 "RMS over objects and channels of the per-object error, against solve time, as shooting "
                 "proceeds (solid: radiosity shot so far; dashed: with the ambient term of Cohen et al. 1988).", ""]
     out += ["## Known disagreements", "",
-            "- The Cornell box's blocks come out low by 2–3% at the default mesh (more on coarser meshes,",
-            "  and up to ~25% at points on their sides near the floor), with every method: floor patches",
-            "  that straddle a block's footprint average their unshot radiosity over the part under the",
-            "  block and shoot it into the block's closed interior. The tests assert this as it is (FIXME).",
+            "- The Cornell box's blocks come out low by 2–3% with the hemicube at the default mesh, 4% with",
+            "  analytic at 5,000 elements (up to ~25% at points on their sides near the floor): floor",
+            "  patches that straddle a block's footprint average their unshot radiosity over the part",
+            "  under the block and shoot part of it into the block's closed interior (the hemicube now",
+            "  shoots from the open part, which halved its deficit). The tests assert this as it is (FIXME).",
             "- Ray-cast reads about 1% below analytic on the same mesh on every wall of the Cornell box.",
             "- The spot gallery's partition and sculpture (both standing on another surface) come out low",
             "  for the same reason (hemicube: −2.4% and −3.5% red). Its render differs by 6.6% relative",
