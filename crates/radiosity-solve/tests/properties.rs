@@ -409,3 +409,44 @@ fn a_point_light_near_a_wall_loses_power_to_centre_sampling() {
     assert!(solver.energy().imbalance() < 1e-6);
     assert!(escaped > 0.05, "FIXME fixed? escaped {escaped:e}");
 }
+
+/// Found by the `pipeline` fuzz target (tests/data/fuzz/overshoot_negative_radiosity.
+/// pipeline.bin, here with every surface one-sided): a room reflecting 99.6% with
+/// overshooting and refinement.
+///
+/// FIXME: when a patch shoots back the negative residual of its overshoot, some receivers
+/// lose a little more than the overshoot gave them (probably because each shot estimates its
+/// form factors afresh: a new hemicube rotation, and the coarser estimator for weak shots),
+/// so B dips below zero: by 2.8e-9 of the largest B here. Without overshooting B stays ≥ 0. When fixed this must read `>= 0.0`.
+#[test]
+fn overshooting_keeps_radiosity_non_negative_up_to_rounding() {
+    let scene = Scene::load(fixture("overshoot_negative_radiosity.json")).unwrap();
+    for overshoot in [true, false] {
+        let mesh = Mesh::from_scene_with(&scene, &scene.mesh).unwrap();
+        let mut options = SolverOptions::from_scene(&scene);
+        options.overshoot = overshoot;
+        let mut solver = Solver::new(&scene, mesh, options).unwrap();
+        let mut worst = f64::INFINITY;
+        for _ in 0..8 {
+            solver.step().unwrap().unwrap();
+            assert!(solver.energy().imbalance() < 1e-6);
+            let largest = solver
+                .radiosity()
+                .iter()
+                .map(|b| b.max_element())
+                .fold(0.0, f64::max);
+            for b in solver.radiosity() {
+                worst = worst.min(b.min_element() / largest);
+            }
+        }
+        assert!(
+            worst > -1e-8,
+            "overshoot {overshoot}: min B / max B = {worst:e}"
+        );
+        if overshoot {
+            assert!(worst < 0.0, "FIXME fixed? min B / max B = {worst:e}");
+        } else {
+            assert!(worst >= 0.0, "min B / max B = {worst:e}");
+        }
+    }
+}
