@@ -2,9 +2,9 @@
 """Writes docs/validation.md (and its images under docs/validation/) from the JSON and EXR
 files that the `validation` example writes:
 
-    cargo run --release -p radiosity-solve --example validation -- \
+    cargo run --release -p radiosity --example validation -- \
         scenes/cornell_box.json cornell_box target/validation hemicube analytic:5000 raycast:1500
-    cargo run --release -p radiosity-solve --example validation -- \
+    cargo run --release -p radiosity --example validation -- \
         scenes/spot_gallery.json spot_gallery target/validation hemicube analytic:2000
     python3 tools/reference/make_validation.py target/validation
 
@@ -54,11 +54,11 @@ def main():
            "integrator (unbounded depth) run on the same scene files by",
            "[`tools/reference/reference.py`](../tools/reference/reference.py); its numbers, seeds and",
            "commands are in [`tests/data/reference/`](../tests/data/reference/README.md). The tests",
-           "in `crates/radiosity-solve/tests/cornell*.rs` assert these figures in CI. This page is",
+           "in `tests/cornell*.rs` assert these figures in CI. This page is",
            "made by `tools/reference/make_validation.py` from the output of the `validation` example:",
            "", "```sh",
-           "cargo run --release -p radiosity-solve --example validation -- scenes/cornell_box.json cornell_box target/validation hemicube analytic:5000 raycast:1500",
-           "cargo run --release -p radiosity-solve --example validation -- scenes/spot_gallery.json spot_gallery target/validation hemicube analytic:2000",
+           "cargo run --release -p radiosity --example validation -- scenes/cornell_box.json cornell_box target/validation hemicube analytic:5000 raycast:1500",
+           "cargo run --release -p radiosity --example validation -- scenes/spot_gallery.json spot_gallery target/validation hemicube analytic:2000",
            "python3 tools/reference/make_validation.py target/validation", "```", "",
            "Errors are ours / reference − 1 per channel (R, G, B); the reference's standard error is",
            "about 0.1% or less per object. `method:N` runs used a target of N elements instead of",

@@ -3,7 +3,7 @@
 //! turns into `docs/validation.md`.
 //!
 //! ```sh
-//! cargo run --release -p radiosity-solve --example validation -- \
+//! cargo run --release -p radiosity --example validation -- \
 //!     scenes/cornell_box.json cornell_box target/validation hemicube raycast:1500 analytic:1500
 //! ```
 //!
@@ -12,7 +12,7 @@
 //! (per-object and per-point comparison, a convergence trace of error against solve time) and
 //! `<scene>_<method>.exr` (our render at the reference image's size).
 
-#[path = "../tests/cornell_support/mod.rs"]
+#[path = "../../../tests/cornell_support/mod.rs"]
 mod support;
 
 use std::fmt::Write as _;
