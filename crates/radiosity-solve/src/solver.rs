@@ -306,13 +306,9 @@ impl Solver {
         solver.received = vec![DVec3::ZERO; emission.len()];
         solver.unshot = emission;
         solver.update_patch_power();
+        // Everything is unshot at first: the surfaces' emission and the lights' power (a
+        // directional light's power is counted when it reaches the scene).
         solver.energy.emitted = solver.energy.unshot;
-        for light in &solver.lights {
-            if let Some(p) = lights::emitted_power(&light.kind) {
-                solver.energy.emitted += p;
-            }
-        }
-        solver.update_patch_power();
         Ok(solver)
     }
 
@@ -457,7 +453,12 @@ impl Solver {
                     .sum();
                 *power = sum * sides[p];
             });
-        self.energy.unshot = self.patch_unshot_power.iter().copied().sum();
+        // Lights that have not shot yet hold their power unshot too.
+        let pending: DVec3 = self.lights[self.next_light..]
+            .iter()
+            .filter_map(|l| lights::emitted_power(&l.kind))
+            .sum();
+        self.energy.unshot = self.patch_unshot_power.iter().copied().sum::<DVec3>() + pending;
     }
 
     /// The mesh being solved.

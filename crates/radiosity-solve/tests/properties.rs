@@ -263,16 +263,8 @@ proptest! {
     #[test]
     fn closed_rooms_conserve_energy_and_keep_radiosity_non_negative(room in room()) {
         let mut solver = room.solver();
-        if let Some((_, intensity)) = room.light {
-            // FIXME: before the lights have shot, their power is in `emitted` but in no other
-            // account (`unshot` holds only surfaces), so the books are off by exactly 4π·I.
-            let e = solver.energy();
-            let pending = DVec3::from(intensity.map(f64::from)) * 4.0 * PI;
-            let residual = e.emitted - e.absorbed - e.escaped - e.unshot - pending;
-            prop_assert!(residual.abs().max_element() < 1e-6 * e.emitted.max_element(), "{e:?}");
-        } else {
-            check_step(&solver, 0)?;
-        }
+        // Before any shot too: a light that has not shot holds its power unshot.
+        check_step(&solver, 0)?;
         for step in 1..=40 {
             if solver.step().unwrap().is_none() {
                 break;
