@@ -208,7 +208,6 @@ pub struct Solver {
     /// Irradiance received so far, W·m⁻² (B = π·Le + ρ·received): what refinement needs to
     /// keep the books exact when children replace a parent.
     received: Vec<DVec3>,
-    element_areas_by_tag: Vec<f32>,
 
     // Per patch.
     /// `patch_leaf_list[patch_leaf_offsets[p]..patch_leaf_offsets[p + 1]]`: receiver indices.
@@ -278,7 +277,6 @@ impl Solver {
             received: Vec::new(),
             history: Vec::new(),
             refine_passes_done: 0,
-            element_areas_by_tag: Vec::new(),
             patch_leaf_offsets: Vec::new(),
             patch_leaf_list: Vec::new(),
             patch_sides: Vec::new(),
@@ -346,7 +344,6 @@ impl Solver {
             .iter()
             .map(|e| mesh.element_patch()[e.index()].0)
             .collect();
-        self.element_areas_by_tag.clone_from(&self.areas);
         // Patches: the receiver indices of each patch's leaves, in compressed rows.
         self.patch_leaf_offsets = Vec::with_capacity(mesh.n_patches() + 1);
         self.patch_leaf_list = Vec::with_capacity(n);
@@ -662,8 +659,7 @@ impl Solver {
             shooter = shooter.with_eye(self.patch_open_centroid[p]);
         }
         let shot = power / (area * sides);
-        let receivers =
-            Receivers::at_element_centres(&self.centres, &self.normals, &self.element_areas_by_tag);
+        let receivers = Receivers::at_element_centres(&self.centres, &self.normals, &self.areas);
         // Weak shots carry little of the answer: they use a coarser estimator (a tenth of the
         // strongest shot's power or less: half the resolution or samples; a hundredth: a
         // quarter), which is where most of the shots of a converging solve are.
