@@ -339,92 +339,76 @@ pub(crate) fn validate_camera(c: &Camera, at: &SourceLocation) -> Result<()> {
 
 /// Spot angles ordered and in range, directions non-zero, intensities finite and ≥ 0.
 pub(crate) fn validate_light(light: &Light, at: &SourceLocation, what: &str) -> Result<()> {
-    let rgb_ok = |v: Vec3| v.is_finite() && v.min_element() >= 0.0;
-    let bad = |field: &str, value: String, expected: &str| {
-        invalid(at, format!("{what}.{field}"), value, expected)
+    let check = |ok: bool, field: &str, value: String, expected: &str| {
+        if ok {
+            Ok(())
+        } else {
+            Err(invalid(at, format!("{what}.{field}"), value, expected))
+        }
+    };
+    let position = |v: Vec3| {
+        check(
+            v.is_finite(),
+            "position",
+            format!("{:?}", v.to_array()),
+            "must be finite",
+        )
+    };
+    let direction = |v: Vec3| {
+        let ok = v.is_finite() && v != Vec3::ZERO;
+        check(
+            ok,
+            "direction",
+            format!("{:?}", v.to_array()),
+            "must be a finite non-zero vector",
+        )
+    };
+    let rgb = |field: &str, v: Vec3| {
+        let ok = v.is_finite() && v.min_element() >= 0.0;
+        check(
+            ok,
+            field,
+            format!("{:?}", v.to_array()),
+            "each channel must be finite and ≥ 0",
+        )
     };
     match light.kind {
         LightKind::Point {
-            position,
+            position: p,
             intensity,
         } => {
-            if !position.is_finite() {
-                return Err(bad(
-                    "position",
-                    format!("{:?}", position.to_array()),
-                    "must be finite",
-                ));
-            }
-            if !rgb_ok(intensity) {
-                return Err(bad(
-                    "intensity",
-                    format!("{:?}", intensity.to_array()),
-                    "each channel must be finite and ≥ 0",
-                ));
-            }
+            position(p)?;
+            rgb("intensity", intensity)
         }
         LightKind::Spot {
-            position,
-            direction,
-            inner_angle_deg,
-            outer_angle_deg,
+            position: p,
+            direction: d,
+            inner_angle_deg: inner,
+            outer_angle_deg: outer,
             intensity,
         } => {
-            if !position.is_finite() {
-                return Err(bad(
-                    "position",
-                    format!("{:?}", position.to_array()),
-                    "must be finite",
-                ));
-            }
-            if !direction.is_finite() || direction == Vec3::ZERO {
-                return Err(bad(
-                    "direction",
-                    format!("{:?}", direction.to_array()),
-                    "must be a finite non-zero vector",
-                ));
-            }
-            if !(outer_angle_deg > 0.0 && outer_angle_deg < 180.0) {
-                return Err(bad(
-                    "outer_angle_deg",
-                    format!("{outer_angle_deg}"),
-                    "must be in (0, 180)",
-                ));
-            }
-            if !(inner_angle_deg >= 0.0 && inner_angle_deg <= outer_angle_deg) {
-                return Err(bad(
-                    "inner_angle_deg",
-                    format!("{inner_angle_deg}"),
-                    "must be in [0, outer_angle_deg]",
-                ));
-            }
-            if !rgb_ok(intensity) {
-                return Err(bad(
-                    "intensity",
-                    format!("{:?}", intensity.to_array()),
-                    "each channel must be finite and ≥ 0",
-                ));
-            }
+            position(p)?;
+            direction(d)?;
+            check(
+                outer > 0.0 && outer < 180.0,
+                "outer_angle_deg",
+                format!("{outer}"),
+                "must be in (0, 180)",
+            )?;
+            check(
+                inner >= 0.0 && inner <= outer,
+                "inner_angle_deg",
+                format!("{inner}"),
+                "must be in [0, outer_angle_deg]",
+            )?;
+            rgb("intensity", intensity)
         }
         LightKind::Directional {
-            direction,
+            direction: d,
             irradiance,
         } => {
-            if !direction.is_finite() || direction == Vec3::ZERO {
-                return Err(bad(
-                    "direction",
-                    format!("{:?}", direction.to_array()),
-                    "must be a finite non-zero vector",
-                ));
-            }
-            if !rgb_ok(irradiance) {
-                return Err(bad(
-                    "irradiance",
-                    format!("{:?}", irradiance.to_array()),
-                    "each channel must be finite and ≥ 0",
-                ));
-            }
+            direction(d)?;
+            rgb("irradiance", irradiance)
         }
     }
-    Ok(())
 }
