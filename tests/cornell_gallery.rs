@@ -2,8 +2,8 @@
 //! partition, a pedestal with a rotated cube on it, lit only by a point light and a spot
 //! light), against Mitsuba 3 (`tests/data/reference/spot_gallery`): per-object radiosity,
 //! surface points and the render. It checks what the Cornell box does not: non-surface lights
-//! with shadows, a spot cone, and a transformed object. The hemicube at the default mesh
-//! (6,939 leaves) takes about 5 s here.
+//! with shadows, a spot cone, and a transformed object. The hemicube at the scene's mesh
+//! (6,939 elements refined to 13,869 leaves) takes about 3 s here.
 
 mod cornell_support;
 
@@ -14,21 +14,21 @@ use radiosity_scene::FormFactorMethod;
 /// the patches of the surface they stand on straddle their footprint and shoot part of their
 /// light into the object's closed interior. Asserted low by at most [`CONTACT_LOW`].
 const CONTACT: [&str; 2] = ["l_wall", "sculpture"];
-/// Achieved: l_wall −2.45%, sculpture −3.56% (red).
+/// Achieved: l_wall −2.26%, sculpture −3.64% (red).
 const CONTACT_LOW: f64 = 0.04;
-/// Largest |relative error| per channel of the other objects. Achieved: 1.49% (ceiling, floor).
+/// Largest |relative error| per channel of the other objects. Achieved: 1.36% (ceiling).
 const OBJECTS: f64 = 0.02;
 /// Median over the points of the worst channel's |relative error|: the 5%.
 const POINTS_MEDIAN: f64 = 0.05;
-/// FIXME: single points reach 8.2% (the ceiling over the spot-lit pedestal and floor reads
-/// 6–7% low, the floor near the spot's pool up to 8% high at 6,939 leaves); asserted as they
-/// are until the points come within the 5%.
+/// FIXME: single points reach 8.3% (the ceiling over the spot-lit pedestal and floor reads
+/// 6–7% low, the floor near the spot's pool up to 8% high); asserted as they are until the
+/// points come within the 5%. The median is 3.22%.
 const POINTS_WORST: f64 = 0.09;
-/// FIXME: relative RMSE of the render; achieved 6.56% against the 5% (the reference's
-/// own noise is 1.67%). The point and spot lights cast sharp shadows (the partition's on the
-/// floor and walls, the spot's pool around the pedestal) that Gouraud shading over 0.16 m
-/// elements smears; asserted as it is until shadow edges are refined.
-const RENDER: f64 = 0.07;
+/// Relative RMSE of the render: the 5%. Achieved 3.42% (the reference's own noise is
+/// 1.67%): the scene refines its elements (`refine_threshold` 0.2), which sharpens the point
+/// and spot lights' shadows and the lamp's hot spot on the ceiling; without refinement the
+/// 0.16 m elements smear them to 7.3%.
+const RENDER: f64 = 0.05;
 
 #[test]
 fn spot_gallery_hemicube_matches_path_tracer() {
@@ -38,6 +38,7 @@ fn spot_gallery_hemicube_matches_path_tracer() {
     support::run(&mut solver);
     let rows = support::compare_objects(&scene, &solver, &reference);
     let table = support::describe(&rows);
+    eprintln!("{table}");
     for (name, _, _, err, se) in &rows {
         assert!(
             OBJECTS >= 3.0 * se.max_element(),
@@ -86,6 +87,12 @@ fn spot_gallery_hemicube_matches_path_tracer() {
         reference.image.height,
     );
     let rmse = support::relative_rmse(&image, &reference.image);
+    eprintln!(
+        "points: median {:.2}%, worst {:.2}%; render relative RMSE {:.2}%",
+        median * 100.0,
+        worst[worst.len() - 1] * 100.0,
+        rmse * 100.0
+    );
     assert!(
         rmse <= RENDER,
         "render relative RMSE {:.2}% (reference noise {:.2}%)",

@@ -10,7 +10,7 @@ use radiosity_display::{
     Boundary, DisplayOptions, ExportOptions, Highlights, RenderOptions, Report, Shaded, Shading,
     SolverSummary, render, write_bake,
 };
-use radiosity_fuzz::{NEGATIVE_B, TinyScene, check_scene, check_solver, scratch};
+use radiosity_fuzz::{TinyScene, check_scene, check_solver, scratch};
 use radiosity_mesh::Mesh;
 use radiosity_scene::Scene;
 use radiosity_solve::{Solver, SolverOptions};
@@ -22,7 +22,6 @@ fuzz_target!(|tiny: TinyScene| {
         return;
     };
     check_scene(&scene);
-    let two_sided = scene.materials.iter().any(|m| m.two_sided);
     let Ok(mesh) = Mesh::from_scene_with(&scene, &scene.mesh) else {
         return;
     };
@@ -32,13 +31,13 @@ fuzz_target!(|tiny: TinyScene| {
     let Ok(mut solver) = Solver::new(&scene, mesh, SolverOptions::from_scene(&scene)) else {
         return;
     };
-    if let Err(e) = check_solver(&solver, two_sided) {
+    if let Err(e) = check_solver(&solver) {
         panic!("before the first step: {e}\n{json}");
     }
     for step in 1..=1 + usize::from(tiny.shots % 8) {
         match solver.step() {
             Ok(Some(report)) => {
-                if let Err(e) = check_solver(&solver, two_sided) {
+                if let Err(e) = check_solver(&solver) {
                     panic!("step {step} ({:?}): {e}\n{json}", report.shot);
                 }
             }
@@ -55,22 +54,10 @@ fuzz_target!(|tiny: TinyScene| {
     };
     let shaded = Shaded::from_solver(&solver, &options);
     let bake = shaded.to_bake(solver.mesh(), &scene);
-    // FIXME: with two-sided surfaces overshooting can drive the total unshot power below
-    // zero (their unshot power counts both faces), and then the ambient term is negative and
-    // B + ρ·ambient can be too (tests/data/fuzz/negative_ambient.json). Radiance must be ≥ 0
-    // in every other scene.
-    let ambient_ok = !(options.ambient && two_sided);
-    // Radiance L = B/π: the same rounding allowance as for B.
-    let largest = solver
-        .radiosity()
-        .iter()
-        .map(|b| b.max_element())
-        .fold(0.0f64, f64::max);
-    let floor = (-NEGATIVE_B * largest) as f32;
     for object in &bake.objects {
         for l in &object.radiance {
             assert!(
-                l.is_finite() && (l.min_element() >= floor || !ambient_ok),
+                l.is_finite() && l.min_element() >= 0.0,
                 "baked radiance {l} ({options:?}, ambient {})\n{json}",
                 solver.ambient()
             );
@@ -108,7 +95,7 @@ fuzz_target!(|tiny: TinyScene| {
         for x in 0..scene.camera.width {
             let p = image.pixel(x, y);
             assert!(
-                p.is_finite() && (p.min_element() >= floor || !ambient_ok),
+                p.is_finite() && p.min_element() >= 0.0,
                 "pixel ({x}, {y}) = {p} ({shading:?})\n{json}"
             );
         }

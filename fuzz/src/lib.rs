@@ -157,36 +157,21 @@ pub fn check_scene(scene: &Scene) {
     }
 }
 
-/// How far below zero B (and what is displayed of it) may dip, relative to the largest B.
-pub const NEGATIVE_B: f64 = 1e-8;
-
 /// The invariants of a solver after every step: the power books balance within 1e-6 of the
-/// emitted power, and every radiosity is finite and ≥ −[`NEGATIVE_B`] × the largest. Returns
-/// what is wrong, so that the caller can add the scene to the message.
-///
-/// FIXME: a two-sided receiver reflects ρ·E from both faces (its unshot power counts two
-/// sides) while it absorbed only (1 − ρ)·E, so the books of scenes with two-sided surfaces
-/// are off by ρ·E·A per receiver (tests/data/fuzz/two_sided_energy.json). `two_sided`
-/// skips the energy check until the solver is fixed. B itself stays ≥ 0 even then.
-pub fn check_solver(solver: &radiosity_solve::Solver, two_sided: bool) -> Result<(), String> {
+/// emitted power, and every radiosity is finite and ≥ 0. Returns what is wrong, so that the
+/// caller can add the scene to the message.
+pub fn check_solver(solver: &radiosity_solve::Solver) -> Result<(), String> {
     let energy = solver.energy();
     let imbalance = energy.imbalance();
-    if !two_sided && (imbalance.is_nan() || imbalance >= 1e-6) {
+    if imbalance.is_nan() || imbalance >= 1e-6 {
         return Err(format!("energy imbalance {imbalance:e}: {energy:?}"));
     }
-    let largest = solver
-        .radiosity()
-        .iter()
-        .map(|b| b.max_element())
-        .fold(0.0f64, f64::max);
     for (k, b) in solver.radiosity().iter().enumerate() {
         if !b.is_finite() {
             return Err(format!("leaf {k} radiosity {b}"));
         }
-        // FIXME: overshooting lets B dip below zero by a few 1e-9 of the largest B
-        // (tests/data/fuzz/overshoot_negative_radiosity.json): allowed up to NEGATIVE_B.
-        if b.min_element() < -NEGATIVE_B * largest {
-            return Err(format!("leaf {k} radiosity {b} < 0 (largest {largest})"));
+        if b.min_element() < 0.0 {
+            return Err(format!("leaf {k} radiosity {b} < 0"));
         }
     }
     Ok(())

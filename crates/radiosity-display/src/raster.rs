@@ -75,8 +75,9 @@ pub struct RenderMesh {
     pub triangle_element: Vec<u32>,
     /// The object each triangle belongs to.
     pub triangle_object: Vec<u32>,
-    /// Whether each triangle's back face shows its radiance too (two-sided material);
-    /// one-sided backs render black, as they reflect nothing.
+    /// Whether each triangle is one face of a two-sided polygon, whose other face lies back
+    /// to back with it: seen from its back it is not drawn (the other face is). The backs of
+    /// other triangles render black, as they reflect nothing.
     pub triangle_two_sided: Vec<bool>,
     /// Area-weighted mean radiance per object (constant shading).
     pub object_radiance: Vec<Vec3>,
@@ -229,7 +230,14 @@ fn project(mesh: &RenderMesh, view: &View, w: u32, h: u32) -> Vec<Projected> {
     let mut out = Vec::with_capacity(mesh.triangles.len());
     let corner_bary = [Vec3::X, Vec3::Y, Vec3::Z];
     for (t, tri) in mesh.triangles.iter().enumerate() {
-        let cam = tri.map(|i| view.camera_from_world(mesh.positions[i as usize]));
+        let world = tri.map(|i| mesh.positions[i as usize]);
+        let facing = (world[1] - world[0])
+            .cross(world[2] - world[0])
+            .dot(view.eye - world[0]);
+        if facing < 0.0 && mesh.triangle_two_sided[t] {
+            continue;
+        }
+        let cam = world.map(|p| view.camera_from_world(p));
         // Sutherland–Hodgman against z ≥ near, carrying barycentrics of the original.
         let mut poly: [(Vec3, Vec3); 4] = [(Vec3::ZERO, Vec3::ZERO); 4];
         let mut n = 0;
@@ -413,8 +421,8 @@ fn shade(
                 let on_edge = (x + 1 < w && differs(i + 1)) || (y + 1 < h && differs(i + w));
                 return if on_edge { Vec3::ONE } else { Vec3::ZERO };
             }
-            if !front && !mesh.triangle_two_sided[t] {
-                // The back of a one-sided surface reflects and emits nothing.
+            if !front {
+                // The back of a surface reflects and emits nothing.
                 return Vec3::ZERO;
             }
             let base = match shading {
@@ -563,6 +571,35 @@ mod tests {
         };
         let img = render(&mesh, &behind, &RenderOptions::default(), &|_| Vec3::ZERO);
         assert_eq!(img.pixel(8, 8), Vec3::ZERO);
+    }
+
+    #[test]
+    fn each_face_of_a_two_sided_wall_shows_its_own_radiance() {
+        // The wall (radiance 2, facing +z) and its back face (radiance 7, the same corners
+        // wound the other way), coincident: from each side, that side's face.
+        let mut mesh = wall([Vec3::splat(2.0); 4]);
+        let base = mesh.positions.len() as u32;
+        for k in 0..4 {
+            mesh.positions.push(mesh.positions[k]);
+            mesh.normals.push(Vec3::NEG_Z);
+            mesh.vertex_radiance.push(Vec3::splat(7.0));
+        }
+        mesh.triangles
+            .extend([[base, base + 2, base + 1], [base, base + 3, base + 2]]);
+        mesh.triangle_radiance.extend([Vec3::ONE; 2]);
+        mesh.triangle_element.extend([2, 3]);
+        mesh.triangle_object.extend([0, 0]);
+        mesh.triangle_two_sided = vec![true; 4];
+        let behind = Camera {
+            position: Vec3::new(0.0, 0.0, -1.0),
+            ..camera(16, 16)
+        };
+        for (cam, expected) in [(camera(16, 16), 2.0), (behind, 7.0)] {
+            let img = render(&mesh, &cam, &RenderOptions::default(), &|_| Vec3::ZERO);
+            for p in &img.pixels {
+                assert_eq!(*p, Vec3::splat(expected));
+            }
+        }
     }
 
     #[test]

@@ -40,7 +40,6 @@ enum Source {
         centre: Vec3,
         normal: Vec3,
         le_area: Vec3,
-        two_sided: bool,
     },
 }
 
@@ -98,7 +97,6 @@ impl<'a> Highlights<'a> {
                     centre: mesh.patch_centres()[p],
                     normal: mesh.patch_normals()[p],
                     le_area: le * mesh.patch_areas()[p],
-                    two_sided: mesh.patch_two_sided()[p],
                 });
             }
         }
@@ -172,7 +170,6 @@ impl<'a> Highlights<'a> {
                     centre,
                     normal,
                     le_area,
-                    two_sided,
                 } => {
                     let d = centre - p;
                     let d2 = d.length_squared();
@@ -181,7 +178,6 @@ impl<'a> Highlights<'a> {
                     }
                     let to_light = d / d2.sqrt();
                     let cos_e = -to_light.dot(normal);
-                    let cos_e = if two_sided { cos_e.abs() } else { cos_e };
                     if cos_e <= 0.0 {
                         continue;
                     }

@@ -197,6 +197,10 @@ struct Face {
 /// The most vertices a triangle has after clipping at the near plane and the horizon.
 const MAX_CLIPPED: usize = 5;
 
+/// The tag of a triangle the hemicube does not draw: the back of a face that has another face
+/// back to back with it (element ids are checked to be below it).
+const HIDDEN: u32 = NO_ELEMENT - 1;
+
 impl Face {
     fn new(kind: FaceKind, res: u32) -> Self {
         let height = if kind == FaceKind::Top { res } else { res / 2 };
@@ -225,6 +229,9 @@ impl Face {
             (half_w, 1.0)
         };
         for (tri, &tag) in local.iter().zip(tags) {
+            if tag == HIDDEN {
+                continue;
+            }
             let v = [
                 self.kind.face_from_local(tri[0]),
                 self.kind.face_from_local(tri[1]),
@@ -500,17 +507,21 @@ impl Hemicube {
                 .par_iter_mut()
                 .zip(self.tags.par_iter_mut())
                 .zip(tris.par_iter().zip(elements))
+                .enumerate()
                 .with_min_len(4096)
-                .for_each(|((local, tag), (tri, &element))| {
+                .for_each(|(k, ((local, tag), (tri, &element)))| {
                     let to_local = |p: Vec3| {
                         let d = p - centre;
                         Vec3::new(d.dot(t), d.dot(b), d.dot(n))
                     };
                     *local = [to_local(tri[0]), to_local(tri[1]), to_local(tri[2])];
-                    // Seen from its back, an element occludes but does not receive.
+                    // Seen from its back, an element occludes but does not receive; where
+                    // another face lies back to back with it, that face is seen instead.
                     let normal = (local[1] - local[0]).cross(local[2] - local[0]);
                     *tag = if normal.dot(-local[0]) > 0.0 {
                         element
+                    } else if vis.is_back_to_back(k) {
+                        HIDDEN
                     } else {
                         NO_ELEMENT
                     };

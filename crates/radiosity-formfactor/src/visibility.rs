@@ -43,6 +43,9 @@ pub struct Visibility {
     /// Triangles and tags in input order (the hemicube scan-converts these).
     triangles: Vec<[Vec3; 3]>,
     elements: Vec<u32>,
+    /// Per input triangle: one face of a two-sided polygon, with the other face back to back
+    /// (empty: none is).
+    back_to_back: Vec<bool>,
     epsilon: f32,
     diagonal: f32,
     /// The BVH holds `(v − centre) · scale`: obvhs misses rays in scenes of about 1e-6 units,
@@ -75,6 +78,7 @@ impl Visibility {
             bvh_sources: Vec::new(),
             triangles: Vec::new(),
             elements: Vec::new(),
+            back_to_back: Vec::new(),
             epsilon: 0.0,
             diagonal: 0.0,
             centre: Vec3A::ZERO,
@@ -111,6 +115,7 @@ impl Visibility {
         self.triangles.extend_from_slice(triangles);
         self.elements.clear();
         self.elements.extend_from_slice(elements);
+        self.back_to_back.clear();
         let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
         for v in triangles.iter().flatten() {
             lo = lo.min(*v);
@@ -152,6 +157,33 @@ impl Visibility {
         );
         self.bvh = Some(bvh);
         Ok(())
+    }
+
+    /// Marks the triangles that are one face of a two-sided polygon, whose other face lies
+    /// back to back with them (in input order; cleared by [`Visibility::rebuild`]). Seen from
+    /// its back such a triangle is the other face's front, so [`Visibility::closest_hit`]
+    /// skips it and the hemicube does not draw it: of two coincident faces the one that faces
+    /// the viewer is seen, whatever the rounding of their depths.
+    pub fn set_back_to_back(&mut self, flags: &[bool]) -> Result<()> {
+        if flags.len() != self.triangles.len() {
+            return Err(Error::LengthMismatch {
+                what: "back-to-back flags",
+                expected: self.triangles.len(),
+                actual: flags.len(),
+            });
+        }
+        self.back_to_back.clear();
+        if flags.contains(&true) {
+            self.back_to_back.extend_from_slice(flags);
+        }
+        Ok(())
+    }
+
+    /// Whether input triangle `k` has a face back to back with it (see
+    /// [`Visibility::set_back_to_back`]).
+    #[inline]
+    pub fn is_back_to_back(&self, k: usize) -> bool {
+        self.back_to_back.get(k).copied().unwrap_or(false)
     }
 
     /// The triangles as the BVH holds them: centred and scaled to a diagonal of 1.
@@ -207,12 +239,22 @@ impl Visibility {
         Ok(())
     }
 
-    /// The closest triangle along the unit `direction` from `origin` within `t_max`.
+    /// The closest triangle along the unit `direction` from `origin` within `t_max`, passing
+    /// through the backs of faces that have a face back to back with them.
     pub fn closest_hit(&self, origin: Vec3, direction: Vec3, t_max: f32) -> Option<Hit> {
         let bvh = self.bvh.as_ref()?;
         let ray = self.normalized_ray(origin.into(), direction.into(), t_max);
         let mut hit = RayHit::none();
-        if bvh.ray_traverse(ray, &mut hit, |r, k| self.bvh_triangles[k].intersect(r)) {
+        let intersect = |r: &Ray, k: usize| {
+            let tri = &self.bvh_triangles[k];
+            // `ng` is the negated counter-clockwise normal: `ng · d < 0` is a back face.
+            if tri.ng.dot(r.direction) < 0.0 && self.is_back_to_back(self.bvh_sources[k] as usize) {
+                f32::INFINITY
+            } else {
+                intersect(tri, r)
+            }
+        };
+        if bvh.ray_traverse(ray, &mut hit, intersect) {
             let source = self.bvh_sources[hit.primitive_id as usize];
             Some(Hit {
                 element: self.elements[source as usize],
@@ -237,7 +279,7 @@ impl Visibility {
             None => false,
             Some(bvh) => !bvh
                 .ray_traverse_miss(self.normalized_ray(origin, direction, t_max), |r, k| {
-                    self.bvh_triangles[k].intersect(r)
+                    intersect(&self.bvh_triangles[k], r)
                 }),
         }
     }
@@ -275,6 +317,36 @@ impl Visibility {
         }
         Ok(())
     }
+}
+
+/// Barycentric slack of [`intersect`]: triangles are this much (relative to their size)
+/// larger than they are, so that a ray through a shared edge or vertex meets one of the
+/// triangles there instead of slipping between them.
+const EDGE_SLACK: f32 = 1e-5;
+
+/// Möller–Trumbore (as obvhs's `RtTriangle::intersect`, in its edge layout) with edges that
+/// are inclusive by [`EDGE_SLACK`]: the distance along the ray, or infinity for a miss.
+/// obvhs's own test is exclusive at −0.0 and lets rays that pass exactly through the lattice
+/// of a mesh's vertices (which sample points on other lattices often do) through.
+#[inline(always)]
+fn intersect(tri: &RtTriangle, ray: &Ray) -> f32 {
+    let c = tri.v0 - ray.origin;
+    let r = ray.direction.cross(c);
+    let det = tri.ng.dot(ray.direction);
+    if det == 0.0 {
+        return f32::INFINITY;
+    }
+    let inv_det = 1.0 / det;
+    let u = r.dot(tri.e2) * inv_det;
+    let v = r.dot(tri.e1) * inv_det;
+    let w = 1.0 - u - v;
+    if u >= -EDGE_SLACK && v >= -EDGE_SLACK && w >= -EDGE_SLACK {
+        let t = tri.ng.dot(c) * inv_det;
+        if t >= ray.tmin && t <= ray.tmax {
+            return t;
+        }
+    }
+    f32::INFINITY
 }
 
 fn to_obvhs(triangles: &[[Vec3; 3]]) -> Vec<Triangle> {
@@ -339,6 +411,73 @@ mod tests {
         let v = Visibility::try_new(&tris, &ids).unwrap();
         v.validate().unwrap();
         v
+    }
+
+    #[test]
+    fn rays_through_shared_edges_and_vertices_do_not_slip_through() {
+        // A 4 × 4 lattice of unit squares, each split on its diagonal; rays from many points
+        // through every lattice vertex, edge midpoint and diagonal point, at many angles.
+        let mut items = Vec::new();
+        for i in 0..4 {
+            for j in 0..4 {
+                let (x, y) = (i as f32, j as f32);
+                let [a, b, c, d] = [
+                    vec3(x, y, 0.0),
+                    vec3(x + 1.0, y, 0.0),
+                    vec3(x + 1.0, y + 1.0, 0.0),
+                    vec3(x, y + 1.0, 0.0),
+                ];
+                items.push(([a, b, c], 0));
+                items.push(([a, c, d], 0));
+            }
+        }
+        let v = build(&items);
+        let mut missed = 0;
+        for i in 1..8 {
+            for j in 1..8 {
+                let target = vec3(i as f32 * 0.5, j as f32 * 0.5, 0.0);
+                for (k, from) in [
+                    vec3(0.3, 0.7, 2.0),
+                    vec3(-1.0, 2.0, 0.5),
+                    vec3(1.0 / 3.0, 2.0 / 3.0, 1.5),
+                    target + Vec3::Z,
+                ]
+                .into_iter()
+                .enumerate()
+                {
+                    let d = (target - from).normalize();
+                    let through = from + d * (2.0 * (target - from).length());
+                    let length = through.distance(from);
+                    if !v.is_occluded(from, d, length) {
+                        missed += 1;
+                        eprintln!("missed {target} from {from} ({k})");
+                    }
+                }
+            }
+        }
+        assert_eq!(missed, 0);
+    }
+
+    #[test]
+    fn closest_hit_sees_the_face_that_faces_the_ray_of_two_back_to_back() {
+        // A two-sided unit square: its front (facing +z) and its back (facing −z) coincide.
+        let mut items = unit_square(1.0, 3).to_vec();
+        items.extend(
+            unit_square(1.0, 9)
+                .iter()
+                .map(|&([a, b, c], id)| ([a, c, b], id)),
+        );
+        let mut v = build(&items);
+        v.set_back_to_back(&[true; 4]).unwrap();
+        let from_above = v
+            .closest_hit(vec3(0.3, 0.6, 3.0), -Vec3::Z, f32::INFINITY)
+            .unwrap();
+        assert_eq!(from_above.element, 3);
+        let from_below = v
+            .closest_hit(vec3(0.3, 0.6, 0.0), Vec3::Z, f32::INFINITY)
+            .unwrap();
+        assert_eq!(from_below.element, 9);
+        assert!(v.set_back_to_back(&[true; 3]).is_err());
     }
 
     #[test]

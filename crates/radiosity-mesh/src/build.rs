@@ -284,7 +284,6 @@ fn build(scene: &Scene, topo: &Topology, sizes: &MeshSizes, estimate: &MeshEstim
         patch_n_corners: Vec::with_capacity(n_patches),
         patch_reflectance: Vec::with_capacity(n_patches),
         patch_emission: Vec::with_capacity(n_patches),
-        patch_two_sided: Vec::with_capacity(n_patches),
         patch_material: Vec::with_capacity(n_patches),
         patch_polygon: Vec::with_capacity(n_patches),
         patch_object: Vec::with_capacity(n_patches),
@@ -467,7 +466,6 @@ fn emit_elements(
             mesh.patch_n_corners.push(corners.len() as u8);
             mesh.patch_reflectance.push(material.reflectance);
             mesh.patch_emission.push(material.emission);
-            mesh.patch_two_sided.push(material.two_sided);
             mesh.patch_material.push(info.material);
             mesh.patch_polygon.push(polygon);
             mesh.patch_object.push(object);

@@ -50,7 +50,6 @@ pub struct Mesh {
     pub(crate) patch_n_corners: Vec<u8>,
     pub(crate) patch_reflectance: Vec<Rgb>,
     pub(crate) patch_emission: Vec<Rgb>,
-    pub(crate) patch_two_sided: Vec<bool>,
     pub(crate) patch_material: Vec<MaterialId>,
     pub(crate) patch_polygon: Vec<u32>,
     pub(crate) patch_object: Vec<u32>,
@@ -127,7 +126,8 @@ impl Mesh {
         self.patch_areas.len()
     }
 
-    /// Number of input polygons (in scene order: object by object).
+    /// Number of polygons meshed: the scene's, object by object, with the back face of each
+    /// two-sided polygon (its corners reversed) right after its front. Every face is one-sided.
     pub fn n_polygons(&self) -> usize {
         self.polygon_area.len()
     }
@@ -184,7 +184,9 @@ impl Mesh {
         &self.element_emission
     }
 
-    /// Whether each element reflects and emits from both faces.
+    /// Whether each element is one face of a two-sided polygon: its other face, meshed as a
+    /// polygon of its own, lies back to back with it. Every element is one-sided; this says
+    /// that a surface seen from its back here is the other face's front.
     pub fn element_two_sided(&self) -> &[bool] {
         &self.element_two_sided
     }
@@ -194,7 +196,7 @@ impl Mesh {
         &self.element_patch
     }
 
-    /// The input polygon (scene order) each element lies in.
+    /// The polygon each element lies in (see [`Mesh::n_polygons`]).
     pub fn element_polygon(&self) -> &[u32] {
         &self.element_polygon
     }
@@ -271,17 +273,12 @@ impl Mesh {
         &self.patch_emission
     }
 
-    /// Whether each patch reflects and emits from both faces.
-    pub fn patch_two_sided(&self) -> &[bool] {
-        &self.patch_two_sided
-    }
-
     /// The material of each patch.
     pub fn patch_material(&self) -> &[MaterialId] {
         &self.patch_material
     }
 
-    /// The input polygon (scene order) of each patch.
+    /// The polygon of each patch (see [`Mesh::n_polygons`]).
     pub fn patch_polygon(&self) -> &[u32] {
         &self.patch_polygon
     }
@@ -328,7 +325,6 @@ impl Mesh {
             + b(&self.patch_n_corners)
             + b(&self.patch_reflectance)
             + b(&self.patch_emission)
-            + b(&self.patch_two_sided)
             + b(&self.patch_material)
             + b(&self.patch_polygon)
             + b(&self.patch_object)

@@ -36,7 +36,7 @@ pub(crate) const NONE: u32 = u32::MAX;
 /// A quad or triangle that is subdivided as a regular lattice.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Piece {
-    /// Index of the source polygon in scene order.
+    /// Index into `Topology::polygons` (scene order, a two-sided polygon's back after its front).
     pub(crate) polygon: u32,
     /// 3 or 4.
     pub(crate) n_corners: u8,
@@ -70,6 +70,9 @@ pub(crate) struct PolygonInfo {
     /// Range into `Topology::slot_positions` and `slot_welded`.
     pub(crate) first_slot: u32,
     pub(crate) n_corners: u32,
+    /// The back face of a two-sided polygon: the polygon reversed, meshed as a surface of its
+    /// own (it welds only to other back faces).
+    pub(crate) back: bool,
 }
 
 /// The size-independent structure of a scene's mesh.
@@ -149,25 +152,40 @@ impl Topology {
         let mut slot_polygon = Vec::new();
         let mut smoothing = Vec::with_capacity(scene.n_polygons());
         let mut has_normals = Vec::with_capacity(scene.n_polygons());
+        // A two-sided polygon is two one-sided faces back to back, each with its own elements
+        // and radiosity: light that reaches one face is reflected by that face alone.
         for (object_idx, object) in scene.objects.iter().enumerate() {
             for polygon in &object.polygons {
-                let first_slot = slot_positions.len() as u32;
-                let n = newell(polygon.vertices.iter().map(|v| v.as_dvec3()));
-                polygons.push(PolygonInfo {
-                    object: object_idx as u32,
-                    material: polygon.material,
-                    normal: n.normalize_or_zero(),
-                    area: 0.5 * n.length(),
-                    first_slot,
-                    n_corners: polygon.vertices.len() as u32,
-                });
-                smoothing.push(polygon.smoothing_group);
-                has_normals.push(polygon.normals.is_some());
-                for (k, &v) in polygon.vertices.iter().enumerate() {
-                    slot_positions.push(v);
-                    slot_given_normals
-                        .push(polygon.normals.as_ref().and_then(|ns| ns.get(k).copied()));
-                    slot_polygon.push((polygons.len() - 1) as u32);
+                let sides: &[bool] = if scene.material(polygon.material).two_sided {
+                    &[false, true]
+                } else {
+                    &[false]
+                };
+                for &back in sides {
+                    let first_slot = slot_positions.len() as u32;
+                    let n_corners = polygon.vertices.len();
+                    let corner = |k: usize| if back { n_corners - 1 - k } else { k };
+                    let n = newell((0..n_corners).map(|k| polygon.vertices[corner(k)].as_dvec3()));
+                    polygons.push(PolygonInfo {
+                        object: object_idx as u32,
+                        material: polygon.material,
+                        normal: n.normalize_or_zero(),
+                        area: 0.5 * n.length(),
+                        first_slot,
+                        n_corners: n_corners as u32,
+                        back,
+                    });
+                    smoothing.push(polygon.smoothing_group);
+                    has_normals.push(polygon.normals.is_some());
+                    for k in 0..n_corners {
+                        slot_positions.push(polygon.vertices[corner(k)]);
+                        slot_given_normals.push(
+                            polygon.normals.as_ref().and_then(|ns| {
+                                ns.get(corner(k)).map(|&n| if back { -n } else { n })
+                            }),
+                        );
+                        slot_polygon.push((polygons.len() - 1) as u32);
+                    }
                 }
             }
         }
@@ -220,12 +238,14 @@ impl Topology {
         }
         drop(grid);
 
-        // 2. Edges: polygon edges with the same two points, found by sorting (deterministic).
-        let mut edge_keys: Vec<(u64, u32)> = (0..n_slots)
+        // 2. Edges: polygon edges with the same two points on the same side (front faces, or
+        //    the back faces of two-sided polygons), found by sorting (deterministic).
+        let mut edge_keys: Vec<((u64, bool), u32)> = (0..n_slots)
             .map(|s| {
                 let (a, b) = (slot_point[s], slot_point[next_slot(s)]);
                 let (lo, hi) = if a < b { (a, b) } else { (b, a) };
-                ((u64::from(lo) << 32) | u64::from(hi), s as u32)
+                let back = polygons[slot_polygon[s] as usize].back;
+                (((u64::from(lo) << 32) | u64::from(hi), back), s as u32)
             })
             .collect();
         edge_keys.sort_unstable();

@@ -1,9 +1,17 @@
-//! Lights that are not surfaces: exact point-to-receiver transfer with a shadow ray.
+//! Lights that are not surfaces: exact transfer to receivers with shadow rays.
 //!
-//! A point light of intensity I (W·sr⁻¹) at distance d gives irradiance E = I·cosθ/d² on a
-//! receiver whose normal makes angle θ with the direction to the light; a spot light scales I
-//! by its cone falloff; a directional light of irradiance E₀ gives E₀·cosθ. Each is multiplied
-//! by the visibility of the light from the receiver.
+//! A point light of intensity I (W·sr⁻¹) at distance d gives irradiance E = I·cosθ/d² at a
+//! point whose normal makes angle θ with the direction to the light; a spot light scales I by
+//! its cone falloff; a directional light of irradiance E₀ gives E₀·cosθ. Each is multiplied
+//! by the visibility of the light from the point.
+//!
+//! An element receives the mean of that over its area: for a point light the power it takes
+//! is I·Ω, with Ω the element's solid angle seen from the light (Van Oosterom & Strackee
+//! 1983), so a light close to a wall puts exactly its 4π·I into a closed room, where sampling
+//! I·cosθ/d² at element centres does not. Each element is split into sub-triangles (2 per
+//! edge, more where it subtends a large angle or a cone edge crosses it), each with its solid
+//! angle, its falloff and its shadow ray; where those rays disagree, a shadow edge crosses the
+//! element and it is sampled again at 4 per edge.
 
 use glam::{DVec3, Vec3};
 use radiosity_formfactor::Visibility;
@@ -55,71 +63,176 @@ pub fn emitted_power(light: &LightKind) -> Option<DVec3> {
     }
 }
 
-/// Irradiance (W·m⁻² per channel) that `light` delivers at point `p` with unit normal `n`,
-/// shadows included. `far` bounds rays towards a directional light (beyond the scene).
-pub fn irradiance(light: &LightKind, vis: &Visibility, p: Vec3, n: Vec3, far: f32) -> Vec3 {
-    match *light {
+/// Sub-triangles per element edge are chosen so that each subtends at most about this angle
+/// (radians) from a point light.
+const SUB_ANGLE: f32 = 0.1;
+
+/// The most sub-triangles per edge of an element's triangle (16 sub-triangles each).
+const MAX_SUB: usize = 4;
+
+/// Mean irradiance (W·m⁻² per channel) that `light` delivers over the planar element with
+/// counter-clockwise `corners` (3 or 4), unit normal `n` and `area`, shadows included; and the
+/// shadow rays traced. `far` bounds rays towards a directional light.
+pub fn element_irradiance(
+    light: &LightKind,
+    vis: &Visibility,
+    corners: &[Vec3],
+    n: Vec3,
+    area: f32,
+    far: f32,
+) -> (Vec3, u64) {
+    if area <= 0.0 || corners.len() < 3 {
+        return (Vec3::ZERO, 0);
+    }
+    let centre = corners.iter().copied().sum::<Vec3>() / corners.len() as f32;
+    let (position, intensity, spot) = match *light {
         LightKind::Point {
             position,
             intensity,
-        } => point_irradiance(vis, p, n, position, intensity, 1.0),
+        } => (position, intensity, None),
         LightKind::Spot {
             position,
             direction,
             inner_angle_deg,
             outer_angle_deg,
             intensity,
-        } => {
-            let from_light = (p - position).normalize_or_zero();
-            let theta = from_light.dot(direction).clamp(-1.0, 1.0).acos();
-            let falloff = spot_falloff(theta, inner_angle_deg, outer_angle_deg);
-            if falloff <= 0.0 {
-                return Vec3::ZERO;
-            }
-            point_irradiance(vis, p, n, position, intensity, falloff)
-        }
+        } => (
+            position,
+            intensity,
+            Some((direction, inner_angle_deg, outer_angle_deg)),
+        ),
         LightKind::Directional {
             direction,
             irradiance,
         } => {
+            // Uniform over a planar element: only the shadow varies.
             let to_light = -direction;
             let cos = n.dot(to_light);
-            if cos <= 0.0 || vis.is_occluded(p + n * vis.epsilon(), to_light, far) {
-                Vec3::ZERO
-            } else {
-                irradiance * cos
+            if cos <= 0.0 {
+                return (Vec3::ZERO, 0);
+            }
+            let (lit, rays) = adaptive(corners, 1, |a, b, c, weight| {
+                let p = (a + b + c) / 3.0;
+                let visible = !vis.is_occluded(p + n * vis.epsilon(), to_light, far);
+                Some((visible, weight))
+            });
+            return (irradiance * (cos * lit as f32), rays);
+        }
+    };
+    // One-sided and planar: the whole element faces the light, or none of it does.
+    if (position - centre).dot(n) <= 0.0 {
+        return (Vec3::ZERO, 0);
+    }
+    let d = position.distance(centre);
+    let angle = area.sqrt() / d.max(f32::MIN_POSITIVE);
+    let mut k = ((angle / SUB_ANGLE).ceil() as usize).clamp(1, MAX_SUB);
+    if let Some((axis, inner, outer)) = spot {
+        // Where a cone angle, at which the falloff bends, crosses the element: the finest.
+        let theta = (centre - position)
+            .normalize_or_zero()
+            .dot(axis)
+            .clamp(-1.0, 1.0)
+            .acos();
+        let spans = |edge: f32| (theta - edge.to_radians()).abs() <= angle;
+        if spans(inner) || spans(outer) {
+            k = MAX_SUB;
+        }
+    }
+    let (sum, rays) = adaptive(corners, k, |a, b, c, _| {
+        let p = (a + b + c) / 3.0;
+        let falloff = match spot {
+            None => 1.0,
+            Some((axis, inner, outer)) => {
+                let from_light = (p - position).normalize_or_zero();
+                let theta = from_light.dot(axis).clamp(-1.0, 1.0).acos();
+                spot_falloff(theta, inner, outer)
+            }
+        };
+        if falloff <= 0.0 {
+            return None;
+        }
+        let origin = p + n * vis.epsilon();
+        let ray = position - origin;
+        let length = ray.length();
+        let visible =
+            length <= 0.0 || !vis.is_occluded(origin, ray / length, length * (1.0 - 1e-6));
+        Some((visible, f64::from(falloff) * solid_angle(position, a, b, c)))
+    });
+    (intensity * (sum / f64::from(area)) as f32, rays)
+}
+
+/// Sums `f`'s values over the sub-triangles (see [`for_each_triangle`]) where it reports the
+/// light visible, at `k` (at least 2) sub-triangles per edge, and again at [`MAX_SUB`] where
+/// the shadow rays disagree (a shadow edge crosses the element). `f` returns `None` where no
+/// light arrives (no ray traced), else the visibility and the value. Returns the sum and the
+/// rays traced.
+fn adaptive(
+    corners: &[Vec3],
+    k: usize,
+    mut f: impl FnMut(Vec3, Vec3, Vec3, f64) -> Option<(bool, f64)>,
+) -> (f64, u64) {
+    let mut pass = |k: usize, rays: &mut u64| {
+        let (mut sum, mut lit, mut dark) = (0.0f64, 0u32, 0u32);
+        for_each_triangle(corners, k, |a, b, c, weight| {
+            if let Some((visible, value)) = f(a, b, c, weight) {
+                *rays += 1;
+                if visible {
+                    lit += 1;
+                    sum += value;
+                } else {
+                    dark += 1;
+                }
+            }
+        });
+        (sum, lit > 0 && dark > 0)
+    };
+    let mut rays = 0;
+    let k = k.max(2);
+    let (sum, mixed) = pass(k, &mut rays);
+    if mixed && k < MAX_SUB {
+        (pass(MAX_SUB, &mut rays).0, rays)
+    } else {
+        (sum, rays)
+    }
+}
+
+/// Calls `f(a, b, c, weight)` for the k² sub-triangles of each triangle of the fan over
+/// `corners` (a barycentric lattice), with `weight` the sub-triangle's share of the polygon's
+/// area.
+fn for_each_triangle(corners: &[Vec3], k: usize, mut f: impl FnMut(Vec3, Vec3, Vec3, f64)) {
+    let c0 = corners[0];
+    let n_fan = corners.len() - 2;
+    let fan_area = |t: usize| f64::from((corners[t + 1] - c0).cross(corners[t + 2] - c0).length());
+    let total: f64 = (0..n_fan).map(fan_area).sum();
+    if total <= 0.0 {
+        return;
+    }
+    let inv = 1.0 / k as f32;
+    for t in 0..n_fan {
+        let (b, c) = (corners[t + 1], corners[t + 2]);
+        let weight = fan_area(t) / total / (k * k) as f64;
+        // Lattice point (i, j): c0 + (i·(b − c0) + j·(c − c0)) / k.
+        let at =
+            |i: usize, j: usize| c0 + (b - c0) * (i as f32 * inv) + (c - c0) * (j as f32 * inv);
+        for i in 0..k {
+            for j in 0..k - i {
+                f(at(i, j), at(i + 1, j), at(i, j + 1), weight);
+                if i + j + 1 < k {
+                    f(at(i + 1, j), at(i + 1, j + 1), at(i, j + 1), weight);
+                }
             }
         }
     }
 }
 
-/// I·falloff·cosθ/d² at the surface point `p`; the shadow ray starts lifted off the surface
-/// and stops just short of the light.
-fn point_irradiance(
-    vis: &Visibility,
-    p: Vec3,
-    n: Vec3,
-    position: Vec3,
-    intensity: Vec3,
-    falloff: f32,
-) -> Vec3 {
-    let d = position - p;
-    let d2 = d.length_squared();
-    if d2 <= 0.0 {
-        return Vec3::ZERO;
-    }
-    let to_light = d / d2.sqrt();
-    let cos = n.dot(to_light);
-    if cos <= 0.0 {
-        return Vec3::ZERO;
-    }
-    let origin = p + n * vis.epsilon();
-    let ray = position - origin;
-    let length = ray.length();
-    if length > 0.0 && vis.is_occluded(origin, ray / length, length * (1.0 - 1e-6)) {
-        return Vec3::ZERO;
-    }
-    intensity * (falloff * cos / d2)
+/// The solid angle (sr) the triangle `a b c` subtends at `o` (Van Oosterom & Strackee 1983):
+/// tan(Ω/2) = |a·(b×c)| / (abc + (a·b)c + (a·c)b + (b·c)a), vectors from `o`, in f64.
+pub fn solid_angle(o: Vec3, a: Vec3, b: Vec3, c: Vec3) -> f64 {
+    let (a, b, c) = ((a - o).as_dvec3(), (b - o).as_dvec3(), (c - o).as_dvec3());
+    let (la, lb, lc) = (a.length(), b.length(), c.length());
+    let numerator = a.dot(b.cross(c)).abs();
+    let denominator = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
+    2.0 * numerator.atan2(denominator)
 }
 
 #[cfg(test)]
@@ -133,6 +246,45 @@ mod tests {
         assert!((spot_falloff(15f32.to_radians(), 10.0, 20.0) - 0.5).abs() < 1e-6);
         assert_eq!(spot_falloff(20f32.to_radians(), 10.0, 20.0), 0.0);
         assert_eq!(spot_falloff(1.0, 10.0, 20.0), 0.0);
+    }
+
+    #[test]
+    fn solid_angles_match_closed_forms() {
+        // A cube's face seen from its centre: 4π/6, as two triangles.
+        let o = Vec3::ZERO;
+        let [a, b, c, d] = [
+            Vec3::new(-1.0, -1.0, 1.0),
+            Vec3::new(1.0, -1.0, 1.0),
+            Vec3::new(1.0, 1.0, 1.0),
+            Vec3::new(-1.0, 1.0, 1.0),
+        ];
+        let face = solid_angle(o, a, b, c) + solid_angle(o, a, c, d);
+        assert!(
+            (face - 4.0 * std::f64::consts::PI / 6.0).abs() < 1e-6,
+            "{face}"
+        );
+        // A small triangle far away: its area × cosθ / d².
+        let (p, q, r) = (
+            Vec3::new(10.0, 0.0, 0.0),
+            Vec3::new(10.0, 0.01, 0.0),
+            Vec3::new(10.0, 0.0, 0.01),
+        );
+        let far = solid_angle(o, p, q, r);
+        assert!((far / (0.5e-4 / 100.0) - 1.0).abs() < 1e-3, "{far}");
+        // A lattice of sub-triangles covers the polygon once: the sub-solid angles add up.
+        let quad = [a, b, c, d];
+        for k in 1..=4 {
+            let mut sum = 0.0;
+            let mut weights = 0.0;
+            for_each_triangle(&quad, k, |a, b, c, w| {
+                sum += solid_angle(o, a, b, c);
+                weights += w;
+            });
+            assert!(
+                (sum - face).abs() < 1e-5 && (weights - 1.0).abs() < 1e-12,
+                "{k}"
+            );
+        }
     }
 
     #[test]

@@ -213,8 +213,6 @@ pub struct Solver {
     /// `patch_leaf_list[patch_leaf_offsets[p]..patch_leaf_offsets[p + 1]]`: receiver indices.
     patch_leaf_offsets: Vec<u32>,
     patch_leaf_list: Vec<u32>,
-    /// 2 for two-sided patches (they emit and shoot from both faces), else 1.
-    patch_sides: Vec<f64>,
     /// Area of each patch's leaves that are not buried, and their area centroid.
     patch_open_area: Vec<f64>,
     patch_open_centroid: Vec<Vec3>,
@@ -279,7 +277,6 @@ impl Solver {
             refine_passes_done: 0,
             patch_leaf_offsets: Vec::new(),
             patch_leaf_list: Vec::new(),
-            patch_sides: Vec::new(),
             patch_open_area: Vec::new(),
             patch_open_centroid: Vec::new(),
             buried: Vec::new(),
@@ -355,11 +352,6 @@ impl Solver {
             self.patch_leaf_offsets
                 .push(self.patch_leaf_list.len() as u32);
         }
-        self.patch_sides = mesh
-            .patch_two_sided()
-            .iter()
-            .map(|&t| if t { 2.0 } else { 1.0 })
-            .collect();
         self.patch_reflectance = mesh
             .patch_reflectance()
             .iter()
@@ -380,6 +372,12 @@ impl Solver {
             .map(|e| leaf_of[e.index()])
             .collect();
         self.visibility = Visibility::try_new(&triangles, &tags)?;
+        let back_to_back: Vec<bool> = display
+            .triangle_element
+            .iter()
+            .map(|e| mesh.element_two_sided()[e.index()])
+            .collect();
+        self.visibility.set_back_to_back(&back_to_back)?;
         self.far = self.visibility.diagonal() * 4.0 + 1.0;
         let (vis, far) = (&self.visibility, self.far);
         self.buried = self
@@ -405,7 +403,7 @@ impl Solver {
             }
             let total = f64::from(mesh.patch_areas()[p]);
             // A patch wholly buried (or nearly, by rounding) shoots as it is.
-            if open <= 1e-9 * total || open >= total * (1.0 - 1e-9) {
+            if open <= 1e-6 * total || open >= total * (1.0 - 1e-6) {
                 self.patch_open_area.push(total);
                 self.patch_open_centroid.push(mesh.patch_centres()[p]);
             } else {
@@ -430,15 +428,10 @@ impl Solver {
         &self.patch_leaf_list[a as usize..b as usize]
     }
 
-    /// Per patch, the area-weighted sum of its leaves' unshot radiosity, times its sides;
-    /// and the total.
+    /// Per patch, the area-weighted sum of its leaves' unshot radiosity; and the total.
     fn update_patch_power(&mut self) {
         let (unshot, areas) = (&self.unshot, &self.areas);
-        let (offsets, list, sides) = (
-            &self.patch_leaf_offsets,
-            &self.patch_leaf_list,
-            &self.patch_sides,
-        );
+        let (offsets, list) = (&self.patch_leaf_offsets, &self.patch_leaf_list);
         self.patch_unshot_power
             .par_iter_mut()
             .enumerate()
@@ -448,7 +441,7 @@ impl Solver {
                     .iter()
                     .map(|&k| unshot[k as usize] * f64::from(areas[k as usize]))
                     .sum();
-                *power = sum * sides[p];
+                *power = sum;
             });
         // Lights that have not shot yet hold their power unshot too.
         let pending: DVec3 = self.lights[self.next_light..]
@@ -636,7 +629,6 @@ impl Solver {
 
     fn shoot_patch(&mut self, p: usize) -> Result<(DVec3, u64)> {
         let area = f64::from(self.mesh.patch_areas()[p]);
-        let sides = self.patch_sides[p];
         // Where a box stands on a patch, the buried part holds no light (its leaves keep no
         // overshoot) and none can leave from it.
         let open = self.patch_open_area[p];
@@ -648,17 +640,17 @@ impl Solver {
         } else {
             DVec3::ZERO
         };
-        let power = self.patch_unshot_power[p] + overshoot * open * sides;
+        let power = self.patch_unshot_power[p] + overshoot * open;
         let corners = self.mesh.patch_corners(PatchId(p as u32));
-        let two_sided = self.mesh.patch_two_sided()[p];
-        let mut shooter = Shooter::try_new(p as u32, corners, two_sided)?;
+        // Every mesh face is one-sided: a two-sided polygon is meshed as two faces.
+        let mut shooter = Shooter::try_new(p as u32, corners, false)?;
         // The hemicube multiplies the whole polygon's exact form factor by what it sees from
         // its eye, so the eye must be where light can leave: in the open part. (The point
         // methods sample the whole polygon with visibility.)
         if open < area && matches!(self.options.method, Method::Hemicube(_)) {
             shooter = shooter.with_eye(self.patch_open_centroid[p]);
         }
-        let shot = power / (area * sides);
+        let shot = power / area;
         let receivers = Receivers::at_element_centres(&self.centres, &self.normals, &self.areas);
         // Weak shots carry little of the answer: they use a coarser estimator (a tenth of the
         // strongest shot's power or less: half the resolution or samples; a hundredth: a
@@ -728,8 +720,18 @@ impl Solver {
                     if f == 0.0 {
                         continue;
                     }
-                    let e = irradiance(k, f);
-                    let reflected = reflectance[k] * e;
+                    let mut e = irradiance(k, f);
+                    let mut reflected = reflectance[k] * e;
+                    // A negative shot returns overshoot, through form factors estimated
+                    // afresh, so it may take back a little more than the overshoot gave:
+                    // it never takes a receiver below zero, and what it did not take back
+                    // is booked as escaped, like every other form-factor error.
+                    for c in 0..3 {
+                        if reflectance[k][c] > 0.0 && b[i][c] + reflected[c] < 0.0 {
+                            reflected[c] = -b[i][c];
+                            e[c] = reflected[c] / reflectance[k][c];
+                        }
+                    }
                     b[i] += reflected;
                     u[i] += reflected;
                     r[i] += e;
@@ -750,13 +752,13 @@ impl Solver {
 
     fn shoot_light(&mut self, index: usize) -> u64 {
         let kind: LightKind = self.lights[index].kind;
-        let (centres, normals, far) = (&self.centres, &self.normals, self.far);
-        let vis = &self.visibility;
-        let irradiance: Vec<Vec3> = centres
-            .par_iter()
-            .zip(normals.par_iter())
-            .map(|(&p, &n)| lights::irradiance(&kind, vis, p, n, far))
-            .collect();
+        let (irradiance, rays) = light_on_elements(
+            &kind,
+            &self.mesh,
+            &self.visibility,
+            &self.leaf_ids,
+            self.far,
+        );
         // Factors mark who receives; the irradiance itself is read by index.
         for (f, e) in self.factors.iter_mut().zip(&irradiance) {
             *f = if e.max_element() > 0.0 { 1.0 } else { 0.0 };
@@ -768,8 +770,39 @@ impl Solver {
             None => self.energy.emitted += incident,
         }
         self.update_patch_power();
-        self.centres.len() as u64
+        rays
     }
+}
+
+/// The mean irradiance `light` gives each of `elements` (see [`lights::element_irradiance`]),
+/// and the shadow rays traced.
+pub(crate) fn light_on_elements(
+    light: &LightKind,
+    mesh: &Mesh,
+    vis: &Visibility,
+    elements: &[ElementId],
+    far: f32,
+) -> (Vec<Vec3>, u64) {
+    let results: Vec<(Vec3, u64)> = elements
+        .par_iter()
+        .map(|&e| {
+            let mut corners = [Vec3::ZERO; 4];
+            let vertices = mesh.element_vertices(e);
+            for (c, v) in corners.iter_mut().zip(vertices) {
+                *c = mesh.positions()[v.index()];
+            }
+            lights::element_irradiance(
+                light,
+                vis,
+                &corners[..vertices.len()],
+                mesh.element_normals()[e.index()],
+                mesh.element_areas()[e.index()],
+                far,
+            )
+        })
+        .collect();
+    let rays = results.iter().map(|r| r.1).sum();
+    (results.into_iter().map(|r| r.0).collect(), rays)
 }
 
 /// Whether a receiver is enclosed: rays along its normal and at 60° around it all meet the

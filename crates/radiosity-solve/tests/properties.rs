@@ -318,68 +318,57 @@ fn fixture(name: &str) -> PathBuf {
 }
 
 /// Found by the `pipeline` fuzz target (tests/data/fuzz/two_sided_energy.pipeline.bin): a
-/// closed room with two-sided walls.
-///
-/// FIXME: a two-sided receiver's unshot power counts both faces (`patch_sides`), so light
-/// that arrives on one face is reflected from two while only (1 − ρ) of it is absorbed: the
-/// books are off by ρ·E·A per two-sided receiver after the first shot (0.22% here, 10% in
-/// the unminimised input). When the solver is fixed this must read `< 1e-6`.
+/// closed room with two-sided walls. Each two-sided polygon is meshed as two one-sided faces,
+/// so what arrives on one face is reflected by that face alone and the books balance (before
+/// the fix a receiver's unshot power counted both faces: 0.22% off after one shot).
 #[test]
 fn two_sided_receivers_keep_the_books() {
     let scene = Scene::load(fixture("two_sided_energy.json")).unwrap();
     let mut solver = Solver::from_scene(&scene).unwrap();
     assert!(solver.energy().imbalance() < 1e-6);
-    solver.step().unwrap().unwrap();
-    let imbalance = solver.energy().imbalance();
-    assert!(imbalance > 1e-3, "FIXME fixed? imbalance {imbalance:e}");
+    for _ in 0..20 {
+        if solver.step().unwrap().is_none() {
+            break;
+        }
+        let imbalance = solver.energy().imbalance();
+        assert!(imbalance < 1e-6, "imbalance {imbalance:e}");
+    }
 }
 
 /// Found by the `pipeline` fuzz target (tests/data/fuzz/negative_ambient.pipeline.bin): a
-/// room whose walls reflect 99.6% of red, one of them two-sided, with overshooting.
-///
-/// FIXME: the two-sided floor's unshot power counts both faces, so the overshoot it shoots
-/// ahead comes back as twice the negative residual, the total unshot red power turns negative
-/// and with it the ambient term: B + ρ·ambient is −844 W·m⁻² on some leaves, and the bake
-/// and images show negative radiance. The same room with a one-sided floor stays ≥ 0. When
-/// the two-sided books are fixed this must read `>= 0`.
+/// room whose walls reflect 99.6% of red, one of them two-sided, with overshooting. Before
+/// two-sided polygons became two faces, the floor's unshot power counted both faces, the
+/// overshoot came back as twice the negative residual and the ambient term turned negative
+/// (B + ρ·ambient was −844 W·m⁻² on some leaves).
 #[test]
-fn a_two_sided_wall_can_turn_the_ambient_term_negative() {
+fn a_two_sided_wall_keeps_the_ambient_term_non_negative() {
     let scene = Scene::load(fixture("negative_ambient.json")).unwrap();
-    let mut solver = Solver::from_scene(&scene).unwrap();
-    let mut worst = DVec3::ZERO;
-    for _ in 0..8 {
-        solver.step().unwrap().unwrap();
-        for b in solver.radiosity() {
-            assert!(b.min_element() >= 0.0, "B = {b}");
+    for two_sided in [true, false] {
+        let mut scene = scene.clone();
+        if !two_sided {
+            for m in &mut scene.materials {
+                m.two_sided = false;
+            }
         }
-        for b in solver.radiosity_with_ambient() {
-            worst = worst.min(b);
-        }
-    }
-    assert!(worst.x < -1.0, "FIXME fixed? B + ρ·ambient ≥ {worst}");
-
-    let mut one_sided = scene.clone();
-    for m in &mut one_sided.materials {
-        m.two_sided = false;
-    }
-    let mut solver = Solver::from_scene(&one_sided).unwrap();
-    for _ in 0..8 {
-        solver.step().unwrap().unwrap();
-        for b in solver.radiosity_with_ambient() {
-            assert!(b.min_element() >= 0.0, "one-sided: B + ρ·ambient = {b}");
+        let mut solver = Solver::from_scene(&scene).unwrap();
+        for _ in 0..8 {
+            solver.step().unwrap().unwrap();
+            assert!(solver.energy().imbalance() < 1e-6);
+            for b in solver.radiosity_with_ambient() {
+                assert!(
+                    b.min_element() >= 0.0,
+                    "two-sided {two_sided}: B + ρ·ambient = {b}"
+                );
+            }
         }
     }
 }
 
-/// A point light 5% of the room below the ceiling of a black room: its one shot should put
-/// all 4π·I into the walls.
-///
-/// FIXME: irradiance is sampled at element centres (I·cosθ/d²), far from an element's mean
-/// near the light, so the books show the difference as escaped (or created) power: 10% of
-/// 4π·I here (400 elements). The exact power a light sends to an element is I·Ω, with Ω the element's solid
-/// angle seen from the light. When fixed this must read `< 0.005`.
+/// A point light 5% of the room below the ceiling of a black room: its one shot must put all
+/// 4π·I into the walls. Each element takes I·Ω, Ω its solid angle from the light; sampling
+/// I·cosθ/d² at element centres (as before) lost 10% of 4π·I here (400 elements).
 #[test]
-fn a_point_light_near_a_wall_loses_power_to_centre_sampling() {
+fn a_point_light_near_a_wall_puts_all_its_power_into_the_room() {
     let black = Surface {
         reflectance: [0.0; 3],
         emission: [0.0; 3],
@@ -399,17 +388,18 @@ fn a_point_light_near_a_wall_loses_power_to_centre_sampling() {
     let escaped = escaped_fraction(&solver);
     eprintln!("near light: escaped {escaped:e}");
     assert!(solver.energy().imbalance() < 1e-6);
-    assert!(escaped > 0.05, "FIXME fixed? escaped {escaped:e}");
+    assert!(escaped.abs() < 1e-5, "escaped {escaped:e}");
 }
 
 /// Found by the `pipeline` fuzz target (tests/data/fuzz/overshoot_negative_radiosity.
 /// pipeline.bin, here with every surface one-sided): a room reflecting 99.6% with
 /// overshooting and refinement.
 ///
-/// FIXME: when a patch shoots back the negative residual of its overshoot, some receivers
-/// lose a little more than the overshoot gave them (probably because each shot estimates its
-/// form factors afresh: a new hemicube rotation, and the coarser estimator for weak shots),
-/// so B dips below zero: by 2.8e-9 of the largest B here. Without overshooting B stays ≥ 0. When fixed this must read `>= 0.0`.
+/// When a patch shoots back the negative residual of its overshoot, the form factors are
+/// estimated afresh (a new hemicube rotation, a coarser estimator for weak shots), so some
+/// receivers would lose a little more than the overshoot gave them: B dipped below zero by
+/// 2.8e-9 of the largest B here. A negative shot now stops at zero, and the books still
+/// balance.
 #[test]
 fn overshooting_keeps_radiosity_non_negative_up_to_rounding() {
     let scene = Scene::load(fixture("overshoot_negative_radiosity.json")).unwrap();
@@ -432,13 +422,8 @@ fn overshooting_keeps_radiosity_non_negative_up_to_rounding() {
             }
         }
         assert!(
-            worst > -1e-8,
+            worst >= 0.0,
             "overshoot {overshoot}: min B / max B = {worst:e}"
         );
-        if overshoot {
-            assert!(worst < 0.0, "FIXME fixed? min B / max B = {worst:e}");
-        } else {
-            assert!(worst >= 0.0, "min B / max B = {worst:e}");
-        }
     }
 }

@@ -97,6 +97,129 @@ fn a_tinted_furnace_is_exact_per_channel() {
     }
 }
 
+/// The furnace with a free-standing two-sided plate of the same material inside: each face of
+/// the plate is a surface of the enclosure like the walls, so every element, on both faces,
+/// must come out at π·Le/(1 − ρ) too; a plate with one radiosity for both faces, or that
+/// received on one face only, would not.
+#[test]
+fn a_two_sided_plate_in_the_furnace_is_uniform_on_both_faces() {
+    let mut s = cube([0.5; 3], [1.0; 3]);
+    let mut plate = s.objects[0].clone();
+    plate.name = "plate".into();
+    plate.polygons.truncate(1);
+    plate.polygons[0].vertices = vec![
+        Vec3::new(0.5, 0.2, 0.2),
+        Vec3::new(0.5, 0.8, 0.2),
+        Vec3::new(0.5, 0.8, 0.8),
+        Vec3::new(0.5, 0.2, 0.8),
+    ];
+    s.objects.push(plate);
+    s.materials[0].two_sided = true;
+    let mesh_settings = MeshSettings {
+        patch_size: Some(0.25),
+        element_size: Some(0.1),
+        ..MeshSettings::default()
+    };
+    for kind in FURNACE_METHODS {
+        let solver = solve(&s, mesh_settings, options(&s, kind, 1e-4));
+        // The plate's leaves, on both faces.
+        let mesh = solver.mesh();
+        let faces: Vec<f32> = solver
+            .leaves()
+            .iter()
+            .filter(|e| mesh.element_object()[e.index()] == 1)
+            .map(|e| mesh.element_normals()[e.index()].x)
+            .collect();
+        assert!(faces.iter().any(|&x| x > 0.99) && faces.iter().any(|&x| x < -0.99));
+        // The walls are two-sided as well: their outer faces see nothing and emit their π·Le
+        // into the void, which leaves them at π·Le.
+        let inner: Vec<usize> = (0..solver.leaves().len())
+            .filter(|&k| {
+                let e = solver.leaves()[k];
+                let (c, n) = (
+                    mesh.element_centres()[e.index()],
+                    mesh.element_normals()[e.index()],
+                );
+                mesh.element_object()[e.index()] == 1 || n.dot(Vec3::splat(0.5) - c) > 0.0
+            })
+            .collect();
+        let mut worst: f64 = 0.0;
+        for &k in &inner {
+            worst = worst.max((solver.radiosity()[k].x / (2.0 * PI) - 1.0).abs());
+        }
+        for k in (0..solver.leaves().len()).filter(|k| !inner.contains(k)) {
+            assert!((solver.radiosity()[k].x / PI - 1.0).abs() < 1e-9);
+        }
+        // The hemicube sees the plate from each patch's centre only, which misjudges what the
+        // plate hides from the rest of the patch: 1.6% here, 7% with patches twice as large.
+        let tolerance = match kind {
+            MethodKind::Hemicube => 0.02,
+            _ => furnace_tolerance(kind, false) + 0.003,
+        };
+        assert!(
+            worst < tolerance,
+            "{}: worst inner element error {worst:.5}",
+            kind.name()
+        );
+        assert!(solver.energy().imbalance() < 1e-6);
+    }
+}
+
+const PARTITION: &str = r#"{"materials": {
+              "wall": {"reflectance": [0.5, 0.5, 0.5]},
+              "partition": {"reflectance": [0.8, 0.8, 0.8], "two_sided": true}},
+            "objects": [
+              {"name": "room", "material": "wall", "polygons": [
+                [[0,0,1],[0.5,0,1],[0.5,0,0],[0,0,0]], [[0.5,0,1],[1,0,1],[1,0,0],[0.5,0,0]],
+                [[0.5,1,0],[0.5,1,1],[0,1,1],[0,1,0]], [[1,1,0],[1,1,1],[0.5,1,1],[0.5,1,0]],
+                [[0,1,0],[0,1,1],[0,0,1],[0,0,0]], [[1,0,1],[1,1,1],[1,1,0],[1,0,0]],
+                [[0.5,0,0],[0.5,1,0],[0,1,0],[0,0,0]], [[1,0,0],[1,1,0],[0.5,1,0],[0.5,0,0]],
+                [[0,1,1],[0.5,1,1],[0.5,0,1],[0,0,1]], [[0.5,1,1],[1,1,1],[1,0,1],[0.5,0,1]]]},
+              {"name": "partition", "material": "partition", "polygons": [
+                [[0.5,0,0],[0.5,1,0],[0.5,1,1],[0.5,0,1]]]}],
+            "lights": [{"type": "point", "position": [0.25, 0.5, 0.5],
+                        "intensity": [1, 1, 1]}]}"#;
+
+/// A closed room split in two by a two-sided partition, lit by a lamp on one side only: the
+/// other side, partition face included, stays dark, while the lit face reflects. (The walls
+/// are modelled in halves that meet under the partition, as a room with a partition is.)
+#[test]
+fn a_two_sided_partition_keeps_the_dark_side_dark() {
+    let s = scene(PARTITION);
+    for kind in FURNACE_METHODS {
+        let solver = solve(&s, coarse(1500), options(&s, kind, 1e-4));
+        let mesh = solver.mesh();
+        let (mut lit_face, mut dark) = (0.0f64, 0.0f64);
+        for (k, e) in solver.leaves().iter().enumerate() {
+            let (c, n) = (
+                mesh.element_centres()[e.index()],
+                mesh.element_normals()[e.index()],
+            );
+            let b = solver.radiosity()[k].x;
+            let on_partition = mesh.element_object()[e.index()] == 1;
+            if on_partition && n.x < 0.0 {
+                lit_face = lit_face.max(b);
+            } else if (on_partition && n.x > 0.0) || c.x > 0.5 + 1e-4 {
+                dark = dark.max(b);
+            }
+        }
+        // Unoccluded, the partition's centre gets I/d² = 16 W·m⁻² and reflects 0.8 of it.
+        assert!(
+            lit_face > 0.8 * 16.0,
+            "{}: lit face {lit_face}",
+            kind.name()
+        );
+        // The point methods leak nothing; the hemicube a few 1e-6 of the lit face where the
+        // partition meets the walls (a pixel's footprint at the contact line).
+        assert!(
+            dark <= 1e-5 * lit_face,
+            "{}: the dark side reads {dark} (lit face {lit_face})",
+            kind.name()
+        );
+        assert!(solver.energy().imbalance() < 1e-6);
+    }
+}
+
 /// Differential area below one corner of an a×b rectangle at distance c, parallel
 /// (Howell's catalogue, in REFERENCE.md).
 fn corner_ff(a: f64, b: f64, c: f64) -> f64 {
@@ -276,21 +399,47 @@ fn centres(solver: &Solver) -> Vec<Vec3> {
         .collect()
 }
 
+/// The mean over the 0.25 × 0.25 floor element centred at `c` of `f(point)`, by 64 × 64
+/// midpoint quadrature (independent of the solver's solid angles).
+fn element_mean(c: Vec3, f: impl Fn(Vec3) -> f64) -> f64 {
+    let n = 64;
+    let h = 0.25 / n as f32;
+    let mut sum = 0.0;
+    for i in 0..n {
+        for j in 0..n {
+            let x = c.x - 0.125 + (i as f32 + 0.5) * h;
+            let z = c.z - 0.125 + (j as f32 + 0.5) * h;
+            sum += f(Vec3::new(x, 0.0, z));
+        }
+    }
+    sum / (n * n) as f64
+}
+
+/// Irradiance I·cosθ/d² (per unit intensity) at floor point `p` from a light at `light`.
+fn inverse_square(light: Vec3, p: Vec3) -> f64 {
+    let d = (light - p).as_dvec3();
+    d.normalize().y / d.length_squared()
+}
+
 #[test]
 fn a_point_light_follows_the_inverse_square_law() {
     let (_, solver) =
         lit_floor(r#"{"type": "point", "position": [0.3, 1.5, -0.2], "intensity": [10, 20, 5]}"#);
     let light = Vec3::new(0.3, 1.5, -0.2);
+    let mut worst_centre: f64 = 0.0;
     for (c, b) in centres(&solver).iter().zip(solver.radiosity()) {
-        let d = light - *c;
-        let cos = d.normalize().y as f64;
-        let e = DVec3::new(10.0, 20.0, 5.0) * cos / f64::from(d.length_squared());
+        // Each element takes the mean of I·cosθ/d² over its area, which differs from the
+        // value at its centre by up to 1% under the light.
+        let e = DVec3::new(10.0, 20.0, 5.0) * element_mean(*c, |p| inverse_square(light, p));
         let expected = 0.5 * e;
         assert!(
-            (*b - expected).abs().max_element() < 1e-5 * expected.max_element(),
+            (*b - expected).abs().max_element() < 2e-5 * expected.max_element(),
             "{c}: {b} vs {expected}"
         );
+        let centre = 0.5 * 20.0 * inverse_square(light, *c);
+        worst_centre = worst_centre.max((b.y / centre - 1.0).abs());
     }
+    assert!(worst_centre > 1e-3 && worst_centre < 0.02, "{worst_centre}");
     // The light's power: 4π·I emitted; the floor takes what its solid angle gets.
     let e = solver.energy();
     assert!((e.emitted.y - 4.0 * PI * 20.0).abs() < 1e-9);
@@ -303,23 +452,36 @@ fn a_spot_light_is_full_inside_zero_outside_and_ramps_between() {
         r#"{"type": "spot", "position": [0, 2, 0], "direction": [0, -1, 0], "inner_angle_deg": 20, "outer_angle_deg": 40, "intensity": [8, 8, 8]}"#,
     );
     let light = Vec3::new(0.0, 2.0, 0.0);
+    let falloff = |p: Vec3| {
+        let theta = f64::from((p - light).normalize().dot(Vec3::NEG_Y))
+            .clamp(-1.0, 1.0)
+            .acos()
+            .to_degrees();
+        ((40.0 - theta) / 20.0).clamp(0.0, 1.0)
+    };
     let (mut inside, mut outside, mut ramp) = (0, 0, 0);
     for (c, b) in centres(&solver).iter().zip(solver.radiosity()) {
-        let d = *c - light;
-        let theta = d.normalize().dot(Vec3::NEG_Y).acos().to_degrees();
-        let point = 0.5 * 8.0 * (-d.normalize().y) / d.length_squared();
-        let expected = if theta <= 20.0 {
+        let theta = (*c - light)
+            .normalize()
+            .dot(Vec3::NEG_Y)
+            .acos()
+            .to_degrees();
+        let full = 0.5 * 8.0 * element_mean(*c, |p| inverse_square(light, p));
+        let expected = 0.5 * 8.0 * element_mean(*c, |p| falloff(p) * inverse_square(light, p));
+        // Within the cone the element mean is exact; across the ramp the falloff is taken per
+        // sub-triangle (measured: within 0.1% of the unattenuated value).
+        let tolerance = if theta < 15.0 {
             inside += 1;
-            point
-        } else if theta >= 40.0 {
+            2e-5
+        } else if theta > 45.0 {
             outside += 1;
             0.0
         } else {
             ramp += 1;
-            point * (40.0 - theta) / 20.0
+            2e-3
         };
         assert!(
-            (b.x as f32 - expected).abs() <= 1e-5 * point,
+            (b.x - expected).abs() <= tolerance * full,
             "θ = {theta}: {} vs {expected}",
             b.x
         );

@@ -12,11 +12,9 @@
 use glam::DVec3;
 use radiosity_formfactor::{FormFactors, Method, MethodKind, Receivers, Shooter};
 use radiosity_mesh::{ElementId, PatchId};
-use rayon::prelude::*;
 
-use super::{Shot, Solver};
+use super::{Shot, Solver, light_on_elements};
 use crate::error::Result;
-use crate::lights;
 
 /// When and how much to refine.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -200,17 +198,12 @@ impl Solver {
         let mut received = vec![DVec3::ZERO; children.len()];
         let (vis, far) = (&self.visibility, self.far);
         for light in &self.lights[..self.next_light] {
-            let kind = light.kind;
-            let e: Vec<DVec3> = centres
-                .par_iter()
-                .zip(normals.par_iter())
-                .map(|(&p, &n)| lights::irradiance(&kind, vis, p, n, far).as_dvec3())
-                .collect();
+            let (e, rays) = light_on_elements(&light.kind, mesh, vis, children, far);
             for (r, e) in received.iter_mut().zip(e) {
-                *r += e;
+                *r += e.as_dvec3();
             }
             report.gathered_from += 1;
-            report.rays += centres.len() as u64;
+            report.rays += rays;
         }
         let mut method = Method::new(MethodKind::Analytic);
         if let Method::Analytic(p) = &mut method {
@@ -221,7 +214,7 @@ impl Solver {
         let mut factors = vec![0.0f32; children.len()];
         for &(patch, shot) in &self.history {
             let corners = mesh.patch_corners(PatchId(patch));
-            let shooter = Shooter::try_new(patch, corners, mesh.patch_two_sided()[patch as usize])?;
+            let shooter = Shooter::try_new(patch, corners, false)?;
             let r = gather.shoot(vis, &shooter, &receivers, &mut factors)?;
             for (k, (&f, c)) in factors.iter().zip(children).enumerate() {
                 // A patch does not light its own elements.
