@@ -49,6 +49,7 @@ fn check(method: FormFactorMethod, elements: Option<u32>, tol: &Tolerances) {
 
     let rows = support::compare_objects(&scene, &solver, &reference);
     let table = support::describe(&rows);
+    eprintln!("{what}:\n{table}");
     for (name, _, _, err, se) in &rows {
         // Each tolerance keeps three standard errors of the reference beyond what we achieve.
         assert!(
@@ -72,19 +73,31 @@ fn check(method: FormFactorMethod, elements: Option<u32>, tol: &Tolerances) {
     if let Some(points_tol) = tol.points {
         let points = support::compare_points(&scene, &solver, &reference);
         let mut block_errors = Vec::new();
-        for ((r, ours, err), p) in points.iter().zip(&reference.points) {
+        for ((_, _, err), p) in points.iter().zip(&reference.points) {
             if BLOCKS.contains(&p.object.as_str()) {
                 block_errors.push(err.element_sum() / 3.0);
-                continue;
             }
+        }
+        let mean = block_errors.iter().sum::<f64>() / block_errors.len() as f64;
+        let worst = points
+            .iter()
+            .zip(&reference.points)
+            .filter(|(_, p)| !BLOCKS.contains(&p.object.as_str()))
+            .map(|((_, _, err), _)| err.abs().max_element())
+            .fold(0.0, f64::max);
+        eprintln!(
+            "{what}: points off the blocks within {:.2}%, block points' mean {:.2}%",
+            worst * 100.0,
+            mean * 100.0
+        );
+        for ((r, ours, err), p) in points.iter().zip(&reference.points) {
             assert!(
-                err.abs().max_element() <= points_tol,
+                BLOCKS.contains(&p.object.as_str()) || err.abs().max_element() <= points_tol,
                 "{what}: point on {} at {} has L = {ours:.4} against {r:.4}",
                 p.object,
                 p.position
             );
         }
-        let mean = block_errors.iter().sum::<f64>() / block_errors.len() as f64;
         assert!(
             mean < 0.0 && mean > -tol.block_points_mean_low,
             "{what}: block points' mean error {:.2}% (FIXME in Tolerances)",
@@ -99,6 +112,7 @@ fn check(method: FormFactorMethod, elements: Option<u32>, tol: &Tolerances) {
         reference.image.height,
     );
     let rmse = support::relative_rmse(&image, &reference.image);
+    eprintln!("{what}: render relative RMSE {:.2}%", rmse * 100.0);
     assert!(
         rmse <= tol.render,
         "{what}: render relative RMSE {:.2}% (reference noise {:.2}%)",

@@ -54,24 +54,60 @@ impl Default for AnalyticParams {
 /// This ignores which side of the polygon faces `p`; [`point_to_shooter`] applies that.
 pub fn point_to_polygon(p: Vec3, n: Vec3, polygon: &[Vec3]) -> f32 {
     debug_assert!(polygon.len() <= MAX_SHOOTER_VERTICES);
+    // Clip only where the polygon crosses the tangent plane (the common case is wholly above).
     let mut clipped = [Vec3::ZERO; MAX_SHOOTER_VERTICES + 1];
-    let count = clip_to_half_space(polygon, p, n, &mut clipped);
-    if count == 0 {
-        return 0.0;
-    }
+    let above = polygon.iter().all(|&v| (v - p).dot(n) > 0.0);
+    let vertices = if above {
+        polygon
+    } else {
+        let count = clip_to_half_space(polygon, p, n, &mut clipped);
+        if count == 0 {
+            return 0.0;
+        }
+        &clipped[..count]
+    };
     let mut sum = 0.0f32;
-    let mut a = clipped[count - 1] - p;
-    for &v in &clipped[..count] {
+    let mut a = vertices[vertices.len() - 1] - p;
+    for &v in vertices {
         let b = v - p;
         let c = a.cross(b);
         let len = c.length();
         if len > 0.0 {
-            let beta = len.atan2(a.dot(b));
+            let beta = atan2_positive(len, a.dot(b));
             sum += beta * n.dot(c) / len;
         }
         a = b;
     }
     (sum.abs() * (0.5 * std::f32::consts::FRAC_1_PI)).min(1.0)
+}
+
+/// atan2(y, x) for y ≥ 0, in [0, π], several times cheaper than libm's: atan(t)/t on [0, 1]
+/// as a degree-14 even polynomial (a least-squares fit on Chebyshev nodes, relative error
+/// below 1e-7, about an f32 ulp), folded over the octants.
+#[inline(always)]
+fn atan2_positive(y: f32, x: f32) -> f32 {
+    let ax = x.abs();
+    let (num, den, swap) = if ax >= y {
+        (y, ax, false)
+    } else {
+        (ax, y, true)
+    };
+    if den == 0.0 {
+        return 0.0;
+    }
+    let t = num / den;
+    let t2 = t * t;
+    let mut r = t
+        * (0.999_999_96
+            + t2 * (-0.333_323_03
+                + t2 * (0.199_736_8
+                    + t2 * (-0.140_401_4
+                        + t2 * (0.099_679_24
+                            + t2 * (-0.060_219_13 + t2 * (0.024_756_78 + t2 * -0.004_831_17)))))));
+    if swap {
+        r = std::f32::consts::FRAC_PI_2 - r;
+    }
+    if x < 0.0 { std::f32::consts::PI - r } else { r }
 }
 
 /// [`point_to_polygon`] for a shooter: zero when `p` is behind a one-sided shooter or in its
@@ -134,6 +170,21 @@ pub(crate) fn receiver(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_fast_atan2_agrees_with_libm() {
+        let mut worst: f64 = 0.0;
+        for i in 0..=2000 {
+            let angle = std::f64::consts::PI * f64::from(i) / 2000.0;
+            for r in [1e-6f64, 1.0, 1e6] {
+                let (y, x) = ((angle.sin() * r) as f32, (angle.cos() * r) as f32);
+                let exact = f64::from(y).atan2(f64::from(x));
+                worst = worst.max((f64::from(atan2_positive(y, x)) - exact).abs());
+            }
+        }
+        assert!(worst < 5e-7, "{worst:e}");
+        assert_eq!(atan2_positive(0.0, 0.0), 0.0);
+    }
     use glam::vec3;
 
     /// Differential area parallel to an a×b rectangle at distance c below one corner

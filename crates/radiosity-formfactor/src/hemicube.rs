@@ -30,6 +30,14 @@ pub struct HemicubeParams {
     /// Visibility rays per near-field receiver (rounded up to a square grid of strata on the
     /// shooter); 0 treats the near field as unoccluded.
     pub near_field_rays: u32,
+    /// For receivers far from the shooter (5 shooter radii) that cover a few pixels (4), take
+    /// the classic hemicube value through reciprocity, F_ji = F_ij·A_i/A_j with F_ij the delta
+    /// form factors of the pixels that show element j, instead of the exact point-to-polygon
+    /// form factor times the fraction seen: no exact form factor to compute for them, noisier
+    /// per element, unbiased over the random rotations. The solver uses it for weak shots,
+    /// whose noise averages out over many. Needs receivers at element centres (others take
+    /// the exact value).
+    pub reciprocity: bool,
 }
 
 impl HemicubeParams {
@@ -40,6 +48,7 @@ impl HemicubeParams {
             seed: 0x4e41_cbe5,
             near_field_radii: DEFAULT_NEAR_FIELD_RADII,
             near_field_rays: 4,
+            reciprocity: false,
         }
     }
 
@@ -50,6 +59,7 @@ impl HemicubeParams {
             seed: 0x4e41_cbe5,
             near_field_radii: DEFAULT_NEAR_FIELD_RADII,
             near_field_rays: 64,
+            reciprocity: false,
         }
     }
 
@@ -84,6 +94,7 @@ impl Default for HemicubeParams {
             seed: 0x4e41_cbe5,
             near_field_radii: DEFAULT_NEAR_FIELD_RADII,
             near_field_rays: 16,
+            reciprocity: false,
         }
     }
 }
@@ -197,8 +208,22 @@ struct Face {
 /// The most vertices a triangle has after clipping at the near plane and the horizon.
 const MAX_CLIPPED: usize = 5;
 
-/// The tag of a triangle the hemicube does not draw: the back of a face that has another face
-/// back to back with it (element ids are checked to be below it).
+/// With [`HemicubeParams::reciprocity`], receivers that cover fewer pixels than this take the
+/// exact value instead. 0: every far receiver takes the classic value, those no pixel shows
+/// included (zero this shot, their share of the pixels gone to their neighbours), which keeps
+/// the estimator unbiased and the shot's power whole; a floor above 0 mixes the two values and
+/// costs rays for the sub-pixel receivers (the Cornell box: twice the rays, no more accurate).
+const RECIPROCITY_MIN_PIXELS: f32 = 0.0;
+
+/// With [`HemicubeParams::reciprocity`], receivers nearer the shooter's centre than this many
+/// shooter radii take the exact value instead: the classic hemicube sees from the centre only,
+/// which misjudges the form factor from the whole shooter to a receiver close by (the Cornell
+/// box's points near the floor read 6% low with reciprocity from 2 radii, 4.5% from 5).
+const RECIPROCITY_FAR_RADII: f32 = 5.0;
+
+/// The tag of a triangle the hemicube does not draw: one wholly behind the shooter's plane, or
+/// the back of a face that has another face back to back with it (element ids are checked to
+/// be below it).
 const HIDDEN: u32 = NO_ELEMENT - 1;
 
 impl Face {
@@ -518,7 +543,9 @@ impl Hemicube {
                     // Seen from its back, an element occludes but does not receive; where
                     // another face lies back to back with it, that face is seen instead.
                     let normal = (local[1] - local[0]).cross(local[2] - local[0]);
-                    *tag = if normal.dot(-local[0]) > 0.0 {
+                    *tag = if local.iter().all(|v| v.z < near) {
+                        HIDDEN // behind the shooter: on no face
+                    } else if normal.dot(-local[0]) > 0.0 {
                         element
                     } else if vis.is_back_to_back(k) {
                         HIDDEN
@@ -603,6 +630,13 @@ impl Hemicube {
         let [t, b, n] = self.frame;
         let faces = &self.faces;
         let one_sided = !shooter.is_two_sided();
+        let reciprocity = p.reciprocity && matches!(receivers.links, ReceiverLinks::Centres);
+        let a_i = shooter.area();
+        // Reciprocity needs a receiver that covers a few pixels (in mean delta form factors:
+        // the five faces hold 3·res² pixels summing to 1) and that is far enough for the
+        // shooter's centre to stand for the whole shooter.
+        let min_coverage = RECIPROCITY_MIN_PIXELS / (3.0 * (p.resolution as f32).powi(2));
+        let far_squared = (RECIPROCITY_FAR_RADII * shooter.radius()).powi(2);
         let plane_tolerance = 4.0 * vis.epsilon();
         // A pixel's width at unit distance, on the top face's finest part.
         let pixel_angle = 2.0 / p.resolution as f32;
@@ -636,6 +670,13 @@ impl Hemicube {
                 };
                 if c > 0.0 && s == 0.0 {
                     return 0; // covered pixels, all hidden: no need for the exact value
+                }
+                if reciprocity && c >= min_coverage && pt.distance_squared(centroid) >= far_squared
+                {
+                    if let Some(&a_j) = areas.get(j).filter(|&&a| a > 0.0) {
+                        *o = s * a_i / a_j;
+                        return 0;
+                    }
                 }
                 let f = point_to_polygon(pt, nrm, shooter.vertices());
                 if f == 0.0 {

@@ -132,3 +132,72 @@ fn hemicube_receivers_smaller_than_a_pixel_keep_their_form_factor() {
         }
     }
 }
+
+/// The hemicube's reciprocity mode (the solver's estimator for weak shots) against the exact
+/// values: each shot delivers the shooter's power (Σ_j A_j F_j→i = A_i in a closed cube; the
+/// classic values hand out the pixels' delta form factors, which sum to 1, and the near field's
+/// exact values differ by a little from their pixels' share: within 1%), and, over
+/// many random rotations, each far receiver's value averages to the analytic one (unbiased).
+#[test]
+fn reciprocity_conserves_each_shot_and_averages_to_the_exact_values() {
+    let (scene, polys) = patched_cube(4, 5);
+    let vis = scene.visibility();
+    let receivers = scene.receivers();
+    let shooter_idx = 5; // a floor patch off the centre
+    let shooter = Shooter::try_new(shooter_idx as u32, &polys[shooter_idx], false).unwrap();
+    let a_i = f64::from(shooter.area());
+    let mut exact = vec![0.0f32; receivers.len()];
+    FormFactors::try_new(Method::accurate(MethodKind::Analytic))
+        .unwrap()
+        .shoot(&vis, &shooter, &receivers, &mut exact)
+        .unwrap();
+    let mut mean = vec![0.0f64; receivers.len()];
+    let mut out = vec![0.0f32; receivers.len()];
+    let seeds = 64;
+    for seed in 0..seeds {
+        let params = HemicubeParams {
+            resolution: 128,
+            reciprocity: true,
+            seed,
+            ..HemicubeParams::default()
+        };
+        FormFactors::try_new(Method::Hemicube(params))
+            .unwrap()
+            .shoot(&vis, &shooter, &receivers, &mut out)
+            .unwrap();
+        let power: f64 = out
+            .iter()
+            .zip(&scene.areas)
+            .map(|(&f, &a)| f64::from(f) * f64::from(a))
+            .sum();
+        assert!(
+            (power / a_i - 1.0).abs() < 1e-2,
+            "seed {seed}: Σ A_j F_ji / A_i = {}",
+            power / a_i
+        );
+        for (m, &f) in mean.iter_mut().zip(&out) {
+            *m += f64::from(f) / f64::from(seeds as u32);
+        }
+    }
+    // Far receivers (the ceiling, 1 away; the shooter's radius is 0.18), averaged over 64
+    // rotations: the ceiling as a whole within 1.5% of the exact value (+1.1%), elements within
+    // 4% RMS (10 pixels each at 128 across: the classic hemicube's aliasing, which shrinks as
+    // shots add up but, with rotations about the normal only, not to zero).
+    let ceiling = scene.surfaces[16].start..scene.surfaces[31].end;
+    let n = ceiling.len() as f64;
+    let (mut squares, mut sum_mean, mut sum_exact) = (0.0f64, 0.0f64, 0.0f64);
+    for j in ceiling {
+        let e = f64::from(exact[j]);
+        squares += (mean[j] / e - 1.0).powi(2);
+        sum_mean += mean[j] * f64::from(scene.areas[j]);
+        sum_exact += e * f64::from(scene.areas[j]);
+    }
+    let rms = (squares / n).sqrt();
+    eprintln!(
+        "reciprocity: ceiling {:+.2}%, elements {:.2}% RMS",
+        (sum_mean / sum_exact - 1.0) * 100.0,
+        rms * 100.0
+    );
+    assert!((sum_mean / sum_exact - 1.0).abs() < 0.015);
+    assert!(rms < 0.04);
+}

@@ -69,13 +69,21 @@ impl SolverOptions {
 }
 
 /// `method` with its resolution or sample counts divided by 2^`level` (down to the smallest
-/// that still works): the estimator for weak shots.
+/// that still works), and for the hemicube at level 2 the classic reciprocity values instead:
+/// the estimator for weak shots.
 fn coarsened(method: Method, level: u32) -> Method {
     let f = 1u32 << level;
     match method {
         Method::Hemicube(mut p) => {
-            p.resolution = (p.resolution / f).max(32) & !1;
             p.near_field_rays = (p.near_field_rays / f).max(4);
+            // The weakest shots (nine in ten of a solve's) take the classic hemicube's values
+            // for far receivers: no exact form factor and no ray for most receivers, and the
+            // aliasing of small elements averages out over the many shots. They keep half the
+            // resolution, as the middle tier does: at a quarter the aliasing shows (Cornell
+            // box points 5.0% off instead of 4.4%). Together: 60% of the rays and 80% of the
+            // time of the exact values at a quarter resolution, as accurate.
+            p.reciprocity = level >= 2;
+            p.resolution = (p.resolution / f.min(2)).max(32) & !1;
             Method::Hemicube(p)
         }
         Method::RayCast(mut p) => {
@@ -213,9 +221,10 @@ pub struct Solver {
     /// `patch_leaf_list[patch_leaf_offsets[p]..patch_leaf_offsets[p + 1]]`: receiver indices.
     patch_leaf_offsets: Vec<u32>,
     patch_leaf_list: Vec<u32>,
-    /// Area of each patch's leaves that are not buried, and their area centroid.
+    /// Area of each patch's leaves that are not buried; their area centroid where the patch
+    /// is partly buried.
     patch_open_area: Vec<f64>,
-    patch_open_centroid: Vec<Vec3>,
+    patch_open_centroid: Vec<Option<Vec3>>,
     /// Per receiver: enclosed by back faces in every direction (the floor under a box).
     buried: Vec<bool>,
     patch_unshot_power: Vec<DVec3>,
@@ -393,23 +402,22 @@ impl Solver {
                 self.patch_leaf_offsets[p] as usize,
                 self.patch_leaf_offsets[p + 1] as usize,
             );
-            let (mut open, mut weighted) = (0.0f64, DVec3::ZERO);
+            let (mut open, mut total, mut weighted) = (0.0f64, 0.0f64, DVec3::ZERO);
             for &k in &self.patch_leaf_list[a..b] {
+                let area = f64::from(self.areas[k as usize]);
+                total += area;
                 if !self.buried[k as usize] {
-                    let area = f64::from(self.areas[k as usize]);
                     open += area;
                     weighted += self.centres[k as usize].as_dvec3() * area;
                 }
             }
-            let total = f64::from(mesh.patch_areas()[p]);
-            // A patch wholly buried (or nearly, by rounding) shoots as it is.
-            if open <= 1e-6 * total || open >= total * (1.0 - 1e-6) {
-                self.patch_open_area.push(total);
-                self.patch_open_centroid.push(mesh.patch_centres()[p]);
-            } else {
-                self.patch_open_area.push(open);
-                self.patch_open_centroid.push((weighted / open).as_vec3());
-            }
+            // The books need the open area exactly (its leaves keep the overshoot); the eye
+            // moves only for a patch that is partly buried.
+            self.patch_open_area.push(open);
+            self.patch_open_centroid.push(
+                (open > 1e-6 * total && open < total * (1.0 - 1e-6))
+                    .then(|| (weighted / open).as_vec3()),
+            );
         }
         self.factors = vec![0.0; n];
         self.total_area = self.areas.iter().map(|&a| f64::from(a)).sum();
@@ -483,12 +491,13 @@ impl Solver {
 
     /// The ambient term of Cohen et al. 1988: the unshot power spread over the scene and
     /// multiplied by the interreflection factor 1 / (1 − ρ̄) of the area-weighted mean
-    /// reflectance. Zero once converged.
+    /// reflectance. Zero once converged, and where overshooting has run ahead of the light
+    /// still to come (a negative total unshot power) rather than negative.
     pub fn ambient(&self) -> DVec3 {
         if self.total_area <= 0.0 {
             return DVec3::ZERO;
         }
-        let unshot = self.energy.unshot / self.total_area;
+        let unshot = self.energy.unshot.max(DVec3::ZERO) / self.total_area;
         unshot / (DVec3::ONE - self.mean_reflectance)
     }
 
@@ -647,8 +656,10 @@ impl Solver {
         // The hemicube multiplies the whole polygon's exact form factor by what it sees from
         // its eye, so the eye must be where light can leave: in the open part. (The point
         // methods sample the whole polygon with visibility.)
-        if open < area && matches!(self.options.method, Method::Hemicube(_)) {
-            shooter = shooter.with_eye(self.patch_open_centroid[p]);
+        if let Some(eye) = self.patch_open_centroid[p]
+            && matches!(self.options.method, Method::Hemicube(_))
+        {
+            shooter = shooter.with_eye(eye);
         }
         let shot = power / area;
         let receivers = Receivers::at_element_centres(&self.centres, &self.normals, &self.areas);

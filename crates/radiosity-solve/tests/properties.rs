@@ -427,3 +427,41 @@ fn overshooting_keeps_radiosity_non_negative_up_to_rounding() {
         );
     }
 }
+
+/// Found by the `pipeline` fuzz target's fourth run (tests/data/fuzz/overshoot_run4_*.json,
+/// with their `.pipeline.bin` inputs): rooms reflecting up to 99.6% with overshooting.
+/// (1) The books were off by 1.2e-6: a patch's open area came from the mesh's f32 patch
+/// area instead of the sum of its leaves, and overshooting at ρ = 0.996 multiplies the
+/// overshoot by 1/(1 − ρ) = 250. (2) The total unshot power went negative where the overshoot
+/// ran ahead of the light to come, and with it the ambient term: B + ρ·ambient < 0. Now the
+/// books use the leaves' areas and the ambient term is never negative.
+#[test]
+fn overshooting_in_very_reflective_rooms_keeps_books_and_signs() {
+    let mut ran_ahead = 0;
+    for (k, shots) in [(1, 6), (2, 6), (3, 5), (4, 6), (5, 8), (6, 8)] {
+        let scene = Scene::load(fixture(&format!("overshoot_run4_{k}.json"))).unwrap();
+        let mut solver = Solver::from_scene(&scene).unwrap();
+        for step in 1..=shots {
+            if solver.step().unwrap().is_none() {
+                break;
+            }
+            let imbalance = solver.energy().imbalance();
+            assert!(
+                imbalance < 1e-6,
+                "{k}, step {step}: imbalance {imbalance:e}"
+            );
+            if solver.energy().unshot.min_element() < 0.0 {
+                ran_ahead += 1;
+            }
+            assert!(solver.ambient().min_element() >= 0.0);
+            for b in solver.radiosity_with_ambient() {
+                assert!(
+                    b.min_element() >= 0.0,
+                    "{k}, step {step}: B + ρ·ambient = {b}"
+                );
+            }
+        }
+    }
+    // The case the ambient term must handle does occur here.
+    assert!(ran_ahead > 0);
+}
