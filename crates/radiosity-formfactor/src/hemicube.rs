@@ -277,8 +277,13 @@ impl Face {
             // neighbours matter most) and, on side faces, at the horizon.
             let mut a = [Vec3::ZERO; MAX_CLIPPED];
             let mut b = [Vec3::ZERO; MAX_CLIPPED];
-            let mut n = clip(&v, &mut a, |p| p.z - near);
-            if side && n > 0 {
+            let mut n = if v.iter().all(|p| p.z >= near) {
+                a[..3].copy_from_slice(&v);
+                3
+            } else {
+                clip(&v, &mut a, |p| p.z - near)
+            };
+            if side && n > 0 && a[..n].iter().any(|p| p.y < 0.0) {
                 n = clip(&a[..n], &mut b, |p| p.y);
                 a[..n].copy_from_slice(&b[..n]);
             }
@@ -369,10 +374,10 @@ impl Face {
         }
         let lo = a.0.min(b.0).min(c.0);
         let hi = a.0.max(b.0).max(c.0);
-        let x0 = (lo.x - 0.5).ceil().max(0.0);
-        let y0 = (lo.y - 0.5).ceil().max(0.0);
-        let x1 = (hi.x - 0.5).floor().min(self.width as f32 - 1.0);
-        let y1 = (hi.y - 0.5).floor().min(self.height as f32 - 1.0);
+        let x0 = ceil_non_negative((lo.x - 0.5).max(0.0));
+        let y0 = ceil_non_negative((lo.y - 0.5).max(0.0));
+        let x1 = floor_small((hi.x - 0.5).min(self.width as f32 - 1.0));
+        let y1 = floor_small((hi.y - 0.5).min(self.height as f32 - 1.0));
         if x0 > x1 || y0 > y1 {
             return 0.0;
         }
@@ -423,6 +428,24 @@ impl Face {
         }
         covered
     }
+}
+
+/// ⌈v⌉ for 0 ≤ v < 2³¹ (or +∞, read as 2³¹), without a libm call (x86-64's baseline has no
+/// rounding instruction): the pixel bounds of every triangle need four of these.
+#[inline(always)]
+fn ceil_non_negative(v: f32) -> f32 {
+    let t = v as i32 as f32;
+    if t < v { t + 1.0 } else { t }
+}
+
+/// ⌊v⌋ for |v| < 2³¹ (saturating beyond, and −∞ for −∞), without a libm call.
+#[inline(always)]
+fn floor_small(v: f32) -> f32 {
+    if v == f32::NEG_INFINITY {
+        return v;
+    }
+    let t = v as i32 as f32;
+    if t > v { t - 1.0 } else { t }
 }
 
 /// Sutherland–Hodgman clip of a convex polygon to `dist(p) ≥ 0`; returns the vertex count.
@@ -763,6 +786,17 @@ mod tests {
         // The top face alone is 4 × the corner form factor of a unit square at distance 1.
         let top: f64 = top_delta_form_factors(256).iter().map(|&d| d as f64).sum();
         assert!((top - 4.0 * 0.138532).abs() < 1e-4, "{top}");
+    }
+
+    #[test]
+    fn pixel_bounds_round_like_libm() {
+        for v in [0.0f32, 0.25, 0.5, 1.0, 1.5, 7.999, 8.0, 255.5, 1e8] {
+            assert_eq!(ceil_non_negative(v), v.ceil(), "{v}");
+        }
+        for v in [-3.5f32, -1.0, -0.25, 0.0, 0.25, 1.0, 1.75, 255.5, -1e8, 1e8] {
+            assert_eq!(floor_small(v), v.floor(), "{v}");
+        }
+        assert_eq!(floor_small(f32::NEG_INFINITY), f32::NEG_INFINITY);
     }
 
     #[test]

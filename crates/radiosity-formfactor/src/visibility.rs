@@ -13,6 +13,7 @@ use obvhs::{
     triangle::Triangle,
 };
 
+use crate::geometry::NO_ELEMENT;
 use crate::{Error, Result};
 
 /// Default ray-offset scale: offsets are this fraction of the scene's bounding-box diagonal.
@@ -21,9 +22,10 @@ pub const DEFAULT_RELATIVE_EPSILON: f32 = 1e-5;
 /// The closest surface a ray meets.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Hit {
-    /// Element id the hit triangle is tagged with ([`crate::NO_ELEMENT`] for pure occluders).
+    /// Element id the hit triangle is tagged with ([`crate::NO_ELEMENT`] for pure occluders,
+    /// and when rays meet [`Visibility::set_occluders`]' occluders).
     pub element: u32,
-    /// Index of the hit triangle in the order given to [`Visibility::try_new`].
+    /// Index of the hit triangle in [`Visibility::occluders`].
     pub triangle_idx: u32,
     /// Distance along the (unit) ray direction.
     pub t: f32,
@@ -46,6 +48,10 @@ pub struct Visibility {
     /// Per input triangle: one face of a two-sided polygon, with the other face back to back
     /// (empty: none is).
     back_to_back: Vec<bool>,
+    /// What rays meet when not the triangles themselves (see [`Visibility::set_occluders`]),
+    /// with their back-to-back flags; empty: the triangles.
+    occluders: Vec<[Vec3; 3]>,
+    occluder_back_to_back: Vec<bool>,
     epsilon: f32,
     diagonal: f32,
     /// The BVH holds `(v − centre) · scale`: obvhs misses rays in scenes of about 1e-6 units,
@@ -79,6 +85,8 @@ impl Visibility {
             triangles: Vec::new(),
             elements: Vec::new(),
             back_to_back: Vec::new(),
+            occluders: Vec::new(),
+            occluder_back_to_back: Vec::new(),
             epsilon: 0.0,
             diagonal: 0.0,
             centre: Vec3A::ZERO,
@@ -116,6 +124,8 @@ impl Visibility {
         self.elements.clear();
         self.elements.extend_from_slice(elements);
         self.back_to_back.clear();
+        self.occluders.clear();
+        self.occluder_back_to_back.clear();
         let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
         for v in triangles.iter().flatten() {
             lo = lo.min(*v);
@@ -137,11 +147,75 @@ impl Visibility {
         } else {
             1.0
         };
+        self.build_bvh();
+        Ok(())
+    }
+
+    /// Rays (occlusion and closest hit) meet `occluders` instead of the triangles, which the
+    /// hemicube still draws: the same surfaces in fewer, larger triangles (a mesh's patches
+    /// for its elements), which a ray crosses in far fewer BVH nodes. They must lie within the
+    /// triangles' bounds (the offsets and the BVH's frame come from those).
+    /// `back_to_back[k]` marks occluders with another face back to back (see
+    /// [`Visibility::set_back_to_back`]). [`Visibility::rebuild`] undoes this.
+    pub fn set_occluders(&mut self, occluders: &[[Vec3; 3]], back_to_back: &[bool]) -> Result<()> {
+        if occluders.len() != back_to_back.len() {
+            return Err(Error::LengthMismatch {
+                what: "occluder back-to-back flags",
+                expected: occluders.len(),
+                actual: back_to_back.len(),
+            });
+        }
+        if let Some(k) = occluders
+            .iter()
+            .position(|t| t.iter().any(|v| !v.is_finite()))
+        {
+            return Err(Error::NonFinite {
+                what: "occluder triangle",
+                index: k,
+            });
+        }
+        if occluders.len() >= u32::MAX as usize {
+            return Err(Error::TooManyTriangles {
+                n_triangles: occluders.len(),
+            });
+        }
+        self.occluders.clear();
+        self.occluders.extend_from_slice(occluders);
+        self.occluder_back_to_back.clear();
+        if back_to_back.contains(&true) {
+            self.occluder_back_to_back.extend_from_slice(back_to_back);
+        }
+        self.build_bvh();
+        Ok(())
+    }
+
+    /// What rays meet: the occluders if set, else the triangles. [`Hit::triangle_idx`] indexes
+    /// this.
+    pub fn occluders(&self) -> &[[Vec3; 3]] {
+        if self.occluders.is_empty() {
+            &self.triangles
+        } else {
+            &self.occluders
+        }
+    }
+
+    /// Whether occluder `k` has a face back to back with it.
+    #[inline]
+    fn is_occluder_back_to_back(&self, k: usize) -> bool {
+        if self.occluders.is_empty() {
+            self.is_back_to_back(k)
+        } else {
+            self.occluder_back_to_back.get(k).copied().unwrap_or(false)
+        }
+    }
+
+    /// (Re)builds the BVH over [`Visibility::occluders`].
+    fn build_bvh(&mut self) {
         self.bvh_triangles.clear();
         self.bvh_sources.clear();
         self.bvh = None;
-        if triangles.is_empty() {
-            return Ok(());
+        if self.occluders().is_empty() {
+            return;
         }
         let tris = self.normalized_triangles();
         let bvh = build_cwbvh_from_tris(
@@ -156,7 +230,6 @@ impl Visibility {
                 .map(|&k| RtTriangle::from(&tris[k as usize])),
         );
         self.bvh = Some(bvh);
-        Ok(())
     }
 
     /// Marks the triangles that are one face of a two-sided polygon, whose other face lies
@@ -190,7 +263,7 @@ impl Visibility {
     fn normalized_triangles(&self) -> Vec<Triangle> {
         let (c, s) = (Vec3::from(self.centre), self.scale);
         let normalized: Vec<[Vec3; 3]> = self
-            .triangles
+            .occluders()
             .iter()
             .map(|t| t.map(|v| (v - c) * s))
             .collect();
@@ -248,7 +321,9 @@ impl Visibility {
         let intersect = |r: &Ray, k: usize| {
             let tri = &self.bvh_triangles[k];
             // `ng` is the negated counter-clockwise normal: `ng · d < 0` is a back face.
-            if tri.ng.dot(r.direction) < 0.0 && self.is_back_to_back(self.bvh_sources[k] as usize) {
+            if tri.ng.dot(r.direction) < 0.0
+                && self.is_occluder_back_to_back(self.bvh_sources[k] as usize)
+            {
                 f32::INFINITY
             } else {
                 intersect(tri, r)
@@ -257,7 +332,11 @@ impl Visibility {
         if bvh.ray_traverse(ray, &mut hit, intersect) {
             let source = self.bvh_sources[hit.primitive_id as usize];
             Some(Hit {
-                element: self.elements[source as usize],
+                element: if self.occluders.is_empty() {
+                    self.elements[source as usize]
+                } else {
+                    NO_ELEMENT
+                },
                 triangle_idx: source,
                 t: hit.t / self.scale,
             })
@@ -530,6 +609,59 @@ mod tests {
             });
             assert_eq!(v.is_occluded(o, d, t_max), brute);
         }
+    }
+
+    #[test]
+    fn coarse_occluders_answer_rays_as_the_fine_triangles_do() {
+        // Squares at several heights split into 8 × 8 cells (the fine triangles, as elements)
+        // and the same squares as two triangles each (the occluders, as patches).
+        let (mut fine, mut coarse) = (Vec::new(), Vec::new());
+        for k in 0..12 {
+            let o = vec3(
+                (k % 4) as f32 * 0.8,
+                (k / 4) as f32 * 0.9,
+                0.5 + 0.15 * k as f32,
+            );
+            let at = |i: usize, j: usize| o + vec3(i as f32 / 8.0, j as f32 / 8.0, 0.0);
+            for i in 0..8 {
+                for j in 0..8 {
+                    fine.push(([at(i, j), at(i + 1, j), at(i + 1, j + 1)], k));
+                    fine.push(([at(i, j), at(i + 1, j + 1), at(i, j + 1)], k));
+                }
+            }
+            coarse.push([at(0, 0), at(8, 0), at(8, 8)]);
+            coarse.push([at(0, 0), at(8, 8), at(0, 8)]);
+        }
+        let reference = build(&fine);
+        let mut v = build(&fine);
+        v.set_occluders(&coarse, &vec![false; coarse.len()])
+            .unwrap();
+        assert_eq!(v.occluders().len(), coarse.len());
+        let mut rng = crate::sampling::Rng::new(5);
+        for _ in 0..2000 {
+            let o = vec3(rng.next_f32() * 3.2, rng.next_f32() * 2.7, 0.0);
+            let d = vec3(
+                rng.next_f32() - 0.5,
+                rng.next_f32() - 0.5,
+                0.3 + rng.next_f32(),
+            )
+            .normalize();
+            let t_max = 4.0 * rng.next_f32();
+            assert_eq!(
+                v.is_occluded(o, d, t_max),
+                reference.is_occluded(o, d, t_max)
+            );
+            let (a, b) = (
+                v.closest_hit(o, d, t_max),
+                reference.closest_hit(o, d, t_max),
+            );
+            assert_eq!(a.is_some(), b.is_some());
+            if let (Some(a), Some(b)) = (a, b) {
+                assert!((a.t - b.t).abs() < 1e-5, "{} vs {}", a.t, b.t);
+                assert_eq!(a.element, NO_ELEMENT);
+            }
+        }
+        assert!(v.set_occluders(&coarse, &[false]).is_err());
     }
 
     #[test]

@@ -387,6 +387,21 @@ impl Solver {
             .map(|e| mesh.element_two_sided()[e.index()])
             .collect();
         self.visibility.set_back_to_back(&back_to_back)?;
+        // Rays meet the patches, the same surfaces as the leaves in far fewer triangles.
+        let (mut occluders, mut occluder_back_to_back) = (Vec::new(), Vec::new());
+        for p in 0..mesh.n_patches() {
+            let corners = mesh.patch_corners(PatchId(p as u32));
+            let two_sided = self
+                .patch_leaf_list
+                .get(self.patch_leaf_offsets[p] as usize)
+                .is_some_and(|&k| mesh.element_two_sided()[self.leaf_ids[k as usize].index()]);
+            for k in 1..corners.len().saturating_sub(1) {
+                occluders.push([corners[0], corners[k], corners[k + 1]]);
+                occluder_back_to_back.push(two_sided);
+            }
+        }
+        self.visibility
+            .set_occluders(&occluders, &occluder_back_to_back)?;
         self.far = self.visibility.diagonal() * 4.0 + 1.0;
         let (vis, far) = (&self.visibility, self.far);
         self.buried = self
@@ -835,7 +850,7 @@ fn is_buried(vis: &Visibility, p: Vec3, n: Vec3, far: f32) -> bool {
         .all(|&d| match vis.closest_hit(origin, d, far) {
             None => false,
             Some(hit) => {
-                let [a, b, c] = vis.triangles()[hit.triangle_idx as usize];
+                let [a, b, c] = vis.occluders()[hit.triangle_idx as usize];
                 (b - a).cross(c - a).dot(d) > 0.0
             }
         })
