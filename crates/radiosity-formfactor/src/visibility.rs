@@ -98,27 +98,7 @@ impl Visibility {
 
     /// Replaces the geometry and rebuilds the BVH, reusing the allocations.
     pub fn rebuild(&mut self, triangles: &[[Vec3; 3]], elements: &[u32]) -> Result<()> {
-        if triangles.len() != elements.len() {
-            return Err(Error::LengthMismatch {
-                what: "triangle element ids",
-                expected: triangles.len(),
-                actual: elements.len(),
-            });
-        }
-        if let Some(k) = triangles
-            .iter()
-            .position(|t| t.iter().any(|v| !v.is_finite()))
-        {
-            return Err(Error::NonFinite {
-                what: "occluder triangle",
-                index: k,
-            });
-        }
-        if triangles.len() >= u32::MAX as usize {
-            return Err(Error::TooManyTriangles {
-                n_triangles: triangles.len(),
-            });
-        }
+        check_triangles(triangles, elements.len(), "triangle element ids")?;
         self.triangles.clear();
         self.triangles.extend_from_slice(triangles);
         self.elements.clear();
@@ -158,27 +138,7 @@ impl Visibility {
     /// `back_to_back[k]` marks occluders with another face back to back (see
     /// [`Visibility::set_back_to_back`]). [`Visibility::rebuild`] undoes this.
     pub fn set_occluders(&mut self, occluders: &[[Vec3; 3]], back_to_back: &[bool]) -> Result<()> {
-        if occluders.len() != back_to_back.len() {
-            return Err(Error::LengthMismatch {
-                what: "occluder back-to-back flags",
-                expected: occluders.len(),
-                actual: back_to_back.len(),
-            });
-        }
-        if let Some(k) = occluders
-            .iter()
-            .position(|t| t.iter().any(|v| !v.is_finite()))
-        {
-            return Err(Error::NonFinite {
-                what: "occluder triangle",
-                index: k,
-            });
-        }
-        if occluders.len() >= u32::MAX as usize {
-            return Err(Error::TooManyTriangles {
-                n_triangles: occluders.len(),
-            });
-        }
+        check_triangles(occluders, back_to_back.len(), "occluder back-to-back flags")?;
         self.occluders.clear();
         self.occluders.extend_from_slice(occluders);
         self.occluder_back_to_back.clear();
@@ -396,6 +356,33 @@ impl Visibility {
         }
         Ok(())
     }
+}
+
+/// Refuses triangle lists that do not match their `n_tags` tags (`what` names them), hold a
+/// non-finite coordinate, or have more triangles than 32-bit ids allow.
+fn check_triangles(triangles: &[[Vec3; 3]], n_tags: usize, what: &'static str) -> Result<()> {
+    if triangles.len() != n_tags {
+        return Err(Error::LengthMismatch {
+            what,
+            expected: triangles.len(),
+            actual: n_tags,
+        });
+    }
+    if let Some(k) = triangles
+        .iter()
+        .position(|t| t.iter().any(|v| !v.is_finite()))
+    {
+        return Err(Error::NonFinite {
+            what: "occluder triangle",
+            index: k,
+        });
+    }
+    if triangles.len() >= u32::MAX as usize {
+        return Err(Error::TooManyTriangles {
+            n_triangles: triangles.len(),
+        });
+    }
+    Ok(())
 }
 
 /// Barycentric slack of [`intersect`]: triangles are this much (relative to their size)
