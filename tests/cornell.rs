@@ -121,23 +121,22 @@ fn check(method: FormFactorMethod, elements: Option<u32>, tol: &Tolerances) {
     );
 }
 
-/// The default mesh. Achieved: objects within 0.57% (blocks aside), points within 4.50%,
-/// block points 6.2% low on average, render 1.78%.
+/// The default mesh. Achieved: objects within 0.80% (tall block), points off the blocks within
+/// 4.69%, block points 2.6% low on average, render 1.77%.
 ///
-/// FIXME: the blocks come out low (short −2.61%, tall −1.91%, worst channel): the light of the
-/// floor next to them reaches their sides short. Floor patches that straddle a block's
-/// footprint average their unshot radiosity over the part under the block; since 7f2903d the
-/// hemicube shoots from the open part, which halved the deficit but did not remove it.
+/// Floor patches that straddle a block's footprint shoot their open part's radiosity from an
+/// eye in that part, over the polygon's exact form factors less the buried part's: before,
+/// they averaged it over the part under the block, and the blocks read 2.5% low.
 #[test]
 fn cornell_hemicube_matches_path_tracer() {
     check(
         FormFactorMethod::Hemicube,
         None,
         &Tolerances {
-            objects: 0.009,
-            known: &[("short_block", -0.03, 0.0), ("tall_block", -0.025, 0.0)],
+            objects: 0.011,
+            known: &[],
             points: Some(0.05),
-            block_points_mean_low: 0.10,
+            block_points_mean_low: 0.04,
             render: 0.03,
         },
     );

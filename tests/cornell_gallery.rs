@@ -10,21 +10,18 @@ mod cornell_support;
 use cornell_support as support;
 use radiosity_scene::FormFactorMethod;
 
-/// FIXME: objects standing on a larger polygon come out low, as the Cornell box's blocks do:
-/// the patches of the surface they stand on straddle their footprint and shoot part of their
-/// light into the object's closed interior. Asserted low by at most [`CONTACT_LOW`].
-const CONTACT: [&str; 2] = ["l_wall", "sculpture"];
-/// Achieved: l_wall −2.26%, sculpture −3.64% (red).
-const CONTACT_LOW: f64 = 0.04;
-/// Largest |relative error| per channel of the other objects. Achieved: 1.36% (ceiling).
-const OBJECTS: f64 = 0.02;
+/// Largest |relative error| per channel of every object, with three of the reference's
+/// standard errors to spare. Achieved: 1.29% (l_wall, which stands on the floor; objects on a
+/// larger polygon read 2.5–3.6% low before the hemicube shot a partly covered patch's open
+/// part alone).
+const OBJECTS: f64 = 0.018;
 /// Median over the points of the worst channel's |relative error|: the 5%.
 const POINTS_MEDIAN: f64 = 0.05;
-/// FIXME: single points reach 8.3% (the ceiling over the spot-lit pedestal and floor reads
+/// FIXME: single points reach 8.5% (the ceiling over the spot-lit pedestal and floor reads
 /// 6–7% low, the floor near the spot's pool up to 8% high); asserted as they are until the
-/// points come within the 5%. The median is 3.22%.
+/// points come within the 5%. The median is 3.06%.
 const POINTS_WORST: f64 = 0.09;
-/// Relative RMSE of the render: the 5%. Achieved 3.42% (the reference's own noise is
+/// Relative RMSE of the render: the 5%. Achieved 3.26% (the reference's own noise is
 /// 1.67%): the scene refines its elements (`refine_threshold` 0.2), which sharpens the point
 /// and spot lights' shadows and the lamp's hot spot on the ceiling; without refinement the
 /// 0.16 m elements smear them to 7.3%.
@@ -44,19 +41,11 @@ fn spot_gallery_hemicube_matches_path_tracer() {
             OBJECTS >= 3.0 * se.max_element(),
             "tolerance below 3 standard errors for {name}"
         );
-        if CONTACT.contains(&name.as_str()) {
-            assert!(
-                err.max_element() < 0.0 && err.min_element() > -CONTACT_LOW,
-                "{name} no longer low by less than {}% (FIXME at CONTACT):\n{table}",
-                CONTACT_LOW * 100.0
-            );
-        } else {
-            assert!(
-                err.abs().max_element() <= OBJECTS,
-                "{name} off by more than {}%:\n{table}",
-                OBJECTS * 100.0
-            );
-        }
+        assert!(
+            err.abs().max_element() <= OBJECTS,
+            "{name} off by more than {}%:\n{table}",
+            OBJECTS * 100.0
+        );
     }
 
     let compared = support::compare_points(&scene, &solver, &reference);

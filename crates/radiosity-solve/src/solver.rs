@@ -4,7 +4,10 @@ use std::ops::ControlFlow;
 use std::time::{Duration, Instant};
 
 use glam::{DVec3, Vec3};
-use radiosity_formfactor::{FormFactors, Method, MethodKind, Receivers, Shooter, Visibility};
+use radiosity_formfactor::{
+    FormFactors, MAX_SHOOTER_VERTICES, Method, MethodKind, Receivers, Shooter, Visibility,
+    point_to_polygon, point_to_shooter,
+};
 use radiosity_mesh::{ElementId, Mesh, PatchId};
 use radiosity_scene::{FormFactorMethod, Light, LightKind, Quality, Scene};
 use rayon::prelude::*;
@@ -225,6 +228,9 @@ pub struct Solver {
     /// is partly buried.
     patch_open_area: Vec<f64>,
     patch_open_centroid: Vec<Option<Vec3>>,
+    /// For a patch partly buried, the convex hull of its buried leaves (in its plane): the
+    /// part no light leaves, whose form factor the hemicube's exact values must not count.
+    patch_buried_hull: Vec<Vec<Vec3>>,
     /// Per receiver: enclosed by back faces in every direction (the floor under a box).
     buried: Vec<bool>,
     patch_unshot_power: Vec<DVec3>,
@@ -288,6 +294,7 @@ impl Solver {
             patch_leaf_list: Vec::new(),
             patch_open_area: Vec::new(),
             patch_open_centroid: Vec::new(),
+            patch_buried_hull: Vec::new(),
             buried: Vec::new(),
             patch_unshot_power: Vec::new(),
             patch_reflectance: Vec::new(),
@@ -412,6 +419,7 @@ impl Solver {
             .collect();
         self.patch_open_area = Vec::with_capacity(mesh.n_patches());
         self.patch_open_centroid = Vec::with_capacity(mesh.n_patches());
+        self.patch_buried_hull = Vec::with_capacity(mesh.n_patches());
         for p in 0..mesh.n_patches() {
             let (a, b) = (
                 self.patch_leaf_offsets[p] as usize,
@@ -429,10 +437,23 @@ impl Solver {
             // The books need the open area exactly (its leaves keep the overshoot); the eye
             // moves only for a patch that is partly buried.
             self.patch_open_area.push(open);
-            self.patch_open_centroid.push(
-                (open > 1e-6 * total && open < total * (1.0 - 1e-6))
-                    .then(|| (weighted / open).as_vec3()),
-            );
+            let partly = open > 1e-6 * total && open < total * (1.0 - 1e-6);
+            self.patch_open_centroid
+                .push(partly.then(|| (weighted / open).as_vec3()));
+            let mut hull = Vec::new();
+            if partly {
+                let corners: Vec<Vec3> = self.patch_leaf_list[a..b]
+                    .iter()
+                    .filter(|&&k| self.buried[k as usize])
+                    .flat_map(|&k| mesh.element_vertices(self.leaf_ids[k as usize]))
+                    .map(|v| mesh.positions()[v.index()])
+                    .collect();
+                hull = convex_hull_in_plane(&corners, mesh.patch_normals()[p]);
+                if hull.len() > MAX_SHOOTER_VERTICES {
+                    hull.clear();
+                }
+            }
+            self.patch_buried_hull.push(hull);
         }
         self.factors = vec![0.0; n];
         self.total_area = self.areas.iter().map(|&a| f64::from(a)).sum();
@@ -676,7 +697,18 @@ impl Solver {
         {
             shooter = shooter.with_eye(eye);
         }
-        let shot = power / area;
+        // A partly buried patch's light leaves from its open part: the hemicube shoots that
+        // part's radiosity over the polygon's exact form factors less the buried part's (see
+        // below). The point methods keep the patch's mean, as their sample points under a box
+        // see nothing: FIXME, with the open part's radiosity they read the Cornell box's blocks
+        // right but its ceiling 2% high (the open part their rays find is larger than the
+        // leaves that are not buried).
+        let hemicube = matches!(self.options.method, Method::Hemicube(_));
+        let shot = if hemicube && self.patch_open_centroid[p].is_some() {
+            power / open
+        } else {
+            power / area
+        };
         let receivers = Receivers::at_element_centres(&self.centres, &self.normals, &self.areas);
         // Weak shots carry little of the answer: they use a coarser estimator (a tenth of the
         // strongest shot's power or less: half the resolution or samples; a hundredth: a
@@ -696,6 +728,30 @@ impl Solver {
             &receivers,
             &mut self.factors,
         )?;
+        // The hemicube's exact values count the whole polygon, buried part included (seen past
+        // the box that covers it, from the ceiling say): take that part's share out. The near
+        // field's rays already find it dark, as do the point methods'.
+        if let Method::Hemicube(h) = self.options.method
+            && !self.patch_buried_hull[p].is_empty()
+        {
+            let hull = &self.patch_buried_hull[p];
+            let (centroid, reach) = (shooter.centroid(), h.near_field_radii * shooter.radius());
+            let (centres, normals) = (&self.centres, &self.normals);
+            self.factors
+                .par_iter_mut()
+                .enumerate()
+                .with_min_len(1024)
+                .for_each(|(j, f)| {
+                    let (c, n) = (centres[j], normals[j]);
+                    if *f > 0.0 && c.distance_squared(centroid) >= reach * reach {
+                        let whole = point_to_shooter(c, n, &shooter);
+                        if whole > 0.0 {
+                            let buried = point_to_polygon(c, n, hull);
+                            *f *= (1.0 - buried / whole).max(0.0);
+                        }
+                    }
+                });
+        }
         // The shooter's own leaves receive nothing from it (a planar patch does not see itself)
         // and keep only the overshoot they have shot ahead, as negative unshot.
         for i in 0..self.patch_receivers(p).len() {
@@ -831,6 +887,43 @@ pub(crate) fn light_on_elements(
     (results.into_iter().map(|r| r.0).collect(), rays)
 }
 
+/// The convex hull of points lying in a plane with unit `normal` (Andrew's monotone chain in
+/// the plane's coordinates), in order around it.
+fn convex_hull_in_plane(points: &[Vec3], normal: Vec3) -> Vec<Vec3> {
+    if points.len() < 3 {
+        return Vec::new();
+    }
+    let (t, b) = normal.any_orthonormal_pair();
+    let mut pts: Vec<(f32, f32, Vec3)> = points.iter().map(|&p| (p.dot(t), p.dot(b), p)).collect();
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    pts.dedup_by(|a, b| a.0 == b.0 && a.1 == b.1);
+    let cross = |o: &(f32, f32, Vec3), a: &(f32, f32, Vec3), b: &(f32, f32, Vec3)| {
+        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+    };
+    let mut hull: Vec<(f32, f32, Vec3)> = Vec::with_capacity(2 * pts.len());
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &(f32, f32, Vec3)>> = if pass == 0 {
+            Box::new(pts.iter())
+        } else {
+            Box::new(pts.iter().rev())
+        };
+        for p in iter {
+            while hull.len() >= start + 2
+                && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], p) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(*p);
+        }
+        hull.pop();
+    }
+    if hull.len() < 3 {
+        return Vec::new();
+    }
+    hull.into_iter().map(|p| p.2).collect()
+}
+
 /// Whether a receiver is enclosed: rays along its normal and at 60° around it all meet the
 /// back of a surface (the floor under a box standing on it). Light neither reaches nor leaves
 /// such a point.
@@ -864,4 +957,46 @@ fn chunked_sum(values: &[DVec3], areas: &[f32]) -> DVec3 {
         .map(|(v, a)| v.iter().zip(a).map(|(v, &a)| *v * f64::from(a)).sum())
         .collect();
     partials.into_iter().sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_hull_of_a_lattice_block_is_its_outline() {
+        // A 3 × 2 block of unit cells in the plane y = 1 (normal +y), corners repeated as the
+        // cells share them, plus an inner point: the hull is the 3 × 2 rectangle.
+        let mut points = Vec::new();
+        for i in 0..3 {
+            for j in 0..2 {
+                for (di, dj) in [(0, 0), (1, 0), (1, 1), (0, 1)] {
+                    points.push(Vec3::new((i + di) as f32, 1.0, (j + dj) as f32));
+                }
+            }
+        }
+        points.push(Vec3::new(1.5, 1.0, 0.5));
+        let hull = convex_hull_in_plane(&points, Vec3::Y);
+        assert_eq!(hull.len(), 4, "{hull:?}");
+        for corner in [(0.0, 0.0), (3.0, 0.0), (3.0, 2.0), (0.0, 2.0)] {
+            assert!(
+                hull.contains(&Vec3::new(corner.0, 1.0, corner.1)),
+                "{hull:?}"
+            );
+        }
+        // Its exact form factor from a point above its middle equals the rectangle's.
+        let p = Vec3::new(1.5, 2.0, 1.0);
+        let rectangle = [
+            Vec3::new(0.0, 1.0, 0.0),
+            Vec3::new(3.0, 1.0, 0.0),
+            Vec3::new(3.0, 1.0, 2.0),
+            Vec3::new(0.0, 1.0, 2.0),
+        ];
+        let (a, b) = (
+            point_to_polygon(p, Vec3::NEG_Y, &hull),
+            point_to_polygon(p, Vec3::NEG_Y, &rectangle),
+        );
+        assert!((a - b).abs() < 1e-6, "{a} vs {b}");
+        assert!(convex_hull_in_plane(&points[..2], Vec3::Y).is_empty());
+    }
 }
