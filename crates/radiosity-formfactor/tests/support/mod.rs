@@ -131,6 +131,8 @@ pub struct Scene {
     pub areas: Vec<f32>,
     /// Element range of each surface.
     pub surfaces: Vec<Range<usize>>,
+    /// Each surface's outline (what rays meet, as the solver's patches are).
+    pub outlines: Vec<Vec<Vec3>>,
     /// Triangles that only occlude.
     pub blockers: Vec<[Vec3; 3]>,
 }
@@ -179,6 +181,8 @@ impl Scene {
             }
         }
         self.surfaces.push(start..self.polys.len());
+        self.outlines
+            .push(vec![origin, origin + eu, origin + eu + ev, origin + ev]);
         self.surfaces.len() - 1
     }
 
@@ -213,6 +217,8 @@ impl Scene {
             }
         }
         self.surfaces.push(start..self.polys.len());
+        self.outlines
+            .push((0..sides).map(|s| corner(s, rings)).collect());
         self.surfaces.len() - 1
     }
 
@@ -231,7 +237,8 @@ impl Scene {
             .sum()
     }
 
-    /// The visibility structure over all elements (fan triangles) and blockers.
+    /// The visibility structure over all elements (fan triangles) and blockers; rays meet the
+    /// surfaces' outlines and the blockers, as the solver's meet its patches.
     pub fn visibility(&self) -> Visibility {
         let mut tris = Vec::new();
         let mut ids = Vec::new();
@@ -245,7 +252,17 @@ impl Scene {
             tris.push(*t);
             ids.push(NO_ELEMENT);
         }
-        Visibility::try_new(&tris, &ids).expect("valid scene")
+        let mut vis = Visibility::try_new(&tris, &ids).expect("valid scene");
+        let mut occluders = Vec::new();
+        for outline in &self.outlines {
+            for k in 1..outline.len() - 1 {
+                occluders.push([outline[0], outline[k], outline[k + 1]]);
+            }
+        }
+        occluders.extend_from_slice(&self.blockers);
+        vis.set_occluders(&occluders, &vec![false; occluders.len()])
+            .expect("valid occluders");
+        vis
     }
 
     /// Receivers at every element centre.
