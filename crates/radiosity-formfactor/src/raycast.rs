@@ -156,9 +156,9 @@ impl Cell<'_> {
                 return;
             }
         }
-        // With unit-length cosines, so that tiny scenes (1e-6 units) do not underflow f32:
-        // the raw product da·(d·nᵢ)·(d·nⱼ) is about length⁶.
-        let (cos_i, cos_j) = (cos_i / r2.sqrt(), cos_j / r2.sqrt());
-        self.f += da * cos_i * cos_j / (PI * r2 + da);
+        // cosθᵢ·cosθⱼ = (d·nᵢ)(d·nⱼ)/r², taken before ΔA so that tiny scenes (1e-6 units)
+        // do not underflow f32: the raw product ΔA·(d·nᵢ)·(d·nⱼ) is about length⁶.
+        let cos_cos = cos_i * cos_j / r2;
+        self.f += da * cos_cos / (PI * r2 + da);
     }
 }

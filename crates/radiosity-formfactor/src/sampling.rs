@@ -49,6 +49,8 @@ pub(crate) struct PolygonSampler {
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Kind {
     Triangle,
+    /// A parallelogram: the bilinear map is affine, its density the constant area.
+    Parallelogram,
     Quad,
     Fan,
 }
@@ -66,6 +68,11 @@ impl PolygonSampler {
         }
         let kind = match n {
             3 => Kind::Triangle,
+            4 if ((v[0] + v[2]) - (v[1] + v[3])).length()
+                <= 1e-6 * (v[2] - v[0]).length().max((v[3] - v[1]).length()) =>
+            {
+                Kind::Parallelogram
+            }
             4 => Kind::Quad,
             _ => Kind::Fan,
         };
@@ -96,6 +103,10 @@ impl PolygonSampler {
                 triangle_warp(self.v[0], self.v[1], self.v[2], u, v),
                 self.area,
             ),
+            Kind::Parallelogram => {
+                let [a, b, d] = [self.v[0], self.v[1], self.v[3]];
+                (a + (b - a) * u + (d - a) * v, self.area)
+            }
             Kind::Quad => {
                 let [a, b, c, d] = [self.v[0], self.v[1], self.v[2], self.v[3]];
                 let p = a * ((1.0 - u) * (1.0 - v))
