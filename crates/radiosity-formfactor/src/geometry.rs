@@ -48,10 +48,13 @@ impl<'a> Shooter<'a> {
                 index: patch_idx as usize,
             });
         }
-        // Newell's method: robust normal and area for any planar polygon.
+        // Newell's method: robust normal and area for any planar polygon, about its first
+        // vertex (in absolute coordinates, f32 cancellation tilts the normal of a small
+        // polygon far from the origin by up to a degree).
+        let origin = vertices[0];
         let mut newell = Vec3::ZERO;
         for k in 0..n {
-            newell += vertices[k].cross(vertices[(k + 1) % n]);
+            newell += (vertices[k] - origin).cross(vertices[(k + 1) % n] - origin);
         }
         let twice_area = newell.length();
         let size = bounding_radius(vertices, vertices[0]).max(f32::MIN_POSITIVE);
@@ -348,6 +351,21 @@ pub(crate) fn clip_to_half_space(
 mod tests {
     use super::*;
     use glam::vec3;
+
+    #[test]
+    fn a_small_shooter_far_from_the_origin_is_accepted_and_exact() {
+        // A patch of the Cornell box's red wall at 100k elements (the wall leans by 0.33°):
+        // refused as not planar when Newell's sums ran in absolute coordinates.
+        let v = [
+            vec3(555.33795, 435.25516, 327.80692),
+            vec3(555.4483, 454.1793, 327.80692),
+            vec3(555.33795, 435.25516, 308.52414),
+        ];
+        let s = Shooter::try_new(2908, &v, false).unwrap();
+        let exact = (v[1] - v[0]).cross(v[2] - v[0]);
+        assert!((s.area() - 0.5 * exact.length()).abs() < 1e-3 * s.area());
+        assert!(s.normal().dot(exact.normalize()) > 1.0 - 1e-6);
+    }
 
     #[test]
     fn square_shooter_has_area_normal_centroid() {

@@ -40,3 +40,22 @@ fn radiosity_does_not_depend_on_the_unit_of_length() {
         }
     }
 }
+
+/// Every patch of the Cornell box is a valid shooter at every mesh size up to 400k elements:
+/// at 100k, 35 patches of the (slightly leaning) red wall, 13 mm across at 555 mm from the
+/// origin, were refused as not planar (Newell's sums in absolute f32 coordinates).
+#[test]
+fn every_patch_of_a_fine_mesh_is_a_valid_shooter() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/cornell_box.json");
+    let mut scene = Scene::load(path).unwrap();
+    for n in [10_000, 100_000, 400_000] {
+        scene.mesh.elements = Some(n);
+        let mesh = radiosity_mesh::Mesh::from_scene(&scene).unwrap();
+        for p in 0..mesh.n_patches() {
+            let corners = mesh.patch_corners(radiosity_mesh::PatchId(p as u32));
+            if let Err(e) = radiosity_formfactor::Shooter::try_new(p as u32, corners, false) {
+                panic!("{n} elements, patch {p} ({corners:?}): {e}");
+            }
+        }
+    }
+}
