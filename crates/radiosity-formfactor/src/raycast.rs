@@ -55,14 +55,17 @@ impl RayCastParams {
 }
 
 impl Default for RayCastParams {
-    /// 64 samples per steradian, between 4 and 256 per receiver, cells split down to 0.5% of π r².
+    /// 64 samples per steradian, between 4 and 256 per receiver, cells split down to 0.1% of
+    /// π r², five times at most: the furnace comes out within 0.15% (0.46% tinted, ρ up to 0.8),
+    /// where 0.5% of π r² and four splits left it at 0.61% (1.67%), the disc form reading low
+    /// next to the shooter's edges.
     fn default() -> Self {
         Self {
             samples_per_steradian: 64.0,
             min_samples: 4,
             max_samples: 256,
-            split_ratio: 0.005,
-            max_splits: 4,
+            split_ratio: 0.001,
+            max_splits: 5,
             seed: 0x5eed_ca57,
         }
     }

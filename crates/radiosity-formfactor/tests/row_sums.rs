@@ -18,12 +18,13 @@ fn tolerance(method: &Method, preset: &str) -> f64 {
         (MethodKind::Analytic, _) => 1e-3,
         // Exact unoccluded values times the fraction of each element the z-buffer kept.
         (MethodKind::Hemicube, _) => 5e-3,
-        // FIXME: the ray-cast reads low next to the edges the receiver's face shares with the
-        // shooter's (the disc form ΔA/(πr² + ΔA) and few samples at grazing angles): measured
-        // worst 0.78% low at the default preset and 10.8% at the fast one; the ray-cast
-        // tolerance is 1%.
+        // The ray-cast reads low next to the edges the receiver's face shares with the
+        // shooter's (the disc form ΔA/(πr² + ΔA) and few samples at grazing angles): worst
+        // 0.19% at the default preset (cells split down to 0.1% of πr²), 10.8% at the fast
+        // one, which splits little and is meant for previews (the 1% is for the
+        // default).
         (MethodKind::RayCast, "fast") => 0.12,
-        (MethodKind::RayCast, "default") => 0.01,
+        (MethodKind::RayCast, "default") => 5e-3,
         (MethodKind::RayCast, _) => 5e-3,
     }
 }

@@ -62,12 +62,9 @@ const FURNACE_METHODS: [MethodKind; 3] = MethodKind::ALL;
 /// which multiplies form-factor row-sum errors by ρ/(1 − ρ) = 4).
 fn furnace_tolerance(kind: MethodKind, tinted: bool) -> f64 {
     match (kind, tinted) {
+        // Achieved: analytic and hemicube well inside; ray-cast 0.15% and 0.46% tinted.
         (MethodKind::Analytic, _) => 0.005,
-        // FIXME: ray-cast row sums near the shooter's edges are off by about 0.15% at the
-        // default preset, which shows as 0.61% here and 1.63% in the tinted furnace, above
-        // the 0.5% the solver issue asks for.
-        (MethodKind::RayCast, false) => 0.007,
-        (MethodKind::RayCast, true) => 0.017,
+        (MethodKind::RayCast, _) => 0.005,
         (MethodKind::Hemicube, _) => 0.005,
     }
 }
