@@ -430,6 +430,20 @@ impl Face {
     }
 }
 
+/// The five faces of a hemicube `res` pixels across the top.
+fn new_faces(res: u32) -> Vec<Face> {
+    [
+        FaceKind::Top,
+        FaceKind::PosX,
+        FaceKind::NegX,
+        FaceKind::PosY,
+        FaceKind::NegY,
+    ]
+    .into_iter()
+    .map(|k| Face::new(k, res))
+    .collect()
+}
+
 /// ⌈v⌉ for 0 ≤ v < 2³¹ (or +∞, read as 2³¹), without a libm call (x86-64's baseline has no
 /// rounding instruction): the pixel bounds of every triangle need four of these.
 #[inline(always)]
@@ -487,26 +501,59 @@ pub(crate) struct Hemicube {
     covered: Vec<f32>,
     /// World-from-hemicube axes (tangent, bitangent, normal) of the last pass rendered.
     frame: [Vec3; 3],
+    /// Faces and delta form factors of other resolutions used before, kept for when the
+    /// settings switch back (see [`Hemicube::set_params`]).
+    parked: Vec<Parked>,
+}
+
+/// A resolution's faces and delta form factors, not in use.
+#[derive(Debug)]
+struct Parked {
+    resolution: u32,
+    top_df: Vec<f32>,
+    side_df: Vec<f32>,
+    faces: Vec<Face>,
 }
 
 impl Hemicube {
+    /// New settings with the same buffers: the triangles in hemicube coordinates and the
+    /// per-element sums, the larger part of the memory, are shared by every setting (the
+    /// solver's tiers for weak shots); faces and delta form factors are built once per
+    /// resolution and kept.
+    pub(crate) fn set_params(&mut self, params: HemicubeParams) {
+        if params.resolution != self.params.resolution {
+            let found = self
+                .parked
+                .iter()
+                .position(|p| p.resolution == params.resolution);
+            let next = match found {
+                Some(k) => self.parked.swap_remove(k),
+                None => Parked {
+                    resolution: params.resolution,
+                    top_df: top_delta_form_factors(params.resolution),
+                    side_df: side_delta_form_factors(params.resolution),
+                    faces: new_faces(params.resolution),
+                },
+            };
+            let previous = Parked {
+                resolution: self.params.resolution,
+                top_df: std::mem::replace(&mut self.top_df, next.top_df),
+                side_df: std::mem::replace(&mut self.side_df, next.side_df),
+                faces: std::mem::replace(&mut self.faces, next.faces),
+            };
+            self.parked.push(previous);
+        }
+        self.params = params;
+    }
+
     pub(crate) fn new(params: HemicubeParams) -> Self {
         let res = params.resolution;
-        let faces = [
-            FaceKind::Top,
-            FaceKind::PosX,
-            FaceKind::NegX,
-            FaceKind::PosY,
-            FaceKind::NegY,
-        ]
-        .into_iter()
-        .map(|k| Face::new(k, res))
-        .collect();
         Self {
             params,
             top_df: top_delta_form_factors(res),
             side_df: side_delta_form_factors(res),
-            faces,
+            faces: new_faces(res),
+            parked: Vec::new(),
             local: Vec::new(),
             tags: Vec::new(),
             seen: Vec::new(),

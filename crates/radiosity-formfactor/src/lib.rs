@@ -378,6 +378,21 @@ impl FormFactors {
         &self.method
     }
 
+    /// Switches to `method`, after checking its settings, keeping the buffers: a hemicube at
+    /// another resolution or setting reuses the triangles and per-element sums of the last
+    /// (faces are built once per resolution). The solver's weak-shot tiers share one estimator
+    /// this way instead of three copies of its buffers.
+    pub fn set_method(&mut self, method: Method) -> Result<()> {
+        method.validate()?;
+        match (method, &mut self.hemicube) {
+            (Method::Hemicube(p), Some(h)) => h.set_params(p),
+            (Method::Hemicube(p), slot @ None) => *slot = Some(Hemicube::new(p)),
+            _ => self.hemicube = None,
+        }
+        self.method = method;
+        Ok(())
+    }
+
     /// One shot from `shooter`: writes `out[j] = F_ji`, the form factor from receiver `j` to the
     /// shooter, visibility included (see the crate documentation for the convention).
     ///

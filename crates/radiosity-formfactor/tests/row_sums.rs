@@ -202,3 +202,50 @@ fn reciprocity_conserves_each_shot_and_averages_to_the_exact_values() {
     assert!((sum_mean / sum_exact - 1.0).abs() < 0.015);
     assert!(rms < 0.04);
 }
+
+/// One estimator switched between settings (as the solver's tiers share one) gives the same
+/// bits as a fresh estimator for each setting, back and forth, and refuses bad settings.
+#[test]
+fn switching_settings_keeps_buffers_and_gives_the_same_bits() {
+    let (scene, polys) = patched_cube(2, 5);
+    let vis = scene.visibility();
+    let receivers = scene.receivers();
+    let shooter = Shooter::try_new(1, &polys[1], false).unwrap();
+    let full = Method::new(MethodKind::Hemicube);
+    let weak = Method::Hemicube(HemicubeParams {
+        resolution: 128,
+        reciprocity: true,
+        ..HemicubeParams::default()
+    });
+    let fresh = |m: Method| {
+        let mut out = vec![0.0f32; receivers.len()];
+        FormFactors::try_new(m)
+            .unwrap()
+            .shoot(&vis, &shooter, &receivers, &mut out)
+            .unwrap();
+        out
+    };
+    let (want_full, want_weak) = (fresh(full), fresh(weak));
+    let mut ff = FormFactors::try_new(full).unwrap();
+    let mut out = vec![0.0f32; receivers.len()];
+    for (m, want) in [
+        (full, &want_full),
+        (weak, &want_weak),
+        (full, &want_full),
+        (
+            Method::new(MethodKind::Analytic),
+            &fresh(Method::new(MethodKind::Analytic)),
+        ),
+        (weak, &want_weak),
+    ] {
+        ff.set_method(m).unwrap();
+        ff.shoot(&vis, &shooter, &receivers, &mut out).unwrap();
+        assert!(out == *want, "{m:?}");
+    }
+    let bad = Method::Hemicube(HemicubeParams {
+        resolution: 7,
+        ..HemicubeParams::default()
+    });
+    assert!(ff.set_method(bad).is_err());
+    assert_eq!(*ff.method(), weak);
+}

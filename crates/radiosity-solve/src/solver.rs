@@ -198,8 +198,10 @@ impl Energy {
 pub struct Solver {
     mesh: Mesh,
     options: SolverOptions,
-    /// The estimator at full accuracy and at two coarser tiers for weak shots.
-    form_factors: [FormFactors; 3],
+    /// The estimator, set per shot to full accuracy or one of two coarser tiers for weak
+    /// shots (`tiers`), with one set of buffers.
+    form_factors: FormFactors,
+    tiers: [Method; 3],
     /// The largest power any patch has shot so far, W (channel sum).
     max_shot_power: f64,
     visibility: Visibility,
@@ -265,15 +267,20 @@ impl Solver {
                 options.stop
             )));
         }
-        let form_factors = [
-            FormFactors::try_new(coarsened(options.method, 0))?,
-            FormFactors::try_new(coarsened(options.method, 1))?,
-            FormFactors::try_new(coarsened(options.method, 2))?,
+        let tiers = [
+            coarsened(options.method, 0),
+            coarsened(options.method, 1),
+            coarsened(options.method, 2),
         ];
+        for tier in &tiers {
+            tier.validate()?;
+        }
+        let form_factors = FormFactors::try_new(tiers[0])?;
         let mut solver = Self {
             mesh,
             options,
             form_factors,
+            tiers,
             max_shot_power: 0.0,
             visibility: Visibility::try_new(&[], &[])?,
             lights: scene.lights.clone(),
@@ -722,12 +729,12 @@ impl Solver {
         } else {
             2
         };
-        let report = self.form_factors[tier].shoot(
-            &self.visibility,
-            &shooter,
-            &receivers,
-            &mut self.factors,
-        )?;
+        if *self.form_factors.method() != self.tiers[tier] {
+            self.form_factors.set_method(self.tiers[tier])?;
+        }
+        let report =
+            self.form_factors
+                .shoot(&self.visibility, &shooter, &receivers, &mut self.factors)?;
         // The hemicube's exact values count the whole polygon, buried part included (seen past
         // the box that covers it, from the ceiling say): take that part's share out. The near
         // field's rays already find it dark, as do the point methods'.
