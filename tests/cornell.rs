@@ -163,14 +163,14 @@ fn cornell_analytic_matches_path_tracer() {
     );
 }
 
-/// Ray-cast at 1,500 elements (1,609 leaves). Achieved: ceiling and light within 1.00%,
-/// render 1.91%.
+/// Ray-cast at 1,500 elements (1,609 leaves). Achieved: ceiling, red wall and light within
+/// 1.81%, render 1.89%.
 ///
-/// FIXME: on this coarse mesh the walls and floor come out low by 2.3–3.2% and the blocks by
-/// up to 6.9%, beyond the 2%: the blocks as with analytic (whose walls are within
-/// 1.3% at 5,000 elements), and ray-cast reads about 1% below analytic on the same mesh for
-/// every wall (floor −2.82/−3.07/−2.31% against analytic's −1.70/−2.10/−1.44% at 1,609
-/// leaves). The default mesh would take minutes here.
+/// FIXME: on this coarse mesh the other walls and the floor come out low by up to 3.0% and the
+/// blocks by up to 6.7%, beyond the 2%: the blocks as with analytic (whose walls are
+/// within 1.3% at 5,000 elements), and ray-cast reads about 1% below analytic on the same
+/// mesh for every wall (the floor −2.5/−3.0/−2.4% with the default splitting to 0.1% of πr²).
+/// The default mesh would take minutes here.
 #[test]
 fn cornell_raycast_matches_path_tracer() {
     check(
