@@ -105,12 +105,7 @@ fn check(method: FormFactorMethod, elements: Option<u32>, tol: &Tolerances) {
         );
     }
 
-    let image = support::render(
-        &scene,
-        &solver,
-        reference.image.width,
-        reference.image.height,
-    );
+    let image = support::render(&scene, &solver, &reference);
     let rmse = support::relative_rmse(&image, &reference.image);
     eprintln!("{what}: render relative RMSE {:.2}%", rmse * 100.0);
     assert!(

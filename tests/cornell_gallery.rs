@@ -69,12 +69,7 @@ fn spot_gallery_hemicube_matches_path_tracer() {
         median * 100.0
     );
 
-    let image = support::render(
-        &scene,
-        &solver,
-        reference.image.width,
-        reference.image.height,
-    );
+    let image = support::render(&scene, &solver, &reference);
     let rmse = support::relative_rmse(&image, &reference.image);
     eprintln!(
         "points: median {:.2}%, worst {:.2}%; render relative RMSE {:.2}%",

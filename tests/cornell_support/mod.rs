@@ -274,8 +274,9 @@ pub fn compare_points(
 
 /// Our render of the solution at the reference image's size, from the scene's camera, as
 /// `radiosity render` draws it (Gouraud, 4×4 samples per pixel, no highlights).
-pub fn render(scene: &Scene, solver: &Solver, width: u32, height: u32) -> Image {
+pub fn render(scene: &Scene, solver: &Solver, reference: &Reference) -> Image {
     use radiosity_display::{DisplayOptions, RenderOptions, Shaded};
+    let (width, height) = (reference.image.width, reference.image.height);
     let shaded = Shaded::from_solver(solver, &DisplayOptions::default());
     let mesh = shaded.to_render_mesh(solver.mesh(), scene);
     let mut camera = scene.camera;

@@ -18,7 +18,7 @@
 use glam::Vec3;
 use radiosity_formfactor::Visibility;
 use radiosity_mesh::PatchId;
-use radiosity_scene::{LightKind, Scene, Specular};
+use radiosity_scene::{LightKind, PointSource, Scene, Specular};
 use radiosity_solve::{Solver, lights::spot_falloff};
 
 use crate::raster::Fragment;
@@ -27,12 +27,8 @@ use crate::vertex::Shaded;
 /// A source of highlights.
 #[derive(Clone, Copy, Debug)]
 enum Source {
-    /// A point or spot light (spot: axis, inner and outer half-angles in degrees).
-    Point {
-        position: Vec3,
-        intensity: Vec3,
-        spot: Option<(Vec3, f32, f32)>,
-    },
+    /// A point or spot light.
+    Point(PointSource),
     /// Parallel light arriving from `to_light`.
     Directional { to_light: Vec3, irradiance: Vec3 },
     /// An emissive patch: intensity `le_area`·cosθₑ around `normal`.
@@ -61,33 +57,15 @@ impl<'a> Highlights<'a> {
         let mut sources: Vec<Source> = scene
             .lights
             .iter()
-            .map(|l| match l.kind {
-                LightKind::Point {
-                    position,
-                    intensity,
-                } => Source::Point {
-                    position,
-                    intensity,
-                    spot: None,
-                },
-                LightKind::Spot {
-                    position,
-                    direction,
-                    inner_angle_deg,
-                    outer_angle_deg,
-                    intensity,
-                } => Source::Point {
-                    position,
-                    intensity,
-                    spot: Some((direction, inner_angle_deg, outer_angle_deg)),
-                },
+            .filter_map(|l| match l.kind {
                 LightKind::Directional {
                     direction,
                     irradiance,
-                } => Source::Directional {
+                } => Some(Source::Directional {
                     to_light: -direction,
                     irradiance,
-                },
+                }),
+                _ => l.kind.point_source().map(Source::Point),
             })
             .collect();
         for p in 0..mesh.n_patches() {
@@ -142,11 +120,11 @@ impl<'a> Highlights<'a> {
         let mut total = Vec3::ZERO;
         for source in &self.sources {
             let (to_light, irradiance_normal, distance) = match *source {
-                Source::Point {
+                Source::Point(PointSource {
                     position,
                     intensity,
-                    spot,
-                } => {
+                    cone: spot,
+                }) => {
                     let d = position - p;
                     let d2 = d.length_squared();
                     if d2 <= 0.0 {

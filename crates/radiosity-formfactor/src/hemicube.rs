@@ -30,11 +30,14 @@ pub struct HemicubeParams {
     /// Visibility rays per near-field receiver (rounded up to a square grid of strata on the
     /// shooter); 0 treats the near field as unoccluded.
     pub near_field_rays: u32,
-    /// For receivers far from the shooter (5 shooter radii) that cover a few pixels (4), take
-    /// the classic hemicube value through reciprocity, F_ji = F_ij·A_i/A_j with F_ij the delta
-    /// form factors of the pixels that show element j, instead of the exact point-to-polygon
-    /// form factor times the fraction seen: no exact form factor to compute for them, noisier
-    /// per element, unbiased over the random rotations. The solver uses it for weak shots,
+    /// For receivers far from the shooter (5 shooter radii), take the classic hemicube value
+    /// through reciprocity, F_ji = F_ij·A_i/A_j with F_ij the delta form factors of the pixels
+    /// that show element j, instead of the exact point-to-polygon form factor times the
+    /// fraction seen: no exact form factor and no ray for them, noisier per element, unbiased
+    /// over the random rotations. Receivers no pixel shows take 0 this shot (their share of the
+    /// pixels went to their neighbours), which keeps the shot's power whole; giving them the
+    /// exact value instead mixes two estimates and costs a ray each (in the Cornell box twice
+    /// the rays, no more accurate). The solver uses it for weak shots,
     /// whose noise averages out over many. Needs receivers at element centres (others take
     /// the exact value).
     pub reciprocity: bool,
@@ -207,13 +210,6 @@ struct Face {
 
 /// The most vertices a triangle has after clipping at the near plane and the horizon.
 const MAX_CLIPPED: usize = 5;
-
-/// With [`HemicubeParams::reciprocity`], receivers that cover fewer pixels than this take the
-/// exact value instead. 0: every far receiver takes the classic value, those no pixel shows
-/// included (zero this shot, their share of the pixels gone to their neighbours), which keeps
-/// the estimator unbiased and the shot's power whole; a floor above 0 mixes the two values and
-/// costs rays for the sub-pixel receivers (the Cornell box: twice the rays, no more accurate).
-const RECIPROCITY_MIN_PIXELS: f32 = 0.0;
 
 /// With [`HemicubeParams::reciprocity`], receivers nearer the shooter's centre than this many
 /// shooter radii take the exact value instead: the classic hemicube sees from the centre only,
@@ -702,10 +698,8 @@ impl Hemicube {
         let one_sided = !shooter.is_two_sided();
         let reciprocity = p.reciprocity && matches!(receivers.links, ReceiverLinks::Centres);
         let a_i = shooter.area();
-        // Reciprocity needs a receiver that covers a few pixels (in mean delta form factors:
-        // the five faces hold 3·res² pixels summing to 1) and that is far enough for the
-        // shooter's centre to stand for the whole shooter.
-        let min_coverage = RECIPROCITY_MIN_PIXELS / (3.0 * (p.resolution as f32).powi(2));
+        // Reciprocity needs a receiver far enough for the shooter's centre to stand for the
+        // whole shooter.
         let far_squared = (RECIPROCITY_FAR_RADII * shooter.radius()).powi(2);
         let plane_tolerance = 4.0 * vis.epsilon();
         // A pixel's width at unit distance, on the top face's finest part.
@@ -741,8 +735,7 @@ impl Hemicube {
                 if c > 0.0 && s == 0.0 {
                     return 0; // covered pixels, all hidden: no need for the exact value
                 }
-                if reciprocity && c >= min_coverage && pt.distance_squared(centroid) >= far_squared
-                {
+                if reciprocity && pt.distance_squared(centroid) >= far_squared {
                     if let Some(&a_j) = areas.get(j).filter(|&&a| a > 0.0) {
                         *o = s * a_i / a_j;
                         return 0;

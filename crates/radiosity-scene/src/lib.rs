@@ -36,7 +36,7 @@ use std::path::Path;
 pub use error::{Error, Result};
 pub use scene::{
     Camera, FormFactorMethod, Light, LightKind, Material, MaterialId, MeshSettings, Object,
-    Polygon, Quality, Rgb, Scene, SolverSettings, SourceLocation, Specular,
+    PointSource, Polygon, Quality, Rgb, Scene, SolverSettings, SourceLocation, Specular,
 };
 pub use warning::Warning;
 

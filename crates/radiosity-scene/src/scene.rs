@@ -205,6 +205,44 @@ impl LightKind {
             LightKind::Directional { irradiance, .. } => irradiance.max_element() > 0.0,
         }
     }
+
+    /// A point or spot light as a point source: position, intensity and, for a spot, its cone
+    /// (axis, inner and outer half-angles in degrees). `None` for a directional light.
+    pub fn point_source(&self) -> Option<PointSource> {
+        match *self {
+            LightKind::Point {
+                position,
+                intensity,
+            } => Some(PointSource {
+                position,
+                intensity,
+                cone: None,
+            }),
+            LightKind::Spot {
+                position,
+                direction,
+                inner_angle_deg,
+                outer_angle_deg,
+                intensity,
+            } => Some(PointSource {
+                position,
+                intensity,
+                cone: Some((direction, inner_angle_deg, outer_angle_deg)),
+            }),
+            LightKind::Directional { .. } => None,
+        }
+    }
+}
+
+/// A point or spot light seen as a point source (see [`LightKind::point_source`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PointSource {
+    /// Position in world space.
+    pub position: Vec3,
+    /// Radiant intensity, W·sr⁻¹ per channel (on the axis, for a spot).
+    pub intensity: Vec3,
+    /// A spot's unit axis and inner and outer half-angles in degrees.
+    pub cone: Option<(Vec3, f32, f32)>,
 }
 
 /// A pinhole perspective camera.

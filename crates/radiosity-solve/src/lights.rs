@@ -15,7 +15,7 @@
 
 use glam::{DVec3, Vec3};
 use radiosity_formfactor::Visibility;
-use radiosity_scene::LightKind;
+use radiosity_scene::{LightKind, PointSource};
 
 /// The spot cone's falloff at angle `theta` (radians) from its axis: 1 inside the inner
 /// half-angle, 0 beyond the outer, and a ramp linear in angle between them — the falloff
@@ -85,39 +85,31 @@ pub fn element_irradiance(
         return (Vec3::ZERO, 0);
     }
     let centre = corners.iter().copied().sum::<Vec3>() / corners.len() as f32;
-    let (position, intensity, spot) = match *light {
-        LightKind::Point {
-            position,
-            intensity,
-        } => (position, intensity, None),
-        LightKind::Spot {
-            position,
-            direction,
-            inner_angle_deg,
-            outer_angle_deg,
-            intensity,
-        } => (
-            position,
-            intensity,
-            Some((direction, inner_angle_deg, outer_angle_deg)),
-        ),
-        LightKind::Directional {
-            direction,
-            irradiance,
-        } => {
-            // Uniform over a planar element: only the shadow varies.
-            let to_light = -direction;
-            let cos = n.dot(to_light);
-            if cos <= 0.0 {
-                return (Vec3::ZERO, 0);
-            }
-            let (lit, rays) = adaptive(corners, 1, |a, b, c, weight| {
-                let p = (a + b + c) / 3.0;
-                let visible = !vis.is_occluded(p + n * vis.epsilon(), to_light, far);
-                Some((visible, weight))
-            });
-            return (irradiance * (cos * lit as f32), rays);
+    if let LightKind::Directional {
+        direction,
+        irradiance,
+    } = *light
+    {
+        // Uniform over a planar element: only the shadow varies.
+        let to_light = -direction;
+        let cos = n.dot(to_light);
+        if cos <= 0.0 {
+            return (Vec3::ZERO, 0);
         }
+        let (lit, rays) = adaptive(corners, 1, |a, b, c, weight| {
+            let p = (a + b + c) / 3.0;
+            let visible = !vis.is_occluded(p + n * vis.epsilon(), to_light, far);
+            Some((visible, weight))
+        });
+        return (irradiance * (cos * lit as f32), rays);
+    }
+    let Some(PointSource {
+        position,
+        intensity,
+        cone: spot,
+    }) = light.point_source()
+    else {
+        return (Vec3::ZERO, 0); // every other light is a point source
     };
     // One-sided and planar: the whole element faces the light, or none of it does.
     if (position - centre).dot(n) <= 0.0 {

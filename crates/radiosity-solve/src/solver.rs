@@ -815,10 +815,12 @@ impl Solver {
                     // afresh, so it may take back a little more than the overshoot gave:
                     // it never takes a receiver below zero, and what it did not take back
                     // is booked as escaped, like every other form-factor error.
-                    for c in 0..3 {
-                        if reflectance[k][c] > 0.0 && b[i][c] + reflected[c] < 0.0 {
-                            reflected[c] = -b[i][c];
-                            e[c] = reflected[c] / reflectance[k][c];
+                    if reflected.min_element() < 0.0 {
+                        for c in 0..3 {
+                            if reflectance[k][c] > 0.0 && b[i][c] + reflected[c] < 0.0 {
+                                reflected[c] = -b[i][c];
+                                e[c] = reflected[c] / reflectance[k][c];
+                            }
                         }
                     }
                     b[i] += reflected;

@@ -98,12 +98,7 @@ fn main() {
         let solve_s = solver.elapsed().as_secs_f64();
         let objects = support::compare_objects(&scene, &solver, &reference);
         let points = support::compare_points(&scene, &solver, &reference);
-        let image = support::render(
-            &scene,
-            &solver,
-            reference.image.width,
-            reference.image.height,
-        );
+        let image = support::render(&scene, &solver, &reference);
         let rmse = support::relative_rmse(&image, &reference.image);
         let mut rgb = image::Rgb32FImage::new(image.width, image.height);
         for (p, v) in rgb.pixels_mut().zip(&image.pixels) {
