@@ -26,6 +26,8 @@ pub struct Shooter<'a> {
     area: f32,
     radius: f32,
     two_sided: bool,
+    /// A convex part of the polygon that emits nothing (see [`Shooter::with_dark_part`]).
+    dark: &'a [Vec3],
 }
 
 impl<'a> Shooter<'a> {
@@ -97,6 +99,7 @@ impl<'a> Shooter<'a> {
             area,
             radius: bounding_radius(vertices, centroid),
             two_sided,
+            dark: &[],
         })
     }
 
@@ -109,6 +112,21 @@ impl<'a> Shooter<'a> {
             self.eye = on_plane;
         }
         self
+    }
+
+    /// The same shooter with a convex part of its polygon, `dark`, that emits nothing: where a
+    /// box stands on a patch, the part under it. The hemicube, whose exact values count the
+    /// whole polygon, takes that part's exact form factor out of each receiver's beyond the
+    /// near field (the near field's rays, like the point methods', find the part dark). Put
+    /// the eye in the part that emits ([`Shooter::with_eye`]).
+    pub fn with_dark_part(mut self, dark: &'a [Vec3]) -> Self {
+        self.dark = dark;
+        self
+    }
+
+    /// The part that emits nothing, empty unless [`Shooter::with_dark_part`] set one.
+    pub fn dark_part(&self) -> &'a [Vec3] {
+        self.dark
     }
 
     /// Where the hemicube looks from: the centroid unless [`Shooter::with_eye`] moved it.

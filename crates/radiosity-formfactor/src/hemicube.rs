@@ -804,6 +804,22 @@ impl Hemicube {
                 }
             })
             .sum();
+        // A part of the shooter that emits nothing: its share out of the exact values, which
+        // count the whole polygon (the near field's rays already found it dark).
+        let dark = shooter.dark_part();
+        if !dark.is_empty() {
+            out.par_iter_mut()
+                .zip(receivers.points.par_iter().zip(receivers.normals))
+                .with_min_len(1024)
+                .for_each(|(f, (&pt, &nrm))| {
+                    if *f > 0.0 && pt.distance_squared(centroid) >= reach_squared {
+                        let whole = analytic::point_to_shooter(pt, nrm, shooter);
+                        if whole > 0.0 {
+                            *f *= (1.0 - point_to_polygon(pt, nrm, dark) / whole).max(0.0);
+                        }
+                    }
+                });
+        }
         Ok(rays)
     }
 }

@@ -249,3 +249,63 @@ fn switching_settings_keeps_buffers_and_gives_the_same_bits() {
     assert!(ff.set_method(bad).is_err());
     assert_eq!(*ff.method(), weak);
 }
+
+/// A shooter with a dark part (a box standing on half of it): the hemicube, its eye in the
+/// part that emits, gives receivers 2 away what the emitting half alone gives them exactly.
+#[test]
+fn a_dark_part_of_the_shooter_gives_nothing() {
+    let (scene, _bottom, top) = support::opposed_squares(2.0, 10);
+    let vis = scene.visibility();
+    let receivers = scene.receivers();
+    let square = [
+        vec3(-0.5, -0.5, 0.0),
+        vec3(0.5, -0.5, 0.0),
+        vec3(0.5, 0.5, 0.0),
+        vec3(-0.5, 0.5, 0.0),
+    ];
+    let (open, dark) = (
+        [
+            square[0],
+            vec3(0.0, -0.5, 0.0),
+            vec3(0.0, 0.5, 0.0),
+            square[3],
+        ],
+        [
+            vec3(0.0, -0.5, 0.0),
+            square[1],
+            square[2],
+            vec3(0.0, 0.5, 0.0),
+        ],
+    );
+    let whole = Shooter::try_new(0, &square, false).unwrap();
+    let shooter = whole.with_eye(vec3(-0.25, 0.0, 0.0)).with_dark_part(&dark);
+    let mut out = vec![0.0f32; receivers.len()];
+    FormFactors::try_new(Method::new(MethodKind::Hemicube))
+        .unwrap()
+        .shoot(&vis, &shooter, &receivers, &mut out)
+        .unwrap();
+    let mut exact = vec![0.0f32; receivers.len()];
+    FormFactors::try_new(Method::accurate(MethodKind::Analytic))
+        .unwrap()
+        .shoot(
+            &vis,
+            &Shooter::try_new(0, &open, false).unwrap(),
+            &receivers,
+            &mut exact,
+        )
+        .unwrap();
+    let ours = scene.area_mean(&out.iter().map(|&f| f64::from(f)).collect::<Vec<_>>(), top);
+    let want = scene.area_mean(
+        &exact.iter().map(|&f| f64::from(f)).collect::<Vec<_>>(),
+        top,
+    );
+    assert!((ours / want - 1.0).abs() < 0.02, "{ours} vs {want}");
+    // Without the dark part the whole square's light would arrive: about twice as much.
+    let mut all = vec![0.0f32; receivers.len()];
+    FormFactors::try_new(Method::new(MethodKind::Hemicube))
+        .unwrap()
+        .shoot(&vis, &whole, &receivers, &mut all)
+        .unwrap();
+    let all = scene.area_mean(&all.iter().map(|&f| f64::from(f)).collect::<Vec<_>>(), top);
+    assert!(all > 1.8 * want, "{all} vs {want}");
+}

@@ -6,7 +6,6 @@ use std::time::{Duration, Instant};
 use glam::{DVec3, Vec3};
 use radiosity_formfactor::{
     FormFactors, MAX_SHOOTER_VERTICES, Method, MethodKind, Receivers, Shooter, Visibility,
-    point_to_polygon, point_to_shooter,
 };
 use radiosity_mesh::{ElementId, Mesh, PatchId};
 use radiosity_scene::{FormFactorMethod, Light, LightKind, Quality, Scene};
@@ -702,7 +701,9 @@ impl Solver {
         if let Some(eye) = self.patch_open_centroid[p]
             && matches!(self.options.method, Method::Hemicube(_))
         {
-            shooter = shooter.with_eye(eye);
+            shooter = shooter
+                .with_eye(eye)
+                .with_dark_part(&self.patch_buried_hull[p]);
         }
         // A partly buried patch's light leaves from its open part: the hemicube shoots that
         // part's radiosity over the polygon's exact form factors less the buried part's (see
@@ -735,30 +736,6 @@ impl Solver {
         let report =
             self.form_factors
                 .shoot(&self.visibility, &shooter, &receivers, &mut self.factors)?;
-        // The hemicube's exact values count the whole polygon, buried part included (seen past
-        // the box that covers it, from the ceiling say): take that part's share out. The near
-        // field's rays already find it dark, as do the point methods'.
-        if let Method::Hemicube(h) = self.options.method
-            && !self.patch_buried_hull[p].is_empty()
-        {
-            let hull = &self.patch_buried_hull[p];
-            let (centroid, reach) = (shooter.centroid(), h.near_field_radii * shooter.radius());
-            let (centres, normals) = (&self.centres, &self.normals);
-            self.factors
-                .par_iter_mut()
-                .enumerate()
-                .with_min_len(1024)
-                .for_each(|(j, f)| {
-                    let (c, n) = (centres[j], normals[j]);
-                    if *f > 0.0 && c.distance_squared(centroid) >= reach * reach {
-                        let whole = point_to_shooter(c, n, &shooter);
-                        if whole > 0.0 {
-                            let buried = point_to_polygon(c, n, hull);
-                            *f *= (1.0 - buried / whole).max(0.0);
-                        }
-                    }
-                });
-        }
         // The shooter's own leaves receive nothing from it (a planar patch does not see itself)
         // and keep only the overshoot they have shot ahead, as negative unshot.
         for i in 0..self.patch_receivers(p).len() {
@@ -971,6 +948,7 @@ fn chunked_sum(values: &[DVec3], areas: &[f32]) -> DVec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use radiosity_formfactor::point_to_polygon;
 
     #[test]
     fn the_hull_of_a_lattice_block_is_its_outline() {
