@@ -183,6 +183,52 @@ impl<'a> Shooter<'a> {
     }
 }
 
+/// Squared distance from `p` to the triangle `t` (its closest point by the Voronoi regions of
+/// its vertices, edges and face: Ericson, *Real-Time Collision Detection*, 5.1.5).
+pub(crate) fn distance_squared_to_triangle(p: Vec3, t: &[Vec3; 3]) -> f32 {
+    let [a, b, c] = *t;
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return ap.length_squared();
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return bp.length_squared();
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return (ap - ab * v).length_squared();
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return cp.length_squared();
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return (ap - ac * w).length_squared();
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return (bp - (c - b) * w).length_squared();
+    }
+    let denom = va + vb + vc;
+    if denom == 0.0 || denom.is_nan() {
+        // Degenerate: the nearest of its vertices.
+        return ap
+            .length_squared()
+            .min(bp.length_squared())
+            .min(cp.length_squared());
+    }
+    let (v, w) = (vb / denom, vc / denom);
+    (ap - ab * v - ac * w).length_squared()
+}
+
 fn bounding_radius(vertices: &[Vec3], centre: Vec3) -> f32 {
     vertices
         .iter()
@@ -204,6 +250,34 @@ pub enum ReceiverLinks<'a> {
         /// Element ids adjacent to each vertex, row after row.
         elements: &'a [u32],
     },
+    /// Receiver `j` is element `j`'s centre, and the elements gather into groups (a solver's
+    /// patches) that the hemicube draws instead of the elements: the cheapest shots, for the
+    /// weakest shooters, whose light is smooth at the groups' scale (see [`GroupLinks`]).
+    Groups(GroupLinks<'a>),
+}
+
+/// Elements gathered into groups for the hemicube, with the groups' own surfaces to draw: a
+/// few hundred patches instead of ten thousand elements make a shot an order of magnitude
+/// cheaper. Visibility is then decided per group (the fraction of a group's pixels that
+/// survive the z-buffer stands for each of its elements), and with
+/// [`crate::HemicubeParams::reciprocity`] far receivers share their group's classic value
+/// `F_ij · A_i / A_group`. The point methods ignore the grouping.
+#[derive(Clone, Copy, Debug)]
+pub struct GroupLinks<'a> {
+    /// Per receiver (element): its group, below `areas.len()`.
+    pub element_groups: &'a [u32],
+    /// The groups' surfaces as triangles (world space).
+    pub triangles: &'a [[Vec3; 3]],
+    /// Per triangle: its group (or [`NO_ELEMENT`] for an occluder that receives nothing).
+    pub triangle_groups: &'a [u32],
+    /// Per triangle: whether another triangle lies back to back with it (see
+    /// [`crate::Visibility::set_back_to_back`]).
+    pub back_to_back: &'a [bool],
+    /// Per group: the area its pixels stand for, over which reciprocity spreads what they
+    /// saw. Elements that this area leaves out (a solver's buried elements) take the same
+    /// value as the rest, and the caller clears them. An area of 0 gives the group's
+    /// receivers the exact value instead.
+    pub areas: &'a [f32],
 }
 
 /// The points that receive a shot: positions, unit normals (the receiving side), and the areas of
@@ -254,6 +328,21 @@ impl<'a> Receivers<'a> {
         }
     }
 
+    /// Receivers at element centres, drawn by the hemicube as the groups of `groups`.
+    pub fn at_element_centres_in_groups(
+        centres: &'a [Vec3],
+        normals: &'a [Vec3],
+        element_areas: &'a [f32],
+        groups: GroupLinks<'a>,
+    ) -> Self {
+        Self {
+            points: centres,
+            normals,
+            element_areas,
+            links: ReceiverLinks::Groups(groups),
+        }
+    }
+
     /// Number of receivers.
     pub fn len(&self) -> usize {
         self.points.len()
@@ -298,6 +387,60 @@ impl<'a> Receivers<'a> {
         }
         let n_elements = self.element_areas.len();
         match self.links {
+            ReceiverLinks::Groups(g) => {
+                if n_elements != n || g.element_groups.len() != n {
+                    return Err(Error::LengthMismatch {
+                        what: "element areas and groups (receivers at centres)",
+                        expected: n,
+                        actual: if n_elements != n {
+                            n_elements
+                        } else {
+                            g.element_groups.len()
+                        },
+                    });
+                }
+                let m = g.triangles.len();
+                if g.triangle_groups.len() != m || g.back_to_back.len() != m {
+                    return Err(Error::LengthMismatch {
+                        what: "group triangle tags and back-to-back flags",
+                        expected: m,
+                        actual: g.triangle_groups.len().min(g.back_to_back.len()),
+                    });
+                }
+                let n_groups = g.areas.len();
+                if let Some(&e) = g
+                    .element_groups
+                    .iter()
+                    .chain(g.triangle_groups.iter().filter(|&&t| t != NO_ELEMENT))
+                    .find(|&&e| e as usize >= n_groups)
+                {
+                    return Err(Error::ElementOutOfRange {
+                        element: e,
+                        n_elements: n_groups,
+                    });
+                }
+                if let Some((e, &a)) = g
+                    .areas
+                    .iter()
+                    .enumerate()
+                    .find(|(_, a)| !(**a >= 0.0 && a.is_finite()))
+                {
+                    return Err(Error::BadElementArea {
+                        element: e,
+                        area: a,
+                    });
+                }
+                if let Some(k) = g
+                    .triangles
+                    .iter()
+                    .position(|t| !t.iter().all(|v| v.is_finite()))
+                {
+                    return Err(Error::NonFinite {
+                        what: "group triangle",
+                        index: k,
+                    });
+                }
+            }
             ReceiverLinks::Centres => {
                 if n_elements != n {
                     return Err(Error::LengthMismatch {
@@ -439,6 +582,19 @@ mod tests {
         assert_eq!(n, 4);
         assert!(out[..n].iter().all(|v| v.x >= 0.0));
         assert_eq!(clip_to_half_space(&sq, Vec3::ZERO, Vec3::Z, &mut out), 0);
+    }
+
+    #[test]
+    fn distance_to_a_triangle_by_region() {
+        let t = [Vec3::ZERO, Vec3::X, Vec3::Y];
+        let d = |p: Vec3| distance_squared_to_triangle(p, &t).sqrt();
+        assert!((d(vec3(0.25, 0.25, 2.0)) - 2.0).abs() < 1e-6); // face
+        assert!((d(vec3(-3.0, -4.0, 0.0)) - 5.0).abs() < 1e-6); // vertex a
+        assert!((d(vec3(2.0, 0.0, 0.0)) - 1.0).abs() < 1e-6); // vertex b
+        assert!((d(vec3(0.0, 3.0, 4.0)) - (4.0f32 + 16.0).sqrt()).abs() < 1e-6); // vertex c
+        assert!((d(vec3(0.5, -1.0, 0.0)) - 1.0).abs() < 1e-6); // edge ab
+        assert!((d(vec3(-1.0, 0.5, 0.0)) - 1.0).abs() < 1e-6); // edge ac
+        assert!((d(vec3(1.0, 1.0, 0.0)) - 0.5f32.sqrt()).abs() < 1e-6); // edge bc
     }
 
     #[test]

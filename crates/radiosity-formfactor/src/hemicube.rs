@@ -8,7 +8,9 @@ use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
 use crate::analytic::{self, AnalyticParams, point_to_polygon};
-use crate::geometry::{NO_ELEMENT, ReceiverLinks, Receivers, Shooter};
+use crate::geometry::{
+    GroupLinks, NO_ELEMENT, ReceiverLinks, Receivers, Shooter, distance_squared_to_triangle,
+};
 use crate::sampling::{PolygonSampler, Rng, hash3};
 use crate::visibility::Visibility;
 use crate::{Error, Result};
@@ -216,6 +218,13 @@ const MAX_CLIPPED: usize = 5;
 /// which misjudges the form factor from the whole shooter to a receiver close by (the Cornell
 /// box's points near the floor read 6% low with reciprocity from 2 radii, 4.5% from 5).
 const RECIPROCITY_FAR_RADII: f32 = 5.0;
+
+/// The same for grouped receivers ([`GroupLinks`]), whose shots are the weakest of a solve:
+/// a group lying wholly beyond this many shooter radii takes the classic value. Within 5 radii
+/// of a patch lies a quarter of a room's surface or more, whose exact values would cost as
+/// much as the rest of the shot; the classic value's error there (a few percent low next to
+/// the shooter) matters little in shots that carry a thousandth of the light.
+const GROUP_FAR_RADII: f32 = 2.0;
 
 /// The tag of a triangle the hemicube does not draw: one wholly behind the shooter's plane, or
 /// the back of a face that has another face back to back with it (element ids are checked to
@@ -426,6 +435,33 @@ impl Face {
     }
 }
 
+/// What the z-buffer of the last pass (`faces`, seen from `centre` with world-from-hemicube
+/// axes `frame`) shows where the world point `pt` (normal `nrm`) projects: see
+/// [`Face::sees`]; `None` also for two-sided shooters (their first pass is gone) and points
+/// behind the hemicube. Also returns `pt` in hemicube coordinates.
+fn look_up(
+    faces: &[Face],
+    frame: [Vec3; 3],
+    centre: Vec3,
+    pt: Vec3,
+    nrm: Vec3,
+    one_sided: bool,
+) -> (Option<Result<(), u32>>, Vec3) {
+    let [t, b, n] = frame;
+    let d = pt - centre;
+    let local = Vec3::new(d.dot(t), d.dot(b), d.dot(n));
+    let n_local = Vec3::new(nrm.dot(t), nrm.dot(b), nrm.dot(n));
+    let lookup = if one_sided && local.z > 0.0 {
+        faces
+            .iter()
+            .find(|face| face.kind == FaceKind::of_direction(local))
+            .and_then(|face| face.sees(local, n_local))
+    } else {
+        None
+    };
+    (lookup, local)
+}
+
 /// The five faces of a hemicube `res` pixels across the top.
 fn new_faces(res: u32) -> Vec<Face> {
     [
@@ -495,6 +531,11 @@ pub(crate) struct Hemicube {
     /// Σ ΔF over the pixels element e covers before the depth test: F_i→e unoccluded, as the
     /// same pixels measure it.
     covered: Vec<f32>,
+    /// With grouped receivers: per group, whether all of it lies beyond
+    /// [`GROUP_FAR_RADII`] (its elements take the classic value together, or none does).
+    group_far: Vec<bool>,
+    /// With grouped receivers: per group, the area of its elements whose centres are visible.
+    group_visible: Vec<f32>,
     /// World-from-hemicube axes (tangent, bitangent, normal) of the last pass rendered.
     frame: [Vec3; 3],
     /// Faces and delta form factors of other resolutions used before, kept for when the
@@ -554,15 +595,30 @@ impl Hemicube {
             tags: Vec::new(),
             seen: Vec::new(),
             covered: Vec::new(),
+            group_far: Vec::new(),
+            group_visible: Vec::new(),
             frame: [Vec3::X, Vec3::Y, Vec3::Z],
         }
     }
 
     /// Renders every element from the shooter's centre and leaves, per element, the delta form
     /// factors seen and covered in `self.seen` and `self.covered`.
-    fn render(&mut self, vis: &Visibility, shooter: &Shooter<'_>, n_elements: usize) -> Result<()> {
-        let tris = vis.triangles();
-        let elements = vis.elements();
+    /// With `groups`, the groups' triangles are drawn instead and the sums are per group.
+    fn render(
+        &mut self,
+        vis: &Visibility,
+        shooter: &Shooter<'_>,
+        n_elements: usize,
+        groups: Option<&GroupLinks<'_>>,
+    ) -> Result<()> {
+        let (tris, elements, n_elements) = match groups {
+            Some(g) => (g.triangles, g.triangle_groups, g.areas.len()),
+            None => (vis.triangles(), vis.elements(), n_elements),
+        };
+        let back_to_back = |k: usize| match groups {
+            Some(g) => g.back_to_back[k],
+            None => vis.is_back_to_back(k),
+        };
         if let Some(&e) = elements
             .iter()
             .find(|&&e| e != NO_ELEMENT && e as usize >= n_elements)
@@ -613,7 +669,7 @@ impl Hemicube {
                         HIDDEN // behind the shooter: on no face
                     } else if normal.dot(-local[0]) > 0.0 {
                         element
-                    } else if vis.is_back_to_back(k) {
+                    } else if back_to_back(k) {
                         HIDDEN
                     } else {
                         NO_ELEMENT
@@ -661,7 +717,7 @@ impl Hemicube {
     ) -> Result<u64> {
         let areas = receivers.element_areas;
         match receivers.links {
-            ReceiverLinks::Centres => {
+            ReceiverLinks::Centres | ReceiverLinks::Groups(_) => {
                 if areas.len() != out.len() {
                     return Err(Error::LengthMismatch {
                         what: "element areas (receivers at centres)",
@@ -680,7 +736,38 @@ impl Hemicube {
                 }
             }
         }
-        self.render(vis, shooter, areas.len())?;
+        let groups = match &receivers.links {
+            ReceiverLinks::Groups(g) => {
+                if g.element_groups.len() != out.len()
+                    || g.triangle_groups.len() != g.triangles.len()
+                    || g.back_to_back.len() != g.triangles.len()
+                {
+                    return Err(Error::LengthMismatch {
+                        what: "group links",
+                        expected: out.len(),
+                        actual: g.element_groups.len(),
+                    });
+                }
+                if let Some(&e) = g
+                    .element_groups
+                    .iter()
+                    .find(|&&e| e as usize >= g.areas.len())
+                {
+                    return Err(Error::ElementOutOfRange {
+                        element: e,
+                        n_elements: g.areas.len(),
+                    });
+                }
+                Some(g)
+            }
+            _ => None,
+        };
+        self.render(vis, shooter, areas.len(), groups)?;
+        if let Some(g) = groups {
+            let rays = self.shoot_grouped(vis, shooter, receivers, g, out);
+            self.remove_dark_part(shooter, receivers, out);
+            return Ok(rays);
+        }
         let p = &self.params;
         let reach = p.near_field_radii * shooter.radius();
         let reach_squared = reach * reach;
@@ -701,6 +788,7 @@ impl Hemicube {
         // Reciprocity needs a receiver far enough for the shooter's centre to stand for the
         // whole shooter.
         let far_squared = (RECIPROCITY_FAR_RADII * shooter.radius()).powi(2);
+
         let plane_tolerance = 4.0 * vis.epsilon();
         // A pixel's width at unit distance, on the top face's finest part.
         let pixel_angle = 2.0 / p.resolution as f32;
@@ -721,7 +809,7 @@ impl Hemicube {
                     return rays;
                 }
                 let (s, c) = match links {
-                    ReceiverLinks::Centres => (seen[j], covered[j]),
+                    ReceiverLinks::Centres | ReceiverLinks::Groups(_) => (seen[j], covered[j]),
                     ReceiverLinks::Vertices { offsets, elements } => {
                         let range = offsets[j] as usize..offsets[j + 1] as usize;
                         let (mut s, mut c) = (0.0f32, 0.0f32);
@@ -752,17 +840,7 @@ impl Hemicube {
                 // Smaller than a pixel: look the receiver up in the z-buffer (one-sided
                 // shooters, whose last pass is the only one), else ask one ray to where the
                 // hemicube looks from.
-                let d = pt - centre;
-                let local = Vec3::new(d.dot(t), d.dot(b), d.dot(n));
-                let n_local = Vec3::new(nrm.dot(t), nrm.dot(b), nrm.dot(n));
-                let lookup = if one_sided && local.z > 0.0 {
-                    faces
-                        .iter()
-                        .find(|face| face.kind == FaceKind::of_direction(local))
-                        .and_then(|face| face.sees(local, n_local))
-                } else {
-                    None
-                };
+                let (lookup, local) = look_up(faces, [t, b, n], centre, pt, nrm, one_sided);
                 // The z-buffer is trusted when it sees the receiver's plane. A pixel that shows
                 // something nearer is an occluder, unless it is (at grazing angles) a coplanar
                 // neighbour of the receiver that the pixel's ray meets first: then the receiver
@@ -804,23 +882,180 @@ impl Hemicube {
                 }
             })
             .sum();
-        // A part of the shooter that emits nothing: its share out of the exact values, which
-        // count the whole polygon (the near field's rays already found it dark).
+        self.remove_dark_part(shooter, receivers, out);
+        Ok(rays)
+    }
+
+    /// A part of the shooter that emits nothing: its share out of the values beyond the near
+    /// field, which count the whole polygon (the near field's rays already found it dark).
+    fn remove_dark_part(&self, shooter: &Shooter<'_>, receivers: &Receivers<'_>, out: &mut [f32]) {
         let dark = shooter.dark_part();
-        if !dark.is_empty() {
-            out.par_iter_mut()
-                .zip(receivers.points.par_iter().zip(receivers.normals))
-                .with_min_len(1024)
-                .for_each(|(f, (&pt, &nrm))| {
-                    if *f > 0.0 && pt.distance_squared(centroid) >= reach_squared {
-                        let whole = analytic::point_to_shooter(pt, nrm, shooter);
-                        if whole > 0.0 {
-                            *f *= (1.0 - point_to_polygon(pt, nrm, dark) / whole).max(0.0);
+        if dark.is_empty() {
+            return;
+        }
+        let reach = self.params.near_field_radii * shooter.radius();
+        let reach_squared = reach * reach;
+        let centroid = shooter.centroid();
+        out.par_iter_mut()
+            .zip(receivers.points.par_iter().zip(receivers.normals))
+            .with_min_len(1024)
+            .for_each(|(f, (&pt, &nrm))| {
+                if *f > 0.0 && pt.distance_squared(centroid) >= reach_squared {
+                    let whole = analytic::point_to_shooter(pt, nrm, shooter);
+                    if whole > 0.0 {
+                        *f *= (1.0 - point_to_polygon(pt, nrm, dark) / whole).max(0.0);
+                    }
+                }
+            });
+    }
+
+    /// A shot to receivers in groups, after [`Hemicube::render`] drew the groups: a group
+    /// hidden from the shooter's centre gets nothing; one in plain view gives its elements the
+    /// classic value by reciprocity if it lies wholly beyond [`GROUP_FAR_RADII`] (with
+    /// [`HemicubeParams::reciprocity`]), else their exact values; in a group partly hidden,
+    /// each element looks its centre up in the z-buffer (shadow-map style, against its own
+    /// plane), so that shadows stay as sharp as the elements, and the visible elements share
+    /// the group's classic value, or take their exact values. Within the near field, rays.
+    fn shoot_grouped(
+        &mut self,
+        vis: &Visibility,
+        shooter: &Shooter<'_>,
+        receivers: &Receivers<'_>,
+        g: &GroupLinks<'_>,
+        out: &mut [f32],
+    ) -> u64 {
+        let p = &self.params;
+        let reach = p.near_field_radii * shooter.radius();
+        let reach_squared = reach * reach;
+        let centroid = shooter.centroid();
+        let centre = shooter.eye();
+        let a_i = shooter.area();
+        // A group is far when all of its surface is: one that straddles the line would hand
+        // its pixels' share to its far elements while the near ones take their (larger) exact
+        // values, counting that part twice.
+        let far_squared = (GROUP_FAR_RADII * shooter.radius())
+            .powi(2)
+            .max(reach_squared);
+        self.group_far.clear();
+        self.group_far.resize(g.areas.len(), true);
+        for (t, &k) in g.triangles.iter().zip(g.triangle_groups) {
+            if let Some(far) = self.group_far.get_mut(k as usize) {
+                *far &= distance_squared_to_triangle(centroid, t) >= far_squared;
+            }
+        }
+        let near_field = AnalyticParams {
+            visibility_rays: p.near_field_rays,
+            seed: p.seed,
+        };
+        let sampler = PolygonSampler::new(shooter.vertices(), shooter.area());
+        let (seen, covered, group_far) = (&self.seen, &self.covered, &self.group_far);
+        let [t, b, n] = self.frame;
+        let faces = &self.faces;
+        let one_sided = !shooter.is_two_sided();
+        let reciprocity = p.reciprocity;
+        let plane_tolerance = 4.0 * vis.epsilon();
+        // Whether a group's pixels were all shown (1), none (0) or some (in between).
+        let shown = |k: usize| {
+            let (s, c) = (seen[k], covered[k]);
+            if c > 0.0 { (s / c).min(1.0) } else { -1.0 }
+        };
+        let partly = |f: f32| f > 0.0 && f < 1.0 - 1e-5;
+        // First pass: every value but those of far groups partly hidden, which leave their
+        // visibility (0 or 1) for the second.
+        let rays = out
+            .par_iter_mut()
+            .zip(receivers.points.par_iter().zip(receivers.normals))
+            .enumerate()
+            .with_min_len(512)
+            .map(|(j, (o, (&pt, &nrm)))| {
+                *o = 0.0;
+                let Some(n_i) = shooter.facing_normal(pt) else {
+                    return 0;
+                };
+                let k = g.element_groups[j] as usize;
+                let far = group_far[k];
+                if !far && pt.distance_squared(centroid) < reach_squared {
+                    let (f, rays) =
+                        analytic::receiver(&near_field, vis, shooter, &sampler, j, pt, nrm);
+                    *o = f;
+                    return rays;
+                }
+                let fraction = shown(k);
+                if fraction == 0.0 {
+                    return 0; // the whole group is hidden
+                }
+                // A group that covers no pixel centre (seen edge-on) gets nothing by
+                // reciprocity, as in the classic hemicube (its neighbours took its pixels'
+                // share); nor does one in the shooter's plane.
+                if fraction < 0.0
+                    && ((reciprocity && far)
+                        || (pt - centroid).dot(shooter.normal()) <= plane_tolerance)
+                {
+                    return 0;
+                }
+                // (A group that covers no pixel centre takes exact values and rays.)
+                let classic = reciprocity && far && g.areas[k] > 0.0 && fraction > 0.0;
+                if classic && !partly(fraction) {
+                    *o = seen[k] * a_i / g.areas[k];
+                    return 0;
+                }
+                // Partly hidden or not drawn: this element's own visibility.
+                let exact = if classic {
+                    1.0
+                } else {
+                    point_to_polygon(pt, nrm, shooter.vertices())
+                };
+                if exact == 0.0 {
+                    return 0; // in the shooter's plane, say
+                }
+                let mut rays = 0;
+                let visible = if fraction > 0.0 {
+                    match look_up(faces, [t, b, n], centre, pt, nrm, one_sided).0 {
+                        Some(Ok(())) => true,
+                        Some(Err(item)) if item as usize == k => true,
+                        Some(Err(_)) => false,
+                        None => {
+                            rays = 1;
+                            vis.is_visible(pt, nrm, centre, n_i)
                         }
                     }
-                });
+                } else {
+                    rays = 1;
+                    vis.is_visible(pt, nrm, centre, n_i)
+                };
+                if visible {
+                    *o = exact; // (1 for the classic value: marks a visible centre)
+                }
+                rays
+            })
+            .sum();
+        // Second pass: the visible elements of a far group partly hidden share its classic
+        // value by area (the whole group, if none of their centres is visible).
+        let classic_partly =
+            |k: usize| reciprocity && group_far[k] && g.areas[k] > 0.0 && partly(shown(k));
+        self.group_visible.clear();
+        self.group_visible.resize(g.areas.len(), 0.0);
+        for (j, &f) in out.iter().enumerate() {
+            let k = g.element_groups[j] as usize;
+            if f > 0.0 && classic_partly(k) {
+                self.group_visible[k] += receivers.element_areas[j];
+            }
         }
-        Ok(rays)
+        let visible_area = &self.group_visible;
+        out.par_iter_mut()
+            .enumerate()
+            .with_min_len(2048)
+            .for_each(|(j, o)| {
+                let k = g.element_groups[j] as usize;
+                if classic_partly(k) {
+                    *o = if visible_area[k] > 0.0 {
+                        *o * seen[k] * a_i / visible_area[k]
+                    } else {
+                        seen[k] * a_i / g.areas[k]
+                    };
+                }
+            });
+        rays
     }
 }
 

@@ -92,7 +92,9 @@ use std::str::FromStr;
 use rayon::prelude::*;
 
 pub use analytic::{AnalyticParams, point_to_polygon, point_to_shooter};
-pub use geometry::{MAX_SHOOTER_VERTICES, NO_ELEMENT, ReceiverLinks, Receivers, Shooter};
+pub use geometry::{
+    GroupLinks, MAX_SHOOTER_VERTICES, NO_ELEMENT, ReceiverLinks, Receivers, Shooter,
+};
 pub use hemicube::{
     DEFAULT_NEAR_FIELD_RADII, HemicubeParams, side_delta_form_factors, top_delta_form_factors,
 };

@@ -146,40 +146,12 @@ fn reciprocity_conserves_each_shot_and_averages_to_the_exact_values() {
     let receivers = scene.receivers();
     let shooter_idx = 5; // a floor patch off the centre
     let shooter = Shooter::try_new(shooter_idx as u32, &polys[shooter_idx], false).unwrap();
-    let a_i = f64::from(shooter.area());
     let mut exact = vec![0.0f32; receivers.len()];
     FormFactors::try_new(Method::accurate(MethodKind::Analytic))
         .unwrap()
         .shoot(&vis, &shooter, &receivers, &mut exact)
         .unwrap();
-    let mut mean = vec![0.0f64; receivers.len()];
-    let mut out = vec![0.0f32; receivers.len()];
-    let seeds = 64;
-    for seed in 0..seeds {
-        let params = HemicubeParams {
-            resolution: 128,
-            reciprocity: true,
-            seed,
-            ..HemicubeParams::default()
-        };
-        FormFactors::try_new(Method::Hemicube(params))
-            .unwrap()
-            .shoot(&vis, &shooter, &receivers, &mut out)
-            .unwrap();
-        let power: f64 = out
-            .iter()
-            .zip(&scene.areas)
-            .map(|(&f, &a)| f64::from(f) * f64::from(a))
-            .sum();
-        assert!(
-            (power / a_i - 1.0).abs() < 1e-2,
-            "seed {seed}: Σ A_j F_ji / A_i = {}",
-            power / a_i
-        );
-        for (m, &f) in mean.iter_mut().zip(&out) {
-            *m += f64::from(f) / f64::from(seeds as u32);
-        }
-    }
+    let mean = conserving_shots_mean(&vis, &shooter, &receivers, &scene.areas, 128);
     // Far receivers (the ceiling, 1 away; the shooter's radius is 0.18), averaged over 64
     // rotations: the ceiling as a whole within 1.5% of the exact value (+1.1%), elements within
     // 4% RMS (10 pixels each at 128 across: the classic hemicube's aliasing, which shrinks as
@@ -201,6 +173,145 @@ fn reciprocity_conserves_each_shot_and_averages_to_the_exact_values() {
     );
     assert!((sum_mean / sum_exact - 1.0).abs() < 0.015);
     assert!(rms < 0.04);
+}
+
+/// Grouped receivers (patches drawn instead of elements, as the solver's weakest shots do):
+/// each shot still hands on the shooter's whole power (Σ_j A_j F_ji = A_i within 1%); over
+/// random rotations each far patch's value averages to the mean of its elements' exact values;
+/// the elements of a far patch share one value; and a patch hidden from the shooter's centre
+/// gets nothing while one in plain view keeps its exact value.
+#[test]
+fn grouped_receivers_conserve_each_shot_and_average_to_the_exact_values() {
+    let (scene, polys) = patched_cube(4, 5);
+    let vis = scene.visibility();
+    let groups = scene.groups();
+    let receivers = Receivers::at_element_centres_in_groups(
+        &scene.centres,
+        &scene.normals,
+        &scene.areas,
+        groups.links(),
+    );
+    receivers.validate().unwrap();
+    let shooter_idx = 5;
+    let shooter = Shooter::try_new(shooter_idx as u32, &polys[shooter_idx], false).unwrap();
+    let mut exact = vec![0.0f32; receivers.len()];
+    FormFactors::try_new(Method::accurate(MethodKind::Analytic))
+        .unwrap()
+        .shoot(&vis, &shooter, &scene.receivers(), &mut exact)
+        .unwrap();
+    let mean = conserving_shots_mean(&vis, &shooter, &receivers, &scene.areas, 64);
+    // The ceiling's patches (1 away, beyond 5 shooter radii of 0.18): one value per patch,
+    // whose mean over the rotations is its elements' exact mean within 3% (a patch covers
+    // about 40 pixels at 64 across).
+    let mut worst: f64 = 0.0;
+    for k in 16..32 {
+        let range = scene.surfaces[k].clone();
+        let first = mean[range.start];
+        assert!(mean[range.clone()].iter().all(|&f| f == first), "patch {k}");
+        let (mut got, mut want) = (0.0f64, 0.0f64);
+        for j in range {
+            let a = f64::from(scene.areas[j]);
+            got += mean[j] * a;
+            want += f64::from(exact[j]) * a;
+        }
+        worst = worst.max((got / want - 1.0).abs());
+    }
+    eprintln!("grouped: ceiling patches within {:.2}%", worst * 100.0);
+    assert!(worst < 0.03, "{worst}");
+
+    // A plate at half height hides the ceiling patch right above the shooter (x, y in [0.25,
+    // 0.5]) from the shooter's centre (0.375, 0.375, 0): that patch gets nothing, a ceiling
+    // patch in plain view (x, y in [0.75, 1]) its exact value within 3% as before.
+    let mut blocked = patched_cube(4, 5).0;
+    blocked.add_blocker(
+        vec3(0.3, 0.3, 0.5),
+        vec3(0.15, 0.0, 0.0),
+        vec3(0.0, 0.15, 0.0),
+    );
+    let vis = blocked.visibility();
+    let groups = blocked.groups();
+    let receivers = Receivers::at_element_centres_in_groups(
+        &blocked.centres,
+        &blocked.normals,
+        &blocked.areas,
+        groups.links(),
+    );
+    receivers.validate().unwrap();
+    let mut ff = FormFactors::try_new(Method::Hemicube(HemicubeParams {
+        resolution: 64,
+        reciprocity: true,
+        ..HemicubeParams::default()
+    }))
+    .unwrap();
+    let mut out = vec![0.0f32; receivers.len()];
+    ff.shoot(&vis, &shooter, &receivers, &mut out).unwrap();
+    let above = blocked
+        .surfaces
+        .iter()
+        .position(|r| {
+            let c = blocked.centres[r.start];
+            c.z > 0.99 && (0.25..0.5).contains(&c.x) && (0.25..0.5).contains(&c.y)
+        })
+        .unwrap();
+    assert!(
+        out[blocked.surfaces[above].clone()]
+            .iter()
+            .all(|&f| f == 0.0)
+    );
+    let clear = blocked
+        .surfaces
+        .iter()
+        .position(|r| {
+            let c = blocked.centres[r.start];
+            c.z > 0.99 && c.x > 0.75 && c.y > 0.75
+        })
+        .unwrap();
+    let range = blocked.surfaces[clear].clone();
+    let got: f64 = range.clone().map(|j| f64::from(out[j])).sum();
+    let want: f64 = range.map(|j| f64::from(exact[j])).sum();
+    assert!((got / want - 1.0).abs() < 0.03, "{got} vs {want}");
+}
+
+/// 64 classic-hemicube shots (reciprocity, `resolution` across) from `shooter` with seeds 0 to
+/// 63, each of which must hand on the shooter's whole power (Σ_j A_j F_ji = A_i within 1%);
+/// returns each receiver's mean value.
+fn conserving_shots_mean(
+    vis: &Visibility,
+    shooter: &Shooter<'_>,
+    receivers: &Receivers<'_>,
+    areas: &[f32],
+    resolution: u32,
+) -> Vec<f64> {
+    let a_i = f64::from(shooter.area());
+    let mut mean = vec![0.0f64; receivers.len()];
+    let mut out = vec![0.0f32; receivers.len()];
+    let seeds = 64;
+    for seed in 0..seeds {
+        let params = HemicubeParams {
+            resolution,
+            reciprocity: true,
+            seed,
+            ..HemicubeParams::default()
+        };
+        FormFactors::try_new(Method::Hemicube(params))
+            .unwrap()
+            .shoot(vis, shooter, receivers, &mut out)
+            .unwrap();
+        let power: f64 = out
+            .iter()
+            .zip(areas)
+            .map(|(&f, &a)| f64::from(f) * f64::from(a))
+            .sum();
+        assert!(
+            (power / a_i - 1.0).abs() < 1e-2,
+            "seed {seed}: Σ A_j F_ji / A_i = {}",
+            power / a_i
+        );
+        for (m, &f) in mean.iter_mut().zip(&out) {
+            *m += f64::from(f) / f64::from(seeds as u32);
+        }
+    }
+    mean
 }
 
 /// One estimator switched between settings (as the solver's tiers share one) gives the same

@@ -1,7 +1,7 @@
 //! Solver benchmark: time to 1e-3 unshot, shots per second and memory per element for the
 //! Cornell box at about 1k, 10k and 100k elements, for each form-factor method.
 //!
-//! `cargo bench -p radiosity-solve --bench solve` prints a table. Ray-based methods at large
+//! `cargo bench -p radiosity-solve --bench solve [-- COUNTS… METHODS…]` prints a table. Ray-based methods at large
 //! element counts are capped at a number of shots and their time to converge extrapolated
 //! from the shot rate and the hemicube's shot count (marked `~`). Memory is measured by a
 //! counting allocator: the heap the solver holds at the end, and the peak while building and
@@ -52,6 +52,11 @@ fn main() {
         .skip(1)
         .filter_map(|a| a.parse().ok())
         .collect();
+    // Method names among the arguments pick the methods (all three by default).
+    let picked: Vec<MethodKind> = std::env::args()
+        .skip(1)
+        .filter_map(|a| a.parse().ok())
+        .collect();
     let sizes = if sizes.is_empty() {
         vec![1_000, 10_000, 100_000]
     } else {
@@ -68,6 +73,9 @@ fn main() {
             MethodKind::RayCast,
             MethodKind::Analytic,
         ] {
+            if !picked.is_empty() && !picked.contains(&kind) {
+                continue;
+            }
             let base = CURRENT.load(Ordering::Relaxed);
             PEAK.store(base, Ordering::Relaxed);
             let settings = MeshSettings {

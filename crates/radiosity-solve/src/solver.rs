@@ -5,7 +5,8 @@ use std::time::{Duration, Instant};
 
 use glam::{DVec3, Vec3};
 use radiosity_formfactor::{
-    FormFactors, MAX_SHOOTER_VERTICES, Method, MethodKind, Receivers, Shooter, Visibility,
+    FormFactors, GroupLinks, MAX_SHOOTER_VERTICES, Method, MethodKind, Receivers, Shooter,
+    Visibility,
 };
 use radiosity_mesh::{ElementId, Mesh, PatchId};
 use radiosity_scene::{FormFactorMethod, Light, LightKind, Quality, Scene};
@@ -85,7 +86,11 @@ fn coarsened(method: Method, level: u32) -> Method {
             // box points 5.0% off instead of 4.4%). Together: 60% of the rays and 80% of the
             // time of the exact values at a quarter resolution, as accurate.
             p.reciprocity = level >= 2;
-            p.resolution = (p.resolution / f.min(2)).max(32) & !1;
+            // The weakest of all (a thousandth of the strongest shot or less: two thirds of
+            // the shots, under 2% of the power) draw patches, not elements (see
+            // `Solver::shoot_patch`): a quarter of the resolution shows a patch well enough.
+            let divisor = if level >= 3 { 4 } else { f.min(2) };
+            p.resolution = (p.resolution / divisor).max(32) & !1;
             Method::Hemicube(p)
         }
         Method::RayCast(mut p) => {
@@ -200,7 +205,7 @@ pub struct Solver {
     /// The estimator, set per shot to full accuracy or one of two coarser tiers for weak
     /// shots (`tiers`), with one set of buffers.
     form_factors: FormFactors,
-    tiers: [Method; 3],
+    tiers: [Method; 4],
     /// The largest power any patch has shot so far, W (channel sum).
     max_shot_power: f64,
     visibility: Visibility,
@@ -234,6 +239,12 @@ pub struct Solver {
     patch_buried_hull: Vec<Vec<Vec3>>,
     /// Per receiver: enclosed by back faces in every direction (the floor under a box).
     buried: Vec<bool>,
+    /// The patches' triangles (the visibility's occluders): their patch and whether another
+    /// face lies back to back with them. The weakest hemicube shots draw these.
+    occluder_patch: Vec<u32>,
+    occluder_back_to_back: Vec<bool>,
+    /// `patch_open_area` in f32, the area over which a grouped shot spreads a patch's share.
+    patch_open_area_f32: Vec<f32>,
     patch_unshot_power: Vec<DVec3>,
     patch_reflectance: Vec<DVec3>,
 
@@ -270,6 +281,10 @@ impl Solver {
             coarsened(options.method, 0),
             coarsened(options.method, 1),
             coarsened(options.method, 2),
+            match options.method {
+                Method::Hemicube(_) => coarsened(options.method, 3),
+                _ => coarsened(options.method, 2),
+            },
         ];
         for tier in &tiers {
             tier.validate()?;
@@ -298,6 +313,9 @@ impl Solver {
             refine_passes_done: 0,
             patch_leaf_offsets: Vec::new(),
             patch_leaf_list: Vec::new(),
+            occluder_patch: Vec::new(),
+            occluder_back_to_back: Vec::new(),
+            patch_open_area_f32: Vec::new(),
             patch_open_area: Vec::new(),
             patch_open_centroid: Vec::new(),
             patch_buried_hull: Vec::new(),
@@ -402,6 +420,7 @@ impl Solver {
         self.visibility.set_back_to_back(&back_to_back)?;
         // Rays meet the patches, the same surfaces as the leaves in far fewer triangles.
         let (mut occluders, mut occluder_back_to_back) = (Vec::new(), Vec::new());
+        self.occluder_patch.clear();
         for p in 0..mesh.n_patches() {
             let corners = mesh.patch_corners(PatchId(p as u32));
             let two_sided = self
@@ -411,10 +430,12 @@ impl Solver {
             for k in 1..corners.len().saturating_sub(1) {
                 occluders.push([corners[0], corners[k], corners[k + 1]]);
                 occluder_back_to_back.push(two_sided);
+                self.occluder_patch.push(p as u32);
             }
         }
         self.visibility
             .set_occluders(&occluders, &occluder_back_to_back)?;
+        self.occluder_back_to_back = occluder_back_to_back;
         self.far = self.visibility.diagonal() * 4.0 + 1.0;
         let (vis, far) = (&self.visibility, self.far);
         self.buried = self
@@ -461,6 +482,7 @@ impl Solver {
             }
             self.patch_buried_hull.push(hull);
         }
+        self.patch_open_area_f32 = self.patch_open_area.iter().map(|&a| a as f32).collect();
         self.factors = vec![0.0; n];
         self.total_area = self.areas.iter().map(|&a| f64::from(a)).sum();
         let weighted: DVec3 = chunked_sum(&self.reflectance, &self.areas);
@@ -717,7 +739,6 @@ impl Solver {
         } else {
             power / area
         };
-        let receivers = Receivers::at_element_centres(&self.centres, &self.normals, &self.areas);
         // Weak shots carry little of the answer: they use a coarser estimator (a tenth of the
         // strongest shot's power or less: half the resolution or samples; a hundredth: a
         // quarter), which is where most of the shots of a converging solve are.
@@ -727,15 +748,46 @@ impl Solver {
             0
         } else if strength >= 0.01 * self.max_shot_power {
             1
-        } else {
+        } else if strength >= 1e-3 * self.max_shot_power {
             2
+        } else {
+            3
         };
         if *self.form_factors.method() != self.tiers[tier] {
             self.form_factors.set_method(self.tiers[tier])?;
         }
+        // The weakest hemicube shots (a thousandth of the strongest or less: in the Cornell
+        // box at 10k elements two shots in three, 1.8% of the power shot) draw the patches
+        // instead of the elements and decide visibility per patch: the light they carry is
+        // smooth at a patch's scale, and a shot costs a tenth.
+        let grouped = tier == 3 && hemicube;
+        let receivers = if grouped {
+            Receivers::at_element_centres_in_groups(
+                &self.centres,
+                &self.normals,
+                &self.areas,
+                GroupLinks {
+                    element_groups: &self.leaf_patch,
+                    triangles: self.visibility.occluders(),
+                    triangle_groups: &self.occluder_patch,
+                    back_to_back: &self.occluder_back_to_back,
+                    areas: &self.patch_open_area_f32,
+                },
+            )
+        } else {
+            Receivers::at_element_centres(&self.centres, &self.normals, &self.areas)
+        };
         let report =
             self.form_factors
                 .shoot(&self.visibility, &shooter, &receivers, &mut self.factors)?;
+        if grouped {
+            // A patch's share went to its open leaves (its open area); the buried take none.
+            for (f, &buried) in self.factors.iter_mut().zip(&self.buried) {
+                if buried {
+                    *f = 0.0;
+                }
+            }
+        }
         // The shooter's own leaves receive nothing from it (a planar patch does not see itself)
         // and keep only the overshoot they have shot ahead, as negative unshot.
         for i in 0..self.patch_receivers(p).len() {

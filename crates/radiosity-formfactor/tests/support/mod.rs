@@ -7,7 +7,7 @@ use std::ops::Range;
 
 use glam::{Vec3, vec3};
 use radiosity_formfactor::{
-    FormFactors, Method, MethodKind, NO_ELEMENT, Receivers, Shooter, Visibility,
+    FormFactors, GroupLinks, Method, MethodKind, NO_ELEMENT, Receivers, Shooter, Visibility,
 };
 
 /// Every method at every preset, named: the set each test runs over.
@@ -270,6 +270,28 @@ impl Scene {
         Receivers::at_element_centres(&self.centres, &self.normals, &self.areas)
     }
 
+    /// The surfaces as groups of their elements: their outlines tagged with the surface,
+    /// blockers with [`NO_ELEMENT`], the surfaces' areas.
+    pub fn groups(&self) -> Groups {
+        let mut g = Groups::default();
+        for (k, range) in self.surfaces.iter().enumerate() {
+            g.element_groups.extend(range.clone().map(|_| k as u32));
+            g.areas.push(self.areas[range.clone()].iter().sum());
+        }
+        for (k, outline) in self.outlines.iter().enumerate() {
+            for v in 1..outline.len() - 1 {
+                g.triangles.push([outline[0], outline[v], outline[v + 1]]);
+                g.triangle_groups.push(k as u32);
+            }
+        }
+        for t in &self.blockers {
+            g.triangles.push(*t);
+            g.triangle_groups.push(NO_ELEMENT);
+        }
+        g.back_to_back = vec![false; g.triangles.len()];
+        g
+    }
+
     /// Every element of `surface` shoots once; returns Σ over those shots of F_j→i for every
     /// element j, and the rays traced.
     pub fn gather_from(&self, method: Method, vis: &Visibility, surface: usize) -> (Vec<f64>, u64) {
@@ -429,4 +451,26 @@ pub fn receiver_row_sums(
         }
     }
     sum
+}
+
+/// Owned [`GroupLinks`] (see [`Scene::groups`]).
+#[derive(Debug, Default)]
+pub struct Groups {
+    pub element_groups: Vec<u32>,
+    pub triangles: Vec<[Vec3; 3]>,
+    pub triangle_groups: Vec<u32>,
+    pub back_to_back: Vec<bool>,
+    pub areas: Vec<f32>,
+}
+
+impl Groups {
+    pub fn links(&self) -> GroupLinks<'_> {
+        GroupLinks {
+            element_groups: &self.element_groups,
+            triangles: &self.triangles,
+            triangle_groups: &self.triangle_groups,
+            back_to_back: &self.back_to_back,
+            areas: &self.areas,
+        }
+    }
 }
