@@ -618,6 +618,12 @@ impl Solver {
     /// One shot: the next light that has not shot, or else the patch with the most unshot
     /// power. `None` when nothing is left to shoot.
     pub fn step(&mut self) -> Result<Option<StepReport>> {
+        // On a worker of the thread pool, the step's many short parallel loops split there;
+        // from another thread, each would be handed to the pool and back.
+        rayon::scope(|_| self.step_on_worker())
+    }
+
+    fn step_on_worker(&mut self) -> Result<Option<StepReport>> {
         let start = Instant::now();
         let (shot, rays) = if self.next_light < self.lights.len() {
             let light = self.next_light;
