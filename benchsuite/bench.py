@@ -95,7 +95,7 @@ def stage_ours(cfg, work, binary):
                     continue
                 side = out + ".time.json"
                 if os.path.exists(side):  # measured by an earlier, interrupted run
-                    rc, wall, rss, err = 0, *load(side), ""
+                    (wall, rss), rc, err = load(side)[:2], 0, ""
                 else:
                     rc, wall, rss, err = run_timed(bake_cmd(binary, out, SIZES[size], method, quality), cfg["budget"] * 1.3)
                     if rc == 0:
