@@ -223,7 +223,7 @@ const RECIPROCITY_FAR_RADII: f32 = 5.0;
 /// a group lying wholly beyond this many shooter radii takes the classic value. Within 5 radii
 /// of a patch lies a quarter of a room's surface or more, whose exact values would cost as
 /// much as the rest of the shot; the classic value's error there (a few percent low next to
-/// the shooter) matters little in shots that carry a few thousandths of the light.
+/// the shooter) matters little in shots that carry a thousandth of the light.
 const GROUP_FAR_RADII: f32 = 2.0;
 
 /// The tag of a triangle the hemicube does not draw: one wholly behind the shooter's plane, or

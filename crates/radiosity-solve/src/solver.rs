@@ -86,9 +86,9 @@ fn coarsened(method: Method, level: u32) -> Method {
             // box points 5.0% off instead of 4.4%). Together: 60% of the rays and 80% of the
             // time of the exact values at a quarter resolution, as accurate.
             p.reciprocity = level >= 2;
-            // The weakest of all (3e-3 of the strongest shot or less: three shots in four,
-            // 6% of the power) draw patches, not elements (see `Solver::shoot_patch`): a
-            // quarter of the resolution shows a patch well enough.
+            // The weakest of all (a thousandth of the strongest shot or less: two thirds of
+            // the shots, under 2% of the power) draw patches, not elements (see
+            // `Solver::shoot_patch`): a quarter of the resolution shows a patch well enough.
             let divisor = if level >= 3 { 4 } else { f.min(2) };
             p.resolution = (p.resolution / divisor).max(32) & !1;
             Method::Hemicube(p)
@@ -747,15 +747,14 @@ impl Solver {
         };
         // Weak shots carry little of the answer: they use a coarser estimator (a tenth of the
         // strongest shot's power or less: half the resolution or samples; a hundredth: a
-        // quarter; 3e-3: see below), which is where most of the shots of a converging solve
-        // are.
+        // quarter), which is where most of the shots of a converging solve are.
         let strength = power.element_sum().abs();
         self.max_shot_power = self.max_shot_power.max(strength);
         let tier = if strength >= 0.1 * self.max_shot_power {
             0
         } else if strength >= 0.01 * self.max_shot_power {
             1
-        } else if strength >= 3e-3 * self.max_shot_power {
+        } else if strength >= 1e-3 * self.max_shot_power {
             2
         } else {
             3
@@ -763,12 +762,13 @@ impl Solver {
         if *self.form_factors.method() != self.tiers[tier] {
             self.form_factors.set_method(self.tiers[tier])?;
         }
-        // The weakest hemicube shots (3e-3 of the strongest or less: in the Cornell box at
-        // 10k elements 950 shots of 1,242, 6% of the power shot) draw the patches instead of
-        // the elements and decide visibility per patch, and per element only in patches
-        // partly hidden: the light they carry is smooth at a patch's scale, and such a shot
-        // costs a third of one at the element level. (From 5e-3 on, points next to the red
-        // wall read 6.5% off the reference instead of 4.5%.)
+        // The weakest hemicube shots (a thousandth of the strongest or less: in the Cornell
+        // box at 10k elements two shots in three, 1.8% of the power shot) draw the patches
+        // instead of the elements and decide visibility per patch: the light they carry is
+        // smooth at a patch's scale, and a shot costs a third. (From 3e-3 of the strongest,
+        // three shots in four and 6% of the power, the 10k bake is a fifth faster but its
+        // per-vertex median error against Mitsuba rises from 0.95% to 1.1%: inside a patch
+        // its elements share one value.)
         let grouped = tier == 3 && hemicube;
         let receivers = if grouped {
             Receivers::at_element_centres_in_groups(
