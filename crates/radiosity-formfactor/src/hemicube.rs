@@ -223,7 +223,7 @@ const RECIPROCITY_FAR_RADII: f32 = 5.0;
 /// a group lying wholly beyond this many shooter radii takes the classic value. Within 5 radii
 /// of a patch lies a quarter of a room's surface or more, whose exact values would cost as
 /// much as the rest of the shot; the classic value's error there (a few percent low next to
-/// the shooter) matters little in shots that carry a thousandth of the light.
+/// the shooter) matters little in shots that carry a hundredth of the light or less.
 const GROUP_FAR_RADII: f32 = 2.0;
 
 /// The tag of a triangle the hemicube does not draw: one wholly behind the shooter's plane, or
@@ -534,7 +534,8 @@ pub(crate) struct Hemicube {
     /// With grouped receivers: per group, whether all of it lies beyond
     /// [`GROUP_FAR_RADII`] (its elements take the classic value together, or none does).
     group_far: Vec<bool>,
-    /// With grouped receivers: per group, the area of its elements whose centres are visible.
+    /// With grouped receivers: per group, Σ weight × area over its elements (see
+    /// [`Hemicube::shoot_grouped`]).
     group_visible: Vec<f32>,
     /// World-from-hemicube axes (tangent, bitangent, normal) of the last pass rendered.
     frame: [Vec3; 3],
@@ -960,8 +961,10 @@ impl Hemicube {
             if c > 0.0 { (s / c).min(1.0) } else { -1.0 }
         };
         let partly = |f: f32| f > 0.0 && f < 1.0 - 1e-5;
-        // First pass: every value but those of far groups partly hidden, which leave their
-        // visibility (0 or 1) for the second.
+        // First pass: every value but those of far groups taking the classic value, which
+        // leave their weight for the second: the point kernel cosθi·cosθj/r² from the eye
+        // (times 0 for an element whose centre is hidden), so that the group's share spreads
+        // over its elements the way the light falls off across it.
         let rays = out
             .par_iter_mut()
             .zip(receivers.points.par_iter().zip(receivers.normals))
@@ -995,16 +998,19 @@ impl Hemicube {
                 }
                 // (A group that covers no pixel centre takes exact values and rays.)
                 let classic = reciprocity && far && g.areas[k] > 0.0 && fraction > 0.0;
-                if classic && !partly(fraction) {
-                    *o = seen[k] * a_i / g.areas[k];
-                    return 0;
-                }
-                // Partly hidden or not drawn: this element's own visibility.
                 let exact = if classic {
-                    1.0
+                    let d = pt - centre;
+                    let r2 = d.length_squared();
+                    let u = d / r2.sqrt();
+                    (n_i.dot(u) * -nrm.dot(u) / r2).max(0.0)
                 } else {
                     point_to_polygon(pt, nrm, shooter.vertices())
                 };
+                if classic && !partly(fraction) {
+                    *o = exact;
+                    return 0;
+                }
+                // Partly hidden or not drawn: this element's own visibility.
                 if exact == 0.0 {
                     return 0; // in the shooter's plane, say
                 }
@@ -1024,32 +1030,31 @@ impl Hemicube {
                     vis.is_visible(pt, nrm, centre, n_i)
                 };
                 if visible {
-                    *o = exact; // (1 for the classic value: marks a visible centre)
+                    *o = exact; // (the weight, for the classic value)
                 }
                 rays
             })
             .sum();
-        // Second pass: the visible elements of a far group partly hidden share its classic
-        // value by area (the whole group, if none of their centres is visible).
-        let classic_partly =
-            |k: usize| reciprocity && group_far[k] && g.areas[k] > 0.0 && partly(shown(k));
+        // Second pass: a far group's classic share, F_ig·A_i, goes to its elements in
+        // proportion to weight × area (evenly by area, if no element's centre is visible).
+        let classic = |k: usize| reciprocity && group_far[k] && g.areas[k] > 0.0 && shown(k) > 0.0;
         self.group_visible.clear();
         self.group_visible.resize(g.areas.len(), 0.0);
-        for (j, &f) in out.iter().enumerate() {
+        for (j, &w) in out.iter().enumerate() {
             let k = g.element_groups[j] as usize;
-            if f > 0.0 && classic_partly(k) {
-                self.group_visible[k] += receivers.element_areas[j];
+            if w > 0.0 && classic(k) {
+                self.group_visible[k] += w * receivers.element_areas[j];
             }
         }
-        let visible_area = &self.group_visible;
+        let weights = &self.group_visible;
         out.par_iter_mut()
             .enumerate()
             .with_min_len(2048)
             .for_each(|(j, o)| {
                 let k = g.element_groups[j] as usize;
-                if classic_partly(k) {
-                    *o = if visible_area[k] > 0.0 {
-                        *o * seen[k] * a_i / visible_area[k]
+                if classic(k) {
+                    *o = if weights[k] > 0.0 {
+                        *o * seen[k] * a_i / weights[k]
                     } else {
                         seen[k] * a_i / g.areas[k]
                     };

@@ -177,9 +177,9 @@ fn reciprocity_conserves_each_shot_and_averages_to_the_exact_values() {
 
 /// Grouped receivers (patches drawn instead of elements, as the solver's weakest shots do):
 /// each shot still hands on the shooter's whole power (Σ_j A_j F_ji = A_i within 1%); over
-/// random rotations each far patch's value averages to the mean of its elements' exact values;
-/// the elements of a far patch share one value; and a patch hidden from the shooter's centre
-/// gets nothing while one in plain view keeps its exact value.
+/// random rotations each far patch's value averages to the mean of its elements' exact values,
+/// spread over its elements as the exact values fall off; and a patch hidden from the
+/// shooter's centre gets nothing while one in plain view keeps its exact value.
 #[test]
 fn grouped_receivers_conserve_each_shot_and_average_to_the_exact_values() {
     let (scene, polys) = patched_cube(4, 5);
@@ -200,24 +200,37 @@ fn grouped_receivers_conserve_each_shot_and_average_to_the_exact_values() {
         .shoot(&vis, &shooter, &scene.receivers(), &mut exact)
         .unwrap();
     let mean = conserving_shots_mean(&vis, &shooter, &receivers, &scene.areas, 64);
-    // The ceiling's patches (1 away, beyond 5 shooter radii of 0.18): one value per patch,
-    // whose mean over the rotations is its elements' exact mean within 3% (a patch covers
-    // about 40 pixels at 64 across).
-    let mut worst: f64 = 0.0;
+    // The ceiling's patches (1 away, beyond 2 shooter radii of 0.18): each patch's mean over
+    // the rotations is its elements' exact mean within 3% (a patch covers about 40 pixels at
+    // 64 across), and its elements follow the exact values' fall-off across it (the point
+    // kernel from the shooter's centre): 0.24% RMS, where one value per patch errs by 9.6%.
+    let (mut worst, mut squares, mut squares_flat, mut n) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
     for k in 16..32 {
         let range = scene.surfaces[k].clone();
-        let first = mean[range.start];
-        assert!(mean[range.clone()].iter().all(|&f| f == first), "patch {k}");
-        let (mut got, mut want) = (0.0f64, 0.0f64);
-        for j in range {
+        let (mut got, mut want, mut area) = (0.0f64, 0.0f64, 0.0f64);
+        for j in range.clone() {
             let a = f64::from(scene.areas[j]);
             got += mean[j] * a;
             want += f64::from(exact[j]) * a;
+            area += a;
         }
         worst = worst.max((got / want - 1.0).abs());
+        for j in range {
+            let e = f64::from(exact[j]) * got / want; // the patch's mean error taken out
+            squares += (mean[j] / e - 1.0).powi(2);
+            squares_flat += (got / area / e - 1.0).powi(2);
+            n += 1.0;
+        }
     }
-    eprintln!("grouped: ceiling patches within {:.2}%", worst * 100.0);
+    let (rms, rms_flat) = ((squares / n).sqrt(), (squares_flat / n).sqrt());
+    eprintln!(
+        "grouped: ceiling patches within {:.2}%, elements {:.2}% RMS (one value per patch: {:.2}%)",
+        worst * 100.0,
+        rms * 100.0,
+        rms_flat * 100.0
+    );
     assert!(worst < 0.03, "{worst}");
+    assert!(rms < 0.01 && rms_flat > 3.0 * rms, "{rms} {rms_flat}");
 
     // A plate at half height hides the ceiling patch right above the shooter (x, y in [0.25,
     // 0.5]) from the shooter's centre (0.375, 0.375, 0): that patch gets nothing, a ceiling

@@ -72,25 +72,20 @@ impl SolverOptions {
 }
 
 /// `method` with its resolution or sample counts divided by 2^`level` (down to the smallest
-/// that still works), and for the hemicube at level 2 the classic reciprocity values instead:
-/// the estimator for weak shots.
+/// that still works), and for the hemicube at level 2 the classic reciprocity values: the
+/// estimator for weak shots.
 fn coarsened(method: Method, level: u32) -> Method {
     let f = 1u32 << level;
     match method {
         Method::Hemicube(mut p) => {
             p.near_field_rays = (p.near_field_rays / f).max(4);
-            // The weakest shots (nine in ten of a solve's) take the classic hemicube's values
-            // for far receivers: no exact form factor and no ray for most receivers, and the
-            // aliasing of small elements averages out over the many shots. They keep half the
-            // resolution, as the middle tier does: at a quarter the aliasing shows (Cornell
-            // box points 5.0% off instead of 4.4%). Together: 60% of the rays and 80% of the
-            // time of the exact values at a quarter resolution, as accurate.
+            // The weakest shots (nine in ten of a solve's) draw patches instead of elements
+            // (see `Solver::shoot_patch`) and take the classic hemicube's values for far
+            // receivers: no exact form factor and no ray for most receivers, and the aliasing
+            // averages out over the many shots. A quarter of the resolution shows a patch
+            // well enough.
             p.reciprocity = level >= 2;
-            // The weakest of all (a thousandth of the strongest shot or less: two thirds of
-            // the shots, under 2% of the power) draw patches, not elements (see
-            // `Solver::shoot_patch`): a quarter of the resolution shows a patch well enough.
-            let divisor = if level >= 3 { 4 } else { f.min(2) };
-            p.resolution = (p.resolution / divisor).max(32) & !1;
+            p.resolution = (p.resolution / f).max(32) & !1;
             Method::Hemicube(p)
         }
         Method::RayCast(mut p) => {
@@ -205,7 +200,7 @@ pub struct Solver {
     /// The estimator, set per shot to full accuracy or one of two coarser tiers for weak
     /// shots (`tiers`), with one set of buffers.
     form_factors: FormFactors,
-    tiers: [Method; 4],
+    tiers: [Method; 3],
     /// The largest power any patch has shot so far, W (channel sum).
     max_shot_power: f64,
     visibility: Visibility,
@@ -281,10 +276,6 @@ impl Solver {
             coarsened(options.method, 0),
             coarsened(options.method, 1),
             coarsened(options.method, 2),
-            match options.method {
-                Method::Hemicube(_) => coarsened(options.method, 3),
-                _ => coarsened(options.method, 2),
-            },
         ];
         for tier in &tiers {
             tier.validate()?;
@@ -754,22 +745,21 @@ impl Solver {
             0
         } else if strength >= 0.01 * self.max_shot_power {
             1
-        } else if strength >= 1e-3 * self.max_shot_power {
-            2
         } else {
-            3
+            2
         };
         if *self.form_factors.method() != self.tiers[tier] {
             self.form_factors.set_method(self.tiers[tier])?;
         }
-        // The weakest hemicube shots (a thousandth of the strongest or less: in the Cornell
-        // box at 10k elements two shots in three, 1.8% of the power shot) draw the patches
-        // instead of the elements and decide visibility per patch: the light they carry is
-        // smooth at a patch's scale, and a shot costs a third. (From 3e-3 of the strongest,
-        // three shots in four and 6% of the power, the 10k bake is a fifth faster but its
-        // per-vertex median error against Mitsuba rises from 0.95% to 1.1%: inside a patch
-        // its elements share one value.)
-        let grouped = tier == 3 && hemicube;
+        // The weak hemicube shots (a hundredth of the strongest or less: in the Cornell box
+        // at 10k elements 1,156 shots of 1,285, 18% of the power shot) draw the patches
+        // instead of the elements: visibility per patch, and per element only in patches
+        // partly hidden; a patch's classic value spread over its elements by the point
+        // kernel from the shooter's centre. A shot costs a third of one that draws the
+        // elements, and the 10k bake's per-vertex error against Mitsuba is as low (median
+        // 0.90% against 0.92%, p90 4.3% against 4.6%). Spreading the classic value evenly
+        // instead put the median at 1.1% already with the patches drawn from 3e-3 on.
+        let grouped = tier == 2 && hemicube;
         let receivers = if grouped {
             Receivers::at_element_centres_in_groups(
                 &self.centres,
