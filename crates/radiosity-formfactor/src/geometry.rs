@@ -266,6 +266,12 @@ pub enum ReceiverLinks<'a> {
 pub struct GroupLinks<'a> {
     /// Per receiver (element): its group, below `areas.len()`.
     pub element_groups: &'a [u32],
+    /// The receivers of each group in compressed rows: group `k`'s are
+    /// `members[member_offsets[k]..member_offsets[k + 1]]` (`areas.len() + 1` offsets), each
+    /// receiver in the row of its group in `element_groups`.
+    pub member_offsets: &'a [u32],
+    /// Receiver indices, group after group.
+    pub members: &'a [u32],
     /// The groups' surfaces as triangles (world space).
     pub triangles: &'a [[Vec3; 3]],
     /// Per triangle: its group (or [`NO_ELEMENT`] for an occluder that receives nothing).
@@ -430,6 +436,28 @@ impl<'a> Receivers<'a> {
                         area: a,
                     });
                 }
+                if g.member_offsets.len() != n_groups + 1
+                    || g.member_offsets.windows(2).any(|w| w[0] > w[1])
+                    || g.member_offsets
+                        .last()
+                        .is_some_and(|&o| o as usize != g.members.len())
+                    || g.members.len() != n
+                {
+                    return Err(Error::BadLinks {
+                        reason: "group member offsets must rise to members.len() = receivers",
+                    });
+                }
+                for k in 0..n_groups {
+                    let row = g.member_offsets[k] as usize..g.member_offsets[k + 1] as usize;
+                    if g.members[row]
+                        .iter()
+                        .any(|&j| g.element_groups.get(j as usize) != Some(&(k as u32)))
+                    {
+                        return Err(Error::BadLinks {
+                            reason: "a group's members must be the receivers of that group",
+                        });
+                    }
+                }
                 if let Some(k) = g
                     .triangles
                     .iter()
@@ -582,6 +610,48 @@ mod tests {
         assert_eq!(n, 4);
         assert!(out[..n].iter().all(|v| v.x >= 0.0));
         assert_eq!(clip_to_half_space(&sq, Vec3::ZERO, Vec3::Z, &mut out), 0);
+    }
+
+    #[test]
+    fn grouped_receivers_validate_their_links() {
+        let p = [Vec3::ZERO; 3];
+        let n = [Vec3::Z; 3];
+        let a = [1.0; 3];
+        let tri = [[Vec3::ZERO, Vec3::X, Vec3::Y]];
+        let links =
+            |groups: &'static [u32], offsets: &'static [u32], members: &'static [u32]| GroupLinks {
+                element_groups: groups,
+                member_offsets: offsets,
+                members,
+                triangles: &tri,
+                triangle_groups: &[0],
+                back_to_back: &[false],
+                areas: &[2.0, 1.0],
+            };
+        let ok = links(&[0, 0, 1], &[0, 2, 3], &[0, 1, 2]);
+        Receivers::at_element_centres_in_groups(&p, &n, &a, ok)
+            .validate()
+            .unwrap();
+        for bad in [
+            links(&[0, 0, 1], &[0, 1, 3], &[0, 1, 2]), // receiver 1 in group 1's row
+            links(&[0, 0, 1], &[0, 2], &[0, 1, 2]),    // one offset short
+            links(&[0, 0, 1], &[0, 2, 3], &[0, 1]),    // a receiver in no row
+        ] {
+            assert!(matches!(
+                Receivers::at_element_centres_in_groups(&p, &n, &a, bad).validate(),
+                Err(Error::BadLinks { .. })
+            ));
+        }
+        assert!(matches!(
+            Receivers::at_element_centres_in_groups(
+                &p,
+                &n,
+                &a,
+                links(&[0, 0, 2], &[0, 2, 3], &[0, 1, 2])
+            )
+            .validate(),
+            Err(Error::ElementOutOfRange { element: 2, .. })
+        ));
     }
 
     #[test]

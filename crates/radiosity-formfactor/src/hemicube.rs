@@ -537,6 +537,8 @@ pub(crate) struct Hemicube {
     /// With grouped receivers: per group, Σ weight × area over its elements (see
     /// [`Hemicube::shoot_grouped`]).
     group_visible: Vec<f32>,
+    /// With grouped receivers: per group, the fraction of its pixels shown (-1: none covered).
+    group_shown: Vec<f32>,
     /// World-from-hemicube axes (tangent, bitangent, normal) of the last pass rendered.
     frame: [Vec3; 3],
     /// Faces and delta form factors of other resolutions used before, kept for when the
@@ -598,6 +600,7 @@ impl Hemicube {
             covered: Vec::new(),
             group_far: Vec::new(),
             group_visible: Vec::new(),
+            group_shown: Vec::new(),
             frame: [Vec3::X, Vec3::Y, Vec3::Z],
         }
     }
@@ -949,17 +952,23 @@ impl Hemicube {
             seed: p.seed,
         };
         let sampler = PolygonSampler::new(shooter.vertices(), shooter.area());
-        let (seen, covered, group_far) = (&self.seen, &self.covered, &self.group_far);
+        // Whether a group's pixels were all shown (1), none (0) or some (in between); -1 for
+        // a group that covers no pixel centre.
+        self.group_shown.clear();
+        self.group_shown.extend(
+            self.seen.iter().zip(&self.covered).map(
+                |(&s, &c)| {
+                    if c > 0.0 { (s / c).min(1.0) } else { -1.0 }
+                },
+            ),
+        );
+        let (seen, group_far, group_shown) = (&self.seen, &self.group_far, &self.group_shown);
+        let shown = |k: usize| group_shown[k];
         let [t, b, n] = self.frame;
         let faces = &self.faces;
         let one_sided = !shooter.is_two_sided();
         let reciprocity = p.reciprocity;
         let plane_tolerance = 4.0 * vis.epsilon();
-        // Whether a group's pixels were all shown (1), none (0) or some (in between).
-        let shown = |k: usize| {
-            let (s, c) = (seen[k], covered[k]);
-            if c > 0.0 { (s / c).min(1.0) } else { -1.0 }
-        };
         let partly = |f: f32| f > 0.0 && f < 1.0 - 1e-5;
         // First pass: every value but those of far groups taking the classic value, which
         // leave their weight for the second: the point kernel cosθi·cosθj/r² from the eye
@@ -1040,12 +1049,29 @@ impl Hemicube {
         let classic = |k: usize| reciprocity && group_far[k] && g.areas[k] > 0.0 && shown(k) > 0.0;
         self.group_visible.clear();
         self.group_visible.resize(g.areas.len(), 0.0);
-        for (j, &w) in out.iter().enumerate() {
-            let k = g.element_groups[j] as usize;
-            if w > 0.0 && classic(k) {
-                self.group_visible[k] += w * receivers.element_areas[j];
-            }
-        }
+        let areas = receivers.element_areas;
+        let weights_out: &[f32] = out;
+        self.group_visible
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(64)
+            .for_each(|(k, sum)| {
+                if classic(k) {
+                    // (Checked by `Receivers::validate`; out-of-range links count nothing.)
+                    let row = match (g.member_offsets.get(k), g.member_offsets.get(k + 1)) {
+                        (Some(&a), Some(&b)) => g.members.get(a as usize..b as usize),
+                        _ => None,
+                    };
+                    *sum = row
+                        .unwrap_or(&[])
+                        .iter()
+                        .map(|&j| {
+                            let w = weights_out.get(j as usize).copied().unwrap_or(0.0);
+                            w.max(0.0) * areas.get(j as usize).copied().unwrap_or(0.0)
+                        })
+                        .sum();
+                }
+            });
         let weights = &self.group_visible;
         out.par_iter_mut()
             .enumerate()

@@ -767,6 +767,8 @@ impl Solver {
                 &self.areas,
                 GroupLinks {
                     element_groups: &self.leaf_patch,
+                    member_offsets: &self.patch_leaf_offsets,
+                    members: &self.patch_leaf_list,
                     triangles: self.visibility.occluders(),
                     triangle_groups: &self.occluder_patch,
                     back_to_back: &self.occluder_back_to_back,
@@ -781,11 +783,15 @@ impl Solver {
                 .shoot(&self.visibility, &shooter, &receivers, &mut self.factors)?;
         if grouped {
             // A patch's share went to its open leaves (its open area); the buried take none.
-            for (f, &buried) in self.factors.iter_mut().zip(&self.buried) {
-                if buried {
-                    *f = 0.0;
-                }
-            }
+            self.factors
+                .par_iter_mut()
+                .zip(self.buried.par_iter())
+                .with_min_len(CHUNK)
+                .for_each(|(f, &buried)| {
+                    if buried {
+                        *f = 0.0;
+                    }
+                });
         }
         // The shooter's own leaves receive nothing from it (a planar patch does not see itself)
         // and keep only the overshoot they have shot ahead, as negative unshot.

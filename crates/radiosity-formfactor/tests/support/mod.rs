@@ -274,8 +274,11 @@ impl Scene {
     /// blockers with [`NO_ELEMENT`], the surfaces' areas.
     pub fn groups(&self) -> Groups {
         let mut g = Groups::default();
+        g.member_offsets.push(0);
         for (k, range) in self.surfaces.iter().enumerate() {
             g.element_groups.extend(range.clone().map(|_| k as u32));
+            g.members.extend(range.clone().map(|j| j as u32));
+            g.member_offsets.push(g.members.len() as u32);
             g.areas.push(self.areas[range.clone()].iter().sum());
         }
         for (k, outline) in self.outlines.iter().enumerate() {
@@ -457,6 +460,8 @@ pub fn receiver_row_sums(
 #[derive(Debug, Default)]
 pub struct Groups {
     pub element_groups: Vec<u32>,
+    pub member_offsets: Vec<u32>,
+    pub members: Vec<u32>,
     pub triangles: Vec<[Vec3; 3]>,
     pub triangle_groups: Vec<u32>,
     pub back_to_back: Vec<bool>,
@@ -467,6 +472,8 @@ impl Groups {
     pub fn links(&self) -> GroupLinks<'_> {
         GroupLinks {
             element_groups: &self.element_groups,
+            member_offsets: &self.member_offsets,
+            members: &self.members,
             triangles: &self.triangles,
             triangle_groups: &self.triangle_groups,
             back_to_back: &self.back_to_back,
