@@ -981,11 +981,16 @@ impl Hemicube {
             .with_min_len(512)
             .map(|(j, (o, (&pt, &nrm)))| {
                 *o = 0.0;
+                let k = g.element_groups[j] as usize;
+                let far = group_far[k];
+                // Far groups hidden or not drawn at all (behind the shooter, say) get nothing
+                // (see below): decided before this receiver's own data is read.
+                if far && (shown(k) == 0.0 || (shown(k) < 0.0 && reciprocity)) {
+                    return 0;
+                }
                 let Some(n_i) = shooter.facing_normal(pt) else {
                     return 0;
                 };
-                let k = g.element_groups[j] as usize;
-                let far = group_far[k];
                 if !far && pt.distance_squared(centroid) < reach_squared {
                     let (f, rays) =
                         analytic::receiver(&near_field, vis, shooter, &sampler, j, pt, nrm);
