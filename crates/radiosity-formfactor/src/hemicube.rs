@@ -1013,10 +1013,11 @@ impl Hemicube {
                 // (A group that covers no pixel centre takes exact values and rays.)
                 let classic = reciprocity && far && g.areas[k] > 0.0 && fraction > 0.0;
                 let exact = if classic {
+                    // (n_i·d/r²)·(−n_j·d/r²) = cosθi·cosθj/r², with no root and in range
+                    // at any scene scale.
                     let d = pt - centre;
-                    let r2 = d.length_squared();
-                    let u = d / r2.sqrt();
-                    (n_i.dot(u) * -nrm.dot(u) / r2).max(0.0)
+                    let inv = 1.0 / d.length_squared();
+                    (n_i.dot(d) * inv * -nrm.dot(d) * inv).max(0.0)
                 } else {
                     point_to_polygon(pt, nrm, shooter.vertices())
                 };
