@@ -534,7 +534,7 @@ pub(crate) struct Hemicube {
     /// With grouped receivers: per group, whether all of it lies beyond
     /// [`GROUP_FAR_RADII`] (its elements take the classic value together, or none does).
     group_far: Vec<bool>,
-    /// With grouped receivers: per group, Σ weight × area over its elements (see
+    /// With grouped receivers: per group, what its elements' weights are multiplied by (see
     /// [`Hemicube::shoot_grouped`]).
     group_visible: Vec<f32>,
     /// With grouped receivers: per group, the fraction of its pixels shown (-1: none covered).
@@ -1057,18 +1057,22 @@ impl Hemicube {
         self.group_visible.resize(g.areas.len(), 0.0);
         let areas = receivers.element_areas;
         let weights_out: &[f32] = out;
+        // Each group's entry becomes what its elements' weights are multiplied by (NaN for a
+        // group not taking the classic value; negative for the even share by area, as minus
+        // that share).
         self.group_visible
             .par_iter_mut()
             .enumerate()
             .with_min_len(64)
-            .for_each(|(k, sum)| {
+            .for_each(|(k, factor)| {
+                *factor = f32::NAN;
                 if classic(k) {
                     // (Checked by `Receivers::validate`; out-of-range links count nothing.)
                     let row = match (g.member_offsets.get(k), g.member_offsets.get(k + 1)) {
                         (Some(&a), Some(&b)) => g.members.get(a as usize..b as usize),
                         _ => None,
                     };
-                    *sum = row
+                    let sum: f32 = row
                         .unwrap_or(&[])
                         .iter()
                         .map(|&j| {
@@ -1076,20 +1080,23 @@ impl Hemicube {
                             w.max(0.0) * areas.get(j as usize).copied().unwrap_or(0.0)
                         })
                         .sum();
+                    *factor = if sum > 0.0 {
+                        seen[k] * a_i / sum
+                    } else {
+                        -(seen[k] * a_i / g.areas[k])
+                    };
                 }
             });
-        let weights = &self.group_visible;
+        let factors = &self.group_visible;
         out.par_iter_mut()
-            .enumerate()
+            .zip(g.element_groups.par_iter())
             .with_min_len(2048)
-            .for_each(|(j, o)| {
-                let k = g.element_groups[j] as usize;
-                if classic(k) {
-                    *o = if weights[k] > 0.0 {
-                        *o * seen[k] * a_i / weights[k]
-                    } else {
-                        seen[k] * a_i / g.areas[k]
-                    };
+            .for_each(|(o, &k)| {
+                let factor = factors[k as usize];
+                if factor >= 0.0 {
+                    *o *= factor;
+                } else if factor < 0.0 {
+                    *o = -factor;
                 }
             });
         rays
