@@ -96,8 +96,29 @@ impl Visibility {
         Ok(vis)
     }
 
+    /// [`Visibility::try_new`] and [`Visibility::set_occluders`] in one, building the BVH once,
+    /// over the occluders only (the peak memory of a solver's set-up is that build).
+    pub fn with_occluders(
+        triangles: &[[Vec3; 3]],
+        elements: &[u32],
+        occluders: &[[Vec3; 3]],
+        occluder_back_to_back: &[bool],
+    ) -> Result<Self> {
+        let mut vis = Self::try_new(&[], &[])?;
+        vis.set_geometry(triangles, elements)?;
+        vis.set_occluders(occluders, occluder_back_to_back)?;
+        Ok(vis)
+    }
+
     /// Replaces the geometry and rebuilds the BVH, reusing the allocations.
     pub fn rebuild(&mut self, triangles: &[[Vec3; 3]], elements: &[u32]) -> Result<()> {
+        self.set_geometry(triangles, elements)?;
+        self.build_bvh();
+        Ok(())
+    }
+
+    /// The triangles, their tags and the frame (diagonal, offsets) from them; no BVH.
+    fn set_geometry(&mut self, triangles: &[[Vec3; 3]], elements: &[u32]) -> Result<()> {
         check_triangles(triangles, elements.len(), "triangle element ids")?;
         self.triangles.clear();
         self.triangles.extend_from_slice(triangles);
@@ -127,7 +148,6 @@ impl Visibility {
         } else {
             1.0
         };
-        self.build_bvh();
         Ok(())
     }
 
@@ -477,6 +497,52 @@ mod tests {
         let v = Visibility::try_new(&tris, &ids).unwrap();
         v.validate().unwrap();
         v
+    }
+
+    #[test]
+    fn occluders_given_at_construction_act_as_when_set_after() {
+        // Two floors of 4 × 4 cells; rays meet only the coarse occluder at height 1 (one square),
+        // whether it is given to `with_occluders` or set afterwards.
+        let mut items = Vec::new();
+        for z in [0.0, 2.0] {
+            for i in 0..4 {
+                for j in 0..4 {
+                    let (x, y) = (i as f32 * 0.25, j as f32 * 0.25);
+                    let [a, b, c, d] = [
+                        vec3(x, y, z),
+                        vec3(x + 0.25, y, z),
+                        vec3(x + 0.25, y + 0.25, z),
+                        vec3(x, y + 0.25, z),
+                    ];
+                    let id = items.len() as u32 / 2;
+                    items.push(([a, b, c], id));
+                    items.push(([a, c, d], id));
+                }
+            }
+        }
+        let tris: Vec<_> = items.iter().map(|x| x.0).collect();
+        let ids: Vec<_> = items.iter().map(|x| x.1).collect();
+        let occluders: Vec<_> = unit_square(1.0, 0).iter().map(|x| x.0).collect();
+        let flags = [false; 2];
+        let at_once = Visibility::with_occluders(&tris, &ids, &occluders, &flags).unwrap();
+        let mut after = Visibility::try_new(&tris, &ids).unwrap();
+        after.set_occluders(&occluders, &flags).unwrap();
+        at_once.validate().unwrap();
+        assert_eq!(at_once.triangles(), after.triangles());
+        assert_eq!(at_once.epsilon(), after.epsilon());
+        for (x, y) in [(0.5, 0.5), (0.1, 0.9), (0.99, 0.01)] {
+            let p = vec3(x, y, 0.0);
+            let q = vec3(1.0 - x, y, 2.0);
+            assert_eq!(
+                at_once.is_visible(p, Vec3::Z, q, -Vec3::Z),
+                after.is_visible(p, Vec3::Z, q, -Vec3::Z)
+            );
+            assert!(!at_once.is_visible(p, Vec3::Z, q, -Vec3::Z)); // the square at z = 1
+            let hit = at_once
+                .closest_hit(p + 1e-3 * Vec3::Z, Vec3::Z, 10.0)
+                .unwrap();
+            assert!((hit.t - 1.0).abs() < 1e-2, "{}", hit.t);
+        }
     }
 
     #[test]

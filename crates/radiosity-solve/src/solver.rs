@@ -402,13 +402,6 @@ impl Solver {
             .iter()
             .map(|e| leaf_of[e.index()])
             .collect();
-        self.visibility = Visibility::try_new(&triangles, &tags)?;
-        let back_to_back: Vec<bool> = display
-            .triangle_element
-            .iter()
-            .map(|e| mesh.element_two_sided()[e.index()])
-            .collect();
-        self.visibility.set_back_to_back(&back_to_back)?;
         // Rays meet the patches, the same surfaces as the leaves in far fewer triangles.
         let (mut occluders, mut occluder_back_to_back) = (Vec::new(), Vec::new());
         self.occluder_patch.clear();
@@ -424,8 +417,18 @@ impl Solver {
                 self.occluder_patch.push(p as u32);
             }
         }
-        self.visibility
-            .set_occluders(&occluders, &occluder_back_to_back)?;
+        // The old structure goes first (after refinement), and the BVH is built once, over
+        // the patches.
+        self.visibility = Visibility::try_new(&[], &[])?;
+        self.visibility =
+            Visibility::with_occluders(&triangles, &tags, &occluders, &occluder_back_to_back)?;
+        drop(triangles);
+        let back_to_back: Vec<bool> = display
+            .triangle_element
+            .iter()
+            .map(|e| mesh.element_two_sided()[e.index()])
+            .collect();
+        self.visibility.set_back_to_back(&back_to_back)?;
         self.occluder_back_to_back = occluder_back_to_back;
         self.far = self.visibility.diagonal() * 4.0 + 1.0;
         let (vis, far) = (&self.visibility, self.far);
