@@ -40,7 +40,7 @@ def mode_config(quick):
     if quick:
         return {"sizes": ["2.5k", "10k", "40k"], "budget": 120.0, "ref_points": 800, "ref_spp": 16384,
                 "mitsuba_spp": [4, 16, 64, 256, 1024], "cycles_samples": [16, 64, 256], "cycles_seeds": [1, 2],
-                "scale": [1000, 10000, 100000], "scale_limit": 60.0}
+                "scale": [1000, 10000, 100000, 1000000], "scale_limit": 60.0}
     return {"sizes": ["2.5k", "10k", "40k"], "budget": 180.0, "ref_points": 1500, "ref_spp": 65536,
             "mitsuba_spp": [4, 16, 64, 256, 1024, 4096], "cycles_samples": [16, 64, 256, 1024],
             "cycles_seeds": [1, 2], "scale": [1000, 10000, 100000, 1000000], "scale_limit": 600.0}
