@@ -257,11 +257,13 @@ pub enum ReceiverLinks<'a> {
 }
 
 /// Elements gathered into groups for the hemicube, with the groups' own surfaces to draw: a
-/// few hundred patches instead of ten thousand elements make a shot an order of magnitude
-/// cheaper. Visibility is then decided per group (the fraction of a group's pixels that
-/// survive the z-buffer stands for each of its elements), and with
-/// [`crate::HemicubeParams::reciprocity`] far receivers share their group's classic value
-/// `F_ij · A_i / A_group`. The point methods ignore the grouping.
+/// few hundred patches instead of ten thousand elements make a shot several times cheaper.
+/// Visibility is then decided per group (a group wholly shown or wholly hidden stands for
+/// its elements), and per element only in a group partly hidden (a z-buffer lookup at the
+/// element's centre). With [`crate::HemicubeParams::reciprocity`], a group lying wholly far
+/// from the shooter shares its classic value `F_ij · A_i` among its visible elements in
+/// proportion to the point kernel cosθi·cosθj/r² from the shooter's centre times their area.
+/// The point methods ignore the grouping.
 #[derive(Clone, Copy, Debug)]
 pub struct GroupLinks<'a> {
     /// Per receiver (element): its group, below `areas.len()`.
@@ -280,10 +282,44 @@ pub struct GroupLinks<'a> {
     /// [`crate::Visibility::set_back_to_back`]).
     pub back_to_back: &'a [bool],
     /// Per group: the area its pixels stand for, over which reciprocity spreads what they
-    /// saw. Elements that this area leaves out (a solver's buried elements) take the same
-    /// value as the rest, and the caller clears them. An area of 0 gives the group's
-    /// receivers the exact value instead.
+    /// saw evenly when none of its elements' centres is visible. Elements that this area
+    /// leaves out (a solver's buried elements) may still take a share, and the caller clears
+    /// them. An area of 0 gives the group's receivers the exact value instead.
     pub areas: &'a [f32],
+}
+
+impl GroupLinks<'_> {
+    /// Lengths and group ids for `n` receivers: what a shot needs to index safely.
+    pub(crate) fn check_shape(&self, n: usize) -> Result<()> {
+        if self.element_groups.len() != n {
+            return Err(Error::LengthMismatch {
+                what: "receiver groups",
+                expected: n,
+                actual: self.element_groups.len(),
+            });
+        }
+        let m = self.triangles.len();
+        if self.triangle_groups.len() != m || self.back_to_back.len() != m {
+            return Err(Error::LengthMismatch {
+                what: "group triangle tags and back-to-back flags",
+                expected: m,
+                actual: self.triangle_groups.len().min(self.back_to_back.len()),
+            });
+        }
+        let n_groups = self.areas.len();
+        if let Some(&e) = self
+            .element_groups
+            .iter()
+            .chain(self.triangle_groups.iter().filter(|&&t| t != NO_ELEMENT))
+            .find(|&&e| e as usize >= n_groups)
+        {
+            return Err(Error::ElementOutOfRange {
+                element: e,
+                n_elements: n_groups,
+            });
+        }
+        Ok(())
+    }
 }
 
 /// The points that receive a shot: positions, unit normals (the receiving side), and the areas of
@@ -394,37 +430,15 @@ impl<'a> Receivers<'a> {
         let n_elements = self.element_areas.len();
         match self.links {
             ReceiverLinks::Groups(g) => {
-                if n_elements != n || g.element_groups.len() != n {
+                if n_elements != n {
                     return Err(Error::LengthMismatch {
-                        what: "element areas and groups (receivers at centres)",
+                        what: "element areas (receivers at centres)",
                         expected: n,
-                        actual: if n_elements != n {
-                            n_elements
-                        } else {
-                            g.element_groups.len()
-                        },
+                        actual: n_elements,
                     });
                 }
-                let m = g.triangles.len();
-                if g.triangle_groups.len() != m || g.back_to_back.len() != m {
-                    return Err(Error::LengthMismatch {
-                        what: "group triangle tags and back-to-back flags",
-                        expected: m,
-                        actual: g.triangle_groups.len().min(g.back_to_back.len()),
-                    });
-                }
+                g.check_shape(n)?;
                 let n_groups = g.areas.len();
-                if let Some(&e) = g
-                    .element_groups
-                    .iter()
-                    .chain(g.triangle_groups.iter().filter(|&&t| t != NO_ELEMENT))
-                    .find(|&&e| e as usize >= n_groups)
-                {
-                    return Err(Error::ElementOutOfRange {
-                        element: e,
-                        n_elements: n_groups,
-                    });
-                }
                 if let Some((e, &a)) = g
                     .areas
                     .iter()

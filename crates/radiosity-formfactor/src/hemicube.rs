@@ -536,7 +536,7 @@ pub(crate) struct Hemicube {
     group_far: Vec<bool>,
     /// With grouped receivers: per group, what its elements' weights are multiplied by (see
     /// [`Hemicube::shoot_grouped`]).
-    group_visible: Vec<f32>,
+    group_factor: Vec<f32>,
     /// With grouped receivers: per group, the fraction of its pixels shown (-1: none covered).
     group_shown: Vec<f32>,
     /// World-from-hemicube axes (tangent, bitangent, normal) of the last pass rendered.
@@ -599,7 +599,7 @@ impl Hemicube {
             seen: Vec::new(),
             covered: Vec::new(),
             group_far: Vec::new(),
-            group_visible: Vec::new(),
+            group_factor: Vec::new(),
             group_shown: Vec::new(),
             frame: [Vec3::X, Vec3::Y, Vec3::Z],
         }
@@ -742,26 +742,7 @@ impl Hemicube {
         }
         let groups = match &receivers.links {
             ReceiverLinks::Groups(g) => {
-                if g.element_groups.len() != out.len()
-                    || g.triangle_groups.len() != g.triangles.len()
-                    || g.back_to_back.len() != g.triangles.len()
-                {
-                    return Err(Error::LengthMismatch {
-                        what: "group links",
-                        expected: out.len(),
-                        actual: g.element_groups.len(),
-                    });
-                }
-                if let Some(&e) = g
-                    .element_groups
-                    .iter()
-                    .find(|&&e| e as usize >= g.areas.len())
-                {
-                    return Err(Error::ElementOutOfRange {
-                        element: e,
-                        n_elements: g.areas.len(),
-                    });
-                }
+                g.check_shape(out.len())?;
                 Some(g)
             }
             _ => None,
@@ -813,6 +794,7 @@ impl Hemicube {
                     return rays;
                 }
                 let (s, c) = match links {
+                    // (Grouped receivers took `shoot_grouped` above.)
                     ReceiverLinks::Centres | ReceiverLinks::Groups(_) => (seen[j], covered[j]),
                     ReceiverLinks::Vertices { offsets, elements } => {
                         let range = offsets[j] as usize..offsets[j + 1] as usize;
@@ -970,6 +952,8 @@ impl Hemicube {
         let reciprocity = p.reciprocity;
         let plane_tolerance = 4.0 * vis.epsilon();
         let partly = |f: f32| f > 0.0 && f < 1.0 - 1e-5;
+        // Groups that take the classic value: far, with an area, and shown at least in part.
+        let classic = |k: usize| reciprocity && group_far[k] && g.areas[k] > 0.0 && shown(k) > 0.0;
         // First pass: every value but those of far groups taking the classic value, which
         // leave their weight for the second: the point kernel cosθi·cosθj/r² from the eye
         // (times 0 for an element whose centre is hidden), so that the group's share spreads
@@ -1003,15 +987,12 @@ impl Hemicube {
                 }
                 // A group that covers no pixel centre (seen edge-on) gets nothing by
                 // reciprocity, as in the classic hemicube (its neighbours took its pixels'
-                // share); nor does one in the shooter's plane.
-                if fraction < 0.0
-                    && ((reciprocity && far)
-                        || (pt - centroid).dot(shooter.normal()) <= plane_tolerance)
-                {
+                // share: far groups returned above), nor one in the shooter's plane; other
+                // such groups take exact values and rays.
+                if fraction < 0.0 && (pt - centroid).dot(shooter.normal()) <= plane_tolerance {
                     return 0;
                 }
-                // (A group that covers no pixel centre takes exact values and rays.)
-                let classic = reciprocity && far && g.areas[k] > 0.0 && fraction > 0.0;
+                let classic = classic(k);
                 let exact = if classic {
                     // (n_i·d/r²)·(−n_j·d/r²) = cosθi·cosθj/r², with no root and in range
                     // at any scene scale.
@@ -1052,15 +1033,14 @@ impl Hemicube {
             .sum();
         // Second pass: a far group's classic share, F_ig·A_i, goes to its elements in
         // proportion to weight × area (evenly by area, if no element's centre is visible).
-        let classic = |k: usize| reciprocity && group_far[k] && g.areas[k] > 0.0 && shown(k) > 0.0;
-        self.group_visible.clear();
-        self.group_visible.resize(g.areas.len(), 0.0);
+        self.group_factor.clear();
+        self.group_factor.resize(g.areas.len(), 0.0);
         let areas = receivers.element_areas;
         let weights_out: &[f32] = out;
         // Each group's entry becomes what its elements' weights are multiplied by (NaN for a
         // group not taking the classic value; negative for the even share by area, as minus
         // that share).
-        self.group_visible
+        self.group_factor
             .par_iter_mut()
             .enumerate()
             .with_min_len(64)
@@ -1087,7 +1067,7 @@ impl Hemicube {
                     };
                 }
             });
-        let factors = &self.group_visible;
+        let factors = &self.group_factor;
         out.par_iter_mut()
             .zip(g.element_groups.par_iter())
             .with_min_len(2048)

@@ -720,8 +720,9 @@ impl Solver {
         // The hemicube multiplies the whole polygon's exact form factor by what it sees from
         // its eye, so the eye must be where light can leave: in the open part. (The point
         // methods sample the whole polygon with visibility.)
+        let hemicube = matches!(self.options.method, Method::Hemicube(_));
         if let Some(eye) = self.patch_open_centroid[p]
-            && matches!(self.options.method, Method::Hemicube(_))
+            && hemicube
         {
             shooter = shooter
                 .with_eye(eye)
@@ -733,7 +734,6 @@ impl Solver {
         // see nothing: FIXME, with the open part's radiosity they read the Cornell box's blocks
         // right but its ceiling 2% high (the open part their rays find is larger than the
         // leaves that are not buried).
-        let hemicube = matches!(self.options.method, Method::Hemicube(_));
         let shot = if hemicube && self.patch_open_centroid[p].is_some() {
             power / open
         } else {
@@ -947,14 +947,11 @@ fn convex_hull_in_plane(points: &[Vec3], normal: Vec3) -> Vec<Vec3> {
         (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
     };
     let mut hull: Vec<(f32, f32, Vec3)> = Vec::with_capacity(2 * pts.len());
-    for pass in 0..2 {
+    // The lower chain left to right, then the upper one right to left, each without its last
+    // point (the next chain's first).
+    let mut chain = |points: &mut dyn Iterator<Item = &(f32, f32, Vec3)>| {
         let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &(f32, f32, Vec3)>> = if pass == 0 {
-            Box::new(pts.iter())
-        } else {
-            Box::new(pts.iter().rev())
-        };
-        for p in iter {
+        for p in points {
             while hull.len() >= start + 2
                 && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], p) <= 0.0
             {
@@ -963,7 +960,9 @@ fn convex_hull_in_plane(points: &[Vec3], normal: Vec3) -> Vec<Vec3> {
             hull.push(*p);
         }
         hull.pop();
-    }
+    };
+    chain(&mut pts.iter());
+    chain(&mut pts.iter().rev());
     if hull.len() < 3 {
         return Vec::new();
     }
