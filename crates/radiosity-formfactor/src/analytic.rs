@@ -36,10 +36,11 @@ impl AnalyticParams {
 }
 
 impl Default for AnalyticParams {
-    /// 16 visibility rays per receiver.
+    /// 25 visibility rays per receiver (a 5×5 grid of strata): with 16, single elements in
+    /// the Cornell box's penumbrae read up to 5.4% off the path tracer.
     fn default() -> Self {
         Self {
-            visibility_rays: 16,
+            visibility_rays: 25,
             seed: 0x0a7a_1e71,
         }
     }
