@@ -17,9 +17,12 @@ use radiosity_scene::FormFactorMethod;
 const OBJECTS: f64 = 0.018;
 /// Median over the points of the worst channel's |relative error|: the 5%.
 const POINTS_MEDIAN: f64 = 0.05;
-/// FIXME: single points reach 8.5% (the ceiling over the spot-lit pedestal and floor reads
-/// 6–7% low, the floor near the spot's pool up to 8% high); asserted as they are until the
-/// points come within the 5%. The median is 3.06%.
+/// FIXME: single points reach 8.8% (the ceiling over the spot-lit pedestal reads 6–7% low,
+/// the floor beside the pedestal 6.6% high): a strong shot leaves evenly from its whole
+/// patch though the spot lights only part of it. Shooting such patches as 3×3 parts brought
+/// the worst point to 4.5% and the median to 1.1%, but it mixes two transport operators
+/// within one solve, which broke the furnace's exactness (1.4% at an element), so it is not
+/// in. Asserted as they are until the points come within the 5%. The median is 2.79%.
 const POINTS_WORST: f64 = 0.09;
 /// Relative RMSE of the render: the 5%. Achieved 3.26% (the reference's own noise is
 /// 1.67%): the scene refines its elements (`refine_threshold` 0.2), which sharpens the point

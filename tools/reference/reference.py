@@ -430,7 +430,7 @@ def main():
     ap.add_argument("--samples", type=int, default=1 << 20, help="paths per object for the means")
     ap.add_argument("--batch", type=int, default=1 << 18, help="paths per wavefront")
     ap.add_argument("--points", type=int, default=50, help="number of fixed surface points")
-    ap.add_argument("--point-spp", type=int, default=1 << 15, help="paths per fixed point")
+    ap.add_argument("--point-spp", type=int, default=1 << 20, help="paths per fixed point")
     ap.add_argument("--candidates", type=int, default=60, help="candidate points per object")
     ap.add_argument("--probe-spp", type=int, default=8192, help="paths per probe when choosing points")
     ap.add_argument("--ring", type=float, default=0.025, help="smoothness ring radius / scene diagonal")
