@@ -3,7 +3,7 @@
 files that the `validation` example writes:
 
     cargo run --release -p radiosity --example validation -- \
-        scenes/cornell_box.json cornell_box target/validation hemicube analytic:5000 raycast:1500
+        scenes/cornell_box.json cornell_box target/validation hemicube analytic raycast
     cargo run --release -p radiosity --example validation -- \
         scenes/spot_gallery.json spot_gallery target/validation hemicube analytic:2000
     python3 tools/reference/make_validation.py target/validation
@@ -57,7 +57,7 @@ def main():
            "in `tests/cornell*.rs` assert these figures in CI. This page is",
            "made by `tools/reference/make_validation.py` from the output of the `validation` example:",
            "", "```sh",
-           "cargo run --release -p radiosity --example validation -- scenes/cornell_box.json cornell_box target/validation hemicube analytic:5000 raycast:1500",
+           "cargo run --release -p radiosity --example validation -- scenes/cornell_box.json cornell_box target/validation hemicube analytic raycast",
            "cargo run --release -p radiosity --example validation -- scenes/spot_gallery.json spot_gallery target/validation hemicube analytic:2000",
            "python3 tools/reference/make_validation.py target/validation", "```", "",
            "Errors are ours / reference − 1 per channel (R, G, B); the reference's standard error is",
@@ -123,16 +123,16 @@ def main():
                 "RMS over objects and channels of the per-object error, against solve time, as shooting "
                 "proceeds (solid: radiosity shot so far; dashed: with the ambient term of Cohen et al. 1988).", ""]
     out += ["## Known disagreements", "",
-            "- The Cornell box's blocks come out low by 2–3% with the hemicube at the default mesh, 4% with",
-            "  analytic at 5,000 elements (up to ~25% at points on their sides near the floor): floor",
-            "  patches that straddle a block's footprint average their unshot radiosity over the part",
-            "  under the block and shoot part of it into the block's closed interior (the hemicube now",
-            "  shoots from the open part, which halved its deficit). The tests assert this as it is (FIXME).",
-            "- Ray-cast reads about 1% below analytic on the same mesh on every wall of the Cornell box.",
-            "- The spot gallery's partition and sculpture (both standing on another surface) come out low",
-            "  for the same reason (hemicube: −2.4% and −3.5% red). Its render differs by 6.6% relative",
-            "  RMSE, over the issue's 5%: the point lamp's hot spot on the ceiling 0.4 m above it, the spot's",
-            "  pool on the pedestal and the sharp shadows are wider than the 0.16 m elements resolve.", ""]
+            "- Points on the Cornell box's blocks read low: on average 2.6% with the hemicube (worst",
+            "  8.9%), 1.6% with analytic and ray-cast; the tests assert the mean as it is (FIXME).",
+            "- The spot gallery's single points reach 8.8% (the ceiling over the spot-lit pedestal 6–7%",
+            "  low, the floor beside it 6.6% high; median 2.8%): a strong shot leaves evenly from its",
+            "  whole patch though the spot lights only part of it (FIXME). Shooting such patches as 3×3",
+            "  parts brought the worst point to 4.5%, but mixing two transport operators in one solve",
+            "  broke the furnace's exactness, so it is not in.",
+            "- Coarser than the default mesh, at 5,000 elements, the Cornell box's floor reads 2.3% high",
+            "  with the hemicube and its ceiling 2% high with the point methods (within 1% at 2,000 and",
+            "  10,000): the light's patch is wider there than the blocks' penumbrae it casts.", ""]
     with open(os.path.join(DOCS, "validation.md"), "w") as f:
         f.write("\n".join(out))
     print("wrote docs/validation.md")
