@@ -773,7 +773,6 @@ impl Hemicube {
         // Reciprocity needs a receiver far enough for the shooter's centre to stand for the
         // whole shooter.
         let far_squared = (RECIPROCITY_FAR_RADII * shooter.radius()).powi(2);
-
         let plane_tolerance = 4.0 * vis.epsilon();
         // A pixel's width at unit distance, on the top face's finest part.
         let pixel_angle = 2.0 / p.resolution as f32;
