@@ -316,8 +316,11 @@ impl Face {
     /// normal `n`) projects to shows: `Ok(())` when it shows `p`'s plane or something behind it
     /// (a shadow-map test against the receiver's own plane, so that it needs no depth bias),
     /// `Err(item)` with the nearer item it shows instead. `None` when the pixel's ray does not
-    /// meet the plane from its front.
-    fn sees(&self, p: Vec3, n: Vec3) -> Option<Result<(), u32>> {
+    /// meet the plane from its front, or meets it farther than `reach` from `p`: at grazing
+    /// angles a pixel's footprint on the plane runs long, and where it meets the plane may lie
+    /// beyond an occluder that stands on the plane (a partition on a wall), so the plane seen
+    /// there says nothing of `p`.
+    fn sees(&self, p: Vec3, n: Vec3, reach: f32) -> Option<Result<(), u32>> {
         let f = self.kind.face_from_local(p);
         let half_w = 0.5 * self.width as f32;
         let across = ((f.x / f.z + 1.0) * half_w)
@@ -344,7 +347,7 @@ impl Face {
         }
         // The ray through the pixel centre meets the receiver's plane at depth w.
         let inv_w = facing / p.dot(n);
-        if inv_w.is_nan() || inv_w <= 0.0 {
+        if inv_w.is_nan() || inv_w <= 0.0 || (dir / inv_w).distance_squared(p) > reach * reach {
             return None;
         }
         let idx = up as usize * self.width as usize + across as usize;
@@ -435,6 +438,24 @@ impl Face {
     }
 }
 
+/// How far from receiver `j` a z-buffer look-up may meet its plane and still stand for it
+/// ([`Face::sees`]): 0.4 of its element's size (of its largest element's, for a vertex),
+/// inside a square element's inscribed circle, plus `pixel`, a pixel's width across the ray
+/// at the receiver's distance. (A pixel's footprint on the plane is longer only at grazing
+/// angles, where an occluder standing on the plane may hide the receiver from where the
+/// pixel's ray meets the plane.)
+fn lookup_reach(receivers: &Receivers<'_>, j: usize, pixel: f32) -> f32 {
+    let areas = receivers.element_areas;
+    let area = match receivers.links {
+        ReceiverLinks::Vertices { offsets, elements } => (offsets[j]..offsets[j + 1])
+            .filter_map(|e| elements.get(e as usize))
+            .filter_map(|&e| areas.get(e as usize))
+            .fold(0.0f32, |a, &b| a.max(b)),
+        _ => areas.get(j).copied().unwrap_or(0.0),
+    };
+    0.4 * area.sqrt() + pixel
+}
+
 /// What the z-buffer of the last pass (`faces`, seen from `centre` with world-from-hemicube
 /// axes `frame`) shows where the world point `pt` (normal `nrm`) projects: see
 /// [`Face::sees`]; `None` also for two-sided shooters (their first pass is gone) and points
@@ -445,6 +466,7 @@ fn look_up(
     centre: Vec3,
     pt: Vec3,
     nrm: Vec3,
+    reach: f32,
     one_sided: bool,
 ) -> (Option<Result<(), u32>>, Vec3) {
     let [t, b, n] = frame;
@@ -455,7 +477,7 @@ fn look_up(
         faces
             .iter()
             .find(|face| face.kind == FaceKind::of_direction(local))
-            .and_then(|face| face.sees(local, n_local))
+            .and_then(|face| face.sees(local, n_local, reach))
     } else {
         None
     };
@@ -773,7 +795,6 @@ impl Hemicube {
         // Reciprocity needs a receiver far enough for the shooter's centre to stand for the
         // whole shooter.
         let far_squared = (RECIPROCITY_FAR_RADII * shooter.radius()).powi(2);
-        let plane_tolerance = 4.0 * vis.epsilon();
         // A pixel's width at unit distance, on the top face's finest part.
         let pixel_angle = 2.0 / p.resolution as f32;
         let rays = out
@@ -825,11 +846,13 @@ impl Hemicube {
                 // Smaller than a pixel: look the receiver up in the z-buffer (one-sided
                 // shooters, whose last pass is the only one), else ask one ray to where the
                 // hemicube looks from.
-                let (lookup, local) = look_up(faces, [t, b, n], centre, pt, nrm, one_sided);
+                let reach = lookup_reach(receivers, j, pt.distance(centre) * pixel_angle);
+                let (lookup, local) = look_up(faces, [t, b, n], centre, pt, nrm, reach, one_sided);
                 // The z-buffer is trusted when it sees the receiver's plane. A pixel that shows
-                // something nearer is an occluder, unless it is (at grazing angles) a coplanar
-                // neighbour of the receiver that the pixel's ray meets first: then the receiver
-                // is visible too. Only what the z-buffer cannot tell apart costs a ray.
+                // something nearer, well away from the receiver, is an occluder. Only what the
+                // z-buffer cannot tell apart costs a ray: a neighbour close by, which may be
+                // round a corner, and a coplanar one at grazing angles, which may lie beyond an
+                // occluder standing on the plane between them (a partition on a wall).
                 let far_from = |item: u32, depth: f32| {
                     matches!(links, ReceiverLinks::Centres)
                         && receivers.points.get(item as usize).is_some_and(|&q| {
@@ -838,19 +861,8 @@ impl Hemicube {
                             q.distance(pt) > 2.0 * (sizes + depth * pixel_angle)
                         })
                 };
-                let coplanar = |item: u32| {
-                    matches!(links, ReceiverLinks::Centres)
-                        && receivers.points.get(item as usize).is_some_and(|&q| {
-                            let m = receivers.normals[item as usize];
-                            m.dot(nrm) > 0.9999 && (q - pt).dot(nrm).abs() <= plane_tolerance
-                        })
-                };
                 match lookup {
                     Some(Ok(())) => {
-                        *o = f;
-                        0
-                    }
-                    Some(Err(item)) if item != NO_ELEMENT && coplanar(item) => {
                         *o = f;
                         0
                     }
@@ -951,6 +963,7 @@ impl Hemicube {
         let reciprocity = p.reciprocity;
         let plane_tolerance = 4.0 * vis.epsilon();
         let partly = |f: f32| f > 0.0 && f < 1.0 - 1e-5;
+        let pixel_angle = 2.0 / p.resolution as f32;
         // Groups that take the classic value: far, with an area, and shown at least in part.
         let classic = |k: usize| reciprocity && group_far[k] && g.areas[k] > 0.0 && shown(k) > 0.0;
         // First pass: every value but those of far groups taking the classic value, which
@@ -1011,7 +1024,8 @@ impl Hemicube {
                 }
                 let mut rays = 0;
                 let visible = if fraction > 0.0 {
-                    match look_up(faces, [t, b, n], centre, pt, nrm, one_sided).0 {
+                    let reach = lookup_reach(receivers, j, pt.distance(centre) * pixel_angle);
+                    match look_up(faces, [t, b, n], centre, pt, nrm, reach, one_sided).0 {
                         Some(Ok(())) => true,
                         Some(Err(item)) if item as usize == k => true,
                         Some(Err(_)) => false,
