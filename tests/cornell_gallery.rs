@@ -1,9 +1,19 @@
 //! The second reference scene, `scenes/spot_gallery.json` (a closed room with an L-shaped
 //! partition, a pedestal with a rotated cube on it, lit only by a point light and a spot
 //! light), against Mitsuba 3 (`tests/data/reference/spot_gallery`): per-object radiosity,
-//! surface points and the render. It checks what the Cornell box does not: non-surface lights
-//! with shadows, a spot cone, and a transformed object. The hemicube at the scene's mesh
-//! (6,939 elements refined to 13,869 leaves) takes about 3 s here.
+//! surface points and the render, for each form-factor method at the scene's settings. It
+//! checks what the Cornell box does not: non-surface lights with shadows, a spot cone and a
+//! transformed object. The hemicube (14,484 leaves) solves in about 3 s here and runs in CI;
+//! the point methods take 1.5 min (analytic) and 2 min (ray-cast) and run with
+//! `cargo test --release --test cornell_gallery -- --ignored`.
+//!
+//! The scene sets its patches to 0.45 m (three element sizes; the default is five, 0.74 m
+//! here), as a scene lit by a spot and a lamp close to the ceiling should: a patch shoots its
+//! light evenly from all of it and, with the hemicube, sees from one eye, so where a spot's
+//! pool or a shadow edge falls on part of a large patch its light leaves from the wrong
+//! place. At the default size single points read up to 8.8% off (the ceiling over the
+//! spot-lit pedestal 6–7% low) and the median 2.8%; at 0.45 m, 3.3% and 0.9%, for a solve
+//! 2.7 times as long (3.2 s against 1.2 s).
 
 mod cornell_support;
 
@@ -11,31 +21,46 @@ use cornell_support as support;
 use radiosity_scene::FormFactorMethod;
 
 /// Largest |relative error| per channel of every object, with three of the reference's
-/// standard errors to spare. Achieved: 1.29% (l_wall, which stands on the floor; objects on a
-/// larger polygon read 2.5–3.6% low before the hemicube shot a partly covered patch's open
-/// part alone).
-const OBJECTS: f64 = 0.018;
+/// standard errors to spare (the largest is 0.14%). Achieved: 0.45% (hemicube, on the
+/// sculpture), 0.31% (analytic), 0.48% (ray-cast, on the L-shaped wall); 1.29% with the
+/// hemicube at the default patch size.
+const OBJECTS: f64 = 0.008;
 /// Median over the points of the worst channel's |relative error|: the 5%.
+/// Achieved: 0.90% (hemicube), 0.85% (analytic), 0.82% (ray-cast).
 const POINTS_MEDIAN: f64 = 0.05;
-/// FIXME: single points reach 8.8% (the ceiling over the spot-lit pedestal reads 6–7% low,
-/// the floor beside the pedestal 6.6% high): a strong shot leaves evenly from its whole
-/// patch though the spot lights only part of it. Shooting such patches as 3×3 parts brought
-/// the worst point to 4.5% and the median to 1.1%, but it mixes two transport operators
-/// within one solve, which broke the furnace's exactness (1.4% at an element), so it is not
-/// in. Asserted as they are until the points come within the 5%. The median is 2.79%.
-const POINTS_WORST: f64 = 0.09;
-/// Relative RMSE of the render: the 5%. Achieved 3.26% (the reference's own noise is
-/// 1.67%): the scene refines its elements (`refine_threshold` 0.2), which sharpens the point
-/// and spot lights' shadows and the lamp's hot spot on the ceiling; without refinement the
-/// 0.16 m elements smear them to 7.3%.
+/// Every point's worst channel: the 5%. Achieved: 3.32% (hemicube), 3.38%
+/// (analytic), 3.51% (ray-cast).
+const POINTS_WORST: f64 = 0.05;
+/// Relative RMSE of the render: the 5%. Achieved 2.72% with every method (the
+/// reference's own noise is 1.67%): the scene refines its elements (`refine_threshold` 0.2), which sharpens
+/// the point and spot lights' shadows and the lamp's hot spot on the ceiling; without
+/// refinement the 0.16 m elements smear them to 7.3%.
 const RENDER: f64 = 0.05;
 
 #[test]
 fn spot_gallery_hemicube_matches_path_tracer() {
+    check(FormFactorMethod::Hemicube);
+}
+
+#[test]
+#[ignore = "1.5 minutes: run with --ignored"]
+fn spot_gallery_analytic_matches_path_tracer() {
+    check(FormFactorMethod::Analytic);
+}
+
+#[test]
+#[ignore = "2 minutes: run with --ignored"]
+fn spot_gallery_raycast_matches_path_tracer() {
+    check(FormFactorMethod::Raycast);
+}
+
+fn check(method: FormFactorMethod) {
     let reference = support::reference("spot_gallery");
-    let scene = support::scene("scenes/spot_gallery.json", FormFactorMethod::Hemicube, None);
+    let scene = support::scene("scenes/spot_gallery.json", method, None);
     let mut solver = support::solver(&scene);
+    let start = std::time::Instant::now();
     support::run(&mut solver);
+    let solve = start.elapsed();
     let rows = support::compare_objects(&scene, &solver, &reference);
     let table = support::describe(&rows);
     eprintln!("{table}");
@@ -75,7 +100,10 @@ fn spot_gallery_hemicube_matches_path_tracer() {
     let image = support::render(&scene, &solver, &reference);
     let rmse = support::relative_rmse(&image, &reference.image);
     eprintln!(
-        "points: median {:.2}%, worst {:.2}%; render relative RMSE {:.2}%",
+        "{} ({} leaves, solved in {:.1} s): points median {:.2}%, worst {:.2}%; render relative RMSE {:.2}%",
+        method.name(),
+        solver.leaves().len(),
+        solve.as_secs_f64(),
         median * 100.0,
         worst[worst.len() - 1] * 100.0,
         rmse * 100.0

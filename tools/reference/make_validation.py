@@ -5,7 +5,7 @@ files that the `validation` example writes:
     cargo run --release -p radiosity --example validation -- \
         scenes/cornell_box.json cornell_box target/validation hemicube analytic raycast
     cargo run --release -p radiosity --example validation -- \
-        scenes/spot_gallery.json spot_gallery target/validation hemicube analytic:2000
+        scenes/spot_gallery.json spot_gallery target/validation hemicube analytic raycast
     python3 tools/reference/make_validation.py target/validation
 
 Needs numpy, matplotlib and mitsuba (only to read the EXR files)."""
@@ -54,16 +54,17 @@ def main():
            "integrator (unbounded depth) run on the same scene files by",
            "[`tools/reference/reference.py`](../tools/reference/reference.py); its numbers, seeds and",
            "commands are in [`tests/data/reference/`](../tests/data/reference/README.md). The tests",
-           "in `tests/cornell*.rs` assert these figures in CI. This page is",
+           "in `tests/cornell*.rs` assert these figures (in CI, all but the spot gallery's point",
+           "methods, which run with `--ignored`). This page is",
            "made by `tools/reference/make_validation.py` from the output of the `validation` example:",
            "", "```sh",
            "cargo run --release -p radiosity --example validation -- scenes/cornell_box.json cornell_box target/validation hemicube analytic raycast",
-           "cargo run --release -p radiosity --example validation -- scenes/spot_gallery.json spot_gallery target/validation hemicube analytic:2000",
+           "cargo run --release -p radiosity --example validation -- scenes/spot_gallery.json spot_gallery target/validation hemicube analytic raycast",
            "python3 tools/reference/make_validation.py target/validation", "```", "",
            "Errors are ours / reference − 1 per channel (R, G, B); the reference's standard error is",
-           "about 0.1% or less per object. `method:N` runs used a target of N elements instead of",
-           "the default mesh, to keep the tests' time down; times are one solve on a shared 2-core",
-           "machine. Point errors compare the leaf element containing each reference point.", ""]
+           "about 0.1% or less per object. Every run is at the scene's own settings (a `method:N`",
+           "run would target N elements instead); times are one solve on a 2-core machine. Point",
+           "errors compare the leaf element containing each reference point.", ""]
     for scene in scenes:
         stem = os.path.splitext(os.path.basename(scene))[0]
         sr = [r for r in runs if r["scene"] == scene]
@@ -125,11 +126,6 @@ def main():
     out += ["## Known disagreements", "",
             "- Points on the Cornell box's blocks read low: on average 2.6% with the hemicube (worst",
             "  8.9%), 1.6% with analytic and ray-cast; the tests assert the mean as it is (FIXME).",
-            "- The spot gallery's single points reach 8.8% (the ceiling over the spot-lit pedestal 6–7%",
-            "  low, the floor beside it 6.6% high; median 2.8%): a strong shot leaves evenly from its",
-            "  whole patch though the spot lights only part of it (FIXME). Shooting such patches as 3×3",
-            "  parts brought the worst point to 4.5%, but mixing two transport operators in one solve",
-            "  broke the furnace's exactness, so it is not in.",
             "- Coarser than the default mesh, at 5,000 elements, the Cornell box's floor reads 2.3% high",
             "  with the hemicube and its ceiling 2% high with the point methods (within 1% at 2,000 and",
             "  10,000): the light's patch is wider there than the blocks' penumbrae it casts.", ""]
