@@ -23,7 +23,7 @@ struct Tolerances {
     /// compared with the leaf that contains it. The points were chosen smooth over 2.5% of
     /// the scene's diagonal, about one default element.
     points: f64,
-    /// FIXME: points on the blocks' sides come out low (up to 8.9% with the hemicube, 3.1%
+    /// FIXME: points on the blocks' sides come out low (up to 5.9% with the hemicube, 3.1%
     /// with analytic); their mean error is asserted negative and above minus this.
     block_points_mean_low: f64,
     /// Relative RMSE of our render against the reference image.
@@ -99,9 +99,12 @@ fn check(method: FormFactorMethod, tol: &Tolerances) {
     );
 }
 
-/// Achieved: objects within 0.70% (tall block), points off the blocks within 3.47%, block
-/// points 2.6% low on average (worst 8.9%), render 1.78%.
+/// Achieved: objects within 0.38% (floor, blue), points off the blocks within 3.32%, block
+/// points 1.6% low on average (worst 5.9%), render 1.78%.
 ///
+/// Receivers whose plane cuts a shooter with the eye behind it (a block's side over a floor
+/// patch beside it) take their value from rays: the z-buffer saw only the block from there,
+/// and the blocks read 0.6% low, their points 2.6% low on average (worst 8.9%).
 /// Floor patches that straddle a block's footprint shoot their open part's radiosity from an
 /// eye in that part, over the polygon's exact form factors less the buried part's: before,
 /// they averaged it over the part under the block, and the blocks read 2.5% low.
@@ -110,9 +113,9 @@ fn cornell_hemicube_matches_path_tracer() {
     check(
         FormFactorMethod::Hemicube,
         &Tolerances {
-            objects: 0.01,
+            objects: 0.007,
             points: 0.05,
-            block_points_mean_low: 0.03,
+            block_points_mean_low: 0.02,
             render: 0.03,
         },
     );
@@ -132,7 +135,7 @@ fn cornell_analytic_matches_path_tracer() {
         &Tolerances {
             objects: 0.012,
             points: 0.05,
-            block_points_mean_low: 0.03,
+            block_points_mean_low: 0.02,
             render: 0.03,
         },
     );
@@ -151,7 +154,7 @@ fn cornell_raycast_matches_path_tracer() {
         &Tolerances {
             objects: 0.011,
             points: 0.05,
-            block_points_mean_low: 0.03,
+            block_points_mean_low: 0.02,
             render: 0.03,
         },
     );

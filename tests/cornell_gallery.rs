@@ -21,14 +21,14 @@ use cornell_support as support;
 use radiosity_scene::FormFactorMethod;
 
 /// Largest |relative error| per channel of every object, with three of the reference's
-/// standard errors to spare (the largest is 0.14%). Achieved: 0.45% (hemicube, on the
+/// standard errors to spare (the largest is 0.14%). Achieved: 0.43% (hemicube, on the
 /// sculpture), 0.31% (analytic), 0.48% (ray-cast, on the L-shaped wall); 1.29% with the
 /// hemicube at the default patch size.
 const OBJECTS: f64 = 0.008;
 /// Median over the points of the worst channel's |relative error|: the 5%.
-/// Achieved: 0.90% (hemicube), 0.85% (analytic), 0.82% (ray-cast).
+/// Achieved: 0.89% (hemicube), 0.85% (analytic), 0.82% (ray-cast).
 const POINTS_MEDIAN: f64 = 0.05;
-/// Every point's worst channel: the 5%. Achieved: 3.32% (hemicube), 3.38%
+/// Every point's worst channel: the 5%. Achieved: 3.30% (hemicube), 3.38%
 /// (analytic), 3.51% (ray-cast).
 const POINTS_WORST: f64 = 0.05;
 /// Relative RMSE of the render: the 5%. Achieved 2.72% with every method (the

@@ -124,8 +124,9 @@ def main():
                 "RMS over objects and channels of the per-object error, against solve time, as shooting "
                 "proceeds (solid: radiosity shot so far; dashed: with the ambient term of Cohen et al. 1988).", ""]
     out += ["## Known disagreements", "",
-            "- Points on the Cornell box's blocks read low: on average 2.6% with the hemicube (worst",
-            "  8.9%), 1.6% with analytic and ray-cast; the tests assert the mean as it is (FIXME).",
+            "- Points on the Cornell box's blocks read low: on average 1.6% with every method (worst",
+            "  5.9% with the hemicube, 3.1% analytic, 3.8% ray-cast); the tests assert the mean as it",
+            "  is (FIXME).",
             "- Coarser than the default mesh, at 5,000 elements, the Cornell box's floor reads 2.3% high",
             "  with the hemicube and its ceiling 2% high with the point methods (within 1% at 2,000 and",
             "  10,000): the light's patch is wider there than the blocks' penumbrae it casts.", ""]

@@ -807,7 +807,10 @@ impl Hemicube {
                 let Some(n_i) = shooter.facing_normal(pt) else {
                     return 0;
                 };
-                if pt.distance_squared(centroid) < reach_squared {
+                // Near the shooter, and where the receiver's plane cuts the shooter with the eye
+                // behind it (the z-buffer sees only the receiver's back, yet the part of the
+                // shooter in front of it lights it), visibility comes from rays.
+                if pt.distance_squared(centroid) < reach_squared || (centre - pt).dot(nrm) <= 0.0 {
                     let (f, rays) =
                         analytic::receiver(&near_field, vis, shooter, &sampler, j, pt, nrm);
                     *o = f;
@@ -987,7 +990,11 @@ impl Hemicube {
                 let Some(n_i) = shooter.facing_normal(pt) else {
                     return 0;
                 };
-                if !far && pt.distance_squared(centroid) < reach_squared {
+                // Near the shooter, and where the receiver's plane cuts the shooter with the eye
+                // behind it (see `shoot`), visibility comes from rays.
+                if (!far && pt.distance_squared(centroid) < reach_squared)
+                    || (centre - pt).dot(nrm) <= 0.0
+                {
                     let (f, rays) =
                         analytic::receiver(&near_field, vis, shooter, &sampler, j, pt, nrm);
                     *o = f;

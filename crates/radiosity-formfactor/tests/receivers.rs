@@ -231,3 +231,91 @@ fn methods_agree_on_the_rows_of_a_cornell_room() {
         }
     }
 }
+
+/// A receiver whose plane cuts the shooter, with the shooter's centre behind that plane: the
+/// side of a box that floats above a unit square, the box over the square's middle third
+/// (x from 1/3 to 2/3). Its −x face sees the square's part x < 1/3, unoccluded, so each of
+/// its elements takes the exact point-to-polygon value (Lambert's contour formula, which
+/// clips the square to the element's plane). The hemicube's eye, at the square's centre,
+/// sees only the box's underside there: a z-buffer alone gives these elements nothing.
+#[test]
+fn a_receiver_whose_plane_cuts_the_shooter_takes_the_part_in_front() {
+    let mut scene = Scene::new();
+    let floor = scene.add_rect(Vec3::ZERO, Vec3::X, Vec3::Y, 2, 2);
+    let (x0, x1, y0, y1, z0, z1) = (1.0 / 3.0, 2.0 / 3.0, 0.3, 0.7, 1.5, 2.5);
+    // The box's faces, fronts outwards: −x (the receivers), +x, −y, +y, bottom, top.
+    let side = scene.add_rect(
+        vec3(x0, y0, z0),
+        vec3(0.0, 0.0, z1 - z0),
+        vec3(0.0, y1 - y0, 0.0),
+        2,
+        4,
+    );
+    scene.add_rect(
+        vec3(x1, y0, z0),
+        vec3(0.0, y1 - y0, 0.0),
+        vec3(0.0, 0.0, z1 - z0),
+        2,
+        2,
+    );
+    scene.add_rect(
+        vec3(x0, y0, z0),
+        vec3(x1 - x0, 0.0, 0.0),
+        vec3(0.0, 0.0, z1 - z0),
+        2,
+        2,
+    );
+    scene.add_rect(
+        vec3(x0, y1, z0),
+        vec3(0.0, 0.0, z1 - z0),
+        vec3(x1 - x0, 0.0, 0.0),
+        2,
+        2,
+    );
+    scene.add_rect(
+        vec3(x0, y0, z0),
+        vec3(0.0, y1 - y0, 0.0),
+        vec3(x1 - x0, 0.0, 0.0),
+        2,
+        2,
+    );
+    scene.add_rect(
+        vec3(x0, y0, z1),
+        vec3(x1 - x0, 0.0, 0.0),
+        vec3(0.0, y1 - y0, 0.0),
+        2,
+        2,
+    );
+    let vis = scene.visibility();
+    let receivers = scene.receivers();
+    let square = &scene.outlines[floor];
+    // FIXME: ray-cast reads these 2.5% high at its default samples (14% with `fast`): its
+    // samples cover the whole square, two thirds of them behind the receivers' plane.
+    for (name, method) in presets()
+        .into_iter()
+        .filter(|(_, m)| m.kind() != MethodKind::RayCast)
+    {
+        let mut ff = FormFactors::try_new(method).unwrap();
+        let shooter = Shooter::try_new(0, square, false).unwrap();
+        let mut out = vec![0.0; receivers.len()];
+        ff.shoot(&vis, &shooter, &receivers, &mut out).unwrap();
+        for e in scene.surfaces[side].clone() {
+            let (c, n) = (scene.centres[e], scene.normals[e]);
+            let exact = radiosity_formfactor::point_to_polygon(c, n, square);
+            assert!(exact > 0.0, "{c}: {exact}");
+            let err = out[e] / exact - 1.0;
+            // The tolerances: analytic 0.2%, hemicube 2%.
+            let tolerance = match method.kind() {
+                MethodKind::Analytic => 0.002,
+                _ => 0.02,
+            };
+            assert!(
+                err.abs() <= tolerance,
+                "{} {name}: element at {c} has F = {} against {exact} ({:+.2}%)",
+                method.kind(),
+                out[e],
+                err * 100.0
+            );
+        }
+    }
+}
