@@ -105,6 +105,7 @@ fn check(method: FormFactorMethod, tol: &Tolerances) {
 /// Receivers whose plane cuts a shooter with the eye behind it (a block's side over a floor
 /// patch beside it) take their value from rays: the z-buffer saw only the block from there,
 /// and the blocks read 0.6% low, their points 2.6% low on average (worst 8.9%).
+///
 /// Floor patches that straddle a block's footprint shoot their open part's radiosity from an
 /// eye in that part, over the polygon's exact form factors less the buried part's: before,
 /// they averaged it over the part under the block, and the blocks read 2.5% low.

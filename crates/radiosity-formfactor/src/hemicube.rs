@@ -438,6 +438,15 @@ impl Face {
     }
 }
 
+/// Whether the hemicube's eye `centre` lies behind the plane of a receiver at `pt` (normal
+/// `nrm`) that faces the shooter: the receiver's plane then cuts the shooter, the z-buffer sees
+/// only the receiver's back, yet the part of the shooter in front of the plane lights it (a
+/// block's side over the floor patch beside it). Such receivers take rays.
+#[inline]
+fn eye_behind(centre: Vec3, pt: Vec3, nrm: Vec3) -> bool {
+    (centre - pt).dot(nrm) <= 0.0
+}
+
 /// How far from receiver `j` a z-buffer look-up may meet its plane and still stand for it
 /// ([`Face::sees`]): 0.4 of its element's size (of its largest element's, for a vertex),
 /// inside a square element's inscribed circle, plus `pixel`, a pixel's width across the ray
@@ -807,10 +816,9 @@ impl Hemicube {
                 let Some(n_i) = shooter.facing_normal(pt) else {
                     return 0;
                 };
-                // Near the shooter, and where the receiver's plane cuts the shooter with the eye
-                // behind it (the z-buffer sees only the receiver's back, yet the part of the
-                // shooter in front of it lights it), visibility comes from rays.
-                if pt.distance_squared(centroid) < reach_squared || (centre - pt).dot(nrm) <= 0.0 {
+                // Near the shooter, and with the eye behind the receiver's plane, visibility
+                // comes from rays.
+                if pt.distance_squared(centroid) < reach_squared || eye_behind(centre, pt, nrm) {
                     let (f, rays) =
                         analytic::receiver(&near_field, vis, shooter, &sampler, j, pt, nrm);
                     *o = f;
@@ -990,10 +998,12 @@ impl Hemicube {
                 let Some(n_i) = shooter.facing_normal(pt) else {
                     return 0;
                 };
-                // Near the shooter, and where the receiver's plane cuts the shooter with the eye
-                // behind it (see `shoot`), visibility comes from rays.
+                // Near the shooter, and with the eye behind the receiver's plane, visibility
+                // comes from rays. (Far groups seen only from behind are not drawn and got
+                // nothing above: rays for them too moved the Cornell box's block points from
+                // −1.6% to −1.4% on average for 60% more rays.)
                 if (!far && pt.distance_squared(centroid) < reach_squared)
-                    || (centre - pt).dot(nrm) <= 0.0
+                    || eye_behind(centre, pt, nrm)
                 {
                     let (f, rays) =
                         analytic::receiver(&near_field, vis, shooter, &sampler, j, pt, nrm);
