@@ -183,6 +183,35 @@ impl<'a> Shooter<'a> {
     }
 }
 
+/// Marks, in `out` (one flag per triangle), each triangle `k` that makes one planar convex
+/// quad with triangle `k + 1`: the same tag (an element or [`NO_ELEMENT`]), the fan split of a quad
+/// `[a, b, c]`, `[a, c, d]` (as meshers and OBJ loaders split quads), `d` in the plane of
+/// `[a, b, c]` (within 1e-4 of the quad's size) and convex corners at `a` and `c`. Triangles
+/// already paired are read left to right: after a pair `(k, k + 1)`, triangle `k + 1`'s own
+/// flag is ignored. The hemicube draws such a quad as one polygon: half the set-ups and about
+/// half the pixels tested against edges of a triangle pair.
+pub(crate) fn mark_fan_quads(triangles: &[[Vec3; 3]], tags: &[u32], out: &mut Vec<bool>) {
+    out.clear();
+    out.extend(triangles.iter().enumerate().map(|(k, t)| {
+        let (Some(next), Some(&tag)) = (triangles.get(k + 1), tags.get(k)) else {
+            return false;
+        };
+        if tags.get(k + 1) != Some(&tag) {
+            return false;
+        }
+        let [a, b, c] = *t;
+        if next[0] != a || next[1] != c {
+            return false;
+        }
+        let d = next[2];
+        let n = (b - a).cross(c - a);
+        let size = (c - a).length().max((d - b).length());
+        let planar = n.dot(d - a).abs() <= 1e-4 * n.length() * size;
+        let convex = (b - a).cross(d - a).dot(n) > 0.0 && (d - c).cross(b - c).dot(n) > 0.0;
+        planar && convex && n.dot((c - a).cross(d - a)) > 0.0
+    }));
+}
+
 /// Squared distance from `p` to the triangle `t` (its closest point by the Voronoi regions of
 /// its vertices, edges and face: Ericson, *Real-Time Collision Detection*, 5.1.5).
 pub(crate) fn distance_squared_to_triangle(p: Vec3, t: &[Vec3; 3]) -> f32 {
@@ -554,6 +583,33 @@ pub(crate) fn clip_to_half_space(
 mod tests {
     use super::*;
     use glam::vec3;
+
+    #[test]
+    fn fan_split_planar_convex_quads_pair_and_nothing_else_does() {
+        let (a, b, c, d) = (Vec3::ZERO, Vec3::X, vec3(1.0, 1.0, 0.0), Vec3::Y);
+        let mut out = Vec::new();
+        // A square split from a, then a lone triangle of another element.
+        mark_fan_quads(&[[a, b, c], [a, c, d], [a, b, d]], &[0, 0, 1], &mut out);
+        assert_eq!(out, [true, false, false]);
+        // Different elements, or a split that is not the fan from a.
+        mark_fan_quads(&[[a, b, c], [a, c, d]], &[0, 1], &mut out);
+        assert_eq!(out, [false, false]);
+        mark_fan_quads(&[[a, b, c], [c, d, a]], &[0, 0], &mut out);
+        assert_eq!(out, [false, false]);
+        // d lifted out of the plane by a hundredth of the size.
+        let lifted = vec3(0.0, 1.0, 0.01);
+        mark_fan_quads(&[[a, b, c], [a, c, lifted]], &[0, 0], &mut out);
+        assert_eq!(out, [false, false]);
+        // A dart: the corner at a is reflex (the two triangles make more than 180° there).
+        let reflex = vec3(-1.0, -0.5, 0.0);
+        mark_fan_quads(&[[a, b, c], [a, c, reflex]], &[0, 0], &mut out);
+        assert_eq!(out, [false, false]);
+        // A fan of three (a pentagon): the first two pair, the third stays alone, and every
+        // flag says only whether its triangle pairs with the next.
+        let e = vec3(-0.5, 0.5, 0.0);
+        mark_fan_quads(&[[a, b, c], [a, c, d], [a, d, e]], &[0, 0, 0], &mut out);
+        assert_eq!(out, [true, true, false]);
+    }
 
     #[test]
     fn a_small_shooter_far_from_the_origin_is_accepted_and_exact() {

@@ -10,6 +10,7 @@ use rayon::prelude::*;
 use crate::analytic::{self, AnalyticParams, point_to_polygon};
 use crate::geometry::{
     GroupLinks, NO_ELEMENT, ReceiverLinks, Receivers, Shooter, distance_squared_to_triangle,
+    mark_fan_quads,
 };
 use crate::sampling::{PolygonSampler, Rng, hash3};
 use crate::visibility::Visibility;
@@ -210,8 +211,8 @@ struct Face {
     covered: Vec<(u32, f32)>,
 }
 
-/// The most vertices a triangle has after clipping at the near plane and the horizon.
-const MAX_CLIPPED: usize = 5;
+/// The most vertices a quad has after clipping at the near plane and the horizon.
+const MAX_CLIPPED: usize = 6;
 
 /// With [`HemicubeParams::reciprocity`], receivers nearer the shooter's centre than this many
 /// shooter radii take the exact value instead: the classic hemicube sees from the centre only,
@@ -245,8 +246,10 @@ impl Face {
         }
     }
 
-    /// Scan-converts every triangle (in hemicube coordinates) into this face.
-    fn render(&mut self, local: &[[Vec3; 3]], tags: &[u32], near: f32, df: &[f32]) {
+    /// Scan-converts every triangle (in hemicube coordinates) into this face; a triangle
+    /// flagged in `quads` is drawn with the next as one quad (see
+    /// [`crate::geometry::mark_fan_quads`]) when both have the same tag this shot.
+    fn render(&mut self, local: &[[Vec3; 3]], tags: &[u32], quads: &[bool], near: f32, df: &[f32]) {
         self.inv_depth.fill(0.0);
         self.items.fill(NO_ELEMENT);
         self.covered.clear();
@@ -258,17 +261,27 @@ impl Face {
         } else {
             (half_w, 1.0)
         };
-        for (tri, &tag) in local.iter().zip(tags) {
+        let mut k = 0;
+        while k < local.len() {
+            let (tri, tag) = (&local[k], tags[k]);
+            let mut v = [Vec3::ZERO; 4];
+            v[0] = self.kind.face_from_local(tri[0]);
+            v[1] = self.kind.face_from_local(tri[1]);
+            v[2] = self.kind.face_from_local(tri[2]);
+            let count = if quads.get(k) == Some(&true) && tags.get(k + 1) == Some(&tag) {
+                v[3] = self.kind.face_from_local(local[k + 1][2]);
+                k += 2;
+                4
+            } else {
+                k += 1;
+                3
+            };
             if tag == HIDDEN {
                 continue;
             }
-            let v = [
-                self.kind.face_from_local(tri[0]),
-                self.kind.face_from_local(tri[1]),
-                self.kind.face_from_local(tri[2]),
-            ];
+            let v = &v[..count];
             // Outside one of the frustum's planes entirely (each a half-space through the eye).
-            let out = |f: fn(Vec3, f32) -> bool| f(v[0], near) && f(v[1], near) && f(v[2], near);
+            let out = |f: fn(Vec3, f32) -> bool| v.iter().all(|&p| f(p, near));
             if out(|p, near| p.z < near)
                 || out(|p, _| p.x > p.z)
                 || out(|p, _| p.x < -p.z)
@@ -283,10 +296,10 @@ impl Face {
             let mut a = [Vec3::ZERO; MAX_CLIPPED];
             let mut b = [Vec3::ZERO; MAX_CLIPPED];
             let mut n = if v.iter().all(|p| p.z >= near) {
-                a[..3].copy_from_slice(&v);
-                3
+                a[..count].copy_from_slice(v);
+                count
             } else {
-                clip(&v, &mut a, |p| p.z - near)
+                clip(v, &mut a, |p| p.z - near)
             };
             if side && n > 0 && a[..n].iter().any(|p| p.y < 0.0) {
                 n = clip(&a[..n], &mut b, |p| p.y);
@@ -302,10 +315,12 @@ impl Face {
                 let y = (a[k].y * inv_w + y_offset) * y_scale;
                 screen[k] = (Vec2::new(x, y), inv_w);
             }
-            let mut covered = 0.0;
-            for k in 1..n - 1 {
-                covered += self.raster_triangle(screen[0], screen[k], screen[k + 1], tag, df);
-            }
+            let covered = match n {
+                3 => self.raster_convex::<3>(&screen, tag, df),
+                4 => self.raster_convex::<4>(&screen, tag, df),
+                5 => self.raster_convex::<5>(&screen, tag, df),
+                _ => self.raster_convex::<6>(&screen, tag, df),
+            };
             if tag != NO_ELEMENT && covered > 0.0 {
                 self.covered.push((tag, covered));
             }
@@ -358,30 +373,39 @@ impl Face {
         }
     }
 
-    /// Edge-function rasterisation of one screen triangle; a pixel whose centre is inside (or on
-    /// an edge) takes the tag if it is nearer than what the pixel holds. Returns the sum of the
-    /// delta form factors `df` of the pixels inside, occluded or not.
-    #[inline]
-    fn raster_triangle(
+    /// Edge-function rasterisation of the convex screen polygon `pts[..N]` (vertices in order,
+    /// either way round): a pixel whose centre is inside (or on an edge) takes the tag if it is
+    /// nearer than what the pixel holds. Returns the sum of the delta form factors `df` of the
+    /// pixels inside, occluded or not.
+    ///
+    /// Not inlined: inlined into [`Face::render`], the pixel loop measured 10–20% slower
+    /// (formfactor bench, 1k and 10k elements).
+    #[inline(never)]
+    fn raster_convex<const N: usize>(
         &mut self,
-        p0: (Vec2, f32),
-        p1: (Vec2, f32),
-        p2: (Vec2, f32),
+        pts: &[(Vec2, f32); MAX_CLIPPED],
         tag: u32,
         df: &[f32],
     ) -> f32 {
-        let (mut a, mut b, c) = (p0, p1, p2);
-        let mut area = (b.0 - a.0).perp_dot(c.0 - a.0);
+        let mut p = [(Vec2::ZERO, 0.0f32); N];
+        p.copy_from_slice(&pts[..N]);
+        // Twice the signed area (shoelace); counter-clockwise from here on.
+        let mut area = 0.0;
+        for k in 0..N {
+            area += p[k].0.perp_dot(p[(k + 1) % N].0);
+        }
         if area < 0.0 {
-            std::mem::swap(&mut a, &mut b);
+            p.reverse();
             area = -area;
         }
-        let (a, b) = (a, b);
         if area.is_nan() || area <= 1e-12 {
             return 0.0;
         }
-        let lo = a.0.min(b.0).min(c.0);
-        let hi = a.0.max(b.0).max(c.0);
+        let (mut lo, mut hi) = (p[0].0, p[0].0);
+        for q in &p[1..] {
+            lo = lo.min(q.0);
+            hi = hi.max(q.0);
+        }
         let x0 = ceil_non_negative((lo.x - 0.5).max(0.0));
         let y0 = ceil_non_negative((lo.y - 0.5).max(0.0));
         let x1 = floor_small((hi.x - 0.5).min(self.width as f32 - 1.0));
@@ -390,48 +414,63 @@ impl Face {
             return 0.0;
         }
         let (x0, y0, x1, y1) = (x0 as u32, y0 as u32, x1 as u32, y1 as u32);
-        // Edge k is opposite vertex k; e_k(p) = (q - p_from) ⟂· (p - p_from) ≥ 0 inside.
-        let edges = [(b.0, c.0), (c.0, a.0), (a.0, b.0)];
-        let inv_area = 1.0 / area;
+        // Edge k runs from vertex k to vertex k + 1; e_k(q) = (to - from) ⟂· (q - from) ≥ 0
+        // inside.
         let start = Vec2::new(x0 as f32 + 0.5, y0 as f32 + 0.5);
-        let mut e_row = [0.0f32; 3];
-        let mut dx = [0.0f32; 3];
-        let mut dy = [0.0f32; 3];
-        for (k, (from, to)) in edges.iter().enumerate() {
-            let d = *to - *from;
-            e_row[k] = d.perp_dot(start - *from);
+        let mut e_row = [0.0f32; N];
+        let mut dx = [0.0f32; N];
+        let mut dy = [0.0f32; N];
+        for k in 0..N {
+            let (from, to) = (p[k].0, p[(k + 1) % N].0);
+            let d = to - from;
+            e_row[k] = d.perp_dot(start - from);
             dx[k] = -d.y;
             dy[k] = d.x;
         }
-        // 1/w is affine in screen space: its plane through the three vertices.
-        let z = [a.1, b.1, c.1];
-        let z_at = |e: [f32; 3]| (e[0] * z[0] + e[1] * z[1] + e[2] * z[2]) * inv_area;
-        let dzdx = z_at(dx);
-        let dzdy = z_at(dy);
-        let mut z_row = z_at(e_row);
+        // 1/w is affine in screen space over a planar polygon: its plane through vertex 0 and
+        // the two others that span the widest triangle with it.
+        let mut apex = 1;
+        let mut widest = 0.0f32;
+        for k in 1..N - 1 {
+            let w = (p[k].0 - p[0].0).perp_dot(p[k + 1].0 - p[0].0);
+            if w > widest {
+                widest = w;
+                apex = k;
+            }
+        }
+        let (d1, dz1) = (p[apex].0 - p[0].0, p[apex].1 - p[0].1);
+        let (d2, dz2) = (p[apex + 1].0 - p[0].0, p[apex + 1].1 - p[0].1);
+        let inv_det = 1.0 / widest;
+        let dzdx = (dz1 * d2.y - dz2 * d1.y) * inv_det;
+        let dzdy = (dz2 * d1.x - dz1 * d2.x) * inv_det;
+        let mut z_row = p[0].1 + dzdx * (start.x - p[0].0.x) + dzdy * (start.y - p[0].0.y);
         let width = self.width as usize;
         let mut covered = 0.0f32;
         for y in y0..=y1 {
             let mut e = e_row;
             let mut zz = z_row;
             let row = y as usize * width;
-            for x in x0..=x1 {
-                if e[0] >= 0.0 && e[1] >= 0.0 && e[2] >= 0.0 {
-                    let idx = row + x as usize;
-                    covered += df[idx];
-                    if zz > self.inv_depth[idx] {
-                        self.inv_depth[idx] = zz;
-                        self.items[idx] = tag;
-                    }
+            let span = row + x0 as usize..row + x1 as usize + 1;
+            let pixels = self.inv_depth[span.clone()]
+                .iter_mut()
+                .zip(&mut self.items[span.clone()])
+                .zip(&df[span]);
+            // Selects rather than nested branches: whether a pixel of a polygon a few pixels
+            // across is inside is unpredictable (this form measured 15% faster at 10k).
+            for ((depth, item), &d) in pixels {
+                let inside = e.iter().all(|&v| v >= 0.0);
+                covered += if inside { d } else { 0.0 };
+                let take = inside & (zz > *depth);
+                *depth = if take { zz } else { *depth };
+                *item = if take { tag } else { *item };
+                for k in 0..N {
+                    e[k] += dx[k];
                 }
-                e[0] += dx[0];
-                e[1] += dx[1];
-                e[2] += dx[2];
                 zz += dzdx;
             }
-            e_row[0] += dy[0];
-            e_row[1] += dy[1];
-            e_row[2] += dy[2];
+            for k in 0..N {
+                e_row[k] += dy[k];
+            }
             z_row += dzdy;
         }
         covered
@@ -570,6 +609,8 @@ pub(crate) struct Hemicube {
     group_factor: Vec<f32>,
     /// With grouped receivers: per group, the fraction of its pixels shown (-1: none covered).
     group_shown: Vec<f32>,
+    /// With grouped receivers: per group triangle, whether it makes a quad with the next.
+    group_quads: Vec<bool>,
     /// World-from-hemicube axes (tangent, bitangent, normal) of the last pass rendered.
     frame: [Vec3; 3],
     /// Faces and delta form factors of other resolutions used before, kept for when the
@@ -632,6 +673,7 @@ impl Hemicube {
             group_far: Vec::new(),
             group_factor: Vec::new(),
             group_shown: Vec::new(),
+            group_quads: Vec::new(),
             frame: [Vec3::X, Vec3::Y, Vec3::Z],
         }
     }
@@ -649,6 +691,13 @@ impl Hemicube {
         let (tris, elements, n_elements) = match groups {
             Some(g) => (g.triangles, g.triangle_groups, g.areas.len()),
             None => (vis.triangles(), vis.elements(), n_elements),
+        };
+        if let Some(g) = groups {
+            mark_fan_quads(g.triangles, g.triangle_groups, &mut self.group_quads);
+        }
+        let quads = match groups {
+            Some(_) => &self.group_quads,
+            None => vis.quad_with_next(),
         };
         let back_to_back = |k: usize| match groups {
             Some(g) => g.back_to_back[k],
@@ -718,7 +767,7 @@ impl Hemicube {
                 } else {
                     side_df
                 };
-                face.render(local, tags, near, df)
+                face.render(local, tags, quads, near, df)
             });
             for face in &self.faces {
                 let df = if face.kind == FaceKind::Top {
@@ -726,10 +775,21 @@ impl Hemicube {
                 } else {
                     &self.side_df
                 };
+                // Runs of one item summed in a register: adding every pixel straight into
+                // `seen` waits on the previous pixel's store, as neighbours mostly show the
+                // same element.
+                let (mut run, mut sum) = (NO_ELEMENT, 0.0f32);
                 for (&item, &d) in face.items.iter().zip(df) {
-                    if let Some(f) = self.seen.get_mut(item as usize) {
-                        *f += d;
+                    if item != run {
+                        if let Some(f) = self.seen.get_mut(run as usize) {
+                            *f += sum;
+                        }
+                        (run, sum) = (item, 0.0);
                     }
+                    sum += d;
+                }
+                if let Some(f) = self.seen.get_mut(run as usize) {
+                    *f += sum;
                 }
                 for &(e, d) in &face.covered {
                     self.covered[e as usize] += d;

@@ -45,6 +45,9 @@ pub struct Visibility {
     /// Triangles and tags in input order (the hemicube scan-converts these).
     triangles: Vec<[Vec3; 3]>,
     elements: Vec<u32>,
+    /// Per input triangle: whether it and the next make one planar convex quad (see
+    /// [`crate::geometry::mark_fan_quads`]), which the hemicube draws as one polygon.
+    quad_with_next: Vec<bool>,
     /// Per input triangle: one face of a two-sided polygon, with the other face back to back
     /// (empty: none is).
     back_to_back: Vec<bool>,
@@ -84,6 +87,7 @@ impl Visibility {
             bvh_sources: Vec::new(),
             triangles: Vec::new(),
             elements: Vec::new(),
+            quad_with_next: Vec::new(),
             back_to_back: Vec::new(),
             occluders: Vec::new(),
             occluder_back_to_back: Vec::new(),
@@ -124,6 +128,7 @@ impl Visibility {
         self.triangles.extend_from_slice(triangles);
         self.elements.clear();
         self.elements.extend_from_slice(elements);
+        crate::geometry::mark_fan_quads(triangles, elements, &mut self.quad_with_next);
         self.back_to_back.clear();
         self.occluders.clear();
         self.occluder_back_to_back.clear();
@@ -268,6 +273,11 @@ impl Visibility {
     /// The element id of every triangle, in input order.
     pub fn elements(&self) -> &[u32] {
         &self.elements
+    }
+
+    /// Per triangle, whether it and the next make one planar convex quad of one element.
+    pub(crate) fn quad_with_next(&self) -> &[bool] {
+        &self.quad_with_next
     }
 
     /// Length of the scene's bounding-box diagonal.
