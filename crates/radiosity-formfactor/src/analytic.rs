@@ -138,11 +138,16 @@ pub(crate) fn receiver(
     if f == 0.0 || params.visibility_rays == 0 || vis.is_empty() {
         return (f, 0);
     }
+    // The visible fraction of the part above the receiver's tangent plane, the only part in
+    // the exact value (f > 0: something is above).
+    let Some(part) = sampler.above(p, n) else {
+        return (0.0, 0);
+    };
     let m = grid_side(params.visibility_rays as f32);
     let mut rng = Rng::new(hash3(params.seed, shooter.patch_idx() as u64, j as u64));
     let (mut total, mut visible, mut rays) = (0.0f32, 0.0f32, 0u64);
     for k in 0..m * m {
-        let (s, da) = sampler.sample(k, m, rng.next_f32(), rng.next_f32());
+        let (s, da) = part.sample(k, m, rng.next_f32(), rng.next_f32());
         let d = s - p;
         let r2 = d.length_squared();
         let cos_j = n.dot(d);

@@ -85,10 +85,11 @@ pub(crate) fn receiver(
     let Some(n_i) = shooter.facing_normal(p) else {
         return (0.0, 0);
     };
-    // Nothing of the shooter above the receiver's tangent plane: nothing arrives.
-    if shooter.vertices().iter().all(|v| n.dot(*v - p) <= 0.0) {
+    // Only the part of the shooter above the receiver's tangent plane sends light: sample
+    // that (nothing above: nothing arrives).
+    let Some(part) = sampler.above(p, n) else {
         return (0.0, 0);
-    }
+    };
     // Solid angle bound from the nearest point of the shooter's bounding sphere.
     let near = (p.distance(shooter.centroid()) - shooter.radius()).max(1e-6 * shooter.radius());
     let omega = (shooter.area() / (near * near)).min(TAU);
@@ -100,7 +101,7 @@ pub(crate) fn receiver(
     let mut cx = Cell {
         params,
         vis,
-        sampler,
+        sampler: &part,
         p,
         n,
         n_i,

@@ -2,7 +2,7 @@
 
 use glam::Vec3;
 
-use crate::geometry::MAX_SHOOTER_VERTICES;
+use crate::geometry::{MAX_SHOOTER_VERTICES, clip_to_half_space};
 
 /// Mixes a seed and two indices into one well-scrambled 64-bit value (SplitMix64 finaliser), so
 /// that every shooter–receiver pair has its own reproducible stream whatever the thread count.
@@ -40,9 +40,10 @@ impl Rng {
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct PolygonSampler {
     kind: Kind,
-    v: [Vec3; MAX_SHOOTER_VERTICES],
+    /// Room for a shooter clipped by a plane (one vertex more).
+    v: [Vec3; MAX_SHOOTER_VERTICES + 1],
     n: usize,
-    cumulative: [f32; MAX_SHOOTER_VERTICES],
+    cumulative: [f32; MAX_SHOOTER_VERTICES + 1],
     area: f32,
 }
 
@@ -58,9 +59,9 @@ enum Kind {
 impl PolygonSampler {
     pub(crate) fn new(vertices: &[Vec3], area: f32) -> Self {
         let n = vertices.len();
-        let mut v = [Vec3::ZERO; MAX_SHOOTER_VERTICES];
+        let mut v = [Vec3::ZERO; MAX_SHOOTER_VERTICES + 1];
         v[..n].copy_from_slice(vertices);
-        let mut cumulative = [0.0; MAX_SHOOTER_VERTICES];
+        let mut cumulative = [0.0; MAX_SHOOTER_VERTICES + 1];
         let mut total = 0.0;
         for k in 1..n - 1 {
             total += 0.5 * (v[k] - v[0]).cross(v[k + 1] - v[0]).length();
@@ -83,6 +84,28 @@ impl PolygonSampler {
             cumulative,
             area,
         }
+    }
+
+    /// The sampler of the part of the polygon strictly above the plane through `p` with
+    /// normal `n` (a receiver's tangent plane): `self` when all of it is above, `None` when
+    /// nothing is. Where the plane cuts the polygon, samples of the whole would fall behind
+    /// the receiver and count for nothing; these all land where light can come from.
+    pub(crate) fn above(&self, p: Vec3, n: Vec3) -> Option<Self> {
+        let poly = &self.v[..self.n];
+        if poly.iter().all(|&v| (v - p).dot(n) > 0.0) {
+            return Some(*self);
+        }
+        let mut clipped = [Vec3::ZERO; MAX_SHOOTER_VERTICES + 1];
+        let count = clip_to_half_space(poly, p, n, &mut clipped);
+        if count == 0 {
+            return None;
+        }
+        let part = &clipped[..count];
+        // A convex polygon's area: its fan's.
+        let area: f32 = (1..count - 1)
+            .map(|k| 0.5 * (part[k] - part[0]).cross(part[k + 1] - part[0]).length())
+            .sum();
+        (area > 0.0).then(|| Self::new(part, area))
     }
 
     /// Sample `k` of `m × m`, jittered by `(xi1, xi2)` in [0, 1)²: the point and its area ΔA.

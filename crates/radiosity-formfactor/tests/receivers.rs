@@ -248,8 +248,8 @@ fn a_receiver_whose_plane_cuts_the_shooter_takes_the_part_in_front() {
         vec3(x0, y0, z0),
         vec3(0.0, 0.0, z1 - z0),
         vec3(0.0, y1 - y0, 0.0),
-        2,
         4,
+        8,
     );
     scene.add_rect(
         vec3(x1, y0, z0),
@@ -289,25 +289,26 @@ fn a_receiver_whose_plane_cuts_the_shooter_takes_the_part_in_front() {
     let vis = scene.visibility();
     let receivers = scene.receivers();
     let square = &scene.outlines[floor];
-    // FIXME: ray-cast reads these 2.5% high at its default samples (14% with `fast`): its
-    // samples cover the whole square, two thirds of them behind the receivers' plane.
-    for (name, method) in presets()
-        .into_iter()
-        .filter(|(_, m)| m.kind() != MethodKind::RayCast)
-    {
+    for (name, method) in presets() {
         let mut ff = FormFactors::try_new(method).unwrap();
         let shooter = Shooter::try_new(0, square, false).unwrap();
         let mut out = vec![0.0; receivers.len()];
         ff.shoot(&vis, &shooter, &receivers, &mut out).unwrap();
+        let (mut ours, mut truth) = (0.0f64, 0.0f64);
         for e in scene.surfaces[side].clone() {
             let (c, n) = (scene.centres[e], scene.normals[e]);
             let exact = radiosity_formfactor::point_to_polygon(c, n, square);
             assert!(exact > 0.0, "{c}: {exact}");
+            ours += out[e] as f64;
+            truth += exact as f64;
             let err = out[e] / exact - 1.0;
-            // The tolerances: analytic 0.2%, hemicube 2%.
+            // The tolerances: analytic 0.2%, hemicube 2%, per receiver. Ray-cast is a
+            // Monte Carlo estimate per receiver (1.6% standard deviation at its default
+            // samples here, 6.5% with `fast`, unbiased over seeds): its mean is checked below.
             let tolerance = match method.kind() {
                 MethodKind::Analytic => 0.002,
-                _ => 0.02,
+                MethodKind::Hemicube => 0.02,
+                MethodKind::RayCast => continue,
             };
             assert!(
                 err.abs() <= tolerance,
@@ -317,5 +318,24 @@ fn a_receiver_whose_plane_cuts_the_shooter_takes_the_part_in_front() {
                 err * 100.0
             );
         }
+        // The face's form factor to the square (its elements have equal areas): ray-cast
+        // within 1% at its default samples (3% with `fast`, as for the closed forms).
+        let err = ours / truth - 1.0;
+        eprintln!(
+            "{} {name}: the face's mean {:+.2}%",
+            method.kind(),
+            100.0 * err
+        );
+        let tolerance = match (method.kind(), name) {
+            (MethodKind::RayCast, "fast") => 0.03,
+            (MethodKind::RayCast, _) => 0.01,
+            _ => 0.002,
+        };
+        assert!(
+            err.abs() <= tolerance,
+            "{} {name}: {:+.2}%",
+            method.kind(),
+            100.0 * err
+        );
     }
 }
