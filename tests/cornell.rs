@@ -23,8 +23,12 @@ struct Tolerances {
     /// compared with the leaf that contains it. The points were chosen smooth over 2.5% of
     /// the scene's diagonal, about one default element.
     points: f64,
-    /// FIXME: points on the blocks' sides come out low (up to 5.9% with the hemicube, 3.1%
-    /// with analytic); their mean error is asserted negative and above minus this.
+    /// FIXME: points on the blocks' sides come out low (up to 6.3% with the hemicube, 3.2%
+    /// with analytic, all methods 1.5-1.8% on average, as the same mesh's exact solve does);
+    /// their mean error is asserted negative and above minus this. The hemicube's worst, on
+    /// the short block's side facing the tall one, misses the light of the back wall's upper
+    /// patches, which see it past the tall block's top edge from part of their area and not
+    /// from their centre.
     block_points_mean_low: f64,
     /// Relative RMSE of our render against the reference image.
     render: f64,
@@ -99,8 +103,11 @@ fn check(method: FormFactorMethod, tol: &Tolerances) {
     );
 }
 
-/// Achieved: objects within 0.38% (floor, blue), points off the blocks within 3.32%, block
-/// points 1.6% low on average (worst 5.9%), render 1.78%.
+/// Achieved: objects within 0.38% (ceiling, blue), points off the blocks within 3.45%, block
+/// points 1.8% low on average (worst 6.3%), render 1.78%. (With one eye per shooter: 3.32%,
+/// 1.6% and 5.9%, though each leaf is twice as far from the analytic method's solve: see
+/// `cornell_hemicube_leaves_match_the_analytic_solve`. The lights' patches now render 2 × 2
+/// hemicubes each.)
 ///
 /// Receivers whose plane cuts a shooter with the eye behind it (a block's side over a floor
 /// patch beside it) take their value from rays: the z-buffer saw only the block from there,
@@ -159,4 +166,68 @@ fn cornell_raycast_matches_path_tracer() {
             render: 0.03,
         },
     );
+}
+
+/// Per-leaf values of one mesh (the Cornell box at 2,500 elements) solved by the hemicube
+/// against the analytic method's `accurate` preset (exact form factors, 64 visibility rays
+/// per receiver; checked against closed forms in radiosity-formfactor), over the leaves that
+/// are lit (a twentieth of the mean and up, not buried under a block). The hemicube at its
+/// defaults: median 1.7%, 90th percentile 4.0%. With one eye per shooter, the lights' shadows
+/// are a point light's: 8.9% at the 90th percentile (at 10k elements, 3.5% against 1.7%).
+#[test]
+fn cornell_hemicube_leaves_match_the_analytic_solve() {
+    use radiosity_formfactor::{HemicubeParams, Method, MethodKind};
+    let scene = support::scene(
+        "scenes/cornell_box.json",
+        FormFactorMethod::Hemicube,
+        Some(2500),
+    );
+    let solve = |method: Method| {
+        let mesh = radiosity_mesh::Mesh::from_scene_with(&scene, &scene.mesh).unwrap();
+        let mut options = radiosity_solve::SolverOptions::from_scene(&scene);
+        options.method = method;
+        let mut solver = radiosity_solve::Solver::new(&scene, mesh, options).unwrap();
+        support::run(&mut solver);
+        let areas: Vec<f64> = solver
+            .leaves()
+            .iter()
+            .map(|&e| solver.mesh().element_areas()[e.index()] as f64)
+            .collect();
+        (solver.radiosity_with_ambient(), areas)
+    };
+    let (oracle, areas) = solve(Method::accurate(MethodKind::Analytic));
+    let total = |b: &glam::DVec3| b.element_sum();
+    let mean = oracle
+        .iter()
+        .zip(&areas)
+        .map(|(b, a)| total(b) * a)
+        .sum::<f64>()
+        / areas.iter().sum::<f64>();
+    let percentiles = |method: Method| {
+        let (ours, _) = solve(method);
+        let mut errors: Vec<f64> = ours
+            .iter()
+            .zip(&oracle)
+            .filter(|(_, o)| total(o) >= 0.05 * mean && total(o) <= 10.0 * mean)
+            .map(|(b, o)| (total(b) / total(o) - 1.0).abs())
+            .collect();
+        errors.sort_by(f64::total_cmp);
+        let at = |q: f64| errors[((errors.len() - 1) as f64 * q) as usize];
+        (at(0.5), at(0.9))
+    };
+    let (median, p90) = percentiles(Method::new(MethodKind::Hemicube));
+    let one_eye = Method::Hemicube(HemicubeParams {
+        eyes: 1,
+        ..Default::default()
+    });
+    let (_, p90_one_eye) = percentiles(one_eye);
+    eprintln!(
+        "hemicube against analytic (accurate), 2,500 elements: median {:.2}%, p90 {:.2}% \
+         (one eye: p90 {:.2}%)",
+        100.0 * median,
+        100.0 * p90,
+        100.0 * p90_one_eye
+    );
+    assert!(median < 0.025 && p90 < 0.05, "median {median}, p90 {p90}");
+    assert!(p90_one_eye > p90, "one eye {p90_one_eye} against {p90}");
 }

@@ -8,7 +8,7 @@ use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use glam::vec3;
-use radiosity_formfactor::{FormFactors, Method, MethodKind, Shooter};
+use radiosity_formfactor::{FormFactors, HemicubeParams, Method, MethodKind, Shooter};
 
 /// Room area (6 faces of the unit cube plus the two boxes), to turn a count into an element size.
 const ROOM_AREA: f32 = 6.0 + 0.45 + 0.81;
@@ -28,8 +28,18 @@ fn bench(c: &mut Criterion) {
         let mut out = vec![0.0f32; n];
 
         let mut group = c.benchmark_group(format!("shot/{n}"));
-        for kind in MethodKind::ALL {
-            let mut ff = FormFactors::try_new(Method::new(kind)).expect("method");
+        // The hemicube at its defaults (automatic eyes: 3 × 3 hemicubes for this light, after
+        // one from its centre to choose), and one hemicube.
+        let one_eye = Method::Hemicube(HemicubeParams {
+            eyes: 1,
+            ..Default::default()
+        });
+        let methods = MethodKind::ALL
+            .map(|kind| (kind.name(), Method::new(kind)))
+            .into_iter()
+            .chain([("hemicube-1-eye", one_eye)]);
+        for (name, method) in methods {
+            let mut ff = FormFactors::try_new(method).expect("method");
             let report = ff
                 .shoot(&vis, &shooter, &receivers, &mut out)
                 .expect("shot");
@@ -37,7 +47,7 @@ fn bench(c: &mut Criterion) {
                 group.throughput(Throughput::Elements(report.n_rays));
             }
             group.bench_function(
-                BenchmarkId::new(kind.name(), format!("{} rays", report.n_rays)),
+                BenchmarkId::new(name, format!("{} rays", report.n_rays)),
                 |b| {
                     pool.install(|| {
                         b.iter(|| {

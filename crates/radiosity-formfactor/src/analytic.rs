@@ -143,7 +143,11 @@ pub(crate) fn receiver(
     let Some(part) = sampler.above(p, n) else {
         return (0.0, 0);
     };
-    let m = grid_side(params.visibility_rays as f32);
+    // Rays in proportion to the part's share of the shooter (what sampling the whole
+    // traced), four at least.
+    let share = (part.area() / sampler.area()).min(1.0);
+    let wanted = (params.visibility_rays as f32 * share).max(params.visibility_rays.min(4) as f32);
+    let m = grid_side(wanted);
     let mut rng = Rng::new(hash3(params.seed, shooter.patch_idx() as u64, j as u64));
     let (mut total, mut visible, mut rays) = (0.0f32, 0.0f32, 0u64);
     for k in 0..m * m {

@@ -9,8 +9,8 @@ use rayon::prelude::*;
 
 use crate::analytic::{self, AnalyticParams, point_to_polygon};
 use crate::geometry::{
-    GroupLinks, NO_ELEMENT, ReceiverLinks, Receivers, Shooter, distance_squared_to_triangle,
-    mark_fan_quads,
+    GroupLinks, MAX_SHOOTER_VERTICES, NO_ELEMENT, ReceiverLinks, Receivers, Shooter,
+    clip_to_half_space, distance_squared_to_triangle, mark_fan_quads,
 };
 use crate::sampling::{PolygonSampler, Rng, hash3};
 use crate::visibility::Visibility;
@@ -44,10 +44,23 @@ pub struct HemicubeParams {
     /// whose noise averages out over many. Needs receivers at element centres (others take
     /// the exact value).
     pub reciprocity: bool,
+    /// Hemicubes per side of the shooter. With `k` above 1 the shooter is cut into `k × k`
+    /// parts along its first edge and the edge across it; each part renders its own hemicube
+    /// from its centre, and a receiver's form factor is the sum of the parts' (the exact
+    /// values add up over a partition). One eye sees shadows as a point light at the centre
+    /// casts them: a light 0.2 across, 1 above the floor of a room with two boxes, puts 2.4%
+    /// too much light on the floor; 2 × 2 eyes 0.9%, 3 × 3 0.03%. Each eye costs a rendering.
+    /// 0 (the default) chooses: one hemicube from the centre, then, if the shooter's radius
+    /// times the mean inverse distance of what it lights exceeds [`AUTO_EYE_ANGLE`], as many
+    /// eyes as bring each part within it (at most [`AUTO_MAX_EYES`] per side). Shooters with a
+    /// dark part ([`Shooter::with_dark_part`]), of more than 28 vertices, or shooting to
+    /// receivers in groups use one eye. At most 8.
+    pub eyes: u32,
 }
 
 impl HemicubeParams {
-    /// 128 pixels across: aliasing of small, distant elements shows.
+    /// 128 pixels across, one eye: aliasing of small, distant elements shows, and shadows are
+    /// a point light's.
     pub const fn fast() -> Self {
         Self {
             resolution: 128,
@@ -55,10 +68,11 @@ impl HemicubeParams {
             near_field_radii: DEFAULT_NEAR_FIELD_RADII,
             near_field_rays: 4,
             reciprocity: false,
+            eyes: 1,
         }
     }
 
-    /// 512 pixels across.
+    /// 512 pixels across, automatic eyes.
     pub const fn accurate() -> Self {
         Self {
             resolution: 512,
@@ -66,6 +80,7 @@ impl HemicubeParams {
             near_field_radii: DEFAULT_NEAR_FIELD_RADII,
             near_field_rays: 64,
             reciprocity: false,
+            eyes: 0,
         }
     }
 
@@ -82,6 +97,12 @@ impl HemicubeParams {
                 value: self.near_field_rays as f64,
             });
         }
+        if self.eyes > 8 {
+            return Err(Error::BadParameter {
+                name: "hemicube eyes",
+                value: self.eyes as f64,
+            });
+        }
         if self.resolution < 8 || self.resolution % 2 != 0 || self.resolution > 8192 {
             return Err(Error::BadParameter {
                 name: "hemicube resolution",
@@ -93,7 +114,7 @@ impl HemicubeParams {
 }
 
 impl Default for HemicubeParams {
-    /// 256 pixels across the top face.
+    /// 256 pixels across the top face, automatic eyes.
     fn default() -> Self {
         Self {
             resolution: 256,
@@ -101,9 +122,20 @@ impl Default for HemicubeParams {
             near_field_radii: DEFAULT_NEAR_FIELD_RADII,
             near_field_rays: 16,
             reciprocity: false,
+            eyes: 0,
         }
     }
 }
+
+/// With automatic eyes ([`HemicubeParams::eyes`] 0), the most each eye's part may measure,
+/// radius times the mean inverse distance of what it lights (the pixels' inverse depths
+/// weighted by their delta form factors, which reads up to √3 high at a face's corner): a tenth
+/// of a radian. One eye's error grows as the square of this: 2.4% on the floor at 0.25 (a light
+/// 0.2 across, 1 above the floor, two boxes between), 0.9% at half that.
+pub const AUTO_EYE_ANGLE: f32 = 0.1;
+
+/// With automatic eyes, the most per side (16 renderings).
+pub const AUTO_MAX_EYES: u32 = 4;
 
 /// The default near field, in shooter radii (see [`HemicubeParams::near_field_radii`]). Within
 /// 2 radii the shooter's bounding sphere spans more than 60° seen from a receiver, so visibility
@@ -611,6 +643,8 @@ pub(crate) struct Hemicube {
     group_shown: Vec<f32>,
     /// With grouped receivers: per group triangle, whether it makes a quad with the next.
     group_quads: Vec<bool>,
+    /// With [`HemicubeParams::eyes`]: the parts' values, summed into the shot's.
+    part_out: Vec<f32>,
     /// World-from-hemicube axes (tangent, bitangent, normal) of the last pass rendered.
     frame: [Vec3; 3],
     /// Faces and delta form factors of other resolutions used before, kept for when the
@@ -674,6 +708,7 @@ impl Hemicube {
             group_factor: Vec::new(),
             group_shown: Vec::new(),
             group_quads: Vec::new(),
+            part_out: Vec::new(),
             frame: [Vec3::X, Vec3::Y, Vec3::Z],
         }
     }
@@ -687,6 +722,7 @@ impl Hemicube {
         shooter: &Shooter<'_>,
         n_elements: usize,
         groups: Option<&GroupLinks<'_>>,
+        part: u64,
     ) -> Result<()> {
         let (tris, elements, n_elements) = match groups {
             Some(g) => (g.triangles, g.triangle_groups, g.areas.len()),
@@ -720,7 +756,7 @@ impl Hemicube {
         self.covered.resize(n_elements, 0.0);
         let centre = shooter.eye();
         let near = vis.epsilon().max(1e-6 * shooter.area().sqrt());
-        let mut rng = Rng::new(hash3(self.params.seed, shooter.patch_idx() as u64, 0));
+        let mut rng = Rng::new(hash3(self.params.seed, shooter.patch_idx() as u64, part));
         let angle = TAU * rng.next_f32();
         let (t0, b0) = shooter.normal().any_orthonormal_pair();
         let (s, c) = angle.sin_cos();
@@ -799,6 +835,28 @@ impl Hemicube {
         Ok(())
     }
 
+    /// The mean inverse depth of what the last pass's pixels show, weighted by their delta
+    /// form factors: about the mean of 1/r over the light the shooter sends to the scene
+    /// (depth along each face's axis is at most r, so this reads up to √3 high at a face's
+    /// corner and about 1.2 on average).
+    fn mean_inverse_depth(&self) -> f32 {
+        let (mut seen, mut weighted) = (0.0f32, 0.0f32);
+        for face in &self.faces {
+            let df = if face.kind == FaceKind::Top {
+                &self.top_df
+            } else {
+                &self.side_df
+            };
+            for (&inv_depth, &d) in face.inv_depth.iter().zip(df) {
+                if inv_depth > 0.0 {
+                    seen += d;
+                    weighted += d * inv_depth;
+                }
+            }
+        }
+        if seen > 0.0 { weighted / seen } else { 0.0 }
+    }
+
     /// One shot: for every receiver, the exact unoccluded point-to-polygon form factor F_j→i
     /// times the fraction of its element(s) the hemicube saw (Baum, Rushmeier & Winget 1989);
     /// in the near field, or where the element covers no pixel, the visible fraction comes from
@@ -838,7 +896,127 @@ impl Hemicube {
             }
             _ => None,
         };
-        self.render(vis, shooter, areas.len(), groups)?;
+        let can_split = groups.is_none()
+            && shooter.dark_part().is_empty()
+            && shooter.vertices().len() + 4 <= MAX_SHOOTER_VERTICES;
+        match self.params.eyes {
+            k if k > 1 && can_split => self.shoot_parts(vis, shooter, receivers, out, k),
+            0 if can_split => {
+                // As many eyes as the shooter's size against the distance to what it lights
+                // asks for: render from the centre, then split if that was too far off.
+                self.render(vis, shooter, areas.len(), None, 0)?;
+                let angle = shooter.radius() * self.mean_inverse_depth();
+                let k = ((angle / AUTO_EYE_ANGLE).ceil() as u32).clamp(1, AUTO_MAX_EYES);
+                if k > 1 {
+                    self.shoot_parts(vis, shooter, receivers, out, k)
+                } else {
+                    self.evaluate(vis, shooter, receivers, None, out)
+                }
+            }
+            _ => self.shoot_one(vis, shooter, receivers, groups, out, 0),
+        }
+    }
+
+    /// [`Hemicube::shoot`] with `eyes × eyes` hemicubes, one per part of the shooter: cells of
+    /// a grid along its first edge and across it, each clipped to the polygon. Parts too thin
+    /// to be a shooter (slivers at the corners of a polygon that is not a rectangle) are left
+    /// out: their share is of the order of their area.
+    fn shoot_parts(
+        &mut self,
+        vis: &Visibility,
+        shooter: &Shooter<'_>,
+        receivers: &Receivers<'_>,
+        out: &mut [f32],
+        eyes: u32,
+    ) -> Result<u64> {
+        let poly = shooter.vertices();
+        let k = eyes as usize;
+        let n = shooter.normal();
+        let t = (poly[1] - poly[0]).normalize();
+        let b = n.cross(t);
+        let o = poly[0];
+        let (mut lo, mut hi) = (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY));
+        for &v in poly {
+            let q = Vec2::new((v - o).dot(t), (v - o).dot(b));
+            lo = lo.min(q);
+            hi = hi.max(q);
+        }
+        let step = (hi - lo) / k as f32;
+        let mut part_out = std::mem::take(&mut self.part_out);
+        part_out.resize(out.len(), 0.0);
+        out.fill(0.0);
+        let mut rays = 0;
+        let mut result = Ok(());
+        'cells: for cell in 0..k * k {
+            let (a, c) = ((cell % k) as f32, (cell / k) as f32);
+            // The cell's four sides as half-spaces of the shooter's plane.
+            let sides = [
+                (t, lo.x + a * step.x),
+                (-t, -(lo.x + (a + 1.0) * step.x)),
+                (b, lo.y + c * step.y),
+                (-b, -(lo.y + (c + 1.0) * step.y)),
+            ];
+            let mut part = [Vec3::ZERO; MAX_SHOOTER_VERTICES + 1];
+            let mut clipped = [Vec3::ZERO; MAX_SHOOTER_VERTICES + 1];
+            part[..poly.len()].copy_from_slice(poly);
+            let mut count = poly.len();
+            for (axis, at) in sides {
+                count = clip_to_half_space(&part[..count], o + axis * at, axis, &mut clipped);
+                if count == 0 {
+                    continue 'cells;
+                }
+                part[..count].copy_from_slice(&clipped[..count]);
+            }
+            let Ok(sub) =
+                Shooter::try_new(shooter.patch_idx(), &part[..count], shooter.is_two_sided())
+            else {
+                continue;
+            };
+            // The whole shooter's near field, not the part's.
+            let params = self.params;
+            self.params.near_field_radii *= shooter.radius() / sub.radius();
+            let shot = self.shoot_one(vis, &sub, receivers, None, &mut part_out, cell as u64);
+            self.params = params;
+            match shot {
+                Ok(r) => rays += r,
+                Err(e) => {
+                    result = Err(e);
+                    break;
+                }
+            }
+            for (o, &f) in out.iter_mut().zip(&part_out) {
+                *o += f;
+            }
+        }
+        self.part_out = part_out;
+        result.map(|()| rays)
+    }
+
+    /// One hemicube from `shooter`'s eye: the shot to every receiver, or to receivers in
+    /// `groups`. `part` seeds the hemicube's rotation.
+    fn shoot_one(
+        &mut self,
+        vis: &Visibility,
+        shooter: &Shooter<'_>,
+        receivers: &Receivers<'_>,
+        groups: Option<&GroupLinks<'_>>,
+        out: &mut [f32],
+        part: u64,
+    ) -> Result<u64> {
+        self.render(vis, shooter, receivers.element_areas.len(), groups, part)?;
+        self.evaluate(vis, shooter, receivers, groups, out)
+    }
+
+    /// The shot's values from the pass [`Hemicube::render`] just drew.
+    fn evaluate(
+        &mut self,
+        vis: &Visibility,
+        shooter: &Shooter<'_>,
+        receivers: &Receivers<'_>,
+        groups: Option<&GroupLinks<'_>>,
+        out: &mut [f32],
+    ) -> Result<u64> {
+        let areas = receivers.element_areas;
         if let Some(g) = groups {
             let rays = self.shoot_grouped(vis, shooter, receivers, g, out);
             self.remove_dark_part(shooter, receivers, out);
@@ -1060,8 +1238,12 @@ impl Hemicube {
                 };
                 // Near the shooter, and with the eye behind the receiver's plane, visibility
                 // comes from rays. (Far groups seen only from behind are not drawn and got
-                // nothing above: rays for them too moved the Cornell box's block points from
-                // −1.6% to −1.4% on average for 60% more rays.)
+                // nothing above. Where such a group's plane cuts the shooter, its front part
+                // does light it: one ray per element for those moved the Cornell box's block
+                // points from 1.8% to 1.6% low on average, but at 100k elements the solve
+                // traced 9.0M rays instead of 3.9M and took 26.4-28.6 s instead of 23.9-24.4:
+                // each block side's plane, extended, cuts a row of patches across the floor,
+                // whose light reaches the side at grazing angles.)
                 if (!far && pt.distance_squared(centroid) < reach_squared)
                     || eye_behind(centre, pt, nrm)
                 {

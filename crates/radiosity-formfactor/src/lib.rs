@@ -34,6 +34,12 @@
 //! asks one ray towards the shooter's centre. The per-receiver sums are then 1 within 0.04% (the
 //! test `every_receiver_in_a_closed_cube_sees_a_total_form_factor_of_one`).
 //!
+//! Seen from one eye, shadows are a point light's. A shooter large against the distance of
+//! what it lights renders several hemicubes instead, one per part of a grid over it
+//! ([`HemicubeParams::eyes`], chosen per shot by default): from a light 0.2 across, 1 above
+//! the floor of a room with two boxes, one eye puts 2.4% too much light on the floor and the
+//! default's 3 × 3 eyes 0.03% (`methods_agree_on_the_rows_of_a_cornell_room`).
+//!
 //! # Receivers: centres or vertices
 //! Both are supported. As quadrature points for a surface's mean form factor, element centres
 //! are the midpoint rule and vertices the trapezoidal rule; on the parallel unit squares at
@@ -96,7 +102,8 @@ pub use geometry::{
     GroupLinks, MAX_SHOOTER_VERTICES, NO_ELEMENT, ReceiverLinks, Receivers, Shooter,
 };
 pub use hemicube::{
-    DEFAULT_NEAR_FIELD_RADII, HemicubeParams, side_delta_form_factors, top_delta_form_factors,
+    AUTO_EYE_ANGLE, AUTO_MAX_EYES, DEFAULT_NEAR_FIELD_RADII, HemicubeParams,
+    side_delta_form_factors, top_delta_form_factors,
 };
 pub use raycast::RayCastParams;
 pub use visibility::{DEFAULT_RELATIVE_EPSILON, Hit, Visibility};

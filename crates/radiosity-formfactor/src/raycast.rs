@@ -92,7 +92,8 @@ pub(crate) fn receiver(
     };
     // Solid angle bound from the nearest point of the shooter's bounding sphere.
     let near = (p.distance(shooter.centroid()) - shooter.radius()).max(1e-6 * shooter.radius());
-    let omega = (shooter.area() / (near * near)).min(TAU);
+    // (Of the part above the tangent plane.)
+    let omega = (part.area() / (near * near)).min(TAU);
     let wanted = (params.samples_per_steradian * omega).clamp(
         params.min_samples.max(1) as f32,
         params.max_samples.max(1) as f32,

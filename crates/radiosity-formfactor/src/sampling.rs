@@ -108,6 +108,11 @@ impl PolygonSampler {
         (area > 0.0).then(|| Self::new(part, area))
     }
 
+    /// The area sampled.
+    pub(crate) fn area(&self) -> f32 {
+        self.area
+    }
+
     /// Sample `k` of `m × m`, jittered by `(xi1, xi2)` in [0, 1)²: the point and its area ΔA.
     #[inline]
     pub(crate) fn sample(&self, k: u32, m: u32, xi1: f32, xi2: f32) -> (Vec3, f32) {

@@ -5,7 +5,7 @@ mod support;
 
 use glam::{Vec3, vec3};
 use radiosity_formfactor::{
-    Error, FormFactors, Method, MethodKind, Receivers, Shooter, Visibility,
+    Error, FormFactors, HemicubeParams, Method, MethodKind, Receivers, Shooter, Visibility,
 };
 use support::*;
 
@@ -209,15 +209,15 @@ fn methods_agree_on_the_rows_of_a_cornell_room() {
     for kind in MethodKind::ALL {
         let got = row(Method::new(kind));
         let tol = match kind {
-            MethodKind::Analytic => 0.01,
-            // Four samples per distant receiver: the boxes' penumbrae on the floor are noisy.
-            MethodKind::RayCast => 0.02,
-            // The hemicube sees from the light's centre only: a 0.2-wide light 1 away.
-            // FIXME: on the floor (surface 0, in the boxes' shadows) the hemicube reads 3.1% above
-            // the oracle and the ray-cast 1.1% below; walls agree within 0.6%. Not yet explained
-            // (point-source shadows from the light's centre are the suspect): check with a
-            // subdivided light before tightening this to 2%.
-            MethodKind::Hemicube => 0.04,
+            // The tolerances (measured: analytic within 0.09% of its accurate
+            // preset, ray-cast 0.16%).
+            MethodKind::Analytic => 0.002,
+            MethodKind::RayCast => 0.01,
+            // One hemicube sees shadows as a point light at the light's centre casts them:
+            // 2.4% too much light on the floor (`eyes: 1`, checked below). The default's
+            // automatic eyes render 3 × 3 for this light (its radius times the mean inverse
+            // distance of what it lights is 0.25): within 0.03%.
+            MethodKind::Hemicube => 0.02,
         };
         for (s, (g, o)) in got.iter().zip(&oracle).enumerate() {
             if *o > 0.02 {
@@ -230,6 +230,14 @@ fn methods_agree_on_the_rows_of_a_cornell_room() {
             }
         }
     }
+    // One eye: the floor, in the boxes' shadows as a point light casts them, reads high.
+    let one_eye = row(Method::Hemicube(HemicubeParams {
+        eyes: 1,
+        ..Default::default()
+    }));
+    let floor = one_eye[0] / oracle[0] - 1.0;
+    eprintln!("hemicube, one eye: floor {:+.2}%", 100.0 * floor);
+    assert!(floor > 0.015, "one eye: floor {:+.2}%", 100.0 * floor);
 }
 
 /// A receiver whose plane cuts the shooter, with the shooter's centre behind that plane: the
@@ -303,8 +311,9 @@ fn a_receiver_whose_plane_cuts_the_shooter_takes_the_part_in_front() {
             truth += exact as f64;
             let err = out[e] / exact - 1.0;
             // The tolerances: analytic 0.2%, hemicube 2%, per receiver. Ray-cast is a
-            // Monte Carlo estimate per receiver (1.6% standard deviation at its default
-            // samples here, 6.5% with `fast`, unbiased over seeds): its mean is checked below.
+            // Monte Carlo estimate per receiver (standard deviation over 200 seeds 1.0% at its
+            // default samples here, 12% with `fast`; 1.8% and 23% when it sampled the whole
+            // square; unbiased within 0.05% and 0.6%): its mean is checked below.
             let tolerance = match method.kind() {
                 MethodKind::Analytic => 0.002,
                 MethodKind::Hemicube => 0.02,
@@ -337,5 +346,52 @@ fn a_receiver_whose_plane_cuts_the_shooter_takes_the_part_in_front() {
             method.kind(),
             100.0 * err
         );
+    }
+}
+
+/// A hemicube with `eyes × eyes` parts sums the parts' values: with nothing in the way, each
+/// receiver's form factor is the whole shooter's exact one (Lambert's contour formula is
+/// additive over a partition), so parts that overlap, leave gaps or drop more than slivers
+/// show. A square, and a regular hexagon whose grid cells clip to irregular parts.
+#[test]
+fn hemicube_eyes_partition_the_shooter() {
+    let (scene, bottom, _) = opposed_squares(1.0, 8);
+    let vis = Visibility::try_new(&[], &[]).unwrap();
+    let receivers = scene.receivers();
+    let square = [
+        vec3(-0.5, -0.5, 1.0),
+        vec3(-0.5, 0.5, 1.0),
+        vec3(0.5, 0.5, 1.0),
+        vec3(0.5, -0.5, 1.0),
+    ];
+    // Clockwise seen from above: facing down, at the receivers.
+    let hexagon: Vec<Vec3> = (0..6)
+        .map(|k| {
+            let a = -(k as f32) * std::f32::consts::TAU / 6.0 + 0.3;
+            vec3(0.6 * a.cos(), 0.6 * a.sin(), 1.0)
+        })
+        .collect();
+    for (name, poly) in [("square", &square[..]), ("hexagon", &hexagon[..])] {
+        let shooter = Shooter::try_new(0, poly, false).unwrap();
+        for eyes in 1..=4 {
+            let method = Method::Hemicube(HemicubeParams {
+                eyes,
+                ..Default::default()
+            });
+            let mut ff = FormFactors::try_new(method).unwrap();
+            let mut out = vec![0.0; receivers.len()];
+            ff.shoot(&vis, &shooter, &receivers, &mut out).unwrap();
+            for e in scene.surfaces[bottom].clone() {
+                let (c, n) = (scene.centres[e], scene.normals[e]);
+                let exact = radiosity_formfactor::point_to_polygon(c, n, poly);
+                let err = out[e] / exact - 1.0;
+                assert!(
+                    err.abs() < 2e-4,
+                    "{name}, {eyes} eyes: at {c} F = {} against {exact} ({:+.4}%)",
+                    out[e],
+                    100.0 * err
+                );
+            }
+        }
     }
 }

@@ -86,6 +86,10 @@ fn coarsened(method: Method, level: u32) -> Method {
             // well enough.
             p.reciprocity = level >= 2;
             p.resolution = (p.resolution / f).max(32) & !1;
+            // Weaker shots see from one eye.
+            if level >= 1 {
+                p.eyes = 1;
+            }
             Method::Hemicube(p)
         }
         Method::RayCast(mut p) => {
