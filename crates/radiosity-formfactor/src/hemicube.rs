@@ -210,6 +210,12 @@ impl FaceKind {
         }
     }
 
+    /// `top` for the top face, `side` for the others (their delta form factors, say).
+    #[inline]
+    fn pick<'a, T: ?Sized>(self, top: &'a T, side: &'a T) -> &'a T {
+        if self == FaceKind::Top { top } else { side }
+    }
+
     /// The face that the direction `v` (hemicube coordinates, z ≥ 0) passes through.
     #[inline]
     fn of_direction(v: Vec3) -> Self {
@@ -796,21 +802,13 @@ impl Hemicube {
                     };
                 });
             let (local, tags) = (&self.local, &self.tags);
-            let (top_df, side_df) = (&self.top_df, &self.side_df);
+            let (top_df, side_df) = (&self.top_df[..], &self.side_df[..]);
             self.faces.par_iter_mut().for_each(|face| {
-                let df = if face.kind == FaceKind::Top {
-                    top_df
-                } else {
-                    side_df
-                };
+                let df = face.kind.pick(top_df, side_df);
                 face.render(local, tags, quads, near, df)
             });
             for face in &self.faces {
-                let df = if face.kind == FaceKind::Top {
-                    &self.top_df
-                } else {
-                    &self.side_df
-                };
+                let df = face.kind.pick(&self.top_df[..], &self.side_df[..]);
                 // Runs of one item summed in a register: adding every pixel straight into
                 // `seen` waits on the previous pixel's store, as neighbours mostly show the
                 // same element.
@@ -842,11 +840,7 @@ impl Hemicube {
     fn mean_inverse_depth(&self) -> f32 {
         let (mut seen, mut weighted) = (0.0f32, 0.0f32);
         for face in &self.faces {
-            let df = if face.kind == FaceKind::Top {
-                &self.top_df
-            } else {
-                &self.side_df
-            };
+            let df = face.kind.pick(&self.top_df[..], &self.side_df[..]);
             for (&inv_depth, &d) in face.inv_depth.iter().zip(df) {
                 if inv_depth > 0.0 {
                     seen += d;
@@ -913,7 +907,10 @@ impl Hemicube {
                     self.evaluate(vis, shooter, receivers, None, out)
                 }
             }
-            _ => self.shoot_one(vis, shooter, receivers, groups, out, 0),
+            _ => {
+                self.render(vis, shooter, areas.len(), groups, 0)?;
+                self.evaluate(vis, shooter, receivers, groups, out)
+            }
         }
     }
 
@@ -975,7 +972,9 @@ impl Hemicube {
             // The whole shooter's near field, not the part's.
             let params = self.params;
             self.params.near_field_radii *= shooter.radius() / sub.radius();
-            let shot = self.shoot_one(vis, &sub, receivers, None, &mut part_out, cell as u64);
+            let shot = self
+                .render(vis, &sub, receivers.element_areas.len(), None, cell as u64)
+                .and_then(|()| self.evaluate(vis, &sub, receivers, None, &mut part_out));
             self.params = params;
             match shot {
                 Ok(r) => rays += r,
@@ -990,21 +989,6 @@ impl Hemicube {
         }
         self.part_out = part_out;
         result.map(|()| rays)
-    }
-
-    /// One hemicube from `shooter`'s eye: the shot to every receiver, or to receivers in
-    /// `groups`. `part` seeds the hemicube's rotation.
-    fn shoot_one(
-        &mut self,
-        vis: &Visibility,
-        shooter: &Shooter<'_>,
-        receivers: &Receivers<'_>,
-        groups: Option<&GroupLinks<'_>>,
-        out: &mut [f32],
-        part: u64,
-    ) -> Result<u64> {
-        self.render(vis, shooter, receivers.element_areas.len(), groups, part)?;
-        self.evaluate(vis, shooter, receivers, groups, out)
     }
 
     /// The shot's values from the pass [`Hemicube::render`] just drew.
