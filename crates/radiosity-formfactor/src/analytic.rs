@@ -1,7 +1,7 @@
 //! Analytic point-to-polygon form factors (Lambert's contour integral, Baum, Rushmeier & Winget
 //! 1989) times a ray-estimated visible fraction: the oracle the other estimators are checked by.
 
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 
 use crate::geometry::{MAX_SHOOTER_VERTICES, Shooter, clip_to_half_space};
 use crate::sampling::{PolygonSampler, Rng, grid_side, hash3};
@@ -67,6 +67,10 @@ pub fn point_to_polygon(p: Vec3, n: Vec3, polygon: &[Vec3]) -> f32 {
         }
         &clipped[..count]
     };
+    if let [v0, v1, v2, v3] = *vertices {
+        return (quad_sum(p, n, [v0, v1, v2, v3]).abs() * (0.5 * std::f32::consts::FRAC_1_PI))
+            .min(1.0);
+    }
     let mut sum = 0.0f32;
     let mut a = vertices[vertices.len() - 1] - p;
     for &v in vertices {
@@ -80,6 +84,66 @@ pub fn point_to_polygon(p: Vec3, n: Vec3, polygon: &[Vec3]) -> f32 {
         a = b;
     }
     (sum.abs() * (0.5 * std::f32::consts::FRAC_1_PI)).min(1.0)
+}
+
+/// Σₖ βₖ (n · Γₖ) over a quad's four edges at once, one per SIMD lane: the common case
+/// (shooters are mostly quads), a third of the scalar loop's time.
+#[inline]
+fn quad_sum(p: Vec3, n: Vec3, v: [Vec3; 4]) -> f32 {
+    let d = v.map(|v| v - p);
+    // Edge k runs from vertex k − 1 (a) to vertex k (b).
+    let lanes = |f: fn(Vec3) -> f32, shift: bool| {
+        if shift {
+            Vec4::new(f(d[3]), f(d[0]), f(d[1]), f(d[2]))
+        } else {
+            Vec4::new(f(d[0]), f(d[1]), f(d[2]), f(d[3]))
+        }
+    };
+    let (ax, ay, az) = (
+        lanes(|v| v.x, true),
+        lanes(|v| v.y, true),
+        lanes(|v| v.z, true),
+    );
+    let (bx, by, bz) = (
+        lanes(|v| v.x, false),
+        lanes(|v| v.y, false),
+        lanes(|v| v.z, false),
+    );
+    let (cx, cy, cz) = (ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx);
+    let len = (cx * cx + cy * cy + cz * cz).sqrt();
+    let beta = atan2_positive4(len, ax * bx + ay * by + az * bz);
+    let along = cx * n.x + cy * n.y + cz * n.z;
+    let terms = Vec4::select(len.cmpgt(Vec4::ZERO), beta * along / len, Vec4::ZERO);
+    terms.element_sum()
+}
+
+/// [`atan2_positive`] on four lanes.
+#[inline(always)]
+fn atan2_positive4(y: Vec4, x: Vec4) -> Vec4 {
+    let ax = x.abs();
+    let swap = ax.cmplt(y);
+    let num = Vec4::select(swap, ax, y);
+    let den = Vec4::select(swap, y, ax);
+    let t = num / den;
+    let t2 = t * t;
+    let mut r = t
+        * (t2
+            * (t2
+                * (t2
+                    * (t2
+                        * (t2 * (t2 * (t2 * -0.004_831_17 + 0.024_756_78) - 0.060_219_13)
+                            + 0.099_679_24)
+                        - 0.140_401_4)
+                    + 0.199_736_8)
+                - 0.333_323_03)
+            + 0.999_999_96);
+    r = Vec4::select(swap, Vec4::splat(std::f32::consts::FRAC_PI_2) - r, r);
+    r = Vec4::select(
+        x.cmplt(Vec4::ZERO),
+        Vec4::splat(std::f32::consts::PI) - r,
+        r,
+    );
+    Vec4::select(den.cmpeq(Vec4::ZERO), Vec4::ZERO, r)
 }
 
 /// atan2(y, x) for y ≥ 0, in [0, π], several times cheaper than libm's: atan(t)/t on [0, 1]
@@ -180,6 +244,40 @@ pub(crate) fn receiver(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn quads_on_four_lanes_agree_with_the_edge_loop() {
+        // The same quad with a vertex added halfway along an edge takes the scalar loop (the
+        // extra edge's pair adds up to the one it splits); quads of every shape and
+        // orientation, seen from points all around.
+        let mut rng = crate::sampling::Rng::new(7);
+        let mut r = || 2.0 * rng.next_f32() - 1.0;
+        let mut worst = 0.0f32;
+        for _ in 0..2000 {
+            let (c, u, v) = (
+                Vec3::new(r(), r(), r()) * 2.0,
+                Vec3::new(r(), r(), r()),
+                Vec3::new(r(), r(), r()),
+            );
+            let (s, t) = (0.5 + 0.5 * r().abs(), 0.5 + 0.5 * r().abs());
+            let quad = [c - u - v * s, c + u * t - v, c + u + v, c - u * s + v * t];
+            let p = Vec3::new(r(), r(), r()) * 3.0;
+            let n = Vec3::new(r(), r(), r()).normalize_or(Vec3::Z);
+            let split = [
+                quad[0],
+                quad[1],
+                quad[2],
+                quad[3],
+                0.5 * (quad[3] + quad[0]),
+            ];
+            let (four, five) = (
+                point_to_polygon(p, n, &quad),
+                point_to_polygon(p, n, &split),
+            );
+            worst = worst.max((four - five).abs() / five.max(1e-3));
+        }
+        assert!(worst < 1e-4, "{worst}");
+    }
 
     #[test]
     fn the_fast_atan2_agrees_with_libm() {
