@@ -521,6 +521,12 @@ fn bake(args: &BakeArgs) -> Result<ExitCode, Failure> {
     check_extension(&args.output, &["glb", "ply", "obj"], "bake")?;
     let mut session = prepare(&args.scene, &args.solve)?;
     let interrupted = solve(&mut session, &args.solve)?;
+    // The export needs the solution, not the shooting structures: the peak memory of a bake
+    // is the export's on top of what the solve holds.
+    session
+        .solver_mut()
+        .release_shooting_buffers()
+        .map_err(failure)?;
     let bake = session.bake();
     let exposure = args.exposure.map_or(Exposure::Auto, Exposure::Ev);
     let options = ExportOptions {
@@ -530,6 +536,7 @@ fn bake(args: &BakeArgs) -> Result<ExitCode, Failure> {
     write_bake(&args.output, &bake, &options)
         .context("cannot write the bake")
         .map_err(failure)?;
+    drop(bake);
     write_outputs_report(&session, &args.solve)?;
     Ok(finish(interrupted, &args.output))
 }

@@ -66,32 +66,34 @@ pub fn vertex_radiosity(
     let rings = element_rings(mesh, display);
     let leaf_index = leaf_index(mesh);
     let areas = mesh.element_areas();
-    let mut sum = vec![DVec3::ZERO; n];
-    let mut weight = vec![0.0f64; n];
-    for (e, ring) in &rings {
-        let a = f64::from(areas[e.index()]);
-        let b = leaf_radiosity[leaf_index[e.index()] as usize];
-        for v in ring {
-            sum[v.index()] += b * a;
-            weight[v.index()] += a;
+    let mean: Vec<DVec3> = {
+        let mut sum = vec![DVec3::ZERO; n];
+        let mut weight = vec![0.0f64; n];
+        for (e, ring) in rings.iter() {
+            let a = f64::from(areas[e.index()]);
+            let b = leaf_radiosity[leaf_index[e.index()] as usize];
+            for v in ring {
+                sum[v.index()] += b * a;
+                weight[v.index()] += a;
+            }
         }
-    }
-    let mean: Vec<DVec3> = sum
-        .iter()
-        .zip(&weight)
-        .map(|(s, &w)| if w > 0.0 { *s / w } else { DVec3::ZERO })
-        .collect();
+        sum.iter()
+            .zip(&weight)
+            .map(|(s, &w)| if w > 0.0 { *s / w } else { DVec3::ZERO })
+            .collect()
+    };
     if boundary == Boundary::Mean {
         return mean;
     }
     let on_boundary = boundary_vertices(n, display);
     // Elements around each vertex, to find an element's neighbours (those sharing a vertex).
-    let mut around: Vec<Vec<u32>> = vec![Vec::new(); n];
-    for (r, (_, ring)) in rings.iter().enumerate() {
-        for v in ring {
-            around[v.index()].push(r as u32);
-        }
-    }
+    let around = Rows::from_pairs(
+        n,
+        rings
+            .iter()
+            .enumerate()
+            .flat_map(|(r, (_, ring))| ring.iter().map(move |v| (v.index(), r as u32))),
+    );
     let centres = mesh.element_centres();
     let normals = mesh.element_normals();
     let mut sum = vec![DVec3::ZERO; n];
@@ -103,7 +105,7 @@ pub fn vertex_radiosity(
         }
         neighbours.clear();
         for v in ring {
-            neighbours.extend(&around[v.index()]);
+            neighbours.extend(around.row(v.index()));
         }
         neighbours.sort_unstable();
         neighbours.dedup();
@@ -114,7 +116,7 @@ pub fn vertex_radiosity(
         // min Σ A_k (B_k − B_e − g·d_k)², d_k the tangent offset of neighbour k's centre.
         let (mut m, mut rhs) = ([[0.0f64; 2]; 2], [DVec3::ZERO; 2]);
         for &k in neighbours.iter().filter(|&&k| k as usize != r) {
-            let ek = rings[k as usize].0;
+            let ek = rings.element(k as usize);
             let d = centres[ek.index()].as_dvec3() - c;
             let d = [d.dot(t1), d.dot(t2)];
             let w = f64::from(areas[ek.index()]);
@@ -165,21 +167,82 @@ fn leaf_index(mesh: &Mesh) -> Vec<u32> {
 }
 
 /// Each leaf with the vertices of its display triangles (its corners and the vertices its
-/// neighbours' refinement put on its edges), each once.
-fn element_rings(mesh: &Mesh, display: &DisplayMesh) -> Vec<(ElementId, Vec<VertexId>)> {
-    let mut rings: Vec<(ElementId, Vec<VertexId>)> = Vec::with_capacity(mesh.n_leaves());
+/// neighbours' refinement put on its edges), each once: in compressed rows, as a Vec per leaf
+/// costs more than its vertices (at 100k leaves 6 MB against 2).
+struct Rings {
+    elements: Vec<ElementId>,
+    offsets: Vec<u32>,
+    vertices: Vec<VertexId>,
+}
+
+impl Rings {
+    fn element(&self, r: usize) -> ElementId {
+        self.elements[r]
+    }
+
+    fn iter(&self) -> impl Iterator<Item = (ElementId, &[VertexId])> + Clone {
+        self.elements.iter().enumerate().map(|(r, &e)| {
+            let (a, b) = (self.offsets[r] as usize, self.offsets[r + 1] as usize);
+            (e, &self.vertices[a..b])
+        })
+    }
+}
+
+fn element_rings(mesh: &Mesh, display: &DisplayMesh) -> Rings {
+    let mut rings = Rings {
+        elements: Vec::with_capacity(mesh.n_leaves()),
+        offsets: Vec::with_capacity(mesh.n_leaves() + 1),
+        vertices: Vec::with_capacity(4 * mesh.n_leaves()),
+    };
+    rings.offsets.push(0);
     for (t, &e) in display.triangles.iter().zip(&display.triangle_element) {
-        if rings.last().is_none_or(|(last, _)| *last != e) {
-            rings.push((e, Vec::with_capacity(4)));
+        if rings.elements.last() != Some(&e) {
+            if !rings.elements.is_empty() {
+                rings.offsets.push(rings.vertices.len() as u32);
+            }
+            rings.elements.push(e);
         }
-        let ring = &mut rings.last_mut().expect("pushed above").1;
+        let start = *rings.offsets.last().expect("pushed above") as usize;
         for v in t {
-            if !ring.contains(v) {
-                ring.push(*v);
+            if !rings.vertices[start..].contains(v) {
+                rings.vertices.push(*v);
             }
         }
     }
+    if !rings.elements.is_empty() {
+        rings.offsets.push(rings.vertices.len() as u32);
+    }
     rings
+}
+
+/// Lists of `u32` per index in compressed rows.
+struct Rows {
+    offsets: Vec<u32>,
+    items: Vec<u32>,
+}
+
+impl Rows {
+    /// Rows `0..n` from (row, item) pairs, each row's items in the pairs' order.
+    fn from_pairs<I: Iterator<Item = (usize, u32)> + Clone>(n: usize, pairs: I) -> Self {
+        let mut offsets = vec![0u32; n + 1];
+        for (row, _) in pairs.clone() {
+            offsets[row + 1] += 1;
+        }
+        for k in 0..n {
+            offsets[k + 1] += offsets[k];
+        }
+        let mut fill = offsets.clone();
+        let mut items = vec![0u32; offsets[n] as usize];
+        for (row, item) in pairs {
+            items[fill[row] as usize] = item;
+            fill[row] += 1;
+        }
+        Self { offsets, items }
+    }
+
+    fn row(&self, k: usize) -> &[u32] {
+        &self.items[self.offsets[k] as usize..self.offsets[k + 1] as usize]
+    }
 }
 
 /// Whether each vertex lies on a surface boundary: on an edge that only one display triangle

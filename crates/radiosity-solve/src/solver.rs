@@ -252,6 +252,8 @@ pub struct Solver {
     /// enough to gather exactly for elements that refinement creates.
     pub(crate) history: Vec<(u32, DVec3)>,
     refine_passes_done: u32,
+    /// Whether [`Solver::release_shooting_buffers`] freed the shooting structures.
+    released: bool,
     energy: Energy,
     shots: u64,
     rays: u64,
@@ -306,6 +308,7 @@ impl Solver {
             received: Vec::new(),
             history: Vec::new(),
             refine_passes_done: 0,
+            released: false,
             patch_leaf_offsets: Vec::new(),
             patch_leaf_list: Vec::new(),
             occluder_patch: Vec::new(),
@@ -526,9 +529,24 @@ impl Solver {
         &self.mesh
     }
 
-    /// The visibility structure over the current leaves (for shadow rays in display passes).
+    /// The visibility structure over the current leaves (for shadow rays in display passes);
+    /// empty after [`Solver::release_shooting_buffers`] until the next step.
     pub fn visibility(&self) -> &Visibility {
         &self.visibility
+    }
+
+    /// Frees what only shooting needs: the visibility structure, the form-factor estimator's
+    /// buffers (the hemicube's triangles and faces) and the per-shot factors, a third of the
+    /// solver's memory (at 100k elements about 170 of its 460 bytes per element). The
+    /// solution, its bookkeeping and [`Solver::mesh`] stay; the next [`Solver::step`]
+    /// rebuilds the rest, to the same bits. For exporting a finished solve with the least
+    /// memory; shadow rays from [`Solver::visibility`] need it kept.
+    pub fn release_shooting_buffers(&mut self) -> Result<()> {
+        self.form_factors = FormFactors::try_new(self.tiers[0])?;
+        self.visibility = Visibility::try_new(&[], &[])?;
+        self.factors = Vec::new();
+        self.released = true;
+        Ok(())
     }
 
     /// The options in use.
@@ -623,6 +641,12 @@ impl Solver {
 
     fn step_on_worker(&mut self) -> Result<Option<StepReport>> {
         let start = Instant::now();
+        if self.released {
+            // The patches' unshot power is summed afresh from the leaves', as it was.
+            self.rebuild_receivers()?;
+            self.update_patch_power();
+            self.released = false;
+        }
         let (shot, rays) = if self.next_light < self.lights.len() {
             let light = self.next_light;
             self.next_light += 1;

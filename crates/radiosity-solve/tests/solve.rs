@@ -365,6 +365,43 @@ fn the_same_bits_on_one_and_two_threads() {
     }
 }
 
+#[test]
+fn releasing_the_shooting_buffers_midway_changes_no_bit() {
+    // The Cornell box with adaptive refinement on, so that the rebuild after a release meets
+    // a refined mesh too: stopped after 40 shots, released, resumed to convergence, against
+    // one uninterrupted solve.
+    let s =
+        Scene::load(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/cornell_box.json"))
+            .unwrap();
+    let run = |release: bool| {
+        let mut o = options(&s, MethodKind::Hemicube, 1e-2);
+        o.refine = Some(radiosity_solve::RefineOptions {
+            threshold: 0.3,
+            ..Default::default()
+        });
+        let mesh = Mesh::from_scene_with(&s, &coarse(1500)).unwrap();
+        let mut solver = Solver::new(&s, mesh, o).unwrap();
+        for _ in 0..40 {
+            solver.step().unwrap();
+        }
+        if release {
+            solver.release_shooting_buffers().unwrap();
+            assert!(solver.visibility().is_empty());
+        }
+        let reason = solver.run(|_| ControlFlow::Continue(())).unwrap();
+        assert_eq!(reason, StopReason::Converged);
+        (
+            solver.radiosity().to_vec(),
+            solver.energy(),
+            solver.shots(),
+            solver.mesh().n_leaves(),
+        )
+    };
+    let (kept, released) = (run(false), run(true));
+    assert!(kept.3 > 1500, "refinement split nothing: {}", kept.3);
+    assert_eq!(kept, released);
+}
+
 // ---------------------------------------------------------------- lights
 
 /// A 4 × 4 floor (facing up, ρ = 0.5) meshed into 0.25 elements, with one light and no
