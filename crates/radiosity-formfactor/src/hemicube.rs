@@ -287,7 +287,15 @@ impl Face {
     /// Scan-converts every triangle (in hemicube coordinates) into this face; a triangle
     /// flagged in `quads` is drawn with the next as one quad (see
     /// [`crate::geometry::mark_fan_quads`]) when both have the same tag this shot.
-    fn render(&mut self, local: &[[Vec3; 3]], tags: &[u32], quads: &[bool], near: f32, df: &[f32]) {
+    fn render(
+        &mut self,
+        local: &[Vec3],
+        indices: &[[u32; 3]],
+        tags: &[u32],
+        quads: &[bool],
+        near: f32,
+        df: &[f32],
+    ) {
         self.inv_depth.fill(0.0);
         self.items.fill(NO_ELEMENT);
         self.covered.clear();
@@ -300,14 +308,15 @@ impl Face {
             (half_w, 1.0)
         };
         let mut k = 0;
-        while k < local.len() {
-            let (tri, tag) = (&local[k], tags[k]);
+        let vertex = |i: u32| local[i as usize];
+        while k < indices.len() {
+            let (tri, tag) = (indices[k].map(vertex), tags[k]);
             let mut v = [Vec3::ZERO; 4];
             v[0] = self.kind.face_from_local(tri[0]);
             v[1] = self.kind.face_from_local(tri[1]);
             v[2] = self.kind.face_from_local(tri[2]);
             let count = if quads.get(k) == Some(&true) && tags.get(k + 1) == Some(&tag) {
-                v[3] = self.kind.face_from_local(local[k + 1][2]);
+                v[3] = self.kind.face_from_local(vertex(indices[k + 1][2]));
                 k += 2;
                 4
             } else {
@@ -632,7 +641,8 @@ pub(crate) struct Hemicube {
     top_df: Vec<f32>,
     side_df: Vec<f32>,
     faces: Vec<Face>,
-    local: Vec<[Vec3; 3]>,
+    /// The vertices drawn, in hemicube coordinates.
+    local: Vec<Vec3>,
     tags: Vec<u32>,
     /// Σ ΔF over the pixels that show element e: the classic hemicube's F_i→e.
     seen: Vec<f32>,
@@ -649,6 +659,9 @@ pub(crate) struct Hemicube {
     group_shown: Vec<f32>,
     /// With grouped receivers: per group triangle, whether it makes a quad with the next.
     group_quads: Vec<bool>,
+    /// With grouped receivers: their triangles' vertices, three per triangle, and indices.
+    group_positions: Vec<Vec3>,
+    group_indices: Vec<[u32; 3]>,
     /// With [`HemicubeParams::eyes`]: the parts' values, summed into the shot's.
     part_out: Vec<f32>,
     /// World-from-hemicube axes (tangent, bitangent, normal) of the last pass rendered.
@@ -714,6 +727,8 @@ impl Hemicube {
             group_factor: Vec::new(),
             group_shown: Vec::new(),
             group_quads: Vec::new(),
+            group_positions: Vec::new(),
+            group_indices: Vec::new(),
             part_out: Vec::new(),
             frame: [Vec3::X, Vec3::Y, Vec3::Z],
         }
@@ -730,13 +745,24 @@ impl Hemicube {
         groups: Option<&GroupLinks<'_>>,
         part: u64,
     ) -> Result<()> {
-        let (tris, elements, n_elements) = match groups {
-            Some(g) => (g.triangles, g.triangle_groups, g.areas.len()),
-            None => (vis.triangles(), vis.elements(), n_elements),
-        };
         if let Some(g) = groups {
+            // The groups' triangles, few, indexed three vertices each.
             mark_fan_quads(g.triangles, g.triangle_groups, &mut self.group_quads);
+            self.group_positions.clear();
+            self.group_positions.extend(g.triangles.iter().flatten());
+            self.group_indices.clear();
+            self.group_indices
+                .extend((0..g.triangles.len() as u32).map(|k| [3 * k, 3 * k + 1, 3 * k + 2]));
         }
+        let (positions, indices, elements, n_elements) = match groups {
+            Some(g) => (
+                &self.group_positions[..],
+                &self.group_indices[..],
+                g.triangle_groups,
+                g.areas.len(),
+            ),
+            None => (vis.positions(), vis.indices(), vis.elements(), n_elements),
+        };
         let quads = match groups {
             Some(_) => &self.group_quads,
             None => vis.quad_with_next(),
@@ -754,8 +780,8 @@ impl Hemicube {
                 n_elements,
             });
         }
-        self.local.resize(tris.len(), [Vec3::ZERO; 3]);
-        self.tags.resize(tris.len(), NO_ELEMENT);
+        self.local.resize(positions.len(), Vec3::ZERO);
+        self.tags.resize(indices.len(), NO_ELEMENT);
         self.seen.clear();
         self.seen.resize(n_elements, 0.0);
         self.covered.clear();
@@ -776,24 +802,29 @@ impl Hemicube {
             let n = shooter.normal() * sign;
             let b = n.cross(t);
             self.frame = [t, b, n];
+            let to_local = |p: Vec3| {
+                let d = p - centre;
+                Vec3::new(d.dot(t), d.dot(b), d.dot(n))
+            };
             self.local
                 .par_iter_mut()
-                .zip(self.tags.par_iter_mut())
-                .zip(tris.par_iter().zip(elements))
+                .zip(positions)
+                .with_min_len(4096)
+                .for_each(|(local, &p)| *local = to_local(p));
+            let local = &self.local;
+            self.tags
+                .par_iter_mut()
+                .zip(indices.par_iter().zip(elements))
                 .enumerate()
                 .with_min_len(4096)
-                .for_each(|(k, ((local, tag), (tri, &element)))| {
-                    let to_local = |p: Vec3| {
-                        let d = p - centre;
-                        Vec3::new(d.dot(t), d.dot(b), d.dot(n))
-                    };
-                    *local = [to_local(tri[0]), to_local(tri[1]), to_local(tri[2])];
+                .for_each(|(k, (tag, (tri, &element)))| {
+                    let v = tri.map(|i| local[i as usize]);
                     // Seen from its back, an element occludes but does not receive; where
                     // another face lies back to back with it, that face is seen instead.
-                    let normal = (local[1] - local[0]).cross(local[2] - local[0]);
-                    *tag = if local.iter().all(|v| v.z < near) {
+                    let normal = (v[1] - v[0]).cross(v[2] - v[0]);
+                    *tag = if v.iter().all(|v| v.z < near) {
                         HIDDEN // behind the shooter: on no face
-                    } else if normal.dot(-local[0]) > 0.0 {
+                    } else if normal.dot(-v[0]) > 0.0 {
                         element
                     } else if back_to_back(k) {
                         HIDDEN
@@ -805,7 +836,7 @@ impl Hemicube {
             let (top_df, side_df) = (&self.top_df[..], &self.side_df[..]);
             self.faces.par_iter_mut().for_each(|face| {
                 let df = face.kind.pick(top_df, side_df);
-                face.render(local, tags, quads, near, df)
+                face.render(local, indices, tags, quads, near, df)
             });
             for face in &self.faces {
                 let df = face.kind.pick(&self.top_df[..], &self.side_df[..]);

@@ -2,6 +2,7 @@
 //! closest-hit and occlusion queries and the ray offsets that keep surfaces from shadowing
 //! themselves.
 
+use std::collections::HashMap;
 use std::time::Duration;
 
 use glam::{Vec3, Vec3A};
@@ -42,8 +43,11 @@ pub struct Visibility {
     bvh_triangles: Vec<RtTriangle>,
     /// Input index of each BVH-ordered triangle.
     bvh_sources: Vec<u32>,
-    /// Triangles and tags in input order (the hemicube scan-converts these).
-    triangles: Vec<[Vec3; 3]>,
+    /// Triangles in input order (the hemicube scan-converts these) as indices into
+    /// `positions`, the distinct vertices: a fifth of the memory of three positions each, and
+    /// a fifth of the hemicube's vertex transforms.
+    positions: Vec<Vec3>,
+    indices: Vec<[u32; 3]>,
     elements: Vec<u32>,
     /// Per input triangle: whether it and the next make one planar convex quad (see
     /// [`crate::geometry::mark_fan_quads`]), which the hemicube draws as one polygon.
@@ -51,10 +55,13 @@ pub struct Visibility {
     /// Per input triangle: one face of a two-sided polygon, with the other face back to back
     /// (empty: none is).
     back_to_back: Vec<bool>,
-    /// What rays meet when not the triangles themselves (see [`Visibility::set_occluders`]),
-    /// with their back-to-back flags; empty: the triangles.
+    /// What rays meet: the occluders set (see [`Visibility::set_occluders`]), with their
+    /// back-to-back flags, or else a copy of the triangles.
     occluders: Vec<[Vec3; 3]>,
     occluder_back_to_back: Vec<bool>,
+    /// Whether `occluders` is a copy of the triangles (no occluders were set), whose
+    /// back-to-back flags are then the triangles'.
+    occluders_are_triangles: bool,
     epsilon: f32,
     diagonal: f32,
     /// The BVH holds `(v − centre) · scale`: obvhs misses rays in scenes of about 1e-6 units,
@@ -66,7 +73,7 @@ pub struct Visibility {
 impl std::fmt::Debug for Visibility {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Visibility")
-            .field("n_triangles", &self.triangles.len())
+            .field("n_triangles", &self.indices.len())
             .field(
                 "n_bvh_nodes",
                 &self.bvh.as_ref().map_or(0, |b| b.nodes.len()),
@@ -85,12 +92,14 @@ impl Visibility {
             bvh: None,
             bvh_triangles: Vec::new(),
             bvh_sources: Vec::new(),
-            triangles: Vec::new(),
+            positions: Vec::new(),
+            indices: Vec::new(),
             elements: Vec::new(),
             quad_with_next: Vec::new(),
             back_to_back: Vec::new(),
             occluders: Vec::new(),
             occluder_back_to_back: Vec::new(),
+            occluders_are_triangles: false,
             epsilon: 0.0,
             diagonal: 0.0,
             centre: Vec3A::ZERO,
@@ -117,6 +126,9 @@ impl Visibility {
     /// Replaces the geometry and rebuilds the BVH, reusing the allocations.
     pub fn rebuild(&mut self, triangles: &[[Vec3; 3]], elements: &[u32]) -> Result<()> {
         self.set_geometry(triangles, elements)?;
+        // Rays meet the triangles themselves.
+        self.occluders.extend_from_slice(triangles);
+        self.occluders_are_triangles = true;
         self.build_bvh();
         Ok(())
     }
@@ -124,13 +136,27 @@ impl Visibility {
     /// The triangles, their tags and the frame (diagonal, offsets) from them; no BVH.
     fn set_geometry(&mut self, triangles: &[[Vec3; 3]], elements: &[u32]) -> Result<()> {
         check_triangles(triangles, elements.len(), "triangle element ids")?;
-        self.triangles.clear();
-        self.triangles.extend_from_slice(triangles);
+        self.positions.clear();
+        self.indices.clear();
+        let mut index: HashMap<[u32; 3], u32> = HashMap::with_capacity(triangles.len());
+        for t in triangles {
+            let tri = t.map(|v| {
+                *index
+                    .entry(v.to_array().map(f32::to_bits))
+                    .or_insert_with(|| {
+                        self.positions.push(v);
+                        (self.positions.len() - 1) as u32
+                    })
+            });
+            self.indices.push(tri);
+        }
+        drop(index);
         self.elements.clear();
         self.elements.extend_from_slice(elements);
         crate::geometry::mark_fan_quads(triangles, elements, &mut self.quad_with_next);
         self.back_to_back.clear();
         self.occluders.clear();
+        self.occluders_are_triangles = false;
         self.occluder_back_to_back.clear();
         let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
         for v in triangles.iter().flatten() {
@@ -166,6 +192,7 @@ impl Visibility {
         check_triangles(occluders, back_to_back.len(), "occluder back-to-back flags")?;
         self.occluders.clear();
         self.occluders.extend_from_slice(occluders);
+        self.occluders_are_triangles = false;
         self.occluder_back_to_back.clear();
         if back_to_back.contains(&true) {
             self.occluder_back_to_back.extend_from_slice(back_to_back);
@@ -177,17 +204,13 @@ impl Visibility {
     /// What rays meet: the occluders if set, else the triangles. [`Hit::triangle_idx`] indexes
     /// this.
     pub fn occluders(&self) -> &[[Vec3; 3]] {
-        if self.occluders.is_empty() {
-            &self.triangles
-        } else {
-            &self.occluders
-        }
+        &self.occluders
     }
 
     /// Whether occluder `k` has a face back to back with it.
     #[inline]
     fn is_occluder_back_to_back(&self, k: usize) -> bool {
-        if self.occluders.is_empty() {
+        if self.occluders_are_triangles {
             self.is_back_to_back(k)
         } else {
             self.occluder_back_to_back.get(k).copied().unwrap_or(false)
@@ -223,10 +246,10 @@ impl Visibility {
     /// skips it and the hemicube does not draw it: of two coincident faces the one that faces
     /// the viewer is seen, whatever the rounding of their depths.
     pub fn set_back_to_back(&mut self, flags: &[bool]) -> Result<()> {
-        if flags.len() != self.triangles.len() {
+        if flags.len() != self.indices.len() {
             return Err(Error::LengthMismatch {
                 what: "back-to-back flags",
-                expected: self.triangles.len(),
+                expected: self.indices.len(),
                 actual: flags.len(),
             });
         }
@@ -257,17 +280,27 @@ impl Visibility {
 
     /// Number of triangles.
     pub fn n_triangles(&self) -> usize {
-        self.triangles.len()
+        self.indices.len()
     }
 
     /// Whether there is nothing to occlude.
     pub fn is_empty(&self) -> bool {
-        self.triangles.is_empty()
+        self.indices.is_empty()
     }
 
-    /// The triangles in input order.
-    pub fn triangles(&self) -> &[[Vec3; 3]] {
-        &self.triangles
+    /// Triangle `k` in input order.
+    pub fn triangle(&self, k: usize) -> [Vec3; 3] {
+        self.indices[k].map(|i| self.positions[i as usize])
+    }
+
+    /// The triangles' distinct vertices.
+    pub(crate) fn positions(&self) -> &[Vec3] {
+        &self.positions
+    }
+
+    /// The triangles in input order, as indices into [`Visibility::positions`].
+    pub(crate) fn indices(&self) -> &[[u32; 3]] {
+        &self.indices
     }
 
     /// The element id of every triangle, in input order.
@@ -322,7 +355,7 @@ impl Visibility {
         if bvh.ray_traverse(ray, &mut hit, intersect) {
             let source = self.bvh_sources[hit.primitive_id as usize];
             Some(Hit {
-                element: if self.occluders.is_empty() {
+                element: if self.occluders_are_triangles {
                     self.elements[source as usize]
                 } else {
                     NO_ELEMENT
@@ -378,7 +411,7 @@ impl Visibility {
         if self
             .bvh_sources
             .iter()
-            .any(|&k| k as usize >= self.triangles.len())
+            .any(|&k| k as usize >= self.occluders.len())
         {
             return Err(Error::BadLinks {
                 reason: "bvh primitive index out of range",
@@ -538,7 +571,9 @@ mod tests {
         let mut after = Visibility::try_new(&tris, &ids).unwrap();
         after.set_occluders(&occluders, &flags).unwrap();
         at_once.validate().unwrap();
-        assert_eq!(at_once.triangles(), after.triangles());
+        assert_eq!(at_once.positions(), after.positions());
+        assert_eq!(at_once.indices(), after.indices());
+        assert_eq!(at_once.occluders(), after.occluders());
         assert_eq!(at_once.epsilon(), after.epsilon());
         for (x, y) in [(0.5, 0.5), (0.1, 0.9), (0.99, 0.01)] {
             let p = vec3(x, y, 0.0);
