@@ -53,8 +53,8 @@ pub struct HemicubeParams {
     /// 0 (the default) chooses: one hemicube from the centre, then, if the shooter's radius
     /// times the mean inverse distance of what it lights exceeds [`AUTO_EYE_ANGLE`], as many
     /// eyes as bring each part within it (at most [`AUTO_MAX_EYES`] per side). Shooters with a
-    /// dark part ([`Shooter::with_dark_part`]), of more than 28 vertices, or shooting to
-    /// receivers in groups use one eye. At most 8.
+    /// dark part ([`Shooter::with_dark_part`]) or an eye of their own ([`Shooter::with_eye`]),
+    /// of more than 28 vertices, or shooting to receivers in groups use one eye. At most 8.
     pub eyes: u32,
 }
 
@@ -923,6 +923,7 @@ impl Hemicube {
         };
         let can_split = groups.is_none()
             && shooter.dark_part().is_empty()
+            && shooter.eye() == shooter.centroid()
             && shooter.vertices().len() + 4 <= MAX_SHOOTER_VERTICES;
         match self.params.eyes {
             k if k > 1 && can_split => self.shoot_parts(vis, shooter, receivers, out, k),
