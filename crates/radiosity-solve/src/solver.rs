@@ -536,8 +536,9 @@ impl Solver {
     }
 
     /// Frees what only shooting needs: the visibility structure, the form-factor estimator's
-    /// buffers (the hemicube's triangles and faces) and the per-shot factors, a third of the
-    /// solver's memory (at 100k elements about 170 of its 460 bytes per element). The
+    /// buffers (the hemicube's triangles and faces), the per-shot factors and the receivers'
+    /// geometry, about half the solver's memory (at 100k elements some 200 of its 406 bytes
+    /// per element). The
     /// solution, its bookkeeping and [`Solver::mesh`] stay; the next [`Solver::step`]
     /// rebuilds the rest, to the same bits. For exporting a finished solve with the least
     /// memory; shadow rays from [`Solver::visibility`] need it kept.
@@ -545,6 +546,21 @@ impl Solver {
         self.form_factors = FormFactors::try_new(self.tiers[0])?;
         self.visibility = Visibility::try_new(&[], &[])?;
         self.factors = Vec::new();
+        // The receivers' geometry and the patches' lists, rebuilt from the mesh.
+        self.centres = Vec::new();
+        self.normals = Vec::new();
+        self.areas = Vec::new();
+        self.leaf_patch = Vec::new();
+        self.patch_leaf_offsets = Vec::new();
+        self.patch_leaf_list = Vec::new();
+        self.buried = Vec::new();
+        self.occluder_patch = Vec::new();
+        self.occluder_back_to_back = Vec::new();
+        self.patch_open_area = Vec::new();
+        self.patch_open_area_f32 = Vec::new();
+        self.patch_open_centroid = Vec::new();
+        self.patch_buried_hull = Vec::new();
+        // (The patches' unshot power stays: `unshot_fraction` reads it.)
         self.released = true;
         Ok(())
     }

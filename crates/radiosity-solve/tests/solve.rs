@@ -385,8 +385,14 @@ fn releasing_the_shooting_buffers_midway_changes_no_bit() {
             solver.step().unwrap();
         }
         if release {
+            let (unshot, energy) = (solver.unshot_fraction(), solver.energy());
             solver.release_shooting_buffers().unwrap();
             assert!(solver.visibility().is_empty());
+            // What a report reads stays.
+            assert_eq!(
+                (unshot, energy),
+                (solver.unshot_fraction(), solver.energy())
+            );
         }
         let reason = solver.run(|_| ControlFlow::Continue(())).unwrap();
         assert_eq!(reason, StopReason::Converged);
