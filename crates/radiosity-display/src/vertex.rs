@@ -248,30 +248,31 @@ impl Rows {
 /// Whether each vertex lies on a surface boundary: on an edge that only one display triangle
 /// uses. The display mesh is conforming, so inside a welded surface every edge has two.
 fn boundary_vertices(n_vertices: usize, display: &DisplayMesh) -> Vec<bool> {
-    let mut edges: Vec<u64> = display
-        .triangles
-        .iter()
-        .flat_map(|t| {
-            (0..3).map(move |k| {
-                let (a, b) = (t[k].0, t[(k + 1) % 3].0);
-                let (lo, hi) = if a < b { (a, b) } else { (b, a) };
-                (u64::from(lo) << 32) | u64::from(hi)
-            })
-        })
-        .collect();
-    edges.sort_unstable();
+    // The triangles around each vertex, in compressed rows (a fifth less memory than a sorted
+    // list of every triangle's edges): an edge (a, b) is used by the triangles in both a's and
+    // b's rows.
+    let around = Rows::from_pairs(
+        n_vertices,
+        display
+            .triangles
+            .iter()
+            .enumerate()
+            .flat_map(|(t, tri)| tri.iter().map(move |v| (v.index(), t as u32))),
+    );
     let mut on_boundary = vec![false; n_vertices];
-    let mut i = 0;
-    while i < edges.len() {
-        let mut j = i + 1;
-        while j < edges.len() && edges[j] == edges[i] {
-            j += 1;
+    for tri in &display.triangles {
+        for k in 0..3 {
+            let (a, b) = (tri[k], tri[(k + 1) % 3]);
+            let users = around
+                .row(a.index())
+                .iter()
+                .filter(|&&t| display.triangles[t as usize].contains(&b))
+                .count();
+            if users == 1 {
+                on_boundary[a.index()] = true;
+                on_boundary[b.index()] = true;
+            }
         }
-        if j - i == 1 {
-            on_boundary[(edges[i] >> 32) as usize] = true;
-            on_boundary[(edges[i] & 0xffff_ffff) as usize] = true;
-        }
-        i = j;
     }
     on_boundary
 }
