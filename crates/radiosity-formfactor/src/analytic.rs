@@ -90,25 +90,17 @@ pub fn point_to_polygon(p: Vec3, n: Vec3, polygon: &[Vec3]) -> f32 {
 /// (shooters are mostly quads), a third of the scalar loop's time.
 #[inline]
 fn quad_sum(p: Vec3, n: Vec3, v: [Vec3; 4]) -> f32 {
-    let d = v.map(|v| v - p);
-    // Edge k runs from vertex k − 1 (a) to vertex k (b).
-    let lanes = |f: fn(Vec3) -> f32, shift: bool| {
-        if shift {
-            Vec4::new(f(d[3]), f(d[0]), f(d[1]), f(d[2]))
-        } else {
-            Vec4::new(f(d[0]), f(d[1]), f(d[2]), f(d[3]))
-        }
+    // Edge k runs from vertex k − 1 (a) to vertex k (b), relative to p, one lane per edge.
+    let b = v.map(|v| v - p);
+    let a = [b[3], b[0], b[1], b[2]];
+    let lanes = |w: [Vec3; 4]| {
+        (
+            Vec4::new(w[0].x, w[1].x, w[2].x, w[3].x),
+            Vec4::new(w[0].y, w[1].y, w[2].y, w[3].y),
+            Vec4::new(w[0].z, w[1].z, w[2].z, w[3].z),
+        )
     };
-    let (ax, ay, az) = (
-        lanes(|v| v.x, true),
-        lanes(|v| v.y, true),
-        lanes(|v| v.z, true),
-    );
-    let (bx, by, bz) = (
-        lanes(|v| v.x, false),
-        lanes(|v| v.y, false),
-        lanes(|v| v.z, false),
-    );
+    let ((ax, ay, az), (bx, by, bz)) = (lanes(a), lanes(b));
     let (cx, cy, cz) = (ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx);
     let len = (cx * cx + cy * cy + cz * cz).sqrt();
     let beta = atan2_positive4(len, ax * bx + ay * by + az * bz);

@@ -310,21 +310,23 @@ impl Face {
         let mut k = 0;
         let vertex = |i: u32| local[i as usize];
         while k < indices.len() {
-            let (tri, tag) = (indices[k].map(vertex), tags[k]);
-            let mut v = [Vec3::ZERO; 4];
-            v[0] = self.kind.face_from_local(tri[0]);
-            v[1] = self.kind.face_from_local(tri[1]);
-            v[2] = self.kind.face_from_local(tri[2]);
+            let (first, tag) = (k, tags[k]);
             let count = if quads.get(k) == Some(&true) && tags.get(k + 1) == Some(&tag) {
-                v[3] = self.kind.face_from_local(vertex(indices[k + 1][2]));
-                k += 2;
                 4
             } else {
-                k += 1;
                 3
             };
+            k += count - 2;
             if tag == HIDDEN {
                 continue;
+            }
+            let tri = indices[first];
+            let mut v = [Vec3::ZERO; 4];
+            for (corner, &i) in v.iter_mut().zip(&tri) {
+                *corner = self.kind.face_from_local(vertex(i));
+            }
+            if count == 4 {
+                v[3] = self.kind.face_from_local(vertex(indices[first + 1][2]));
             }
             let v = &v[..count];
             // Outside one of the frustum's planes entirely (each a half-space through the eye).
@@ -925,6 +927,7 @@ impl Hemicube {
             && shooter.dark_part().is_empty()
             && shooter.eye() == shooter.centroid()
             && shooter.vertices().len() + 4 <= MAX_SHOOTER_VERTICES;
+        let near_field = self.params.near_field_radii * shooter.radius();
         match self.params.eyes {
             k if k > 1 && can_split => self.shoot_parts(vis, shooter, receivers, out, k),
             0 if can_split => {
@@ -936,12 +939,12 @@ impl Hemicube {
                 if k > 1 {
                     self.shoot_parts(vis, shooter, receivers, out, k)
                 } else {
-                    self.evaluate(vis, shooter, receivers, None, out)
+                    self.evaluate(vis, shooter, receivers, None, out, near_field)
                 }
             }
             _ => {
                 self.render(vis, shooter, areas.len(), groups, 0)?;
-                self.evaluate(vis, shooter, receivers, groups, out)
+                self.evaluate(vis, shooter, receivers, groups, out, near_field)
             }
         }
     }
@@ -971,6 +974,7 @@ impl Hemicube {
             hi = hi.max(q);
         }
         let step = (hi - lo) / k as f32;
+        let near_field = self.params.near_field_radii * shooter.radius();
         let mut part_out = std::mem::take(&mut self.part_out);
         part_out.resize(out.len(), 0.0);
         out.fill(0.0);
@@ -1002,12 +1006,11 @@ impl Hemicube {
                 continue;
             };
             // The whole shooter's near field, not the part's.
-            let params = self.params;
-            self.params.near_field_radii *= shooter.radius() / sub.radius();
             let shot = self
                 .render(vis, &sub, receivers.element_areas.len(), None, cell as u64)
-                .and_then(|()| self.evaluate(vis, &sub, receivers, None, &mut part_out));
-            self.params = params;
+                .and_then(|()| {
+                    self.evaluate(vis, &sub, receivers, None, &mut part_out, near_field)
+                });
             match shot {
                 Ok(r) => rays += r,
                 Err(e) => {
@@ -1023,7 +1026,9 @@ impl Hemicube {
         result.map(|()| rays)
     }
 
-    /// The shot's values from the pass [`Hemicube::render`] just drew.
+    /// The shot's values from the pass [`Hemicube::render`] just drew. Receivers within
+    /// `near_field` (scene units) of the shooter's centroid take rays (see
+    /// [`HemicubeParams::near_field_radii`]; grouped receivers use the parameter directly).
     fn evaluate(
         &mut self,
         vis: &Visibility,
@@ -1031,6 +1036,7 @@ impl Hemicube {
         receivers: &Receivers<'_>,
         groups: Option<&GroupLinks<'_>>,
         out: &mut [f32],
+        near_field: f32,
     ) -> Result<u64> {
         let areas = receivers.element_areas;
         if let Some(g) = groups {
@@ -1039,8 +1045,7 @@ impl Hemicube {
             return Ok(rays);
         }
         let p = &self.params;
-        let reach = p.near_field_radii * shooter.radius();
-        let reach_squared = reach * reach;
+        let reach_squared = near_field * near_field;
         let centroid = shooter.centroid();
         let centre = shooter.eye();
         let near_field = AnalyticParams {

@@ -538,10 +538,9 @@ impl Solver {
     /// Frees what only shooting needs: the visibility structure, the form-factor estimator's
     /// buffers (the hemicube's triangles and faces), the per-shot factors and the receivers'
     /// geometry, about half the solver's memory (at 100k elements some 200 of its 406 bytes
-    /// per element). The
-    /// solution, its bookkeeping and [`Solver::mesh`] stay; the next [`Solver::step`]
-    /// rebuilds the rest, to the same bits. For exporting a finished solve with the least
-    /// memory; shadow rays from [`Solver::visibility`] need it kept.
+    /// per element). The solution, its bookkeeping and [`Solver::mesh`] stay; the next
+    /// [`Solver::step`] rebuilds the rest, to the same bits. For exporting a finished solve
+    /// with the least memory; shadow rays from [`Solver::visibility`] need it kept.
     pub fn release_shooting_buffers(&mut self) -> Result<()> {
         self.form_factors = FormFactors::try_new(self.tiers[0])?;
         self.visibility = Visibility::try_new(&[], &[])?;
