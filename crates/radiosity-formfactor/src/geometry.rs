@@ -1,5 +1,7 @@
 //! The plain geometry a shot needs: the shooting polygon and the receivers, as slices.
 
+use std::collections::HashMap;
+
 use glam::Vec3;
 
 use crate::{Error, Result};
@@ -183,6 +185,29 @@ impl<'a> Shooter<'a> {
     }
 }
 
+/// The triangles as indices into their distinct vertices (equal bits, equal vertex), in
+/// first-seen order: `positions` and `indices` are replaced.
+pub(crate) fn index_vertices(
+    triangles: &[[Vec3; 3]],
+    positions: &mut Vec<Vec3>,
+    indices: &mut Vec<[u32; 3]>,
+) {
+    positions.clear();
+    indices.clear();
+    let mut index: HashMap<[u32; 3], u32> = HashMap::with_capacity(triangles.len());
+    for t in triangles {
+        let tri = t.map(|v| {
+            *index
+                .entry(v.to_array().map(f32::to_bits))
+                .or_insert_with(|| {
+                    positions.push(v);
+                    (positions.len() - 1) as u32
+                })
+        });
+        indices.push(tri);
+    }
+}
+
 /// Marks, in `out` (one flag per triangle), each triangle `k` that makes one planar convex
 /// quad with triangle `k + 1`: the same tag (an element or [`NO_ELEMENT`]), the fan split of a quad
 /// `[a, b, c]`, `[a, c, d]` (as meshers and OBJ loaders split quads), `d` in the plane of
@@ -336,6 +361,18 @@ impl GroupLinks<'_> {
             });
         }
         let n_groups = self.areas.len();
+        let offsets = self.member_offsets;
+        if offsets.len() != n_groups + 1
+            || offsets.first() != Some(&0)
+            || offsets.windows(2).any(|w| w[0] > w[1])
+            || offsets
+                .last()
+                .is_some_and(|&o| o as usize != self.members.len())
+        {
+            return Err(Error::BadLinks {
+                reason: "group member offsets must rise from 0 to members.len()",
+            });
+        }
         if let Some(&e) = self
             .element_groups
             .iter()
@@ -479,15 +516,10 @@ impl<'a> Receivers<'a> {
                         area: a,
                     });
                 }
-                if g.member_offsets.len() != n_groups + 1
-                    || g.member_offsets.windows(2).any(|w| w[0] > w[1])
-                    || g.member_offsets
-                        .last()
-                        .is_some_and(|&o| o as usize != g.members.len())
-                    || g.members.len() != n
-                {
+                // (`check_shape` checked the offsets.)
+                if g.members.len() != n {
                     return Err(Error::BadLinks {
-                        reason: "group member offsets must rise to members.len() = receivers",
+                        reason: "every receiver must be a member of one group",
                     });
                 }
                 for k in 0..n_groups {
@@ -705,6 +737,8 @@ mod tests {
         for bad in [
             links(&[0, 0, 1], &[0, 1, 3], &[0, 1, 2]), // receiver 1 in group 1's row
             links(&[0, 0, 1], &[0, 2], &[0, 1, 2]),    // one offset short
+            links(&[0, 0, 1], &[0, 3, 2], &[0, 1, 2]), // offsets falling
+            links(&[0, 0, 1], &[1, 2, 3], &[0, 1, 2]), // offsets not from 0
             links(&[0, 0, 1], &[0, 2, 3], &[0, 1]),    // a receiver in no row
         ] {
             assert!(matches!(

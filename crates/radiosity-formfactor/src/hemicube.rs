@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use crate::analytic::{self, AnalyticParams, point_to_polygon};
 use crate::geometry::{
     GroupLinks, MAX_SHOOTER_VERTICES, NO_ELEMENT, ReceiverLinks, Receivers, Shooter,
-    clip_to_half_space, distance_squared_to_triangle, mark_fan_quads,
+    clip_to_half_space, distance_squared_to_triangle, index_vertices, mark_fan_quads,
 };
 use crate::sampling::{PolygonSampler, Rng, hash3};
 use crate::visibility::Visibility;
@@ -654,16 +654,20 @@ pub(crate) struct Hemicube {
     /// With grouped receivers: per group, whether all of it lies beyond
     /// [`GROUP_FAR_RADII`] (its elements take the classic value together, or none does).
     group_far: Vec<bool>,
-    /// With grouped receivers: per group, what its elements' weights are multiplied by (see
-    /// [`Hemicube::shoot_grouped`]).
-    group_factor: Vec<f32>,
+    /// With grouped receivers: the receivers' values in the order of
+    /// [`GroupLinks::members`] (see [`Hemicube::shoot_grouped`]).
+    member_values: Vec<f32>,
     /// With grouped receivers: per group, the fraction of its pixels shown (-1: none covered).
     group_shown: Vec<f32>,
     /// With grouped receivers: per group triangle, whether it makes a quad with the next.
     group_quads: Vec<bool>,
-    /// With grouped receivers: their triangles' vertices, three per triangle, and indices.
+    /// With grouped receivers: their triangles' distinct vertices, and the triangles as
+    /// indices into them.
     group_positions: Vec<Vec3>,
     group_indices: Vec<[u32; 3]>,
+    /// The grouped triangles and their groups these were made from.
+    group_source: Vec<[Vec3; 3]>,
+    group_source_tags: Vec<u32>,
     /// With [`HemicubeParams::eyes`]: the parts' values, summed into the shot's.
     part_out: Vec<f32>,
     /// World-from-hemicube axes (tangent, bitangent, normal) of the last pass rendered.
@@ -726,11 +730,13 @@ impl Hemicube {
             seen: Vec::new(),
             covered: Vec::new(),
             group_far: Vec::new(),
-            group_factor: Vec::new(),
+            member_values: Vec::new(),
             group_shown: Vec::new(),
             group_quads: Vec::new(),
             group_positions: Vec::new(),
             group_indices: Vec::new(),
+            group_source: Vec::new(),
+            group_source_tags: Vec::new(),
             part_out: Vec::new(),
             frame: [Vec3::X, Vec3::Y, Vec3::Z],
         }
@@ -748,13 +754,24 @@ impl Hemicube {
         part: u64,
     ) -> Result<()> {
         if let Some(g) = groups {
-            // The groups' triangles, few, indexed three vertices each.
-            mark_fan_quads(g.triangles, g.triangle_groups, &mut self.group_quads);
-            self.group_positions.clear();
-            self.group_positions.extend(g.triangles.iter().flatten());
-            self.group_indices.clear();
-            self.group_indices
-                .extend((0..g.triangles.len() as u32).map(|k| [3 * k, 3 * k + 1, 3 * k + 2]));
+            // The groups' triangles as indices into their distinct vertices, and their
+            // quads, kept from shot to shot while the groups stay the same (a solver's weak
+            // shots draw the same patches thousands of times).
+            let same = self.group_source.len() == g.triangles.len()
+                && self.group_source_tags[..] == *g.triangle_groups
+                && self.group_source[..] == *g.triangles;
+            if !same {
+                self.group_source.clear();
+                self.group_source.extend_from_slice(g.triangles);
+                self.group_source_tags.clear();
+                self.group_source_tags.extend_from_slice(g.triangle_groups);
+                mark_fan_quads(g.triangles, g.triangle_groups, &mut self.group_quads);
+                index_vertices(
+                    g.triangles,
+                    &mut self.group_positions,
+                    &mut self.group_indices,
+                );
+            }
         }
         let (positions, indices, elements, n_elements) = match groups {
             Some(g) => (
@@ -1236,142 +1253,136 @@ impl Hemicube {
         let pixel_angle = 2.0 / p.resolution as f32;
         // Groups that take the classic value: far, with an area, and shown at least in part.
         let classic = |k: usize| reciprocity && group_far[k] && g.areas[k] > 0.0 && shown(k) > 0.0;
-        // First pass: every value but those of far groups taking the classic value, which
-        // leave their weight for the second: the point kernel cosθi·cosθj/r² from the eye
-        // (times 0 for an element whose centre is hidden), so that the group's share spreads
-        // over its elements the way the light falls off across it.
-        let rays = out
-            .par_iter_mut()
-            .zip(receivers.points.par_iter().zip(receivers.normals))
-            .enumerate()
-            .with_min_len(512)
-            .map(|(j, (o, (&pt, &nrm)))| {
-                *o = 0.0;
-                let k = g.element_groups[j] as usize;
-                let far = group_far[k];
-                // Far groups hidden or not drawn at all (behind the shooter, say) get nothing
-                // (see below): decided before this receiver's own data is read.
-                if far && (shown(k) == 0.0 || (shown(k) < 0.0 && reciprocity)) {
+        // Each receiver's value: for a far group taking the classic value, its weight, the
+        // point kernel cosθi·cosθj/r² from the eye (0 for an element whose centre is
+        // hidden), so that the group's share spreads over its elements the way the light
+        // falls off across it; else its exact value, times what it sees of the shooter.
+        let value = |j: usize, k: usize, pt: Vec3, nrm: Vec3| -> (f32, u64) {
+            let far = group_far[k];
+            let Some(n_i) = shooter.facing_normal(pt) else {
+                return (0.0, 0);
+            };
+            // Near the shooter, and with the eye behind the receiver's plane, visibility
+            // comes from rays. (Far groups seen only from behind are not drawn and get
+            // nothing. Where such a group's plane cuts the shooter, its front part does
+            // light it: one ray per element for those moved the Cornell box's block points
+            // from 1.8% to 1.6% low on average, but at 100k elements the solve traced 9.0M
+            // rays instead of 3.9M and took 26.4-28.6 s instead of 23.9-24.4: each block
+            // side's plane, extended, cuts a row of patches across the floor, whose light
+            // reaches the side at grazing angles.)
+            if (!far && pt.distance_squared(centroid) < reach_squared)
+                || eye_behind(centre, pt, nrm)
+            {
+                return analytic::receiver(&near_field, vis, shooter, &sampler, j, pt, nrm);
+            }
+            let fraction = shown(k);
+            if fraction == 0.0 {
+                return (0.0, 0); // the whole group is hidden
+            }
+            // A group that covers no pixel centre (seen edge-on) gets nothing by
+            // reciprocity, as in the classic hemicube (its neighbours took its pixels'
+            // share: far groups were skipped), nor one in the shooter's plane; other such
+            // groups take exact values and rays.
+            if fraction < 0.0 && (pt - centroid).dot(shooter.normal()) <= plane_tolerance {
+                return (0.0, 0);
+            }
+            let classic = classic(k);
+            let exact = if classic {
+                // (n_i·d/r²)·(−n_j·d/r²) = cosθi·cosθj/r², with no root and in range at
+                // any scene scale.
+                let d = pt - centre;
+                let inv = 1.0 / d.length_squared();
+                (n_i.dot(d) * inv * -nrm.dot(d) * inv).max(0.0)
+            } else {
+                point_to_polygon(pt, nrm, shooter.vertices())
+            };
+            if classic && !partly(fraction) {
+                return (exact, 0);
+            }
+            // Partly hidden or not drawn: this element's own visibility.
+            if exact == 0.0 {
+                return (0.0, 0); // in the shooter's plane, say
+            }
+            let (visible, rays) = if fraction > 0.0 {
+                let reach = lookup_reach(receivers, j, pt.distance(centre) * pixel_angle);
+                match look_up(faces, [t, b, n], centre, pt, nrm, reach, one_sided).0 {
+                    Some(Ok(())) => (true, 0),
+                    Some(Err(item)) if item as usize == k => (true, 0),
+                    Some(Err(_)) => (false, 0),
+                    None => (vis.is_visible(pt, nrm, centre, n_i), 1),
+                }
+            } else {
+                (vis.is_visible(pt, nrm, centre, n_i), 1)
+            };
+            (if visible { exact } else { 0.0 }, rays)
+        };
+        // Group by group: a far group hidden or not drawn at all (behind the shooter, say)
+        // gets nothing, decided before its receivers' data is read (at 100k elements, two
+        // thirds of a weak shot's receivers); the others' values go to `member_values`, in
+        // the order of `members`. A far group taking the classic value then shares F_ig·A_i
+        // among its elements in proportion to weight × area (evenly by area, if no element's
+        // centre is visible).
+        let (offsets, members) = (g.member_offsets, g.members);
+        let areas = receivers.element_areas;
+        let row = |k: usize| {
+            let (a, b) = (offsets[k] as usize, offsets[k + 1] as usize);
+            a..b
+        };
+        self.member_values.clear();
+        self.member_values.resize(members.len(), 0.0);
+        let mut rows: Vec<(usize, &mut [f32])> = Vec::with_capacity(g.areas.len());
+        let mut rest = &mut self.member_values[..];
+        for k in 0..g.areas.len() {
+            let (head, tail) = rest.split_at_mut(row(k).len());
+            rows.push((k, head));
+            rest = tail;
+        }
+        let skipped =
+            |k: usize| group_far[k] && (shown(k) == 0.0 || (shown(k) < 0.0 && reciprocity));
+        let rays = rows
+            .into_par_iter()
+            .with_min_len(16)
+            .map(|(k, values)| {
+                if skipped(k) {
                     return 0;
-                }
-                let Some(n_i) = shooter.facing_normal(pt) else {
-                    return 0;
-                };
-                // Near the shooter, and with the eye behind the receiver's plane, visibility
-                // comes from rays. (Far groups seen only from behind are not drawn and got
-                // nothing above. Where such a group's plane cuts the shooter, its front part
-                // does light it: one ray per element for those moved the Cornell box's block
-                // points from 1.8% to 1.6% low on average, but at 100k elements the solve
-                // traced 9.0M rays instead of 3.9M and took 26.4-28.6 s instead of 23.9-24.4:
-                // each block side's plane, extended, cuts a row of patches across the floor,
-                // whose light reaches the side at grazing angles.)
-                if (!far && pt.distance_squared(centroid) < reach_squared)
-                    || eye_behind(centre, pt, nrm)
-                {
-                    let (f, rays) =
-                        analytic::receiver(&near_field, vis, shooter, &sampler, j, pt, nrm);
-                    *o = f;
-                    return rays;
-                }
-                let fraction = shown(k);
-                if fraction == 0.0 {
-                    return 0; // the whole group is hidden
-                }
-                // A group that covers no pixel centre (seen edge-on) gets nothing by
-                // reciprocity, as in the classic hemicube (its neighbours took its pixels'
-                // share: far groups returned above), nor one in the shooter's plane; other
-                // such groups take exact values and rays.
-                if fraction < 0.0 && (pt - centroid).dot(shooter.normal()) <= plane_tolerance {
-                    return 0;
-                }
-                let classic = classic(k);
-                let exact = if classic {
-                    // (n_i·d/r²)·(−n_j·d/r²) = cosθi·cosθj/r², with no root and in range
-                    // at any scene scale.
-                    let d = pt - centre;
-                    let inv = 1.0 / d.length_squared();
-                    (n_i.dot(d) * inv * -nrm.dot(d) * inv).max(0.0)
-                } else {
-                    point_to_polygon(pt, nrm, shooter.vertices())
-                };
-                if classic && !partly(fraction) {
-                    *o = exact;
-                    return 0;
-                }
-                // Partly hidden or not drawn: this element's own visibility.
-                if exact == 0.0 {
-                    return 0; // in the shooter's plane, say
                 }
                 let mut rays = 0;
-                let visible = if fraction > 0.0 {
-                    let reach = lookup_reach(receivers, j, pt.distance(centre) * pixel_angle);
-                    match look_up(faces, [t, b, n], centre, pt, nrm, reach, one_sided).0 {
-                        Some(Ok(())) => true,
-                        Some(Err(item)) if item as usize == k => true,
-                        Some(Err(_)) => false,
-                        None => {
-                            rays = 1;
-                            vis.is_visible(pt, nrm, centre, n_i)
-                        }
+                let ids = &members[row(k)];
+                for (v, &j) in values.iter_mut().zip(ids) {
+                    // (Checked by `Receivers::validate`; out-of-range links get nothing.)
+                    let j = j as usize;
+                    if let (Some(&pt), Some(&nrm)) =
+                        (receivers.points.get(j), receivers.normals.get(j))
+                    {
+                        let (f, r) = value(j, k, pt, nrm);
+                        *v = f;
+                        rays += r;
                     }
-                } else {
-                    rays = 1;
-                    vis.is_visible(pt, nrm, centre, n_i)
-                };
-                if visible {
-                    *o = exact; // (the weight, for the classic value)
+                }
+                if classic(k) {
+                    let sum: f32 = values
+                        .iter()
+                        .zip(ids)
+                        .map(|(&w, &j)| w.max(0.0) * areas.get(j as usize).copied().unwrap_or(0.0))
+                        .sum();
+                    if sum > 0.0 {
+                        let factor = seen[k] * a_i / sum;
+                        values.iter_mut().for_each(|v| *v *= factor);
+                    } else {
+                        values.fill(seen[k] * a_i / g.areas[k]);
+                    }
                 }
                 rays
             })
             .sum();
-        // Second pass: a far group's classic share, F_ig·A_i, goes to its elements in
-        // proportion to weight × area (evenly by area, if no element's centre is visible).
-        self.group_factor.clear();
-        self.group_factor.resize(g.areas.len(), 0.0);
-        let areas = receivers.element_areas;
-        let weights_out: &[f32] = out;
-        // Each group's entry becomes what its elements' weights are multiplied by (NaN for a
-        // group not taking the classic value; negative for the even share by area, as minus
-        // that share).
-        self.group_factor
-            .par_iter_mut()
-            .enumerate()
-            .with_min_len(64)
-            .for_each(|(k, factor)| {
-                *factor = f32::NAN;
-                if classic(k) {
-                    // (Checked by `Receivers::validate`; out-of-range links count nothing.)
-                    let row = match (g.member_offsets.get(k), g.member_offsets.get(k + 1)) {
-                        (Some(&a), Some(&b)) => g.members.get(a as usize..b as usize),
-                        _ => None,
-                    };
-                    let sum: f32 = row
-                        .unwrap_or(&[])
-                        .iter()
-                        .map(|&j| {
-                            let w = weights_out.get(j as usize).copied().unwrap_or(0.0);
-                            w.max(0.0) * areas.get(j as usize).copied().unwrap_or(0.0)
-                        })
-                        .sum();
-                    *factor = if sum > 0.0 {
-                        seen[k] * a_i / sum
-                    } else {
-                        -(seen[k] * a_i / g.areas[k])
-                    };
+        out.fill(0.0);
+        for k in (0..g.areas.len()).filter(|&k| !skipped(k)) {
+            for (&j, &v) in members[row(k)].iter().zip(&self.member_values[row(k)]) {
+                if let Some(o) = out.get_mut(j as usize) {
+                    *o = v;
                 }
-            });
-        let factors = &self.group_factor;
-        out.par_iter_mut()
-            .zip(g.element_groups.par_iter())
-            .with_min_len(2048)
-            .for_each(|(o, &k)| {
-                let factor = factors[k as usize];
-                if factor >= 0.0 {
-                    *o *= factor;
-                } else if factor < 0.0 {
-                    *o = -factor;
-                }
-            });
+            }
+        }
         rays
     }
 }

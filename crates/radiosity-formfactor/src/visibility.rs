@@ -2,7 +2,6 @@
 //! closest-hit and occlusion queries and the ray offsets that keep surfaces from shadowing
 //! themselves.
 
-use std::collections::HashMap;
 use std::time::Duration;
 
 use glam::{Vec3, Vec3A};
@@ -136,21 +135,7 @@ impl Visibility {
     /// The triangles, their tags and the frame (diagonal, offsets) from them; no BVH.
     fn set_geometry(&mut self, triangles: &[[Vec3; 3]], elements: &[u32]) -> Result<()> {
         check_triangles(triangles, elements.len(), "triangle element ids")?;
-        self.positions.clear();
-        self.indices.clear();
-        let mut index: HashMap<[u32; 3], u32> = HashMap::with_capacity(triangles.len());
-        for t in triangles {
-            let tri = t.map(|v| {
-                *index
-                    .entry(v.to_array().map(f32::to_bits))
-                    .or_insert_with(|| {
-                        self.positions.push(v);
-                        (self.positions.len() - 1) as u32
-                    })
-            });
-            self.indices.push(tri);
-        }
-        drop(index);
+        crate::geometry::index_vertices(triangles, &mut self.positions, &mut self.indices);
         self.elements.clear();
         self.elements.extend_from_slice(elements);
         crate::geometry::mark_fan_quads(triangles, elements, &mut self.quad_with_next);

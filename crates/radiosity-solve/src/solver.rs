@@ -503,13 +503,31 @@ impl Solver {
 
     /// Per patch, the area-weighted sum of its leaves' unshot radiosity; and the total.
     fn update_patch_power(&mut self) {
-        let (unshot, areas) = (&self.unshot, &self.areas);
+        self.update_patch_power_where(None);
+    }
+
+    /// [`Solver::update_patch_power`] after a shot from patch `shooter`: only the patches
+    /// with a leaf that received (a nonzero factor) or that shot are summed again, the others
+    /// holding the same sum of the same values (at 100k elements a weak shot reaches a
+    /// third of the patches).
+    fn update_patch_power_after_shot(&mut self, shooter: usize) {
+        self.update_patch_power_where(Some(shooter));
+    }
+
+    fn update_patch_power_where(&mut self, shooter: Option<usize>) {
+        let (unshot, areas, factors) = (&self.unshot, &self.areas, &self.factors);
         let (offsets, list) = (&self.patch_leaf_offsets, &self.patch_leaf_list);
         self.patch_unshot_power
             .par_iter_mut()
             .enumerate()
+            .with_min_len(16)
             .for_each(|(p, power)| {
                 let leaves = &list[offsets[p] as usize..offsets[p + 1] as usize];
+                if shooter.is_some_and(|s| s != p)
+                    && leaves.iter().all(|&k| factors[k as usize] == 0.0)
+                {
+                    return;
+                }
                 let sum: DVec3 = leaves
                     .iter()
                     .map(|&k| unshot[k as usize] * f64::from(areas[k as usize]))
@@ -852,7 +870,7 @@ impl Solver {
         }
         let incident = self.receive(|_, f| shot * f64::from(f));
         self.energy.escaped += power - incident;
-        self.update_patch_power();
+        self.update_patch_power_after_shot(p);
         match self.history.iter_mut().find(|(q, _)| *q == p as u32) {
             Some((_, total)) => *total += shot,
             None => self.history.push((p as u32, shot)),
