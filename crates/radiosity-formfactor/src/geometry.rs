@@ -216,15 +216,26 @@ pub(crate) fn index_vertices(
 /// flag is ignored. The hemicube draws such a quad as one polygon: half the set-ups and about
 /// half the pixels tested against edges of a triangle pair.
 pub(crate) fn mark_fan_quads(triangles: &[[Vec3; 3]], tags: &[u32], out: &mut Vec<bool>) {
+    mark_fan_quads_by(triangles.len(), |k| triangles[k], tags, out);
+}
+
+/// [`mark_fan_quads`] over `n` triangles given by `triangle(k)`.
+pub(crate) fn mark_fan_quads_by(
+    n: usize,
+    triangle: impl Fn(usize) -> [Vec3; 3],
+    tags: &[u32],
+    out: &mut Vec<bool>,
+) {
     out.clear();
-    out.extend(triangles.iter().enumerate().map(|(k, t)| {
-        let (Some(next), Some(&tag)) = (triangles.get(k + 1), tags.get(k)) else {
+    out.extend((0..n).map(|k| {
+        let Some(&tag) = tags.get(k) else {
             return false;
         };
-        if tags.get(k + 1) != Some(&tag) {
+        if k + 1 >= n || tags.get(k + 1) != Some(&tag) {
             return false;
         }
-        let [a, b, c] = *t;
+        let next = triangle(k + 1);
+        let [a, b, c] = triangle(k);
         if next[0] != a || next[1] != c {
             return false;
         }

@@ -122,6 +122,45 @@ impl Visibility {
         Ok(vis)
     }
 
+    /// [`Visibility::with_occluders`] for triangles given as indices into `positions` (a
+    /// mesh's vertices and its triangles), taken as they are: no copy of three positions per
+    /// triangle is made, which at a solver's set-up is the peak of its memory.
+    pub fn with_occluders_indexed(
+        positions: Vec<Vec3>,
+        indices: Vec<[u32; 3]>,
+        elements: &[u32],
+        occluders: &[[Vec3; 3]],
+        occluder_back_to_back: &[bool],
+    ) -> Result<Self> {
+        let mut vis = Self::try_new(&[], &[])?;
+        if indices.len() != elements.len() {
+            return Err(Error::LengthMismatch {
+                what: "triangle element ids",
+                expected: indices.len(),
+                actual: elements.len(),
+            });
+        }
+        if indices.len() >= u32::MAX as usize {
+            return Err(Error::TooManyTriangles {
+                n_triangles: indices.len(),
+            });
+        }
+        if let Some(k) = indices.iter().position(|t| {
+            t.iter()
+                .any(|&i| positions.get(i as usize).is_none_or(|v| !v.is_finite()))
+        }) {
+            return Err(Error::NonFinite {
+                what: "occluder triangle (or a vertex index out of range)",
+                index: k,
+            });
+        }
+        vis.positions = positions;
+        vis.indices = indices;
+        vis.set_frame_and_tags(elements);
+        vis.set_occluders(occluders, occluder_back_to_back)?;
+        Ok(vis)
+    }
+
     /// Replaces the geometry and rebuilds the BVH, reusing the allocations.
     pub fn rebuild(&mut self, triangles: &[[Vec3; 3]], elements: &[u32]) -> Result<()> {
         self.set_geometry(triangles, elements)?;
@@ -136,25 +175,36 @@ impl Visibility {
     fn set_geometry(&mut self, triangles: &[[Vec3; 3]], elements: &[u32]) -> Result<()> {
         check_triangles(triangles, elements.len(), "triangle element ids")?;
         crate::geometry::index_vertices(triangles, &mut self.positions, &mut self.indices);
+        self.set_frame_and_tags(elements);
+        Ok(())
+    }
+
+    /// After `positions` and `indices` are set: the tags, the quads, and the frame (diagonal,
+    /// offsets) from the triangles' vertices; no BVH.
+    fn set_frame_and_tags(&mut self, elements: &[u32]) {
         self.elements.clear();
         self.elements.extend_from_slice(elements);
-        crate::geometry::mark_fan_quads(triangles, elements, &mut self.quad_with_next);
+        let (positions, indices) = (&self.positions, &self.indices);
+        let triangle = |k: usize| indices[k].map(|i| positions[i as usize]);
+        crate::geometry::mark_fan_quads_by(
+            indices.len(),
+            triangle,
+            elements,
+            &mut self.quad_with_next,
+        );
         self.back_to_back.clear();
         self.occluders.clear();
         self.occluders_are_triangles = false;
         self.occluder_back_to_back.clear();
         let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
-        for v in triangles.iter().flatten() {
-            lo = lo.min(*v);
-            hi = hi.max(*v);
+        for v in indices.iter().flatten().map(|&i| positions[i as usize]) {
+            lo = lo.min(v);
+            hi = hi.max(v);
         }
-        self.diagonal = if triangles.is_empty() {
-            0.0
-        } else {
-            (hi - lo).length()
-        };
+        let empty = indices.is_empty();
+        self.diagonal = if empty { 0.0 } else { (hi - lo).length() };
         self.epsilon = (DEFAULT_RELATIVE_EPSILON * self.diagonal).max(f32::MIN_POSITIVE);
-        self.centre = if triangles.is_empty() {
+        self.centre = if empty {
             Vec3A::ZERO
         } else {
             (0.5 * (lo + hi)).into()
@@ -164,7 +214,6 @@ impl Visibility {
         } else {
             1.0
         };
-        Ok(())
     }
 
     /// Rays (occlusion and closest hit) meet `occluders` instead of the triangles, which the
@@ -560,12 +609,40 @@ mod tests {
         assert_eq!(at_once.indices(), after.indices());
         assert_eq!(at_once.occluders(), after.occluders());
         assert_eq!(at_once.epsilon(), after.epsilon());
+        // The same triangles as indices into a vertex list (with a vertex no triangle uses,
+        // far away, which must not widen the frame) give the same structure.
+        let mut positions = at_once.positions().to_vec();
+        positions.push(vec3(100.0, 100.0, 100.0));
+        let indexed = Visibility::with_occluders_indexed(
+            positions.clone(),
+            at_once.indices().to_vec(),
+            &ids,
+            &occluders,
+            &flags,
+        )
+        .unwrap();
+        indexed.validate().unwrap();
+        assert_eq!(indexed.indices(), at_once.indices());
+        assert_eq!(indexed.epsilon(), at_once.epsilon());
+        assert_eq!(indexed.diagonal(), at_once.diagonal());
+        assert_eq!(indexed.quad_with_next(), at_once.quad_with_next());
+        assert!(indexed.quad_with_next().contains(&true));
+        let mut bad = at_once.indices().to_vec();
+        bad[3][1] = positions.len() as u32;
+        assert!(matches!(
+            Visibility::with_occluders_indexed(positions, bad, &ids, &occluders, &flags),
+            Err(Error::NonFinite { index: 3, .. })
+        ));
         for (x, y) in [(0.5, 0.5), (0.1, 0.9), (0.99, 0.01)] {
             let p = vec3(x, y, 0.0);
             let q = vec3(1.0 - x, y, 2.0);
             assert_eq!(
                 at_once.is_visible(p, Vec3::Z, q, -Vec3::Z),
                 after.is_visible(p, Vec3::Z, q, -Vec3::Z)
+            );
+            assert_eq!(
+                at_once.is_visible(p, Vec3::Z, q, -Vec3::Z),
+                indexed.is_visible(p, Vec3::Z, q, -Vec3::Z)
             );
             assert!(!at_once.is_visible(p, Vec3::Z, q, -Vec3::Z)); // the square at z = 1
             let hit = at_once

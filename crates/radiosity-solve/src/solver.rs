@@ -398,11 +398,10 @@ impl Solver {
         self.patch_unshot_power = vec![DVec3::ZERO; mesh.n_patches()];
         // Visibility: the display triangles, tagged with their leaf's receiver index.
         let display = mesh.display();
-        let positions = mesh.positions();
-        let triangles: Vec<[Vec3; 3]> = display
+        let indices: Vec<[u32; 3]> = display
             .triangles
             .iter()
-            .map(|t| t.map(|v| positions[v.index()]))
+            .map(|t| t.map(|v| v.index() as u32))
             .collect();
         let tags: Vec<u32> = display
             .triangle_element
@@ -427,9 +426,13 @@ impl Solver {
         // The old structure goes first (after refinement), and the BVH is built once, over
         // the patches.
         self.visibility = Visibility::try_new(&[], &[])?;
-        self.visibility =
-            Visibility::with_occluders(&triangles, &tags, &occluders, &occluder_back_to_back)?;
-        drop(triangles);
+        self.visibility = Visibility::with_occluders_indexed(
+            mesh.positions().to_vec(),
+            indices,
+            &tags,
+            &occluders,
+            &occluder_back_to_back,
+        )?;
         let back_to_back: Vec<bool> = display
             .triangle_element
             .iter()
