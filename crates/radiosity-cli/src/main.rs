@@ -354,6 +354,13 @@ fn prepare(scene_path: &Path, args: &SolveArgs) -> Result<Session, Failure> {
     if let Some(seed) = args.seed {
         s.seed = seed;
     }
+    Session::new(scene)
+        .with_context(|| format!("cannot prepare {}", scene_path.display()))
+        .map_err(bad_input)
+}
+
+/// The thread pool, with `--threads` workers if given.
+fn start_workers(args: &SolveArgs) -> Result<(), Failure> {
     if let Some(n) = args.threads {
         rayon::ThreadPoolBuilder::new()
             .num_threads(n as usize)
@@ -361,9 +368,7 @@ fn prepare(scene_path: &Path, args: &SolveArgs) -> Result<Session, Failure> {
             .context("cannot start the worker threads")
             .map_err(failure)?;
     }
-    Session::new(scene)
-        .with_context(|| format!("cannot prepare {}", scene_path.display()))
-        .map_err(bad_input)
+    Ok(())
 }
 
 /// Progress on stderr: a bar on a terminal, JSON lines on request, else nothing.
@@ -519,7 +524,17 @@ fn finish(interrupted: bool, output: &Path) -> ExitCode {
 
 fn bake(args: &BakeArgs) -> Result<ExitCode, Failure> {
     check_extension(&args.output, &["glb", "ply", "obj"], "bake")?;
-    let mut session = prepare(&args.scene, &args.solve)?;
+    start_workers(&args.solve)?;
+    // The whole bake on one worker of the pool: the memory the solve frees before the export
+    // is then in the allocator's pool (arena) that the export allocates from. From the main
+    // thread, the export took fresh pages: the 100k bake's peak resident memory was 10% more.
+    rayon::scope(|_| {
+        let session = prepare(&args.scene, &args.solve)?;
+        bake_prepared(args, session)
+    })
+}
+
+fn bake_prepared(args: &BakeArgs, mut session: Session) -> Result<ExitCode, Failure> {
     let interrupted = solve(&mut session, &args.solve)?;
     // The export needs the solution, not the shooting structures: the peak memory of a bake
     // is the export's on top of what the solve holds.
@@ -543,6 +558,7 @@ fn bake(args: &BakeArgs) -> Result<ExitCode, Failure> {
 
 fn render(args: &RenderArgs) -> Result<ExitCode, Failure> {
     check_extension(&args.output, &["exr", "png"], "image")?;
+    start_workers(&args.solve)?;
     let mut session = prepare(&args.scene, &args.solve)?;
     let mut camera = session.scene().camera;
     if let Some(p) = args.camera_position {

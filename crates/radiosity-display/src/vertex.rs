@@ -66,22 +66,22 @@ pub fn vertex_radiosity(
     let rings = element_rings(mesh, display);
     let leaf_index = leaf_index(mesh);
     let areas = mesh.element_areas();
-    let mean: Vec<DVec3> = {
-        let mut sum = vec![DVec3::ZERO; n];
-        let mut weight = vec![0.0f64; n];
-        for (e, ring) in rings.iter() {
-            let a = f64::from(areas[e.index()]);
-            let b = leaf_radiosity[leaf_index[e.index()] as usize];
-            for v in ring {
-                sum[v.index()] += b * a;
-                weight[v.index()] += a;
-            }
+    // The area-weighted mean of the elements around each vertex, summed into the array it is
+    // returned in (and the boundary's values are written over it below): at 100k elements
+    // each such array is 2.4 MB of a bake's peak memory.
+    let mut mean = vec![DVec3::ZERO; n];
+    let mut weight = vec![0.0f64; n];
+    for (e, ring) in rings.iter() {
+        let a = f64::from(areas[e.index()]);
+        let b = leaf_radiosity[leaf_index[e.index()] as usize];
+        for v in ring {
+            mean[v.index()] += b * a;
+            weight[v.index()] += a;
         }
-        sum.iter()
-            .zip(&weight)
-            .map(|(s, &w)| if w > 0.0 { *s / w } else { DVec3::ZERO })
-            .collect()
-    };
+    }
+    for (s, &w) in mean.iter_mut().zip(&weight) {
+        *s = if w > 0.0 { *s / w } else { DVec3::ZERO };
+    }
     if boundary == Boundary::Mean {
         return mean;
     }
@@ -97,7 +97,7 @@ pub fn vertex_radiosity(
     let centres = mesh.element_centres();
     let normals = mesh.element_normals();
     let mut sum = vec![DVec3::ZERO; n];
-    let mut weight = vec![0.0f64; n];
+    weight.fill(0.0);
     let mut neighbours: Vec<u32> = Vec::new();
     for (r, (e, ring)) in rings.iter().enumerate() {
         if !ring.iter().any(|v| on_boundary[v.index()]) {
@@ -146,15 +146,12 @@ pub fn vertex_radiosity(
             weight[v.index()] += a;
         }
     }
-    (0..n)
-        .map(|v| {
-            if on_boundary[v] && weight[v] > 0.0 {
-                sum[v] / weight[v]
-            } else {
-                mean[v]
-            }
-        })
-        .collect()
+    for v in 0..n {
+        if on_boundary[v] && weight[v] > 0.0 {
+            mean[v] = sum[v] / weight[v];
+        }
+    }
+    mean
 }
 
 /// Position of every leaf in [`Mesh::leaves`], by element id (`u32::MAX` for split parents).
