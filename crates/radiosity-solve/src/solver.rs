@@ -217,7 +217,7 @@ pub struct Solver {
     centres: Vec<Vec3>,
     normals: Vec<Vec3>,
     areas: Vec<f32>,
-    reflectance: Vec<DVec3>,
+    reflectance: Vec<Vec3>,
     leaf_patch: Vec<u32>,
     radiosity: Vec<DVec3>,
     unshot: Vec<DVec3>,
@@ -372,7 +372,7 @@ impl Solver {
         self.reflectance = self
             .leaf_ids
             .iter()
-            .map(|e| mesh.element_reflectance()[e.index()].as_dvec3())
+            .map(|e| mesh.element_reflectance()[e.index()])
             .collect();
         self.leaf_patch = self
             .leaf_ids
@@ -623,7 +623,7 @@ impl Solver {
         self.radiosity
             .iter()
             .zip(&self.reflectance)
-            .map(|(b, r)| *b + *r * ambient)
+            .map(|(b, r)| *b + r.as_dvec3() * ambient)
             .collect()
     }
 
@@ -911,16 +911,18 @@ impl Solver {
                         continue;
                     }
                     let mut e = irradiance(k, f);
-                    let mut reflected = reflectance[k] * e;
+                    // (Kept in f32, as the mesh has it: an eighth less to read per receiver.)
+                    let rho = reflectance[k].as_dvec3();
+                    let mut reflected = rho * e;
                     // A negative shot returns overshoot, through form factors estimated
                     // afresh, so it may take back a little more than the overshoot gave:
                     // it never takes a receiver below zero, and what it did not take back
                     // is booked as escaped, like every other form-factor error.
                     if reflected.min_element() < 0.0 {
                         for c in 0..3 {
-                            if reflectance[k][c] > 0.0 && b[i][c] + reflected[c] < 0.0 {
+                            if rho[c] > 0.0 && b[i][c] + reflected[c] < 0.0 {
                                 reflected[c] = -b[i][c];
-                                e[c] = reflected[c] / reflectance[k][c];
+                                e[c] = reflected[c] / rho[c];
                             }
                         }
                     }
@@ -1059,11 +1061,16 @@ fn is_buried(vis: &Visibility, p: Vec3, n: Vec3, far: f32) -> bool {
 }
 
 /// Σ values·areas over fixed chunks, reduced in chunk order: the same bits on any thread count.
-fn chunked_sum(values: &[DVec3], areas: &[f32]) -> DVec3 {
+fn chunked_sum(values: &[Vec3], areas: &[f32]) -> DVec3 {
     let partials: Vec<DVec3> = values
         .par_chunks(CHUNK)
         .zip(areas.par_chunks(CHUNK))
-        .map(|(v, a)| v.iter().zip(a).map(|(v, &a)| *v * f64::from(a)).sum())
+        .map(|(v, a)| {
+            v.iter()
+                .zip(a)
+                .map(|(v, &a)| v.as_dvec3() * f64::from(a))
+                .sum()
+        })
         .collect();
     partials.into_iter().sum()
 }

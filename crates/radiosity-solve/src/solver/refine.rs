@@ -250,7 +250,7 @@ impl Solver {
                 .element_parent(child)
                 .expect("a new element has a parent");
             let k = leaf_of[child.index()] as usize;
-            let rho = self.reflectance[k];
+            let rho = self.reflectance[k].as_dvec3();
             let emitted = mesh.element_emission()[child.index()].as_dvec3() * std::f64::consts::PI;
             let b = emitted + rho * received[c];
             let p = parent.index();
