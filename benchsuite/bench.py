@@ -309,10 +309,15 @@ def stage_scale(cfg, work, binary):
         os.makedirs(os.path.dirname(out), exist_ok=True)
         # Past the time limit the run stops early and writes its solution: the time to 1e-3 is then
         # extrapolated from the shot rate (the shots needed grow about in proportion to patches).
-        extra = ["--time-limit", str(cfg["scale_limit"])]
+        limit = cfg["scale_limit"]
+        extra = ["--time-limit", str(limit)]
         if n >= 1000000:
-            extra = ["--max-shots", "3"]
-        rc, wall, rss, err = run_timed(bake_cmd(binary, out, n, "hemicube", "default", extra), cfg["scale_limit"] * 3 + 600)
+            if cfg.get("converge_1m"):
+                limit = 7200.0
+                extra = ["--time-limit", str(limit)]
+            else:
+                extra = ["--max-shots", "3"]
+        rc, wall, rss, err = run_timed(bake_cmd(binary, out, n, "hemicube", "default", extra), limit * 3 + 600)
         if rc != 0:
             rows.append({"elements_arg": n, "skipped": "timeout" if rc is None else f"exit {rc}: {err[-200:]}"})
             print(f"scale {n}: failed {rows[-1]['skipped']}", flush=True)
@@ -337,10 +342,13 @@ def main():
     ap.add_argument("--quick", action="store_true", help="fewer reference paths, samples and a shorter scale series")
     ap.add_argument("--binary", default=os.path.join(ROOT, "target", "release", "radiosity"))
     ap.add_argument("--work", default="/tmp/benchsuite-work", help="bakes and large intermediate files")
+    ap.add_argument("--converge-1m", action="store_true",
+                    help="run the scale series' 1M bake to convergence (about 40 minutes here) instead of 3 shots")
     ap.add_argument("--redo", default="", help="comma list of stages to recompute")
     ap.add_argument("--only", default="", help="comma list of stages to run (others must exist or are skipped)")
     args = ap.parse_args()
     cfg = mode_config(args.quick)
+    cfg["converge_1m"] = args.converge_1m
     mode = "quick" if args.quick else "full"
     res = os.path.join(ROOT, "benchsuite", "results", mode)
     os.makedirs(args.work, exist_ok=True)

@@ -334,8 +334,9 @@ pub struct GroupLinks<'a> {
     /// Per receiver (element): its group, below `areas.len()`.
     pub element_groups: &'a [u32],
     /// The receivers of each group in compressed rows: group `k`'s are
-    /// `members[member_offsets[k]..member_offsets[k + 1]]` (`areas.len() + 1` offsets), each
-    /// receiver in the row of its group in `element_groups`.
+    /// `members[member_offsets[k]..member_offsets[k + 1]]` (`areas.len() + 1` offsets, rising
+    /// from 0 to `members.len()`), each receiver in the row of its group in `element_groups`.
+    /// A grouped hemicube shot goes row by row: a receiver in no row gets nothing.
     pub member_offsets: &'a [u32],
     /// Receiver indices, group after group.
     pub members: &'a [u32],
