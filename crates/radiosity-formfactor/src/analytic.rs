@@ -118,17 +118,10 @@ fn atan2_positive4(y: Vec4, x: Vec4) -> Vec4 {
     let den = Vec4::select(swap, y, ax);
     let t = num / den;
     let t2 = t * t;
-    let mut r = t
-        * (t2
-            * (t2
-                * (t2
-                    * (t2
-                        * (t2 * (t2 * (t2 * -0.004_831_17 + 0.024_756_78) - 0.060_219_13)
-                            + 0.099_679_24)
-                        - 0.140_401_4)
-                    + 0.199_736_8)
-                - 0.333_323_03)
-            + 0.999_999_96);
+    let mut r = ATAN_OVER_T[1..]
+        .iter()
+        .fold(Vec4::splat(ATAN_OVER_T[0]), |r, &c| r * t2 + c)
+        * t;
     r = Vec4::select(swap, Vec4::splat(std::f32::consts::FRAC_PI_2) - r, r);
     r = Vec4::select(
         x.cmplt(Vec4::ZERO),
@@ -137,6 +130,19 @@ fn atan2_positive4(y: Vec4, x: Vec4) -> Vec4 {
     );
     Vec4::select(den.cmpeq(Vec4::ZERO), Vec4::ZERO, r)
 }
+
+/// atan(t)/t on [0, 1] as a polynomial in t², highest power first (Horner's rule), for
+/// [`atan2_positive`] and [`atan2_positive4`].
+const ATAN_OVER_T: [f32; 8] = [
+    -0.004_831_17,
+    0.024_756_78,
+    -0.060_219_13,
+    0.099_679_24,
+    -0.140_401_4,
+    0.199_736_8,
+    -0.333_323_03,
+    0.999_999_96,
+];
 
 /// atan2(y, x) for y ≥ 0, in [0, π], several times cheaper than libm's: atan(t)/t on [0, 1]
 /// as a degree-14 even polynomial (a least-squares fit on Chebyshev nodes, relative error
@@ -154,13 +160,10 @@ fn atan2_positive(y: f32, x: f32) -> f32 {
     }
     let t = num / den;
     let t2 = t * t;
-    let mut r = t
-        * (0.999_999_96
-            + t2 * (-0.333_323_03
-                + t2 * (0.199_736_8
-                    + t2 * (-0.140_401_4
-                        + t2 * (0.099_679_24
-                            + t2 * (-0.060_219_13 + t2 * (0.024_756_78 + t2 * -0.004_831_17)))))));
+    let mut r = ATAN_OVER_T[1..]
+        .iter()
+        .fold(ATAN_OVER_T[0], |r, &c| r * t2 + c)
+        * t;
     if swap {
         r = std::f32::consts::FRAC_PI_2 - r;
     }
