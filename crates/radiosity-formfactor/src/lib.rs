@@ -194,6 +194,16 @@ pub enum Error {
         /// Its value.
         value: f64,
     },
+    /// A triangle given by vertex indices names a vertex that is not there.
+    #[error("triangle {triangle} refers to vertex {vertex}, but there are {n_vertices}")]
+    VertexOutOfRange {
+        /// Triangle index.
+        triangle: usize,
+        /// The vertex index it gives.
+        vertex: u32,
+        /// Vertices given.
+        n_vertices: usize,
+    },
     /// More triangles than 32-bit indices can name.
     #[error("{n_triangles} triangles are more than the BVH can index")]
     TooManyTriangles {

@@ -133,26 +133,26 @@ impl Visibility {
         occluder_back_to_back: &[bool],
     ) -> Result<Self> {
         let mut vis = Self::try_new(&[], &[])?;
-        if indices.len() != elements.len() {
-            return Err(Error::LengthMismatch {
-                what: "triangle element ids",
-                expected: indices.len(),
-                actual: elements.len(),
-            });
-        }
-        if indices.len() >= u32::MAX as usize {
-            return Err(Error::TooManyTriangles {
-                n_triangles: indices.len(),
-            });
-        }
-        if let Some(k) = indices.iter().position(|t| {
-            t.iter()
-                .any(|&i| positions.get(i as usize).is_none_or(|v| !v.is_finite()))
-        }) {
-            return Err(Error::NonFinite {
-                what: "occluder triangle (or a vertex index out of range)",
-                index: k,
-            });
+        check_count(indices.len(), elements.len(), "triangle element ids")?;
+        for (k, t) in indices.iter().enumerate() {
+            for &i in t {
+                match positions.get(i as usize) {
+                    None => {
+                        return Err(Error::VertexOutOfRange {
+                            triangle: k,
+                            vertex: i,
+                            n_vertices: positions.len(),
+                        });
+                    }
+                    Some(v) if !v.is_finite() => {
+                        return Err(Error::NonFinite {
+                            what: "occluder triangle",
+                            index: k,
+                        });
+                    }
+                    Some(_) => {}
+                }
+            }
         }
         vis.positions = positions;
         vis.indices = indices;
@@ -458,13 +458,7 @@ impl Visibility {
 /// Refuses triangle lists that do not match their `n_tags` tags (`what` names them), hold a
 /// non-finite coordinate, or have more triangles than 32-bit ids allow.
 fn check_triangles(triangles: &[[Vec3; 3]], n_tags: usize, what: &'static str) -> Result<()> {
-    if triangles.len() != n_tags {
-        return Err(Error::LengthMismatch {
-            what,
-            expected: triangles.len(),
-            actual: n_tags,
-        });
-    }
+    check_count(triangles.len(), n_tags, what)?;
     if let Some(k) = triangles
         .iter()
         .position(|t| t.iter().any(|v| !v.is_finite()))
@@ -474,10 +468,20 @@ fn check_triangles(triangles: &[[Vec3; 3]], n_tags: usize, what: &'static str) -
             index: k,
         });
     }
-    if triangles.len() >= u32::MAX as usize {
-        return Err(Error::TooManyTriangles {
-            n_triangles: triangles.len(),
+    Ok(())
+}
+
+/// One tag per triangle, and no more triangles than the BVH indexes.
+fn check_count(n_triangles: usize, n_tags: usize, what: &'static str) -> Result<()> {
+    if n_triangles != n_tags {
+        return Err(Error::LengthMismatch {
+            what,
+            expected: n_triangles,
+            actual: n_tags,
         });
+    }
+    if n_triangles >= u32::MAX as usize {
+        return Err(Error::TooManyTriangles { n_triangles });
     }
     Ok(())
 }
@@ -628,10 +632,12 @@ mod tests {
         assert_eq!(indexed.quad_with_next(), at_once.quad_with_next());
         assert!(indexed.quad_with_next().contains(&true));
         let mut bad = at_once.indices().to_vec();
-        bad[3][1] = positions.len() as u32;
+        let n_vertices = positions.len();
+        bad[3][1] = n_vertices as u32;
         assert!(matches!(
             Visibility::with_occluders_indexed(positions, bad, &ids, &occluders, &flags),
-            Err(Error::NonFinite { index: 3, .. })
+            Err(Error::VertexOutOfRange { triangle: 3, vertex, n_vertices: n })
+                if vertex as usize == n_vertices && n == n_vertices
         ));
         for (x, y) in [(0.5, 0.5), (0.1, 0.9), (0.99, 0.01)] {
             let p = vec3(x, y, 0.0);
