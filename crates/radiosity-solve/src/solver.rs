@@ -338,7 +338,7 @@ impl Solver {
         solver.radiosity.clone_from(&emission);
         solver.received = vec![DVec3::ZERO; emission.len()];
         solver.unshot = emission;
-        solver.update_patch_power();
+        solver.update_patch_power(None);
         // Everything is unshot at first: the surfaces' emission and the lights' power (a
         // directional light's power is counted when it reaches the scene).
         solver.energy.emitted = solver.energy.unshot;
@@ -504,20 +504,11 @@ impl Solver {
         &self.patch_leaf_list[a as usize..b as usize]
     }
 
-    /// Per patch, the area-weighted sum of its leaves' unshot radiosity; and the total.
-    fn update_patch_power(&mut self) {
-        self.update_patch_power_where(None);
-    }
-
-    /// [`Solver::update_patch_power`] after a shot from patch `shooter`: only the patches
-    /// with a leaf that received (a nonzero factor) or that shot are summed again, the others
-    /// holding the same sum of the same values (at 100k elements a weak shot reaches a
-    /// third of the patches).
-    fn update_patch_power_after_shot(&mut self, shooter: usize) {
-        self.update_patch_power_where(Some(shooter));
-    }
-
-    fn update_patch_power_where(&mut self, shooter: Option<usize>) {
+    /// Per patch, the area-weighted sum of its leaves' unshot radiosity; and the total. After a
+    /// shot from patch `shooter`, only the patches with a leaf that received (a nonzero
+    /// factor) or that shot are summed again, the others holding the same sum of the same
+    /// values (at 100k elements a weak shot reaches a third of the patches).
+    fn update_patch_power(&mut self, shooter: Option<usize>) {
         let (unshot, areas, factors) = (&self.unshot, &self.areas, &self.factors);
         let (offsets, list) = (&self.patch_leaf_offsets, &self.patch_leaf_list);
         self.patch_unshot_power
@@ -558,7 +549,7 @@ impl Solver {
 
     /// Frees what only shooting needs: the visibility structure, the form-factor estimator's
     /// buffers (the hemicube's triangles and faces), the per-shot factors and the receivers'
-    /// geometry, about half the solver's memory (at 100k elements some 200 of its 406 bytes
+    /// geometry, about half the solver's memory (at 100k elements some 200 of its 380 bytes
     /// per element). The solution, its bookkeeping and [`Solver::mesh`] stay; the next
     /// [`Solver::step`] rebuilds the rest, to the same bits. For exporting a finished solve
     /// with the least memory; shadow rays from [`Solver::visibility`] need it kept.
@@ -680,7 +671,7 @@ impl Solver {
         if self.released {
             // The patches' unshot power is summed afresh from the leaves', as it was.
             self.rebuild_receivers()?;
-            self.update_patch_power();
+            self.update_patch_power(None);
             self.released = false;
         }
         let (shot, rays) = if self.next_light < self.lights.len() {
@@ -873,7 +864,7 @@ impl Solver {
         }
         let incident = self.receive(|_, f| shot * f64::from(f));
         self.energy.escaped += power - incident;
-        self.update_patch_power_after_shot(p);
+        self.update_patch_power(Some(p));
         match self.history.iter_mut().find(|(q, _)| *q == p as u32) {
             Some((_, total)) => *total += shot,
             None => self.history.push((p as u32, shot)),
@@ -963,7 +954,7 @@ impl Solver {
             // A directional light's power is what reaches the scene.
             None => self.energy.emitted += incident,
         }
-        self.update_patch_power();
+        self.update_patch_power(None);
         rays
     }
 }

@@ -264,7 +264,7 @@ impl Solver {
         }
         self.energy.absorbed += delta_absorbed;
         self.energy.escaped -= delta_incident;
-        self.update_patch_power();
+        self.update_patch_power(None);
         Ok(report)
     }
 }
