@@ -168,8 +168,7 @@ fn leaf_index(mesh: &Mesh) -> Vec<u32> {
 /// costs more than its vertices (at 100k leaves 6 MB against 2).
 struct Rings {
     elements: Vec<ElementId>,
-    offsets: Vec<u32>,
-    vertices: Vec<VertexId>,
+    vertices: Rows<VertexId>,
 }
 
 impl Rings {
@@ -178,47 +177,67 @@ impl Rings {
     }
 
     fn iter(&self) -> impl Iterator<Item = (ElementId, &[VertexId])> + Clone {
-        self.elements.iter().enumerate().map(|(r, &e)| {
-            let (a, b) = (self.offsets[r] as usize, self.offsets[r + 1] as usize);
-            (e, &self.vertices[a..b])
-        })
+        self.elements
+            .iter()
+            .enumerate()
+            .map(|(r, &e)| (e, self.vertices.row(r)))
     }
 }
 
 fn element_rings(mesh: &Mesh, display: &DisplayMesh) -> Rings {
     let mut rings = Rings {
         elements: Vec::with_capacity(mesh.n_leaves()),
-        offsets: Vec::with_capacity(mesh.n_leaves() + 1),
-        vertices: Vec::with_capacity(4 * mesh.n_leaves()),
+        vertices: Rows::with_capacity(mesh.n_leaves(), 4 * mesh.n_leaves()),
     };
-    rings.offsets.push(0);
     for (t, &e) in display.triangles.iter().zip(&display.triangle_element) {
         if rings.elements.last() != Some(&e) {
-            if !rings.elements.is_empty() {
-                rings.offsets.push(rings.vertices.len() as u32);
-            }
+            rings.vertices.start_row();
             rings.elements.push(e);
         }
-        let start = *rings.offsets.last().expect("pushed above") as usize;
         for v in t {
-            if !rings.vertices[start..].contains(v) {
-                rings.vertices.push(*v);
-            }
+            rings.vertices.push_new(*v);
         }
-    }
-    if !rings.elements.is_empty() {
-        rings.offsets.push(rings.vertices.len() as u32);
     }
     rings
 }
 
-/// Lists of `u32` per index in compressed rows.
-struct Rows {
+/// Lists per index in compressed rows: `row(k)` is `items[offsets[k]..offsets[k + 1]]`.
+struct Rows<T> {
     offsets: Vec<u32>,
-    items: Vec<u32>,
+    items: Vec<T>,
 }
 
-impl Rows {
+impl<T: Copy + PartialEq> Rows<T> {
+    /// No rows yet, with room for `rows` rows of `items` items in all.
+    fn with_capacity(rows: usize, items: usize) -> Self {
+        let mut offsets = Vec::with_capacity(rows + 1);
+        offsets.push(0);
+        Self {
+            offsets,
+            items: Vec::with_capacity(items),
+        }
+    }
+
+    /// Starts a new, empty last row.
+    fn start_row(&mut self) {
+        self.offsets.push(self.items.len() as u32);
+    }
+
+    /// Adds `item` to the last row unless it is in it already.
+    fn push_new(&mut self, item: T) {
+        let start = self.offsets[self.offsets.len() - 2] as usize;
+        if !self.items[start..].contains(&item) {
+            self.items.push(item);
+            *self.offsets.last_mut().expect("a row was started") += 1;
+        }
+    }
+
+    fn row(&self, k: usize) -> &[T] {
+        &self.items[self.offsets[k] as usize..self.offsets[k + 1] as usize]
+    }
+}
+
+impl Rows<u32> {
     /// Rows `0..n` from (row, item) pairs, each row's items in the pairs' order.
     fn from_pairs<I: Iterator<Item = (usize, u32)> + Clone>(n: usize, pairs: I) -> Self {
         let mut offsets = vec![0u32; n + 1];
@@ -235,10 +254,6 @@ impl Rows {
             fill[row] += 1;
         }
         Self { offsets, items }
-    }
-
-    fn row(&self, k: usize) -> &[u32] {
-        &self.items[self.offsets[k] as usize..self.offsets[k + 1] as usize]
     }
 }
 
