@@ -28,8 +28,9 @@ pub struct Shooter<'a> {
     area: f32,
     radius: f32,
     two_sided: bool,
-    /// A convex part of the polygon that emits nothing (see [`Shooter::with_dark_part`]).
-    dark: &'a [Vec3],
+    /// Disjoint convex parts of the polygon that emit nothing (see
+    /// [`Shooter::with_dark_parts`]).
+    dark: &'a [Vec<Vec3>],
 }
 
 impl<'a> Shooter<'a> {
@@ -116,18 +117,19 @@ impl<'a> Shooter<'a> {
         self
     }
 
-    /// The same shooter with a convex part of its polygon, `dark`, that emits nothing: where a
-    /// box stands on a patch, the part under it. The hemicube, whose exact values count the
-    /// whole polygon, takes that part's exact form factor out of each receiver's beyond the
-    /// near field (the near field's rays, like the point methods', find the part dark). Put
-    /// the eye in the part that emits ([`Shooter::with_eye`]).
-    pub fn with_dark_part(mut self, dark: &'a [Vec3]) -> Self {
+    /// The same shooter with parts of its polygon that emit nothing, `dark`: disjoint convex
+    /// polygons in its plane, as where boxes stand on a patch, the parts under them. The
+    /// hemicube, whose exact values count the whole polygon, takes those parts' exact form
+    /// factors out of each receiver's beyond the near field (the near field's rays, like the
+    /// point methods', find the parts dark). Put the eye in the part that emits
+    /// ([`Shooter::with_eye`]).
+    pub fn with_dark_parts(mut self, dark: &'a [Vec<Vec3>]) -> Self {
         self.dark = dark;
         self
     }
 
-    /// The part that emits nothing, empty unless [`Shooter::with_dark_part`] set one.
-    pub fn dark_part(&self) -> &'a [Vec3] {
+    /// The parts that emit nothing, none unless [`Shooter::with_dark_parts`] set some.
+    pub fn dark_parts(&self) -> &'a [Vec<Vec3>] {
         self.dark
     }
 

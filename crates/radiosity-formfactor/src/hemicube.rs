@@ -53,7 +53,7 @@ pub struct HemicubeParams {
     /// 0 (the default) chooses: one hemicube from the centre, then, if the shooter's radius
     /// times the mean inverse distance of what it lights exceeds [`AUTO_EYE_ANGLE`], as many
     /// eyes as bring each part within it (at most [`AUTO_MAX_EYES`] per side). Shooters with a
-    /// dark part ([`Shooter::with_dark_part`]) or an eye of their own ([`Shooter::with_eye`]),
+    /// dark parts ([`Shooter::with_dark_parts`]) or an eye of their own ([`Shooter::with_eye`]),
     /// of more than 28 vertices, or shooting to receivers in groups use one eye. At most 8.
     pub eyes: u32,
 }
@@ -941,7 +941,7 @@ impl Hemicube {
             _ => None,
         };
         let can_split = groups.is_none()
-            && shooter.dark_part().is_empty()
+            && shooter.dark_parts().is_empty()
             && shooter.eye() == shooter.centroid()
             && shooter.vertices().len() + 4 <= MAX_SHOOTER_VERTICES;
         let near_field = self.params.near_field_radii * shooter.radius();
@@ -1058,7 +1058,7 @@ impl Hemicube {
         let areas = receivers.element_areas;
         if let Some(g) = groups {
             let rays = self.shoot_grouped(vis, shooter, receivers, g, out);
-            self.remove_dark_part(shooter, receivers, out);
+            self.remove_dark_parts(shooter, receivers, out);
             return Ok(rays);
         }
         let p = &self.params;
@@ -1166,14 +1166,14 @@ impl Hemicube {
                 }
             })
             .sum();
-        self.remove_dark_part(shooter, receivers, out);
+        self.remove_dark_parts(shooter, receivers, out);
         Ok(rays)
     }
 
-    /// A part of the shooter that emits nothing: its share out of the values beyond the near
-    /// field, which count the whole polygon (the near field's rays already found it dark).
-    fn remove_dark_part(&self, shooter: &Shooter<'_>, receivers: &Receivers<'_>, out: &mut [f32]) {
-        let dark = shooter.dark_part();
+    /// Parts of the shooter that emit nothing: their share out of the values beyond the near
+    /// field, which count the whole polygon (the near field's rays already found them dark).
+    fn remove_dark_parts(&self, shooter: &Shooter<'_>, receivers: &Receivers<'_>, out: &mut [f32]) {
+        let dark = shooter.dark_parts();
         if dark.is_empty() {
             return;
         }
@@ -1187,7 +1187,8 @@ impl Hemicube {
                 if *f > 0.0 && pt.distance_squared(centroid) >= reach_squared {
                     let whole = analytic::point_to_shooter(pt, nrm, shooter);
                     if whole > 0.0 {
-                        *f *= (1.0 - point_to_polygon(pt, nrm, dark) / whole).max(0.0);
+                        let dark: f32 = dark.iter().map(|d| point_to_polygon(pt, nrm, d)).sum();
+                        *f *= (1.0 - dark / whole).max(0.0);
                     }
                 }
             });

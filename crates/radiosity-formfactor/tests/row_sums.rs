@@ -374,10 +374,11 @@ fn switching_settings_keeps_buffers_and_gives_the_same_bits() {
     assert_eq!(*ff.method(), weak);
 }
 
-/// A shooter with a dark part (a box standing on half of it): the hemicube, its eye in the
-/// part that emits, gives receivers 2 away what the emitting half alone gives them exactly.
+/// A shooter with two dark parts (boxes standing on its two ends, half of it in all): the
+/// hemicube, its eye in the strip between them that emits, gives receivers 2 away what that
+/// strip alone gives them exactly.
 #[test]
-fn a_dark_part_of_the_shooter_gives_nothing() {
+fn dark_parts_of_the_shooter_give_nothing() {
     let (scene, _bottom, top) = support::opposed_squares(2.0, 10);
     let vis = scene.visibility();
     let receivers = scene.receivers();
@@ -387,22 +388,17 @@ fn a_dark_part_of_the_shooter_gives_nothing() {
         vec3(0.5, 0.5, 0.0),
         vec3(-0.5, 0.5, 0.0),
     ];
-    let (open, dark) = (
-        [
-            square[0],
-            vec3(0.0, -0.5, 0.0),
-            vec3(0.0, 0.5, 0.0),
-            square[3],
-        ],
-        [
-            vec3(0.0, -0.5, 0.0),
-            square[1],
-            square[2],
-            vec3(0.0, 0.5, 0.0),
-        ],
-    );
+    let strip = |x0: f32, x1: f32| {
+        vec![
+            vec3(x0, -0.5, 0.0),
+            vec3(x1, -0.5, 0.0),
+            vec3(x1, 0.5, 0.0),
+            vec3(x0, 0.5, 0.0),
+        ]
+    };
+    let (open, dark) = (strip(-0.25, 0.25), [strip(-0.5, -0.25), strip(0.25, 0.5)]);
     let whole = Shooter::try_new(0, &square, false).unwrap();
-    let shooter = whole.with_eye(vec3(-0.25, 0.0, 0.0)).with_dark_part(&dark);
+    let shooter = whole.with_eye(vec3(0.0, 0.0, 0.0)).with_dark_parts(&dark);
     let mut out = vec![0.0f32; receivers.len()];
     FormFactors::try_new(Method::new(MethodKind::Hemicube))
         .unwrap()
@@ -424,7 +420,7 @@ fn a_dark_part_of_the_shooter_gives_nothing() {
         top,
     );
     assert!((ours / want - 1.0).abs() < 0.02, "{ours} vs {want}");
-    // Without the dark part the whole square's light would arrive: about twice as much.
+    // Without the dark parts the whole square's light would arrive: about twice as much.
     let mut all = vec![0.0f32; receivers.len()];
     FormFactors::try_new(Method::new(MethodKind::Hemicube))
         .unwrap()

@@ -233,9 +233,10 @@ pub struct Solver {
     /// is partly buried.
     patch_open_area: Vec<f64>,
     patch_open_centroid: Vec<Option<Vec3>>,
-    /// For a patch partly buried, the convex hull of its buried leaves (in its plane): the
-    /// part no light leaves, whose form factor the hemicube's exact values must not count.
-    patch_buried_hull: Vec<Vec<Vec3>>,
+    /// For a patch partly buried, the convex hulls (in its plane) of its buried leaves, one
+    /// per set of leaves that touch (one per box standing on it): the parts no light leaves,
+    /// whose form factors the hemicube's exact values must not count.
+    patch_buried_parts: Vec<Vec<Vec<Vec3>>>,
     /// Per receiver: enclosed by back faces in every direction (the floor under a box).
     buried: Vec<bool>,
     /// The patches' triangles (the visibility's occluders): their patch and whether another
@@ -316,7 +317,7 @@ impl Solver {
             patch_open_area_f32: Vec::new(),
             patch_open_area: Vec::new(),
             patch_open_centroid: Vec::new(),
-            patch_buried_hull: Vec::new(),
+            patch_buried_parts: Vec::new(),
             buried: Vec::new(),
             patch_unshot_power: Vec::new(),
             patch_reflectance: Vec::new(),
@@ -450,7 +451,7 @@ impl Solver {
             .collect();
         self.patch_open_area = Vec::with_capacity(mesh.n_patches());
         self.patch_open_centroid = Vec::with_capacity(mesh.n_patches());
-        self.patch_buried_hull = Vec::with_capacity(mesh.n_patches());
+        self.patch_buried_parts = Vec::with_capacity(mesh.n_patches());
         for p in 0..mesh.n_patches() {
             let (a, b) = (
                 self.patch_leaf_offsets[p] as usize,
@@ -471,20 +472,17 @@ impl Solver {
             let partly = open > 1e-6 * total && open < total * (1.0 - 1e-6);
             self.patch_open_centroid
                 .push(partly.then(|| (weighted / open).as_vec3()));
-            let mut hull = Vec::new();
-            if partly {
-                let corners: Vec<Vec3> = self.patch_leaf_list[a..b]
+            let parts = if partly {
+                let buried: Vec<ElementId> = self.patch_leaf_list[a..b]
                     .iter()
                     .filter(|&&k| self.buried[k as usize])
-                    .flat_map(|&k| mesh.element_vertices(self.leaf_ids[k as usize]))
-                    .map(|v| mesh.positions()[v.index()])
+                    .map(|&k| self.leaf_ids[k as usize])
                     .collect();
-                hull = convex_hull_in_plane(&corners, mesh.patch_normals()[p]);
-                if hull.len() > MAX_SHOOTER_VERTICES {
-                    hull.clear();
-                }
-            }
-            self.patch_buried_hull.push(hull);
+                buried_parts(mesh, &buried, mesh.patch_normals()[p])
+            } else {
+                Vec::new()
+            };
+            self.patch_buried_parts.push(parts);
         }
         self.patch_open_area_f32 = self.patch_open_area.iter().map(|&a| a as f32).collect();
         self.factors = vec![0.0; n];
@@ -570,7 +568,7 @@ impl Solver {
         self.patch_open_area = Vec::new();
         self.patch_open_area_f32 = Vec::new();
         self.patch_open_centroid = Vec::new();
-        self.patch_buried_hull = Vec::new();
+        self.patch_buried_parts = Vec::new();
         // (The patches' unshot power stays: `unshot_fraction` reads it.)
         self.released = true;
         Ok(())
@@ -781,7 +779,7 @@ impl Solver {
         {
             shooter = shooter
                 .with_eye(eye)
-                .with_dark_part(&self.patch_buried_hull[p]);
+                .with_dark_parts(&self.patch_buried_parts[p]);
         }
         // A partly buried patch's light leaves from its open part, with that part's
         // radiosity: the hemicube shoots it over the polygon's exact form factors less the
@@ -988,6 +986,51 @@ pub(crate) fn light_on_elements(
         .collect();
     let rays = results.iter().map(|r| r.1).sum();
     (results.into_iter().map(|r| r.0).collect(), rays)
+}
+
+/// The buried part of a patch (unit `normal`) as convex polygons: the leaves `buried` in sets
+/// that share vertices, each set's convex hull. (One hull over all of them, where two boxes
+/// stand on one patch, took in the open part between them: the Cornell box's floor patch
+/// under both blocks' corners lit the short block's side facing the tall one 43% short.) A
+/// hull of more vertices than a shooter may have is left out.
+fn buried_parts(mesh: &Mesh, buried: &[ElementId], normal: Vec3) -> Vec<Vec<Vec3>> {
+    // Union-find over the leaves, joined where two share a vertex (the mesh is conforming).
+    let mut root: Vec<usize> = (0..buried.len()).collect();
+    fn find(root: &mut [usize], mut i: usize) -> usize {
+        while root[i] != i {
+            root[i] = root[root[i]];
+            i = root[i];
+        }
+        i
+    }
+    for i in 0..buried.len() {
+        for j in i + 1..buried.len() {
+            let (a, b) = (
+                mesh.element_vertices(buried[i]),
+                mesh.element_vertices(buried[j]),
+            );
+            if a.iter().any(|v| b.contains(v)) {
+                let (ri, rj) = (find(&mut root, i), find(&mut root, j));
+                root[ri] = rj;
+            }
+        }
+    }
+    let mut parts = Vec::new();
+    for r in 0..buried.len() {
+        if find(&mut root, r) != r {
+            continue;
+        }
+        let corners: Vec<Vec3> = (0..buried.len())
+            .filter(|&i| find(&mut root, i) == r)
+            .flat_map(|i| mesh.element_vertices(buried[i]))
+            .map(|v| mesh.positions()[v.index()])
+            .collect();
+        let hull = convex_hull_in_plane(&corners, normal);
+        if hull.len() >= 3 && hull.len() <= MAX_SHOOTER_VERTICES {
+            parts.push(hull);
+        }
+    }
+    parts
 }
 
 /// The convex hull of points lying in a plane with unit `normal` (Andrew's monotone chain in

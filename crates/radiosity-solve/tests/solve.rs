@@ -588,3 +588,85 @@ fn every_form_factor_method_is_selectable_from_the_scene() {
         assert_eq!(o.method.kind().name(), m.name());
     }
 }
+
+/// The five faces (no bottom) of a box over x0..x1, z0..z1 standing on y = 0, `h` tall, as
+/// JSON polygons wound counter-clockwise seen from outside.
+fn box_faces(x0: f32, x1: f32, z0: f32, z1: f32, h: f32) -> String {
+    let faces = [
+        [[x0, h, z1], [x1, h, z1], [x1, h, z0], [x0, h, z0]],
+        [[x0, 0.0, z1], [x1, 0.0, z1], [x1, h, z1], [x0, h, z1]],
+        [[x1, 0.0, z0], [x0, 0.0, z0], [x0, h, z0], [x1, h, z0]],
+        [[x1, 0.0, z1], [x1, 0.0, z0], [x1, h, z0], [x1, h, z1]],
+        [[x0, 0.0, z0], [x0, 0.0, z1], [x0, h, z1], [x0, h, z0]],
+    ];
+    let faces: Vec<String> = faces
+        .iter()
+        .map(|f| {
+            let corners: Vec<String> = f
+                .iter()
+                .map(|c| format!("[{},{},{}]", c[0], c[1], c[2]))
+                .collect();
+            format!("[{}]", corners.join(","))
+        })
+        .collect();
+    format!("[{}]", faces.join(","))
+}
+
+/// One glowing black floor patch with a flat black box standing on each of two opposite
+/// corners, and a grey ceiling 2 above: the hemicube shoots the floor's open part only, taking
+/// the two buried corners' exact form factors out of the ceiling's values. It matches the
+/// analytic method (whose rays find the corners dark) within 1% over the ceiling: +0.6%.
+/// (Taking out one convex hull around both corners, 0.44 of the patch where 0.125 is buried:
+/// −36%. The boxes are flat because the hemicube sees from one eye in the open part, and the
+/// sides of boxes a quarter tall would hide from the ceiling 5% of the floor that it sees.)
+#[test]
+fn a_patch_under_two_boxes_shoots_from_what_lies_between_them() {
+    let s = scene(&format!(
+        r#"{{"materials": {{"glow": {{"reflectance": [0, 0, 0], "emission": [1, 1, 1]}},
+                           "grey": {{"reflectance": [0.5, 0.5, 0.5]}},
+                           "black": {{"reflectance": [0, 0, 0]}}}},
+            "objects": [
+              {{"name": "floor", "material": "glow",
+                "polygons": [[[-0.5,0,0.5],[0.5,0,0.5],[0.5,0,-0.5],[-0.5,0,-0.5]]]}},
+              {{"name": "ceiling", "material": "grey",
+                "polygons": [[[-2,2,-2],[2,2,-2],[2,2,2],[-2,2,2]]]}},
+              {{"name": "a", "material": "black", "polygons": {}}},
+              {{"name": "b", "material": "black", "polygons": {}}}]}}"#,
+        box_faces(-0.5, -0.25, -0.5, -0.25, 0.03),
+        box_faces(0.25, 0.5, 0.25, 0.5, 0.03),
+    ));
+    let settings = MeshSettings {
+        patch_size: Some(1.0),
+        element_size: Some(0.125),
+        ..MeshSettings::default()
+    };
+    let ceiling = |kind: MethodKind, accurate: bool| {
+        let mesh = Mesh::from_scene_with(&s, &settings).unwrap();
+        let mut o = options(&s, kind, 1e-3);
+        if accurate {
+            o.method = Method::accurate(kind);
+        }
+        let mut solver = Solver::new(&s, mesh, o).unwrap();
+        solver.run(|_| ControlFlow::Continue(())).unwrap();
+        let objects = solver.mesh().element_object();
+        // Only the ceiling reflects: what it has is what the floor sent it.
+        let ceiling: Vec<f64> = solver
+            .leaves()
+            .iter()
+            .zip(solver.radiosity())
+            .filter(|(e, _)| objects[e.index()] == 1)
+            .map(|(_, b)| b.x)
+            .collect();
+        ceiling
+    };
+    let exact = ceiling(MethodKind::Analytic, true);
+    let ours = ceiling(MethodKind::Hemicube, false);
+    let total = |v: &[f64]| v.iter().sum::<f64>();
+    assert!(total(&exact) > 0.0);
+    let mean_error = total(&ours) / total(&exact) - 1.0;
+    eprintln!("ceiling mean against analytic: {:+.2}%", 100.0 * mean_error);
+    assert!(
+        mean_error.abs() < 0.01,
+        "ceiling's mean off by {mean_error}"
+    );
+}
