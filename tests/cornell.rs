@@ -4,32 +4,25 @@
 //!
 //! One test per form-factor method, each one solve at the scene's default settings (10,398
 //! elements): about 1 s with the hemicube, 15 s with analytic and 45 s with ray-cast in
-//! release on two cores. Tolerances are what each method achieves plus at least three of the
-//! reference's standard errors, never looser than the 2% (objects) and 5% (points,
-//! render).
+//! release on two cores. The objects' tolerances are what each method achieves plus at least
+//! three of the reference's standard errors, never looser than the 2%; every point,
+//! on the blocks too, is held to the 5%, and the render to 3% (the 5%).
 
 mod cornell_support;
 
 use cornell_support as support;
 use radiosity_scene::FormFactorMethod;
 
-/// Objects on the blocks, for the point check (see [`Tolerances::block_points_mean_low`]).
+/// Objects on the blocks, whose points' errors are reported apart.
 const BLOCKS: [&str; 2] = ["short_block", "tall_block"];
 
 struct Tolerances {
     /// Largest |relative error| per channel of a per-object mean.
     objects: f64,
-    /// Largest |relative error| per channel at a reference point (points on the blocks aside),
-    /// compared with the leaf that contains it. The points were chosen smooth over 2.5% of
-    /// the scene's diagonal, about one default element.
+    /// Largest |relative error| per channel at a reference point, compared with the leaf that
+    /// contains it. The points were chosen smooth over 2.5% of the scene's diagonal, about one
+    /// default element.
     points: f64,
-    /// FIXME: points on the blocks' sides come out low (up to 6.3% with the hemicube, 3.2%
-    /// with analytic, all methods 1.5-1.8% on average, as the same mesh's exact solve does);
-    /// their mean error is asserted negative and above minus this. The hemicube's worst, on
-    /// the short block's side facing the tall one, misses the light of the back wall's upper
-    /// patches, which see it past the tall block's top edge from part of their area and not
-    /// from their centre.
-    block_points_mean_low: f64,
     /// Relative RMSE of our render against the reference image.
     render: f64,
 }
@@ -58,39 +51,36 @@ fn check(method: FormFactorMethod, tol: &Tolerances) {
     }
 
     let points = support::compare_points(&scene, &solver, &reference);
-    let (mut block_errors, mut block_worst) = (Vec::new(), 0.0f64);
-    for ((_, _, err), p) in points.iter().zip(&reference.points) {
-        if BLOCKS.contains(&p.object.as_str()) {
-            block_errors.push(err.element_sum() / 3.0);
-            block_worst = block_worst.max(err.abs().max_element());
-        }
-    }
-    let mean = block_errors.iter().sum::<f64>() / block_errors.len() as f64;
-    let worst = points
+    let worst = |on_blocks: bool| {
+        points
+            .iter()
+            .zip(&reference.points)
+            .filter(|(_, p)| BLOCKS.contains(&p.object.as_str()) == on_blocks)
+            .map(|((_, _, err), _)| err.abs().max_element())
+            .fold(0.0, f64::max)
+    };
+    let on_blocks: Vec<f64> = points
         .iter()
         .zip(&reference.points)
-        .filter(|(_, p)| !BLOCKS.contains(&p.object.as_str()))
-        .map(|((_, _, err), _)| err.abs().max_element())
-        .fold(0.0, f64::max);
+        .filter(|(_, p)| BLOCKS.contains(&p.object.as_str()))
+        .map(|((_, _, err), _)| err.element_sum() / 3.0)
+        .collect();
     eprintln!(
-        "{what}: points off the blocks within {:.2}%, block points' mean {:.2}% (worst {:.2}%)",
-        worst * 100.0,
-        mean * 100.0,
-        block_worst * 100.0
+        "{what}: points off the blocks within {:.2}%, on the blocks within {:.2}% (mean {:+.2}%)",
+        worst(false) * 100.0,
+        worst(true) * 100.0,
+        on_blocks.iter().sum::<f64>() / on_blocks.len() as f64 * 100.0
     );
     for ((r, ours, err), p) in points.iter().zip(&reference.points) {
+        let se = (p.standard_error / p.radiance).max_element();
         assert!(
-            BLOCKS.contains(&p.object.as_str()) || err.abs().max_element() <= tol.points,
-            "{what}: point on {} at {} has L = {ours:.4} against {r:.4}",
+            err.abs().max_element() <= tol.points,
+            "{what}: point on {} at {} has L = {ours:.4} against {r:.4} (± {:.2}%)",
             p.object,
-            p.position
+            p.position,
+            se * 100.0
         );
     }
-    assert!(
-        mean < 0.0 && mean > -tol.block_points_mean_low,
-        "{what}: block points' mean error {:.2}% (FIXME in Tolerances)",
-        mean * 100.0
-    );
 
     let image = support::render(&scene, &solver, &reference);
     let rmse = support::relative_rmse(&image, &reference.image);
@@ -103,11 +93,17 @@ fn check(method: FormFactorMethod, tol: &Tolerances) {
     );
 }
 
-/// Achieved: objects within 0.38% (ceiling, blue), points off the blocks within 3.45%, block
-/// points 1.8% low on average (worst 6.3%), render 1.78%. (With one eye per shooter: 3.32%,
-/// 1.6% and 5.9%, though each leaf is twice as far from the analytic method's solve: see
-/// `cornell_hemicube_leaves_match_the_analytic_solve`. The lights' patches now render 2 × 2
+/// Achieved: objects within 0.26% (tall block, red), points off the blocks within 3.14%, on
+/// the blocks within 4.56% (1.5% low on average), render 1.78%. (One eye per shooter puts
+/// each leaf twice as far from the analytic method's solve: see
+/// `cornell_hemicube_leaves_match_the_analytic_solve`. The lights' patches render 2 × 2
 /// hemicubes each.)
+///
+/// The worst point, on the short block's side facing the tall one, read 6.3% low while a
+/// floor patch under both blocks' corners took the convex hull of its buried leaves, most
+/// of its open part between them, for the part that emits nothing (the point lost 43% of that
+/// patch's light); one part per block: 4.9%; the weak shots' exact values for groups within
+/// 2.5 shooter radii, not 2 (the tall block's side lights that point from 2.3): 4.6%.
 ///
 /// Receivers whose plane cuts a shooter with the eye behind it (a block's side over a floor
 /// patch beside it) take their value from rays: the z-buffer saw only the block from there,
@@ -121,17 +117,16 @@ fn cornell_hemicube_matches_path_tracer() {
     check(
         FormFactorMethod::Hemicube,
         &Tolerances {
-            objects: 0.007,
+            objects: 0.006,
             points: 0.05,
-            block_points_mean_low: 0.02,
             render: 0.03,
         },
     );
 }
 
 /// Analytic (Lambert's contour formula, 25 visibility rays). Achieved: objects within 0.89%
-/// (ceiling, blue), points off the blocks within 4.69%, block points 1.6% low on average,
-/// render 1.77%.
+/// (ceiling, blue), points off the blocks within 4.70% (a floor point behind the tall block,
+/// ± 0.19%), on the blocks within 3.17% (1.5% low on average), render 1.77%.
 ///
 /// The blocks read 4.2% and 2.5% low while patches straddling a block's footprint shot their
 /// mean radiosity, part of it into the block's closed interior; they shoot their open part's
@@ -143,14 +138,13 @@ fn cornell_analytic_matches_path_tracer() {
         &Tolerances {
             objects: 0.012,
             points: 0.05,
-            block_points_mean_low: 0.02,
             render: 0.03,
         },
     );
 }
 
 /// Ray-cast. Achieved: objects within 0.68% (ceiling, blue), points off the blocks within
-/// 4.01%, block points 1.6% low on average, render 1.77%.
+/// 4.03%, on the blocks within 3.60% (1.8% low on average), render 1.77%.
 ///
 /// At 1,500 elements and with patches straddling the blocks' footprints shooting their mean,
 /// the blocks read up to 6.7% low and the walls 3% low; at the default mesh, with the open
@@ -162,7 +156,6 @@ fn cornell_raycast_matches_path_tracer() {
         &Tolerances {
             objects: 0.011,
             points: 0.05,
-            block_points_mean_low: 0.02,
             render: 0.03,
         },
     );
@@ -172,7 +165,7 @@ fn cornell_raycast_matches_path_tracer() {
 /// against the analytic method's `accurate` preset (exact form factors, 64 visibility rays
 /// per receiver; checked against closed forms in radiosity-formfactor), over the leaves that
 /// are lit (a twentieth of the mean and up, not buried under a block). The hemicube at its
-/// defaults: median 1.7%, 90th percentile 4.0%. With one eye per shooter, the lights' shadows
+/// defaults: median 1.3%, 90th percentile 3.8%. With one eye per shooter, the lights' shadows
 /// are a point light's: 8.9% at the 90th percentile (at 10k elements, 3.5% against 1.7%).
 #[test]
 fn cornell_hemicube_leaves_match_the_analytic_solve() {
