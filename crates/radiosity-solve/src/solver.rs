@@ -1003,34 +1003,29 @@ fn buried_parts(mesh: &Mesh, buried: &[ElementId], normal: Vec3) -> Vec<Vec<Vec3
         }
         i
     }
-    for i in 0..buried.len() {
-        for j in i + 1..buried.len() {
-            let (a, b) = (
-                mesh.element_vertices(buried[i]),
-                mesh.element_vertices(buried[j]),
-            );
-            if a.iter().any(|v| b.contains(v)) {
-                let (ri, rj) = (find(&mut root, i), find(&mut root, j));
-                root[ri] = rj;
-            }
+    let mut first_at = std::collections::HashMap::new();
+    for (i, &e) in buried.iter().enumerate() {
+        for &v in mesh.element_vertices(e) {
+            let j = *first_at.entry(v).or_insert(i);
+            let (ri, rj) = (find(&mut root, i), find(&mut root, j));
+            root[ri] = rj;
         }
     }
-    let mut parts = Vec::new();
-    for r in 0..buried.len() {
-        if find(&mut root, r) != r {
-            continue;
-        }
-        let corners: Vec<Vec3> = (0..buried.len())
-            .filter(|&i| find(&mut root, i) == r)
-            .flat_map(|i| mesh.element_vertices(buried[i]))
-            .map(|v| mesh.positions()[v.index()])
-            .collect();
-        let hull = convex_hull_in_plane(&corners, normal);
-        if hull.len() >= 3 && hull.len() <= MAX_SHOOTER_VERTICES {
-            parts.push(hull);
-        }
+    // Each set's corners (in the order of the sets' roots: the same on every run).
+    let mut corners: std::collections::BTreeMap<usize, Vec<Vec3>> = Default::default();
+    for (i, &e) in buried.iter().enumerate() {
+        let r = find(&mut root, i);
+        let positions = mesh
+            .element_vertices(e)
+            .iter()
+            .map(|v| mesh.positions()[v.index()]);
+        corners.entry(r).or_default().extend(positions);
     }
-    parts
+    corners
+        .values()
+        .map(|c| convex_hull_in_plane(c, normal))
+        .filter(|hull| hull.len() >= 3 && hull.len() <= MAX_SHOOTER_VERTICES)
+        .collect()
 }
 
 /// The convex hull of points lying in a plane with unit `normal` (Andrew's monotone chain in
