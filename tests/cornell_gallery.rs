@@ -3,9 +3,9 @@
 //! light), against Mitsuba 3 (`tests/data/reference/spot_gallery`): per-object radiosity,
 //! surface points and the render, for each form-factor method at the scene's settings. It
 //! checks what the Cornell box does not: non-surface lights with shadows, a spot cone and a
-//! transformed object. The hemicube (14,484 leaves) solves in about 3 s here and runs in CI;
-//! the point methods take 1.5 min (analytic) and 2 min (ray-cast) and run with
-//! `cargo test --release --test cornell_gallery -- --ignored`.
+//! transformed object. The hemicube (14,484 leaves) solves in about 3 s here; the point
+//! methods take 1.5 min (analytic) and 2 min (ray-cast) alone, 3 min side by side as the
+//! test runner puts them on two cores.
 //!
 //! The scene sets its patches to 0.45 m (three element sizes; the default is five, 0.74 m
 //! here), as a scene lit by a spot and a lamp close to the ceiling should: a patch shoots its
@@ -43,13 +43,11 @@ fn spot_gallery_hemicube_matches_path_tracer() {
 }
 
 #[test]
-#[ignore = "1.5 minutes: run with --ignored"]
 fn spot_gallery_analytic_matches_path_tracer() {
     check(FormFactorMethod::Analytic);
 }
 
 #[test]
-#[ignore = "2 minutes: run with --ignored"]
 fn spot_gallery_raycast_matches_path_tracer() {
     check(FormFactorMethod::Raycast);
 }
