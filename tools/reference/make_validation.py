@@ -54,8 +54,7 @@ def main():
            "integrator (unbounded depth) run on the same scene files by",
            "[`tools/reference/reference.py`](../tools/reference/reference.py); its numbers, seeds and",
            "commands are in [`tests/data/reference/`](../tests/data/reference/README.md). The tests",
-           "in `tests/cornell*.rs` assert these figures (in CI, all but the spot gallery's point",
-           "methods, which run with `--ignored`). This page is",
+           "in `tests/cornell*.rs` assert these figures, all of them in CI. This page is",
            "made by `tools/reference/make_validation.py` from the output of the `validation` example:",
            "", "```sh",
            "cargo run --release -p radiosity --example validation -- scenes/cornell_box.json cornell_box target/validation hemicube analytic raycast",
@@ -124,12 +123,14 @@ def main():
                 "RMS over objects and channels of the per-object error, against solve time, as shooting "
                 "proceeds (solid: radiosity shot so far; dashed: with the ambient term of Cohen et al. 1988).", ""]
     out += ["## Known disagreements", "",
-            "- Points on the Cornell box's blocks read low: on average 1.6% with every method (worst",
-            "  5.9% with the hemicube, 3.1% analytic, 3.8% ray-cast); the tests assert the mean as it",
-            "  is (FIXME).",
-            "- Coarser than the default mesh, at 5,000 elements, the Cornell box's floor reads 2.3% high",
-            "  with the hemicube and its ceiling 2% high with the point methods (within 1% at 2,000 and",
-            "  10,000): the light's patch is wider there than the blocks' penumbrae it casts.", ""]
+            "- Points on the Cornell box's blocks read low on average, 1.5-1.8% with every method",
+            "  (worst 4.6% with the hemicube, 3.2% analytic, 3.6% ray-cast), as the analytic method's",
+            "  exact solve of the same mesh does: the default mesh's own error on the blocks' sides.",
+            "  Every point of every method is within the 5% the tests hold them to.",
+            "- Coarser than the default mesh the Cornell box drifts: at 5,000 elements its ceiling",
+            "  reads 2.4% high with the analytic method (the hemicube within 0.34%), at 2,000 the",
+            "  short block 2.5% low with the hemicube: the light's patch is wider there than the",
+            "  blocks' penumbrae it casts (`examples/validation` with `hemicube:5000`, say).", ""]
     with open(os.path.join(DOCS, "validation.md"), "w") as f:
         f.write("\n".join(out))
     print("wrote docs/validation.md")
