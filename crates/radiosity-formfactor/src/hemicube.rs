@@ -262,11 +262,12 @@ const RECIPROCITY_FAR_RADII: f32 = 5.0;
 /// a group lying wholly beyond this many shooter radii takes the classic value. Within 5 radii
 /// of a patch lies a quarter of a room's surface or more, whose exact values would cost as
 /// much as the rest of the shot; the classic value's error there (a few percent low next to
-/// the shooter) matters little in shots that carry a hundredth of the light or less, except
-/// where many such shots light one place from close by: the Cornell box's short block, lit
-/// from the tall block's side 2.3 radii away, read 4.9% low at a point with 2 radii (4.6%
-/// with 2.5, 3 or 4; the 100k solve's time the same with 2.5, 15–35% longer with 3).
-const GROUP_FAR_RADII: f32 = 2.5;
+/// the shooter) matters little in shots that carry a hundredth of the light or less. Nor is
+/// the bound free to move: the classic values from the shooter's centre run low near it and
+/// high beyond, summing right only together, so exact values out to 2.5 radii made a shot in
+/// a closed cube hand on up to 1.3% more than its power (the Cornell box's worst point read
+/// 0.3 points better).
+const GROUP_FAR_RADII: f32 = 2.0;
 
 /// The tag of a triangle the hemicube does not draw: one wholly behind the shooter's plane, or
 /// the back of a face that has another face back to back with it (element ids are checked to
