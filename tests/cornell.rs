@@ -93,8 +93,8 @@ fn check(method: FormFactorMethod, tol: &Tolerances) {
     );
 }
 
-/// Achieved: objects within 0.26% (tall block, red), points off the blocks within 3.14%, on
-/// the blocks within 4.56% (1.5% low on average), render 1.78%. (One eye per shooter puts
+/// Achieved: objects within 0.17% (green wall, green), points off the blocks within 3.17%, on
+/// the blocks within 4.07% (1.2% low on average), render 1.78%. (One eye per shooter puts
 /// each leaf twice as far from the analytic method's solve: see
 /// `cornell_hemicube_leaves_match_the_analytic_solve`. The lights' patches render 2 × 2
 /// hemicubes each.)
@@ -102,8 +102,8 @@ fn check(method: FormFactorMethod, tol: &Tolerances) {
 /// The worst point, on the short block's side facing the tall one, read 6.3% low while a
 /// floor patch under both blocks' corners took the convex hull of its buried leaves, most
 /// of its open part between them, for the part that emits nothing (the point lost 43% of that
-/// patch's light); one part per block: 4.9%; the weak shots' exact values for groups within
-/// 2.5 shooter radii, not 2 (the tall block's side lights that point from 2.3): 4.6%.
+/// patch's light); with one hull per block 4.9%, and with the buried leaves themselves
+/// (merged into convex pieces, no hull over a staircase of leaves) 4.1%.
 ///
 /// Receivers whose plane cuts a shooter with the eye behind it (a block's side over a floor
 /// patch beside it) take their value from rays: the z-buffer saw only the block from there,
@@ -117,7 +117,7 @@ fn cornell_hemicube_matches_path_tracer() {
     check(
         FormFactorMethod::Hemicube,
         &Tolerances {
-            objects: 0.006,
+            objects: 0.005,
             points: 0.05,
             render: 0.03,
         },
@@ -165,7 +165,7 @@ fn cornell_raycast_matches_path_tracer() {
 /// against the analytic method's `accurate` preset (exact form factors, 64 visibility rays
 /// per receiver; checked against closed forms in radiosity-formfactor), over the leaves that
 /// are lit (a twentieth of the mean and up, not buried under a block). The hemicube at its
-/// defaults: median 1.3%, 90th percentile 3.8%. With one eye per shooter, the lights' shadows
+/// defaults: median 1.2%, 90th percentile 3.6%. With one eye per shooter, the lights' shadows
 /// are a point light's: 8.9% at the 90th percentile (at 10k elements, 3.5% against 1.7%).
 #[test]
 fn cornell_hemicube_leaves_match_the_analytic_solve() {

@@ -478,7 +478,11 @@ impl Solver {
                     .filter(|&&k| self.buried[k as usize])
                     .map(|&k| self.leaf_ids[k as usize])
                     .collect();
-                buried_parts(mesh, &buried, mesh.patch_normals()[p])
+                {
+                    let corners = mesh.patch_corners(PatchId(p as u32));
+                    let along = (corners[1] - corners[0]).normalize();
+                    buried_parts(mesh, &buried, mesh.patch_normals()[p], along)
+                }
             } else {
                 Vec::new()
             };
@@ -988,44 +992,74 @@ pub(crate) fn light_on_elements(
     (results.into_iter().map(|r| r.0).collect(), rays)
 }
 
-/// The buried part of a patch (unit `normal`) as convex polygons: the leaves `buried` in sets
-/// that share vertices, each set's convex hull. (One hull over all of them, where two boxes
-/// stand on one patch, took in the open part between them: the Cornell box's floor patch
-/// under both blocks' corners lit the short block's side facing the tall one 43% short.) A
-/// hull of more vertices than a shooter may have is left out.
-fn buried_parts(mesh: &Mesh, buried: &[ElementId], normal: Vec3) -> Vec<Vec<Vec3>> {
-    // Union-find over the leaves, joined where two share a vertex (the mesh is conforming).
-    let mut root: Vec<usize> = (0..buried.len()).collect();
-    fn find(root: &mut [usize], mut i: usize) -> usize {
-        while root[i] != i {
-            root[i] = root[root[i]];
-            i = root[i];
+/// The buried part of a patch as convex polygons in its plane (unit `normal`, `along` its
+/// first edge): exactly the leaves `buried`, merged where two pieces make a convex one (the
+/// hull of both no larger than the two), first along each row of leaves, then piece with
+/// piece. The dark parts are then what the solver's books call buried, no more: one convex
+/// hull over all of them, where two boxes stand on one patch, took in the open part between
+/// them (the Cornell box's floor patch under both blocks' corners lit the short block's side
+/// facing the tall one 43% short); one hull per set of leaves that touch took in the open
+/// corners of the staircase of leaves along a slanted edge (the blocks' points 1.5% low on
+/// average and 4.9% at worst, against 1.2% and 4.1%).
+fn buried_parts(mesh: &Mesh, buried: &[ElementId], normal: Vec3, along: Vec3) -> Vec<Vec<Vec3>> {
+    let across = normal.cross(along);
+    let mut order: Vec<(f32, f32, ElementId)> = buried
+        .iter()
+        .map(|&e| {
+            let c = mesh.element_centres()[e.index()];
+            (c.dot(across), c.dot(along), e)
+        })
+        .collect();
+    order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    // A piece: its convex polygon and its area.
+    let merged = |a: &(Vec<Vec3>, f32), b: &(Vec<Vec3>, f32)| {
+        let both: Vec<Vec3> = a.0.iter().chain(&b.0).copied().collect();
+        let hull = convex_hull_in_plane(&both, normal);
+        let area = a.1 + b.1;
+        (hull.len() <= MAX_SHOOTER_VERTICES && polygon_area(&hull, normal) <= area * (1.0 + 1e-4))
+            .then_some((hull, area))
+    };
+    let mut pieces: Vec<(Vec<Vec3>, f32)> = Vec::new();
+    for &(_, _, e) in &order {
+        let leaf = (
+            mesh.element_vertices(e)
+                .iter()
+                .map(|v| mesh.positions()[v.index()])
+                .collect(),
+            mesh.element_areas()[e.index()],
+        );
+        match pieces.last().and_then(|last| merged(last, &leaf)) {
+            Some(m) => *pieces.last_mut().unwrap() = m,
+            None => pieces.push(leaf),
         }
-        i
     }
-    let mut first_at = std::collections::HashMap::new();
-    for (i, &e) in buried.iter().enumerate() {
-        for &v in mesh.element_vertices(e) {
-            let j = *first_at.entry(v).or_insert(i);
-            let (ri, rj) = (find(&mut root, i), find(&mut root, j));
-            root[ri] = rj;
+    // The rows' runs, merged piece with piece while any two make a convex one.
+    'merging: loop {
+        for i in 0..pieces.len() {
+            for j in i + 1..pieces.len() {
+                if let Some(m) = merged(&pieces[i], &pieces[j]) {
+                    pieces[i] = m;
+                    pieces.swap_remove(j);
+                    continue 'merging;
+                }
+            }
         }
+        break;
     }
-    // Each set's corners (in the order of the sets' roots: the same on every run).
-    let mut corners: std::collections::BTreeMap<usize, Vec<Vec3>> = Default::default();
-    for (i, &e) in buried.iter().enumerate() {
-        let r = find(&mut root, i);
-        let positions = mesh
-            .element_vertices(e)
-            .iter()
-            .map(|v| mesh.positions()[v.index()]);
-        corners.entry(r).or_default().extend(positions);
-    }
-    corners
-        .values()
-        .map(|c| convex_hull_in_plane(c, normal))
-        .filter(|hull| hull.len() >= 3 && hull.len() <= MAX_SHOOTER_VERTICES)
-        .collect()
+    pieces.into_iter().map(|(polygon, _)| polygon).collect()
+}
+
+/// The area of a convex polygon in a plane with unit `normal` (a fan from its first corner,
+/// so that coordinates far from the origin lose nothing to cancellation).
+fn polygon_area(polygon: &[Vec3], normal: Vec3) -> f32 {
+    let Some(&o) = polygon.first() else {
+        return 0.0;
+    };
+    let twice: f32 = polygon
+        .windows(2)
+        .map(|w| (w[0] - o).cross(w[1] - o).dot(normal))
+        .sum();
+    0.5 * twice.abs()
 }
 
 /// The convex hull of points lying in a plane with unit `normal` (Andrew's monotone chain in

@@ -612,15 +612,24 @@ fn box_faces(x0: f32, x1: f32, z0: f32, z1: f32, h: f32) -> String {
     format!("[{}]", faces.join(","))
 }
 
-/// One glowing black floor patch with a flat black box standing on each of two opposite
-/// corners, and a grey ceiling 2 above: the hemicube shoots the floor's open part only, taking
-/// the two buried corners' exact form factors out of the ceiling's values. It matches the
-/// analytic method (whose rays find the corners dark) within 1% over the ceiling: +0.6%.
-/// (Taking out one convex hull around both corners, 0.44 of the patch where 0.125 is buried:
-/// −36%. The boxes are flat because the hemicube sees from one eye in the open part, and the
-/// sides of boxes a quarter tall would hide from the ceiling 5% of the floor that it sees.)
-#[test]
-fn a_patch_under_two_boxes_shoots_from_what_lies_between_them() {
+/// One glowing black floor patch with flat black boxes standing on it (`boxes`, given as
+/// x0, x1, z0, z1) and a grey ceiling 2 above: the hemicube shoots the floor's open part only,
+/// taking the buried parts' exact form factors out of the ceiling's values. Returns the
+/// ceiling's mean against the analytic method's (whose rays find the buried parts dark),
+/// less 1. The boxes are flat (0.005 tall) because the hemicube sees from one eye in the open
+/// part: the sides of boxes 0.03 tall already hide from the ceiling 1.4% of the open floor
+/// that it sees (L-shaped footprint below), a quarter tall 5%.
+fn ceiling_under_boxes_against_analytic(boxes: &[[f32; 4]]) -> f64 {
+    let objects: Vec<String> = boxes
+        .iter()
+        .enumerate()
+        .map(|(k, b)| {
+            format!(
+                r#"{{"name": "box{k}", "material": "black", "polygons": {}}}"#,
+                box_faces(b[0], b[1], b[2], b[3], 0.005)
+            )
+        })
+        .collect();
     let s = scene(&format!(
         r#"{{"materials": {{"glow": {{"reflectance": [0, 0, 0], "emission": [1, 1, 1]}},
                            "grey": {{"reflectance": [0.5, 0.5, 0.5]}},
@@ -630,10 +639,8 @@ fn a_patch_under_two_boxes_shoots_from_what_lies_between_them() {
                 "polygons": [[[-0.5,0,0.5],[0.5,0,0.5],[0.5,0,-0.5],[-0.5,0,-0.5]]]}},
               {{"name": "ceiling", "material": "grey",
                 "polygons": [[[-2,2,-2],[2,2,-2],[2,2,2],[-2,2,2]]]}},
-              {{"name": "a", "material": "black", "polygons": {}}},
-              {{"name": "b", "material": "black", "polygons": {}}}]}}"#,
-        box_faces(-0.5, -0.25, -0.5, -0.25, 0.03),
-        box_faces(0.25, 0.5, 0.25, 0.5, 0.03),
+              {}]}}"#,
+        objects.join(",")
     ));
     let settings = MeshSettings {
         patch_size: Some(1.0),
@@ -650,23 +657,40 @@ fn a_patch_under_two_boxes_shoots_from_what_lies_between_them() {
         solver.run(|_| ControlFlow::Continue(())).unwrap();
         let objects = solver.mesh().element_object();
         // Only the ceiling reflects: what it has is what the floor sent it.
-        let ceiling: Vec<f64> = solver
+        solver
             .leaves()
             .iter()
             .zip(solver.radiosity())
             .filter(|(e, _)| objects[e.index()] == 1)
             .map(|(_, b)| b.x)
-            .collect();
-        ceiling
+            .sum::<f64>()
     };
     let exact = ceiling(MethodKind::Analytic, true);
-    let ours = ceiling(MethodKind::Hemicube, false);
-    let total = |v: &[f64]| v.iter().sum::<f64>();
-    assert!(total(&exact) > 0.0);
-    let mean_error = total(&ours) / total(&exact) - 1.0;
-    eprintln!("ceiling mean against analytic: {:+.2}%", 100.0 * mean_error);
-    assert!(
-        mean_error.abs() < 0.01,
-        "ceiling's mean off by {mean_error}"
+    assert!(exact > 0.0);
+    ceiling(MethodKind::Hemicube, false) / exact - 1.0
+}
+
+/// Two boxes on opposite corners of the patch, an eighth of it each: +0.11%. One convex hull
+/// around both corners, 0.44 of the patch where 0.125 is buried: −36%.
+#[test]
+fn a_patch_under_two_boxes_shoots_from_what_lies_between_them() {
+    let error =
+        ceiling_under_boxes_against_analytic(&[[-0.5, -0.25, -0.5, -0.25], [0.25, 0.5, 0.25, 0.5]]);
+    eprintln!(
+        "two boxes: ceiling's mean against analytic {:+.2}%",
+        100.0 * error
     );
+    assert!(error.abs() < 0.005, "ceiling's mean off by {error}");
+}
+
+/// Two boxes that touch, an L over 0.44 of the patch: +0.22%. Their convex hull, which takes
+/// in 0.28 of the patch that is open, for the buried part: −50%.
+#[test]
+fn a_patch_under_an_l_shaped_footprint_shoots_from_its_open_corner() {
+    let error = ceiling_under_boxes_against_analytic(&[
+        [-0.5, 0.5, -0.5, -0.25],
+        [-0.5, -0.25, -0.25, 0.5],
+    ]);
+    eprintln!("L: ceiling's mean against analytic {:+.2}%", 100.0 * error);
+    assert!(error.abs() < 0.005, "ceiling's mean off by {error}");
 }
