@@ -123,13 +123,13 @@ def main():
                 "RMS over objects and channels of the per-object error, against solve time, as shooting "
                 "proceeds (solid: radiosity shot so far; dashed: with the ambient term of Cohen et al. 1988).", ""]
     out += ["## Known disagreements", "",
-            "- Points on the Cornell box's blocks read low on average, 1.5-1.8% with every method",
-            "  (worst 4.6% with the hemicube, 3.2% analytic, 3.6% ray-cast), as the analytic method's",
+            "- Points on the Cornell box's blocks read low on average, 1.2-1.8% with every method",
+            "  (worst 4.1% with the hemicube, 3.2% analytic, 3.6% ray-cast), as the analytic method's",
             "  exact solve of the same mesh does: the default mesh's own error on the blocks' sides.",
             "  Every point of every method is within the 5% the tests hold them to.",
             "- Coarser than the default mesh the Cornell box drifts: at 5,000 elements its ceiling",
-            "  reads 2.4% high with the analytic method (the hemicube within 0.34%), at 2,000 the",
-            "  short block 2.5% low with the hemicube: the light's patch is wider there than the",
+            "  reads 2.4% high with the analytic method (the hemicube within 0.42%), at 2,000 the",
+            "  short block 2.4% low with the hemicube: the light's patch is wider there than the",
             "  blocks' penumbrae it casts (`examples/validation` with `hemicube:5000`, say).", ""]
     with open(os.path.join(DOCS, "validation.md"), "w") as f:
         f.write("\n".join(out))
