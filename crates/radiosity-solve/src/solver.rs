@@ -233,9 +233,9 @@ pub struct Solver {
     /// is partly buried.
     patch_open_area: Vec<f64>,
     patch_open_centroid: Vec<Option<Vec3>>,
-    /// For a patch partly buried, the convex hulls (in its plane) of its buried leaves, one
-    /// per set of leaves that touch (one per box standing on it): the parts no light leaves,
-    /// whose form factors the hemicube's exact values must not count.
+    /// For a patch partly buried, its buried leaves merged into convex pieces in its plane
+    /// (see [`buried_parts`]): the parts no light leaves, whose form factors the hemicube's
+    /// exact values must not count.
     patch_buried_parts: Vec<Vec<Vec<Vec3>>>,
     /// Per receiver: enclosed by back faces in every direction (the floor under a box).
     buried: Vec<bool>,
