@@ -5,8 +5,7 @@ use std::time::{Duration, Instant};
 
 use glam::{DVec3, Vec3};
 use radiosity_formfactor::{
-    FormFactors, GroupLinks, MAX_SHOOTER_VERTICES, Method, MethodKind, Receivers, Shooter,
-    Visibility,
+    FormFactors, GroupLinks, Method, MethodKind, Receivers, Shooter, Visibility,
 };
 use radiosity_mesh::{ElementId, Mesh, PatchId};
 use radiosity_scene::{FormFactorMethod, Light, LightKind, Quality, Scene};
@@ -478,11 +477,7 @@ impl Solver {
                     .filter(|&&k| self.buried[k as usize])
                     .map(|&k| self.leaf_ids[k as usize])
                     .collect();
-                {
-                    let corners = mesh.patch_corners(PatchId(p as u32));
-                    let along = (corners[1] - corners[0]).normalize();
-                    buried_parts(mesh, &buried, mesh.patch_normals()[p], along)
-                }
+                buried_parts(mesh, PatchId(p as u32), &buried)
             } else {
                 Vec::new()
             };
@@ -992,8 +987,8 @@ pub(crate) fn light_on_elements(
     (results.into_iter().map(|r| r.0).collect(), rays)
 }
 
-/// The buried part of a patch as convex polygons in its plane (unit `normal`, `along` its
-/// first edge): exactly the leaves `buried`, merged where two pieces make a convex one (the
+/// The buried part of patch `patch` as convex polygons in its plane: exactly its leaves
+/// `buried`, merged where two pieces make a convex one (the
 /// hull of both no larger than the two), first along each row of leaves, then piece with
 /// piece. The dark parts are then what the solver's books call buried, no more: one convex
 /// hull over all of them, where two boxes stand on one patch, took in the open part between
@@ -1001,7 +996,11 @@ pub(crate) fn light_on_elements(
 /// facing the tall one 43% short); one hull per set of leaves that touch took in the open
 /// corners of the staircase of leaves along a slanted edge (the blocks' points 1.5% low on
 /// average and 4.9% at worst, against 1.2% and 4.1%).
-fn buried_parts(mesh: &Mesh, buried: &[ElementId], normal: Vec3, along: Vec3) -> Vec<Vec<Vec3>> {
+fn buried_parts(mesh: &Mesh, patch: PatchId, buried: &[ElementId]) -> Vec<Vec<Vec3>> {
+    // Rows of leaves along the patch's first edge.
+    let normal = mesh.patch_normals()[patch.index()];
+    let corners = mesh.patch_corners(patch);
+    let along = (corners[1] - corners[0]).normalize();
     let across = normal.cross(along);
     let mut order: Vec<(f32, f32, ElementId)> = buried
         .iter()
@@ -1011,13 +1010,15 @@ fn buried_parts(mesh: &Mesh, buried: &[ElementId], normal: Vec3, along: Vec3) ->
         })
         .collect();
     order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
-    // A piece: its convex polygon and its area.
+    // A piece: its convex polygon and its area. Two merge when the hull of both is a
+    // shooter's polygon (few enough vertices) no larger than the two.
     let merged = |a: &(Vec<Vec3>, f32), b: &(Vec<Vec3>, f32)| {
         let both: Vec<Vec3> = a.0.iter().chain(&b.0).copied().collect();
         let hull = convex_hull_in_plane(&both, normal);
         let area = a.1 + b.1;
-        (hull.len() <= MAX_SHOOTER_VERTICES && polygon_area(&hull, normal) <= area * (1.0 + 1e-4))
-            .then_some((hull, area))
+        let fits = Shooter::try_new(patch.0, &hull, false)
+            .is_ok_and(|hull| hull.area() <= area * (1.0 + 1e-4));
+        fits.then_some((hull, area))
     };
     let mut pieces: Vec<(Vec<Vec3>, f32)> = Vec::new();
     for &(_, _, e) in &order {
@@ -1047,19 +1048,6 @@ fn buried_parts(mesh: &Mesh, buried: &[ElementId], normal: Vec3, along: Vec3) ->
         break;
     }
     pieces.into_iter().map(|(polygon, _)| polygon).collect()
-}
-
-/// The area of a convex polygon in a plane with unit `normal` (a fan from its first corner,
-/// so that coordinates far from the origin lose nothing to cancellation).
-fn polygon_area(polygon: &[Vec3], normal: Vec3) -> f32 {
-    let Some(&o) = polygon.first() else {
-        return 0.0;
-    };
-    let twice: f32 = polygon
-        .windows(2)
-        .map(|w| (w[0] - o).cross(w[1] - o).dot(normal))
-        .sum();
-    0.5 * twice.abs()
 }
 
 /// The convex hull of points lying in a plane with unit `normal` (Andrew's monotone chain in
