@@ -456,7 +456,7 @@ fn solve(session: &mut Session, args: &SolveArgs) -> Result<bool, Failure> {
     let flag = interrupted.clone();
     // Once per process: a second call (tests driving main twice) keeps the first handler.
     let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
-    let stop = session.solver().options().stop;
+    let stop = session.solver().options().stop.unshot_fraction;
     let mut progress = Progress::new(args);
     let mut last: Option<StepReport> = None;
     let reason = if interrupted.load(Ordering::SeqCst) {

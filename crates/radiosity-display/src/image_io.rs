@@ -35,11 +35,6 @@ impl Tonemap {
         }
     }
 
-    /// Parses a name as written by [`Tonemap::name`].
-    pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|t| t.name() == name)
-    }
-
     /// Applies the curve to one exposed value.
     pub fn apply(self, x: f32) -> f32 {
         let x = x.max(0.0);
@@ -52,6 +47,8 @@ impl Tonemap {
         }
     }
 }
+
+radiosity_scene::impl_names!(Tonemap, "tone-mapping curve");
 
 /// Rec. 709 luminance of linear RGB.
 pub fn luminance(c: Vec3) -> f32 {

@@ -51,12 +51,9 @@ impl Shading {
             Self::Wireframe => "wireframe",
         }
     }
-
-    /// Parses a name as written by [`Shading::name`].
-    pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|s| s.name() == name)
-    }
 }
+
+radiosity_scene::impl_names!(Shading, "shading mode");
 
 /// Triangles to render, with what every shading mode needs.
 #[derive(Clone, Debug, Default, PartialEq)]

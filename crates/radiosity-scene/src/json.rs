@@ -387,7 +387,7 @@ pub(crate) fn load_json_str(text: &str, path: &Path) -> Result<crate::Scene> {
     let solver = SolverSettings {
         form_factors: match &s.form_factors {
             None => defaults.form_factors,
-            Some(n) => FormFactorMethod::from_name(n).ok_or_else(|| {
+            Some(n) => n.parse::<FormFactorMethod>().map_err(|_| {
                 check.invalid(
                     "solver.form_factors",
                     format!("\"{n}\""),
@@ -397,7 +397,7 @@ pub(crate) fn load_json_str(text: &str, path: &Path) -> Result<crate::Scene> {
         },
         quality: match &s.quality {
             None => defaults.quality,
-            Some(n) => Quality::from_name(n).ok_or_else(|| {
+            Some(n) => n.parse::<Quality>().map_err(|_| {
                 check.invalid(
                     "solver.quality",
                     format!("\"{n}\""),

@@ -27,6 +27,7 @@ mod builder;
 mod error;
 mod geometry;
 mod json;
+mod names;
 mod obj;
 mod scene;
 mod warning;
@@ -34,6 +35,7 @@ mod warning;
 use std::path::Path;
 
 pub use error::{Error, Result};
+pub use names::UnknownName;
 pub use scene::{
     Camera, FormFactorMethod, Light, LightKind, Material, MaterialId, MeshSettings, Object,
     PointSource, Polygon, Quality, Rgb, Scene, SolverSettings, SourceLocation, Specular,

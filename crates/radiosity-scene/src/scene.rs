@@ -331,12 +331,9 @@ impl FormFactorMethod {
             Self::Analytic => "analytic",
         }
     }
-
-    /// Parses a name as written by [`FormFactorMethod::name`].
-    pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|m| m.name() == name)
-    }
 }
+
+crate::impl_names!(FormFactorMethod, "form-factor method");
 
 /// A named quality preset for the solver and form factors.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
@@ -362,12 +359,9 @@ impl Quality {
             Self::High => "high",
         }
     }
-
-    /// Parses a name as written by [`Quality::name`].
-    pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|q| q.name() == name)
-    }
 }
+
+crate::impl_names!(Quality, "quality preset");
 
 /// How to solve.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -92,7 +92,7 @@ fn main() {
                 (_, n) if n >= 5_000 => Some(60),
                 _ => None,
             };
-            options.max_shots = cap;
+            options.stop.max_shots = cap;
             let start = Instant::now();
             let mut solver = Solver::new(&scene, mesh, options).expect("solver");
             let reason = solver.run(|_| ControlFlow::Continue(())).expect("runs");

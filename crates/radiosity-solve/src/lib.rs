@@ -36,4 +36,4 @@ mod solver;
 
 pub use error::{Error, Result};
 pub use solver::refine::{RefineOptions, RefineReport};
-pub use solver::{Energy, Shot, Solver, SolverOptions, StepReport, StopReason};
+pub use solver::{Energy, Shot, Solver, SolverOptions, StepReport, Stop, StopReason};

@@ -25,12 +25,8 @@ const CHUNK: usize = 4096;
 pub struct SolverOptions {
     /// The form-factor estimator and its parameters.
     pub method: Method,
-    /// Stop when the unshot power is below this fraction of the emitted power.
-    pub stop: f64,
-    /// Stop after this many shots (lights included).
-    pub max_shots: Option<u64>,
-    /// Stop after this much time in [`Solver::run`].
-    pub time_limit: Option<Duration>,
+    /// When [`Solver::run`] stops.
+    pub stop: Stop,
     /// Overshooting (Feda & Purgathofer 1992): each patch also shoots the ambient estimate of
     /// the light it has yet to receive, so fewer shots reach the same stop.
     pub overshoot: bool,
@@ -57,9 +53,11 @@ impl SolverOptions {
         set_seed(&mut method, s.seed);
         Self {
             method,
-            stop: s.stop,
-            max_shots: s.max_shots,
-            time_limit: s.time_limit_s.map(Duration::from_secs_f64),
+            stop: Stop {
+                unshot_fraction: s.stop,
+                max_shots: s.max_shots,
+                time_limit: s.time_limit_s.map(Duration::from_secs_f64),
+            },
             overshoot: s.overshoot,
             refine: s.refine_threshold.map(|threshold| refine::RefineOptions {
                 threshold,
@@ -67,6 +65,63 @@ impl SolverOptions {
             }),
             seed: s.seed,
         }
+    }
+}
+
+/// When [`Solver::run`] stops shooting. The shot and time budgets count what one call of
+/// `run` does, so a resumed solve gets them afresh; the unshot fraction is the solution's.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stop {
+    /// Stop when the unshot power is below this fraction of the emitted power, in (0, 1).
+    pub unshot_fraction: f64,
+    /// Stop after this many shots (lights included) in one call.
+    pub max_shots: Option<u64>,
+    /// Stop after this much shooting time in one call.
+    pub time_limit: Option<Duration>,
+}
+
+impl Stop {
+    /// Stop when the unshot power is below `fraction` of the emitted power, with no budget.
+    pub fn below(fraction: f64) -> Self {
+        Self {
+            unshot_fraction: fraction,
+            max_shots: None,
+            time_limit: None,
+        }
+    }
+
+    /// The same, and also after `shots` shots in one call.
+    pub fn max_shots(self, shots: u64) -> Self {
+        Self {
+            max_shots: Some(shots),
+            ..self
+        }
+    }
+
+    /// The same, and also after `limit` of shooting in one call.
+    pub fn time_limit(self, limit: Duration) -> Self {
+        Self {
+            time_limit: Some(limit),
+            ..self
+        }
+    }
+
+    /// Refuses a fraction outside (0, 1).
+    pub fn validate(&self) -> Result<()> {
+        if !(self.unshot_fraction > 0.0 && self.unshot_fraction < 1.0) {
+            return Err(Error::Settings(format!(
+                "stop = {} must be in (0, 1)",
+                self.unshot_fraction
+            )));
+        }
+        Ok(())
+    }
+}
+
+impl Default for Stop {
+    /// [`SolverSettings::DEFAULT_STOP`](radiosity_scene::SolverSettings::DEFAULT_STOP), no budget.
+    fn default() -> Self {
+        Self::below(radiosity_scene::SolverSettings::DEFAULT_STOP)
     }
 }
 
@@ -272,12 +327,7 @@ impl Solver {
     /// Prepares a solve of `mesh` (built from `scene`) with `options`: emission becomes the
     /// initial radiosity and unshot radiosity; the scene's lights shoot first.
     pub fn new(scene: &Scene, mesh: Mesh, options: SolverOptions) -> Result<Self> {
-        if !(options.stop > 0.0 && options.stop < 1.0) {
-            return Err(Error::Settings(format!(
-                "stop = {} must be in (0, 1)",
-                options.stop
-            )));
-        }
+        options.stop.validate()?;
         let tiers = [
             coarsened(options.method, 0),
             coarsened(options.method, 1),
@@ -706,25 +756,32 @@ impl Solver {
         }))
     }
 
-    /// Steps until a stop criterion holds. `progress` sees every step's report and may
+    /// Changes when [`Solver::run`] stops, for example to resume a solve to a lower fraction.
+    pub fn set_stop(&mut self, stop: Stop) -> Result<()> {
+        stop.validate()?;
+        self.options.stop = stop;
+        Ok(())
+    }
+
+    /// Steps until a stop criterion holds ([`Stop`]; the budgets count this call's steps). `progress` sees every step's report and may
     /// return `ControlFlow::Break(())` to cancel; the solution stays valid.
     pub fn run(
         &mut self,
         mut progress: impl FnMut(&StepReport) -> ControlFlow<()>,
     ) -> Result<StopReason> {
-        let started = self.elapsed;
+        let (started, shots_before) = (self.elapsed, self.shots);
+        let stop = self.options.stop;
         loop {
-            if self.unshot_fraction() < self.options.stop {
+            if self.unshot_fraction() < stop.unshot_fraction {
                 return Ok(StopReason::Converged);
             }
-            if self.options.max_shots.is_some_and(|m| self.shots >= m) {
+            if stop
+                .max_shots
+                .is_some_and(|m| self.shots - shots_before >= m)
+            {
                 return Ok(StopReason::MaxShots);
             }
-            if self
-                .options
-                .time_limit
-                .is_some_and(|t| self.elapsed - started >= t)
-            {
+            if stop.time_limit.is_some_and(|t| self.elapsed - started >= t) {
                 return Ok(StopReason::TimeLimit);
             }
             match self.step()? {

@@ -27,7 +27,7 @@ fn cube(reflectance: [f32; 3], emission: [f32; 3]) -> Scene {
 fn options(scene: &Scene, kind: MethodKind, stop: f64) -> SolverOptions {
     let mut o = SolverOptions::from_scene(scene);
     o.method = Method::new(kind);
-    o.stop = stop;
+    o.stop.unshot_fraction = stop;
     o
 }
 
@@ -278,7 +278,7 @@ fn energy_balances_after_every_shot() {
     for overshoot in [false, true] {
         let mut o = options(&s, MethodKind::Hemicube, 1e-3);
         o.overshoot = overshoot;
-        o.max_shots = Some(150);
+        o.stop.max_shots = Some(150);
         let mesh = Mesh::from_scene_with(&s, &coarse(2000)).unwrap();
         let mut solver = Solver::new(&s, mesh, o).unwrap();
         let mut worst: f64 = 0.0;
@@ -354,7 +354,7 @@ fn the_same_bits_on_one_and_two_threads() {
                 .unwrap()
                 .install(|| {
                     let mut o = options(&s, kind, 1e-3);
-                    o.max_shots = Some(8);
+                    o.stop.max_shots = Some(8);
                     let mesh = Mesh::from_scene_with(&s, &coarse(1000)).unwrap();
                     let mut solver = Solver::new(&s, mesh, o).unwrap();
                     solver.run(|_| ControlFlow::Continue(())).unwrap();

@@ -63,7 +63,7 @@ fn main() {
             Some((m, e)) => (m, Some(e.parse::<u32>().unwrap())),
             None => (run.as_str(), None),
         };
-        let method = FormFactorMethod::from_name(name).unwrap();
+        let method: FormFactorMethod = name.parse().unwrap();
         let scene = support::scene(scene_path, method, elements);
         let setup = Instant::now();
         let mut solver = support::solver(&scene);
@@ -72,7 +72,7 @@ fn main() {
         let mut next = 0.0;
         loop {
             let t = solver.elapsed().as_secs_f64();
-            let done = solver.unshot_fraction() < solver.options().stop;
+            let done = solver.unshot_fraction() < solver.options().stop.unshot_fraction;
             if t >= next || done {
                 let plain = support::object_means(&scene, &solver, solver.radiosity());
                 let ambient =
