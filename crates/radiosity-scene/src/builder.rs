@@ -295,6 +295,14 @@ pub(crate) fn validate_material(m: &Material) -> Result<()> {
     Ok(())
 }
 
+impl Camera {
+    /// Refuses what cannot be rendered: a field of view outside (0, 180), no view direction,
+    /// an up parallel to it, a size outside 1..=32768 each way. `at` names the camera's origin.
+    pub fn validate(&self, at: &SourceLocation) -> Result<()> {
+        validate_camera(self, at)
+    }
+}
+
 /// Field of view in (0, 180), a view direction, an up not parallel to it, a positive size.
 pub(crate) fn validate_camera(c: &Camera, at: &SourceLocation) -> Result<()> {
     let err = |message: String| Error::Camera {

@@ -27,6 +27,12 @@ impl SourceLocation {
     pub fn new(file: Arc<Path>, line: Option<u32>) -> Self {
         Self { file, line }
     }
+
+    /// `file` with no line, for values that do not come from a file's lines (a JSON value, a
+    /// command-line flag, a scene built in code under a name of the caller's choice).
+    pub fn named(file: impl AsRef<Path>) -> Self {
+        Self::new(Arc::from(file.as_ref()), None)
+    }
 }
 
 impl fmt::Display for SourceLocation {
