@@ -1,5 +1,5 @@
-//! What both loaders share: turning raw polygons into checked [`Polygon`]s and a whole
-//! [`Scene`], with the validation that does not depend on the file format.
+//! The [`SceneBuilder`], which both loaders and scenes made in code go through: raw polygons
+//! become checked [`Polygon`]s and the whole a checked [`Scene`].
 
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
@@ -8,10 +8,11 @@ use glam::{Affine3A, Vec3};
 
 use crate::error::{Error, Result};
 use crate::geometry::{self, Prepared};
-use crate::warning::{Warning, WarningLog};
+use crate::validate;
+use crate::warning::WarningLog;
 use crate::{
-    Camera, Light, LightKind, Material, MaterialId, MeshSettings, Object, Polygon, Scene,
-    SolverSettings, SourceLocation,
+    Camera, Light, Material, MaterialId, MeshSettings, Object, Polygon, Scene, SolverSettings,
+    SourceLocation,
 };
 
 /// A polygon as a file gave it, before checks.
@@ -25,12 +26,37 @@ pub(crate) struct RawPolygon<'a> {
     pub(crate) face: usize,
 }
 
-/// Accumulates a scene while loaders run.
+/// Builds a checked [`Scene`] in code, the way the JSON and OBJ loaders do: materials,
+/// polygons (concave and non-planar ones triangulated, zero-area and repeated ones dropped
+/// with a [`Warning`](crate::Warning)), lights, a camera and settings; [`SceneBuilder::build`] checks the whole.
+///
+/// ```
+/// use glam::Vec3;
+/// use radiosity_scene::{Light, Material, SceneBuilder};
+///
+/// # fn main() -> Result<(), radiosity_scene::Error> {
+/// let mut builder = SceneBuilder::new("floor");
+/// let grey = builder.material(Material::diffuse("grey", Vec3::splat(0.5)));
+/// let floor = [Vec3::ZERO, Vec3::Z, Vec3::new(1.0, 0.0, 1.0), Vec3::X];
+/// builder.polygon("floor", &floor, grey)?;
+/// builder.light(Light::point("bulb", Vec3::new(0.5, 1.0, 0.5), Vec3::ONE))?;
+/// let scene = builder.build()?;
+/// assert_eq!(scene.n_polygons(), 1);
+/// # Ok(()) }
+/// ```
 #[derive(Debug)]
-pub(crate) struct SceneBuilder {
-    pub(crate) path: PathBuf,
+pub struct SceneBuilder {
+    path: PathBuf,
+    /// The name as a location, for messages about what has no line of its own.
+    at: SourceLocation,
     pub(crate) objects: Vec<Object>,
+    /// Faces given to each object through [`SceneBuilder::polygon`], for messages.
+    faces: Vec<usize>,
     pub(crate) materials: Vec<Material>,
+    lights: Vec<Light>,
+    camera: Option<Camera>,
+    mesh: MeshSettings,
+    solver: SolverSettings,
     pub(crate) log: WarningLog,
     default_material: Option<MaterialId>,
     /// Every polygon kept so far, as its vertices' bits from the smallest vertex on, so that
@@ -39,20 +65,97 @@ pub(crate) struct SceneBuilder {
 }
 
 impl SceneBuilder {
-    pub(crate) fn new(path: &Path) -> Self {
+    /// An empty scene. `name` is what messages and [`Scene::source`] name: the file a loader
+    /// reads, or a name of the caller's choice for a scene made in code.
+    pub fn new(name: impl AsRef<Path>) -> Self {
+        let path = name.as_ref().to_owned();
         Self {
-            path: path.to_owned(),
+            at: SourceLocation::named(&path),
+            path,
             objects: Vec::new(),
+            faces: Vec::new(),
             materials: Vec::new(),
+            lights: Vec::new(),
+            camera: None,
+            mesh: MeshSettings::default(),
+            solver: SolverSettings::default(),
             log: WarningLog::default(),
             default_material: None,
             seen: HashSet::new(),
         }
     }
 
-    pub(crate) fn add_material(&mut self, material: Material) -> MaterialId {
+    /// Adds a material and returns its id. A material whose [`Material::source`] names no file
+    /// (as [`Material::diffuse`] makes it) gets the builder's name. Checked by
+    /// [`SceneBuilder::build`], so that loaders may still adjust it.
+    pub fn material(&mut self, mut material: Material) -> MaterialId {
+        if material.source.file.as_os_str().is_empty() {
+            material.source = self.at.clone();
+        }
         self.materials.push(material);
         MaterialId((self.materials.len() - 1) as u32)
+    }
+
+    /// Adds a polygon to the object named `object` (created on first use; objects of one name
+    /// merge), its vertices counter-clockwise seen from its front. Refuses fewer than three
+    /// vertices, a coordinate that is not finite and a material not added yet; triangulates a
+    /// concave or non-planar polygon, and drops one of zero area or one that repeats a polygon
+    /// already added, each with a [`Warning`](crate::Warning).
+    pub fn polygon(&mut self, object: &str, vertices: &[Vec3], material: MaterialId) -> Result<()> {
+        let index = self.object(object);
+        let face = self.faces[index];
+        self.faces[index] += 1;
+        if material.index() >= self.materials.len() {
+            return Err(validate::unknown_material(
+                &self.at,
+                object,
+                face,
+                material,
+                self.materials.len(),
+            ));
+        }
+        if vertices.len() < 3 {
+            return Err(validate::too_few_vertices(
+                &self.at,
+                object,
+                face,
+                vertices.len(),
+            ));
+        }
+        let raw = RawPolygon {
+            vertices,
+            normals: None,
+            material,
+            smoothing_group: 0,
+            source: self.at.clone(),
+            face,
+        };
+        self.add_polygon(index, raw, &Affine3A::IDENTITY)
+    }
+
+    /// Adds a point, spot or directional light, checked now (named `lights[k]` in messages,
+    /// k counting from 0 in the order added).
+    pub fn light(&mut self, light: Light) -> Result<()> {
+        let what = format!("lights[{}]", self.lights.len());
+        validate::validate_light(&light, &self.at, &what)?;
+        self.lights.push(light);
+        Ok(())
+    }
+
+    /// Sets the camera, checked by [`SceneBuilder::build`]. Without one the scene gets
+    /// [`Camera::framing`] its bounds.
+    pub fn camera(&mut self, camera: Camera) {
+        self.camera = Some(camera);
+    }
+
+    /// Sets the mesher's settings (default: [`MeshSettings::default`]). The mesher checks them.
+    pub fn mesh_settings(&mut self, settings: MeshSettings) {
+        self.mesh = settings;
+    }
+
+    /// Sets the solver's settings (default: [`SolverSettings::default`]). The solver checks them.
+    pub fn solver_settings(&mut self, settings: SolverSettings) {
+        self.solver = settings;
     }
 
     /// The shared default grey material, created on first use.
@@ -60,7 +163,7 @@ impl SceneBuilder {
         if let Some(id) = self.default_material {
             return id;
         }
-        let id = self.add_material(Material::default_grey(source.clone()));
+        let id = self.material(Material::default_grey(source.clone()));
         self.default_material = Some(id);
         id
     }
@@ -74,6 +177,7 @@ impl SceneBuilder {
             name: name.to_owned(),
             polygons: Vec::new(),
         });
+        self.faces.push(0);
         self.objects.len() - 1
     }
 
@@ -186,237 +290,45 @@ impl SceneBuilder {
         }
     }
 
-    /// Validates and returns the scene. A `camera` of `None` frames the bounds.
-    pub(crate) fn finish(
-        mut self,
-        lights: Vec<Light>,
-        camera: Option<(Camera, SourceLocation)>,
-        mesh: MeshSettings,
-        solver: SolverSettings,
-    ) -> Result<Scene> {
+    /// Checks and returns the scene: every material, at least one polygon with area,
+    /// something that emits, the camera (or one framing the bounds). The scene's
+    /// [`Scene::warnings`] list what was worked around.
+    pub fn build(mut self) -> Result<Scene> {
         self.objects.retain(|o| !o.polygons.is_empty());
         for m in &self.materials {
-            validate_material(m)?;
+            validate::validate_material(m)?;
         }
-        if self.objects.is_empty() {
-            return Err(Error::EmptyScene { path: self.path });
-        }
-        let surface_emits = self
-            .objects
-            .iter()
-            .flat_map(|o| o.polygons.iter())
-            .any(|p| self.materials[p.material.index()].is_emissive());
-        let light_emits = lights.iter().any(|l| l.kind.is_emitting());
-        if !surface_emits && !light_emits {
-            return Err(Error::NoEmitter { path: self.path });
-        }
-        let scene_bounds = geometry::bounds(
-            self.objects
-                .iter()
-                .flat_map(|o| o.polygons.iter())
-                .flat_map(|p| p.vertices.iter().copied()),
-        );
-        let camera = match camera {
-            Some((camera, at)) => {
-                validate_camera(&camera, &at)?;
+        validate::validate_light_count(self.lights.len(), &self.at)?;
+        validate::validate_emits(
+            &self.path,
+            self.objects.iter().flat_map(|o| o.polygons.iter()),
+            &self.materials,
+            &self.lights,
+        )?;
+        let camera = match self.camera {
+            Some(camera) => {
+                validate::validate_camera(&camera, &self.at)?;
                 camera
             }
-            None => Camera::framing(scene_bounds.0, scene_bounds.1),
+            None => {
+                let (min, max) = geometry::bounds(
+                    self.objects
+                        .iter()
+                        .flat_map(|o| o.polygons.iter())
+                        .flat_map(|p| p.vertices.iter().copied()),
+                );
+                Camera::framing(min, max)
+            }
         };
-        let warnings: Vec<Warning> = self.log.warnings;
         Ok(Scene {
             objects: self.objects,
             materials: self.materials,
-            lights,
+            lights: self.lights,
             camera,
-            mesh,
-            solver,
-            warnings,
+            mesh: self.mesh,
+            solver: self.solver,
+            warnings: self.log.warnings,
             source: self.path,
         })
-    }
-}
-
-fn invalid(at: &SourceLocation, what: String, value: String, expected: &str) -> Error {
-    Error::InvalidValue {
-        at: at.clone(),
-        what,
-        value,
-        expected: expected.to_owned(),
-    }
-}
-
-const CHANNELS: [&str; 3] = ["red", "green", "blue"];
-
-/// Reflectance in [0, 1) and emission finite and ≥ 0, per channel.
-pub(crate) fn validate_material(m: &Material) -> Result<()> {
-    for (c, (&rho, &le)) in m
-        .reflectance
-        .as_ref()
-        .iter()
-        .zip(m.emission.as_ref())
-        .enumerate()
-    {
-        if !(0.0..1.0).contains(&rho) {
-            return Err(invalid(
-                &m.source,
-                format!("material '{}' reflectance ({})", m.name, CHANNELS[c]),
-                format!("{rho}"),
-                "each channel must be in [0, 1) (a surface cannot reflect all the light it receives)",
-            ));
-        }
-        if !(le >= 0.0 && le.is_finite()) {
-            return Err(invalid(
-                &m.source,
-                format!("material '{}' emission ({})", m.name, CHANNELS[c]),
-                format!("{le}"),
-                "emitted radiance must be finite and ≥ 0",
-            ));
-        }
-    }
-    if let Some(s) = m.specular {
-        if !s.color.is_finite() || s.color.min_element() < 0.0 || s.color.max_element() > 1.0 {
-            return Err(invalid(
-                &m.source,
-                format!("material '{}' specular", m.name),
-                format!("{:?}", s.color.to_array()),
-                "each channel must be in [0, 1]",
-            ));
-        }
-        if !(s.exponent >= 0.0 && s.exponent.is_finite()) {
-            return Err(invalid(
-                &m.source,
-                format!("material '{}' shininess", m.name),
-                format!("{}", s.exponent),
-                "must be finite and ≥ 0",
-            ));
-        }
-    }
-    Ok(())
-}
-
-impl Camera {
-    /// Refuses what cannot be rendered: a field of view outside (0, 180), no view direction,
-    /// an up parallel to it, a size outside 1..=32768 each way. `at` names the camera's origin.
-    pub fn validate(&self, at: &SourceLocation) -> Result<()> {
-        validate_camera(self, at)
-    }
-}
-
-/// Field of view in (0, 180), a view direction, an up not parallel to it, a positive size.
-pub(crate) fn validate_camera(c: &Camera, at: &SourceLocation) -> Result<()> {
-    let err = |message: String| Error::Camera {
-        at: at.clone(),
-        message,
-    };
-    if !c.position.is_finite() || !c.target.is_finite() || !c.up.is_finite() {
-        return Err(err("position, target and up must be finite".to_owned()));
-    }
-    if !(c.fov_y_deg > 0.0 && c.fov_y_deg < 180.0) {
-        return Err(err(format!(
-            "fov_y_deg = {} must be in (0, 180)",
-            c.fov_y_deg
-        )));
-    }
-    let forward = c.target - c.position;
-    if forward.length_squared() <= f32::MIN_POSITIVE
-        || forward.length() <= 1e-6 * c.position.abs().max_element()
-    {
-        return Err(err(format!(
-            "target {:?} equals position {:?}: there is no view direction",
-            c.target.to_array(),
-            c.position.to_array()
-        )));
-    }
-    if c.up.cross(forward).length_squared()
-        <= 1e-12 * forward.length_squared() * c.up.length_squared()
-    {
-        return Err(err(format!(
-            "up {:?} is zero or parallel to the view direction",
-            c.up.to_array()
-        )));
-    }
-    if c.width == 0 || c.height == 0 || c.width > 1 << 15 || c.height > 1 << 15 {
-        return Err(err(format!(
-            "image size {}×{} must be between 1 and 32768 pixels each way",
-            c.width, c.height
-        )));
-    }
-    Ok(())
-}
-
-/// Spot angles ordered and in range, directions non-zero, intensities finite and ≥ 0.
-pub(crate) fn validate_light(light: &Light, at: &SourceLocation, what: &str) -> Result<()> {
-    let check = |ok: bool, field: &str, value: String, expected: &str| {
-        if ok {
-            Ok(())
-        } else {
-            Err(invalid(at, format!("{what}.{field}"), value, expected))
-        }
-    };
-    let position = |v: Vec3| {
-        check(
-            v.is_finite(),
-            "position",
-            format!("{:?}", v.to_array()),
-            "must be finite",
-        )
-    };
-    let direction = |v: Vec3| {
-        let ok = v.is_finite() && v != Vec3::ZERO;
-        check(
-            ok,
-            "direction",
-            format!("{:?}", v.to_array()),
-            "must be a finite non-zero vector",
-        )
-    };
-    let rgb = |field: &str, v: Vec3| {
-        let ok = v.is_finite() && v.min_element() >= 0.0;
-        check(
-            ok,
-            field,
-            format!("{:?}", v.to_array()),
-            "each channel must be finite and ≥ 0",
-        )
-    };
-    match light.kind {
-        LightKind::Point {
-            position: p,
-            intensity,
-        } => {
-            position(p)?;
-            rgb("intensity", intensity)
-        }
-        LightKind::Spot {
-            position: p,
-            direction: d,
-            inner_angle_deg: inner,
-            outer_angle_deg: outer,
-            intensity,
-        } => {
-            position(p)?;
-            direction(d)?;
-            check(
-                outer > 0.0 && outer < 180.0,
-                "outer_angle_deg",
-                format!("{outer}"),
-                "must be in (0, 180)",
-            )?;
-            check(
-                inner >= 0.0 && inner <= outer,
-                "inner_angle_deg",
-                format!("{inner}"),
-                "must be in [0, outer_angle_deg]",
-            )?;
-            rgb("intensity", intensity)
-        }
-        LightKind::Directional {
-            direction: d,
-            irradiance,
-        } => {
-            direction(d)?;
-            rgb("irradiance", irradiance)
-        }
     }
 }

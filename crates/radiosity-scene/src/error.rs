@@ -102,6 +102,22 @@ pub enum Error {
         /// Known names, as `" (known: a, b)"`, or empty.
         hint: String,
     },
+    /// A polygon names a material id the scene does not have.
+    #[error(
+        "{at}: object '{object}', face {face}: material id {id} is out of range (the scene has {n_materials} materials)"
+    )]
+    UnknownMaterial {
+        /// The polygon's location.
+        at: SourceLocation,
+        /// The object's name.
+        object: String,
+        /// 0-based face index in the object.
+        face: usize,
+        /// The id given.
+        id: u32,
+        /// How many materials there are.
+        n_materials: usize,
+    },
     /// The scene file is well formed but describes something inconsistent.
     #[error("{at}: {message}")]
     Invalid {

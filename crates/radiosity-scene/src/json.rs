@@ -6,134 +6,18 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use glam::{Affine3A, EulerRot, Quat, Vec3};
-use serde::Deserialize;
 
-use crate::builder::{self, RawPolygon, SceneBuilder};
+use crate::builder::{RawPolygon, SceneBuilder};
 use crate::error::{Error, Result};
-use crate::{
-    Camera, FormFactorMethod, Light, LightKind, Material, MaterialId, MeshSettings, Quality,
-    SolverSettings, SourceLocation, Specular,
+use crate::json_spec::{
+    CameraSpec, LightSpec, MaterialSpec, MeshSpec, ObjectSpec, ScaleSpec, SceneFile, SolverSpec,
+    TransformSpec, Vec3Spec,
 };
-
-type Vec3Spec = [f64; 3];
-
-/// The most point, spot and directional lights a scene may have.
-pub(crate) const MAX_LIGHTS: usize = 65_536;
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct SceneFile {
-    #[serde(rename = "$schema")]
-    _schema: Option<String>,
-    #[serde(default)]
-    materials: BTreeMap<String, MaterialSpec>,
-    objects: Vec<ObjectSpec>,
-    #[serde(default)]
-    lights: Vec<LightSpec>,
-    camera: Option<CameraSpec>,
-    #[serde(default)]
-    mesh: MeshSpec,
-    #[serde(default)]
-    solver: SolverSpec,
-}
-
-/// A material, or (in an object's `materials`) overrides of an MTL material: absent fields
-/// keep their value.
-#[derive(Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct MaterialSpec {
-    reflectance: Option<Vec3Spec>,
-    emission: Option<Vec3Spec>,
-    two_sided: Option<bool>,
-    specular: Option<Vec3Spec>,
-    shininess: Option<f64>,
-    texture: Option<String>,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct ObjectSpec {
-    obj: Option<String>,
-    name: Option<String>,
-    material: Option<String>,
-    polygons: Option<Vec<Vec<Vec3Spec>>>,
-    transform: Option<TransformSpec>,
-    #[serde(default)]
-    materials: BTreeMap<String, MaterialSpec>,
-}
-
-#[derive(Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct TransformSpec {
-    translate: Option<Vec3Spec>,
-    rotate_deg: Option<Vec3Spec>,
-    scale: Option<ScaleSpec>,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(untagged)]
-enum ScaleSpec {
-    Uniform(f64),
-    PerAxis(Vec3Spec),
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(tag = "type", rename_all = "lowercase", deny_unknown_fields)]
-enum LightSpec {
-    Point {
-        name: Option<String>,
-        position: Vec3Spec,
-        intensity: Vec3Spec,
-    },
-    Spot {
-        name: Option<String>,
-        position: Vec3Spec,
-        direction: Vec3Spec,
-        #[serde(default)]
-        inner_angle_deg: f64,
-        outer_angle_deg: f64,
-        intensity: Vec3Spec,
-    },
-    Directional {
-        name: Option<String>,
-        direction: Vec3Spec,
-        irradiance: Vec3Spec,
-    },
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct CameraSpec {
-    position: Vec3Spec,
-    target: Vec3Spec,
-    up: Option<Vec3Spec>,
-    fov_y_deg: Option<f64>,
-    width: Option<u32>,
-    height: Option<u32>,
-}
-
-#[derive(Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct MeshSpec {
-    patch_size: Option<f64>,
-    element_size: Option<f64>,
-    elements: Option<u32>,
-    smooth_angle_deg: Option<f64>,
-}
-
-#[derive(Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct SolverSpec {
-    form_factors: Option<String>,
-    quality: Option<String>,
-    stop: Option<f64>,
-    max_shots: Option<u64>,
-    time_limit_s: Option<f64>,
-    seed: Option<u64>,
-    overshoot: Option<bool>,
-    refine_threshold: Option<f64>,
-    refine_passes: Option<u32>,
-}
+use crate::validate;
+use crate::{
+    Camera, FormFactorMethod, Light, Material, MaterialId, MeshSettings, Quality, SolverSettings,
+    SourceLocation, Specular,
+};
 
 /// Checks the JSON numbers one value at a time, naming each by its path.
 struct Checker {
@@ -190,182 +74,240 @@ pub(crate) fn load_json_str(text: &str, path: &Path) -> Result<crate::Scene> {
         column: e.column(),
         message: strip_position(&e.to_string()),
     })?;
-    let at = SourceLocation::new(Arc::from(path), None);
-    let check = Checker { at: at.clone() };
-    let dir = path.parent().unwrap_or(Path::new("")).to_owned();
+    let input = Input {
+        check: Checker {
+            at: SourceLocation::new(Arc::from(path), None),
+        },
+        dir: path.parent().unwrap_or(Path::new("")).to_owned(),
+    };
     let mut builder = SceneBuilder::new(path);
+    let named = add_materials(&mut builder, &file.materials, &input)?;
+    for (k, object) in file.objects.iter().enumerate() {
+        add_object(&mut builder, k, object, &named, &input)?;
+    }
+    add_lights(&mut builder, &file.lights, &input.check)?;
+    if let Some(camera) = camera(file.camera.as_ref(), &input.check)? {
+        builder.camera(camera);
+    }
+    builder.mesh_settings(mesh_settings(&file.mesh, &input.check)?);
+    builder.solver_settings(solver_settings(&file.solver, &input.check)?);
+    builder.build()
+}
 
-    // Named materials, for inline objects.
-    let mut named: BTreeMap<String, MaterialId> = BTreeMap::new();
-    for (name, spec) in &file.materials {
-        let mut m = Material::default_grey(at.clone());
-        m.name = name.clone();
-        apply(&mut m, spec, &check, &format!("materials.{name}"), &dir)?;
-        named.insert(name.clone(), builder.add_material(m));
+/// What every step of the conversion needs: the checker (which names the file) and the
+/// folder relative paths start from.
+struct Input {
+    check: Checker,
+    dir: PathBuf,
+}
+
+impl Input {
+    fn at(&self) -> SourceLocation {
+        self.check.at.clone()
     }
 
-    for (k, object) in file.objects.iter().enumerate() {
-        let what = format!("objects[{k}]");
-        let world_from_object = transform(object.transform.as_ref(), &check, &what)?;
-        match (&object.obj, &object.polygons) {
-            (Some(obj), None) => {
-                if object.name.is_some() || object.material.is_some() {
-                    return Err(Error::Invalid {
-                        at: at.clone(),
-                        message: format!(
-                            "{what}: an \"obj\" object takes its names and materials from the OBJ file; use \"materials\" to override them"
-                        ),
-                    });
-                }
-                let obj_path = resolve(&dir, obj);
-                let ids = crate::obj::load_obj(&mut builder, &obj_path, &world_from_object)?;
-                for (name, spec) in &object.materials {
-                    let matching: Vec<MaterialId> = ids
-                        .iter()
-                        .filter(|(n, _)| n == name)
-                        .map(|(_, id)| *id)
-                        .collect();
-                    if matching.is_empty() {
-                        return Err(Error::Undefined {
-                            at: at.clone(),
-                            what: "material override",
-                            name: format!("{what}.materials.{name}"),
-                            hint: format!(
-                                " in {obj}{}",
-                                known(ids.iter().map(|(n, _)| n.as_str()))
-                            ),
-                        });
-                    }
-                    for id in matching {
-                        let m = &mut builder.materials[id.index()];
-                        apply(m, spec, &check, &format!("{what}.materials.{name}"), &dir)?;
-                        m.source = at.clone();
-                    }
-                }
-            }
-            (None, Some(polygons)) => {
-                if !object.materials.is_empty() {
-                    return Err(Error::Invalid {
-                        at: at.clone(),
-                        message: format!(
-                            "{what}: \"materials\" overrides apply to \"obj\" objects; inline objects name one \"material\""
-                        ),
-                    });
-                }
-                let name = object.name.clone().unwrap_or_else(|| format!("object{k}"));
-                let Some(material_name) = &object.material else {
-                    return Err(Error::Invalid {
-                        at: at.clone(),
-                        message: format!("{what} ('{name}'): inline polygons need a \"material\""),
-                    });
-                };
-                let Some(&material) = named.get(material_name) else {
-                    return Err(Error::Undefined {
-                        at: at.clone(),
-                        what: "material",
-                        name: material_name.clone(),
-                        hint: known(named.keys().map(String::as_str)),
-                    });
-                };
-                let index = builder.object(&name);
-                for (f, polygon) in polygons.iter().enumerate() {
-                    let vertices = polygon
-                        .iter()
-                        .enumerate()
-                        .map(|(i, &v)| check.vec3(&format!("{what}.polygons[{f}][{i}]"), v))
-                        .collect::<Result<Vec<Vec3>>>()
-                        .map_err(|e| match e {
-                            Error::InvalidValue { value, what, .. } => Error::NonFiniteCoordinate {
-                                at: at.clone(),
-                                object: name.clone(),
-                                face: f,
-                                value: format!("{value} at {what}"),
-                            },
-                            e => e,
-                        })?;
-                    if vertices.len() < 3 {
-                        return Err(Error::Invalid {
-                            at: at.clone(),
-                            message: format!(
-                                "{what}.polygons[{f}] has {} vertices; a polygon needs at least 3",
-                                vertices.len()
-                            ),
-                        });
-                    }
-                    let raw = RawPolygon {
-                        vertices: &vertices,
-                        normals: None,
-                        material,
-                        smoothing_group: 0,
-                        source: at.clone(),
-                        face: f,
-                    };
-                    builder.add_polygon(index, raw, &world_from_object)?;
-                }
-            }
-            _ => {
-                return Err(Error::Invalid {
-                    at: at.clone(),
-                    message: format!(
-                        "{what}: give either \"obj\" (a file) or \"polygons\" (inline), not both or neither"
-                    ),
-                });
-            }
+    fn invalid(&self, message: String) -> Error {
+        Error::Invalid {
+            at: self.at(),
+            message,
         }
     }
+}
 
-    if file.lights.len() > MAX_LIGHTS {
-        return Err(Error::Invalid {
-            at: at.clone(),
-            message: format!(
-                "{} lights is more than the {MAX_LIGHTS} this tool accepts: every light shoots once to every element (with 10,000 elements that is {:.1e} shadow rays); merge lights or make them emissive surfaces",
-                file.lights.len(),
-                file.lights.len() as f64 * 1e4
-            ),
-        });
+/// The named materials, for inline objects.
+fn add_materials(
+    builder: &mut SceneBuilder,
+    specs: &BTreeMap<String, MaterialSpec>,
+    input: &Input,
+) -> Result<BTreeMap<String, MaterialId>> {
+    let mut named = BTreeMap::new();
+    for (name, spec) in specs {
+        let mut m = Material::default_grey(input.at());
+        m.name = name.clone();
+        apply(
+            &mut m,
+            spec,
+            &input.check,
+            &format!("materials.{name}"),
+            &input.dir,
+        )?;
+        named.insert(name.clone(), builder.material(m));
     }
-    let mut lights = Vec::with_capacity(file.lights.len());
-    for (k, spec) in file.lights.iter().enumerate() {
-        let what = format!("lights[{k}]");
-        let light = light(spec, &check, &what, k)?;
-        builder::validate_light(&light, &at, &what)?;
-        lights.push(light);
-    }
+    Ok(named)
+}
 
-    let camera = match &file.camera {
-        Some(c) => Some((
-            Camera {
-                position: check.vec3("camera.position", c.position)?,
-                target: check.vec3("camera.target", c.target)?,
-                up: check.vec3("camera.up", c.up.unwrap_or([0.0, 1.0, 0.0]))?,
-                fov_y_deg: check.f32(
-                    "camera.fov_y_deg",
-                    c.fov_y_deg.unwrap_or(f64::from(Camera::DEFAULT_FOV_Y_DEG)),
-                )?,
-                width: c.width.unwrap_or(Camera::DEFAULT_SIZE),
-                height: c.height.unwrap_or(Camera::DEFAULT_SIZE),
-            },
-            at.clone(),
-        )),
-        None => None,
+/// `objects[k]`: an OBJ file or inline polygons.
+fn add_object(
+    builder: &mut SceneBuilder,
+    k: usize,
+    object: &ObjectSpec,
+    named: &BTreeMap<String, MaterialId>,
+    input: &Input,
+) -> Result<()> {
+    let what = format!("objects[{k}]");
+    let world_from_object = transform(object.transform.as_ref(), &input.check, &what)?;
+    match (&object.obj, &object.polygons) {
+        (Some(obj), None) => add_obj_object(builder, &what, obj, object, &world_from_object, input),
+        (None, Some(polygons)) => add_inline_object(
+            builder,
+            k,
+            polygons,
+            object,
+            named,
+            &world_from_object,
+            input,
+        ),
+        _ => Err(input.invalid(format!(
+            "{what}: give either \"obj\" (a file) or \"polygons\" (inline), not both or neither"
+        ))),
+    }
+}
+
+/// An `"obj"` object: the file's geometry and materials, then the overrides of its materials.
+fn add_obj_object(
+    builder: &mut SceneBuilder,
+    what: &str,
+    obj: &str,
+    object: &ObjectSpec,
+    world_from_object: &Affine3A,
+    input: &Input,
+) -> Result<()> {
+    if object.name.is_some() || object.material.is_some() {
+        return Err(input.invalid(format!(
+            "{what}: an \"obj\" object takes its names and materials from the OBJ file; use \"materials\" to override them"
+        )));
+    }
+    let ids = crate::obj::load_obj(builder, &resolve(&input.dir, obj), world_from_object)?;
+    for (name, spec) in &object.materials {
+        let matching: Vec<MaterialId> = ids
+            .iter()
+            .filter(|(n, _)| n == name)
+            .map(|(_, id)| *id)
+            .collect();
+        if matching.is_empty() {
+            return Err(Error::Undefined {
+                at: input.at(),
+                what: "material override",
+                name: format!("{what}.materials.{name}"),
+                hint: format!(" in {obj}{}", known(ids.iter().map(|(n, _)| n.as_str()))),
+            });
+        }
+        for id in matching {
+            let m = &mut builder.materials[id.index()];
+            let field = format!("{what}.materials.{name}");
+            apply(m, spec, &input.check, &field, &input.dir)?;
+            m.source = input.at();
+        }
+    }
+    Ok(())
+}
+
+/// `objects[k]`, of inline `"polygons"` in one named material.
+fn add_inline_object(
+    builder: &mut SceneBuilder,
+    k: usize,
+    polygons: &[Vec<Vec3Spec>],
+    object: &ObjectSpec,
+    named: &BTreeMap<String, MaterialId>,
+    world_from_object: &Affine3A,
+    input: &Input,
+) -> Result<()> {
+    let what = format!("objects[{k}]");
+    if !object.materials.is_empty() {
+        return Err(input.invalid(format!(
+            "{what}: \"materials\" overrides apply to \"obj\" objects; inline objects name one \"material\""
+        )));
+    }
+    let name = object.name.clone().unwrap_or_else(|| format!("object{k}"));
+    let Some(material_name) = &object.material else {
+        return Err(input.invalid(format!(
+            "{what} ('{name}'): inline polygons need a \"material\""
+        )));
     };
+    let Some(&material) = named.get(material_name) else {
+        return Err(Error::Undefined {
+            at: input.at(),
+            what: "material",
+            name: material_name.clone(),
+            hint: known(named.keys().map(String::as_str)),
+        });
+    };
+    let index = builder.object(&name);
+    for (f, polygon) in polygons.iter().enumerate() {
+        let vertices = polygon
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| input.check.vec3(&format!("{what}.polygons[{f}][{i}]"), v))
+            .collect::<Result<Vec<Vec3>>>()
+            .map_err(|e| match e {
+                Error::InvalidValue { value, what, .. } => Error::NonFiniteCoordinate {
+                    at: input.at(),
+                    object: name.clone(),
+                    face: f,
+                    value: format!("{value} at {what}"),
+                },
+                e => e,
+            })?;
+        if vertices.len() < 3 {
+            return Err(input.invalid(format!(
+                "{what}.polygons[{f}] has {} vertices; a polygon needs at least 3",
+                vertices.len()
+            )));
+        }
+        let raw = RawPolygon {
+            vertices: &vertices,
+            normals: None,
+            material,
+            smoothing_group: 0,
+            source: input.at(),
+            face: f,
+        };
+        builder.add_polygon(index, raw, world_from_object)?;
+    }
+    Ok(())
+}
 
+/// The point, spot and directional lights, `lights[k]` in messages.
+fn add_lights(builder: &mut SceneBuilder, specs: &[LightSpec], check: &Checker) -> Result<()> {
+    validate::validate_light_count(specs.len(), &check.at)?;
+    for (k, spec) in specs.iter().enumerate() {
+        builder.light(light(spec, check, &format!("lights[{k}]"), k)?)?;
+    }
+    Ok(())
+}
+
+fn camera(spec: Option<&CameraSpec>, check: &Checker) -> Result<Option<Camera>> {
+    let Some(c) = spec else {
+        return Ok(None);
+    };
+    Ok(Some(Camera {
+        position: check.vec3("camera.position", c.position)?,
+        target: check.vec3("camera.target", c.target)?,
+        up: check.vec3("camera.up", c.up.unwrap_or([0.0, 1.0, 0.0]))?,
+        fov_y_deg: check.f32(
+            "camera.fov_y_deg",
+            c.fov_y_deg.unwrap_or(f64::from(Camera::DEFAULT_FOV_Y_DEG)),
+        )?,
+        width: c.width.unwrap_or(Camera::DEFAULT_SIZE),
+        height: c.height.unwrap_or(Camera::DEFAULT_SIZE),
+    }))
+}
+
+fn mesh_settings(spec: &MeshSpec, check: &Checker) -> Result<MeshSettings> {
     let mesh = MeshSettings {
-        patch_size: file
-            .mesh
+        patch_size: spec
             .patch_size
             .map(|x| check.positive("mesh.patch_size", x))
             .transpose()?,
-        element_size: file
-            .mesh
+        element_size: spec
             .element_size
             .map(|x| check.positive("mesh.element_size", x))
             .transpose()?,
-        elements: match file.mesh.elements {
+        elements: match spec.elements {
             Some(0) => return Err(check.invalid("mesh.elements", 0, "must be ≥ 1")),
             n => n,
         },
-        smooth_angle_deg: match file.mesh.smooth_angle_deg {
+        smooth_angle_deg: match spec.smooth_angle_deg {
             Some(a) if !(0.0..=180.0).contains(&a) => {
                 return Err(check.invalid("mesh.smooth_angle_deg", a, "must be in [0, 180]"));
             }
@@ -381,10 +323,12 @@ pub(crate) fn load_json_str(text: &str, path: &Path) -> Result<crate::Scene> {
             &format!("must not exceed mesh.patch_size = {p} (elements subdivide patches)"),
         ));
     }
+    Ok(mesh)
+}
 
+fn solver_settings(s: &SolverSpec, check: &Checker) -> Result<SolverSettings> {
     let defaults = SolverSettings::default();
-    let s = &file.solver;
-    let solver = SolverSettings {
+    Ok(SolverSettings {
         form_factors: match &s.form_factors {
             None => defaults.form_factors,
             Some(n) => n.parse::<FormFactorMethod>().map_err(|_| {
@@ -426,9 +370,7 @@ pub(crate) fn load_json_str(text: &str, path: &Path) -> Result<crate::Scene> {
             t => t,
         },
         refine_passes: s.refine_passes.unwrap_or(defaults.refine_passes),
-    };
-
-    builder.finish(lights, camera, mesh, solver)
+    })
 }
 
 /// serde_json appends " at line L column C"; the error already carries both.
@@ -536,13 +478,11 @@ fn light(spec: &LightSpec, check: &Checker, what: &str, k: usize) -> Result<Ligh
             name: n,
             position,
             intensity,
-        } => Light {
-            name: name(n),
-            kind: LightKind::Point {
-                position: check.vec3(&f("position"), *position)?,
-                intensity: check.vec3(&f("intensity"), *intensity)?,
-            },
-        },
+        } => Light::point(
+            name(n),
+            check.vec3(&f("position"), *position)?,
+            check.vec3(&f("intensity"), *intensity)?,
+        ),
         LightSpec::Spot {
             name: n,
             position,
@@ -550,26 +490,22 @@ fn light(spec: &LightSpec, check: &Checker, what: &str, k: usize) -> Result<Ligh
             inner_angle_deg,
             outer_angle_deg,
             intensity,
-        } => Light {
-            name: name(n),
-            kind: LightKind::Spot {
-                position: check.vec3(&f("position"), *position)?,
-                direction: check.vec3(&f("direction"), *direction)?.normalize_or_zero(),
-                inner_angle_deg: check.f32(&f("inner_angle_deg"), *inner_angle_deg)?,
-                outer_angle_deg: check.f32(&f("outer_angle_deg"), *outer_angle_deg)?,
-                intensity: check.vec3(&f("intensity"), *intensity)?,
-            },
-        },
+        } => Light::spot(
+            name(n),
+            check.vec3(&f("position"), *position)?,
+            check.vec3(&f("direction"), *direction)?,
+            check.f32(&f("inner_angle_deg"), *inner_angle_deg)?,
+            check.f32(&f("outer_angle_deg"), *outer_angle_deg)?,
+            check.vec3(&f("intensity"), *intensity)?,
+        ),
         LightSpec::Directional {
             name: n,
             direction,
             irradiance,
-        } => Light {
-            name: name(n),
-            kind: LightKind::Directional {
-                direction: check.vec3(&f("direction"), *direction)?.normalize_or_zero(),
-                irradiance: check.vec3(&f("irradiance"), *irradiance)?,
-            },
-        },
+        } => Light::directional(
+            name(n),
+            check.vec3(&f("direction"), *direction)?,
+            check.vec3(&f("irradiance"), *irradiance)?,
+        ),
     })
 }

@@ -27,13 +27,17 @@ mod builder;
 mod error;
 mod geometry;
 mod json;
+mod json_spec;
+mod mtl;
 mod names;
 mod obj;
 mod scene;
+mod validate;
 mod warning;
 
 use std::path::Path;
 
+pub use builder::SceneBuilder;
 pub use error::{Error, Result};
 pub use names::UnknownName;
 pub use scene::{
@@ -53,14 +57,9 @@ impl Scene {
         match extension.as_deref() {
             Some("json") => json::load_json(path),
             Some("obj") => {
-                let mut builder = builder::SceneBuilder::new(path);
+                let mut builder = SceneBuilder::new(path);
                 obj::load_obj(&mut builder, path, &glam::Affine3A::IDENTITY)?;
-                builder.finish(
-                    Vec::new(),
-                    None,
-                    MeshSettings::default(),
-                    SolverSettings::default(),
-                )
+                builder.build()
             }
             _ if path.is_dir() => Err(Error::NotAFile {
                 path: path.to_owned(),

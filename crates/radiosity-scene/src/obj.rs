@@ -11,15 +11,16 @@
 
 use std::cell::RefCell;
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
 
 use glam::{Affine3A, Vec3};
 
 use crate::builder::{RawPolygon, SceneBuilder};
 use crate::error::{Error, Result};
+use crate::mtl::{self, MtlFile};
 use crate::warning::Warning;
-use crate::{Material, MaterialId, SourceLocation, Specular};
+use crate::{MaterialId, SourceLocation};
 
 /// Reads a text file: refuses directories, devices, FIFOs and sockets (`/dev/zero` would fill
 /// the memory, a FIFO block for ever), binary data and invalid UTF-8; drops a UTF-8 BOM.
@@ -95,200 +96,293 @@ fn rest_of<'a>(line: &'a str, keyword: &str) -> &'a str {
     line[keyword.len()..].trim()
 }
 
+/// What the cleaned copy for tobj gets of a line.
+enum Cleaned {
+    /// The line as it is (trimmed).
+    Same,
+    /// A rewritten line tobj can parse.
+    Rewritten(String),
+    /// Nothing (an empty line keeps the numbering).
+    Dropped,
+}
+
+/// The pre-scan's running state: the counts so far and the current group, material and
+/// smoothing group.
+struct Scanner<'a> {
+    file: &'a Arc<Path>,
+    stem: &'a str,
+    scan: PreScan,
+    n_v: usize,
+    n_vt: usize,
+    n_vn: usize,
+    object: Option<u32>,
+    n_unnamed: usize,
+    usemtl: Option<u32>,
+    smoothing_group: u32,
+}
+
 fn pre_scan(text: &str, file: &Arc<Path>, stem: &str) -> Result<PreScan> {
-    let mut scan = PreScan {
-        cleaned: String::with_capacity(text.len()),
-        ..PreScan::default()
+    let mut scanner = Scanner {
+        file,
+        stem,
+        scan: PreScan {
+            cleaned: String::with_capacity(text.len()),
+            ..PreScan::default()
+        },
+        n_v: 0,
+        n_vt: 0,
+        n_vn: 0,
+        object: None,
+        n_unnamed: 0,
+        usemtl: None,
+        smoothing_group: 0,
     };
-    let (mut n_v, mut n_vt, mut n_vn) = (0usize, 0usize, 0usize);
-    let mut object: Option<u32> = None;
-    let mut n_unnamed = 0usize;
-    let mut usemtl: Option<u32> = None;
-    let mut smoothing_group = 0u32;
     for (i, raw_line) in text.split('\n').enumerate() {
-        let line_no = (i + 1) as u32;
-        let at = || SourceLocation::new(file.clone(), Some(line_no));
         let line = raw_line.trim_end_matches('\r').trim();
-        let syntax = |message: String| Error::Syntax { at: at(), message };
+        match scanner.line(line, (i + 1) as u32)? {
+            Cleaned::Dropped => {}
+            Cleaned::Rewritten(r) => scanner.scan.cleaned.push_str(&r),
+            Cleaned::Same => scanner.scan.cleaned.push_str(line),
+        }
+        scanner.scan.cleaned.push('\n');
+    }
+    Ok(scanner.scan)
+}
+
+impl Scanner<'_> {
+    fn at(&self, line_no: u32) -> SourceLocation {
+        SourceLocation::new(self.file.clone(), Some(line_no))
+    }
+
+    fn syntax(&self, line_no: u32, message: String) -> Error {
+        Error::Syntax {
+            at: self.at(line_no),
+            message,
+        }
+    }
+
+    /// Checks and records one trimmed line.
+    fn line(&mut self, line: &str, line_no: u32) -> Result<Cleaned> {
         let keyword = line.split_whitespace().next().unwrap_or("");
-        let mut keep = true;
-        let mut rewritten: Option<String> = None;
         match keyword {
-            "v" => {
-                let nums = parse_floats(line, "v")
-                    .map_err(|t| syntax(format!("vertex: '{t}' is not a number")))?;
-                match nums.len() {
-                    3 => {}
-                    4 => {
-                        if nums[3] == 0.0 {
-                            return Err(syntax("vertex: w = 0 (cannot divide by zero)".into()));
-                        }
-                    }
-                    // x y z r g b (vertex colours, a common extension): keep the position only.
-                    6 | 7 => {
-                        rewritten = Some(format!("v {} {} {}", nums[0], nums[1], nums[2]));
-                    }
-                    n => {
-                        return Err(syntax(format!(
-                            "vertex: expected x y z, optionally w or r g b, found {n} number(s)"
-                        )));
-                    }
-                }
-                n_v += 1;
-            }
-            "vt" => {
-                let nums = parse_floats(line, "vt")
-                    .map_err(|t| syntax(format!("texture coordinate: '{t}' is not a number")))?;
-                if nums.is_empty() || nums.len() > 3 {
-                    return Err(syntax(format!(
-                        "texture coordinate: expected u [v [w]], found {} number(s)",
-                        nums.len()
-                    )));
-                }
-                if nums.len() == 1 {
-                    // tobj wants two; a missing v is 0 by the format's definition.
-                    rewritten = Some(format!("vt {} 0", nums[0]));
-                }
-                n_vt += 1;
-            }
-            "vn" => {
-                let nums = parse_floats(line, "vn")
-                    .map_err(|t| syntax(format!("normal: '{t}' is not a number")))?;
-                if nums.len() != 3 {
-                    return Err(syntax(format!(
-                        "normal: expected 3 numbers, found {}",
-                        nums.len()
-                    )));
-                }
-                n_vn += 1;
-            }
-            "f" => {
-                let mut n_corners = 0;
-                let mut has_normals = true;
-                for token in line.split_whitespace().skip(1) {
-                    let mut parts = token.split('/');
-                    let kinds: [(&'static str, usize); 3] = [
-                        ("vertex", n_v),
-                        ("texture coordinate", n_vt),
-                        ("normal", n_vn),
-                    ];
-                    for (slot, (kind, count)) in kinds.into_iter().enumerate() {
-                        match parts.next() {
-                            Some("") if slot > 0 => {
-                                if slot == 2 {
-                                    has_normals = false;
-                                }
-                            }
-                            Some(s) => {
-                                let index: i64 = s.parse().map_err(|_| {
-                                    syntax(format!("face: '{token}' is not a vertex reference (v, v/vt, v//vn or v/vt/vn)"))
-                                })?;
-                                let ok = if index > 0 {
-                                    (index as u64) <= count as u64
-                                } else {
-                                    index < 0 && index.unsigned_abs() <= count as u64
-                                };
-                                if !ok {
-                                    return Err(Error::IndexOutOfRange {
-                                        at: at(),
-                                        kind,
-                                        index,
-                                        count,
-                                    });
-                                }
-                            }
-                            None => {
-                                if slot == 0 {
-                                    return Err(syntax(format!(
-                                        "face: empty vertex reference '{token}'"
-                                    )));
-                                }
-                                if slot == 2 {
-                                    has_normals = false;
-                                }
-                            }
-                        }
-                    }
-                    if parts.next().is_some() {
-                        return Err(syntax(format!(
-                            "face: '{token}' has more than three '/'-separated parts"
-                        )));
-                    }
-                    n_corners += 1;
-                }
-                if n_corners < 3 {
-                    keep = false;
-                    scan.n_ignored += 1;
-                    scan.first_ignored.get_or_insert(line_no);
-                } else {
-                    let object = *object.get_or_insert_with(|| {
-                        n_unnamed += 1;
-                        intern(&mut scan.object_names, &format!("{stem}_{n_unnamed}"))
-                    });
-                    scan.faces.push(FaceRecord {
-                        line: line_no,
-                        object,
-                        usemtl,
-                        smoothing_group,
-                        has_normals,
-                    });
-                }
-            }
-            "l" | "p" => {
-                keep = false;
-                scan.n_ignored += 1;
-                scan.first_ignored.get_or_insert(line_no);
-            }
+            "v" => self.vertex(line, line_no),
+            "vt" => self.texture_coordinate(line, line_no),
+            "vn" => self.normal(line, line_no),
+            "f" => self.face(line, line_no),
+            "l" | "p" => Ok(self.ignore(line_no)),
             "o" | "g" => {
                 let name = rest_of(line, keyword);
-                object = if name.is_empty() {
+                self.object = if name.is_empty() {
                     None
                 } else {
-                    Some(intern(&mut scan.object_names, name))
+                    Some(intern(&mut self.scan.object_names, name))
                 };
+                Ok(Cleaned::Same)
             }
             "s" => {
                 let arg = rest_of(line, "s");
-                smoothing_group = if arg == "off" {
+                self.smoothing_group = if arg == "off" {
                     0
                 } else {
                     arg.parse().map_err(|_| {
-                        syntax(format!("smoothing group '{arg}' is not 'off' or a number"))
+                        self.syntax(
+                            line_no,
+                            format!("smoothing group '{arg}' is not 'off' or a number"),
+                        )
                     })?
                 };
+                Ok(Cleaned::Same)
             }
             "usemtl" => {
                 let name = rest_of(line, "usemtl");
                 if name.is_empty() {
-                    return Err(syntax("usemtl without a material name".into()));
+                    return Err(self.syntax(line_no, "usemtl without a material name".into()));
                 }
-                usemtl = Some(intern(&mut scan.usemtl_names, name));
+                self.usemtl = Some(intern(&mut self.scan.usemtl_names, name));
                 // tobj splits at the first space: a tab after the keyword would lose the name.
-                rewritten = Some(format!("usemtl {name}"));
+                Ok(Cleaned::Rewritten(format!("usemtl {name}")))
             }
             "mtllib" => {
                 let name = rest_of(line, "mtllib");
                 if name.is_empty() {
-                    return Err(syntax("mtllib without a file name".into()));
+                    return Err(self.syntax(line_no, "mtllib without a file name".into()));
                 }
-                scan.mtllib_lines.entry(name.to_owned()).or_insert(line_no);
+                self.scan
+                    .mtllib_lines
+                    .entry(name.to_owned())
+                    .or_insert(line_no);
                 // tobj splits at the first space and trims: give it the name exactly once.
-                rewritten = Some(format!("mtllib {name}"));
+                Ok(Cleaned::Rewritten(format!("mtllib {name}")))
             }
-            _ => {}
+            _ => Ok(Cleaned::Same),
         }
-        match (keep, rewritten) {
-            (false, _) => {}
-            (true, Some(r)) => scan.cleaned.push_str(&r),
-            (true, None) => scan.cleaned.push_str(line),
-        }
-        scan.cleaned.push('\n');
     }
-    Ok(scan)
+
+    /// `v x y z [w]`, or `v x y z r g b` (vertex colours, a common extension).
+    fn vertex(&mut self, line: &str, line_no: u32) -> Result<Cleaned> {
+        let nums = parse_floats(line, "v")
+            .map_err(|t| self.syntax(line_no, format!("vertex: '{t}' is not a number")))?;
+        let cleaned = match nums.len() {
+            3 => Cleaned::Same,
+            4 if nums[3] == 0.0 => {
+                return Err(self.syntax(line_no, "vertex: w = 0 (cannot divide by zero)".into()));
+            }
+            4 => Cleaned::Same,
+            // Keep the position only: tobj rejects colours on only some vertices.
+            6 | 7 => Cleaned::Rewritten(format!("v {} {} {}", nums[0], nums[1], nums[2])),
+            n => {
+                return Err(self.syntax(
+                    line_no,
+                    format!("vertex: expected x y z, optionally w or r g b, found {n} number(s)"),
+                ));
+            }
+        };
+        self.n_v += 1;
+        Ok(cleaned)
+    }
+
+    /// `vt u [v [w]]`.
+    fn texture_coordinate(&mut self, line: &str, line_no: u32) -> Result<Cleaned> {
+        let nums = parse_floats(line, "vt").map_err(|t| {
+            self.syntax(
+                line_no,
+                format!("texture coordinate: '{t}' is not a number"),
+            )
+        })?;
+        if nums.is_empty() || nums.len() > 3 {
+            return Err(self.syntax(
+                line_no,
+                format!(
+                    "texture coordinate: expected u [v [w]], found {} number(s)",
+                    nums.len()
+                ),
+            ));
+        }
+        self.n_vt += 1;
+        Ok(if nums.len() == 1 {
+            // tobj wants two; a missing v is 0 by the format's definition.
+            Cleaned::Rewritten(format!("vt {} 0", nums[0]))
+        } else {
+            Cleaned::Same
+        })
+    }
+
+    /// `vn x y z`.
+    fn normal(&mut self, line: &str, line_no: u32) -> Result<Cleaned> {
+        let nums = parse_floats(line, "vn")
+            .map_err(|t| self.syntax(line_no, format!("normal: '{t}' is not a number")))?;
+        if nums.len() != 3 {
+            return Err(self.syntax(
+                line_no,
+                format!("normal: expected 3 numbers, found {}", nums.len()),
+            ));
+        }
+        self.n_vn += 1;
+        Ok(Cleaned::Same)
+    }
+
+    /// `f v v v ...`: every corner in range; recorded if it has three corners or more.
+    fn face(&mut self, line: &str, line_no: u32) -> Result<Cleaned> {
+        let mut n_corners = 0;
+        let mut has_normals = true;
+        for token in line.split_whitespace().skip(1) {
+            has_normals &= self.corner(token, line_no)?;
+            n_corners += 1;
+        }
+        if n_corners < 3 {
+            return Ok(self.ignore(line_no));
+        }
+        let object = match self.object {
+            Some(object) => object,
+            None => {
+                self.n_unnamed += 1;
+                let name = format!("{}_{}", self.stem, self.n_unnamed);
+                let object = intern(&mut self.scan.object_names, &name);
+                self.object = Some(object);
+                object
+            }
+        };
+        self.scan.faces.push(FaceRecord {
+            line: line_no,
+            object,
+            usemtl: self.usemtl,
+            smoothing_group: self.smoothing_group,
+            has_normals,
+        });
+        Ok(Cleaned::Same)
+    }
+
+    /// One `v`, `v/vt`, `v//vn` or `v/vt/vn` corner: whether it has a normal.
+    fn corner(&self, token: &str, line_no: u32) -> Result<bool> {
+        let mut parts = token.split('/');
+        let mut has_normal = true;
+        let kinds: [(&'static str, usize); 3] = [
+            ("vertex", self.n_v),
+            ("texture coordinate", self.n_vt),
+            ("normal", self.n_vn),
+        ];
+        for (slot, (kind, count)) in kinds.into_iter().enumerate() {
+            match parts.next() {
+                Some("") if slot > 0 => {
+                    if slot == 2 {
+                        has_normal = false;
+                    }
+                }
+                Some(s) => {
+                    let index: i64 = s.parse().map_err(|_| {
+                        self.syntax(
+                            line_no,
+                            format!("face: '{token}' is not a vertex reference (v, v/vt, v//vn or v/vt/vn)"),
+                        )
+                    })?;
+                    let ok = if index > 0 {
+                        (index as u64) <= count as u64
+                    } else {
+                        index < 0 && index.unsigned_abs() <= count as u64
+                    };
+                    if !ok {
+                        return Err(Error::IndexOutOfRange {
+                            at: self.at(line_no),
+                            kind,
+                            index,
+                            count,
+                        });
+                    }
+                }
+                None => {
+                    if slot == 0 {
+                        return Err(
+                            self.syntax(line_no, format!("face: empty vertex reference '{token}'"))
+                        );
+                    }
+                    if slot == 2 {
+                        has_normal = false;
+                    }
+                }
+            }
+        }
+        if parts.next().is_some() {
+            return Err(self.syntax(
+                line_no,
+                format!("face: '{token}' has more than three '/'-separated parts"),
+            ));
+        }
+        Ok(has_normal)
+    }
+
+    /// A line, point or face of fewer than three corners: counted, and left out for tobj.
+    fn ignore(&mut self, line_no: u32) -> Cleaned {
+        self.scan.n_ignored += 1;
+        self.scan.first_ignored.get_or_insert(line_no);
+        Cleaned::Dropped
+    }
 }
 
 /// The numbers after a keyword, or the first token that is not one.
-fn parse_floats<'a>(line: &'a str, keyword: &str) -> std::result::Result<Vec<f32>, &'a str> {
+pub(crate) fn parse_floats<'a>(
+    line: &'a str,
+    keyword: &str,
+) -> std::result::Result<Vec<f32>, &'a str> {
     line[keyword.len()..]
         .split_whitespace()
         .map(|t| t.parse::<f32>().map_err(|_| t))
@@ -314,9 +408,16 @@ pub(crate) fn load_obj(
             first: SourceLocation::new(file.clone(), scan.first_ignored),
         });
     }
-
     let dir = path.parent().unwrap_or(Path::new("")).to_owned();
-    let mtl_results: RefCell<Vec<MtlFile>> = RefCell::new(Vec::new());
+    let (models, mtl_files) = parse(&scan, &file, &dir)?;
+    let ids = mtl::add_materials(builder, mtl_files, &file, &dir)?;
+    add_faces(builder, &models, &scan, &ids, &file, world_from_object)?;
+    Ok(ids)
+}
+
+/// tobj's parse of the cleaned text, and the MTL files it asked for, in order.
+fn parse(scan: &PreScan, file: &Arc<Path>, dir: &Path) -> Result<(Vec<tobj::Model>, Vec<MtlFile>)> {
+    let mtl_files: RefCell<Vec<MtlFile>> = RefCell::new(Vec::new());
     let options = tobj::LoadOptions {
         triangulate: false,
         single_index: false,
@@ -329,7 +430,7 @@ pub(crate) fn load_obj(
             .mtllib_lines
             .get(mtl.to_string_lossy().as_ref())
             .copied();
-        let (text, result) = match load_mtl(&resolved) {
+        let (text, result) = match mtl::load_mtl(&resolved) {
             Ok((text, data)) => (text, Ok(data)),
             Err(e) => (String::new(), Err(e)),
         };
@@ -337,7 +438,7 @@ pub(crate) fn load_obj(
             .as_ref()
             .map(|(mats, map)| (mats.clone(), map.clone()))
             .map_err(|_| tobj::LoadError::OpenFileFailed);
-        mtl_results.borrow_mut().push(MtlFile {
+        mtl_files.borrow_mut().push(MtlFile {
             path: resolved,
             line,
             text,
@@ -349,44 +450,25 @@ pub(crate) fn load_obj(
         at: SourceLocation::new(file.clone(), None),
         message: format!("cannot parse OBJ: {e}"),
     })?;
+    Ok((models, mtl_files.into_inner()))
+}
 
-    // Materials, in the order of the mtllib lines; a later definition of a name wins, as in tobj.
-    let mut ids: Vec<(String, MaterialId)> = Vec::new();
-    for mtl in mtl_results.into_inner() {
-        let at = SourceLocation::new(file.clone(), mtl.line);
-        match mtl.result {
-            Ok((mats, _)) => {
-                if is_outside(&mtl.path, &dir) {
-                    builder.log.push(Warning::MtlOutsideSceneFolder {
-                        path: mtl.path.clone(),
-                        at: at.clone(),
-                    });
-                }
-                let lines = newmtl_lines(&mtl.text);
-                let mtl_file: Arc<Path> = Arc::from(mtl.path.as_path());
-                let mtl_dir = mtl.path.parent().unwrap_or(Path::new(""));
-                for m in &mats {
-                    let line = lines.get(&m.name).copied();
-                    let id = builder.add_material(convert_material(m, &mtl_file, line, mtl_dir));
-                    ids.push((m.name.clone(), id));
-                }
-            }
-            Err(MtlError::Syntax(err)) => return Err(err),
-            Err(e @ MtlError::Unreadable(_)) => builder.log.push(Warning::MissingMtl {
-                path: mtl.path,
-                at,
-                reason: e.to_string(),
-            }),
-        }
-    }
+/// Adds tobj's faces in file order, each with the line, group, material and smoothing group
+/// the pre-scan recorded for it.
+fn add_faces(
+    builder: &mut SceneBuilder,
+    models: &[tobj::Model],
+    scan: &PreScan,
+    ids: &[(String, MaterialId)],
+    file: &Arc<Path>,
+    world_from_object: &Affine3A,
+) -> Result<()> {
     let by_name: HashMap<&str, MaterialId> = ids.iter().map(|(n, id)| (n.as_str(), *id)).collect();
-
-    // Geometry, face by face in file order.
     let mut records = scan.faces.iter();
     let mut faces_in_object: HashMap<u32, usize> = HashMap::new();
     let mut corners: Vec<Vec3> = Vec::new();
     let mut normals: Vec<Vec3> = Vec::new();
-    for model in &models {
+    for model in models {
         let mesh = &model.mesh;
         let n_faces = if mesh.face_arities.is_empty() {
             mesh.indices.len() / 3
@@ -402,7 +484,7 @@ pub(crate) fn load_obj(
                 mesh.face_arities[f] as usize
             };
             let Some(record) = records.next() else {
-                return Err(mismatch(&file));
+                return Err(mismatch(file));
             };
             let at = SourceLocation::new(file.clone(), Some(record.line));
             let range = start..start + arity;
@@ -420,19 +502,7 @@ pub(crate) fn load_obj(
                     normals.push(Vec3::from_slice(&mesh.normals[i..i + 3]));
                 }
             }
-            let material = match record.usemtl {
-                Some(u) => {
-                    let name = &scan.usemtl_names[u as usize];
-                    match by_name.get(name.as_str()) {
-                        Some(&id) => id,
-                        None => {
-                            builder.log.missing_material(name, &at);
-                            builder.default_material(&at)
-                        }
-                    }
-                }
-                None => builder.default_material(&at),
-            };
+            let material = face_material(builder, record, scan, &by_name, &at);
             let object = builder.object(&scan.object_names[record.object as usize]);
             let face = faces_in_object.entry(record.object).or_insert(0);
             let raw = RawPolygon {
@@ -448,149 +518,36 @@ pub(crate) fn load_obj(
         }
     }
     if records.next().is_some() {
-        return Err(mismatch(&file));
+        return Err(mismatch(file));
     }
-    Ok(ids)
+    Ok(())
+}
+
+/// The face's `usemtl` material, or the default grey (with a warning if the name is unknown).
+fn face_material(
+    builder: &mut SceneBuilder,
+    record: &FaceRecord,
+    scan: &PreScan,
+    by_name: &HashMap<&str, MaterialId>,
+    at: &SourceLocation,
+) -> MaterialId {
+    let Some(u) = record.usemtl else {
+        return builder.default_material(at);
+    };
+    let name = &scan.usemtl_names[u as usize];
+    match by_name.get(name.as_str()) {
+        Some(&id) => id,
+        None => {
+            builder.log.missing_material(name, at);
+            builder.default_material(at)
+        }
+    }
 }
 
 fn mismatch(file: &Arc<Path>) -> Error {
     Error::Syntax {
         at: SourceLocation::new(file.clone(), None),
         message: "faces could not be matched to their lines (please report this file)".into(),
-    }
-}
-
-#[derive(Debug)]
-struct MtlFile {
-    path: PathBuf,
-    line: Option<u32>,
-    text: String,
-    result: std::result::Result<MtlData, MtlError>,
-}
-
-#[derive(Debug)]
-enum MtlError {
-    /// Missing or unreadable: a warning, the faces get the default material.
-    Unreadable(String),
-    /// Readable but malformed: an error.
-    Syntax(Error),
-}
-
-impl std::fmt::Display for MtlError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            MtlError::Unreadable(reason) => f.write_str(reason),
-            MtlError::Syntax(e) => write!(f, "{e}"),
-        }
-    }
-}
-
-type MtlData = (
-    Vec<tobj::Material>,
-    std::collections::HashMap<String, usize>,
-);
-
-fn load_mtl(path: &Path) -> std::result::Result<(String, MtlData), MtlError> {
-    let text = match read_text(path) {
-        Ok(t) => t,
-        Err(Error::Io { source, .. }) => return Err(MtlError::Unreadable(source.to_string())),
-        Err(e @ (Error::NotAFile { .. } | Error::NotText { .. })) => {
-            return Err(MtlError::Unreadable(e.to_string()));
-        }
-        Err(e) => return Err(MtlError::Syntax(e)),
-    };
-    let cleaned = clean_mtl(&text, path).map_err(MtlError::Syntax)?;
-    let data = tobj::load_mtl_buf(&mut cleaned.as_bytes()).map_err(|e| {
-        MtlError::Syntax(Error::Syntax {
-            at: SourceLocation::new(Arc::from(path), None),
-            message: format!("cannot parse MTL: {e}"),
-        })
-    })?;
-    Ok((text, data))
-}
-
-/// Checks the colour lines of an MTL file with their line numbers and gives tobj a copy it
-/// can parse: tobj panics on a colour with fewer than three numbers, and the format allows
-/// `Kd r` to mean grey (`Kd r r r`).
-fn clean_mtl(text: &str, path: &Path) -> Result<String> {
-    let file: Arc<Path> = Arc::from(path);
-    let mut cleaned = String::with_capacity(text.len());
-    for (i, raw) in text.split('\n').enumerate() {
-        let line = raw.trim_end_matches('\r').trim();
-        let keyword = line.split_whitespace().next().unwrap_or("");
-        if matches!(keyword, "Ka" | "Kd" | "Ks" | "Ke" | "Tf") {
-            let syntax = |message: String| Error::Syntax {
-                at: SourceLocation::new(file.clone(), Some(i as u32 + 1)),
-                message,
-            };
-            let nums = parse_floats(line, keyword).map_err(|t| {
-                syntax(format!(
-                    "{keyword}: '{t}' is not a number (spectral and xyz colours are not supported)"
-                ))
-            })?;
-            match nums[..] {
-                [r] => cleaned.push_str(&format!("{keyword} {r} {r} {r}")),
-                [r, g, b] => cleaned.push_str(&format!("{keyword} {r} {g} {b}")),
-                _ => {
-                    return Err(syntax(format!(
-                        "{keyword}: expected r g b (or one grey value), found {} number(s)",
-                        nums.len()
-                    )));
-                }
-            }
-        } else {
-            cleaned.push_str(line);
-        }
-        cleaned.push('\n');
-    }
-    Ok(cleaned)
-}
-
-/// The line of each `newmtl`, by material name.
-fn newmtl_lines(text: &str) -> HashMap<String, u32> {
-    let mut lines = HashMap::new();
-    for (i, line) in text.split('\n').enumerate() {
-        let line = line.trim();
-        if line.starts_with("newmtl") && line[6..].starts_with(char::is_whitespace) {
-            lines
-                .entry(line[6..].trim().to_owned())
-                .or_insert(i as u32 + 1);
-        }
-    }
-    lines
-}
-
-fn is_outside(path: &Path, dir: &Path) -> bool {
-    let dir = if dir.as_os_str().is_empty() {
-        Path::new(".")
-    } else {
-        dir
-    };
-    match (path.canonicalize(), dir.canonicalize()) {
-        (Ok(p), Ok(d)) => !p.starts_with(d),
-        _ => false,
-    }
-}
-
-fn convert_material(
-    m: &tobj::Material,
-    file: &Arc<Path>,
-    line: Option<u32>,
-    dir: &Path,
-) -> Material {
-    let rgb = |c: Option<[f32; 3]>, default: f32| c.map(Vec3::from).unwrap_or(Vec3::splat(default));
-    let ks = rgb(m.specular, 0.0);
-    Material {
-        name: m.name.clone(),
-        reflectance: rgb(m.diffuse, 0.5),
-        emission: rgb(m.emissive, 0.0),
-        specular: (ks.max_element() > 0.0).then(|| Specular {
-            color: ks,
-            exponent: m.shininess.unwrap_or(1.0),
-        }),
-        two_sided: false,
-        texture: m.diffuse_texture.as_ref().map(|t| dir.join(t)),
-        source: SourceLocation::new(file.clone(), line),
     }
 }
 

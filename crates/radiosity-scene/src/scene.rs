@@ -78,16 +78,45 @@ pub struct Material {
 }
 
 impl Material {
-    /// The grey (ρ = 0.5) material given to faces whose material is missing.
-    pub fn default_grey(source: SourceLocation) -> Self {
+    /// A one-sided diffuse material of reflectance ρ (each channel in [0, 1)) that does not
+    /// emit. Its [`Material::source`] names no file; [`SceneBuilder::material`](crate::SceneBuilder::material)
+    /// gives it the builder's name.
+    pub fn diffuse(name: impl Into<String>, reflectance: Rgb) -> Self {
         Self {
-            name: "default".to_owned(),
-            reflectance: Vec3::splat(0.5),
+            name: name.into(),
+            reflectance,
             emission: Vec3::ZERO,
             specular: None,
             two_sided: false,
             texture: None,
+            source: SourceLocation::named(""),
+        }
+    }
+
+    /// The material emitting radiance Le (W·sr⁻¹·m⁻² per channel, ≥ 0): an area light. It still
+    /// reflects with its reflectance.
+    pub fn with_emission(mut self, emission: Rgb) -> Self {
+        self.emission = emission;
+        self
+    }
+
+    /// The material reflecting and emitting from both faces (`true`) or the front only.
+    pub fn with_two_sided(mut self, two_sided: bool) -> Self {
+        self.two_sided = two_sided;
+        self
+    }
+
+    /// The material with a Phong highlight for images (colour in [0, 1], exponent ≥ 0).
+    pub fn with_specular(mut self, color: Rgb, exponent: f32) -> Self {
+        self.specular = Some(Specular { color, exponent });
+        self
+    }
+
+    /// The grey (ρ = 0.5) material given to faces whose material is missing.
+    pub fn default_grey(source: SourceLocation) -> Self {
+        Self {
             source,
+            ..Self::diffuse("default", Vec3::splat(0.5))
         }
     }
 
@@ -164,6 +193,54 @@ pub struct Light {
     pub name: String,
     /// What kind of light, with its parameters.
     pub kind: LightKind,
+}
+
+impl Light {
+    /// A point light at `position` of radiant intensity I (W·sr⁻¹ per channel).
+    pub fn point(name: impl Into<String>, position: Vec3, intensity: Rgb) -> Self {
+        Self {
+            name: name.into(),
+            kind: LightKind::Point {
+                position,
+                intensity,
+            },
+        }
+    }
+
+    /// A spot light at `position` shining along `direction` (normalized here), at full
+    /// intensity I (W·sr⁻¹ per channel) within `inner_angle_deg` of its axis and none beyond
+    /// `outer_angle_deg` (see [`LightKind::Spot`]).
+    pub fn spot(
+        name: impl Into<String>,
+        position: Vec3,
+        direction: Vec3,
+        inner_angle_deg: f32,
+        outer_angle_deg: f32,
+        intensity: Rgb,
+    ) -> Self {
+        Self {
+            name: name.into(),
+            kind: LightKind::Spot {
+                position,
+                direction: direction.normalize_or_zero(),
+                inner_angle_deg,
+                outer_angle_deg,
+                intensity,
+            },
+        }
+    }
+
+    /// Parallel light travelling along `direction` (normalized here) with irradiance E
+    /// (W·m⁻² per channel) on a surface facing it.
+    pub fn directional(name: impl Into<String>, direction: Vec3, irradiance: Rgb) -> Self {
+        Self {
+            name: name.into(),
+            kind: LightKind::Directional {
+                direction: direction.normalize_or_zero(),
+                irradiance,
+            },
+        }
+    }
 }
 
 /// The kinds of non-surface light.
@@ -274,6 +351,19 @@ impl Camera {
     /// Default vertical field of view in degrees for framed cameras.
     pub const DEFAULT_FOV_Y_DEG: f32 = 45.0;
 
+    /// A camera at `position` looking at `target`, up +y, with a 45° vertical field of view,
+    /// at 512×512.
+    pub fn new(position: Vec3, target: Vec3) -> Self {
+        Self {
+            position,
+            target,
+            up: Vec3::Y,
+            fov_y_deg: Self::DEFAULT_FOV_Y_DEG,
+            width: Self::DEFAULT_SIZE,
+            height: Self::DEFAULT_SIZE,
+        }
+    }
+
     /// A camera that frames the axis-aligned box `min..max`: it looks along −z at the box's
     /// centre from the +z side, up +y, with a 45° vertical field of view, far enough that the
     /// box's bounding sphere fits the narrower field of view, at 512×512.
@@ -282,14 +372,7 @@ impl Camera {
         let radius = (0.5 * (max - min).length()).max(f32::MIN_POSITIVE.sqrt());
         let half_fov = (Self::DEFAULT_FOV_Y_DEG.to_radians()) * 0.5;
         let distance = radius / half_fov.sin();
-        Self {
-            position: centre + Vec3::Z * distance,
-            target: centre,
-            up: Vec3::Y,
-            fov_y_deg: Self::DEFAULT_FOV_Y_DEG,
-            width: Self::DEFAULT_SIZE,
-            height: Self::DEFAULT_SIZE,
-        }
+        Self::new(centre + Vec3::Z * distance, centre)
     }
 }
 
@@ -416,7 +499,9 @@ impl Default for SolverSettings {
     }
 }
 
-/// A whole scene, as loaded and validated: the input of the mesher.
+/// A whole scene, as loaded and validated: the input of the mesher. Build one with
+/// [`SceneBuilder`](crate::SceneBuilder) or a loader; one made otherwise should pass
+/// [`Scene::validate`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scene {
     /// The scene's objects; every polygon is in world space.
@@ -433,12 +518,12 @@ pub struct Scene {
     pub solver: SolverSettings,
     /// What the loader noticed but could work around, each kind once with a count.
     pub warnings: Vec<Warning>,
-    /// The file the scene was loaded from.
+    /// The file the scene was loaded from, or the name given to [`SceneBuilder::new`](crate::SceneBuilder::new).
     pub source: PathBuf,
 }
 
 impl Scene {
-    /// The material with this id.
+    /// The material with this id. Panics if there is none, which [`Scene::validate`] refuses.
     pub fn material(&self, id: MaterialId) -> &Material {
         &self.materials[id.index()]
     }

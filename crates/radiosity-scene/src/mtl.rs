@@ -1,0 +1,189 @@
+//! MTL material libraries: read with their line numbers, cleaned for tobj, and turned into
+//! [`Material`]s in the scene being built.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use glam::Vec3;
+
+use crate::builder::SceneBuilder;
+use crate::error::{Error, Result};
+use crate::obj::{parse_floats, read_text};
+use crate::warning::Warning;
+use crate::{Material, MaterialId, SourceLocation, Specular};
+
+/// One `mtllib` as tobj asked for it: where it is, the line that named it, its text and what
+/// reading it gave.
+#[derive(Debug)]
+pub(crate) struct MtlFile {
+    pub(crate) path: PathBuf,
+    pub(crate) line: Option<u32>,
+    pub(crate) text: String,
+    pub(crate) result: std::result::Result<MtlData, MtlError>,
+}
+
+/// Why an MTL file gave no materials.
+#[derive(Debug)]
+pub(crate) enum MtlError {
+    /// Missing or unreadable: a warning, the faces get the default material.
+    Unreadable(String),
+    /// Readable but malformed: an error.
+    Syntax(Error),
+}
+
+impl std::fmt::Display for MtlError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            MtlError::Unreadable(reason) => f.write_str(reason),
+            MtlError::Syntax(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+/// tobj's materials and their index by name.
+pub(crate) type MtlData = (Vec<tobj::Material>, HashMap<String, usize>);
+
+/// Reads and parses an MTL file; a missing or unreadable one is [`MtlError::Unreadable`].
+pub(crate) fn load_mtl(path: &Path) -> std::result::Result<(String, MtlData), MtlError> {
+    let text = match read_text(path) {
+        Ok(t) => t,
+        Err(Error::Io { source, .. }) => return Err(MtlError::Unreadable(source.to_string())),
+        Err(e @ (Error::NotAFile { .. } | Error::NotText { .. })) => {
+            return Err(MtlError::Unreadable(e.to_string()));
+        }
+        Err(e) => return Err(MtlError::Syntax(e)),
+    };
+    let cleaned = clean_mtl(&text, path).map_err(MtlError::Syntax)?;
+    let data = tobj::load_mtl_buf(&mut cleaned.as_bytes()).map_err(|e| {
+        MtlError::Syntax(Error::Syntax {
+            at: SourceLocation::new(Arc::from(path), None),
+            message: format!("cannot parse MTL: {e}"),
+        })
+    })?;
+    Ok((text, data))
+}
+
+/// Checks the colour lines of an MTL file with their line numbers and gives tobj a copy it
+/// can parse: tobj panics on a colour with fewer than three numbers, and the format allows
+/// `Kd r` to mean grey (`Kd r r r`).
+fn clean_mtl(text: &str, path: &Path) -> Result<String> {
+    let file: Arc<Path> = Arc::from(path);
+    let mut cleaned = String::with_capacity(text.len());
+    for (i, raw) in text.split('\n').enumerate() {
+        let line = raw.trim_end_matches('\r').trim();
+        let keyword = line.split_whitespace().next().unwrap_or("");
+        if matches!(keyword, "Ka" | "Kd" | "Ks" | "Ke" | "Tf") {
+            let syntax = |message: String| Error::Syntax {
+                at: SourceLocation::new(file.clone(), Some(i as u32 + 1)),
+                message,
+            };
+            let nums = parse_floats(line, keyword).map_err(|t| {
+                syntax(format!(
+                    "{keyword}: '{t}' is not a number (spectral and xyz colours are not supported)"
+                ))
+            })?;
+            match nums[..] {
+                [r] => cleaned.push_str(&format!("{keyword} {r} {r} {r}")),
+                [r, g, b] => cleaned.push_str(&format!("{keyword} {r} {g} {b}")),
+                _ => {
+                    return Err(syntax(format!(
+                        "{keyword}: expected r g b (or one grey value), found {} number(s)",
+                        nums.len()
+                    )));
+                }
+            }
+        } else {
+            cleaned.push_str(line);
+        }
+        cleaned.push('\n');
+    }
+    Ok(cleaned)
+}
+
+/// The line of each `newmtl`, by material name.
+fn newmtl_lines(text: &str) -> HashMap<String, u32> {
+    let mut lines = HashMap::new();
+    for (i, line) in text.split('\n').enumerate() {
+        let line = line.trim();
+        if line.starts_with("newmtl") && line[6..].starts_with(char::is_whitespace) {
+            lines
+                .entry(line[6..].trim().to_owned())
+                .or_insert(i as u32 + 1);
+        }
+    }
+    lines
+}
+
+fn is_outside(path: &Path, dir: &Path) -> bool {
+    let dir = if dir.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        dir
+    };
+    match (path.canonicalize(), dir.canonicalize()) {
+        (Ok(p), Ok(d)) => !p.starts_with(d),
+        _ => false,
+    }
+}
+
+fn convert_material(
+    m: &tobj::Material,
+    file: &Arc<Path>,
+    line: Option<u32>,
+    dir: &Path,
+) -> Material {
+    let rgb = |c: Option<[f32; 3]>, default: f32| c.map(Vec3::from).unwrap_or(Vec3::splat(default));
+    let ks = rgb(m.specular, 0.0);
+    Material {
+        name: m.name.clone(),
+        reflectance: rgb(m.diffuse, 0.5),
+        emission: rgb(m.emissive, 0.0),
+        specular: (ks.max_element() > 0.0).then(|| Specular {
+            color: ks,
+            exponent: m.shininess.unwrap_or(1.0),
+        }),
+        two_sided: false,
+        texture: m.diffuse_texture.as_ref().map(|t| dir.join(t)),
+        source: SourceLocation::new(file.clone(), line),
+    }
+}
+
+/// Adds the materials of every MTL file, in the order of the `mtllib` lines; a later
+/// definition of a name wins, as in tobj. Returns their ids by name.
+pub(crate) fn add_materials(
+    builder: &mut SceneBuilder,
+    mtl_files: Vec<MtlFile>,
+    file: &Arc<Path>,
+    dir: &Path,
+) -> Result<Vec<(String, MaterialId)>> {
+    let mut ids: Vec<(String, MaterialId)> = Vec::new();
+    for mtl in mtl_files {
+        let at = SourceLocation::new(file.clone(), mtl.line);
+        match mtl.result {
+            Ok((mats, _)) => {
+                if is_outside(&mtl.path, dir) {
+                    builder.log.push(Warning::MtlOutsideSceneFolder {
+                        path: mtl.path.clone(),
+                        at: at.clone(),
+                    });
+                }
+                let lines = newmtl_lines(&mtl.text);
+                let mtl_file: Arc<Path> = Arc::from(mtl.path.as_path());
+                let mtl_dir = mtl.path.parent().unwrap_or(Path::new(""));
+                for m in &mats {
+                    let line = lines.get(&m.name).copied();
+                    let id = builder.material(convert_material(m, &mtl_file, line, mtl_dir));
+                    ids.push((m.name.clone(), id));
+                }
+            }
+            Err(MtlError::Syntax(err)) => return Err(err),
+            Err(e @ MtlError::Unreadable(_)) => builder.log.push(Warning::MissingMtl {
+                path: mtl.path,
+                at,
+                reason: e.to_string(),
+            }),
+        }
+    }
+    Ok(ids)
+}
