@@ -36,8 +36,10 @@ impl<'s> Mesher<'s> {
     /// Welds `scene` with `settings.smooth_angle_deg` (default
     /// [`MeshSettings::DEFAULT_SMOOTH_ANGLE_DEG`]); the sizes in `settings` are used by
     /// [`Mesher::resolve_sizes`]. The memory limit defaults to
-    /// [`Mesher::default_memory_limit`].
+    /// [`Mesher::default_memory_limit`]. Refuses a scene that fails [`Scene::validate`]
+    /// ([`Error::Scene`]).
     pub fn new(scene: &'s Scene, settings: &MeshSettings) -> Result<Self> {
+        scene.validate()?;
         let angle = settings
             .smooth_angle_deg
             .unwrap_or(MeshSettings::DEFAULT_SMOOTH_ANGLE_DEG);

@@ -3,9 +3,13 @@
 use crate::ElementId;
 
 /// Why a scene could not be meshed, refined or validated.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
+    /// The scene breaks an invariant the mesher relies on
+    /// ([`Scene::validate`](radiosity_scene::Scene::validate) says which).
+    #[error(transparent)]
+    Scene(#[from] radiosity_scene::Error),
     /// The scene has no polygons, so there is nothing to mesh and no size to derive defaults from.
     #[error("the scene has no polygons to mesh")]
     EmptyScene,

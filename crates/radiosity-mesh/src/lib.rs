@@ -42,36 +42,25 @@
 //! smoothing group shades smoothly round its corners.
 //!
 //! ```
-//! use std::sync::Arc;
 //! use glam::Vec3;
 //! use radiosity_mesh::{ElementId, Mesh};
-//! use radiosity_scene::*;
+//! use radiosity_scene::{Material, MeshSettings, SceneBuilder};
 //!
-//! # fn main() -> Result<(), radiosity_mesh::Error> {
-//! // A 2 × 1 wall built from two unit quads of one material.
-//! let at = SourceLocation::new(Arc::from(std::path::Path::new("wall.json")), None);
-//! let quad = |x: f32| Polygon {
-//!     vertices: vec![
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! // A 2 × 1 emitting wall built from two unit quads of one material.
+//! let mut builder = SceneBuilder::new("wall");
+//! let lit = builder.material(Material::diffuse("lit", Vec3::splat(0.5)).with_emission(Vec3::ONE));
+//! for x in [0.0, 1.0] {
+//!     let quad = [
 //!         Vec3::new(x, 0.0, 0.0), Vec3::new(x + 1.0, 0.0, 0.0),
 //!         Vec3::new(x + 1.0, 1.0, 0.0), Vec3::new(x, 1.0, 0.0),
-//!     ],
-//!     normals: None,
-//!     material: MaterialId(0),
-//!     smoothing_group: 0,
-//!     source: at.clone(),
-//! };
-//! let mut material = Material::default_grey(at.clone());
-//! material.emission = Vec3::ONE;
-//! let scene = Scene {
-//!     objects: vec![Object { name: "wall".into(), polygons: vec![quad(0.0), quad(1.0)] }],
-//!     materials: vec![material],
-//!     lights: vec![],
-//!     camera: Camera::framing(Vec3::ZERO, Vec3::new(2.0, 1.0, 0.0)),
-//!     mesh: MeshSettings { patch_size: Some(0.5), element_size: Some(0.25), ..Default::default() },
-//!     solver: SolverSettings::default(),
-//!     warnings: vec![],
-//!     source: "wall.json".into(),
-//! };
+//!     ];
+//!     builder.polygon("wall", &quad, lit)?;
+//! }
+//! builder.mesh_settings(MeshSettings {
+//!     patch_size: Some(0.5), element_size: Some(0.25), ..Default::default()
+//! });
+//! let scene = builder.build()?;
 //!
 //! let mut mesh = Mesh::from_scene(&scene)?;
 //! assert_eq!(mesh.n_patches(), 2 * 2 * 2);

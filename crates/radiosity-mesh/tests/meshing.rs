@@ -224,10 +224,10 @@ fn unreachable_target_is_refused() {
         elements: Some(0),
         ..Default::default()
     });
-    assert_eq!(
-        Mesh::from_scene(&zero).err(),
-        Some(Error::ZeroElementTarget)
-    );
+    assert!(matches!(
+        Mesh::from_scene(&zero),
+        Err(Error::ZeroElementTarget)
+    ));
 }
 
 #[test]

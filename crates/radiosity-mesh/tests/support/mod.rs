@@ -1,5 +1,5 @@
-//! Scenes built in code for the mesher's tests: the Cornell box from the published data, a
-//! furnace box, tessellated spheres, walls and creases, and closed-form area helpers.
+//! Scenes for the mesher's tests: the shipped Cornell box and, built in code, a furnace box,
+//! tessellated spheres, walls and creases; and closed-form area helpers.
 #![allow(dead_code)]
 
 use std::path::Path;
@@ -96,197 +96,15 @@ pub fn sizes(patch: f32, element: f32) -> MeshSettings {
     }
 }
 
-/// The Cornell box (Cornell University Program of Computer Graphics, "Cornell Box Data"), in
-/// mm: white floor, ceiling and back wall, red left wall, green right wall, the light lowered
-/// to y = 548.7 and the two blocks. The left wall of the published data is not planar (3 mm
-/// out), so it arrives as two triangles, as the loaders would deliver it.
+/// The Cornell box as shipped (`scenes/cornell_box.obj`, from Cornell University Program of
+/// Computer Graphics, "Cornell Box Data"), in mm: white floor, ceiling and back wall, red and
+/// green walls, the light lowered to y = 548.7 and the two blocks. The red wall of the
+/// published data is not planar (3 mm out), so the loader delivers it as two triangles.
 pub fn cornell_box(mesh: MeshSettings) -> Scene {
-    const WHITE: u32 = 0;
-    const RED: u32 = 1;
-    const GREEN: u32 = 2;
-    const LIGHT: u32 = 3;
-    let materials = vec![
-        material("white", Vec3::new(0.725, 0.71, 0.68), Vec3::ZERO),
-        material("red", Vec3::new(0.63, 0.065, 0.05), Vec3::ZERO),
-        material("green", Vec3::new(0.14, 0.45, 0.091), Vec3::ZERO),
-        material("light", Vec3::splat(0.78), Vec3::new(17.0, 12.0, 4.0)),
-    ];
-    let left = [
-        [552.8, 0.0, 0.0],
-        [549.6, 0.0, 559.2],
-        [556.0, 548.8, 559.2],
-        [556.0, 548.8, 0.0],
-    ];
-    let objects = vec![
-        object(
-            "floor",
-            vec![polygon(
-                &[
-                    [552.8, 0.0, 0.0],
-                    [0.0, 0.0, 0.0],
-                    [0.0, 0.0, 559.2],
-                    [549.6, 0.0, 559.2],
-                ],
-                WHITE,
-            )],
-        ),
-        object(
-            "ceiling",
-            vec![polygon(
-                &[
-                    [556.0, 548.8, 0.0],
-                    [556.0, 548.8, 559.2],
-                    [0.0, 548.8, 559.2],
-                    [0.0, 548.8, 0.0],
-                ],
-                WHITE,
-            )],
-        ),
-        object(
-            "back_wall",
-            vec![polygon(
-                &[
-                    [549.6, 0.0, 559.2],
-                    [0.0, 0.0, 559.2],
-                    [0.0, 548.8, 559.2],
-                    [556.0, 548.8, 559.2],
-                ],
-                WHITE,
-            )],
-        ),
-        object(
-            "right_wall",
-            vec![polygon(
-                &[
-                    [0.0, 0.0, 559.2],
-                    [0.0, 0.0, 0.0],
-                    [0.0, 548.8, 0.0],
-                    [0.0, 548.8, 559.2],
-                ],
-                GREEN,
-            )],
-        ),
-        object(
-            "left_wall",
-            vec![
-                polygon(&[left[0], left[1], left[2]], RED),
-                polygon(&[left[0], left[2], left[3]], RED),
-            ],
-        ),
-        object(
-            "light",
-            vec![polygon(
-                &[
-                    [343.0, 548.7, 227.0],
-                    [343.0, 548.7, 332.0],
-                    [213.0, 548.7, 332.0],
-                    [213.0, 548.7, 227.0],
-                ],
-                LIGHT,
-            )],
-        ),
-        object(
-            "short_block",
-            vec![
-                polygon(
-                    &[
-                        [130.0, 165.0, 65.0],
-                        [82.0, 165.0, 225.0],
-                        [240.0, 165.0, 272.0],
-                        [290.0, 165.0, 114.0],
-                    ],
-                    WHITE,
-                ),
-                polygon(
-                    &[
-                        [290.0, 0.0, 114.0],
-                        [290.0, 165.0, 114.0],
-                        [240.0, 165.0, 272.0],
-                        [240.0, 0.0, 272.0],
-                    ],
-                    WHITE,
-                ),
-                polygon(
-                    &[
-                        [130.0, 0.0, 65.0],
-                        [130.0, 165.0, 65.0],
-                        [290.0, 165.0, 114.0],
-                        [290.0, 0.0, 114.0],
-                    ],
-                    WHITE,
-                ),
-                polygon(
-                    &[
-                        [82.0, 0.0, 225.0],
-                        [82.0, 165.0, 225.0],
-                        [130.0, 165.0, 65.0],
-                        [130.0, 0.0, 65.0],
-                    ],
-                    WHITE,
-                ),
-                polygon(
-                    &[
-                        [240.0, 0.0, 272.0],
-                        [240.0, 165.0, 272.0],
-                        [82.0, 165.0, 225.0],
-                        [82.0, 0.0, 225.0],
-                    ],
-                    WHITE,
-                ),
-            ],
-        ),
-        object(
-            "tall_block",
-            vec![
-                polygon(
-                    &[
-                        [423.0, 330.0, 247.0],
-                        [265.0, 330.0, 296.0],
-                        [314.0, 330.0, 456.0],
-                        [472.0, 330.0, 406.0],
-                    ],
-                    WHITE,
-                ),
-                polygon(
-                    &[
-                        [423.0, 0.0, 247.0],
-                        [423.0, 330.0, 247.0],
-                        [472.0, 330.0, 406.0],
-                        [472.0, 0.0, 406.0],
-                    ],
-                    WHITE,
-                ),
-                polygon(
-                    &[
-                        [472.0, 0.0, 406.0],
-                        [472.0, 330.0, 406.0],
-                        [314.0, 330.0, 456.0],
-                        [314.0, 0.0, 456.0],
-                    ],
-                    WHITE,
-                ),
-                polygon(
-                    &[
-                        [314.0, 0.0, 456.0],
-                        [314.0, 330.0, 456.0],
-                        [265.0, 330.0, 296.0],
-                        [265.0, 0.0, 296.0],
-                    ],
-                    WHITE,
-                ),
-                polygon(
-                    &[
-                        [265.0, 0.0, 296.0],
-                        [265.0, 330.0, 296.0],
-                        [423.0, 330.0, 247.0],
-                        [423.0, 0.0, 247.0],
-                    ],
-                    WHITE,
-                ),
-            ],
-        ),
-    ];
-    scene(objects, materials, mesh)
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/cornell_box.obj");
+    let mut scene = Scene::load(path).expect("the shipped Cornell box loads");
+    scene.mesh = mesh;
+    scene
 }
 
 /// A closed cube `[0, side]³` whose six faces look inwards, all of one emitting, reflecting
