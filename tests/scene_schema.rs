@@ -11,6 +11,7 @@ use support::{LIT_MTL, lit_square_obj, write_files};
 /// A validator for the part of JSON Schema 2020-12 the scene schema uses: `type`, `properties`,
 /// `additionalProperties`, `required`, `items`, `minItems`, `maxItems`, `minimum`, `maximum`,
 /// `exclusiveMinimum`, `exclusiveMaximum`, `enum`, `const`, `oneOf`, `$ref` to `#/$defs/…`.
+/// [`check_keywords`] refuses a schema with any other keyword first.
 fn validate(root: &Value, schema: &Value, value: &Value, path: &str) -> Result<(), String> {
     let fail = |why: &str| Err(format!("{path}: {why}"));
     if let Some(r) = schema.get("$ref").and_then(Value::as_str) {
@@ -99,12 +100,73 @@ fn validate(root: &Value, schema: &Value, value: &Value, path: &str) -> Result<(
     Ok(())
 }
 
+/// The keywords [`validate`] implements, and the annotations it may ignore. Any other keyword
+/// is refused, so that a typo in the schema ("minimun") cannot pass for a constraint.
+const KEYWORDS: [&str; 24] = [
+    "type",
+    "properties",
+    "additionalProperties",
+    "required",
+    "items",
+    "minItems",
+    "maxItems",
+    "minimum",
+    "maximum",
+    "exclusiveMinimum",
+    "exclusiveMaximum",
+    "enum",
+    "const",
+    "oneOf",
+    "$ref",
+    "$defs",
+    "$schema",
+    "$id",
+    "$comment",
+    "title",
+    "description",
+    "default",
+    "examples",
+    "deprecated",
+];
+
+/// Refuses a keyword [`validate`] does not know anywhere in `schema`, its subschemas included
+/// (those under `properties`, `$defs`, `items`, `additionalProperties` and `oneOf`).
+fn check_keywords(schema: &Value, path: &str) -> Result<(), String> {
+    let Some(map) = schema.as_object() else {
+        return match schema {
+            Value::Bool(_) => Ok(()),
+            _ => Err(format!("{path}: a schema must be an object or a boolean")),
+        };
+    };
+    for (key, value) in map {
+        if !KEYWORDS.contains(&key.as_str()) {
+            return Err(format!("{path}: unknown keyword \"{key}\""));
+        }
+        match key.as_str() {
+            "properties" | "$defs" => {
+                for (name, sub) in value.as_object().into_iter().flatten() {
+                    check_keywords(sub, &format!("{path}/{key}/{name}"))?;
+                }
+            }
+            "items" | "additionalProperties" => check_keywords(value, &format!("{path}/{key}"))?,
+            "oneOf" => {
+                for (i, sub) in value.as_array().into_iter().flatten().enumerate() {
+                    check_keywords(sub, &format!("{path}/{key}/{i}"))?;
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
 fn schema() -> Value {
     serde_json::from_str(JSON_SCHEMA).expect("the schema is JSON")
 }
 
 fn check(value: &Value) -> Result<(), String> {
     let s = schema();
+    check_keywords(&s, "#")?;
     validate(&s, &s, value, "scene")
 }
 
@@ -203,4 +265,29 @@ fn the_validator_itself_rejects_bad_values() {
     let mut v: Value = serde_json::from_str(EVERY_KEY).unwrap();
     v.as_object_mut().unwrap().remove("objects");
     assert!(check(&v).is_err());
+}
+
+#[test]
+fn the_schema_uses_only_keywords_the_validator_knows() {
+    check_keywords(&schema(), "#").unwrap();
+}
+
+#[test]
+fn a_schema_with_an_unknown_keyword_is_refused() {
+    // A typo for "minimum" deep in a definition, and an unknown keyword at the top.
+    let mut s = schema();
+    let defs = s["$defs"].as_object_mut().unwrap();
+    let (name, def) = defs.iter_mut().next().unwrap();
+    let name = name.clone();
+    def.as_object_mut()
+        .unwrap()
+        .insert("minimun".into(), Value::from(0));
+    let e = check_keywords(&s, "#").unwrap_err();
+    assert_eq!(e, format!("#/$defs/{name}: unknown keyword \"minimun\""));
+
+    let mut s = schema();
+    s.as_object_mut()
+        .unwrap()
+        .insert("patternProperties".into(), Value::from(1));
+    assert!(check_keywords(&s, "#").is_err());
 }
