@@ -8,7 +8,7 @@ use std::sync::OnceLock;
 
 use arbitrary::Arbitrary;
 use glam::Vec3;
-use radiosity_scene::{LightKind, Scene};
+use radiosity_scene::Scene;
 
 /// Separates the OBJ text from the MTL text in one fuzz input (`obj_loader`, `json_loader`).
 pub const MTL_SEPARATOR: &[u8] = b"\n%%MTL%%\n";
@@ -46,114 +46,12 @@ pub fn put(path: &Path, contents: Option<&[u8]>) {
     }
 }
 
-/// The invariants of a loaded [`Scene`] (docs/ARCHITECTURE.md, radiosity-scene): at least
-/// three finite vertices per polygon, planar, convex, positive area, valid material ids,
-/// reflectance in [0, 1), emission finite and ≥ 0, something emits. Planarity and convexity
-/// are checked with a tolerance ten times the loader's, so only real violations trip.
+/// The invariants of a loaded [`Scene`], as [`Scene::validate`] checks them (at least three
+/// finite vertices per polygon, planar, convex, positive area, valid material ids, materials,
+/// lights and camera in range, something emits): whatever a loader accepts must pass.
 pub fn check_scene(scene: &Scene) {
-    let mut emits = false;
-    for (m, material) in scene.materials.iter().enumerate() {
-        for c in 0..3 {
-            let r = material.reflectance[c];
-            assert!((0.0..1.0).contains(&r), "material {m} reflectance {r}");
-            let e = material.emission[c];
-            assert!(e.is_finite() && e >= 0.0, "material {m} emission {e}");
-        }
-    }
-    for (k, polygon) in scene.polygons().enumerate() {
-        let v = &polygon.vertices;
-        assert!(v.len() >= 3, "polygon {k} has {} vertices", v.len());
-        assert!(
-            v.iter().all(|p| p.is_finite()),
-            "polygon {k} has a non-finite vertex: {v:?}"
-        );
-        assert!(
-            polygon.material.index() < scene.materials.len(),
-            "polygon {k} material {:?} of {}",
-            polygon.material,
-            scene.materials.len()
-        );
-        let area = polygon.area();
-        assert!(
-            area.is_finite() && area > 0.0,
-            "polygon {k} area {area}: {v:?}"
-        );
-        let n = polygon.normal();
-        let c = polygon.centroid();
-        let diameter = v
-            .iter()
-            .flat_map(|a| v.iter().map(move |b| (*a - *b).length()))
-            .fold(0.0f32, f32::max);
-        let scale = v
-            .iter()
-            .map(|p| p.abs().max_element())
-            .fold(0.0f32, f32::max);
-        let slack = 1e-3 * diameter + 1e-5 * scale;
-        for p in v {
-            let off = (*p - c).dot(n).abs();
-            assert!(
-                off <= slack,
-                "polygon {k} not planar: {off} > {slack}: {v:?}"
-            );
-        }
-        for i in 0..v.len() {
-            let (a, b, d) = (v[i], v[(i + 1) % v.len()], v[(i + 2) % v.len()]);
-            let turn = (b - a).cross(d - b).dot(n);
-            assert!(
-                turn >= -slack * diameter,
-                "polygon {k} not convex at corner {}: {turn}: {v:?}",
-                (i + 1) % v.len()
-            );
-        }
-        if scene.material(polygon.material).is_emissive() {
-            emits = true;
-        }
-    }
-    emits |= scene.lights.iter().any(|l| l.kind.is_emitting());
-    assert!(emits, "a loaded scene must emit");
-    for light in &scene.lights {
-        match light.kind {
-            LightKind::Point {
-                position,
-                intensity,
-            } => {
-                assert!(
-                    position.is_finite() && intensity.is_finite() && intensity.min_element() >= 0.0
-                )
-            }
-            LightKind::Spot {
-                position,
-                direction,
-                inner_angle_deg,
-                outer_angle_deg,
-                intensity,
-            } => {
-                assert!(
-                    position.is_finite() && intensity.is_finite() && intensity.min_element() >= 0.0
-                );
-                assert!(
-                    (direction.length() - 1.0).abs() < 1e-3,
-                    "spot direction {direction}"
-                );
-                assert!(
-                    0.0 <= inner_angle_deg
-                        && inner_angle_deg <= outer_angle_deg
-                        && outer_angle_deg > 0.0
-                        && outer_angle_deg < 180.0,
-                    "spot angles {inner_angle_deg} {outer_angle_deg}"
-                );
-            }
-            LightKind::Directional {
-                direction,
-                irradiance,
-            } => {
-                assert!(
-                    (direction.length() - 1.0).abs() < 1e-3,
-                    "direction {direction}"
-                );
-                assert!(irradiance.is_finite() && irradiance.min_element() >= 0.0);
-            }
-        }
+    if let Err(e) = scene.validate() {
+        panic!("a loaded scene fails Scene::validate: {e}");
     }
 }
 
