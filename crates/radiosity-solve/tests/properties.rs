@@ -7,7 +7,6 @@
 //! and quick under `cargo test --release`.
 
 use std::f64::consts::PI;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use glam::{DVec3, Vec3};
@@ -15,7 +14,7 @@ use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
 use radiosity_formfactor::{Method, MethodKind};
 use radiosity_mesh::Mesh;
-use radiosity_scene::{MeshSettings, Scene};
+use radiosity_scene::{Camera, Light, Material, MeshSettings, Scene, SceneBuilder};
 use radiosity_solve::{Solver, SolverOptions};
 
 /// Cases per property: bounded here, whatever `PROPTEST_CASES` says.
@@ -111,10 +110,6 @@ fn room() -> impl Strategy<Value = Room> {
         )
 }
 
-fn vec3(v: Vec3) -> String {
-    format!("[{:?}, {:?}, {:?}]", v.x, v.y, v.z)
-}
-
 /// The six faces of the box `lo..hi`, wound counter-clockwise seen from inside (−y, +y, −x,
 /// +x, −z, +z), or from outside when `outwards`.
 fn box_faces(lo: Vec3, hi: Vec3, outwards: bool) -> Vec<Vec<Vec3>> {
@@ -136,22 +131,15 @@ fn box_faces(lo: Vec3, hi: Vec3, outwards: bool) -> Vec<Vec<Vec3>> {
 }
 
 impl Room {
-    /// The room as a JSON scene, so that it passes the loader's validation.
-    fn to_json(&self) -> String {
+    /// The room built in code, checked as a loaded scene is.
+    fn to_scene(&self) -> Scene {
         let e = Vec3::from(self.extent);
-        let mut materials = Vec::new();
-        let mut objects = Vec::new();
+        let mut builder = SceneBuilder::new("room");
         let mut add = |name: String, face: &[Vec3], s: &Surface| {
-            let corners: Vec<String> = face.iter().map(|&p| vec3(p)).collect();
-            materials.push(format!(
-                "\"{name}\": {{\"reflectance\": {}, \"emission\": {}}}",
-                vec3(Vec3::from(s.reflectance)),
-                vec3(Vec3::from(s.emission))
-            ));
-            objects.push(format!(
-                "{{\"name\": \"{name}\", \"material\": \"{name}\", \"polygons\": [[{}]]}}",
-                corners.join(", ")
-            ));
+            let material = Material::diffuse(&name, Vec3::from(s.reflectance))
+                .with_emission(Vec3::from(s.emission));
+            let material = builder.material(material);
+            builder.polygon(&name, face, material).unwrap();
         };
         for (f, face) in box_faces(Vec3::ZERO, e, false).iter().enumerate() {
             add(format!("wall{f}"), face, &self.walls[f]);
@@ -163,32 +151,21 @@ impl Room {
                 add(format!("block{f}"), face, s);
             }
         }
-        let mut json = format!(
-            "{{\"materials\": {{{}}},\n\"objects\": [{}],\n\"lights\": [",
-            materials.join(", "),
-            objects.join(",\n")
-        );
         if let Some((at, intensity)) = &self.light {
-            let _ = write!(
-                json,
-                "{{\"type\": \"point\", \"position\": {}, \"intensity\": {}}}",
-                vec3(Vec3::from(*at) * e),
-                vec3(Vec3::from(*intensity))
-            );
+            let light = Light::point("light0", Vec3::from(*at) * e, Vec3::from(*intensity));
+            builder.light(light).unwrap();
         }
-        let _ = write!(
-            json,
-            "],\n\"camera\": {{\"position\": {}, \"target\": {}}}}}",
-            vec3(e * 0.5 + Vec3::new(0.0, 0.0, 0.4 * e.z)),
-            vec3(e * 0.5)
-        );
-        json
+        builder.camera(Camera::new(
+            e * 0.5 + Vec3::new(0.0, 0.0, 0.4 * e.z),
+            e * 0.5,
+        ));
+        builder
+            .build()
+            .unwrap_or_else(|err| panic!("{err}\n{self:?}"))
     }
 
     fn solver(&self) -> Solver {
-        let json = self.to_json();
-        let scene = Scene::from_json_str(&json, Path::new("room.json"))
-            .unwrap_or_else(|e| panic!("{e}\n{json}"));
+        let scene = self.to_scene();
         let mesh = Mesh::from_scene_with(
             &scene,
             &MeshSettings {

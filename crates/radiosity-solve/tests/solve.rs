@@ -8,7 +8,7 @@ use std::path::Path;
 use glam::{DVec3, Vec3};
 use radiosity_formfactor::{Method, MethodKind};
 use radiosity_mesh::Mesh;
-use radiosity_scene::{FormFactorMethod, MeshSettings, Scene};
+use radiosity_scene::{FormFactorMethod, Light, Material, MeshSettings, Scene, SceneBuilder};
 use radiosity_solve::{Shot, Solver, SolverOptions, StopReason};
 
 fn scene(json: &str) -> Scene {
@@ -412,13 +412,20 @@ fn releasing_the_shooting_buffers_midway_changes_no_bit() {
 
 /// A 4 × 4 floor (facing up, ρ = 0.5) meshed into 0.25 elements, with one light and no
 /// other surface: after the light's shot, B = ρ·E at every element centre.
-fn lit_floor(light: &str) -> (Scene, Solver) {
-    let s = scene(&format!(
-        r#"{{"materials": {{"floor": {{"reflectance": [0.5, 0.5, 0.5]}}}},
-            "objects": [{{"name": "floor", "material": "floor",
-                          "polygons": [[[-2,0,2],[2,0,2],[2,0,-2],[-2,0,-2]]]}}],
-            "lights": [{light}]}}"#
-    ));
+fn lit_floor(light: Light) -> (Scene, Solver) {
+    let mut builder = SceneBuilder::new("test.json");
+    let floor = builder.material(Material::diffuse("floor", Vec3::splat(0.5)));
+    let corners = [
+        [-2.0, 0.0, 2.0],
+        [2.0, 0.0, 2.0],
+        [2.0, 0.0, -2.0],
+        [-2.0, 0.0, -2.0],
+    ];
+    builder
+        .polygon("floor", &corners.map(Vec3::from), floor)
+        .unwrap();
+    builder.light(light).unwrap();
+    let s = builder.build().unwrap();
     let settings = MeshSettings {
         patch_size: Some(1.0),
         element_size: Some(0.25),
@@ -463,8 +470,11 @@ fn inverse_square(light: Vec3, p: Vec3) -> f64 {
 
 #[test]
 fn a_point_light_follows_the_inverse_square_law() {
-    let (_, solver) =
-        lit_floor(r#"{"type": "point", "position": [0.3, 1.5, -0.2], "intensity": [10, 20, 5]}"#);
+    let (_, solver) = lit_floor(Light::point(
+        "lamp",
+        Vec3::new(0.3, 1.5, -0.2),
+        Vec3::new(10.0, 20.0, 5.0),
+    ));
     let light = Vec3::new(0.3, 1.5, -0.2);
     let mut worst_centre: f64 = 0.0;
     for (c, b) in centres(&solver).iter().zip(solver.radiosity()) {
@@ -488,9 +498,14 @@ fn a_point_light_follows_the_inverse_square_law() {
 
 #[test]
 fn a_spot_light_is_full_inside_zero_outside_and_ramps_between() {
-    let (_, solver) = lit_floor(
-        r#"{"type": "spot", "position": [0, 2, 0], "direction": [0, -1, 0], "inner_angle_deg": 20, "outer_angle_deg": 40, "intensity": [8, 8, 8]}"#,
-    );
+    let (_, solver) = lit_floor(Light::spot(
+        "spot",
+        Vec3::new(0.0, 2.0, 0.0),
+        Vec3::NEG_Y,
+        20.0,
+        40.0,
+        Vec3::splat(8.0),
+    ));
     let light = Vec3::new(0.0, 2.0, 0.0);
     let falloff = |p: Vec3| {
         let theta = f64::from((p - light).normalize().dot(Vec3::NEG_Y))
@@ -589,27 +604,17 @@ fn every_form_factor_method_is_selectable_from_the_scene() {
     }
 }
 
-/// The five faces (no bottom) of a box over x0..x1, z0..z1 standing on y = 0, `h` tall, as
-/// JSON polygons wound counter-clockwise seen from outside.
-fn box_faces(x0: f32, x1: f32, z0: f32, z1: f32, h: f32) -> String {
-    let faces = [
-        [[x0, h, z1], [x1, h, z1], [x1, h, z0], [x0, h, z0]],
-        [[x0, 0.0, z1], [x1, 0.0, z1], [x1, h, z1], [x0, h, z1]],
-        [[x1, 0.0, z0], [x0, 0.0, z0], [x0, h, z0], [x1, h, z0]],
-        [[x1, 0.0, z1], [x1, 0.0, z0], [x1, h, z0], [x1, h, z1]],
-        [[x0, 0.0, z0], [x0, 0.0, z1], [x0, h, z1], [x0, h, z0]],
-    ];
-    let faces: Vec<String> = faces
-        .iter()
-        .map(|f| {
-            let corners: Vec<String> = f
-                .iter()
-                .map(|c| format!("[{},{},{}]", c[0], c[1], c[2]))
-                .collect();
-            format!("[{}]", corners.join(","))
-        })
-        .collect();
-    format!("[{}]", faces.join(","))
+/// The five faces (no bottom) of a box over x0..x1, z0..z1 standing on y = 0, `h` tall,
+/// wound counter-clockwise seen from outside.
+fn box_faces(x0: f32, x1: f32, z0: f32, z1: f32, h: f32) -> [[Vec3; 4]; 5] {
+    let v = Vec3::new;
+    [
+        [v(x0, h, z1), v(x1, h, z1), v(x1, h, z0), v(x0, h, z0)],
+        [v(x0, 0.0, z1), v(x1, 0.0, z1), v(x1, h, z1), v(x0, h, z1)],
+        [v(x1, 0.0, z0), v(x0, 0.0, z0), v(x0, h, z0), v(x1, h, z0)],
+        [v(x1, 0.0, z1), v(x1, 0.0, z0), v(x1, h, z0), v(x1, h, z1)],
+        [v(x0, 0.0, z0), v(x0, 0.0, z1), v(x0, h, z1), v(x0, h, z0)],
+    ]
 }
 
 /// One glowing black floor patch with flat black boxes standing on it (`boxes`, given as
@@ -620,28 +625,34 @@ fn box_faces(x0: f32, x1: f32, z0: f32, z1: f32, h: f32) -> String {
 /// part: the sides of boxes 0.03 tall already hide from the ceiling 1.4% of the open floor
 /// that it sees (L-shaped footprint below), a quarter tall 5%.
 fn ceiling_under_boxes_against_analytic(boxes: &[[f32; 4]]) -> f64 {
-    let objects: Vec<String> = boxes
-        .iter()
-        .enumerate()
-        .map(|(k, b)| {
-            format!(
-                r#"{{"name": "box{k}", "material": "black", "polygons": {}}}"#,
-                box_faces(b[0], b[1], b[2], b[3], 0.005)
-            )
-        })
-        .collect();
-    let s = scene(&format!(
-        r#"{{"materials": {{"glow": {{"reflectance": [0, 0, 0], "emission": [1, 1, 1]}},
-                           "grey": {{"reflectance": [0.5, 0.5, 0.5]}},
-                           "black": {{"reflectance": [0, 0, 0]}}}},
-            "objects": [
-              {{"name": "floor", "material": "glow",
-                "polygons": [[[-0.5,0,0.5],[0.5,0,0.5],[0.5,0,-0.5],[-0.5,0,-0.5]]]}},
-              {{"name": "ceiling", "material": "grey",
-                "polygons": [[[-2,2,-2],[2,2,-2],[2,2,2],[-2,2,2]]]}},
-              {}]}}"#,
-        objects.join(",")
-    ));
+    let mut builder = SceneBuilder::new("test.json");
+    let glow = builder.material(Material::diffuse("glow", Vec3::ZERO).with_emission(Vec3::ONE));
+    let grey = builder.material(Material::diffuse("grey", Vec3::splat(0.5)));
+    let black = builder.material(Material::diffuse("black", Vec3::ZERO));
+    let floor = [
+        [-0.5, 0.0, 0.5],
+        [0.5, 0.0, 0.5],
+        [0.5, 0.0, -0.5],
+        [-0.5, 0.0, -0.5],
+    ];
+    builder
+        .polygon("floor", &floor.map(Vec3::from), glow)
+        .unwrap();
+    let ceiling = [
+        [-2.0, 2.0, -2.0],
+        [2.0, 2.0, -2.0],
+        [2.0, 2.0, 2.0],
+        [-2.0, 2.0, 2.0],
+    ];
+    builder
+        .polygon("ceiling", &ceiling.map(Vec3::from), grey)
+        .unwrap();
+    for (k, b) in boxes.iter().enumerate() {
+        for face in box_faces(b[0], b[1], b[2], b[3], 0.005) {
+            builder.polygon(&format!("box{k}"), &face, black).unwrap();
+        }
+    }
+    let s = builder.build().unwrap();
     let settings = MeshSettings {
         patch_size: Some(1.0),
         element_size: Some(0.125),
