@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use glam::{Affine3A, Vec3};
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::geometry::{self, Prepared};
 use crate::validate;
 use crate::warning::WarningLog;
@@ -189,36 +189,15 @@ impl SceneBuilder {
         raw: RawPolygon<'_>,
         world_from_object: &Affine3A,
     ) -> Result<()> {
-        if let Some(bad) = raw
-            .vertices
-            .iter()
-            .flat_map(|v| v.to_array())
-            .find(|c| !c.is_finite())
-        {
-            return Err(Error::NonFiniteCoordinate {
-                at: raw.source,
-                object: self.objects[object].name.clone(),
-                face: raw.face,
-                value: format!("{bad}"),
-            });
-        }
+        let object_name = &self.objects[object].name;
+        validate::validate_finite(raw.vertices, &raw.source, object_name, raw.face, "")?;
         let mut vertices: Vec<Vec3> = raw
             .vertices
             .iter()
             .map(|&v| world_from_object.transform_point3(v))
             .collect();
-        if let Some(bad) = vertices
-            .iter()
-            .flat_map(|v| v.to_array())
-            .find(|c| !c.is_finite())
-        {
-            return Err(Error::NonFiniteCoordinate {
-                at: raw.source,
-                object: self.objects[object].name.clone(),
-                face: raw.face,
-                value: format!("{bad} (after the object's transform)"),
-            });
-        }
+        let after = " (after the object's transform)";
+        validate::validate_finite(&vertices, &raw.source, object_name, raw.face, after)?;
         let normal_from_object = world_from_object.matrix3.inverse().transpose();
         let mut normals: Option<Vec<Vec3>> = raw.normals.and_then(|ns| {
             let out: Vec<Vec3> = ns

@@ -8,6 +8,10 @@
 //! [`SolverSettings`] later stages read. Every polygon carries its [`SourceLocation`]. Later
 //! crates build their working structures from it; serde types never leave this crate.
 //!
+//! Both loaders build through [`SceneBuilder`], which is public: a scene made in code gets the
+//! same checks, triangulation and warnings. A scene made otherwise (a struct literal, or one
+//! changed after loading) is checked by [`Scene::validate`], which the mesher calls.
+//!
 //! Units: emission is emitted radiance Le in W·sr⁻¹·m⁻², as path tracers read MTL `Ke`;
 //! reflectance per channel is in [0, 1). Right-handed, y up; faces wind counter-clockwise seen
 //! from their front.

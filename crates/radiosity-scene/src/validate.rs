@@ -76,6 +76,29 @@ pub(crate) fn too_few_vertices(at: &SourceLocation, object: &str, face: usize, n
     }
 }
 
+/// Refuses a coordinate that is not finite; `note` follows the value in the message.
+pub(crate) fn validate_finite(
+    vertices: &[Vec3],
+    at: &SourceLocation,
+    object: &str,
+    face: usize,
+    note: &str,
+) -> Result<()> {
+    match vertices
+        .iter()
+        .flat_map(|v| v.to_array())
+        .find(|c| !c.is_finite())
+    {
+        Some(bad) => Err(Error::NonFiniteCoordinate {
+            at: at.clone(),
+            object: object.to_owned(),
+            face,
+            value: format!("{bad}{note}"),
+        }),
+        None => Ok(()),
+    }
+}
+
 /// A material id past the end of the materials.
 pub(crate) fn unknown_material(
     at: &SourceLocation,
@@ -100,19 +123,7 @@ fn validate_polygon(p: &Polygon, object: &str, face: usize, n_materials: usize) 
     if p.vertices.len() < 3 {
         return Err(too_few_vertices(at, object, face, p.vertices.len()));
     }
-    if let Some(bad) = p
-        .vertices
-        .iter()
-        .flat_map(|v| v.to_array())
-        .find(|c| !c.is_finite())
-    {
-        return Err(Error::NonFiniteCoordinate {
-            at: at.clone(),
-            object: object.to_owned(),
-            face,
-            value: format!("{bad}"),
-        });
-    }
+    validate_finite(&p.vertices, at, object, face, "")?;
     if p.material.index() >= n_materials {
         return Err(unknown_material(at, object, face, p.material, n_materials));
     }

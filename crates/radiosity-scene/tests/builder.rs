@@ -76,15 +76,9 @@ fn every_shipped_scene_passes_validate() {
 fn concave_and_bent_polygons_are_triangulated_and_degenerate_ones_dropped() {
     let mut builder = SceneBuilder::new("shapes");
     let lit = builder.material(Material::diffuse("lit", Vec3::splat(0.5)).with_emission(Vec3::ONE));
-    let l_shape = [
-        v(0., 0., 0.),
-        v(2., 0., 0.),
-        v(2., 1., 0.),
-        v(1., 1., 0.),
-        v(1., 2., 0.),
-        v(0., 2., 0.),
-    ];
-    builder.polygon("l", &l_shape, lit).unwrap();
+    // A dart: the corner at (1, 0.5) is reflex.
+    let dart = [v(0., 0., 0.), v(2., 0., 0.), v(1., 0.5, 0.), v(0., 2., 0.)];
+    builder.polygon("dart", &dart, lit).unwrap();
     let bent = [v(0., 0., 1.), v(1., 0., 1.), v(1., 1., 1.2), v(0., 1., 1.)];
     builder.polygon("bent", &bent, lit).unwrap();
     let line = [v(0., 0., 3.), v(1., 0., 3.), v(2., 0., 3.)];
@@ -92,9 +86,9 @@ fn concave_and_bent_polygons_are_triangulated_and_degenerate_ones_dropped() {
     builder.polygon("bent", &bent, lit).unwrap();
     let scene = builder.build().unwrap();
     assert_eq!(scene.objects.len(), 2, "the zero-area object is dropped");
-    assert_eq!(scene.objects[0].polygons.len(), 4);
+    assert_eq!(scene.objects[0].polygons.len(), 2);
     assert_eq!(scene.objects[1].polygons.len(), 2);
-    assert!((scene.objects[0].area() - 3.0).abs() < 1e-6);
+    assert!((scene.objects[0].area() - 1.5).abs() < 1e-6);
     assert!(scene.warnings.iter().any(|w| matches!(
         w,
         Warning::ZeroAreaFaces { n_faces: 1, first } if first.to_string() == "shapes"
