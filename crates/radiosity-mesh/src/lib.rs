@@ -22,8 +22,10 @@
 //!   [`ElementId`] and [`PatchId`]; [`Mesh::refine`] splits elements and reports a
 //!   [`Refinement`]; [`Mesh::display`] gives the conforming [`DisplayMesh`];
 //!   [`Mesh::validate`] checks every invariant.
-//! - [`Error`] says why meshing was refused: bad sizes, an unreachable element target, or a
-//!   mesh too large for the machine ([`Error::TooLarge`], checked before allocating).
+//! - [`Error`] says why meshing was refused: a scene that fails
+//!   [`Scene::validate`](radiosity_scene::Scene::validate) ([`Error::Scene`]), bad sizes, an
+//!   unreachable element target, or a mesh too large for the machine ([`Error::TooLarge`],
+//!   checked before allocating).
 //!
 //! The solver shoots from patches ([`Mesh::patch_corners`], [`Mesh::patch_centres`],
 //! [`Mesh::patch_areas`]) to leaf elements ([`Mesh::leaves`], [`Mesh::patch_elements`],
@@ -83,6 +85,7 @@ mod mesh;
 mod refine;
 mod sizes;
 mod topology;
+mod union_find;
 mod validate;
 
 pub use build::Mesher;

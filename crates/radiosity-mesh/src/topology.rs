@@ -14,6 +14,7 @@ use glam::{DVec3, Vec3};
 use radiosity_scene::{MaterialId, Scene};
 
 use crate::error::{Error, Result};
+use crate::union_find::UnionFind;
 
 /// Corner welding tolerance, relative to the diagonal of the scene's bounding box. Corners of
 /// different polygons closer than this are one point. 1e-6 is about 16 f32 ulps at the
@@ -93,35 +94,6 @@ pub(crate) struct Topology {
     pub(crate) total_area: f64,
 }
 
-/// Union-find with the smallest index as root, so results do not depend on union order.
-#[derive(Debug)]
-pub(crate) struct UnionFind {
-    parent: Vec<u32>,
-}
-
-impl UnionFind {
-    pub(crate) fn new(n: usize) -> Self {
-        Self {
-            parent: (0..n as u32).collect(),
-        }
-    }
-
-    pub(crate) fn find(&mut self, mut x: u32) -> u32 {
-        while self.parent[x as usize] != x {
-            let grand = self.parent[self.parent[x as usize] as usize];
-            self.parent[x as usize] = grand;
-            x = grand;
-        }
-        x
-    }
-
-    pub(crate) fn union(&mut self, a: u32, b: u32) {
-        let (ra, rb) = (self.find(a), self.find(b));
-        let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
-        self.parent[hi as usize] = lo;
-    }
-}
-
 /// Newell's vector (twice the vector area) in f64, relative to the first vertex so that
 /// coordinates far from the origin keep their precision.
 pub(crate) fn newell(points: impl Iterator<Item = DVec3> + Clone) -> DVec3 {
@@ -138,20 +110,60 @@ pub(crate) fn newell(points: impl Iterator<Item = DVec3> + Clone) -> DVec3 {
 }
 
 impl Topology {
-    /// Welds the scene's polygons and finds the division classes.
+    /// Welds the scene's polygons and finds the division classes, in six steps: corner
+    /// points, welded edges, corner vertices, edge groups, pieces, division classes.
     pub(crate) fn new(scene: &Scene, smooth_angle_deg: f32) -> Result<Self> {
         if scene.n_polygons() == 0 {
             return Err(Error::EmptyScene);
         }
         let smooth_cos = f64::from(smooth_angle_deg).to_radians().cos();
+        let slots = Slots::new(scene);
+        let slot_point = match_points(scene, &slots);
+        let partner = pair_edges(&slots, &slot_point, smooth_cos);
+        let mut corners = join_corners(&slots, &partner);
+        let (mut edges, slot_edge) = edge_groups(&slots, &partner, &corners.slot_vertex);
+        let pieces = pieces(&slots, &mut corners, &mut edges, &slot_edge);
+        let class_max_length = division_classes(&pieces, &mut edges, &corners.positions);
+        let total_area = slots.polygons.iter().map(|p| p.area).sum();
+        Ok(Self {
+            polygons: slots.polygons,
+            slot_positions: slots.positions,
+            slot_welded: partner.iter().map(|&p| p != NONE).collect(),
+            corner_positions: corners.positions,
+            corner_normals: corners.normals,
+            edges,
+            pieces,
+            class_max_length,
+            total_area,
+        })
+    }
+}
 
-        // Polygons and their corner slots, in scene order.
-        let mut polygons = Vec::with_capacity(scene.n_polygons());
-        let mut slot_positions = Vec::new();
-        let mut slot_given_normals: Vec<Option<Vec3>> = Vec::new();
-        let mut slot_polygon = Vec::new();
-        let mut smoothing = Vec::with_capacity(scene.n_polygons());
-        let mut has_normals = Vec::with_capacity(scene.n_polygons());
+/// The polygons and their corner slots, in scene order, with what each slot was given.
+struct Slots {
+    polygons: Vec<PolygonInfo>,
+    /// Position of each slot.
+    positions: Vec<Vec3>,
+    /// The shading normal the file gave each slot, if any.
+    given_normals: Vec<Option<Vec3>>,
+    /// The polygon each slot belongs to.
+    polygon: Vec<u32>,
+    /// Smoothing group of each polygon.
+    smoothing: Vec<u32>,
+    /// Whether each polygon came with shading normals.
+    has_normals: Vec<bool>,
+}
+
+impl Slots {
+    fn new(scene: &Scene) -> Self {
+        let mut slots = Slots {
+            polygons: Vec::with_capacity(scene.n_polygons()),
+            positions: Vec::new(),
+            given_normals: Vec::new(),
+            polygon: Vec::new(),
+            smoothing: Vec::with_capacity(scene.n_polygons()),
+            has_normals: Vec::with_capacity(scene.n_polygons()),
+        };
         // A two-sided polygon is two one-sided faces back to back, each with its own elements
         // and radiosity: light that reaches one face is reflected by that face alone.
         for (object_idx, object) in scene.objects.iter().enumerate() {
@@ -162,11 +174,11 @@ impl Topology {
                     &[false]
                 };
                 for &back in sides {
-                    let first_slot = slot_positions.len() as u32;
+                    let first_slot = slots.positions.len() as u32;
                     let n_corners = polygon.vertices.len();
                     let corner = |k: usize| if back { n_corners - 1 - k } else { k };
                     let n = newell((0..n_corners).map(|k| polygon.vertices[corner(k)].as_dvec3()));
-                    polygons.push(PolygonInfo {
+                    slots.polygons.push(PolygonInfo {
                         object: object_idx as u32,
                         material: polygon.material,
                         normal: n.normalize_or_zero(),
@@ -175,284 +187,328 @@ impl Topology {
                         n_corners: n_corners as u32,
                         back,
                     });
-                    smoothing.push(polygon.smoothing_group);
-                    has_normals.push(polygon.normals.is_some());
+                    slots.smoothing.push(polygon.smoothing_group);
+                    slots.has_normals.push(polygon.normals.is_some());
                     for k in 0..n_corners {
-                        slot_positions.push(polygon.vertices[corner(k)]);
-                        slot_given_normals.push(
+                        slots.positions.push(polygon.vertices[corner(k)]);
+                        slots.given_normals.push(
                             polygon.normals.as_ref().and_then(|ns| {
                                 ns.get(corner(k)).map(|&n| if back { -n } else { n })
                             }),
                         );
-                        slot_polygon.push((polygons.len() - 1) as u32);
+                        slots.polygon.push((slots.polygons.len() - 1) as u32);
                     }
                 }
             }
         }
-        let n_slots = slot_positions.len();
-        let next_slot = |s: usize| -> usize {
-            let p = &polygons[slot_polygon[s] as usize];
-            let k = s as u32 - p.first_slot;
-            (p.first_slot + (k + 1) % p.n_corners) as usize
-        };
+        slots
+    }
 
-        // 1. Points: corners matched by quantized position on a grid of cell size eps,
-        //    searching the 27 neighbouring cells so that points straddling a cell boundary match.
-        let (lo, hi) = scene.bounds();
-        let diagonal = (hi - lo).as_dvec3().length();
-        let eps = (WELD_TOLERANCE * diagonal).max(f64::MIN_POSITIVE);
-        let cell_of = |p: Vec3| -> [i64; 3] {
-            let q = (p.as_dvec3() - lo.as_dvec3()) / eps;
-            [q.x.floor() as i64, q.y.floor() as i64, q.z.floor() as i64]
-        };
-        let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
-        let mut point_positions: Vec<DVec3> = Vec::new();
-        let mut slot_point = vec![NONE; n_slots];
-        for s in 0..n_slots {
-            let p = slot_positions[s].as_dvec3();
-            let c = cell_of(slot_positions[s]);
-            let own = &polygons[slot_polygon[s] as usize];
-            let own_points = &slot_point[own.first_slot as usize..s];
-            let mut best = NONE;
-            for dx in -1..=1 {
-                for dy in -1..=1 {
-                    for dz in -1..=1 {
-                        let key = [c[0] + dx, c[1] + dy, c[2] + dz];
-                        for &q in grid.get(&key).map(Vec::as_slice).unwrap_or(&[]) {
-                            if q < best
-                                && point_positions[q as usize].distance_squared(p) <= eps * eps
-                                && !own_points.contains(&q)
-                            {
-                                best = q;
-                            }
+    fn len(&self) -> usize {
+        self.positions.len()
+    }
+
+    /// The polygon slot `s` belongs to.
+    fn polygon_of(&self, s: usize) -> &PolygonInfo {
+        &self.polygons[self.polygon[s] as usize]
+    }
+
+    /// The slot after `s` round its polygon.
+    fn next(&self, s: usize) -> usize {
+        let p = self.polygon_of(s);
+        let k = s as u32 - p.first_slot;
+        (p.first_slot + (k + 1) % p.n_corners) as usize
+    }
+}
+
+/// 1. Points: corners matched by quantized position on a grid of cell size eps, searching the
+///    27 neighbouring cells so that points straddling a cell boundary match. Returns each
+///    slot's point.
+fn match_points(scene: &Scene, slots: &Slots) -> Vec<u32> {
+    let (lo, hi) = scene.bounds();
+    let diagonal = (hi - lo).as_dvec3().length();
+    let eps = (WELD_TOLERANCE * diagonal).max(f64::MIN_POSITIVE);
+    let cell_of = |p: Vec3| -> [i64; 3] {
+        let q = (p.as_dvec3() - lo.as_dvec3()) / eps;
+        [q.x.floor() as i64, q.y.floor() as i64, q.z.floor() as i64]
+    };
+    let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
+    let mut point_positions: Vec<DVec3> = Vec::new();
+    let mut slot_point = vec![NONE; slots.len()];
+    for s in 0..slots.len() {
+        let p = slots.positions[s].as_dvec3();
+        let c = cell_of(slots.positions[s]);
+        let own = slots.polygon_of(s);
+        let own_points = &slot_point[own.first_slot as usize..s];
+        let mut best = NONE;
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let key = [c[0] + dx, c[1] + dy, c[2] + dz];
+                    for &q in grid.get(&key).map(Vec::as_slice).unwrap_or(&[]) {
+                        if q < best
+                            && point_positions[q as usize].distance_squared(p) <= eps * eps
+                            && !own_points.contains(&q)
+                        {
+                            best = q;
                         }
                     }
                 }
             }
-            if best == NONE {
-                best = point_positions.len() as u32;
-                point_positions.push(p);
-                grid.entry(c).or_default().push(best);
-            }
-            slot_point[s] = best;
         }
-        drop(grid);
-
-        // 2. Edges: polygon edges with the same two points on the same side (front faces, or
-        //    the back faces of two-sided polygons), found by sorting (deterministic).
-        let mut edge_keys: Vec<((u64, bool), u32)> = (0..n_slots)
-            .map(|s| {
-                let (a, b) = (slot_point[s], slot_point[next_slot(s)]);
-                let (lo, hi) = if a < b { (a, b) } else { (b, a) };
-                let back = polygons[slot_polygon[s] as usize].back;
-                (((u64::from(lo) << 32) | u64::from(hi), back), s as u32)
-            })
-            .collect();
-        edge_keys.sort_unstable();
-        let mut partner = vec![NONE; n_slots];
-        let mut i = 0;
-        while i < edge_keys.len() {
-            let mut j = i + 1;
-            while j < edge_keys.len() && edge_keys[j].0 == edge_keys[i].0 {
-                j += 1;
-            }
-            // Exactly two uses: a manifold edge. Three or more (fins, stacked walls) never weld,
-            // so that every welded edge has exactly two sides.
-            if j - i == 2 {
-                let (s, t) = (edge_keys[i].1 as usize, edge_keys[i + 1].1 as usize);
-                let weld = {
-                    let (ps, pt) = (slot_polygon[s] as usize, slot_polygon[t] as usize);
-                    let opposite = slot_point[s] == slot_point[next_slot(t)]
-                        && slot_point[t] == slot_point[next_slot(s)];
-                    ps != pt
-                        && opposite
-                        && polygons[ps].material == polygons[pt].material
-                        && is_smooth_edge(
-                            &polygons[ps],
-                            &polygons[pt],
-                            [smoothing[ps], smoothing[pt]],
-                            [has_normals[ps], has_normals[pt]],
-                            // Normals at the shared corners, from both sides.
-                            [
-                                (slot_given_normals[s], slot_given_normals[next_slot(t)]),
-                                (slot_given_normals[next_slot(s)], slot_given_normals[t]),
-                            ],
-                            smooth_cos,
-                        )
-                };
-                if weld {
-                    partner[s] = t as u32;
-                    partner[t] = s as u32;
-                }
-            }
-            i = j;
+        if best == NONE {
+            best = point_positions.len() as u32;
+            point_positions.push(p);
+            grid.entry(c).or_default().push(best);
         }
-        drop(edge_keys);
-        let slot_welded: Vec<bool> = partner.iter().map(|&p| p != NONE).collect();
-
-        // 3. Corner vertices: corner slots joined across welded edges. A corner shared by a
-        //    crease and a smooth edge is shared only on the smooth side.
-        let mut corners_uf = UnionFind::new(n_slots);
-        for (s, &t) in partner.iter().enumerate() {
-            let t = t as usize;
-            if t != NONE as usize && s < t {
-                corners_uf.union(s as u32, next_slot(t) as u32);
-                corners_uf.union(next_slot(s) as u32, t as u32);
-            }
-        }
-        let mut root_vertex = vec![NONE; n_slots];
-        let mut slot_vertex = vec![NONE; n_slots];
-        let mut corner_positions = Vec::new();
-        let mut normal_sums: Vec<DVec3> = Vec::new();
-        for s in 0..n_slots {
-            let r = corners_uf.find(s as u32) as usize;
-            if root_vertex[r] == NONE {
-                root_vertex[r] = corner_positions.len() as u32;
-                // The first slot's position: welded corners agree within the tolerance.
-                corner_positions.push(slot_positions[s]);
-                normal_sums.push(DVec3::ZERO);
-            }
-            let v = root_vertex[r];
-            slot_vertex[s] = v;
-            // Given normals as they are; otherwise the face normal weighted by the corner
-            // angle, so that a vertex normal does not depend on how a face was split.
-            let contribution = match slot_given_normals[s] {
-                Some(n) => n.as_dvec3(),
-                None => {
-                    let p = &polygons[slot_polygon[s] as usize];
-                    let k = s as u32 - p.first_slot;
-                    let prev = (p.first_slot + (k + p.n_corners - 1) % p.n_corners) as usize;
-                    let here = slot_positions[s].as_dvec3();
-                    let e1 = slot_positions[prev].as_dvec3() - here;
-                    let e2 = slot_positions[next_slot(s)].as_dvec3() - here;
-                    p.normal * e1.angle_between(e2).max(1e-12)
-                }
-            };
-            normal_sums[v as usize] += contribution;
-        }
-        let mut corner_normals: Vec<Vec3> = normal_sums
-            .iter()
-            .enumerate()
-            .map(|(v, n)| {
-                let n = n.normalize_or_zero();
-                if n == DVec3::ZERO {
-                    // Opposite normals cancelled (cannot happen across welded edges, which
-                    // bend less than 180°): fall back to the first slot's face normal.
-                    let s = slot_vertex.iter().position(|&x| x == v as u32).unwrap_or(0);
-                    polygons[slot_polygon[s] as usize].normal.as_vec3()
-                } else {
-                    n.as_vec3()
-                }
-            })
-            .collect();
-
-        // 4. Edge groups for polygon edges: a welded pair shares the group of its first slot.
-        let mut edges: Vec<EdgeGroup> = Vec::with_capacity(n_slots);
-        let mut slot_edge = vec![NONE; n_slots];
-        let new_edge = |edges: &mut Vec<EdgeGroup>, a: u32, b: u32| -> u32 {
-            let (a, b) = if a < b { (a, b) } else { (b, a) };
-            edges.push(EdgeGroup { a, b, class: NONE });
-            (edges.len() - 1) as u32
-        };
-        for s in 0..n_slots {
-            let t = partner[s];
-            slot_edge[s] = if t != NONE && (t as usize) < s {
-                slot_edge[t as usize]
-            } else {
-                new_edge(&mut edges, slot_vertex[s], slot_vertex[next_slot(s)])
-            };
-        }
-
-        // 5. Pieces: triangles and quads as they are, larger convex polygons as a fan around
-        //    their area centroid, whose spokes are internal edges shared by two triangles. A
-        //    centroid fan keeps regular polygons (tessellated discs) free of the slivers a fan
-        //    from one corner makes.
-        let mut pieces = Vec::with_capacity(polygons.len());
-        for (pi, p) in polygons.iter().enumerate() {
-            let first = p.first_slot as usize;
-            let n = p.n_corners as usize;
-            let vertex = |k: usize| slot_vertex[first + k % n];
-            let edge = |k: usize| slot_edge[first + k % n];
-            if n <= 4 {
-                let mut corners = [NONE; 4];
-                let mut piece_edges = [NONE; 4];
-                for k in 0..n {
-                    corners[k] = vertex(k);
-                    piece_edges[k] = edge(k);
-                }
-                pieces.push(Piece {
-                    polygon: pi as u32,
-                    n_corners: n as u8,
-                    corners,
-                    edges: piece_edges,
-                });
-                continue;
-            }
-            let pts: Vec<DVec3> = (0..n)
-                .map(|k| slot_positions[first + k].as_dvec3())
-                .collect();
-            let centre = area_centroid(&pts);
-            let centre_normal = (0..n)
-                .map(|k| corner_normals[vertex(k) as usize].as_dvec3())
-                .sum::<DVec3>()
-                .normalize_or(p.normal);
-            let c = corner_positions.len() as u32;
-            corner_positions.push(centre.as_vec3());
-            corner_normals.push(centre_normal.as_vec3());
-            let spokes: Vec<u32> = (0..n).map(|k| new_edge(&mut edges, c, vertex(k))).collect();
-            for k in 0..n {
-                pieces.push(Piece {
-                    polygon: pi as u32,
-                    n_corners: 3,
-                    corners: [c, vertex(k), vertex(k + 1), NONE],
-                    edges: [spokes[k], edge(k), spokes[(k + 1) % n], NONE],
-                });
-            }
-        }
-
-        // 6. Division classes.
-        let mut classes = UnionFind::new(edges.len());
-        for piece in &pieces {
-            let e = piece.edges;
-            if piece.n_corners == 4 {
-                classes.union(e[0], e[2]);
-                classes.union(e[1], e[3]);
-            } else {
-                classes.union(e[0], e[1]);
-                classes.union(e[1], e[2]);
-            }
-        }
-        let mut root_class = vec![NONE; edges.len()];
-        let mut class_max_length: Vec<f64> = Vec::new();
-        for (e, edge) in edges.iter_mut().enumerate() {
-            let r = classes.find(e as u32) as usize;
-            if root_class[r] == NONE {
-                root_class[r] = class_max_length.len() as u32;
-                class_max_length.push(0.0);
-            }
-            let class = root_class[r];
-            edge.class = class;
-            let (a, b) = (edge.a as usize, edge.b as usize);
-            let length = corner_positions[a]
-                .as_dvec3()
-                .distance(corner_positions[b].as_dvec3());
-            let max = &mut class_max_length[class as usize];
-            *max = max.max(length);
-        }
-
-        let total_area = polygons.iter().map(|p| p.area).sum();
-        Ok(Self {
-            polygons,
-            slot_positions,
-            slot_welded,
-            corner_positions,
-            corner_normals,
-            edges,
-            pieces,
-            class_max_length,
-            total_area,
-        })
+        slot_point[s] = best;
     }
+    slot_point
+}
+
+/// 2. Edges: polygon edges with the same two points on the same side (front faces, or the
+///    back faces of two-sided polygons), found by sorting (deterministic). Returns each slot's
+///    welded partner slot, or [`NONE`].
+fn pair_edges(slots: &Slots, slot_point: &[u32], smooth_cos: f64) -> Vec<u32> {
+    let n_slots = slots.len();
+    let mut edge_keys: Vec<((u64, bool), u32)> = (0..n_slots)
+        .map(|s| {
+            let (a, b) = (slot_point[s], slot_point[slots.next(s)]);
+            let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+            let back = slots.polygon_of(s).back;
+            (((u64::from(lo) << 32) | u64::from(hi), back), s as u32)
+        })
+        .collect();
+    edge_keys.sort_unstable();
+    let mut partner = vec![NONE; n_slots];
+    let mut i = 0;
+    while i < edge_keys.len() {
+        let mut j = i + 1;
+        while j < edge_keys.len() && edge_keys[j].0 == edge_keys[i].0 {
+            j += 1;
+        }
+        // Exactly two uses: a manifold edge. Three or more (fins, stacked walls) never weld,
+        // so that every welded edge has exactly two sides.
+        if j - i == 2 {
+            let (s, t) = (edge_keys[i].1 as usize, edge_keys[i + 1].1 as usize);
+            let weld = {
+                let (ps, pt) = (slots.polygon[s] as usize, slots.polygon[t] as usize);
+                let opposite = slot_point[s] == slot_point[slots.next(t)]
+                    && slot_point[t] == slot_point[slots.next(s)];
+                let (polygons, normals) = (&slots.polygons, &slots.given_normals);
+                ps != pt
+                    && opposite
+                    && polygons[ps].material == polygons[pt].material
+                    && is_smooth_edge(
+                        &polygons[ps],
+                        &polygons[pt],
+                        [slots.smoothing[ps], slots.smoothing[pt]],
+                        [slots.has_normals[ps], slots.has_normals[pt]],
+                        // Normals at the shared corners, from both sides.
+                        [
+                            (normals[s], normals[slots.next(t)]),
+                            (normals[slots.next(s)], normals[t]),
+                        ],
+                        smooth_cos,
+                    )
+            };
+            if weld {
+                partner[s] = t as u32;
+                partner[t] = s as u32;
+            }
+        }
+        i = j;
+    }
+    partner
+}
+
+/// The corner vertices: each slot's vertex, and each vertex's position and shading normal.
+struct Corners {
+    slot_vertex: Vec<u32>,
+    positions: Vec<Vec3>,
+    normals: Vec<Vec3>,
+}
+
+/// 3. Corner vertices: corner slots joined across welded edges. A corner shared by a crease
+///    and a smooth edge is shared only on the smooth side.
+fn join_corners(slots: &Slots, partner: &[u32]) -> Corners {
+    let n_slots = slots.len();
+    let mut corners_uf = UnionFind::new(n_slots);
+    for (s, &t) in partner.iter().enumerate() {
+        let t = t as usize;
+        if t != NONE as usize && s < t {
+            corners_uf.union(s as u32, slots.next(t) as u32);
+            corners_uf.union(slots.next(s) as u32, t as u32);
+        }
+    }
+    let mut root_vertex = vec![NONE; n_slots];
+    let mut slot_vertex = vec![NONE; n_slots];
+    let mut positions = Vec::new();
+    let mut normal_sums: Vec<DVec3> = Vec::new();
+    for (s, vertex) in slot_vertex.iter_mut().enumerate() {
+        let r = corners_uf.find(s as u32) as usize;
+        if root_vertex[r] == NONE {
+            root_vertex[r] = positions.len() as u32;
+            // The first slot's position: welded corners agree within the tolerance.
+            positions.push(slots.positions[s]);
+            normal_sums.push(DVec3::ZERO);
+        }
+        let v = root_vertex[r];
+        *vertex = v;
+        // Given normals as they are; otherwise the face normal weighted by the corner angle,
+        // so that a vertex normal does not depend on how a face was split.
+        let contribution = match slots.given_normals[s] {
+            Some(n) => n.as_dvec3(),
+            None => {
+                let p = slots.polygon_of(s);
+                let k = s as u32 - p.first_slot;
+                let prev = (p.first_slot + (k + p.n_corners - 1) % p.n_corners) as usize;
+                let here = slots.positions[s].as_dvec3();
+                let e1 = slots.positions[prev].as_dvec3() - here;
+                let e2 = slots.positions[slots.next(s)].as_dvec3() - here;
+                p.normal * e1.angle_between(e2).max(1e-12)
+            }
+        };
+        normal_sums[v as usize] += contribution;
+    }
+    let normals: Vec<Vec3> = normal_sums
+        .iter()
+        .enumerate()
+        .map(|(v, n)| {
+            let n = n.normalize_or_zero();
+            if n == DVec3::ZERO {
+                // Opposite normals cancelled (cannot happen across welded edges, which bend
+                // less than 180°): fall back to the first slot's face normal.
+                let s = slot_vertex.iter().position(|&x| x == v as u32).unwrap_or(0);
+                slots.polygon_of(s).normal.as_vec3()
+            } else {
+                n.as_vec3()
+            }
+        })
+        .collect();
+    Corners {
+        slot_vertex,
+        positions,
+        normals,
+    }
+}
+
+/// A new edge group from vertex `a` to vertex `b` (stored with `a < b`); its id.
+fn new_edge(edges: &mut Vec<EdgeGroup>, a: u32, b: u32) -> u32 {
+    let (a, b) = if a < b { (a, b) } else { (b, a) };
+    edges.push(EdgeGroup { a, b, class: NONE });
+    (edges.len() - 1) as u32
+}
+
+/// 4. Edge groups for polygon edges: a welded pair shares the group of its first slot.
+///    Returns the groups and each slot's group.
+fn edge_groups(slots: &Slots, partner: &[u32], slot_vertex: &[u32]) -> (Vec<EdgeGroup>, Vec<u32>) {
+    let n_slots = slots.len();
+    let mut edges: Vec<EdgeGroup> = Vec::with_capacity(n_slots);
+    let mut slot_edge = vec![NONE; n_slots];
+    for s in 0..n_slots {
+        let t = partner[s];
+        slot_edge[s] = if t != NONE && (t as usize) < s {
+            slot_edge[t as usize]
+        } else {
+            new_edge(&mut edges, slot_vertex[s], slot_vertex[slots.next(s)])
+        };
+    }
+    (edges, slot_edge)
+}
+
+/// 5. Pieces: triangles and quads as they are, larger convex polygons as a fan around their
+///    area centroid, whose spokes are internal edges shared by two triangles (the centres
+///    join the corner vertices, the spokes the edge groups). A centroid fan keeps regular
+///    polygons (tessellated discs) free of the slivers a fan from one corner makes.
+fn pieces(
+    slots: &Slots,
+    corners: &mut Corners,
+    edges: &mut Vec<EdgeGroup>,
+    slot_edge: &[u32],
+) -> Vec<Piece> {
+    let mut pieces = Vec::with_capacity(slots.polygons.len());
+    for (pi, p) in slots.polygons.iter().enumerate() {
+        let first = p.first_slot as usize;
+        let n = p.n_corners as usize;
+        let vertex = |k: usize| corners.slot_vertex[first + k % n];
+        let edge = |k: usize| slot_edge[first + k % n];
+        if n <= 4 {
+            let mut piece_corners = [NONE; 4];
+            let mut piece_edges = [NONE; 4];
+            for k in 0..n {
+                piece_corners[k] = vertex(k);
+                piece_edges[k] = edge(k);
+            }
+            pieces.push(Piece {
+                polygon: pi as u32,
+                n_corners: n as u8,
+                corners: piece_corners,
+                edges: piece_edges,
+            });
+            continue;
+        }
+        let pts: Vec<DVec3> = (0..n)
+            .map(|k| slots.positions[first + k].as_dvec3())
+            .collect();
+        let centre = area_centroid(&pts);
+        let centre_normal = (0..n)
+            .map(|k| corners.normals[vertex(k) as usize].as_dvec3())
+            .sum::<DVec3>()
+            .normalize_or(p.normal);
+        let c = corners.positions.len() as u32;
+        corners.positions.push(centre.as_vec3());
+        corners.normals.push(centre_normal.as_vec3());
+        let spokes: Vec<u32> = (0..n).map(|k| new_edge(edges, c, vertex(k))).collect();
+        for k in 0..n {
+            pieces.push(Piece {
+                polygon: pi as u32,
+                n_corners: 3,
+                corners: [c, vertex(k), vertex(k + 1), NONE],
+                edges: [spokes[k], edge(k), spokes[(k + 1) % n], NONE],
+            });
+        }
+    }
+    pieces
+}
+
+/// 6. Division classes: the edges that must be divided alike (opposite sides of a quad, the
+///    sides of a triangle, and through the groups both sides of a welded edge). Sets each
+///    group's class and returns each class's longest edge.
+fn division_classes(
+    pieces: &[Piece],
+    edges: &mut [EdgeGroup],
+    corner_positions: &[Vec3],
+) -> Vec<f64> {
+    let mut classes = UnionFind::new(edges.len());
+    for piece in pieces {
+        let e = piece.edges;
+        if piece.n_corners == 4 {
+            classes.union(e[0], e[2]);
+            classes.union(e[1], e[3]);
+        } else {
+            classes.union(e[0], e[1]);
+            classes.union(e[1], e[2]);
+        }
+    }
+    let mut root_class = vec![NONE; edges.len()];
+    let mut class_max_length: Vec<f64> = Vec::new();
+    for (e, edge) in edges.iter_mut().enumerate() {
+        let r = classes.find(e as u32) as usize;
+        if root_class[r] == NONE {
+            root_class[r] = class_max_length.len() as u32;
+            class_max_length.push(0.0);
+        }
+        let class = root_class[r];
+        edge.class = class;
+        let (a, b) = (edge.a as usize, edge.b as usize);
+        let length = corner_positions[a]
+            .as_dvec3()
+            .distance(corner_positions[b].as_dvec3());
+        let max = &mut class_max_length[class as usize];
+        *max = max.max(length);
+    }
+    class_max_length
 }
 
 /// Whether two same-material polygons sharing an edge are one surface there.
