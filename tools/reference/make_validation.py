@@ -54,7 +54,7 @@ def main():
            "integrator (unbounded depth) run on the same scene files by",
            "[`tools/reference/reference.py`](../tools/reference/reference.py); its numbers, seeds and",
            "commands are in [`tests/data/reference/`](../tests/data/reference/README.md). The tests",
-           "in `tests/cornell*.rs` assert these figures, all of them in CI. This page is",
+           "in `crates/radiosity/tests/cornell*.rs` assert these figures, all of them in CI. This page is",
            "made by `tools/reference/make_validation.py` from the output of the `validation` example:",
            "", "```sh",
            "cargo run --release -p radiosity --example validation -- scenes/cornell_box.json cornell_box target/validation hemicube analytic raycast",

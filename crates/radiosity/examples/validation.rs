@@ -12,15 +12,20 @@
 //! (per-object and per-point comparison, a convergence trace of error against solve time) and
 //! `<scene>_<method>.exr` (our render at the reference image's size).
 
-#[path = "../../../tests/cornell_support/mod.rs"]
-mod support;
+#[path = "../tests/support/reference.rs"]
+mod refs;
+
+/// The repository root, for the reference module (the tests' `support::repo`).
+fn repo() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
 
 use glam::DVec3;
-use radiosity_scene::FormFactorMethod;
+use radiosity::scene::FormFactorMethod;
 
 fn json_vec(v: DVec3) -> String {
     format!("[{:e}, {:e}, {:e}]", v.x, v.y, v.z)
@@ -28,10 +33,10 @@ fn json_vec(v: DVec3) -> String {
 
 /// Largest |error| over objects and channels, and the RMS over them, of `means` against the
 /// reference (objects with zero reference radiosity in a channel are skipped).
-fn errors(means: &[DVec3], scene: &radiosity_scene::Scene, r: &support::Reference) -> (f64, f64) {
+fn errors(means: &[DVec3], scene: &radiosity::scene::Scene, r: &refs::Reference) -> (f64, f64) {
     let (mut worst, mut sq, mut n) = (0.0f64, 0.0f64, 0usize);
     for o in &r.objects {
-        let ours = means[support::object_index(scene, &o.name) as usize];
+        let ours = means[refs::object_index(scene, &o.name) as usize];
         for c in 0..3 {
             if o.radiosity[c] > 0.0 {
                 let e = ours[c] / o.radiosity[c] - 1.0;
@@ -52,7 +57,7 @@ fn main() {
     );
     let (scene_path, ref_name, out) = (&args[0], &args[1], PathBuf::from(&args[2]));
     std::fs::create_dir_all(&out).unwrap();
-    let reference = support::reference(ref_name);
+    let reference = refs::reference(ref_name);
     let stem = std::path::Path::new(scene_path)
         .file_stem()
         .unwrap()
@@ -64,9 +69,9 @@ fn main() {
             None => (run.as_str(), None),
         };
         let method: FormFactorMethod = name.parse().unwrap();
-        let scene = support::scene(scene_path, method, elements);
+        let scene = refs::scene(scene_path, method, elements);
         let setup = Instant::now();
-        let mut solver = support::solver(&scene);
+        let mut solver = refs::solver(&scene);
         let setup_s = setup.elapsed().as_secs_f64();
         let mut trace = String::new();
         let mut next = 0.0;
@@ -74,9 +79,8 @@ fn main() {
             let t = solver.elapsed().as_secs_f64();
             let done = solver.unshot_fraction() < solver.options().stop.unshot_fraction;
             if t >= next || done {
-                let plain = support::object_means(&scene, &solver, solver.radiosity());
-                let ambient =
-                    support::object_means(&scene, &solver, &solver.radiosity_with_ambient());
+                let plain = refs::object_means(&scene, &solver, solver.radiosity());
+                let ambient = refs::object_means(&scene, &solver, &solver.radiosity_with_ambient());
                 let (w, r) = errors(&plain, &scene, &reference);
                 let (wa, ra) = errors(&ambient, &scene, &reference);
                 if !trace.is_empty() {
@@ -96,10 +100,10 @@ fn main() {
             }
         }
         let solve_s = solver.elapsed().as_secs_f64();
-        let objects = support::compare_objects(&scene, &solver, &reference);
-        let points = support::compare_points(&scene, &solver, &reference);
-        let image = support::render(&scene, &solver, &reference);
-        let rmse = support::relative_rmse(&image, &reference.image);
+        let objects = refs::compare_objects(&scene, &solver, &reference);
+        let points = refs::compare_points(&scene, &solver, &reference);
+        let image = refs::render(&scene, &solver, &reference);
+        let rmse = refs::relative_rmse(&image, &reference.image);
         let mut rgb = image::Rgb32FImage::new(image.width, image.height);
         for (p, v) in rgb.pixels_mut().zip(&image.pixels) {
             p.0 = v.to_array();
@@ -155,6 +159,6 @@ fn main() {
             worst_point * 100.0,
             rmse * 100.0
         );
-        println!("{}", support::describe(&objects));
+        println!("{}", refs::describe(&objects));
     }
 }

@@ -10,14 +10,11 @@ use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 
 use glam::{DVec3, Vec3};
-use radiosity_mesh::Mesh;
-use radiosity_scene::{FormFactorMethod, MeshSettings, Scene};
-use radiosity_solve::{Solver, SolverOptions, StopReason};
+use radiosity::mesh::Mesh;
+use radiosity::scene::{FormFactorMethod, MeshSettings, Scene};
+use radiosity::solve::{Solver, SolverOptions, StopReason};
 
-/// The repository root.
-pub fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+use super::repo;
 
 /// One object's area-averaged radiosity B = π·L (W·m⁻²) and its standard error.
 #[derive(Clone, Debug)]
@@ -74,7 +71,7 @@ fn read_json(path: &Path) -> serde_json::Value {
 
 /// Reads `tests/data/reference/<name>/`.
 pub fn reference(name: &str) -> Reference {
-    let dir = root().join("tests/data/reference").join(name);
+    let dir = repo().join("tests/data/reference").join(name);
     let objects = read_json(&dir.join("objects.json"))["objects"]
         .as_object()
         .unwrap()
@@ -138,7 +135,7 @@ pub fn relative_rmse(ours: &Image, reference: &Image) -> f64 {
 
 /// Loads a shipped scene with `method`, and `elements` as the mesh's element target if given.
 pub fn scene(path: &str, method: FormFactorMethod, elements: Option<u32>) -> Scene {
-    let mut scene = Scene::load(root().join(path)).unwrap();
+    let mut scene = Scene::load(repo().join(path)).unwrap();
     scene.solver.form_factors = method;
     if elements.is_some() {
         scene.mesh = MeshSettings {
@@ -275,7 +272,7 @@ pub fn compare_points(
 /// Our render of the solution at the reference image's size, from the scene's camera, as
 /// `radiosity render` draws it (Gouraud, 4×4 samples per pixel, no highlights).
 pub fn render(scene: &Scene, solver: &Solver, reference: &Reference) -> Image {
-    use radiosity_display::{DisplayOptions, RenderOptions, Shaded};
+    use radiosity::display::{DisplayOptions, RenderOptions, Shaded};
     let (width, height) = (reference.image.width, reference.image.height);
     let shaded = Shaded::from_solver(solver, &DisplayOptions::default());
     let mesh = shaded.to_render_mesh(solver.mesh(), scene);
@@ -283,7 +280,7 @@ pub fn render(scene: &Scene, solver: &Solver, reference: &Reference) -> Image {
     camera.width = width;
     camera.height = height;
     let image =
-        radiosity_display::render(&mesh, &camera, &RenderOptions::default(), &|_| Vec3::ZERO);
+        radiosity::display::render(&mesh, &camera, &RenderOptions::default(), &|_| Vec3::ZERO);
     Image {
         width,
         height,

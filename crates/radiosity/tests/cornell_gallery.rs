@@ -15,10 +15,10 @@
 //! spot-lit pedestal 6–7% low) and the median 2.8%; at 0.45 m, 3.3% and 0.9%, for a solve
 //! 2.7 times as long (3.2 s against 1.2 s).
 
-mod cornell_support;
+mod support;
 
-use cornell_support as support;
-use radiosity_scene::FormFactorMethod;
+use radiosity::scene::FormFactorMethod;
+use support::reference as refs;
 
 /// Largest |relative error| per channel of every object, with three of the reference's
 /// standard errors to spare (the largest is 0.14%). Achieved: 0.43% (hemicube, on the
@@ -53,14 +53,14 @@ fn spot_gallery_raycast_matches_path_tracer() {
 }
 
 fn check(method: FormFactorMethod) {
-    let reference = support::reference("spot_gallery");
-    let scene = support::scene("scenes/spot_gallery.json", method, None);
-    let mut solver = support::solver(&scene);
+    let reference = refs::reference("spot_gallery");
+    let scene = refs::scene("scenes/spot_gallery.json", method, None);
+    let mut solver = refs::solver(&scene);
     let start = std::time::Instant::now();
-    support::run(&mut solver);
+    refs::run(&mut solver);
     let solve = start.elapsed();
-    let rows = support::compare_objects(&scene, &solver, &reference);
-    let table = support::describe(&rows);
+    let rows = refs::compare_objects(&scene, &solver, &reference);
+    let table = refs::describe(&rows);
     eprintln!("{table}");
     for (name, _, _, err, se) in &rows {
         assert!(
@@ -74,7 +74,7 @@ fn check(method: FormFactorMethod) {
         );
     }
 
-    let compared = support::compare_points(&scene, &solver, &reference);
+    let compared = refs::compare_points(&scene, &solver, &reference);
     let mut worst: Vec<f64> = compared
         .iter()
         .map(|(_, _, err)| err.abs().max_element())
@@ -95,8 +95,8 @@ fn check(method: FormFactorMethod) {
         median * 100.0
     );
 
-    let image = support::render(&scene, &solver, &reference);
-    let rmse = support::relative_rmse(&image, &reference.image);
+    let image = refs::render(&scene, &solver, &reference);
+    let rmse = refs::relative_rmse(&image, &reference.image);
     eprintln!(
         "{} ({} leaves, solved in {:.1} s): points median {:.2}%, worst {:.2}%; render relative RMSE {:.2}%",
         method.name(),

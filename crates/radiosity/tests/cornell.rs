@@ -8,10 +8,10 @@
 //! three of the reference's standard errors, never looser than the 2%; every point,
 //! on the blocks too, is held to the 5%, and the render to 3% (the 5%).
 
-mod cornell_support;
+mod support;
 
-use cornell_support as support;
-use radiosity_scene::FormFactorMethod;
+use radiosity::scene::FormFactorMethod;
+use support::reference as refs;
 
 /// Objects on the blocks, whose points' errors are reported apart.
 const BLOCKS: [&str; 2] = ["short_block", "tall_block"];
@@ -28,14 +28,14 @@ struct Tolerances {
 }
 
 fn check(method: FormFactorMethod, tol: &Tolerances) {
-    let reference = support::reference("cornell_box");
-    let scene = support::scene("scenes/cornell_box.json", method, None);
-    let mut solver = support::solver(&scene);
-    support::run(&mut solver);
+    let reference = refs::reference("cornell_box");
+    let scene = refs::scene("scenes/cornell_box.json", method, None);
+    let mut solver = refs::solver(&scene);
+    refs::run(&mut solver);
     let what = format!("{} with {} leaves", method.name(), solver.leaves().len());
 
-    let rows = support::compare_objects(&scene, &solver, &reference);
-    let table = support::describe(&rows);
+    let rows = refs::compare_objects(&scene, &solver, &reference);
+    let table = refs::describe(&rows);
     eprintln!("{what}:\n{table}");
     for (name, _, _, err, se) in &rows {
         // Each tolerance keeps three standard errors of the reference beyond what we achieve.
@@ -50,7 +50,7 @@ fn check(method: FormFactorMethod, tol: &Tolerances) {
         );
     }
 
-    let points = support::compare_points(&scene, &solver, &reference);
+    let points = refs::compare_points(&scene, &solver, &reference);
     let worst = |on_blocks: bool| {
         points
             .iter()
@@ -82,8 +82,8 @@ fn check(method: FormFactorMethod, tol: &Tolerances) {
         );
     }
 
-    let image = support::render(&scene, &solver, &reference);
-    let rmse = support::relative_rmse(&image, &reference.image);
+    let image = refs::render(&scene, &solver, &reference);
+    let rmse = refs::relative_rmse(&image, &reference.image);
     eprintln!("{what}: render relative RMSE {:.2}%", rmse * 100.0);
     assert!(
         rmse <= tol.render,
@@ -169,18 +169,18 @@ fn cornell_raycast_matches_path_tracer() {
 /// are a point light's: 8.9% at the 90th percentile (at 10k elements, 3.5% against 1.7%).
 #[test]
 fn cornell_hemicube_leaves_match_the_analytic_solve() {
-    use radiosity_formfactor::{HemicubeParams, Method, MethodKind};
-    let scene = support::scene(
+    use radiosity::formfactor::{HemicubeParams, Method, MethodKind};
+    let scene = refs::scene(
         "scenes/cornell_box.json",
         FormFactorMethod::Hemicube,
         Some(2500),
     );
     let solve = |method: Method| {
-        let mesh = radiosity_mesh::Mesh::from_scene_with(&scene, &scene.mesh).unwrap();
-        let mut options = radiosity_solve::SolverOptions::from_scene(&scene);
+        let mesh = radiosity::mesh::Mesh::from_scene_with(&scene, &scene.mesh).unwrap();
+        let mut options = radiosity::solve::SolverOptions::from_scene(&scene);
         options.method = method;
-        let mut solver = radiosity_solve::Solver::new(&scene, mesh, options).unwrap();
-        support::run(&mut solver);
+        let mut solver = radiosity::solve::Solver::new(&scene, mesh, options).unwrap();
+        refs::run(&mut solver);
         let areas: Vec<f64> = solver
             .leaves()
             .iter()

@@ -1,7 +1,10 @@
-//! Shared test fixtures: the repository's paths and small scene files written on the fly.
+//! Shared test fixtures: the repository's paths, small scene files written on the fly, and
+//! (in `reference`) Mitsuba 3's reference numbers with our solution measured the same way.
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
+
+pub mod reference;
 
 /// The repository root.
 pub fn repo() -> PathBuf {
