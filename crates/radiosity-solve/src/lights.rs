@@ -15,7 +15,9 @@
 
 use glam::{DVec3, Vec3};
 use radiosity_formfactor::Visibility;
+use radiosity_mesh::{ElementId, Mesh};
 use radiosity_scene::{LightKind, PointSource};
+use rayon::prelude::*;
 
 /// The spot cone's falloff at angle `theta` (radians) from its axis: 1 inside the inner
 /// half-angle, 0 beyond the outer, and a ramp linear in angle between them — the falloff
@@ -225,6 +227,37 @@ pub fn solid_angle(o: Vec3, a: Vec3, b: Vec3, c: Vec3) -> f64 {
     let numerator = a.dot(b.cross(c)).abs();
     let denominator = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
     2.0 * numerator.atan2(denominator)
+}
+
+/// The mean irradiance `light` gives each of `elements` (see [`element_irradiance`]),
+/// and the shadow rays traced.
+pub(crate) fn light_on_elements(
+    light: &LightKind,
+    mesh: &Mesh,
+    vis: &Visibility,
+    elements: &[ElementId],
+    far: f32,
+) -> (Vec<Vec3>, u64) {
+    let results: Vec<(Vec3, u64)> = elements
+        .par_iter()
+        .map(|&e| {
+            let mut corners = [Vec3::ZERO; 4];
+            let vertices = mesh.element_vertices(e);
+            for (c, v) in corners.iter_mut().zip(vertices) {
+                *c = mesh.positions()[v.index()];
+            }
+            element_irradiance(
+                light,
+                vis,
+                &corners[..vertices.len()],
+                mesh.element_normals()[e.index()],
+                mesh.element_areas()[e.index()],
+                far,
+            )
+        })
+        .collect();
+    let rays = results.iter().map(|r| r.1).sum();
+    (results.into_iter().map(|r| r.0).collect(), rays)
 }
 
 #[cfg(test)]

@@ -13,8 +13,9 @@ use glam::DVec3;
 use radiosity_formfactor::{FormFactors, Method, MethodKind, Receivers, Shooter};
 use radiosity_mesh::{ElementId, PatchId};
 
-use super::{Shot, Solver, light_on_elements};
+use super::{Shot, Solver};
 use crate::error::Result;
+use crate::lights::light_on_elements;
 
 /// When and how much to refine.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,0 +1,157 @@
+//! How to solve: [`SolverOptions`], [`Stop`], and the coarser estimators weak shots use.
+
+use std::time::Duration;
+
+use radiosity_formfactor::{Method, MethodKind};
+use radiosity_scene::{FormFactorMethod, Quality, Scene};
+
+#[cfg(doc)]
+use super::Solver;
+use super::refine;
+use crate::error::{Error, Result};
+
+/// How to solve: the form-factor method, stopping, overshooting and the seed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolverOptions {
+    /// The form-factor estimator and its parameters.
+    pub method: Method,
+    /// When [`Solver::run`] stops.
+    pub stop: Stop,
+    /// Overshooting (Feda & Purgathofer 1992): each patch also shoots the ambient estimate of
+    /// the light it has yet to receive, so fewer shots reach the same stop.
+    pub overshoot: bool,
+    /// Adaptive refinement, or `None` for the uniform mesh.
+    pub refine: Option<refine::RefineOptions>,
+    /// Seed for every random choice of the form-factor pass.
+    pub seed: u64,
+}
+
+impl SolverOptions {
+    /// The options a scene's [`radiosity_scene::SolverSettings`] describe.
+    pub fn from_scene(scene: &Scene) -> Self {
+        let s = &scene.solver;
+        let kind = match s.form_factors {
+            FormFactorMethod::Raycast => MethodKind::RayCast,
+            FormFactorMethod::Hemicube => MethodKind::Hemicube,
+            FormFactorMethod::Analytic => MethodKind::Analytic,
+        };
+        let mut method = match s.quality {
+            Quality::Draft => Method::fast(kind),
+            Quality::Default => Method::new(kind),
+            Quality::High => Method::accurate(kind),
+        };
+        set_seed(&mut method, s.seed);
+        Self {
+            method,
+            stop: Stop {
+                unshot_fraction: s.stop,
+                max_shots: s.max_shots,
+                time_limit: s.time_limit_s.map(Duration::from_secs_f64),
+            },
+            overshoot: s.overshoot,
+            refine: s.refine_threshold.map(|threshold| refine::RefineOptions {
+                threshold,
+                passes: s.refine_passes,
+            }),
+            seed: s.seed,
+        }
+    }
+}
+
+/// When [`Solver::run`] stops shooting. The shot and time budgets count what one call of
+/// `run` does, so a resumed solve gets them afresh; the unshot fraction is the solution's.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stop {
+    /// Stop when the unshot power is below this fraction of the emitted power, in (0, 1).
+    pub unshot_fraction: f64,
+    /// Stop after this many shots (lights included) in one call.
+    pub max_shots: Option<u64>,
+    /// Stop after this much shooting time in one call.
+    pub time_limit: Option<Duration>,
+}
+
+impl Stop {
+    /// Stop when the unshot power is below `fraction` of the emitted power, with no budget.
+    pub fn below(fraction: f64) -> Self {
+        Self {
+            unshot_fraction: fraction,
+            max_shots: None,
+            time_limit: None,
+        }
+    }
+
+    /// The same, and also after `shots` shots in one call.
+    pub fn max_shots(self, shots: u64) -> Self {
+        Self {
+            max_shots: Some(shots),
+            ..self
+        }
+    }
+
+    /// The same, and also after `limit` of shooting in one call.
+    pub fn time_limit(self, limit: Duration) -> Self {
+        Self {
+            time_limit: Some(limit),
+            ..self
+        }
+    }
+
+    /// Refuses a fraction outside (0, 1).
+    pub fn validate(&self) -> Result<()> {
+        if !(self.unshot_fraction > 0.0 && self.unshot_fraction < 1.0) {
+            return Err(Error::Settings(format!(
+                "stop = {} must be in (0, 1)",
+                self.unshot_fraction
+            )));
+        }
+        Ok(())
+    }
+}
+
+impl Default for Stop {
+    /// [`SolverSettings::DEFAULT_STOP`](radiosity_scene::SolverSettings::DEFAULT_STOP), no budget.
+    fn default() -> Self {
+        Self::below(radiosity_scene::SolverSettings::DEFAULT_STOP)
+    }
+}
+
+/// `method` with its resolution or sample counts divided by 2^`level` (down to the smallest
+/// that still works), and for the hemicube at level 2 the classic reciprocity values: the
+/// estimator for weak shots.
+pub(super) fn coarsened(method: Method, level: u32) -> Method {
+    let f = 1u32 << level;
+    match method {
+        Method::Hemicube(mut p) => {
+            p.near_field_rays = (p.near_field_rays / f).max(4);
+            // The weakest shots (nine in ten of a solve's) draw patches instead of elements
+            // (see `Solver::shoot_patch`) and take the classic hemicube's values for far
+            // receivers: no exact form factor and no ray for most receivers, and the aliasing
+            // averages out over the many shots. A quarter of the resolution shows a patch
+            // well enough.
+            p.reciprocity = level >= 2;
+            p.resolution = (p.resolution / f).max(32) & !1;
+            // Weaker shots see from one eye.
+            if level >= 1 {
+                p.eyes = 1;
+            }
+            Method::Hemicube(p)
+        }
+        Method::RayCast(mut p) => {
+            p.samples_per_steradian /= f as f32;
+            p.max_samples = (p.max_samples / f).max(p.min_samples.max(1));
+            Method::RayCast(p)
+        }
+        Method::Analytic(mut p) => {
+            p.visibility_rays = (p.visibility_rays / f).max(4);
+            Method::Analytic(p)
+        }
+    }
+}
+
+fn set_seed(method: &mut Method, seed: u64) {
+    match method {
+        Method::RayCast(p) => p.seed = seed,
+        Method::Hemicube(p) => p.seed = seed,
+        Method::Analytic(p) => p.seed = seed,
+    }
+}
