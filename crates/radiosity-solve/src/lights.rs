@@ -16,7 +16,7 @@
 use glam::{DVec3, Vec3};
 use radiosity_formfactor::Visibility;
 use radiosity_mesh::{ElementId, Mesh};
-use radiosity_scene::{LightKind, PointSource};
+use radiosity_scene::{Light, LightKind, PointSource};
 use rayon::prelude::*;
 
 /// The spot cone's falloff at angle `theta` (radians) from its axis: 1 inside the inner
@@ -227,6 +227,12 @@ pub fn solid_angle(o: Vec3, a: Vec3, b: Vec3, c: Vec3) -> f64 {
     let numerator = a.dot(b.cross(c)).abs();
     let denominator = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
     2.0 * numerator.atan2(denominator)
+}
+
+/// The power of `lights` that have yet to shoot, held unshot until they do (a directional
+/// light's is counted when it reaches the scene).
+pub(crate) fn pending_power(lights: &[Light]) -> DVec3 {
+    lights.iter().filter_map(|l| emitted_power(&l.kind)).sum()
 }
 
 /// The mean irradiance `light` gives each of `elements` (see [`element_irradiance`]),

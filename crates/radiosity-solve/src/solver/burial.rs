@@ -1,9 +1,87 @@
 //! Buried receivers: leaves enclosed by back faces (the floor under a box), and the buried
 //! part of a patch as convex pieces in its plane.
 
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 use radiosity_formfactor::{Shooter, Visibility};
 use radiosity_mesh::{ElementId, Mesh, PatchId};
+use rayon::prelude::*;
+
+use super::shooting::{LeafGeometry, PatchRows};
+
+/// Where boxes stand on patches: the receivers enclosed by back faces, and per patch what
+/// stays open. Light neither reaches nor leaves a buried receiver.
+#[derive(Debug)]
+pub(super) struct Burial {
+    /// Per receiver: enclosed by back faces in every direction (the floor under a box).
+    pub(super) buried: Vec<bool>,
+    /// Per patch: the area of its leaves that are not buried.
+    pub(super) open_area: Vec<f64>,
+    /// `open_area` in f32, the area over which a grouped shot spreads a patch's share.
+    pub(super) open_area_f32: Vec<f32>,
+    /// Per patch partly buried: the area centroid of its open leaves.
+    pub(super) open_centroid: Vec<Option<Vec3>>,
+    /// Per patch partly buried: its buried leaves merged into convex pieces in its plane (see
+    /// [`buried_parts`]), the parts no light leaves, whose form factors the hemicube's exact
+    /// values must not count.
+    pub(super) dark_parts: Vec<Vec<Vec<Vec3>>>,
+}
+
+impl Burial {
+    /// Tests every receiver with rays of `ray_length` against `vis`, then sums each patch's
+    /// open leaves.
+    pub(super) fn new(
+        mesh: &Mesh,
+        leaves: &LeafGeometry,
+        rows: &PatchRows,
+        vis: &Visibility,
+        ray_length: f32,
+    ) -> Self {
+        let buried: Vec<bool> = leaves
+            .centres
+            .par_iter()
+            .zip(leaves.normals.par_iter())
+            .map(|(&p, &n)| is_buried(vis, p, n, ray_length))
+            .collect();
+        let mut open_area = Vec::with_capacity(mesh.n_patches());
+        let mut open_centroid = Vec::with_capacity(mesh.n_patches());
+        let mut dark_parts = Vec::with_capacity(mesh.n_patches());
+        for p in 0..mesh.n_patches() {
+            let row = rows.of(p);
+            let (mut open, mut total, mut weighted) = (0.0f64, 0.0f64, DVec3::ZERO);
+            for &k in row {
+                let area = f64::from(leaves.areas[k as usize]);
+                total += area;
+                if !buried[k as usize] {
+                    open += area;
+                    weighted += leaves.centres[k as usize].as_dvec3() * area;
+                }
+            }
+            // The books need the open area exactly (its leaves keep the overshoot); the eye
+            // moves only for a patch that is partly buried.
+            open_area.push(open);
+            let partly = open > 1e-6 * total && open < total * (1.0 - 1e-6);
+            open_centroid.push(partly.then(|| (weighted / open).as_vec3()));
+            let parts = if partly {
+                let buried: Vec<ElementId> = row
+                    .iter()
+                    .filter(|&&k| buried[k as usize])
+                    .map(|&k| mesh.leaves()[k as usize])
+                    .collect();
+                buried_parts(mesh, PatchId(p as u32), &buried)
+            } else {
+                Vec::new()
+            };
+            dark_parts.push(parts);
+        }
+        Self {
+            open_area_f32: open_area.iter().map(|&a| a as f32).collect(),
+            buried,
+            open_area,
+            open_centroid,
+            dark_parts,
+        }
+    }
+}
 
 /// The buried part of patch `patch` as convex polygons in its plane: exactly its leaves
 /// `buried`, merged where two pieces make a convex one (the
@@ -14,7 +92,7 @@ use radiosity_mesh::{ElementId, Mesh, PatchId};
 /// facing the tall one 43% short); one hull per set of leaves that touch took in the open
 /// corners of the staircase of leaves along a slanted edge (the blocks' points 1.5% low on
 /// average and 4.9% at worst, against 1.2% and 4.1%).
-pub(super) fn buried_parts(mesh: &Mesh, patch: PatchId, buried: &[ElementId]) -> Vec<Vec<Vec3>> {
+fn buried_parts(mesh: &Mesh, patch: PatchId, buried: &[ElementId]) -> Vec<Vec<Vec3>> {
     // Rows of leaves along the patch's first edge.
     let normal = mesh.patch_normals()[patch.index()];
     let corners = mesh.patch_corners(patch);
@@ -107,7 +185,7 @@ fn convex_hull_in_plane(points: &[Vec3], normal: Vec3) -> Vec<Vec3> {
 /// Whether a receiver is enclosed: rays along its normal and at 60° around it all meet the
 /// back of a surface (the floor under a box standing on it). Light neither reaches nor leaves
 /// such a point.
-pub(super) fn is_buried(vis: &Visibility, p: Vec3, n: Vec3, far: f32) -> bool {
+fn is_buried(vis: &Visibility, p: Vec3, n: Vec3, ray_length: f32) -> bool {
     let origin = p + n * vis.epsilon();
     let (t, b) = n.any_orthonormal_pair();
     let (sin, cos) = (60f32.to_radians().sin(), 60f32.to_radians().cos());
@@ -120,7 +198,7 @@ pub(super) fn is_buried(vis: &Visibility, p: Vec3, n: Vec3, far: f32) -> bool {
     ];
     directions
         .iter()
-        .all(|&d| match vis.closest_hit(origin, d, far) {
+        .all(|&d| match vis.closest_hit(origin, d, ray_length) {
             None => false,
             Some(hit) => {
                 let [a, b, c] = vis.occluders()[hit.triangle_idx as usize];

@@ -115,10 +115,69 @@ impl Default for Stop {
     }
 }
 
+/// How accurate a shot's estimator is: weak shots carry little of the answer, and most of a
+/// converging solve's shots are weak.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Tier {
+    /// At least a tenth of the strongest shot's power: the method as given.
+    Full,
+    /// Down to a hundredth: half the resolution or samples.
+    Half,
+    /// Weaker still: a quarter, and for the hemicube the classic values over patches drawn
+    /// in groups (see `Solver::shoot_patch`).
+    Quarter,
+}
+
+impl Tier {
+    /// The tier of a shot of `strength` (W, channel sum) when the strongest so far had
+    /// `strongest`.
+    pub(super) fn of(strength: f64, strongest: f64) -> Self {
+        if strength >= 0.1 * strongest {
+            Self::Full
+        } else if strength >= 0.01 * strongest {
+            Self::Half
+        } else {
+            Self::Quarter
+        }
+    }
+}
+
+/// The method at each [`Tier`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Tiers {
+    pub(super) full: Method,
+    half: Method,
+    quarter: Method,
+}
+
+impl Tiers {
+    /// `method` and its coarser tiers, after checking each.
+    pub(super) fn new(method: Method) -> Result<Self> {
+        let tiers = Self {
+            full: coarsened(method, 0),
+            half: coarsened(method, 1),
+            quarter: coarsened(method, 2),
+        };
+        for tier in [tiers.full, tiers.half, tiers.quarter] {
+            tier.validate()?;
+        }
+        Ok(tiers)
+    }
+
+    /// The method at `tier`.
+    pub(super) fn method(&self, tier: Tier) -> Method {
+        match tier {
+            Tier::Full => self.full,
+            Tier::Half => self.half,
+            Tier::Quarter => self.quarter,
+        }
+    }
+}
+
 /// `method` with its resolution or sample counts divided by 2^`level` (down to the smallest
 /// that still works), and for the hemicube at level 2 the classic reciprocity values: the
 /// estimator for weak shots.
-pub(super) fn coarsened(method: Method, level: u32) -> Method {
+fn coarsened(method: Method, level: u32) -> Method {
     let f = 1u32 << level;
     match method {
         Method::Hemicube(mut p) => {

@@ -13,9 +13,10 @@ use glam::DVec3;
 use radiosity_formfactor::{FormFactors, Method, MethodKind, Receivers, Shooter};
 use radiosity_mesh::{ElementId, PatchId};
 
+use super::shooting::ShootingState;
 use super::{Shot, Solver};
 use crate::error::Result;
-use crate::lights::light_on_elements;
+use crate::lights::{self, light_on_elements};
 
 /// When and how much to refine.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -83,14 +84,20 @@ impl Solver {
     /// vertex) exceeds `threshold` (see [`RefineOptions::threshold`]), strongest contrast
     /// first.
     pub fn refinement_candidates(&self, threshold: f64) -> Vec<ElementId> {
-        let n = self.leaf_ids.len();
+        let n = self.solution.leaf_ids.len();
         let emission = self.mesh.element_emission();
-        let lum: Vec<f64> = self.radiosity.iter().map(|b| b.dot(LUMINANCE)).collect();
+        let lum: Vec<f64> = self
+            .solution
+            .radiosity
+            .iter()
+            .map(|b| b.dot(LUMINANCE))
+            .collect();
         let (mut sum, mut area) = (0.0, 0.0);
-        for k in 0..n {
-            if emission[self.leaf_ids[k].index()].max_element() == 0.0 {
-                sum += lum[k] * f64::from(self.areas[k]);
-                area += f64::from(self.areas[k]);
+        for (k, e) in self.solution.leaf_ids.iter().enumerate() {
+            if emission[e.index()].max_element() == 0.0 {
+                let a = f64::from(self.mesh.element_areas()[e.index()]);
+                sum += lum[k] * a;
+                area += a;
             }
         }
         if !(area > 0.0 && sum > 0.0) {
@@ -104,7 +111,7 @@ impl Solver {
         // Leaves around each vertex, in compressed rows.
         let n_vertices = self.mesh.n_vertices();
         let mut counts = vec![0u32; n_vertices + 1];
-        for &e in &self.leaf_ids {
+        for &e in &self.solution.leaf_ids {
             for v in self.mesh.element_vertices(e) {
                 counts[v.index() + 1] += 1;
             }
@@ -114,17 +121,17 @@ impl Solver {
         }
         let mut fill = counts.clone();
         let mut around = vec![0u32; counts[n_vertices] as usize];
-        for (k, &e) in self.leaf_ids.iter().enumerate() {
+        for (k, &e) in self.solution.leaf_ids.iter().enumerate() {
             for v in self.mesh.element_vertices(e) {
                 around[fill[v.index()] as usize] = k as u32;
                 fill[v.index()] += 1;
             }
         }
-        let emits = |k: usize| emission[self.leaf_ids[k].index()].max_element() > 0.0;
+        let emits = |k: usize| emission[self.solution.leaf_ids[k].index()].max_element() > 0.0;
         let mut found: Vec<(f64, u32)> = (0..n)
             .filter(|&k| !emits(k))
             .filter_map(|k| {
-                let e = self.leaf_ids[k];
+                let e = self.solution.leaf_ids[k];
                 let contrast = self
                     .mesh
                     .element_vertices(e)
@@ -145,7 +152,7 @@ impl Solver {
         found.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
         found
             .into_iter()
-            .map(|(_, k)| self.leaf_ids[k as usize])
+            .map(|(_, k)| self.solution.leaf_ids[k as usize])
             .collect()
     }
 
@@ -164,10 +171,11 @@ impl Solver {
         let mut b_of = vec![DVec3::ZERO; n_before];
         let mut u_of = vec![DVec3::ZERO; n_before];
         let mut r_of = vec![DVec3::ZERO; n_before];
-        for (k, e) in self.leaf_ids.iter().enumerate() {
-            b_of[e.index()] = self.radiosity[k];
-            u_of[e.index()] = self.unshot[k];
-            r_of[e.index()] = self.received[k];
+        let solution = &self.solution;
+        for (k, e) in solution.leaf_ids.iter().enumerate() {
+            b_of[e.index()] = solution.radiosity[k];
+            u_of[e.index()] = solution.unshot[k];
+            r_of[e.index()] = solution.received[k];
         }
         let refinement = self.mesh.refine(elements)?;
         let mut report = RefineReport {
@@ -179,7 +187,9 @@ impl Solver {
         if refinement.split.is_empty() {
             return Ok(report);
         }
-        self.rebuild_receivers()?;
+        let shooting = ShootingState::rebuild(&mut self.shooting, &self.mesh, self.tiers.full)?;
+        let geometry = &shooting.geometry;
+        self.solution.set_leaves(&self.mesh, &geometry.leaves.areas);
 
         // Gather for the children: lights, then every patch's total shot radiosity.
         let children = &refinement.new_elements;
@@ -197,9 +207,9 @@ impl Solver {
             .map(|e| mesh.element_areas()[e.index()])
             .collect();
         let mut received = vec![DVec3::ZERO; children.len()];
-        let (vis, far) = (&self.visibility, self.far);
+        let (vis, ray_length) = (&geometry.visibility, geometry.ray_length);
         for light in &self.lights[..self.next_light] {
-            let (e, rays) = light_on_elements(&light.kind, mesh, vis, children, far);
+            let (e, rays) = light_on_elements(&light.kind, mesh, vis, children, ray_length);
             for (r, e) in received.iter_mut().zip(e) {
                 *r += e.as_dvec3();
             }
@@ -213,7 +223,7 @@ impl Solver {
         let mut gather = FormFactors::try_new(method)?;
         let receivers = Receivers::at_element_centres(&centres, &normals, &areas);
         let mut factors = vec![0.0f32; children.len()];
-        for &(patch, shot) in &self.history {
+        for (patch, shot) in self.shot_totals.iter() {
             let corners = mesh.patch_corners(PatchId(patch));
             let shooter = Shooter::try_new(patch, corners, false)?;
             let r = gather.shoot(vis, &shooter, &receivers, &mut factors)?;
@@ -229,19 +239,20 @@ impl Solver {
 
         // Children replace parents: B from the fresh gather, ΔB keeps the parent's unshot plus
         // the difference, and the change in received power moves between absorbed and escaped.
+        let solution = &mut self.solution;
         let mut leaf_of = vec![u32::MAX; mesh.n_elements()];
-        for (k, e) in self.leaf_ids.iter().enumerate() {
+        for (k, e) in solution.leaf_ids.iter().enumerate() {
             leaf_of[e.index()] = k as u32;
         }
-        let n = self.leaf_ids.len();
-        self.radiosity = vec![DVec3::ZERO; n];
-        self.unshot = vec![DVec3::ZERO; n];
-        self.received = vec![DVec3::ZERO; n];
-        for (k, e) in self.leaf_ids.iter().enumerate() {
+        let n = solution.leaf_ids.len();
+        solution.radiosity = vec![DVec3::ZERO; n];
+        solution.unshot = vec![DVec3::ZERO; n];
+        solution.received = vec![DVec3::ZERO; n];
+        for (k, e) in solution.leaf_ids.iter().enumerate() {
             if e.index() < n_before {
-                self.radiosity[k] = b_of[e.index()];
-                self.unshot[k] = u_of[e.index()];
-                self.received[k] = r_of[e.index()];
+                solution.radiosity[k] = b_of[e.index()];
+                solution.unshot[k] = u_of[e.index()];
+                solution.received[k] = r_of[e.index()];
             }
         }
         let mut delta_incident = DVec3::ZERO;
@@ -251,21 +262,22 @@ impl Solver {
                 .element_parent(child)
                 .expect("a new element has a parent");
             let k = leaf_of[child.index()] as usize;
-            let rho = self.reflectance[k].as_dvec3();
+            let rho = solution.reflectance[k].as_dvec3();
             let emitted = mesh.element_emission()[child.index()].as_dvec3() * std::f64::consts::PI;
             let b = emitted + rho * received[c];
             let p = parent.index();
-            self.radiosity[k] = b;
-            self.unshot[k] = u_of[p] + (b - b_of[p]);
-            self.received[k] = received[c];
-            let area = f64::from(self.areas[k]);
+            solution.radiosity[k] = b;
+            solution.unshot[k] = u_of[p] + (b - b_of[p]);
+            solution.received[k] = received[c];
+            let area = f64::from(geometry.leaves.areas[k]);
             let d = (received[c] - r_of[p]) * area;
             delta_incident += d;
             delta_absorbed += (DVec3::ONE - rho) * d;
         }
         self.energy.absorbed += delta_absorbed;
         self.energy.escaped -= delta_incident;
-        self.update_patch_power(None);
+        self.energy.unshot = solution.update_patch_power(shooting, None)
+            + lights::pending_power(&self.lights[self.next_light..]);
         Ok(report)
     }
 }

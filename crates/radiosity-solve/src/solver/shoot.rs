@@ -1,0 +1,301 @@
+//! Shooting (Cohen et al. 1988): a patch's unshot radiosity, plus the overshoot (Feda &
+//! Purgathofer 1992), or a light's power, to every receiver.
+
+use glam::DVec3;
+use radiosity_formfactor::{GroupLinks, Method, Receivers, Shooter};
+use radiosity_mesh::{Mesh, PatchId};
+use rayon::prelude::*;
+
+use super::burial::Burial;
+use super::options::Tier;
+use super::shooting::{Geometry, ShootingState};
+use super::{CHUNK, Solution, Solver};
+use crate::error::Result;
+use crate::lights::{self, light_on_elements};
+
+/// Radiosity shot by each patch so far, summed over its shots: with the lights shot, enough
+/// to gather exactly for elements that refinement creates.
+#[derive(Debug)]
+pub(super) struct ShotTotals {
+    /// Per patch: the sum, or `None` before its first shot.
+    by_patch: Vec<Option<DVec3>>,
+    /// The patches in the order of their first shots, the order refinement gathers in.
+    order: Vec<u32>,
+}
+
+impl ShotTotals {
+    /// No shots yet, of `n_patches` patches.
+    pub(super) fn new(n_patches: usize) -> Self {
+        Self {
+            by_patch: vec![None; n_patches],
+            order: Vec::new(),
+        }
+    }
+
+    /// Adds a shot of radiosity `shot` from patch `p`.
+    fn add(&mut self, p: usize, shot: DVec3) {
+        match &mut self.by_patch[p] {
+            Some(total) => *total += shot,
+            None => {
+                self.by_patch[p] = Some(shot);
+                self.order.push(p as u32);
+            }
+        }
+    }
+
+    /// Every patch shot so far with its total, in the order of their first shots.
+    pub(super) fn iter(&self) -> impl Iterator<Item = (u32, DVec3)> + '_ {
+        self.order
+            .iter()
+            .filter_map(|&p| self.by_patch[p as usize].map(|total| (p, total)))
+    }
+}
+
+impl Solver {
+    /// Shoots patch `p`'s unshot power (plus the overshoot) to every receiver. Returns the
+    /// radiosity shot and the rays traced.
+    pub(super) fn shoot_patch(&mut self, p: usize) -> Result<(DVec3, u64)> {
+        let overshoot = self.overshoot(p);
+        let shooting = ShootingState::ensure(&mut self.shooting, &self.mesh, self.tiers.full)?;
+        let geometry = &shooting.geometry;
+        // Where a box stands on a patch, the buried part holds no light (its leaves keep no
+        // overshoot) and none can leave from it.
+        let open = geometry.burial.open_area[p];
+        let power = self.solution.patch_unshot_power[p] + overshoot * open;
+        let hemicube = matches!(self.options.method, Method::Hemicube(_));
+        let shooter = shooter(&self.mesh, &geometry.burial, p, hemicube)?;
+        // A partly buried patch's light leaves from its open part, with that part's
+        // radiosity: the hemicube shoots it over the polygon's exact form factors less the
+        // buried part's, the point methods over the sample points their rays find open.
+        let shot = if geometry.burial.open_centroid[p].is_some() {
+            power / open
+        } else {
+            power / f64::from(self.mesh.patch_areas()[p])
+        };
+        let strength = power.element_sum().abs();
+        self.max_shot_power = self.max_shot_power.max(strength);
+        let tier = Tier::of(strength, self.max_shot_power);
+        let method = self.tiers.method(tier);
+        if *shooting.form_factors.method() != method {
+            shooting.form_factors.set_method(method)?;
+        }
+        let grouped = tier == Tier::Quarter && hemicube;
+        let receivers = receivers(geometry, grouped);
+        let report = shooting.form_factors.shoot(
+            &geometry.visibility,
+            &shooter,
+            &receivers,
+            &mut shooting.factors,
+        )?;
+        if grouped {
+            // A patch's share went to its open leaves (its open area); the buried take none.
+            shooting
+                .factors
+                .par_iter_mut()
+                .zip(geometry.burial.buried.par_iter())
+                .with_min_len(CHUNK)
+                .for_each(|(f, &buried)| {
+                    if buried {
+                        *f = 0.0;
+                    }
+                });
+        }
+        exclude_shooter(
+            geometry,
+            p,
+            overshoot,
+            &mut shooting.factors,
+            &mut self.solution.unshot,
+        );
+        let incident = self.solution.receive(
+            &shooting.factors,
+            &geometry.leaves.areas,
+            &mut self.energy.absorbed,
+            |_, f| shot * f64::from(f),
+        );
+        self.energy.escaped += power - incident;
+        self.energy.unshot = self.solution.update_patch_power(shooting, Some(p))
+            + lights::pending_power(&self.lights[self.next_light..]);
+        self.shot_totals.add(p, shot);
+        Ok((shot, report.n_rays))
+    }
+
+    /// The overshoot of patch `p` if on and the patch has light to shoot: the light it will
+    /// still receive, by the ambient estimate, reflected, W·m⁻². Shooting it now saves
+    /// shooting it later (Feda & Purgathofer 1992).
+    fn overshoot(&self, p: usize) -> DVec3 {
+        let solution = &self.solution;
+        if self.options.overshoot && solution.patch_unshot_power[p].element_sum() > 0.0 {
+            (solution.patch_reflectance[p] * self.ambient_excluding(p)).max(DVec3::ZERO)
+        } else {
+            DVec3::ZERO
+        }
+    }
+
+    /// The ambient estimate without the patch's own unshot power (it is being shot).
+    fn ambient_excluding(&self, p: usize) -> DVec3 {
+        let solution = &self.solution;
+        if solution.total_area <= 0.0 {
+            return DVec3::ZERO;
+        }
+        let unshot = (self.energy.unshot - solution.patch_unshot_power[p]).max(DVec3::ZERO);
+        unshot / solution.total_area / (DVec3::ONE - solution.mean_reflectance)
+    }
+
+    /// Shoots light `index` of the scene to every receiver. Returns the shadow rays traced.
+    pub(super) fn shoot_light(&mut self, index: usize) -> Result<u64> {
+        let kind = self.lights[index].kind;
+        let shooting = ShootingState::ensure(&mut self.shooting, &self.mesh, self.tiers.full)?;
+        let geometry = &shooting.geometry;
+        let (irradiance, rays) = light_on_elements(
+            &kind,
+            &self.mesh,
+            &geometry.visibility,
+            &self.solution.leaf_ids,
+            geometry.ray_length,
+        );
+        // Factors mark who receives; the irradiance itself is read by index.
+        for (f, e) in shooting.factors.iter_mut().zip(&irradiance) {
+            *f = if e.max_element() > 0.0 { 1.0 } else { 0.0 };
+        }
+        let incident = self.solution.receive(
+            &shooting.factors,
+            &geometry.leaves.areas,
+            &mut self.energy.absorbed,
+            |k, _| irradiance[k].as_dvec3(),
+        );
+        match lights::emitted_power(&kind) {
+            Some(p) => self.energy.escaped += p - incident,
+            // A directional light's power is what reaches the scene.
+            None => self.energy.emitted += incident,
+        }
+        self.energy.unshot = self.solution.update_patch_power(shooting, None)
+            + lights::pending_power(&self.lights[self.next_light..]);
+        Ok(rays)
+    }
+}
+
+/// Patch `p` as a shooter. The hemicube multiplies the whole polygon's exact form factor by
+/// what it sees from its eye, so on a partly buried patch the eye goes where light can leave,
+/// the open part, and the buried parts are dark; the point methods sample the whole polygon
+/// with visibility.
+fn shooter<'a>(
+    mesh: &'a Mesh,
+    burial: &'a Burial,
+    p: usize,
+    hemicube: bool,
+) -> Result<Shooter<'a>> {
+    // Every mesh face is one-sided: a two-sided polygon is meshed as two faces.
+    let shooter = Shooter::try_new(p as u32, mesh.patch_corners(PatchId(p as u32)), false)?;
+    Ok(match burial.open_centroid[p] {
+        Some(eye) if hemicube => shooter.with_eye(eye).with_dark_parts(&burial.dark_parts[p]),
+        _ => shooter,
+    })
+}
+
+/// The receivers at the leaves' centres; `grouped`, also in their patches, for the weakest
+/// hemicube shots, which draw the patches instead of the elements (visibility per patch, and
+/// per element only in patches partly hidden) and spread a patch's classic value over its
+/// elements by the point kernel from the shooter's centre.
+fn receivers(geometry: &Geometry, grouped: bool) -> Receivers<'_> {
+    let leaves = &geometry.leaves;
+    if grouped {
+        Receivers::at_element_centres_in_groups(
+            &leaves.centres,
+            &leaves.normals,
+            &leaves.areas,
+            GroupLinks {
+                element_groups: &leaves.patch,
+                member_offsets: &geometry.rows.offsets,
+                members: &geometry.rows.list,
+                triangles: geometry.visibility.occluders(),
+                triangle_groups: &geometry.occluders.patch,
+                back_to_back: &geometry.occluders.back_to_back,
+                areas: &geometry.burial.open_area_f32,
+            },
+        )
+    } else {
+        Receivers::at_element_centres(&leaves.centres, &leaves.normals, &leaves.areas)
+    }
+}
+
+/// The shooter's own leaves receive nothing from it (a planar patch does not see itself) and
+/// keep only the `overshoot` they have shot ahead, as negative unshot (none where buried).
+fn exclude_shooter(
+    geometry: &Geometry,
+    p: usize,
+    overshoot: DVec3,
+    factors: &mut [f32],
+    unshot: &mut [DVec3],
+) {
+    for &k in geometry.rows.of(p) {
+        let k = k as usize;
+        factors[k] = 0.0;
+        unshot[k] = if geometry.burial.buried[k] {
+            DVec3::ZERO
+        } else {
+            -overshoot
+        };
+    }
+}
+
+impl Solution {
+    /// Adds irradiance `irradiance(k, factors[k])` (W·m⁻²) to every receiver k with a nonzero
+    /// factor: B and ΔB grow by ρ·E, and `absorbed` by (1 − ρ)·E·A with A from `areas`.
+    /// Returns the incident power Σ E·A.
+    fn receive(
+        &mut self,
+        factors: &[f32],
+        areas: &[f32],
+        absorbed: &mut DVec3,
+        irradiance: impl Fn(usize, f32) -> DVec3 + Sync,
+    ) -> DVec3 {
+        let reflectance = &self.reflectance;
+        let partials: Vec<(DVec3, DVec3)> = self
+            .radiosity
+            .par_chunks_mut(CHUNK)
+            .zip(self.unshot.par_chunks_mut(CHUNK))
+            .zip(self.received.par_chunks_mut(CHUNK))
+            .enumerate()
+            .map(|(c, ((b, u), r))| {
+                let mut incident = DVec3::ZERO;
+                let mut absorbed = DVec3::ZERO;
+                for i in 0..b.len() {
+                    let k = c * CHUNK + i;
+                    let f = factors[k];
+                    if f == 0.0 {
+                        continue;
+                    }
+                    let mut e = irradiance(k, f);
+                    let rho = reflectance[k].as_dvec3();
+                    let mut reflected = rho * e;
+                    // A negative shot returns overshoot, through form factors estimated
+                    // afresh, so it may take back a little more than the overshoot gave:
+                    // it never takes a receiver below zero, and what it did not take back
+                    // is booked as escaped, like every other form-factor error.
+                    if reflected.min_element() < 0.0 {
+                        for c in 0..3 {
+                            if rho[c] > 0.0 && b[i][c] + reflected[c] < 0.0 {
+                                reflected[c] = -b[i][c];
+                                e[c] = reflected[c] / rho[c];
+                            }
+                        }
+                    }
+                    b[i] += reflected;
+                    u[i] += reflected;
+                    r[i] += e;
+                    let a = f64::from(areas[k]);
+                    incident += e * a;
+                    absorbed += (e - reflected) * a;
+                }
+                (incident, absorbed)
+            })
+            .collect();
+        let mut incident = DVec3::ZERO;
+        for (i, a) in partials {
+            incident += i;
+            *absorbed += a;
+        }
+        incident
+    }
+}
