@@ -74,14 +74,14 @@ const MAX_SUB: usize = 4;
 
 /// Mean irradiance (W·m⁻² per channel) that `light` delivers over the planar element with
 /// counter-clockwise `corners` (3 or 4), unit normal `n` and `area`, shadows included; and the
-/// shadow rays traced. `far` bounds rays towards a directional light.
+/// shadow rays traced. `ray_length` bounds rays towards a directional light.
 pub fn element_irradiance(
     light: &LightKind,
     vis: &Visibility,
     corners: &[Vec3],
     n: Vec3,
     area: f32,
-    far: f32,
+    ray_length: f32,
 ) -> (Vec3, u64) {
     if area <= 0.0 || corners.len() < 3 {
         return (Vec3::ZERO, 0);
@@ -100,7 +100,7 @@ pub fn element_irradiance(
         }
         let (lit, rays) = adaptive(corners, 1, |a, b, c, weight| {
             let p = (a + b + c) / 3.0;
-            let visible = !vis.is_occluded(p + n * vis.epsilon(), to_light, far);
+            let visible = !vis.is_occluded(p + n * vis.epsilon(), to_light, ray_length);
             Some((visible, weight))
         });
         return (irradiance * (cos * lit as f32), rays);
@@ -236,13 +236,13 @@ pub(crate) fn pending_power(lights: &[Light]) -> DVec3 {
 }
 
 /// The mean irradiance `light` gives each of `elements` (see [`element_irradiance`]),
-/// and the shadow rays traced.
+/// and the shadow rays traced, each ray at most `ray_length` long.
 pub(crate) fn light_on_elements(
     light: &LightKind,
     mesh: &Mesh,
     vis: &Visibility,
     elements: &[ElementId],
-    far: f32,
+    ray_length: f32,
 ) -> (Vec<Vec3>, u64) {
     let results: Vec<(Vec3, u64)> = elements
         .par_iter()
@@ -258,7 +258,7 @@ pub(crate) fn light_on_elements(
                 &corners[..vertices.len()],
                 mesh.element_normals()[e.index()],
                 mesh.element_areas()[e.index()],
-                far,
+                ray_length,
             )
         })
         .collect();

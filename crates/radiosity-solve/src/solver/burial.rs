@@ -84,14 +84,10 @@ impl Burial {
 }
 
 /// The buried part of patch `patch` as convex polygons in its plane: exactly its leaves
-/// `buried`, merged where two pieces make a convex one (the
-/// hull of both no larger than the two), first along each row of leaves, then piece with
-/// piece. The dark parts are then what the solver's books call buried, no more: one convex
-/// hull over all of them, where two boxes stand on one patch, took in the open part between
-/// them (the Cornell box's floor patch under both blocks' corners lit the short block's side
-/// facing the tall one 43% short); one hull per set of leaves that touch took in the open
-/// corners of the staircase of leaves along a slanted edge (the blocks' points 1.5% low on
-/// average and 4.9% at worst, against 1.2% and 4.1%).
+/// `buried`, merged where two pieces make a convex one (the hull of both no larger than the
+/// two), first along each row of leaves, then piece with piece. The dark parts are then what
+/// the solver's books call buried, no more: a hull over more than that takes in open parts
+/// that do shoot (see `docs/performance.md#design-notes-radiosity-solve`).
 fn buried_parts(mesh: &Mesh, patch: PatchId, buried: &[ElementId]) -> Vec<Vec<Vec3>> {
     // Rows of leaves along the patch's first edge.
     let normal = mesh.patch_normals()[patch.index()];
@@ -125,9 +121,12 @@ fn buried_parts(mesh: &Mesh, patch: PatchId, buried: &[ElementId]) -> Vec<Vec<Ve
                 .collect(),
             mesh.element_areas()[e.index()],
         );
-        match pieces.last().and_then(|last| merged(last, &leaf)) {
-            Some(m) => *pieces.last_mut().unwrap() = m,
-            None => pieces.push(leaf),
+        if let Some(last) = pieces.last_mut()
+            && let Some(m) = merged(last, &leaf)
+        {
+            *last = m;
+        } else {
+            pieces.push(leaf);
         }
     }
     // The rows' runs, merged piece with piece while any two make a convex one.

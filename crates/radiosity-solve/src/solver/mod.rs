@@ -65,7 +65,8 @@ pub struct Solver {
 struct Solution {
     /// The receivers: the leaf elements, in [`Mesh::leaves`] order.
     leaf_ids: Vec<ElementId>,
-    /// Per leaf: reflectance ρ (f32, as the mesh has it).
+    /// Per leaf: reflectance ρ, in f32 as the mesh has it: less to read per receiver in the
+    /// shooting update.
     reflectance: Vec<Vec3>,
     /// Per leaf: radiosity B, W·m⁻².
     radiosity: Vec<DVec3>,
@@ -151,12 +152,13 @@ impl Solver {
             .map_or(&self.no_visibility, |s| &s.geometry.visibility)
     }
 
-    /// Frees what only shooting needs: the visibility structure, the form-factor estimator's
-    /// buffers (the hemicube's triangles and faces), the per-shot factors and the receivers'
-    /// geometry, about half the solver's memory (at 100k elements some 200 of its 380 bytes
-    /// per element). The solution, its bookkeeping and [`Solver::mesh`] stay; the next
-    /// [`Solver::step`] rebuilds the rest, to the same bits. For exporting a finished solve
-    /// with the least memory; shadow rays from [`Solver::visibility`] need it kept.
+    /// Frees what only shooting needs: the visibility structure, the form-factor estimator and
+    /// its buffers (the hemicube's triangles and faces), the per-shot factors and the
+    /// receivers' geometry, about half the solver's memory (see
+    /// `docs/performance.md#design-notes-radiosity-solve`). The solution, its bookkeeping and
+    /// [`Solver::mesh`] stay; the next [`Solver::step`] rebuilds the rest, to the same bits.
+    /// For exporting a finished solve with the least memory; shadow rays from
+    /// [`Solver::visibility`] need it kept. Never fails.
     pub fn release_shooting_buffers(&mut self) -> Result<()> {
         self.shooting = None;
         Ok(())
@@ -380,11 +382,7 @@ impl Solution {
     /// are the caller's to set; the patches' unshot power is zero until summed.
     fn set_leaves(&mut self, mesh: &Mesh, areas: &[f32]) {
         self.leaf_ids = mesh.leaves().to_vec();
-        self.reflectance = self
-            .leaf_ids
-            .iter()
-            .map(|e| mesh.element_reflectance()[e.index()])
-            .collect();
+        self.reflectance = shooting::per_leaf(&self.leaf_ids, mesh.element_reflectance());
         self.patch_reflectance = mesh
             .patch_reflectance()
             .iter()

@@ -116,7 +116,7 @@ impl Default for Stop {
 }
 
 /// How accurate a shot's estimator is: weak shots carry little of the answer, and most of a
-/// converging solve's shots are weak.
+/// converging solve's shots are weak (see `docs/performance.md#design-notes-radiosity-solve`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) enum Tier {
     /// At least a tenth of the strongest shot's power: the method as given.
@@ -182,11 +182,10 @@ fn coarsened(method: Method, level: u32) -> Method {
     match method {
         Method::Hemicube(mut p) => {
             p.near_field_rays = (p.near_field_rays / f).max(4);
-            // The weakest shots (nine in ten of a solve's) draw patches instead of elements
-            // (see `Solver::shoot_patch`) and take the classic hemicube's values for far
-            // receivers: no exact form factor and no ray for most receivers, and the aliasing
-            // averages out over the many shots. A quarter of the resolution shows a patch
-            // well enough.
+            // The weakest shots, most of a solve's, draw patches, which a quarter of the
+            // resolution shows well enough, and take the classic values for far receivers,
+            // whose aliasing averages out over the many shots (see
+            // docs/performance.md#design-notes-radiosity-solve).
             p.reciprocity = level >= 2;
             p.resolution = (p.resolution / f).max(32) & !1;
             // Weaker shots see from one eye.

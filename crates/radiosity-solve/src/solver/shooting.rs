@@ -5,7 +5,7 @@
 
 use glam::Vec3;
 use radiosity_formfactor::{FormFactors, Method, Visibility};
-use radiosity_mesh::{Mesh, PatchId};
+use radiosity_mesh::{ElementId, Mesh, PatchId};
 
 use super::burial::Burial;
 use crate::error::Result;
@@ -169,24 +169,20 @@ impl LeafGeometry {
     fn new(mesh: &Mesh) -> Self {
         let leaves = mesh.leaves();
         Self {
-            centres: leaves
-                .iter()
-                .map(|e| mesh.element_centres()[e.index()])
-                .collect(),
-            normals: leaves
-                .iter()
-                .map(|e| mesh.element_normals()[e.index()])
-                .collect(),
-            areas: leaves
-                .iter()
-                .map(|e| mesh.element_areas()[e.index()])
-                .collect(),
+            centres: per_leaf(leaves, mesh.element_centres()),
+            normals: per_leaf(leaves, mesh.element_normals()),
+            areas: per_leaf(leaves, mesh.element_areas()),
             patch: leaves
                 .iter()
                 .map(|e| mesh.element_patch()[e.index()].0)
                 .collect(),
         }
     }
+}
+
+/// Each of `leaves`' entry in `values`, a per-element array.
+pub(super) fn per_leaf<T: Copy>(leaves: &[ElementId], values: &[T]) -> Vec<T> {
+    leaves.iter().map(|e| values[e.index()]).collect()
 }
 
 impl PatchRows {
