@@ -258,6 +258,9 @@ impl Solver {
 
     fn step_on_worker(&mut self) -> Result<Option<StepReport>> {
         let start = Instant::now();
+        // A released shooting state is built again first, so that an error leaves the solve
+        // as it was.
+        ShootingState::ensure(&mut self.shooting, &self.mesh, self.tiers.full)?;
         let (shot, rays) = if self.next_light < self.lights.len() {
             let light = self.next_light;
             self.next_light += 1;
