@@ -15,7 +15,9 @@
 
 use glam::{DVec3, Vec3};
 use radiosity_formfactor::Visibility;
-use radiosity_scene::{LightKind, PointSource};
+use radiosity_mesh::{ElementId, Mesh};
+use radiosity_scene::{Light, LightKind, PointSource};
+use rayon::prelude::*;
 
 /// The spot cone's falloff at angle `theta` (radians) from its axis: 1 inside the inner
 /// half-angle, 0 beyond the outer, and a ramp linear in angle between them — the falloff
@@ -72,14 +74,14 @@ const MAX_SUB: usize = 4;
 
 /// Mean irradiance (W·m⁻² per channel) that `light` delivers over the planar element with
 /// counter-clockwise `corners` (3 or 4), unit normal `n` and `area`, shadows included; and the
-/// shadow rays traced. `far` bounds rays towards a directional light.
+/// shadow rays traced. `ray_length` bounds rays towards a directional light.
 pub fn element_irradiance(
     light: &LightKind,
     vis: &Visibility,
     corners: &[Vec3],
     n: Vec3,
     area: f32,
-    far: f32,
+    ray_length: f32,
 ) -> (Vec3, u64) {
     if area <= 0.0 || corners.len() < 3 {
         return (Vec3::ZERO, 0);
@@ -98,7 +100,7 @@ pub fn element_irradiance(
         }
         let (lit, rays) = adaptive(corners, 1, |a, b, c, weight| {
             let p = (a + b + c) / 3.0;
-            let visible = !vis.is_occluded(p + n * vis.epsilon(), to_light, far);
+            let visible = !vis.is_occluded(p + n * vis.epsilon(), to_light, ray_length);
             Some((visible, weight))
         });
         return (irradiance * (cos * lit as f32), rays);
@@ -225,6 +227,43 @@ pub fn solid_angle(o: Vec3, a: Vec3, b: Vec3, c: Vec3) -> f64 {
     let numerator = a.dot(b.cross(c)).abs();
     let denominator = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
     2.0 * numerator.atan2(denominator)
+}
+
+/// The power of `lights` that have yet to shoot, held unshot until they do (a directional
+/// light's is counted when it reaches the scene).
+pub(crate) fn pending_power(lights: &[Light]) -> DVec3 {
+    lights.iter().filter_map(|l| emitted_power(&l.kind)).sum()
+}
+
+/// The mean irradiance `light` gives each of `elements` (see [`element_irradiance`]),
+/// and the shadow rays traced, each ray at most `ray_length` long.
+pub(crate) fn light_on_elements(
+    light: &LightKind,
+    mesh: &Mesh,
+    vis: &Visibility,
+    elements: &[ElementId],
+    ray_length: f32,
+) -> (Vec<Vec3>, u64) {
+    let results: Vec<(Vec3, u64)> = elements
+        .par_iter()
+        .map(|&e| {
+            let mut corners = [Vec3::ZERO; 4];
+            let vertices = mesh.element_vertices(e);
+            for (c, v) in corners.iter_mut().zip(vertices) {
+                *c = mesh.positions()[v.index()];
+            }
+            element_irradiance(
+                light,
+                vis,
+                &corners[..vertices.len()],
+                mesh.element_normals()[e.index()],
+                mesh.element_areas()[e.index()],
+                ray_length,
+            )
+        })
+        .collect();
+    let rays = results.iter().map(|r| r.1).sum();
+    (results.into_iter().map(|r| r.0).collect(), rays)
 }
 
 #[cfg(test)]
