@@ -4,6 +4,9 @@
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
+    /// The scene is not valid ([`radiosity_scene::Scene::validate`]).
+    #[error(transparent)]
+    Scene(#[from] radiosity_scene::Error),
     /// Meshing the scene failed.
     #[error(transparent)]
     Mesh(#[from] radiosity_mesh::Error),

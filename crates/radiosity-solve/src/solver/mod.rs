@@ -104,8 +104,10 @@ impl Solver {
     }
 
     /// Prepares a solve of `mesh` (built from `scene`) with `options`: emission becomes the
-    /// initial radiosity and unshot radiosity; the scene's lights shoot first.
+    /// initial radiosity and unshot radiosity; the scene's lights shoot first. The scene is
+    /// checked first ([`Scene::validate`]), so one built in code cannot reach a panic.
     pub fn new(scene: &Scene, mesh: Mesh, options: SolverOptions) -> Result<Self> {
+        scene.validate()?;
         options.stop.validate()?;
         let tiers = Tiers::new(options.method)?;
         let form_factors = FormFactors::try_new(tiers.full)?;
