@@ -3,9 +3,11 @@
 
 use glam::{Vec3, Vec4};
 
-use crate::geometry::{MAX_SHOOTER_VERTICES, Shooter, clip_to_half_space};
+use crate::geometry::clip_to_half_space;
 use crate::sampling::{PolygonSampler, Rng, grid_side, hash3};
 use crate::visibility::Visibility;
+use crate::{Error, Result};
+use crate::{MAX_SHOOTER_VERTICES, Shooter};
 
 /// Settings of the analytic estimator.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -32,6 +34,19 @@ impl AnalyticParams {
             visibility_rays: 64,
             seed: 0x0a7a_1e71,
         }
+    }
+}
+
+impl AnalyticParams {
+    /// Checks the settings' ranges.
+    pub fn validate(&self) -> Result<()> {
+        if self.visibility_rays > 1 << 20 {
+            return Err(Error::BadParameter {
+                name: "visibility rays",
+                value: self.visibility_rays as f64,
+            });
+        }
+        Ok(())
     }
 }
 

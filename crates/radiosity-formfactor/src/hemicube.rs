@@ -9,12 +9,12 @@ use rayon::prelude::*;
 
 use crate::analytic::{self, AnalyticParams, point_to_polygon};
 use crate::geometry::{
-    GroupLinks, MAX_SHOOTER_VERTICES, NO_ELEMENT, ReceiverLinks, Receivers, Shooter,
-    clip_to_half_space, distance_squared_to_triangle, index_vertices, mark_fan_quads,
+    clip_convex, clip_to_half_space, distance_squared_to_triangle, index_vertices, mark_fan_quads,
 };
 use crate::sampling::{PolygonSampler, Rng, hash3};
 use crate::visibility::Visibility;
 use crate::{Error, Result};
+use crate::{GroupLinks, MAX_SHOOTER_VERTICES, NO_ELEMENT, ReceiverLinks, Receivers, Shooter};
 
 /// Settings of the hemicube estimator.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -84,7 +84,8 @@ impl HemicubeParams {
         }
     }
 
-    pub(crate) fn validate(&self) -> Result<()> {
+    /// Checks the settings' ranges.
+    pub fn validate(&self) -> Result<()> {
         if !(self.near_field_radii >= 0.0 && self.near_field_radii <= 1e3) {
             return Err(Error::BadParameter {
                 name: "hemicube near-field radii",
@@ -617,25 +618,10 @@ fn floor_small(v: f32) -> f32 {
     if t > v { t - 1.0 } else { t }
 }
 
-/// Sutherland–Hodgman clip of a convex polygon to `dist(p) ≥ 0`; returns the vertex count.
+/// The part of the convex `poly` where `dist(p) ≥ 0` ([`clip_convex`]); returns its vertex count.
 #[inline]
 fn clip(poly: &[Vec3], out: &mut [Vec3; MAX_CLIPPED], dist: impl Fn(Vec3) -> f32) -> usize {
-    let n = poly.len();
-    let mut count = 0;
-    for k in 0..n {
-        let p = poly[k];
-        let q = poly[(k + 1) % n];
-        let (dp, dq) = (dist(p), dist(q));
-        if dp >= 0.0 {
-            out[count] = p;
-            count += 1;
-        }
-        if (dp >= 0.0) != (dq >= 0.0) {
-            out[count] = p + (q - p) * (dp / (dp - dq));
-            count += 1;
-        }
-    }
-    if count < 3 { 0 } else { count }
+    clip_convex(poly, out, dist, |d| d >= 0.0)
 }
 
 /// The hemicube's reusable buffers: five faces, the triangles in hemicube coordinates, and per

@@ -86,284 +86,32 @@
 #![deny(missing_docs)]
 
 mod analytic;
+mod error;
 mod geometry;
 mod hemicube;
+mod method;
 mod raycast;
+mod receivers;
 mod sampling;
+mod shooter;
 mod visibility;
-
-use std::fmt;
-use std::str::FromStr;
 
 use rayon::prelude::*;
 
 pub use analytic::{AnalyticParams, point_to_polygon, point_to_shooter};
-pub use geometry::{
-    GroupLinks, MAX_SHOOTER_VERTICES, NO_ELEMENT, ReceiverLinks, Receivers, Shooter,
-};
+pub use error::{Error, Result};
 pub use hemicube::{
     AUTO_EYE_ANGLE, AUTO_MAX_EYES, DEFAULT_NEAR_FIELD_RADII, HemicubeParams,
     side_delta_form_factors, top_delta_form_factors,
 };
+pub use method::{Method, MethodKind};
 pub use raycast::RayCastParams;
-pub use visibility::{DEFAULT_RELATIVE_EPSILON, Hit, Visibility};
+pub use receivers::{GroupLinks, ReceiverLinks, Receivers};
+pub use shooter::{MAX_SHOOTER_VERTICES, Shooter};
+pub use visibility::{DEFAULT_RELATIVE_EPSILON, Hit, NO_ELEMENT, Visibility};
 
 use hemicube::Hemicube;
 use sampling::PolygonSampler;
-
-/// Everything that can go wrong computing form factors.
-#[derive(Debug, thiserror::Error, Clone, PartialEq)]
-pub enum Error {
-    /// A shooter polygon has too few or too many vertices.
-    #[error("shooter patch {patch_idx} has {n_vertices} vertices, expected 3 to {max}", max = MAX_SHOOTER_VERTICES)]
-    ShooterVertexCount {
-        /// The patch.
-        patch_idx: u32,
-        /// Its vertex count.
-        n_vertices: usize,
-    },
-    /// A shooter polygon has no area.
-    #[error("shooter patch {patch_idx} is degenerate (area {area})")]
-    DegenerateShooter {
-        /// The patch.
-        patch_idx: u32,
-        /// Its area.
-        area: f32,
-    },
-    /// A shooter polygon is concave or not planar.
-    #[error("shooter patch {patch_idx} is not convex and planar at vertex {vertex}")]
-    NotConvexPlanar {
-        /// The patch.
-        patch_idx: u32,
-        /// The first offending vertex.
-        vertex: usize,
-    },
-    /// A coordinate is NaN or infinite.
-    #[error("{what} {index} is not finite")]
-    NonFinite {
-        /// What kind of input.
-        what: &'static str,
-        /// Its index.
-        index: usize,
-    },
-    /// Two inputs that must have equal lengths do not.
-    #[error("{what}: expected {expected} entries, got {actual}")]
-    LengthMismatch {
-        /// Which input.
-        what: &'static str,
-        /// The length it must have.
-        expected: usize,
-        /// The length it has.
-        actual: usize,
-    },
-    /// A receiver normal is not of unit length.
-    #[error("receiver normal {index} has length {length}, expected 1")]
-    NotUnitNormal {
-        /// The receiver.
-        index: usize,
-        /// The normal's length.
-        length: f32,
-    },
-    /// An element area is not positive and finite.
-    #[error("element {element} has area {area}, expected a positive number")]
-    BadElementArea {
-        /// The element.
-        element: usize,
-        /// Its area.
-        area: f32,
-    },
-    /// A triangle tag or vertex link names an element that has no area entry.
-    #[error("element id {element} is out of range (there are {n_elements} elements)")]
-    ElementOutOfRange {
-        /// The element id.
-        element: u32,
-        /// The number of element areas given.
-        n_elements: usize,
-    },
-    /// Compressed vertex links are malformed.
-    #[error("bad receiver links: {reason}")]
-    BadLinks {
-        /// What is wrong.
-        reason: &'static str,
-    },
-    /// A parameter is out of its range.
-    #[error("parameter {name} = {value} is out of range")]
-    BadParameter {
-        /// The parameter.
-        name: &'static str,
-        /// Its value.
-        value: f64,
-    },
-    /// A triangle given by vertex indices names a vertex that is not there.
-    #[error("triangle {triangle} refers to vertex {vertex}, but there are {n_vertices}")]
-    VertexOutOfRange {
-        /// Triangle index.
-        triangle: usize,
-        /// The vertex index it gives.
-        vertex: u32,
-        /// Vertices given.
-        n_vertices: usize,
-    },
-    /// More triangles than 32-bit indices can name.
-    #[error("{n_triangles} triangles are more than the BVH can index")]
-    TooManyTriangles {
-        /// The count given.
-        n_triangles: usize,
-    },
-    /// A method name that is not `raycast`, `hemicube` or `analytic`.
-    #[error("unknown form-factor method {name:?}, expected raycast, hemicube or analytic")]
-    UnknownMethod {
-        /// The name given.
-        name: String,
-    },
-}
-
-/// The crate's result type.
-pub type Result<T, E = Error> = std::result::Result<T, E>;
-
-/// The three estimators, by name.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum MethodKind {
-    /// Ray-cast sampling of the shooter (Wallace, Elmquist & Haines 1989): `raycast`.
-    RayCast,
-    /// The hemicube (Cohen & Greenberg 1985): `hemicube`.
-    Hemicube,
-    /// Analytic point-to-polygon with ray-estimated visibility (Baum et al. 1989): `analytic`.
-    Analytic,
-}
-
-impl MethodKind {
-    /// All methods, in a fixed order.
-    pub const ALL: [MethodKind; 3] = [
-        MethodKind::RayCast,
-        MethodKind::Hemicube,
-        MethodKind::Analytic,
-    ];
-
-    /// The method's name as the command line spells it.
-    pub fn name(self) -> &'static str {
-        match self {
-            MethodKind::RayCast => "raycast",
-            MethodKind::Hemicube => "hemicube",
-            MethodKind::Analytic => "analytic",
-        }
-    }
-}
-
-impl fmt::Display for MethodKind {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for MethodKind {
-    type Err = Error;
-
-    fn from_str(s: &str) -> Result<Self> {
-        MethodKind::ALL
-            .into_iter()
-            .find(|k| k.name() == s)
-            .ok_or_else(|| Error::UnknownMethod { name: s.to_owned() })
-    }
-}
-
-/// An estimator with its settings. Build one with [`Method::new`], [`Method::fast`] or
-/// [`Method::accurate`]; the fields of each variant's parameters are public for tuning.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Method {
-    /// Ray casting.
-    RayCast(RayCastParams),
-    /// The hemicube.
-    Hemicube(HemicubeParams),
-    /// Analytic point-to-polygon.
-    Analytic(AnalyticParams),
-}
-
-impl Method {
-    /// The method with its default settings.
-    pub fn new(kind: MethodKind) -> Self {
-        match kind {
-            MethodKind::RayCast => Method::RayCast(RayCastParams::default()),
-            MethodKind::Hemicube => Method::Hemicube(HemicubeParams::default()),
-            MethodKind::Analytic => Method::Analytic(AnalyticParams::default()),
-        }
-    }
-
-    /// The method's quick setting.
-    pub fn fast(kind: MethodKind) -> Self {
-        match kind {
-            MethodKind::RayCast => Method::RayCast(RayCastParams::fast()),
-            MethodKind::Hemicube => Method::Hemicube(HemicubeParams::fast()),
-            MethodKind::Analytic => Method::Analytic(AnalyticParams::fast()),
-        }
-    }
-
-    /// The method's careful setting.
-    pub fn accurate(kind: MethodKind) -> Self {
-        match kind {
-            MethodKind::RayCast => Method::RayCast(RayCastParams::accurate()),
-            MethodKind::Hemicube => Method::Hemicube(HemicubeParams::accurate()),
-            MethodKind::Analytic => Method::Analytic(AnalyticParams::accurate()),
-        }
-    }
-
-    /// Which estimator this is.
-    pub fn kind(&self) -> MethodKind {
-        match self {
-            Method::RayCast(_) => MethodKind::RayCast,
-            Method::Hemicube(_) => MethodKind::Hemicube,
-            Method::Analytic(_) => MethodKind::Analytic,
-        }
-    }
-
-    /// Checks the settings' ranges.
-    pub fn validate(&self) -> Result<()> {
-        match self {
-            Method::RayCast(p) => {
-                if !(p.samples_per_steradian >= 0.0 && p.samples_per_steradian.is_finite()) {
-                    return Err(Error::BadParameter {
-                        name: "samples per steradian",
-                        value: p.samples_per_steradian as f64,
-                    });
-                }
-                if p.max_samples == 0 || p.max_samples > 1 << 20 || p.min_samples > p.max_samples {
-                    return Err(Error::BadParameter {
-                        name: "max samples",
-                        value: p.max_samples as f64,
-                    });
-                }
-                if !(p.split_ratio >= 0.0 && p.split_ratio.is_finite()) || p.max_splits > 8 {
-                    return Err(Error::BadParameter {
-                        name: "split ratio or max splits",
-                        value: if p.max_splits > 8 {
-                            p.max_splits as f64
-                        } else {
-                            p.split_ratio as f64
-                        },
-                    });
-                }
-                Ok(())
-            }
-            Method::Hemicube(p) => p.validate(),
-            Method::Analytic(p) => {
-                if p.visibility_rays > 1 << 20 {
-                    return Err(Error::BadParameter {
-                        name: "visibility rays",
-                        value: p.visibility_rays as f64,
-                    });
-                }
-                Ok(())
-            }
-        }
-    }
-}
-
-impl Default for Method {
-    /// The hemicube at 256 pixels across: the fastest per shot on large meshes.
-    fn default() -> Self {
-        Method::new(MethodKind::Hemicube)
-    }
-}
 
 /// What one shot cost.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

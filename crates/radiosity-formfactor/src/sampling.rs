@@ -2,7 +2,8 @@
 
 use glam::Vec3;
 
-use crate::geometry::{MAX_SHOOTER_VERTICES, clip_to_half_space};
+use crate::MAX_SHOOTER_VERTICES;
+use crate::geometry::clip_to_half_space;
 
 /// Mixes a seed and two indices into one well-scrambled 64-bit value (SplitMix64 finaliser), so
 /// that every shooter–receiver pair has its own reproducible stream whatever the thread count.

@@ -13,8 +13,10 @@ use obvhs::{
     triangle::Triangle,
 };
 
-use crate::geometry::NO_ELEMENT;
 use crate::{Error, Result};
+
+/// The element id that marks an occluder triangle which belongs to no receiving element.
+pub const NO_ELEMENT: u32 = u32::MAX;
 
 /// Default ray-offset scale: offsets are this fraction of the scene's bounding-box diagonal.
 pub const DEFAULT_RELATIVE_EPSILON: f32 = 1e-5;
