@@ -1,0 +1,253 @@
+//! The hemicube's shot to receivers in groups: the groups' surfaces drawn instead of the
+//! elements, visibility decided per group and, in groups partly hidden, per element.
+
+use glam::Vec3;
+use rayon::prelude::*;
+
+use super::Hemicube;
+use super::lookup::{Lookup, ZBuffer, eye_behind, look_up_reach};
+use super::params::GROUP_FAR_RADII;
+use crate::analytic::{self, AnalyticParams, point_to_polygon};
+use crate::geometry::{distance_squared_to_triangle, index_vertices, mark_fan_quads};
+use crate::sampling::PolygonSampler;
+use crate::visibility::Visibility;
+use crate::{GroupLinks, Receivers, Shooter};
+
+/// The buffers of shots to grouped receivers ([`GroupLinks`]): the groups' triangles as the
+/// hemicube draws them, kept from shot to shot while the groups stay the same, and the per-group
+/// and per-member values of the last shot.
+#[derive(Debug, Default)]
+pub(super) struct GroupCache {
+    /// The groups' triangles and their groups that the drawn list was made from.
+    source: Vec<[Vec3; 3]>,
+    source_tags: Vec<u32>,
+    /// The triangles' distinct vertices, and the triangles as indices into them.
+    pub(super) positions: Vec<Vec3>,
+    pub(super) indices: Vec<[u32; 3]>,
+    /// Per triangle: whether it makes a quad with the next.
+    pub(super) quads: Vec<bool>,
+    /// Per group, whether all of it lies beyond [`GROUP_FAR_RADII`] (its elements take the
+    /// classic value together, or none does).
+    far: Vec<bool>,
+    /// Per group, the fraction of its pixels shown (-1: it covers none).
+    shown: Vec<f32>,
+    /// The receivers' values in the order of [`GroupLinks::members`].
+    member_values: Vec<f32>,
+}
+
+impl GroupCache {
+    /// The groups' triangles as indices into their distinct vertices, and their quads, remade
+    /// only when the groups change (a solver's weak shots draw the same patches thousands of
+    /// times).
+    pub(super) fn draw(&mut self, g: &GroupLinks<'_>) {
+        let same = self.source.len() == g.triangles.len()
+            && self.source_tags[..] == *g.triangle_groups
+            && self.source[..] == *g.triangles;
+        if !same {
+            self.source.clear();
+            self.source.extend_from_slice(g.triangles);
+            self.source_tags.clear();
+            self.source_tags.extend_from_slice(g.triangle_groups);
+            mark_fan_quads(g.triangles, g.triangle_groups, &mut self.quads);
+            index_vertices(g.triangles, &mut self.positions, &mut self.indices);
+        }
+    }
+}
+
+impl Hemicube {
+    /// A shot to receivers in groups, after [`Hemicube::render`] drew the groups: a group
+    /// hidden from the shooter's centre gets nothing; one in plain view gives its elements the
+    /// classic value by reciprocity if it lies wholly beyond [`GROUP_FAR_RADII`] (with
+    /// [`HemicubeParams::reciprocity`]), else their exact values; in a group partly hidden,
+    /// each element looks its centre up in the z-buffer (shadow-map style, against its own
+    /// plane), so that shadows stay as sharp as the elements, and the visible elements share
+    /// the group's classic value, or take their exact values. Within the near field, rays.
+    pub(super) fn shoot_grouped(
+        &mut self,
+        vis: &Visibility,
+        shooter: &Shooter<'_>,
+        receivers: &Receivers<'_>,
+        g: &GroupLinks<'_>,
+        out: &mut [f32],
+    ) -> u64 {
+        let p = &self.params;
+        let reach = p.near_field_radii * shooter.radius();
+        let reach_squared = reach * reach;
+        let centroid = shooter.centroid();
+        let centre = shooter.eye();
+        let a_i = shooter.area();
+        // A group is far when all of its surface is: one that straddles the line would hand
+        // its pixels' share to its far elements while the near ones take their (larger) exact
+        // values, counting that part twice.
+        let far_squared = (GROUP_FAR_RADII * shooter.radius())
+            .powi(2)
+            .max(reach_squared);
+        self.group.far.clear();
+        self.group.far.resize(g.areas.len(), true);
+        for (t, &k) in g.triangles.iter().zip(g.triangle_groups) {
+            if let Some(far) = self.group.far.get_mut(k as usize) {
+                *far &= distance_squared_to_triangle(centroid, t) >= far_squared;
+            }
+        }
+        let near_field = AnalyticParams {
+            visibility_rays: p.near_field_rays,
+            seed: p.seed,
+        };
+        let sampler = PolygonSampler::new(shooter.vertices(), shooter.area());
+        // Whether a group's pixels were all shown (1), none (0) or some (in between); -1 for
+        // a group that covers no pixel centre.
+        self.group.shown.clear();
+        self.group.shown.extend(
+            self.seen.iter().zip(&self.covered).map(
+                |(&s, &c)| {
+                    if c > 0.0 { (s / c).min(1.0) } else { -1.0 }
+                },
+            ),
+        );
+        let (seen, group_far, group_shown) = (&self.seen, &self.group.far, &self.group.shown);
+        let shown = |k: usize| group_shown[k];
+        let zbuf = ZBuffer {
+            faces: &self.faces,
+            frame: self.frame,
+            centre,
+            one_sided: !shooter.is_two_sided(),
+        };
+        let reciprocity = p.reciprocity;
+        let plane_tolerance = 4.0 * vis.epsilon();
+        let partly = |f: f32| f > 0.0 && f < 1.0 - 1e-5;
+        let pixel_angle = 2.0 / p.resolution as f32;
+        // Groups that take the classic value: far, with an area, and shown at least in part.
+        let classic = |k: usize| reciprocity && group_far[k] && g.areas[k] > 0.0 && shown(k) > 0.0;
+        // Each receiver's value: for a far group taking the classic value, its weight, the
+        // point kernel cosθi·cosθj/r² from the eye (0 for an element whose centre is
+        // hidden), so that the group's share spreads over its elements the way the light
+        // falls off across it; else its exact value, times what it sees of the shooter.
+        let value = |j: usize, k: usize, pt: Vec3, nrm: Vec3| -> (f32, u64) {
+            let far = group_far[k];
+            let Some(n_i) = shooter.facing_normal(pt) else {
+                return (0.0, 0);
+            };
+            // Near the shooter, and with the eye behind the receiver's plane, visibility
+            // comes from rays. (Far groups seen only from behind are not drawn and get
+            // nothing, though where such a group's plane cuts the shooter its front part does
+            // light it: a ray per element for those costs far more than it corrects, see
+            // `docs/performance.md#design-notes-radiosity-formfactor`.)
+            if (!far && pt.distance_squared(centroid) < reach_squared)
+                || eye_behind(centre, pt, nrm)
+            {
+                return analytic::receiver(&near_field, vis, shooter, &sampler, j, pt, nrm);
+            }
+            let fraction = shown(k);
+            if fraction == 0.0 {
+                return (0.0, 0); // the whole group is hidden
+            }
+            // A group that covers no pixel centre (seen edge-on) gets nothing by
+            // reciprocity, as in the classic hemicube (its neighbours took its pixels'
+            // share: far groups were skipped), nor one in the shooter's plane; other such
+            // groups take exact values and rays.
+            if fraction < 0.0 && (pt - centroid).dot(shooter.normal()) <= plane_tolerance {
+                return (0.0, 0);
+            }
+            let classic = classic(k);
+            let exact = if classic {
+                // (n_i·d/r²)·(−n_j·d/r²) = cosθi·cosθj/r², with no root and in range at
+                // any scene scale.
+                let d = pt - centre;
+                let inv = 1.0 / d.length_squared();
+                (n_i.dot(d) * inv * -nrm.dot(d) * inv).max(0.0)
+            } else {
+                point_to_polygon(pt, nrm, shooter.vertices())
+            };
+            if classic && !partly(fraction) {
+                return (exact, 0);
+            }
+            // Partly hidden or not drawn: this element's own visibility.
+            if exact == 0.0 {
+                return (0.0, 0); // in the shooter's plane, say
+            }
+            let (visible, rays) = if fraction > 0.0 {
+                let reach = look_up_reach(receivers, j, pt.distance(centre) * pixel_angle);
+                match zbuf.look_up(zbuf.to_local(pt), nrm, reach) {
+                    Lookup::SeesPlane => (true, 0),
+                    Lookup::Nearer(item) if item as usize == k => (true, 0),
+                    Lookup::Nearer(_) => (false, 0),
+                    Lookup::Unknown => (vis.is_visible(pt, nrm, centre, n_i), 1),
+                }
+            } else {
+                (vis.is_visible(pt, nrm, centre, n_i), 1)
+            };
+            (if visible { exact } else { 0.0 }, rays)
+        };
+        // Group by group: a far group hidden or not drawn at all (behind the shooter, say)
+        // gets nothing, decided before its receivers' data is read (at 100k elements, two
+        // thirds of a weak shot's receivers); the others' values go to `member_values`, in
+        // the order of `members`. A far group taking the classic value then shares F_ig·A_i
+        // among its elements in proportion to weight × area (evenly by area, if no element's
+        // centre is visible).
+        let (offsets, members) = (g.member_offsets, g.members);
+        let areas = receivers.element_areas;
+        let row = |k: usize| {
+            let (a, b) = (offsets[k] as usize, offsets[k + 1] as usize);
+            a..b
+        };
+        self.group.member_values.clear();
+        self.group.member_values.resize(members.len(), 0.0);
+        let mut rows: Vec<(usize, &mut [f32])> = Vec::with_capacity(g.areas.len());
+        let mut rest = &mut self.group.member_values[..];
+        for k in 0..g.areas.len() {
+            let (head, tail) = rest.split_at_mut(row(k).len());
+            rows.push((k, head));
+            rest = tail;
+        }
+        let skipped =
+            |k: usize| group_far[k] && (shown(k) == 0.0 || (shown(k) < 0.0 && reciprocity));
+        let rays = rows
+            .into_par_iter()
+            .with_min_len(16)
+            .map(|(k, values)| {
+                if skipped(k) {
+                    return 0;
+                }
+                let mut rays = 0;
+                let ids = &members[row(k)];
+                for (v, &j) in values.iter_mut().zip(ids) {
+                    // (Checked by `Receivers::validate`; out-of-range links get nothing.)
+                    let j = j as usize;
+                    if let (Some(&pt), Some(&nrm)) =
+                        (receivers.points.get(j), receivers.normals.get(j))
+                    {
+                        let (f, r) = value(j, k, pt, nrm);
+                        *v = f;
+                        rays += r;
+                    }
+                }
+                if classic(k) {
+                    let sum: f32 = values
+                        .iter()
+                        .zip(ids)
+                        .map(|(&w, &j)| w.max(0.0) * areas.get(j as usize).copied().unwrap_or(0.0))
+                        .sum();
+                    if sum > 0.0 {
+                        let factor = seen[k] * a_i / sum;
+                        values.iter_mut().for_each(|v| *v *= factor);
+                    } else {
+                        values.fill(seen[k] * a_i / g.areas[k]);
+                    }
+                }
+                rays
+            })
+            .sum();
+        out.fill(0.0);
+        for k in (0..g.areas.len()).filter(|&k| !skipped(k)) {
+            for (&j, &v) in members[row(k)]
+                .iter()
+                .zip(&self.group.member_values[row(k)])
+            {
+                if let Some(o) = out.get_mut(j as usize) {
+                    *o = v;
+                }
+            }
+        }
+        rays
+    }
+}

@@ -1,0 +1,407 @@
+//! The hemicube (Cohen & Greenberg 1985): every element scan-converted from the shooter's centre
+//! onto five z-buffered faces, each pixel weighted by its precomputed delta form factor, used as
+//! the visibility oracle for exact point-to-polygon form factors (Baum, Rushmeier & Winget 1989).
+//!
+//! [`params`] holds the settings; [`face`] the delta form factors and the rasteriser; [`lookup`]
+//! the z-buffer read as a shadow map; this file the render pass and the shot from one or several
+//! eyes; [`evaluate`] the per-receiver values; [`grouped`] the shot to receivers in groups.
+
+mod evaluate;
+mod face;
+mod grouped;
+mod lookup;
+mod params;
+
+use std::f32::consts::TAU;
+
+use glam::{Vec2, Vec3};
+use rayon::prelude::*;
+
+pub use face::{side_delta_form_factors, top_delta_form_factors};
+pub use params::{AUTO_EYE_ANGLE, AUTO_MAX_EYES, DEFAULT_NEAR_FIELD_RADII, HemicubeParams};
+
+use crate::geometry::clip_to_half_space;
+use crate::sampling::{Rng, hash3};
+use crate::visibility::Visibility;
+use crate::{
+    Error, GroupLinks, MAX_SHOOTER_VERTICES, NO_ELEMENT, ReceiverLinks, Receivers, Result, Shooter,
+};
+use face::{Face, HIDDEN, new_faces};
+use grouped::GroupCache;
+
+/// The hemicube's reusable buffers: five faces, the triangles in hemicube coordinates, and per
+/// element the delta form factors its triangles cover and those that survive the z-buffer.
+/// Allocated on the first shot and when the scene grows, never per shot otherwise.
+#[derive(Debug)]
+pub(crate) struct Hemicube {
+    params: HemicubeParams,
+    top_df: Vec<f32>,
+    side_df: Vec<f32>,
+    faces: Vec<Face>,
+    /// The vertices drawn, in hemicube coordinates.
+    local: Vec<Vec3>,
+    tags: Vec<u32>,
+    /// Σ ΔF over the pixels that show element e: the classic hemicube's F_i→e.
+    seen: Vec<f32>,
+    /// Σ ΔF over the pixels element e covers before the depth test: F_i→e unoccluded, as the
+    /// same pixels measure it.
+    covered: Vec<f32>,
+    /// The buffers only shots to grouped receivers use.
+    group: GroupCache,
+    /// With [`HemicubeParams::eyes`]: the parts' values, summed into the shot's.
+    part_out: Vec<f32>,
+    /// World-from-hemicube axes (tangent, bitangent, normal) of the last pass rendered.
+    frame: [Vec3; 3],
+    /// Faces and delta form factors of other resolutions used before, kept for when the
+    /// settings switch back (see [`Hemicube::set_params`]).
+    parked: Vec<Parked>,
+}
+
+/// A resolution's faces and delta form factors, not in use.
+#[derive(Debug)]
+struct Parked {
+    resolution: u32,
+    top_df: Vec<f32>,
+    side_df: Vec<f32>,
+    faces: Vec<Face>,
+}
+
+impl Hemicube {
+    /// New settings with the same buffers: the triangles in hemicube coordinates and the
+    /// per-element sums, the larger part of the memory, are shared by every setting (the
+    /// solver's tiers for weak shots); faces and delta form factors are built once per
+    /// resolution and kept.
+    pub(crate) fn set_params(&mut self, params: HemicubeParams) {
+        if params.resolution != self.params.resolution {
+            let found = self
+                .parked
+                .iter()
+                .position(|p| p.resolution == params.resolution);
+            let next = match found {
+                Some(k) => self.parked.swap_remove(k),
+                None => Parked {
+                    resolution: params.resolution,
+                    top_df: top_delta_form_factors(params.resolution),
+                    side_df: side_delta_form_factors(params.resolution),
+                    faces: new_faces(params.resolution),
+                },
+            };
+            let previous = Parked {
+                resolution: self.params.resolution,
+                top_df: std::mem::replace(&mut self.top_df, next.top_df),
+                side_df: std::mem::replace(&mut self.side_df, next.side_df),
+                faces: std::mem::replace(&mut self.faces, next.faces),
+            };
+            self.parked.push(previous);
+        }
+        self.params = params;
+    }
+
+    pub(crate) fn new(params: HemicubeParams) -> Self {
+        let res = params.resolution;
+        Self {
+            params,
+            top_df: top_delta_form_factors(res),
+            side_df: side_delta_form_factors(res),
+            faces: new_faces(res),
+            parked: Vec::new(),
+            local: Vec::new(),
+            tags: Vec::new(),
+            seen: Vec::new(),
+            covered: Vec::new(),
+            group: GroupCache::default(),
+            part_out: Vec::new(),
+            frame: [Vec3::X, Vec3::Y, Vec3::Z],
+        }
+    }
+
+    /// Renders every element from the shooter's eye and leaves, per element, the delta form
+    /// factors seen and covered in `self.seen` and `self.covered`.
+    /// With `groups`, the groups' triangles are drawn instead and the sums are per group.
+    /// `rotation_seed_index` picks the random rotation about the normal among the patch's
+    /// (0 for the whole shooter, the cell's index for each of several eyes).
+    fn render(
+        &mut self,
+        vis: &Visibility,
+        shooter: &Shooter<'_>,
+        n_elements: usize,
+        groups: Option<&GroupLinks<'_>>,
+        rotation_seed_index: u64,
+    ) -> Result<()> {
+        if let Some(g) = groups {
+            self.group.draw(g);
+        }
+        let (positions, indices, elements, n_elements) = match groups {
+            Some(g) => (
+                &self.group.positions[..],
+                &self.group.indices[..],
+                g.triangle_groups,
+                g.areas.len(),
+            ),
+            None => (vis.positions(), vis.indices(), vis.elements(), n_elements),
+        };
+        let quads = match groups {
+            Some(_) => &self.group.quads,
+            None => vis.quad_with_next(),
+        };
+        let back_to_back = |k: usize| match groups {
+            Some(g) => g.back_to_back[k],
+            None => vis.is_back_to_back(k),
+        };
+        if let Some(&e) = elements
+            .iter()
+            .find(|&&e| e != NO_ELEMENT && e as usize >= n_elements)
+        {
+            return Err(Error::ElementOutOfRange {
+                element: e,
+                n_elements,
+            });
+        }
+        self.local.resize(positions.len(), Vec3::ZERO);
+        self.tags.resize(indices.len(), NO_ELEMENT);
+        self.seen.clear();
+        self.seen.resize(n_elements, 0.0);
+        self.covered.clear();
+        self.covered.resize(n_elements, 0.0);
+        let centre = shooter.eye();
+        let near = vis.epsilon().max(1e-6 * shooter.area().sqrt());
+        let mut rng = Rng::new(hash3(
+            self.params.seed,
+            shooter.patch_idx() as u64,
+            rotation_seed_index,
+        ));
+        let angle = TAU * rng.next_f32();
+        let (t0, b0) = shooter.normal().any_orthonormal_pair();
+        let (s, c) = angle.sin_cos();
+        let t = t0 * c + b0 * s;
+        let sides: &[f32] = if shooter.is_two_sided() {
+            &[1.0, -1.0]
+        } else {
+            &[1.0]
+        };
+        for &sign in sides {
+            let n = shooter.normal() * sign;
+            let b = n.cross(t);
+            self.frame = [t, b, n];
+            let to_local = |p: Vec3| {
+                let d = p - centre;
+                Vec3::new(d.dot(t), d.dot(b), d.dot(n))
+            };
+            self.local
+                .par_iter_mut()
+                .zip(positions)
+                .with_min_len(4096)
+                .for_each(|(local, &p)| *local = to_local(p));
+            let local = &self.local;
+            self.tags
+                .par_iter_mut()
+                .zip(indices.par_iter().zip(elements))
+                .enumerate()
+                .with_min_len(4096)
+                .for_each(|(k, (tag, (tri, &element)))| {
+                    let v = tri.map(|i| local[i as usize]);
+                    // Seen from its back, an element occludes but does not receive; where
+                    // another face lies back to back with it, that face is seen instead.
+                    let normal = (v[1] - v[0]).cross(v[2] - v[0]);
+                    *tag = if v.iter().all(|v| v.z < near) {
+                        HIDDEN // behind the shooter: on no face
+                    } else if normal.dot(-v[0]) > 0.0 {
+                        element
+                    } else if back_to_back(k) {
+                        HIDDEN
+                    } else {
+                        NO_ELEMENT
+                    };
+                });
+            let (local, tags) = (&self.local, &self.tags);
+            let (top_df, side_df) = (&self.top_df[..], &self.side_df[..]);
+            self.faces.par_iter_mut().for_each(|face| {
+                let df = face.kind.pick(top_df, side_df);
+                face.render(local, indices, tags, quads, near, df)
+            });
+            for face in &self.faces {
+                let df = face.kind.pick(&self.top_df[..], &self.side_df[..]);
+                // Runs of one item summed in a register: adding every pixel straight into
+                // `seen` waits on the previous pixel's store, as neighbours mostly show the
+                // same element.
+                let (mut run, mut sum) = (NO_ELEMENT, 0.0f32);
+                for (&item, &d) in face.items.iter().zip(df) {
+                    if item != run {
+                        if let Some(f) = self.seen.get_mut(run as usize) {
+                            *f += sum;
+                        }
+                        (run, sum) = (item, 0.0);
+                    }
+                    sum += d;
+                }
+                if let Some(f) = self.seen.get_mut(run as usize) {
+                    *f += sum;
+                }
+                for &(e, d) in &face.covered {
+                    self.covered[e as usize] += d;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The mean inverse depth of what the last pass's pixels show, weighted by their delta
+    /// form factors: about the mean of 1/r over the light the shooter sends to the scene
+    /// (depth along each face's axis is at most r, so this reads up to √3 high at a face's
+    /// corner and about 1.2 on average).
+    fn mean_inverse_depth(&self) -> f32 {
+        let (mut seen, mut weighted) = (0.0f32, 0.0f32);
+        for face in &self.faces {
+            let df = face.kind.pick(&self.top_df[..], &self.side_df[..]);
+            for (&inv_depth, &d) in face.inv_depth.iter().zip(df) {
+                if inv_depth > 0.0 {
+                    seen += d;
+                    weighted += d * inv_depth;
+                }
+            }
+        }
+        if seen > 0.0 { weighted / seen } else { 0.0 }
+    }
+
+    /// One shot: for every receiver, the exact unoccluded point-to-polygon form factor F_j→i
+    /// times the fraction of its element(s) the hemicube saw (Baum, Rushmeier & Winget 1989);
+    /// in the near field, or where the element covers no pixel, the visible fraction comes from
+    /// rays instead. Returns the rays traced.
+    pub(crate) fn shoot(
+        &mut self,
+        vis: &Visibility,
+        shooter: &Shooter<'_>,
+        receivers: &Receivers<'_>,
+        out: &mut [f32],
+    ) -> Result<u64> {
+        let areas = receivers.element_areas;
+        match receivers.links {
+            ReceiverLinks::Centres | ReceiverLinks::Groups(_) => {
+                if areas.len() != out.len() {
+                    return Err(Error::LengthMismatch {
+                        what: "element areas (receivers at centres)",
+                        expected: out.len(),
+                        actual: areas.len(),
+                    });
+                }
+            }
+            ReceiverLinks::Vertices { offsets, .. } => {
+                if offsets.len() != out.len() + 1 {
+                    return Err(Error::LengthMismatch {
+                        what: "vertex link offsets",
+                        expected: out.len() + 1,
+                        actual: offsets.len(),
+                    });
+                }
+            }
+        }
+        let groups = match &receivers.links {
+            ReceiverLinks::Groups(g) => {
+                g.check_shape(out.len())?;
+                Some(g)
+            }
+            _ => None,
+        };
+        let can_split = groups.is_none()
+            && shooter.dark_parts().is_empty()
+            && shooter.eye() == shooter.centroid()
+            && shooter.vertices().len() + 4 <= MAX_SHOOTER_VERTICES;
+        let near_field = self.params.near_field_radii * shooter.radius();
+        match self.params.eyes {
+            k if k > 1 && can_split => self.shoot_parts(vis, shooter, receivers, out, k),
+            0 if can_split => {
+                // As many eyes as the shooter's size against the distance to what it lights
+                // asks for: render from the centre, then split if that was too far off.
+                self.render(vis, shooter, areas.len(), None, 0)?;
+                let angle = shooter.radius() * self.mean_inverse_depth();
+                let k = ((angle / AUTO_EYE_ANGLE).ceil() as u32).clamp(1, AUTO_MAX_EYES);
+                if k > 1 {
+                    self.shoot_parts(vis, shooter, receivers, out, k)
+                } else {
+                    self.receiver_values(vis, shooter, receivers, None, out, near_field)
+                }
+            }
+            _ => {
+                self.render(vis, shooter, areas.len(), groups, 0)?;
+                self.receiver_values(vis, shooter, receivers, groups, out, near_field)
+            }
+        }
+    }
+
+    /// [`Hemicube::shoot`] with `eyes × eyes` hemicubes, one per part of the shooter: cells of
+    /// a grid along its first edge and across it, each clipped to the polygon. Parts too thin
+    /// to be a shooter (slivers at the corners of a polygon that is not a rectangle) are left
+    /// out: their share is of the order of their area.
+    fn shoot_parts(
+        &mut self,
+        vis: &Visibility,
+        shooter: &Shooter<'_>,
+        receivers: &Receivers<'_>,
+        out: &mut [f32],
+        eyes: u32,
+    ) -> Result<u64> {
+        let poly = shooter.vertices();
+        let k = eyes as usize;
+        let n = shooter.normal();
+        let t = (poly[1] - poly[0]).normalize();
+        let b = n.cross(t);
+        let o = poly[0];
+        let (mut lo, mut hi) = (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY));
+        for &v in poly {
+            let q = Vec2::new((v - o).dot(t), (v - o).dot(b));
+            lo = lo.min(q);
+            hi = hi.max(q);
+        }
+        let step = (hi - lo) / k as f32;
+        let near_field = self.params.near_field_radii * shooter.radius();
+        let mut part_out = std::mem::take(&mut self.part_out);
+        part_out.resize(out.len(), 0.0);
+        out.fill(0.0);
+        let mut rays = 0;
+        let mut result = Ok(());
+        'cells: for cell in 0..k * k {
+            let (a, c) = ((cell % k) as f32, (cell / k) as f32);
+            // The cell's four sides as half-spaces of the shooter's plane.
+            let sides = [
+                (t, lo.x + a * step.x),
+                (-t, -(lo.x + (a + 1.0) * step.x)),
+                (b, lo.y + c * step.y),
+                (-b, -(lo.y + (c + 1.0) * step.y)),
+            ];
+            let mut part = [Vec3::ZERO; MAX_SHOOTER_VERTICES + 1];
+            let mut clipped = [Vec3::ZERO; MAX_SHOOTER_VERTICES + 1];
+            part[..poly.len()].copy_from_slice(poly);
+            let mut count = poly.len();
+            for (axis, at) in sides {
+                count = clip_to_half_space(&part[..count], o + axis * at, axis, &mut clipped);
+                if count == 0 {
+                    continue 'cells;
+                }
+                part[..count].copy_from_slice(&clipped[..count]);
+            }
+            let Ok(sub) =
+                Shooter::try_new(shooter.patch_idx(), &part[..count], shooter.is_two_sided())
+            else {
+                continue;
+            };
+            // The whole shooter's near field, not the part's.
+            let shot = self
+                .render(vis, &sub, receivers.element_areas.len(), None, cell as u64)
+                .and_then(|()| {
+                    self.receiver_values(vis, &sub, receivers, None, &mut part_out, near_field)
+                });
+            match shot {
+                Ok(r) => rays += r,
+                Err(e) => {
+                    result = Err(e);
+                    break;
+                }
+            }
+            for (o, &f) in out.iter_mut().zip(&part_out) {
+                *o += f;
+            }
+        }
+        self.part_out = part_out;
+        result.map(|()| rays)
+    }
+}

@@ -1,0 +1,172 @@
+//! The hemicube's settings, their presets and ranges, and the constants that tune where it
+//! trusts the z-buffer, rays or reciprocity.
+
+use crate::{Error, Result};
+
+/// Settings of the hemicube estimator.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HemicubeParams {
+    /// Pixels across the top face (even, at least 8); side faces are this wide and half as tall.
+    pub resolution: u32,
+    /// Seed of the random rotation about the shooter's normal, drawn anew for every patch, and of
+    /// the near-field visibility rays.
+    pub seed: u64,
+    /// Receivers closer to the shooter's centre than this many shooter radii are in its near
+    /// field: their visible fraction comes from stratified rays to the whole shooter instead of
+    /// the z-buffer seen from its centre (point-source shadows are worst there). Every receiver
+    /// gets the exact unoccluded point-to-polygon form factor whatever this is; 0 uses the
+    /// z-buffer everywhere.
+    pub near_field_radii: f32,
+    /// Visibility rays per near-field receiver (rounded up to a square grid of strata on the
+    /// shooter); 0 treats the near field as unoccluded.
+    pub near_field_rays: u32,
+    /// For receivers far from the shooter (5 shooter radii), take the classic hemicube value
+    /// through reciprocity, F_ji = F_ij·A_i/A_j with F_ij the delta form factors of the pixels
+    /// that show element j, instead of the exact point-to-polygon form factor times the
+    /// fraction seen: no exact form factor and no ray for them, noisier per element, unbiased
+    /// over the random rotations. Receivers no pixel shows take 0 this shot (their share of the
+    /// pixels went to their neighbours), which keeps the shot's power whole; giving them the
+    /// exact value instead mixes two estimates and costs a ray each for no gain in accuracy
+    /// (`docs/performance.md#design-notes-radiosity-formfactor`).
+    /// The solver uses it for weak shots, whose noise averages out over many. Needs receivers
+    /// at element centres (others take the exact value).
+    pub reciprocity: bool,
+    /// Hemicubes per side of the shooter. With `k` above 1 the shooter is cut into `k × k`
+    /// parts along its first edge and the edge across it; each part renders its own hemicube
+    /// from its centre, and a receiver's form factor is the sum of the parts' (the exact
+    /// values add up over a partition). One eye sees shadows as a point light at the centre
+    /// casts them, so a shooter large against its distance to what it lights needs more (see
+    /// the crate documentation). Each eye costs a rendering.
+    /// 0 (the default) chooses: one hemicube from the centre, then, if the shooter's radius
+    /// times the mean inverse distance of what it lights exceeds [`AUTO_EYE_ANGLE`], as many
+    /// eyes as bring each part within it (at most [`AUTO_MAX_EYES`] per side). Shooters with a
+    /// dark parts ([`crate::Shooter::with_dark_parts`]) or an eye of their own
+    /// ([`crate::Shooter::with_eye`]),
+    /// of more than 28 vertices, or shooting to receivers in groups use one eye. At most 8.
+    pub eyes: u32,
+}
+
+impl HemicubeParams {
+    /// 128 pixels across, one eye: aliasing of small, distant elements shows, and shadows are
+    /// a point light's.
+    pub const fn fast() -> Self {
+        Self {
+            resolution: 128,
+            seed: 0x4e41_cbe5,
+            near_field_radii: DEFAULT_NEAR_FIELD_RADII,
+            near_field_rays: 4,
+            reciprocity: false,
+            eyes: 1,
+        }
+    }
+
+    /// 512 pixels across, automatic eyes.
+    pub const fn accurate() -> Self {
+        Self {
+            resolution: 512,
+            seed: 0x4e41_cbe5,
+            near_field_radii: DEFAULT_NEAR_FIELD_RADII,
+            near_field_rays: 64,
+            reciprocity: false,
+            eyes: 0,
+        }
+    }
+
+    /// Checks the settings' ranges.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.near_field_radii >= 0.0 && self.near_field_radii <= 1e3) {
+            return Err(Error::BadParameter {
+                name: "hemicube near-field radii",
+                value: self.near_field_radii as f64,
+            });
+        }
+        if self.near_field_rays > 1 << 20 {
+            return Err(Error::BadParameter {
+                name: "hemicube near-field rays",
+                value: self.near_field_rays as f64,
+            });
+        }
+        if self.eyes > 8 {
+            return Err(Error::BadParameter {
+                name: "hemicube eyes",
+                value: self.eyes as f64,
+            });
+        }
+        if self.resolution < 8 || self.resolution % 2 != 0 || self.resolution > 8192 {
+            return Err(Error::BadParameter {
+                name: "hemicube resolution",
+                value: self.resolution as f64,
+            });
+        }
+        Ok(())
+    }
+}
+
+impl Default for HemicubeParams {
+    /// 256 pixels across the top face, automatic eyes.
+    fn default() -> Self {
+        Self {
+            resolution: 256,
+            seed: 0x4e41_cbe5,
+            near_field_radii: DEFAULT_NEAR_FIELD_RADII,
+            near_field_rays: 16,
+            reciprocity: false,
+            eyes: 0,
+        }
+    }
+}
+
+/// With automatic eyes ([`HemicubeParams::eyes`] 0), the most each eye's part may measure,
+/// radius times the mean inverse distance of what it lights (the pixels' inverse depths
+/// weighted by their delta form factors, which reads up to √3 high at a face's corner): a tenth
+/// of a radian, as one eye's error grows as the square of this angle.
+pub const AUTO_EYE_ANGLE: f32 = 0.1;
+
+/// With automatic eyes, the most per side (16 renderings).
+pub const AUTO_MAX_EYES: u32 = 4;
+
+/// The default near field, in shooter radii (see [`HemicubeParams::near_field_radii`]). Within
+/// 2 radii the shooter's bounding sphere spans more than 60° seen from a receiver, so visibility
+/// from its centre stands poorly for visibility of the whole; beyond, the z-buffer is used. The
+/// receivers within reach are few (on a surface through the shooter, a disc of about 2π shooter
+/// areas), so the rays cost little next to the rendering.
+pub const DEFAULT_NEAR_FIELD_RADII: f32 = 2.0;
+
+/// With [`HemicubeParams::reciprocity`], receivers nearer the shooter's centre than this many
+/// shooter radii take the exact value instead: the classic hemicube sees from the centre only,
+/// which misjudges the form factor from the whole shooter to a receiver close by.
+pub(super) const RECIPROCITY_FAR_RADII: f32 = 5.0;
+
+/// The same for grouped receivers ([`crate::GroupLinks`]), whose shots are the weakest of a
+/// solve: a group lying wholly beyond this many shooter radii takes the classic value. It is
+/// nearer than [`RECIPROCITY_FAR_RADII`] because exact values out to 5 radii would cost as much
+/// as the rest of the shot, and it cannot move much either way: the classic values run low near
+/// the shooter and high beyond, and sum right only together
+/// (`docs/performance.md#design-notes-radiosity-formfactor`).
+pub(super) const GROUP_FAR_RADII: f32 = 2.0;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bad_resolutions_are_refused() {
+        assert!(
+            HemicubeParams {
+                resolution: 7,
+                ..Default::default()
+            }
+            .validate()
+            .is_err()
+        );
+        assert!(
+            HemicubeParams {
+                resolution: 0,
+                ..Default::default()
+            }
+            .validate()
+            .is_err()
+        );
+        HemicubeParams::default().validate().unwrap();
+    }
+}
