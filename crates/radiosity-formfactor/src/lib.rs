@@ -56,12 +56,13 @@
 //! # Example
 //! ```
 //! use glam::vec3;
-//! use radiosity_formfactor::{FormFactors, Method, MethodKind, Receivers, Shooter, Visibility};
+//! use radiosity_formfactor::{FormFactors, Method, MethodKind, Receivers, Shooter, VisibilityBuilder};
 //!
 //! // A unit square light at height 1, facing down, and one receiver right below its corner.
 //! let light = [vec3(0.0, 0.0, 1.0), vec3(0.0, 1.0, 1.0), vec3(1.0, 1.0, 1.0), vec3(1.0, 0.0, 1.0)];
 //! let shooter = Shooter::try_new(0, &light, false)?;
-//! let vis = Visibility::try_new(&[[light[0], light[1], light[2]], [light[0], light[2], light[3]]], &[1, 1])?;
+//! let triangles = [[light[0], light[1], light[2]], [light[0], light[2], light[3]]];
+//! let vis = VisibilityBuilder::from_triangles(&triangles, &[1, 1]).build()?;
 //! let (points, normals, areas) = ([vec3(0.0, 0.0, 0.0)], [vec3(0.0, 0.0, 1.0)], [1e-4]);
 //! let receivers = Receivers::at_element_centres(&points, &normals, &areas);
 //!
@@ -108,7 +109,7 @@ pub use method::{Method, MethodKind};
 pub use raycast::RayCastParams;
 pub use receivers::{GroupLinks, ReceiverLinks, Receivers};
 pub use shooter::{MAX_SHOOTER_VERTICES, Shooter};
-pub use visibility::{DEFAULT_RELATIVE_EPSILON, Hit, NO_ELEMENT, Visibility};
+pub use visibility::{DEFAULT_RELATIVE_EPSILON, Hit, NO_ELEMENT, Visibility, VisibilityBuilder};
 
 use hemicube::Hemicube;
 use sampling::PolygonSampler;

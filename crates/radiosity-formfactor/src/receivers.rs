@@ -48,7 +48,7 @@ pub struct GroupLinks<'a> {
     /// Per triangle: its group (or [`NO_ELEMENT`] for an occluder that receives nothing).
     pub triangle_groups: &'a [u32],
     /// Per triangle: whether another triangle lies back to back with it (see
-    /// [`crate::Visibility::set_back_to_back`]).
+    /// [`crate::VisibilityBuilder::back_to_back`]).
     pub back_to_back: &'a [bool],
     /// Per group: the area its pixels stand for, over which reciprocity spreads what they
     /// saw evenly when none of its elements' centres is visible. Elements that this area

@@ -143,12 +143,7 @@ fn degenerate_input_is_refused_or_gives_zero() {
             // No receivers at all.
             let none = Receivers::at_element_centres(&[], &[], &[]);
             let report = ff
-                .shoot(
-                    &Visibility::try_new(&[], &[]).unwrap(),
-                    &shooter,
-                    &none,
-                    &mut [],
-                )
+                .shoot(&Visibility::empty(), &shooter, &none, &mut [])
                 .unwrap();
             assert_eq!(report.n_receivers, 0);
             // Receivers behind a one-sided shooter, and in its plane, get nothing.
@@ -156,7 +151,7 @@ fn degenerate_input_is_refused_or_gives_zero() {
             let normals = [Vec3::Z, Vec3::Z];
             let areas = [0.25, 0.25];
             let behind = Receivers::at_element_centres(&points, &normals, &areas);
-            let empty = Visibility::try_new(&[], &[]).unwrap();
+            let empty = Visibility::empty();
             let mut out = [1.0; 2];
             ff.shoot(&empty, &shooter, &behind, &mut out).unwrap();
             assert_eq!(out, [0.0, 0.0], "{kind}");
@@ -356,7 +351,7 @@ fn a_receiver_whose_plane_cuts_the_shooter_takes_the_part_in_front() {
 #[test]
 fn hemicube_eyes_partition_the_shooter() {
     let (scene, bottom, _) = opposed_squares(1.0, 8);
-    let vis = Visibility::try_new(&[], &[]).unwrap();
+    let vis = Visibility::empty();
     let receivers = scene.receivers();
     let square = [
         vec3(-0.5, -0.5, 1.0),

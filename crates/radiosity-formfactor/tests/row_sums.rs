@@ -7,7 +7,7 @@ mod support;
 use glam::{Vec3, vec3};
 use radiosity_formfactor::{
     FormFactors, HemicubeParams, Method, MethodKind, Receivers, Shooter, Visibility,
-    point_to_shooter,
+    VisibilityBuilder, point_to_shooter,
 };
 use support::*;
 
@@ -105,7 +105,9 @@ fn hemicube_receivers_smaller_than_a_pixel_keep_their_form_factor() {
         ids.extend([k, k]);
         points.push(c);
     }
-    let vis = Visibility::try_new(&tris, &ids).unwrap();
+    let vis = VisibilityBuilder::from_triangles(&tris, &ids)
+        .build()
+        .unwrap();
     let normals = vec![Vec3::Z; points.len()];
     let areas = vec![4.0 * h * h; points.len()];
     let receivers = Receivers::at_element_centres(&points, &normals, &areas);

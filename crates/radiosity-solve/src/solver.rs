@@ -343,7 +343,7 @@ impl Solver {
             form_factors,
             tiers,
             max_shot_power: 0.0,
-            visibility: Visibility::try_new(&[], &[])?,
+            visibility: Visibility::empty(),
             lights: scene.lights.clone(),
             next_light: 0,
             far: 1.0,
@@ -475,20 +475,16 @@ impl Solver {
         }
         // The old structure goes first (after refinement), and the BVH is built once, over
         // the patches.
-        self.visibility = Visibility::try_new(&[], &[])?;
-        self.visibility = Visibility::with_occluders_indexed(
-            mesh.positions().to_vec(),
-            indices,
-            &tags,
-            &occluders,
-            &occluder_back_to_back,
-        )?;
+        self.visibility = Visibility::empty();
         let back_to_back: Vec<bool> = display
             .triangle_element
             .iter()
             .map(|e| mesh.element_two_sided()[e.index()])
             .collect();
-        self.visibility.set_back_to_back(&back_to_back)?;
+        self.visibility = Visibility::builder(mesh.positions().to_vec(), indices, &tags)
+            .back_to_back(&back_to_back)
+            .occluders(&occluders, &occluder_back_to_back)
+            .build()?;
         self.occluder_back_to_back = occluder_back_to_back;
         self.far = self.visibility.diagonal() * 4.0 + 1.0;
         let (vis, far) = (&self.visibility, self.far);
@@ -602,7 +598,7 @@ impl Solver {
     /// with the least memory; shadow rays from [`Solver::visibility`] need it kept.
     pub fn release_shooting_buffers(&mut self) -> Result<()> {
         self.form_factors = FormFactors::try_new(self.tiers[0])?;
-        self.visibility = Visibility::try_new(&[], &[])?;
+        self.visibility = Visibility::empty();
         self.factors = Vec::new();
         // The receivers' geometry and the patches' lists, rebuilt from the mesh.
         self.centres = Vec::new();
@@ -1162,7 +1158,7 @@ fn is_buried(vis: &Visibility, p: Vec3, n: Vec3, far: f32) -> bool {
         .all(|&d| match vis.closest_hit(origin, d, far) {
             None => false,
             Some(hit) => {
-                let [a, b, c] = vis.occluders()[hit.triangle_idx as usize];
+                let [a, b, c] = vis.occluders()[hit.occluder_idx as usize];
                 (b - a).cross(c - a).dot(d) > 0.0
             }
         })

@@ -8,6 +8,7 @@ use std::ops::Range;
 use glam::{Vec3, vec3};
 use radiosity_formfactor::{
     FormFactors, GroupLinks, Method, MethodKind, NO_ELEMENT, Receivers, Shooter, Visibility,
+    VisibilityBuilder,
 };
 
 /// Every method at every preset, named: the set each test runs over.
@@ -252,7 +253,6 @@ impl Scene {
             tris.push(*t);
             ids.push(NO_ELEMENT);
         }
-        let mut vis = Visibility::try_new(&tris, &ids).expect("valid scene");
         let mut occluders = Vec::new();
         for outline in &self.outlines {
             for k in 1..outline.len() - 1 {
@@ -260,9 +260,11 @@ impl Scene {
             }
         }
         occluders.extend_from_slice(&self.blockers);
-        vis.set_occluders(&occluders, &vec![false; occluders.len()])
-            .expect("valid occluders");
-        vis
+        let flags = vec![false; occluders.len()];
+        VisibilityBuilder::from_triangles(&tris, &ids)
+            .occluders(&occluders, &flags)
+            .build()
+            .expect("valid scene")
     }
 
     /// Receivers at every element centre.
