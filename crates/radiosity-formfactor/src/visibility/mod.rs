@@ -355,9 +355,8 @@ fn check_count(n_triangles: usize, n_tags: usize, what: &'static str) -> Result<
 mod tests {
     use super::*;
     use glam::vec3;
-    use obvhs::{ray::Ray, rt_triangle::RtTriangle};
 
-    fn unit_square(z: f32, id: u32) -> [([Vec3; 3], u32); 2] {
+    pub(super) fn unit_square(z: f32, id: u32) -> [([Vec3; 3], u32); 2] {
         let [a, b, c, d] = [
             vec3(0.0, 0.0, z),
             vec3(1.0, 0.0, z),
@@ -367,7 +366,7 @@ mod tests {
         [([a, b, c], id), ([a, c, d], id)]
     }
 
-    fn build(items: &[([Vec3; 3], u32)]) -> Visibility {
+    pub(super) fn build(items: &[([Vec3; 3], u32)]) -> Visibility {
         let tris: Vec<_> = items.iter().map(|x| x.0).collect();
         let ids: Vec<_> = items.iter().map(|x| x.1).collect();
         let v = VisibilityBuilder::from_triangles(&tris, &ids)
@@ -447,51 +446,6 @@ mod tests {
     }
 
     #[test]
-    fn rays_through_shared_edges_and_vertices_do_not_slip_through() {
-        // A 4 × 4 lattice of unit squares, each split on its diagonal; rays from many points
-        // through every lattice vertex, edge midpoint and diagonal point, at many angles.
-        let mut items = Vec::new();
-        for i in 0..4 {
-            for j in 0..4 {
-                let (x, y) = (i as f32, j as f32);
-                let [a, b, c, d] = [
-                    vec3(x, y, 0.0),
-                    vec3(x + 1.0, y, 0.0),
-                    vec3(x + 1.0, y + 1.0, 0.0),
-                    vec3(x, y + 1.0, 0.0),
-                ];
-                items.push(([a, b, c], 0));
-                items.push(([a, c, d], 0));
-            }
-        }
-        let v = build(&items);
-        let mut missed = 0;
-        for i in 1..8 {
-            for j in 1..8 {
-                let target = vec3(i as f32 * 0.5, j as f32 * 0.5, 0.0);
-                for (k, from) in [
-                    vec3(0.3, 0.7, 2.0),
-                    vec3(-1.0, 2.0, 0.5),
-                    vec3(1.0 / 3.0, 2.0 / 3.0, 1.5),
-                    target + Vec3::Z,
-                ]
-                .into_iter()
-                .enumerate()
-                {
-                    let d = (target - from).normalize();
-                    let through = from + d * (2.0 * (target - from).length());
-                    let length = through.distance(from);
-                    if !v.is_occluded(from, d, length) {
-                        missed += 1;
-                        eprintln!("missed {target} from {from} ({k})");
-                    }
-                }
-            }
-        }
-        assert_eq!(missed, 0);
-    }
-
-    #[test]
     fn closest_hit_sees_the_face_that_faces_the_ray_of_two_back_to_back() {
         // A two-sided unit square: its front (facing +z) and its back (facing −z) coincide.
         let mut items = unit_square(1.0, 3).to_vec();
@@ -521,58 +475,6 @@ mod tests {
                 .build()
                 .is_err()
         );
-    }
-
-    #[test]
-    fn closest_hit_finds_the_nearer_square_and_its_element() {
-        let mut items = unit_square(1.0, 3).to_vec();
-        items.extend(unit_square(2.0, 9));
-        let v = build(&items);
-        let hit = v
-            .closest_hit(vec3(0.3, 0.6, 0.0), Vec3::Z, f32::INFINITY)
-            .unwrap();
-        assert_eq!(hit.element, 3);
-        assert!((hit.t - 1.0).abs() < 1e-5);
-        let hit = v
-            .closest_hit(vec3(0.3, 0.6, 3.0), -Vec3::Z, f32::INFINITY)
-            .unwrap();
-        assert_eq!(hit.element, 9);
-        assert!(
-            v.closest_hit(vec3(2.0, 2.0, 0.0), Vec3::Z, f32::INFINITY)
-                .is_none()
-        );
-    }
-
-    #[test]
-    fn brute_force_agrees_with_the_bvh_on_occlusion() {
-        // A small grid of squares at several heights, rays in many directions.
-        let mut items = Vec::new();
-        for k in 0..20 {
-            let mut sq = unit_square(0.5 + 0.1 * k as f32, k);
-            for (t, _) in &mut sq {
-                for p in t.iter_mut() {
-                    *p += vec3((k % 5) as f32 * 0.7, (k / 5) as f32 * 0.6, 0.0);
-                }
-            }
-            items.extend(sq);
-        }
-        let v = build(&items);
-        let mut rng = crate::sampling::Rng::new(11);
-        for _ in 0..500 {
-            let o = vec3(rng.next_f32() * 4.0, rng.next_f32() * 3.0, 0.0);
-            let d = vec3(
-                rng.next_f32() - 0.5,
-                rng.next_f32() - 0.5,
-                0.5 + rng.next_f32(),
-            )
-            .normalize();
-            let t_max = 3.0 * rng.next_f32();
-            let brute = items.iter().any(|(t, _)| {
-                let tri = RtTriangle::new(t[0].into(), t[1].into(), t[2].into());
-                tri.intersect(&Ray::new(o.into(), d.into(), 0.0, t_max)) < t_max
-            });
-            assert_eq!(v.is_occluded(o, d, t_max), brute);
-        }
     }
 
     #[test]
@@ -678,40 +580,5 @@ mod tests {
             VisibilityBuilder::from_triangles(&[[Vec3::ZERO, Vec3::X, Vec3::Y]], &[]).build(),
             Err(Error::LengthMismatch { .. })
         ));
-    }
-
-    #[test]
-    fn occlusion_and_hit_distance_do_not_depend_on_the_unit() {
-        // A roof over a floor, seen from below at 1e-6 to 1e6 units: obvhs alone misses the
-        // roof at 1e-6.
-        for scale in [1e-6f32, 1e-3, 1.0, 1e3, 1e6] {
-            let t = |x: f32, y: f32, z: f32| vec3(x, y, z) * scale;
-            let v = build(&[
-                ([t(-0.5, 1.0, 0.5), t(0.5, 1.0, 0.5), t(0.5, 1.0, -0.5)], 0),
-                (
-                    [t(-0.5, 1.0, 0.5), t(0.5, 1.0, -0.5), t(-0.5, 1.0, -0.5)],
-                    0,
-                ),
-                ([t(-2.0, 0.0, 2.0), t(2.0, 0.0, 2.0), t(2.0, 0.0, -2.0)], 1),
-            ]);
-            let (o, d) = (t(-0.1, 0.01, 0.1), vec3(0.05, 1.0, 0.02).normalize());
-            assert!(v.is_occluded(o, d, 10.0 * scale), "scale {scale}");
-            let hit = v.closest_hit(o, d, 10.0 * scale).unwrap();
-            assert!(
-                (hit.t / scale - 0.99 / d.y).abs() < 1e-4,
-                "scale {scale}: {}",
-                hit.t / scale
-            );
-        }
-    }
-
-    #[test]
-    fn validate_finds_a_bvh_that_does_not_match_its_occluders() {
-        let mut items = unit_square(1.0, 3).to_vec();
-        items.extend(unit_square(2.0, 9));
-        let mut v = build(&items);
-        // The occluders swapped behind the BVH's back: its triangles no longer match them.
-        v.rays.occluders.swap(0, 3);
-        assert!(matches!(v.validate(), Err(Error::BadLinks { .. })));
     }
 }
