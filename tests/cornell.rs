@@ -188,7 +188,7 @@ fn cornell_hemicube_leaves_match_the_analytic_solve() {
             .collect();
         (solver.radiosity_with_ambient(), areas)
     };
-    let (oracle, areas) = solve(Method::accurate(MethodKind::Analytic));
+    let (oracle, areas) = solve(Method::high(MethodKind::Analytic));
     let total = |b: &glam::DVec3| b.element_sum();
     let mean = oracle
         .iter()

@@ -19,7 +19,7 @@ fn bench(c: &mut Criterion) {
         .build()
         .expect("pool");
     let light = support::CEILING_LIGHT;
-    let shooter = Shooter::try_new(0, &light, false).expect("light");
+    let shooter = Shooter::new(0, &light, false).expect("light");
     for target in [1_000usize, 10_000, 100_000] {
         let scene = support::cornell_room((ROOM_AREA / target as f32).sqrt());
         let n = scene.polys.len();
@@ -39,7 +39,7 @@ fn bench(c: &mut Criterion) {
             .into_iter()
             .chain([("hemicube-1-eye", one_eye)]);
         for (name, method) in methods {
-            let mut ff = FormFactors::try_new(method).expect("method");
+            let mut ff = FormFactors::new(method).expect("method");
             let report = ff
                 .shoot(&vis, &shooter, &receivers, &mut out)
                 .expect("shot");

@@ -21,7 +21,7 @@ pub struct AnalyticParams {
 
 impl AnalyticParams {
     /// Few visibility rays: exact where nothing occludes, noisy in penumbrae.
-    pub const fn fast() -> Self {
+    pub const fn draft() -> Self {
         Self {
             visibility_rays: 4,
             seed: 0x0a7a_1e71,
@@ -29,7 +29,7 @@ impl AnalyticParams {
     }
 
     /// Many visibility rays: the reference setting.
-    pub const fn accurate() -> Self {
+    pub const fn high() -> Self {
         Self {
             visibility_rays: 64,
             seed: 0x0a7a_1e71,
@@ -51,8 +51,8 @@ impl AnalyticParams {
 }
 
 impl Default for AnalyticParams {
-    /// 25 visibility rays per receiver (a 5×5 grid of strata): with 16, single elements in
-    /// the Cornell box's penumbrae read up to 5.4% off the path tracer.
+    /// 25 visibility rays per receiver (a 5×5 grid of strata): fewer leave single elements in
+    /// penumbrae visibly off (`docs/performance.md#design-notes-radiosity-formfactor`).
     fn default() -> Self {
         Self {
             visibility_rays: 25,
@@ -370,11 +370,11 @@ mod tests {
             vec3(1.0, 1.0, 1.0),
             vec3(1.0, 0.0, 1.0),
         ];
-        let down = Shooter::try_new(0, &v, false).unwrap();
+        let down = Shooter::new(0, &v, false).unwrap();
         assert!(down.normal().z < 0.0);
         assert!(point_to_shooter(Vec3::ZERO, Vec3::Z, &down) > 0.13);
         assert_eq!(point_to_shooter(vec3(0.0, 0.0, 2.0), -Vec3::Z, &down), 0.0);
-        let both = Shooter::try_new(0, &v, true).unwrap();
+        let both = Shooter::new(0, &v, true).unwrap();
         assert!(point_to_shooter(vec3(0.0, 0.0, 2.0), -Vec3::Z, &both) > 0.13);
     }
 }

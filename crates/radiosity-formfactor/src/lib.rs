@@ -8,7 +8,7 @@
 //! - [`Receivers`]: receiver points (element centres or element vertices), their normals and the
 //!   element areas, all plain slices of the mesher's structure of arrays.
 //! - [`Method`]: the estimator, by name ([`MethodKind`]: `raycast`, `hemicube`, `analytic`) with
-//!   presets [`Method::fast`], [`Method::accurate`] and a default.
+//!   presets [`Method::draft`], [`Method::high`] and a default.
 //! - [`FormFactors`]: the estimator with its reusable buffers; [`FormFactors::shoot`] fills one
 //!   shot and returns a [`ShotReport`].
 //!
@@ -60,13 +60,13 @@
 //!
 //! // A unit square light at height 1, facing down, and one receiver right below its corner.
 //! let light = [vec3(0.0, 0.0, 1.0), vec3(0.0, 1.0, 1.0), vec3(1.0, 1.0, 1.0), vec3(1.0, 0.0, 1.0)];
-//! let shooter = Shooter::try_new(0, &light, false)?;
+//! let shooter = Shooter::new(0, &light, false)?;
 //! let triangles = [[light[0], light[1], light[2]], [light[0], light[2], light[3]]];
 //! let vis = VisibilityBuilder::from_triangles(&triangles, &[1, 1]).build()?;
 //! let (points, normals, areas) = ([vec3(0.0, 0.0, 0.0)], [vec3(0.0, 0.0, 1.0)], [1e-4]);
 //! let receivers = Receivers::at_element_centres(&points, &normals, &areas);
 //!
-//! let mut ff = FormFactors::try_new(Method::new(MethodKind::Analytic))?;
+//! let mut ff = FormFactors::new(Method::new(MethodKind::Analytic))?;
 //! let mut f = [0.0];
 //! let report = ff.shoot(&vis, &shooter, &receivers, &mut f)?;
 //! assert!((f[0] - 0.138532).abs() < 1e-5); // Howell's corner formula
@@ -106,7 +106,7 @@ pub use hemicube::{
     side_delta_form_factors, top_delta_form_factors,
 };
 pub use method::{Method, MethodKind};
-pub use raycast::RayCastParams;
+pub use raycast::RaycastParams;
 pub use receivers::{GroupLinks, ReceiverLinks, Receivers};
 pub use shooter::{MAX_SHOOTER_VERTICES, Shooter};
 pub use visibility::{DEFAULT_RELATIVE_EPSILON, Hit, NO_ELEMENT, Visibility, VisibilityBuilder};
@@ -132,7 +132,7 @@ pub struct FormFactors {
 
 impl FormFactors {
     /// An estimator for `method`, after checking its settings.
-    pub fn try_new(method: Method) -> Result<Self> {
+    pub fn new(method: Method) -> Result<Self> {
         method.validate()?;
         let hemicube = match method {
             Method::Hemicube(p) => Some(Hemicube::new(p)),
@@ -193,7 +193,7 @@ impl FormFactors {
             (Method::Hemicube(_), Some(hemicube)) => {
                 hemicube.shoot(vis, shooter, receivers, out)?
             }
-            (Method::RayCast(p), _) => {
+            (Method::Raycast(p), _) => {
                 let sampler = PolygonSampler::new(shooter.vertices(), shooter.area());
                 each_receiver(receivers, out, |j, pt, nrm| {
                     raycast::receiver(p, vis, shooter, &sampler, j, pt, nrm)

@@ -3,13 +3,13 @@
 use std::fmt;
 use std::str::FromStr;
 
-use crate::{AnalyticParams, Error, HemicubeParams, RayCastParams, Result};
+use crate::{AnalyticParams, Error, HemicubeParams, RaycastParams, Result};
 
 /// The three estimators, by name.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum MethodKind {
     /// Ray-cast sampling of the shooter (Wallace, Elmquist & Haines 1989): `raycast`.
-    RayCast,
+    Raycast,
     /// The hemicube (Cohen & Greenberg 1985): `hemicube`.
     Hemicube,
     /// Analytic point-to-polygon with ray-estimated visibility (Baum et al. 1989): `analytic`.
@@ -19,7 +19,7 @@ pub enum MethodKind {
 impl MethodKind {
     /// All methods, in a fixed order.
     pub const ALL: [MethodKind; 3] = [
-        MethodKind::RayCast,
+        MethodKind::Raycast,
         MethodKind::Hemicube,
         MethodKind::Analytic,
     ];
@@ -27,7 +27,7 @@ impl MethodKind {
     /// The method's name as the command line spells it.
     pub fn name(self) -> &'static str {
         match self {
-            MethodKind::RayCast => "raycast",
+            MethodKind::Raycast => "raycast",
             MethodKind::Hemicube => "hemicube",
             MethodKind::Analytic => "analytic",
         }
@@ -51,12 +51,12 @@ impl FromStr for MethodKind {
     }
 }
 
-/// An estimator with its settings. Build one with [`Method::new`], [`Method::fast`] or
-/// [`Method::accurate`]; the fields of each variant's parameters are public for tuning.
+/// An estimator with its settings. Build one with [`Method::new`], [`Method::draft`] or
+/// [`Method::high`]; the fields of each variant's parameters are public for tuning.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Method {
     /// Ray casting.
-    RayCast(RayCastParams),
+    Raycast(RaycastParams),
     /// The hemicube.
     Hemicube(HemicubeParams),
     /// Analytic point-to-polygon.
@@ -67,34 +67,34 @@ impl Method {
     /// The method with its default settings.
     pub fn new(kind: MethodKind) -> Self {
         match kind {
-            MethodKind::RayCast => Method::RayCast(RayCastParams::default()),
+            MethodKind::Raycast => Method::Raycast(RaycastParams::default()),
             MethodKind::Hemicube => Method::Hemicube(HemicubeParams::default()),
             MethodKind::Analytic => Method::Analytic(AnalyticParams::default()),
         }
     }
 
     /// The method's quick setting.
-    pub fn fast(kind: MethodKind) -> Self {
+    pub fn draft(kind: MethodKind) -> Self {
         match kind {
-            MethodKind::RayCast => Method::RayCast(RayCastParams::fast()),
-            MethodKind::Hemicube => Method::Hemicube(HemicubeParams::fast()),
-            MethodKind::Analytic => Method::Analytic(AnalyticParams::fast()),
+            MethodKind::Raycast => Method::Raycast(RaycastParams::draft()),
+            MethodKind::Hemicube => Method::Hemicube(HemicubeParams::draft()),
+            MethodKind::Analytic => Method::Analytic(AnalyticParams::draft()),
         }
     }
 
     /// The method's careful setting.
-    pub fn accurate(kind: MethodKind) -> Self {
+    pub fn high(kind: MethodKind) -> Self {
         match kind {
-            MethodKind::RayCast => Method::RayCast(RayCastParams::accurate()),
-            MethodKind::Hemicube => Method::Hemicube(HemicubeParams::accurate()),
-            MethodKind::Analytic => Method::Analytic(AnalyticParams::accurate()),
+            MethodKind::Raycast => Method::Raycast(RaycastParams::high()),
+            MethodKind::Hemicube => Method::Hemicube(HemicubeParams::high()),
+            MethodKind::Analytic => Method::Analytic(AnalyticParams::high()),
         }
     }
 
     /// Which estimator this is.
     pub fn kind(&self) -> MethodKind {
         match self {
-            Method::RayCast(_) => MethodKind::RayCast,
+            Method::Raycast(_) => MethodKind::Raycast,
             Method::Hemicube(_) => MethodKind::Hemicube,
             Method::Analytic(_) => MethodKind::Analytic,
         }
@@ -103,7 +103,7 @@ impl Method {
     /// Checks the settings' ranges.
     pub fn validate(&self) -> Result<()> {
         match self {
-            Method::RayCast(p) => p.validate(),
+            Method::Raycast(p) => p.validate(),
             Method::Hemicube(p) => p.validate(),
             Method::Analytic(p) => p.validate(),
         }

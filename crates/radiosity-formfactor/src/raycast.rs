@@ -12,7 +12,7 @@ use crate::{Error, Result};
 
 /// Settings of the ray-cast estimator.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RayCastParams {
+pub struct RaycastParams {
     /// Samples per steradian of the solid angle the shooter subtends (estimated from its area and
     /// its nearest possible distance), before clamping and rounding up to a square grid.
     pub samples_per_steradian: f32,
@@ -29,9 +29,9 @@ pub struct RayCastParams {
     pub seed: u64,
 }
 
-impl RayCastParams {
+impl RaycastParams {
     /// Few rays: visible noise in penumbrae, about 1% bias next to shared edges.
-    pub const fn fast() -> Self {
+    pub const fn draft() -> Self {
         Self {
             samples_per_steradian: 16.0,
             min_samples: 1,
@@ -43,7 +43,7 @@ impl RayCastParams {
     }
 
     /// Many rays: the reference setting.
-    pub const fn accurate() -> Self {
+    pub const fn high() -> Self {
         Self {
             samples_per_steradian: 256.0,
             min_samples: 16,
@@ -55,7 +55,7 @@ impl RayCastParams {
     }
 }
 
-impl RayCastParams {
+impl RaycastParams {
     /// Checks the settings' ranges.
     pub fn validate(&self) -> Result<()> {
         if !(self.samples_per_steradian >= 0.0 && self.samples_per_steradian.is_finite()) {
@@ -89,11 +89,10 @@ impl RayCastParams {
     }
 }
 
-impl Default for RayCastParams {
+impl Default for RaycastParams {
     /// 64 samples per steradian, between 4 and 256 per receiver, cells split down to 0.1% of
-    /// π r², five times at most: the furnace comes out within 0.15% (0.46% tinted, ρ up to 0.8),
-    /// where 0.5% of π r² and four splits left it at 0.61% (1.67%), the disc form reading low
-    /// next to the shooter's edges.
+    /// π r², five times at most: fine splits, because the disc form reads low next to the
+    /// shooter's edges (`docs/performance.md#design-notes-radiosity-formfactor`).
     fn default() -> Self {
         Self {
             samples_per_steradian: 64.0,
@@ -109,7 +108,7 @@ impl Default for RayCastParams {
 /// One receiver: Σₖ Vₖ·ΔAₖ·cosθᵢ·cosθⱼ / (π r² + ΔAₖ), the disc form of Wallace et al., which
 /// stays finite as r → 0. Returns (F_j→i, rays traced).
 pub(crate) fn receiver(
-    params: &RayCastParams,
+    params: &RaycastParams,
     vis: &Visibility,
     shooter: &Shooter<'_>,
     sampler: &PolygonSampler,
@@ -155,7 +154,7 @@ pub(crate) fn receiver(
 
 /// The state of one receiver's adaptive sampling of the shooter's parameter square.
 struct Cell<'a> {
-    params: &'a RayCastParams,
+    params: &'a RaycastParams,
     vis: &'a Visibility,
     sampler: &'a PolygonSampler,
     p: Vec3,

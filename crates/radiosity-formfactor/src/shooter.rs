@@ -34,7 +34,7 @@ impl<'a> Shooter<'a> {
     ///
     /// Fails if the polygon has fewer than 3 or more than [`MAX_SHOOTER_VERTICES`] vertices,
     /// non-finite coordinates, no area, or is not convex and planar (within 1e-3 of its size).
-    pub fn try_new(patch_idx: u32, vertices: &'a [Vec3], two_sided: bool) -> Result<Self> {
+    pub fn new(patch_idx: u32, vertices: &'a [Vec3], two_sided: bool) -> Result<Self> {
         let n = vertices.len();
         if !(3..=MAX_SHOOTER_VERTICES).contains(&n) {
             return Err(Error::ShooterVertexCount {
@@ -203,7 +203,7 @@ mod tests {
             vec3(555.4483, 454.1793, 327.80692),
             vec3(555.33795, 435.25516, 308.52414),
         ];
-        let s = Shooter::try_new(2908, &v, false).unwrap();
+        let s = Shooter::new(2908, &v, false).unwrap();
         let exact = (v[1] - v[0]).cross(v[2] - v[0]);
         assert!((s.area() - 0.5 * exact.length()).abs() < 1e-3 * s.area());
         assert!(s.normal().dot(exact.normalize()) > 1.0 - 1e-6);
@@ -217,7 +217,7 @@ mod tests {
             vec3(2.0, 1.0, 0.0),
             vec3(0.0, 1.0, 0.0),
         ];
-        let s = Shooter::try_new(7, &v, false).unwrap();
+        let s = Shooter::new(7, &v, false).unwrap();
         assert!((s.area() - 2.0).abs() < 1e-6);
         assert!((s.normal() - Vec3::Z).length() < 1e-6);
         assert!((s.centroid() - vec3(1.0, 0.5, 0.0)).length() < 1e-6);
@@ -228,7 +228,7 @@ mod tests {
     fn degenerate_and_nonconvex_shooters_are_refused() {
         let line = [Vec3::ZERO, Vec3::X, 2.0 * Vec3::X];
         assert!(matches!(
-            Shooter::try_new(0, &line, false),
+            Shooter::new(0, &line, false),
             Err(Error::DegenerateShooter { .. })
         ));
         let dart = [
@@ -238,11 +238,11 @@ mod tests {
             vec3(1.0, 2.0, 0.0),
         ];
         assert!(matches!(
-            Shooter::try_new(0, &dart, false),
+            Shooter::new(0, &dart, false),
             Err(Error::NotConvexPlanar { vertex: 2, .. })
         ));
         assert!(matches!(
-            Shooter::try_new(3, &[Vec3::ZERO; 2], false),
+            Shooter::new(3, &[Vec3::ZERO; 2], false),
             Err(Error::ShooterVertexCount {
                 patch_idx: 3,
                 n_vertices: 2

@@ -13,9 +13,9 @@ use support::*;
 fn tolerance(method: &Method, preset: &str) -> f64 {
     match (method.kind(), preset) {
         (MethodKind::Analytic, _) => 0.002,
-        (MethodKind::RayCast, "fast") => 0.03,
-        (MethodKind::RayCast, _) => 0.01,
-        (MethodKind::Hemicube, "fast") => 0.04,
+        (MethodKind::Raycast, "draft") => 0.03,
+        (MethodKind::Raycast, _) => 0.01,
+        (MethodKind::Hemicube, "draft") => 0.04,
         (MethodKind::Hemicube, _) => 0.02,
     }
 }
@@ -192,7 +192,7 @@ fn closure_in_a_closed_cube() {
     let receivers = scene.receivers();
     let mut failures = Vec::new();
     for (preset, method) in presets() {
-        let mut ff = radiosity_formfactor::FormFactors::try_new(method).unwrap();
+        let mut ff = radiosity_formfactor::FormFactors::new(method).unwrap();
         for origin in [vec3(0.0, 0.0, 0.0), vec3(0.375, 0.5, 0.0)] {
             let patch = [
                 origin,
@@ -200,7 +200,7 @@ fn closure_in_a_closed_cube() {
                 origin + vec3(0.25, 0.25, 0.0),
                 origin + vec3(0.0, 0.25, 0.0),
             ];
-            let shooter = radiosity_formfactor::Shooter::try_new(0, &patch, false).unwrap();
+            let shooter = radiosity_formfactor::Shooter::new(0, &patch, false).unwrap();
             let mut out = vec![0.0; receivers.len()];
             ff.shoot(&vis, &shooter, &receivers, &mut out).unwrap();
             let sum: f64 = out
@@ -214,7 +214,7 @@ fn closure_in_a_closed_cube() {
                 "closure {:<9} {preset:<8} at {origin}: {sum:.5}",
                 method.kind().name()
             );
-            let tol = if preset == "fast" { 0.02 } else { 0.005 };
+            let tol = if preset == "draft" { 0.02 } else { 0.005 };
             if err >= tol {
                 failures.push(format!(
                     "{} {preset} at {origin}: Σ F = {sum}",

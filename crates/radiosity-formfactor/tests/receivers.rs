@@ -38,11 +38,11 @@ fn vertex_form_factor(method: Method, scene: &Scene, n: usize, top: usize) -> f6
     let normals = vec![Vec3::Z; points.len()];
     let receivers = Receivers::at_vertices(&points, &normals, &scene.areas, &offsets, &links);
     receivers.validate().unwrap();
-    let mut ff = FormFactors::try_new(method).unwrap();
+    let mut ff = FormFactors::new(method).unwrap();
     let mut out = vec![0.0; points.len()];
     let mut total = 0.0;
     for i in scene.surfaces[top].clone() {
-        let shooter = Shooter::try_new(i as u32, &scene.polys[i], false).unwrap();
+        let shooter = Shooter::new(i as u32, &scene.polys[i], false).unwrap();
         ff.shoot(&vis, &shooter, &receivers, &mut out).unwrap();
         total += out
             .iter()
@@ -88,7 +88,7 @@ fn shots_are_bit_identical_on_one_and_two_threads() {
     let vis = scene.visibility();
     let receivers = scene.receivers();
     let light = CEILING_LIGHT;
-    let shooter = Shooter::try_new(3, &light, false).unwrap();
+    let shooter = Shooter::new(3, &light, false).unwrap();
     for kind in MethodKind::ALL {
         let run = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new()
@@ -96,7 +96,7 @@ fn shots_are_bit_identical_on_one_and_two_threads() {
                 .build()
                 .unwrap();
             pool.install(|| {
-                let mut ff = FormFactors::try_new(Method::new(kind)).unwrap();
+                let mut ff = FormFactors::new(Method::new(kind)).unwrap();
                 let mut out = vec![0.0f32; receivers.len()];
                 let report = ff.shoot(&vis, &shooter, &receivers, &mut out).unwrap();
                 // A second shot through the same buffers gives the same bits.
@@ -127,13 +127,9 @@ fn degenerate_input_is_refused_or_gives_zero() {
     let receivers = scene.receivers();
     let floor = &scene.polys[0];
     for kind in MethodKind::ALL {
-        for method in [
-            Method::fast(kind),
-            Method::new(kind),
-            Method::accurate(kind),
-        ] {
-            let mut ff = FormFactors::try_new(method).unwrap();
-            let shooter = Shooter::try_new(0, floor, false).unwrap();
+        for method in [Method::draft(kind), Method::new(kind), Method::high(kind)] {
+            let mut ff = FormFactors::new(method).unwrap();
+            let shooter = Shooter::new(0, floor, false).unwrap();
             // Wrong output length.
             let mut short = vec![0.0; receivers.len() - 1];
             assert!(matches!(
@@ -162,7 +158,7 @@ fn degenerate_input_is_refused_or_gives_zero() {
         resolution: 3,
         ..Default::default()
     };
-    assert!(FormFactors::try_new(Method::Hemicube(bad)).is_err());
+    assert!(FormFactors::new(Method::Hemicube(bad)).is_err());
     assert!(matches!(
         "radiance".parse::<MethodKind>(),
         Err(Error::UnknownMethod { .. })
@@ -181,9 +177,9 @@ fn methods_agree_on_the_rows_of_a_cornell_room() {
     let vis = scene.visibility();
     let receivers = scene.receivers();
     let light = CEILING_LIGHT;
-    let shooter = Shooter::try_new(0, &light, false).unwrap();
+    let shooter = Shooter::new(0, &light, false).unwrap();
     let row = |method: Method| {
-        let mut ff = FormFactors::try_new(method).unwrap();
+        let mut ff = FormFactors::new(method).unwrap();
         let mut out = vec![0.0f32; receivers.len()];
         ff.shoot(&vis, &shooter, &receivers, &mut out).unwrap();
         let per_surface: Vec<f64> = scene
@@ -198,7 +194,7 @@ fn methods_agree_on_the_rows_of_a_cornell_room() {
             .collect();
         per_surface
     };
-    let oracle = row(Method::accurate(MethodKind::Analytic));
+    let oracle = row(Method::high(MethodKind::Analytic));
     let total: f64 = oracle.iter().sum();
     assert!((total - 1.0).abs() < 0.01, "closed room, row sum {total}");
     for kind in MethodKind::ALL {
@@ -207,7 +203,7 @@ fn methods_agree_on_the_rows_of_a_cornell_room() {
             // The tolerances (measured: analytic within 0.09% of its accurate
             // preset, ray-cast 0.16%).
             MethodKind::Analytic => 0.002,
-            MethodKind::RayCast => 0.01,
+            MethodKind::Raycast => 0.01,
             // One hemicube sees shadows as a point light at the light's centre casts them:
             // 2.4% too much light on the floor (`eyes: 1`, checked below). The default's
             // automatic eyes render 3 × 3 for this light (its radius times the mean inverse
@@ -293,8 +289,8 @@ fn a_receiver_whose_plane_cuts_the_shooter_takes_the_part_in_front() {
     let receivers = scene.receivers();
     let square = &scene.outlines[floor];
     for (name, method) in presets() {
-        let mut ff = FormFactors::try_new(method).unwrap();
-        let shooter = Shooter::try_new(0, square, false).unwrap();
+        let mut ff = FormFactors::new(method).unwrap();
+        let shooter = Shooter::new(0, square, false).unwrap();
         let mut out = vec![0.0; receivers.len()];
         ff.shoot(&vis, &shooter, &receivers, &mut out).unwrap();
         let (mut ours, mut truth) = (0.0f64, 0.0f64);
@@ -312,7 +308,7 @@ fn a_receiver_whose_plane_cuts_the_shooter_takes_the_part_in_front() {
             let tolerance = match method.kind() {
                 MethodKind::Analytic => 0.002,
                 MethodKind::Hemicube => 0.02,
-                MethodKind::RayCast => continue,
+                MethodKind::Raycast => continue,
             };
             assert!(
                 err.abs() <= tolerance,
@@ -331,8 +327,8 @@ fn a_receiver_whose_plane_cuts_the_shooter_takes_the_part_in_front() {
             100.0 * err
         );
         let tolerance = match (method.kind(), name) {
-            (MethodKind::RayCast, "fast") => 0.03,
-            (MethodKind::RayCast, _) => 0.01,
+            (MethodKind::Raycast, "draft") => 0.03,
+            (MethodKind::Raycast, _) => 0.01,
             _ => 0.002,
         };
         assert!(
@@ -367,13 +363,13 @@ fn hemicube_eyes_partition_the_shooter() {
         })
         .collect();
     for (name, poly) in [("square", &square[..]), ("hexagon", &hexagon[..])] {
-        let shooter = Shooter::try_new(0, poly, false).unwrap();
+        let shooter = Shooter::new(0, poly, false).unwrap();
         for eyes in 1..=4 {
             let method = Method::Hemicube(HemicubeParams {
                 eyes,
                 ..Default::default()
             });
-            let mut ff = FormFactors::try_new(method).unwrap();
+            let mut ff = FormFactors::new(method).unwrap();
             let mut out = vec![0.0; receivers.len()];
             ff.shoot(&vis, &shooter, &receivers, &mut out).unwrap();
             for e in scene.surfaces[bottom].clone() {

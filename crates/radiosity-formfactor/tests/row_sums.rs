@@ -23,9 +23,9 @@ fn tolerance(method: &Method, preset: &str) -> f64 {
         // 0.19% at the default preset (cells split down to 0.1% of πr²), 10.8% at the fast
         // one, which splits little and is meant for previews (the 1% is for the
         // default).
-        (MethodKind::RayCast, "fast") => 0.12,
-        (MethodKind::RayCast, "default") => 5e-3,
-        (MethodKind::RayCast, _) => 5e-3,
+        (MethodKind::Raycast, "draft") => 0.12,
+        (MethodKind::Raycast, "default") => 5e-3,
+        (MethodKind::Raycast, _) => 5e-3,
     }
 }
 
@@ -111,7 +111,7 @@ fn hemicube_receivers_smaller_than_a_pixel_keep_their_form_factor() {
     let normals = vec![Vec3::Z; points.len()];
     let areas = vec![4.0 * h * h; points.len()];
     let receivers = Receivers::at_element_centres(&points, &normals, &areas);
-    let shooter = Shooter::try_new(0, &light, false).unwrap();
+    let shooter = Shooter::new(0, &light, false).unwrap();
     let far = |p: HemicubeParams| {
         Method::Hemicube(HemicubeParams {
             near_field_radii: 0.0,
@@ -119,14 +119,14 @@ fn hemicube_receivers_smaller_than_a_pixel_keep_their_form_factor() {
         })
     };
     for method in [
-        Method::fast(MethodKind::Hemicube),
+        Method::draft(MethodKind::Hemicube),
         Method::new(MethodKind::Hemicube),
-        Method::accurate(MethodKind::Hemicube),
-        far(HemicubeParams::fast()),
+        Method::high(MethodKind::Hemicube),
+        far(HemicubeParams::draft()),
         far(HemicubeParams::default()),
-        far(HemicubeParams::accurate()),
+        far(HemicubeParams::high()),
     ] {
-        let mut ff = FormFactors::try_new(method).unwrap();
+        let mut ff = FormFactors::new(method).unwrap();
         let mut out = vec![0.0; points.len()];
         ff.shoot(&vis, &shooter, &receivers, &mut out).unwrap();
         for (f, p) in out.iter().zip(&points) {
@@ -147,9 +147,9 @@ fn reciprocity_conserves_each_shot_and_averages_to_the_exact_values() {
     let vis = scene.visibility();
     let receivers = scene.receivers();
     let shooter_idx = 5; // a floor patch off the centre
-    let shooter = Shooter::try_new(shooter_idx as u32, &polys[shooter_idx], false).unwrap();
+    let shooter = Shooter::new(shooter_idx as u32, &polys[shooter_idx], false).unwrap();
     let mut exact = vec![0.0f32; receivers.len()];
-    FormFactors::try_new(Method::accurate(MethodKind::Analytic))
+    FormFactors::new(Method::high(MethodKind::Analytic))
         .unwrap()
         .shoot(&vis, &shooter, &receivers, &mut exact)
         .unwrap();
@@ -195,9 +195,9 @@ fn grouped_receivers_conserve_each_shot_and_average_to_the_exact_values() {
     );
     receivers.validate().unwrap();
     let shooter_idx = 5;
-    let shooter = Shooter::try_new(shooter_idx as u32, &polys[shooter_idx], false).unwrap();
+    let shooter = Shooter::new(shooter_idx as u32, &polys[shooter_idx], false).unwrap();
     let mut exact = vec![0.0f32; receivers.len()];
-    FormFactors::try_new(Method::accurate(MethodKind::Analytic))
+    FormFactors::new(Method::high(MethodKind::Analytic))
         .unwrap()
         .shoot(&vis, &shooter, &scene.receivers(), &mut exact)
         .unwrap();
@@ -252,7 +252,7 @@ fn grouped_receivers_conserve_each_shot_and_average_to_the_exact_values() {
         groups.links(),
     );
     receivers.validate().unwrap();
-    let mut ff = FormFactors::try_new(Method::Hemicube(HemicubeParams {
+    let mut ff = FormFactors::new(Method::Hemicube(HemicubeParams {
         resolution: 64,
         reciprocity: true,
         ..HemicubeParams::default()
@@ -308,7 +308,7 @@ fn conserving_shots_mean(
             seed,
             ..HemicubeParams::default()
         };
-        FormFactors::try_new(Method::Hemicube(params))
+        FormFactors::new(Method::Hemicube(params))
             .unwrap()
             .shoot(vis, shooter, receivers, &mut out)
             .unwrap();
@@ -336,7 +336,7 @@ fn switching_settings_keeps_buffers_and_gives_the_same_bits() {
     let (scene, polys) = patched_cube(2, 5);
     let vis = scene.visibility();
     let receivers = scene.receivers();
-    let shooter = Shooter::try_new(1, &polys[1], false).unwrap();
+    let shooter = Shooter::new(1, &polys[1], false).unwrap();
     let full = Method::new(MethodKind::Hemicube);
     let weak = Method::Hemicube(HemicubeParams {
         resolution: 128,
@@ -345,14 +345,14 @@ fn switching_settings_keeps_buffers_and_gives_the_same_bits() {
     });
     let fresh = |m: Method| {
         let mut out = vec![0.0f32; receivers.len()];
-        FormFactors::try_new(m)
+        FormFactors::new(m)
             .unwrap()
             .shoot(&vis, &shooter, &receivers, &mut out)
             .unwrap();
         out
     };
     let (want_full, want_weak) = (fresh(full), fresh(weak));
-    let mut ff = FormFactors::try_new(full).unwrap();
+    let mut ff = FormFactors::new(full).unwrap();
     let mut out = vec![0.0f32; receivers.len()];
     for (m, want) in [
         (full, &want_full),
@@ -399,19 +399,19 @@ fn dark_parts_of_the_shooter_give_nothing() {
         ]
     };
     let (open, dark) = (strip(-0.25, 0.25), [strip(-0.5, -0.25), strip(0.25, 0.5)]);
-    let whole = Shooter::try_new(0, &square, false).unwrap();
+    let whole = Shooter::new(0, &square, false).unwrap();
     let shooter = whole.with_eye(vec3(0.0, 0.0, 0.0)).with_dark_parts(&dark);
     let mut out = vec![0.0f32; receivers.len()];
-    FormFactors::try_new(Method::new(MethodKind::Hemicube))
+    FormFactors::new(Method::new(MethodKind::Hemicube))
         .unwrap()
         .shoot(&vis, &shooter, &receivers, &mut out)
         .unwrap();
     let mut exact = vec![0.0f32; receivers.len()];
-    FormFactors::try_new(Method::accurate(MethodKind::Analytic))
+    FormFactors::new(Method::high(MethodKind::Analytic))
         .unwrap()
         .shoot(
             &vis,
-            &Shooter::try_new(0, &open, false).unwrap(),
+            &Shooter::new(0, &open, false).unwrap(),
             &receivers,
             &mut exact,
         )
@@ -424,7 +424,7 @@ fn dark_parts_of_the_shooter_give_nothing() {
     assert!((ours / want - 1.0).abs() < 0.02, "{ours} vs {want}");
     // Without the dark parts the whole square's light would arrive: about twice as much.
     let mut all = vec![0.0f32; receivers.len()];
-    FormFactors::try_new(Method::new(MethodKind::Hemicube))
+    FormFactors::new(Method::new(MethodKind::Hemicube))
         .unwrap()
         .shoot(&vis, &whole, &receivers, &mut all)
         .unwrap();

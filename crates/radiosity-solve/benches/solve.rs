@@ -70,7 +70,7 @@ fn main() {
         let mut hemicube_shots = None;
         for kind in [
             MethodKind::Hemicube,
-            MethodKind::RayCast,
+            MethodKind::Raycast,
             MethodKind::Analytic,
         ] {
             if !picked.is_empty() && !picked.contains(&kind) {

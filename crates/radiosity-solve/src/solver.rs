@@ -41,14 +41,14 @@ impl SolverOptions {
     pub fn from_scene(scene: &Scene) -> Self {
         let s = &scene.solver;
         let kind = match s.form_factors {
-            FormFactorMethod::Raycast => MethodKind::RayCast,
+            FormFactorMethod::Raycast => MethodKind::Raycast,
             FormFactorMethod::Hemicube => MethodKind::Hemicube,
             FormFactorMethod::Analytic => MethodKind::Analytic,
         };
         let mut method = match s.quality {
-            Quality::Draft => Method::fast(kind),
+            Quality::Draft => Method::draft(kind),
             Quality::Default => Method::new(kind),
-            Quality::High => Method::accurate(kind),
+            Quality::High => Method::high(kind),
         };
         set_seed(&mut method, s.seed);
         Self {
@@ -146,10 +146,10 @@ fn coarsened(method: Method, level: u32) -> Method {
             }
             Method::Hemicube(p)
         }
-        Method::RayCast(mut p) => {
+        Method::Raycast(mut p) => {
             p.samples_per_steradian /= f as f32;
             p.max_samples = (p.max_samples / f).max(p.min_samples.max(1));
-            Method::RayCast(p)
+            Method::Raycast(p)
         }
         Method::Analytic(mut p) => {
             p.visibility_rays = (p.visibility_rays / f).max(4);
@@ -160,7 +160,7 @@ fn coarsened(method: Method, level: u32) -> Method {
 
 fn set_seed(method: &mut Method, seed: u64) {
     match method {
-        Method::RayCast(p) => p.seed = seed,
+        Method::Raycast(p) => p.seed = seed,
         Method::Hemicube(p) => p.seed = seed,
         Method::Analytic(p) => p.seed = seed,
     }
@@ -336,7 +336,7 @@ impl Solver {
         for tier in &tiers {
             tier.validate()?;
         }
-        let form_factors = FormFactors::try_new(tiers[0])?;
+        let form_factors = FormFactors::new(tiers[0])?;
         let mut solver = Self {
             mesh,
             options,
@@ -597,7 +597,7 @@ impl Solver {
     /// [`Solver::step`] rebuilds the rest, to the same bits. For exporting a finished solve
     /// with the least memory; shadow rays from [`Solver::visibility`] need it kept.
     pub fn release_shooting_buffers(&mut self) -> Result<()> {
-        self.form_factors = FormFactors::try_new(self.tiers[0])?;
+        self.form_factors = FormFactors::new(self.tiers[0])?;
         self.visibility = Visibility::empty();
         self.factors = Vec::new();
         // The receivers' geometry and the patches' lists, rebuilt from the mesh.
@@ -821,7 +821,7 @@ impl Solver {
         let power = self.patch_unshot_power[p] + overshoot * open;
         let corners = self.mesh.patch_corners(PatchId(p as u32));
         // Every mesh face is one-sided: a two-sided polygon is meshed as two faces.
-        let mut shooter = Shooter::try_new(p as u32, corners, false)?;
+        let mut shooter = Shooter::new(p as u32, corners, false)?;
         // The hemicube multiplies the whole polygon's exact form factor by what it sees from
         // its eye, so the eye must be where light can leave: in the open part. (The point
         // methods sample the whole polygon with visibility.)
@@ -1069,7 +1069,7 @@ fn buried_parts(mesh: &Mesh, patch: PatchId, buried: &[ElementId]) -> Vec<Vec<Ve
         let both: Vec<Vec3> = a.0.iter().chain(&b.0).copied().collect();
         let hull = convex_hull_in_plane(&both, normal);
         let area = a.1 + b.1;
-        let fits = Shooter::try_new(patch.0, &hull, false)
+        let fits = Shooter::new(patch.0, &hull, false)
             .is_ok_and(|hull| hull.area() <= area * (1.0 + 1e-4));
         fits.then_some((hull, area))
     };

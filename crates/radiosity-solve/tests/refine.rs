@@ -51,7 +51,7 @@ fn shoot_emitters(s: &mut Solver) {
 fn floor_truth(scene: &Scene, s: &Solver) -> Vec<(Vec3, f64, f64)> {
     let light = scene.objects.iter().find(|o| o.name == "light").unwrap();
     let corners = &light.polygons[0].vertices;
-    let shooter = Shooter::try_new(0, corners, false).unwrap();
+    let shooter = Shooter::new(0, corners, false).unwrap();
     let mut points = Vec::new();
     for i in 0..60 {
         for j in 0..60 {
@@ -65,11 +65,11 @@ fn floor_truth(scene: &Scene, s: &Solver) -> Vec<(Vec3, f64, f64)> {
     let normals = vec![Vec3::Y; points.len()];
     let areas = vec![1.0f32; 1];
     let receivers = Receivers::at_element_centres(&points, &normals, &areas);
-    let mut method = Method::accurate(MethodKind::Analytic);
+    let mut method = Method::high(MethodKind::Analytic);
     if let Method::Analytic(p) = &mut method {
         p.visibility_rays = 4096;
     }
-    let mut ff = FormFactors::try_new(method).unwrap();
+    let mut ff = FormFactors::new(method).unwrap();
     let mut f = vec![0.0; points.len()];
     ff.shoot(s.visibility(), &shooter, &receivers, &mut f)
         .unwrap();

@@ -53,7 +53,7 @@ fn every_patch_of_a_fine_mesh_is_a_valid_shooter() {
         let mesh = radiosity_mesh::Mesh::from_scene(&scene).unwrap();
         for p in 0..mesh.n_patches() {
             let corners = mesh.patch_corners(radiosity_mesh::PatchId(p as u32));
-            if let Err(e) = radiosity_formfactor::Shooter::try_new(p as u32, corners, false) {
+            if let Err(e) = radiosity_formfactor::Shooter::new(p as u32, corners, false) {
                 panic!("{n} elements, patch {p} ({corners:?}): {e}");
             }
         }

@@ -64,7 +64,7 @@ fn furnace_tolerance(kind: MethodKind, tinted: bool) -> f64 {
     match (kind, tinted) {
         // Achieved: analytic and hemicube well inside; ray-cast 0.15% and 0.46% tinted.
         (MethodKind::Analytic, _) => 0.005,
-        (MethodKind::RayCast, _) => 0.005,
+        (MethodKind::Raycast, _) => 0.005,
         (MethodKind::Hemicube, _) => 0.005,
     }
 }
@@ -651,7 +651,7 @@ fn ceiling_under_boxes_against_analytic(boxes: &[[f32; 4]]) -> f64 {
         let mesh = Mesh::from_scene_with(&s, &settings).unwrap();
         let mut o = options(&s, kind, 1e-3);
         if accurate {
-            o.method = Method::accurate(kind);
+            o.method = Method::high(kind);
         }
         let mut solver = Solver::new(&s, mesh, o).unwrap();
         solver.run(|_| ControlFlow::Continue(())).unwrap();

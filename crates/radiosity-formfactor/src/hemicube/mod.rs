@@ -379,8 +379,7 @@ impl Hemicube {
                 }
                 part[..count].copy_from_slice(&clipped[..count]);
             }
-            let Ok(sub) =
-                Shooter::try_new(shooter.patch_idx(), &part[..count], shooter.is_two_sided())
+            let Ok(sub) = Shooter::new(shooter.patch_idx(), &part[..count], shooter.is_two_sided())
             else {
                 continue;
             };

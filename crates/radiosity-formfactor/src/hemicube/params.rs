@@ -49,7 +49,7 @@ pub struct HemicubeParams {
 impl HemicubeParams {
     /// 128 pixels across, one eye: aliasing of small, distant elements shows, and shadows are
     /// a point light's.
-    pub const fn fast() -> Self {
+    pub const fn draft() -> Self {
         Self {
             resolution: 128,
             seed: 0x4e41_cbe5,
@@ -61,7 +61,7 @@ impl HemicubeParams {
     }
 
     /// 512 pixels across, automatic eyes.
-    pub const fn accurate() -> Self {
+    pub const fn high() -> Self {
         Self {
             resolution: 512,
             seed: 0x4e41_cbe5,

@@ -17,9 +17,9 @@ pub fn presets() -> Vec<(&'static str, Method)> {
         .into_iter()
         .flat_map(|k| {
             [
-                ("fast", Method::fast(k)),
+                ("draft", Method::draft(k)),
                 ("default", Method::new(k)),
-                ("accurate", Method::accurate(k)),
+                ("high", Method::high(k)),
             ]
         })
         .collect()
@@ -302,12 +302,12 @@ impl Scene {
     pub fn gather_from(&self, method: Method, vis: &Visibility, surface: usize) -> (Vec<f64>, u64) {
         let receivers = self.receivers();
         receivers.validate().expect("valid receivers");
-        let mut ff = FormFactors::try_new(method).expect("valid method");
+        let mut ff = FormFactors::new(method).expect("valid method");
         let mut out = vec![0.0f32; receivers.len()];
         let mut sum = vec![0.0f64; receivers.len()];
         let mut rays = 0;
         for i in self.surfaces[surface].clone() {
-            let shooter = Shooter::try_new(i as u32, &self.polys[i], false).expect("valid shooter");
+            let shooter = Shooter::new(i as u32, &self.polys[i], false).expect("valid shooter");
             rays += ff
                 .shoot(vis, &shooter, &receivers, &mut out)
                 .expect("shot")
@@ -445,11 +445,11 @@ pub fn receiver_row_sums(
     patches: &[[Vec3; 4]],
     receivers: &Receivers<'_>,
 ) -> Vec<f64> {
-    let mut ff = FormFactors::try_new(method).expect("valid method");
+    let mut ff = FormFactors::new(method).expect("valid method");
     let mut out = vec![0.0f32; receivers.len()];
     let mut sum = vec![0.0f64; receivers.len()];
     for (i, poly) in patches.iter().enumerate() {
-        let shooter = Shooter::try_new(i as u32, poly, false).expect("valid shooter");
+        let shooter = Shooter::new(i as u32, poly, false).expect("valid shooter");
         ff.shoot(vis, &shooter, receivers, &mut out).expect("shot");
         for (s, f) in sum.iter_mut().zip(&out) {
             *s += *f as f64;

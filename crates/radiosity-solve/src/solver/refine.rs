@@ -209,12 +209,12 @@ impl Solver {
         if let Method::Analytic(p) = &mut method {
             p.seed = self.options.seed;
         }
-        let mut gather = FormFactors::try_new(method)?;
+        let mut gather = FormFactors::new(method)?;
         let receivers = Receivers::at_element_centres(&centres, &normals, &areas);
         let mut factors = vec![0.0f32; children.len()];
         for &(patch, shot) in &self.history {
             let corners = mesh.patch_corners(PatchId(patch));
-            let shooter = Shooter::try_new(patch, corners, false)?;
+            let shooter = Shooter::new(patch, corners, false)?;
             let r = gather.shoot(vis, &shooter, &receivers, &mut factors)?;
             for (k, (&f, c)) in factors.iter().zip(children).enumerate() {
                 // A patch does not light its own elements.
