@@ -306,7 +306,7 @@ mod tests {
     use glam::vec3;
 
     /// Differential area parallel to an a×b rectangle at distance c below one corner
-    /// (Howell's catalogue, REFERENCE.md): F = (1/2π)[A/√(1+A²)·atan(B/√(1+A²)) + B/√(1+B²)·atan(A/√(1+B²))].
+    /// (Howell's catalogue): F = (1/2π)[A/√(1+A²)·atan(B/√(1+A²)) + B/√(1+B²)·atan(A/√(1+B²))].
     fn corner(a: f64, b: f64, c: f64) -> f64 {
         let (x, y) = (a / c, b / c);
         let sx = (1.0 + x * x).sqrt();

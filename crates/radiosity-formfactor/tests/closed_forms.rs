@@ -8,8 +8,8 @@ use radiosity_formfactor::{Method, MethodKind};
 use support::*;
 
 /// Relative tolerance of a method and preset on unoccluded surface-to-surface values: the
-/// issue's figures (analytic 0.2%, ray-cast 1% at default samples, hemicube 2% at 256) for the
-/// default and accurate presets, looser ones for the fast presets.
+/// accuracy targets (analytic 0.2%, ray-cast 1% at default samples, hemicube 2% at 256) for the
+/// default and high presets, looser ones for the draft presets.
 fn tolerance(method: &Method, preset: &str) -> f64 {
     match (method.kind(), preset) {
         (MethodKind::Analytic, _) => 0.002,
@@ -39,7 +39,7 @@ fn check(name: &str, preset: &str, method: &Method, got: f64, want: f64) {
 
 #[test]
 fn closed_forms_reproduce_the_reference_values() {
-    // The formulas themselves, against the values in shared/REFERENCE.md.
+    // The formulas themselves, against the values tabulated in Howell's catalogue.
     let cases = [
         (parallel_rectangles(1.0, 1.0, 1.0), 0.199825),
         (parallel_rectangles(1.0, 1.0, 2.0), 0.068590),

@@ -172,7 +172,7 @@ fn degenerate_input_is_refused_or_gives_zero() {
 fn methods_agree_on_the_rows_of_a_cornell_room() {
     // One shot from a 0.2 × 0.2 light under the ceiling of a room with two boxes: the share of
     // the light's power reaching each surface, F_i→S = Σ_{j∈S} F_ji·A_j/A_i, from every method
-    // against the analytic method's accurate preset (the oracle), on surfaces receiving > 2%.
+    // against the analytic method's high preset (the oracle), on surfaces receiving > 2%.
     let scene = cornell_room(0.05);
     let vis = scene.visibility();
     let receivers = scene.receivers();
@@ -200,7 +200,7 @@ fn methods_agree_on_the_rows_of_a_cornell_room() {
     for kind in MethodKind::ALL {
         let got = row(Method::new(kind));
         let tol = match kind {
-            // The tolerances (measured: analytic within 0.09% of its accurate
+            // The accuracy targets (measured: analytic within 0.09% of its high
             // preset, ray-cast 0.16%).
             MethodKind::Analytic => 0.002,
             MethodKind::Raycast => 0.01,
@@ -301,9 +301,9 @@ fn a_receiver_whose_plane_cuts_the_shooter_takes_the_part_in_front() {
             ours += out[e] as f64;
             truth += exact as f64;
             let err = out[e] / exact - 1.0;
-            // The tolerances: analytic 0.2%, hemicube 2%, per receiver. Ray-cast is a
+            // The accuracy targets: analytic 0.2%, hemicube 2%, per receiver. Ray-cast is a
             // Monte Carlo estimate per receiver (standard deviation over 200 seeds 1.0% at its
-            // default samples here, 12% with `fast`; 1.8% and 23% when it sampled the whole
+            // default samples here, 12% with `draft`; 1.8% and 23% when it sampled the whole
             // square; unbiased within 0.05% and 0.6%): its mean is checked below.
             let tolerance = match method.kind() {
                 MethodKind::Analytic => 0.002,
@@ -319,7 +319,7 @@ fn a_receiver_whose_plane_cuts_the_shooter_takes_the_part_in_front() {
             );
         }
         // The face's form factor to the square (its elements have equal areas): ray-cast
-        // within 1% at its default samples (3% with `fast`, as for the closed forms).
+        // within 1% at its default samples (3% with `draft`, as for the closed forms).
         let err = ours / truth - 1.0;
         eprintln!(
             "{} {name}: the face's mean {:+.2}%",

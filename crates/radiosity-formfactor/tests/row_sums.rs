@@ -20,8 +20,8 @@ fn tolerance(method: &Method, preset: &str) -> f64 {
         (MethodKind::Hemicube, _) => 5e-3,
         // The ray-cast reads low next to the edges the receiver's face shares with the
         // shooter's (the disc form ΔA/(πr² + ΔA) and few samples at grazing angles): worst
-        // 0.19% at the default preset (cells split down to 0.1% of πr²), 10.8% at the fast
-        // one, which splits little and is meant for previews (the 1% is for the
+        // 0.19% at the default preset (cells split down to 0.1% of πr²), 10.8% at the draft
+        // one, which splits little and is meant for previews (the 1% target is for the
         // default).
         (MethodKind::Raycast, "draft") => 0.12,
         (MethodKind::Raycast, "default") => 5e-3,

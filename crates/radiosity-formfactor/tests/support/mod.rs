@@ -26,7 +26,7 @@ pub fn presets() -> Vec<(&'static str, Method)> {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Closed forms (Howell's catalogue of configuration factors, as given in shared/REFERENCE.md).
+// Closed forms (J. R. Howell, "A catalog of radiation heat transfer configuration factors").
 
 /// Parallel, directly opposed equal rectangles a×b at distance c (Howell):
 /// F = 2/(πXY)·{ln√[(1+X²)(1+Y²)/(1+X²+Y²)] + X√(1+Y²)atan(X/√(1+Y²)) + Y√(1+X²)atan(Y/√(1+X²))
