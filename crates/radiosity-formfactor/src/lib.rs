@@ -2,8 +2,9 @@
 //! included, by ray casting, the hemicube or the analytic point-to-polygon formula.
 //!
 //! # Main types
-//! - [`Visibility`]: an obvhs CWBVH over the element triangles, each tagged with its element id;
-//!   closest-hit and occlusion queries with offsets against self-shadowing.
+//! - [`Visibility`]: the element triangles, each tagged with its element id, that the hemicube
+//!   draws, and an obvhs CWBVH over the occluders that rays meet; closest-hit and occlusion
+//!   queries with offsets against self-shadowing. Built by [`VisibilityBuilder`].
 //! - [`Shooter`]: the shooting patch, a convex planar polygon.
 //! - [`Receivers`]: receiver points (element centres or element vertices), their normals and the
 //!   element areas, all plain slices of the mesher's structure of arrays.

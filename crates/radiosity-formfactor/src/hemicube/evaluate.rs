@@ -14,7 +14,7 @@ use crate::{GroupLinks, NO_ELEMENT, ReceiverLinks, Receivers, Result, Shooter};
 impl Hemicube {
     /// The shot's values from the pass [`Hemicube::render`] just drew. Receivers within
     /// `near_field` (scene units) of the shooter's centroid take rays (see
-    /// [`HemicubeParams::near_field_radii`]; grouped receivers use the parameter directly).
+    /// [`crate::HemicubeParams::near_field_radii`]; grouped receivers use the parameter directly).
     pub(super) fn receiver_values(
         &mut self,
         vis: &Visibility,

@@ -58,7 +58,7 @@ impl Hemicube {
     /// A shot to receivers in groups, after [`Hemicube::render`] drew the groups: a group
     /// hidden from the shooter's centre gets nothing; one in plain view gives its elements the
     /// classic value by reciprocity if it lies wholly beyond [`GROUP_FAR_RADII`] (with
-    /// [`HemicubeParams::reciprocity`]), else their exact values; in a group partly hidden,
+    /// [`crate::HemicubeParams::reciprocity`]), else their exact values; in a group partly hidden,
     /// each element looks its centre up in the z-buffer (shadow-map style, against its own
     /// plane), so that shadows stay as sharp as the elements, and the visible elements share
     /// the group's classic value, or take their exact values. Within the near field, rays.

@@ -48,7 +48,7 @@ pub(crate) struct Hemicube {
     covered: Vec<f32>,
     /// The buffers only shots to grouped receivers use.
     group: GroupCache,
-    /// With [`HemicubeParams::eyes`]: the parts' values, summed into the shot's.
+    /// With [`crate::HemicubeParams::eyes`]: the parts' values, summed into the shot's.
     part_out: Vec<f32>,
     /// World-from-hemicube axes (tangent, bitangent, normal) of the last pass rendered.
     frame: [Vec3; 3],
@@ -302,6 +302,10 @@ impl Hemicube {
             }
             _ => None,
         };
+        // Three ways to shoot: several eyes, one per part of the shooter (asked for, or chosen
+        // after a first look from the centre); or one eye, for shooters that cannot be cut
+        // into parts (grouped receivers, dark parts, an eye of their own, too many vertices)
+        // and those whose first look says one is enough.
         let can_split = groups.is_none()
             && shooter.dark_parts().is_empty()
             && shooter.eye() == shooter.centroid()
