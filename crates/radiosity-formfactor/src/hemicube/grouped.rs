@@ -89,11 +89,6 @@ impl Hemicube {
                 *far &= distance_squared_to_triangle(centroid, t) >= far_squared;
             }
         }
-        let near_field = AnalyticParams {
-            visibility_rays: p.near_field_rays,
-            seed: p.seed,
-        };
-        let sampler = PolygonSampler::new(shooter.vertices(), shooter.area());
         // Whether a group's pixels were all shown (1), none (0) or some (in between); -1 for
         // a group that covers no pixel centre.
         self.group.shown.clear();
@@ -104,80 +99,33 @@ impl Hemicube {
                 },
             ),
         );
-        let (seen, group_far, group_shown) = (&self.seen, &self.group.far, &self.group.shown);
-        let shown = |k: usize| group_shown[k];
-        let zbuf = ZBuffer {
-            faces: &self.faces,
-            frame: self.frame,
+        let shot = GroupedShot {
+            vis,
+            shooter,
+            receivers,
+            far: &self.group.far,
+            shown: &self.group.shown,
+            areas: g.areas,
+            zbuf: ZBuffer {
+                faces: &self.faces,
+                frame: self.frame,
+                centre,
+                one_sided: !shooter.is_two_sided(),
+            },
+            near_field: AnalyticParams {
+                visibility_rays: p.near_field_rays,
+                seed: p.seed,
+            },
+            sampler: PolygonSampler::new(shooter.vertices(), shooter.area()),
+            centroid,
             centre,
-            one_sided: !shooter.is_two_sided(),
+            reach_squared,
+            plane_tolerance: 4.0 * vis.epsilon(),
+            pixel_angle: 2.0 / p.resolution as f32,
+            reciprocity: p.reciprocity,
         };
-        let reciprocity = p.reciprocity;
-        let plane_tolerance = 4.0 * vis.epsilon();
-        let partly = |f: f32| f > 0.0 && f < 1.0 - 1e-5;
-        let pixel_angle = 2.0 / p.resolution as f32;
-        // Groups that take the classic value: far, with an area, and shown at least in part.
-        let classic = |k: usize| reciprocity && group_far[k] && g.areas[k] > 0.0 && shown(k) > 0.0;
-        // Each receiver's value: for a far group taking the classic value, its weight, the
-        // point kernel cosθi·cosθj/r² from the eye (0 for an element whose centre is
-        // hidden), so that the group's share spreads over its elements the way the light
-        // falls off across it; else its exact value, times what it sees of the shooter.
-        let value = |j: usize, k: usize, pt: Vec3, nrm: Vec3| -> (f32, u64) {
-            let far = group_far[k];
-            let Some(n_i) = shooter.facing_normal(pt) else {
-                return (0.0, 0);
-            };
-            // Near the shooter, and with the eye behind the receiver's plane, visibility
-            // comes from rays. (Far groups seen only from behind are not drawn and get
-            // nothing, though where such a group's plane cuts the shooter its front part does
-            // light it: a ray per element for those costs far more than it corrects, see
-            // `docs/performance.md#design-notes-radiosity-formfactor`.)
-            if (!far && pt.distance_squared(centroid) < reach_squared)
-                || eye_behind(centre, pt, nrm)
-            {
-                return analytic::receiver(&near_field, vis, shooter, &sampler, j, pt, nrm);
-            }
-            let fraction = shown(k);
-            if fraction == 0.0 {
-                return (0.0, 0); // the whole group is hidden
-            }
-            // A group that covers no pixel centre (seen edge-on) gets nothing by
-            // reciprocity, as in the classic hemicube (its neighbours took its pixels'
-            // share: far groups were skipped), nor one in the shooter's plane; other such
-            // groups take exact values and rays.
-            if fraction < 0.0 && (pt - centroid).dot(shooter.normal()) <= plane_tolerance {
-                return (0.0, 0);
-            }
-            let classic = classic(k);
-            let exact = if classic {
-                // (n_i·d/r²)·(−n_j·d/r²) = cosθi·cosθj/r², with no root and in range at
-                // any scene scale.
-                let d = pt - centre;
-                let inv = 1.0 / d.length_squared();
-                (n_i.dot(d) * inv * -nrm.dot(d) * inv).max(0.0)
-            } else {
-                point_to_polygon(pt, nrm, shooter.vertices())
-            };
-            if classic && !partly(fraction) {
-                return (exact, 0);
-            }
-            // Partly hidden or not drawn: this element's own visibility.
-            if exact == 0.0 {
-                return (0.0, 0); // in the shooter's plane, say
-            }
-            let (visible, rays) = if fraction > 0.0 {
-                let reach = look_up_reach(receivers, j, pt.distance(centre) * pixel_angle);
-                match zbuf.look_up(zbuf.to_local(pt), nrm, reach) {
-                    Lookup::SeesPlane => (true, 0),
-                    Lookup::Nearer(item) if item as usize == k => (true, 0),
-                    Lookup::Nearer(_) => (false, 0),
-                    Lookup::Unknown => (vis.is_visible(pt, nrm, centre, n_i), 1),
-                }
-            } else {
-                (vis.is_visible(pt, nrm, centre, n_i), 1)
-            };
-            (if visible { exact } else { 0.0 }, rays)
-        };
+        let (seen, group_far, reciprocity) = (&self.seen, shot.far, shot.reciprocity);
+        let shown = |k: usize| shot.shown[k];
         // Group by group: a far group hidden or not drawn at all (behind the shooter, say)
         // gets nothing, decided before its receivers' data is read (at 100k elements, two
         // thirds of a weak shot's receivers); the others' values go to `member_values`, in
@@ -216,12 +164,12 @@ impl Hemicube {
                     if let (Some(&pt), Some(&nrm)) =
                         (receivers.points.get(j), receivers.normals.get(j))
                     {
-                        let (f, r) = value(j, k, pt, nrm);
+                        let (f, r) = shot.value(j, k, pt, nrm);
                         *v = f;
                         rays += r;
                     }
                 }
-                if classic(k) {
+                if shot.classic(k) {
                     let sum: f32 = values
                         .iter()
                         .zip(ids)
@@ -249,5 +197,114 @@ impl Hemicube {
             }
         }
         rays
+    }
+}
+
+/// What every receiver of one grouped shot reads: the shooter, the groups' state after the
+/// pass, the z-buffer and the near field's settings.
+struct GroupedShot<'a> {
+    vis: &'a Visibility,
+    shooter: &'a Shooter<'a>,
+    receivers: &'a Receivers<'a>,
+    /// Per group: whether it lies wholly beyond [`GROUP_FAR_RADII`].
+    far: &'a [bool],
+    /// Per group: the fraction of its pixels shown (-1: it covers none).
+    shown: &'a [f32],
+    /// Per group: the area its pixels stand for ([`GroupLinks::areas`]).
+    areas: &'a [f32],
+    zbuf: ZBuffer<'a>,
+    near_field: AnalyticParams,
+    sampler: PolygonSampler,
+    centroid: Vec3,
+    centre: Vec3,
+    reach_squared: f32,
+    /// How far in front of the shooter's plane a receiver still counts as in it.
+    plane_tolerance: f32,
+    /// A pixel's width at unit distance, on the top face's finest part.
+    pixel_angle: f32,
+    reciprocity: bool,
+}
+
+impl GroupedShot<'_> {
+    /// Whether group `k` takes the classic value: far, with an area, and shown at least in
+    /// part.
+    fn classic(&self, k: usize) -> bool {
+        self.reciprocity && self.far[k] && self.areas[k] > 0.0 && self.shown[k] > 0.0
+    }
+
+    /// Receiver `j`'s value (at `pt`, normal `nrm`, in group `k`) and the rays it traced: for
+    /// a far group taking the classic value, its weight, the point kernel cosθi·cosθj/r² from
+    /// the eye (0 for an element whose centre is hidden), so that the group's share spreads
+    /// over its elements the way the light falls off across it; else its exact value, times
+    /// what it sees of the shooter.
+    fn value(&self, j: usize, k: usize, pt: Vec3, nrm: Vec3) -> (f32, u64) {
+        let partly = |f: f32| f > 0.0 && f < 1.0 - 1e-5;
+        let far = self.far[k];
+        let Some(n_i) = self.shooter.facing_normal(pt) else {
+            return (0.0, 0);
+        };
+        // Near the shooter, and with the eye behind the receiver's plane, visibility
+        // comes from rays. (Far groups seen only from behind are not drawn and get
+        // nothing, though where such a group's plane cuts the shooter its front part does
+        // light it: a ray per element for those costs far more than it corrects, see
+        // `docs/performance.md#design-notes-radiosity-formfactor`.)
+        if (!far && pt.distance_squared(self.centroid) < self.reach_squared)
+            || eye_behind(self.centre, pt, nrm)
+        {
+            return analytic::receiver(
+                &self.near_field,
+                self.vis,
+                self.shooter,
+                &self.sampler,
+                j,
+                pt,
+                nrm,
+            );
+        }
+        let fraction = self.shown[k];
+        if fraction == 0.0 {
+            return (0.0, 0); // the whole group is hidden
+        }
+        // A group that covers no pixel centre (seen edge-on) gets nothing by
+        // reciprocity, as in the classic hemicube (its neighbours took its pixels'
+        // share: far groups were skipped), nor one in the shooter's plane; other such
+        // groups take exact values and rays.
+        if fraction < 0.0 && (pt - self.centroid).dot(self.shooter.normal()) <= self.plane_tolerance
+        {
+            return (0.0, 0);
+        }
+        let classic = self.classic(k);
+        let exact = if classic {
+            // (n_i·d/r²)·(−n_j·d/r²) = cosθi·cosθj/r², with no root and in range at
+            // any scene scale.
+            let d = pt - self.centre;
+            let inv = 1.0 / d.length_squared();
+            (n_i.dot(d) * inv * -nrm.dot(d) * inv).max(0.0)
+        } else {
+            point_to_polygon(pt, nrm, self.shooter.vertices())
+        };
+        if classic && !partly(fraction) {
+            return (exact, 0);
+        }
+        // Partly hidden or not drawn: this element's own visibility.
+        if exact == 0.0 {
+            return (0.0, 0); // in the shooter's plane, say
+        }
+        let (visible, rays) = if fraction > 0.0 {
+            let reach = look_up_reach(
+                self.receivers,
+                j,
+                pt.distance(self.centre) * self.pixel_angle,
+            );
+            match self.zbuf.look_up(self.zbuf.to_local(pt), nrm, reach) {
+                Lookup::SeesPlane => (true, 0),
+                Lookup::Nearer(item) if item as usize == k => (true, 0),
+                Lookup::Nearer(_) => (false, 0),
+                Lookup::Unknown => (self.vis.is_visible(pt, nrm, self.centre, n_i), 1),
+            }
+        } else {
+            (self.vis.is_visible(pt, nrm, self.centre, n_i), 1)
+        };
+        (if visible { exact } else { 0.0 }, rays)
     }
 }
