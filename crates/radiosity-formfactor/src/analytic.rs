@@ -3,9 +3,11 @@
 
 use glam::{Vec3, Vec4};
 
-use crate::geometry::{MAX_SHOOTER_VERTICES, Shooter, clip_to_half_space};
+use crate::geometry::clip_to_half_space;
 use crate::sampling::{PolygonSampler, Rng, grid_side, hash3};
 use crate::visibility::Visibility;
+use crate::{Error, Result};
+use crate::{MAX_SHOOTER_VERTICES, Shooter};
 
 /// Settings of the analytic estimator.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -19,7 +21,7 @@ pub struct AnalyticParams {
 
 impl AnalyticParams {
     /// Few visibility rays: exact where nothing occludes, noisy in penumbrae.
-    pub const fn fast() -> Self {
+    pub const fn draft() -> Self {
         Self {
             visibility_rays: 4,
             seed: 0x0a7a_1e71,
@@ -27,7 +29,7 @@ impl AnalyticParams {
     }
 
     /// Many visibility rays: the reference setting.
-    pub const fn accurate() -> Self {
+    pub const fn high() -> Self {
         Self {
             visibility_rays: 64,
             seed: 0x0a7a_1e71,
@@ -35,9 +37,22 @@ impl AnalyticParams {
     }
 }
 
+impl AnalyticParams {
+    /// Checks the settings' ranges.
+    pub fn validate(&self) -> Result<()> {
+        if self.visibility_rays > 1 << 20 {
+            return Err(Error::BadParameter {
+                name: "visibility rays",
+                value: self.visibility_rays as f64,
+            });
+        }
+        Ok(())
+    }
+}
+
 impl Default for AnalyticParams {
-    /// 25 visibility rays per receiver (a 5×5 grid of strata): with 16, single elements in
-    /// the Cornell box's penumbrae read up to 5.4% off the path tracer.
+    /// 25 visibility rays per receiver (a 5×5 grid of strata): fewer leave single elements in
+    /// penumbrae visibly off (`docs/performance.md#design-notes-radiosity-formfactor`).
     fn default() -> Self {
         Self {
             visibility_rays: 25,
@@ -291,7 +306,7 @@ mod tests {
     use glam::vec3;
 
     /// Differential area parallel to an a×b rectangle at distance c below one corner
-    /// (Howell's catalogue, REFERENCE.md): F = (1/2π)[A/√(1+A²)·atan(B/√(1+A²)) + B/√(1+B²)·atan(A/√(1+B²))].
+    /// (Howell's catalogue): F = (1/2π)[A/√(1+A²)·atan(B/√(1+A²)) + B/√(1+B²)·atan(A/√(1+B²))].
     fn corner(a: f64, b: f64, c: f64) -> f64 {
         let (x, y) = (a / c, b / c);
         let sx = (1.0 + x * x).sqrt();
@@ -355,11 +370,11 @@ mod tests {
             vec3(1.0, 1.0, 1.0),
             vec3(1.0, 0.0, 1.0),
         ];
-        let down = Shooter::try_new(0, &v, false).unwrap();
+        let down = Shooter::new(0, &v, false).unwrap();
         assert!(down.normal().z < 0.0);
         assert!(point_to_shooter(Vec3::ZERO, Vec3::Z, &down) > 0.13);
         assert_eq!(point_to_shooter(vec3(0.0, 0.0, 2.0), -Vec3::Z, &down), 0.0);
-        let both = Shooter::try_new(0, &v, true).unwrap();
+        let both = Shooter::new(0, &v, true).unwrap();
         assert!(point_to_shooter(vec3(0.0, 0.0, 2.0), -Vec3::Z, &both) > 0.13);
     }
 }

@@ -38,11 +38,11 @@ fn vertex_form_factor(method: Method, scene: &Scene, n: usize, top: usize) -> f6
     let normals = vec![Vec3::Z; points.len()];
     let receivers = Receivers::at_vertices(&points, &normals, &scene.areas, &offsets, &links);
     receivers.validate().unwrap();
-    let mut ff = FormFactors::try_new(method).unwrap();
+    let mut ff = FormFactors::new(method).unwrap();
     let mut out = vec![0.0; points.len()];
     let mut total = 0.0;
     for i in scene.surfaces[top].clone() {
-        let shooter = Shooter::try_new(i as u32, &scene.polys[i], false).unwrap();
+        let shooter = Shooter::new(i as u32, &scene.polys[i], false).unwrap();
         ff.shoot(&vis, &shooter, &receivers, &mut out).unwrap();
         total += out
             .iter()
@@ -88,7 +88,7 @@ fn shots_are_bit_identical_on_one_and_two_threads() {
     let vis = scene.visibility();
     let receivers = scene.receivers();
     let light = CEILING_LIGHT;
-    let shooter = Shooter::try_new(3, &light, false).unwrap();
+    let shooter = Shooter::new(3, &light, false).unwrap();
     for kind in MethodKind::ALL {
         let run = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new()
@@ -96,7 +96,7 @@ fn shots_are_bit_identical_on_one_and_two_threads() {
                 .build()
                 .unwrap();
             pool.install(|| {
-                let mut ff = FormFactors::try_new(Method::new(kind)).unwrap();
+                let mut ff = FormFactors::new(Method::new(kind)).unwrap();
                 let mut out = vec![0.0f32; receivers.len()];
                 let report = ff.shoot(&vis, &shooter, &receivers, &mut out).unwrap();
                 // A second shot through the same buffers gives the same bits.
@@ -127,13 +127,9 @@ fn degenerate_input_is_refused_or_gives_zero() {
     let receivers = scene.receivers();
     let floor = &scene.polys[0];
     for kind in MethodKind::ALL {
-        for method in [
-            Method::fast(kind),
-            Method::new(kind),
-            Method::accurate(kind),
-        ] {
-            let mut ff = FormFactors::try_new(method).unwrap();
-            let shooter = Shooter::try_new(0, floor, false).unwrap();
+        for method in [Method::draft(kind), Method::new(kind), Method::high(kind)] {
+            let mut ff = FormFactors::new(method).unwrap();
+            let shooter = Shooter::new(0, floor, false).unwrap();
             // Wrong output length.
             let mut short = vec![0.0; receivers.len() - 1];
             assert!(matches!(
@@ -143,12 +139,7 @@ fn degenerate_input_is_refused_or_gives_zero() {
             // No receivers at all.
             let none = Receivers::at_element_centres(&[], &[], &[]);
             let report = ff
-                .shoot(
-                    &Visibility::try_new(&[], &[]).unwrap(),
-                    &shooter,
-                    &none,
-                    &mut [],
-                )
+                .shoot(&Visibility::empty(), &shooter, &none, &mut [])
                 .unwrap();
             assert_eq!(report.n_receivers, 0);
             // Receivers behind a one-sided shooter, and in its plane, get nothing.
@@ -156,7 +147,7 @@ fn degenerate_input_is_refused_or_gives_zero() {
             let normals = [Vec3::Z, Vec3::Z];
             let areas = [0.25, 0.25];
             let behind = Receivers::at_element_centres(&points, &normals, &areas);
-            let empty = Visibility::try_new(&[], &[]).unwrap();
+            let empty = Visibility::empty();
             let mut out = [1.0; 2];
             ff.shoot(&empty, &shooter, &behind, &mut out).unwrap();
             assert_eq!(out, [0.0, 0.0], "{kind}");
@@ -167,7 +158,7 @@ fn degenerate_input_is_refused_or_gives_zero() {
         resolution: 3,
         ..Default::default()
     };
-    assert!(FormFactors::try_new(Method::Hemicube(bad)).is_err());
+    assert!(FormFactors::new(Method::Hemicube(bad)).is_err());
     assert!(matches!(
         "radiance".parse::<MethodKind>(),
         Err(Error::UnknownMethod { .. })
@@ -181,14 +172,14 @@ fn degenerate_input_is_refused_or_gives_zero() {
 fn methods_agree_on_the_rows_of_a_cornell_room() {
     // One shot from a 0.2 × 0.2 light under the ceiling of a room with two boxes: the share of
     // the light's power reaching each surface, F_i→S = Σ_{j∈S} F_ji·A_j/A_i, from every method
-    // against the analytic method's accurate preset (the oracle), on surfaces receiving > 2%.
+    // against the analytic method's high preset (the oracle), on surfaces receiving > 2%.
     let scene = cornell_room(0.05);
     let vis = scene.visibility();
     let receivers = scene.receivers();
     let light = CEILING_LIGHT;
-    let shooter = Shooter::try_new(0, &light, false).unwrap();
+    let shooter = Shooter::new(0, &light, false).unwrap();
     let row = |method: Method| {
-        let mut ff = FormFactors::try_new(method).unwrap();
+        let mut ff = FormFactors::new(method).unwrap();
         let mut out = vec![0.0f32; receivers.len()];
         ff.shoot(&vis, &shooter, &receivers, &mut out).unwrap();
         let per_surface: Vec<f64> = scene
@@ -203,16 +194,16 @@ fn methods_agree_on_the_rows_of_a_cornell_room() {
             .collect();
         per_surface
     };
-    let oracle = row(Method::accurate(MethodKind::Analytic));
+    let oracle = row(Method::high(MethodKind::Analytic));
     let total: f64 = oracle.iter().sum();
     assert!((total - 1.0).abs() < 0.01, "closed room, row sum {total}");
     for kind in MethodKind::ALL {
         let got = row(Method::new(kind));
         let tol = match kind {
-            // The tolerances (measured: analytic within 0.09% of its accurate
+            // The accuracy targets (measured: analytic within 0.09% of its high
             // preset, ray-cast 0.16%).
             MethodKind::Analytic => 0.002,
-            MethodKind::RayCast => 0.01,
+            MethodKind::Raycast => 0.01,
             // One hemicube sees shadows as a point light at the light's centre casts them:
             // 2.4% too much light on the floor (`eyes: 1`, checked below). The default's
             // automatic eyes render 3 × 3 for this light (its radius times the mean inverse
@@ -298,8 +289,8 @@ fn a_receiver_whose_plane_cuts_the_shooter_takes_the_part_in_front() {
     let receivers = scene.receivers();
     let square = &scene.outlines[floor];
     for (name, method) in presets() {
-        let mut ff = FormFactors::try_new(method).unwrap();
-        let shooter = Shooter::try_new(0, square, false).unwrap();
+        let mut ff = FormFactors::new(method).unwrap();
+        let shooter = Shooter::new(0, square, false).unwrap();
         let mut out = vec![0.0; receivers.len()];
         ff.shoot(&vis, &shooter, &receivers, &mut out).unwrap();
         let (mut ours, mut truth) = (0.0f64, 0.0f64);
@@ -310,14 +301,14 @@ fn a_receiver_whose_plane_cuts_the_shooter_takes_the_part_in_front() {
             ours += out[e] as f64;
             truth += exact as f64;
             let err = out[e] / exact - 1.0;
-            // The tolerances: analytic 0.2%, hemicube 2%, per receiver. Ray-cast is a
+            // The accuracy targets: analytic 0.2%, hemicube 2%, per receiver. Ray-cast is a
             // Monte Carlo estimate per receiver (standard deviation over 200 seeds 1.0% at its
-            // default samples here, 12% with `fast`; 1.8% and 23% when it sampled the whole
+            // default samples here, 12% with `draft`; 1.8% and 23% when it sampled the whole
             // square; unbiased within 0.05% and 0.6%): its mean is checked below.
             let tolerance = match method.kind() {
                 MethodKind::Analytic => 0.002,
                 MethodKind::Hemicube => 0.02,
-                MethodKind::RayCast => continue,
+                MethodKind::Raycast => continue,
             };
             assert!(
                 err.abs() <= tolerance,
@@ -328,7 +319,7 @@ fn a_receiver_whose_plane_cuts_the_shooter_takes_the_part_in_front() {
             );
         }
         // The face's form factor to the square (its elements have equal areas): ray-cast
-        // within 1% at its default samples (3% with `fast`, as for the closed forms).
+        // within 1% at its default samples (3% with `draft`, as for the closed forms).
         let err = ours / truth - 1.0;
         eprintln!(
             "{} {name}: the face's mean {:+.2}%",
@@ -336,8 +327,8 @@ fn a_receiver_whose_plane_cuts_the_shooter_takes_the_part_in_front() {
             100.0 * err
         );
         let tolerance = match (method.kind(), name) {
-            (MethodKind::RayCast, "fast") => 0.03,
-            (MethodKind::RayCast, _) => 0.01,
+            (MethodKind::Raycast, "draft") => 0.03,
+            (MethodKind::Raycast, _) => 0.01,
             _ => 0.002,
         };
         assert!(
@@ -356,7 +347,7 @@ fn a_receiver_whose_plane_cuts_the_shooter_takes_the_part_in_front() {
 #[test]
 fn hemicube_eyes_partition_the_shooter() {
     let (scene, bottom, _) = opposed_squares(1.0, 8);
-    let vis = Visibility::try_new(&[], &[]).unwrap();
+    let vis = Visibility::empty();
     let receivers = scene.receivers();
     let square = [
         vec3(-0.5, -0.5, 1.0),
@@ -372,13 +363,13 @@ fn hemicube_eyes_partition_the_shooter() {
         })
         .collect();
     for (name, poly) in [("square", &square[..]), ("hexagon", &hexagon[..])] {
-        let shooter = Shooter::try_new(0, poly, false).unwrap();
+        let shooter = Shooter::new(0, poly, false).unwrap();
         for eyes in 1..=4 {
             let method = Method::Hemicube(HemicubeParams {
                 eyes,
                 ..Default::default()
             });
-            let mut ff = FormFactors::try_new(method).unwrap();
+            let mut ff = FormFactors::new(method).unwrap();
             let mut out = vec![0.0; receivers.len()];
             ff.shoot(&vis, &shooter, &receivers, &mut out).unwrap();
             for e in scene.surfaces[bottom].clone() {

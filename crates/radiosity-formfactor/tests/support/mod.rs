@@ -8,6 +8,7 @@ use std::ops::Range;
 use glam::{Vec3, vec3};
 use radiosity_formfactor::{
     FormFactors, GroupLinks, Method, MethodKind, NO_ELEMENT, Receivers, Shooter, Visibility,
+    VisibilityBuilder,
 };
 
 /// Every method at every preset, named: the set each test runs over.
@@ -16,16 +17,16 @@ pub fn presets() -> Vec<(&'static str, Method)> {
         .into_iter()
         .flat_map(|k| {
             [
-                ("fast", Method::fast(k)),
+                ("draft", Method::draft(k)),
                 ("default", Method::new(k)),
-                ("accurate", Method::accurate(k)),
+                ("high", Method::high(k)),
             ]
         })
         .collect()
 }
 
 // ---------------------------------------------------------------------------------------------
-// Closed forms (Howell's catalogue of configuration factors, as given in shared/REFERENCE.md).
+// Closed forms (J. R. Howell, "A catalog of radiation heat transfer configuration factors").
 
 /// Parallel, directly opposed equal rectangles a×b at distance c (Howell):
 /// F = 2/(πXY)·{ln√[(1+X²)(1+Y²)/(1+X²+Y²)] + X√(1+Y²)atan(X/√(1+Y²)) + Y√(1+X²)atan(Y/√(1+X²))
@@ -252,7 +253,6 @@ impl Scene {
             tris.push(*t);
             ids.push(NO_ELEMENT);
         }
-        let mut vis = Visibility::try_new(&tris, &ids).expect("valid scene");
         let mut occluders = Vec::new();
         for outline in &self.outlines {
             for k in 1..outline.len() - 1 {
@@ -260,9 +260,11 @@ impl Scene {
             }
         }
         occluders.extend_from_slice(&self.blockers);
-        vis.set_occluders(&occluders, &vec![false; occluders.len()])
-            .expect("valid occluders");
-        vis
+        let flags = vec![false; occluders.len()];
+        VisibilityBuilder::from_triangles(&tris, &ids)
+            .occluders(&occluders, &flags)
+            .build()
+            .expect("valid scene")
     }
 
     /// Receivers at every element centre.
@@ -300,12 +302,12 @@ impl Scene {
     pub fn gather_from(&self, method: Method, vis: &Visibility, surface: usize) -> (Vec<f64>, u64) {
         let receivers = self.receivers();
         receivers.validate().expect("valid receivers");
-        let mut ff = FormFactors::try_new(method).expect("valid method");
+        let mut ff = FormFactors::new(method).expect("valid method");
         let mut out = vec![0.0f32; receivers.len()];
         let mut sum = vec![0.0f64; receivers.len()];
         let mut rays = 0;
         for i in self.surfaces[surface].clone() {
-            let shooter = Shooter::try_new(i as u32, &self.polys[i], false).expect("valid shooter");
+            let shooter = Shooter::new(i as u32, &self.polys[i], false).expect("valid shooter");
             rays += ff
                 .shoot(vis, &shooter, &receivers, &mut out)
                 .expect("shot")
@@ -443,11 +445,11 @@ pub fn receiver_row_sums(
     patches: &[[Vec3; 4]],
     receivers: &Receivers<'_>,
 ) -> Vec<f64> {
-    let mut ff = FormFactors::try_new(method).expect("valid method");
+    let mut ff = FormFactors::new(method).expect("valid method");
     let mut out = vec![0.0f32; receivers.len()];
     let mut sum = vec![0.0f64; receivers.len()];
     for (i, poly) in patches.iter().enumerate() {
-        let shooter = Shooter::try_new(i as u32, poly, false).expect("valid shooter");
+        let shooter = Shooter::new(i as u32, poly, false).expect("valid shooter");
         ff.shoot(vis, &shooter, receivers, &mut out).expect("shot");
         for (s, f) in sum.iter_mut().zip(&out) {
             *s += *f as f64;

@@ -108,7 +108,7 @@ fn buried_parts(mesh: &Mesh, patch: PatchId, buried: &[ElementId]) -> Vec<Vec<Ve
         let both: Vec<Vec3> = a.0.iter().chain(&b.0).copied().collect();
         let hull = convex_hull_in_plane(&both, normal);
         let area = a.1 + b.1;
-        let fits = Shooter::try_new(patch.0, &hull, false)
+        let fits = Shooter::new(patch.0, &hull, false)
             .is_ok_and(|hull| hull.area() <= area * (1.0 + 1e-4));
         fits.then_some((hull, area))
     };
@@ -200,7 +200,7 @@ fn is_buried(vis: &Visibility, p: Vec3, n: Vec3, ray_length: f32) -> bool {
         .all(|&d| match vis.closest_hit(origin, d, ray_length) {
             None => false,
             Some(hit) => {
-                let [a, b, c] = vis.occluders()[hit.triangle_idx as usize];
+                let [a, b, c] = vis.occluders()[hit.occluder_idx as usize];
                 (b - a).cross(c - a).dot(d) > 0.0
             }
         })

@@ -110,8 +110,7 @@ impl Solver {
         scene.validate()?;
         options.stop.validate()?;
         let tiers = Tiers::new(options.method)?;
-        let form_factors = FormFactors::try_new(tiers.full)?;
-        let no_visibility = shooting::no_visibility()?;
+        let form_factors = FormFactors::new(tiers.full)?;
         let shooting = ShootingState::build(&mesh, form_factors)?;
         let mut solution = Solution::new(&mesh, &shooting.geometry.leaves.areas);
         let shot_totals = ShotTotals::new(mesh.n_patches());
@@ -135,7 +134,7 @@ impl Solver {
             energy,
             stats: Stats::default(),
             shooting: Some(shooting),
-            no_visibility,
+            no_visibility: Visibility::empty(),
             shot_totals,
             refine_passes_done: 0,
         })

@@ -31,14 +31,14 @@ impl SolverOptions {
     pub fn from_scene(scene: &Scene) -> Self {
         let s = &scene.solver;
         let kind = match s.form_factors {
-            FormFactorMethod::Raycast => MethodKind::RayCast,
+            FormFactorMethod::Raycast => MethodKind::Raycast,
             FormFactorMethod::Hemicube => MethodKind::Hemicube,
             FormFactorMethod::Analytic => MethodKind::Analytic,
         };
         let mut method = match s.quality {
-            Quality::Draft => Method::fast(kind),
+            Quality::Draft => Method::draft(kind),
             Quality::Default => Method::new(kind),
-            Quality::High => Method::accurate(kind),
+            Quality::High => Method::high(kind),
         };
         set_seed(&mut method, s.seed);
         Self {
@@ -194,10 +194,10 @@ fn coarsened(method: Method, level: u32) -> Method {
             }
             Method::Hemicube(p)
         }
-        Method::RayCast(mut p) => {
+        Method::Raycast(mut p) => {
             p.samples_per_steradian /= f as f32;
             p.max_samples = (p.max_samples / f).max(p.min_samples.max(1));
-            Method::RayCast(p)
+            Method::Raycast(p)
         }
         Method::Analytic(mut p) => {
             p.visibility_rays = (p.visibility_rays / f).max(4);
@@ -208,7 +208,7 @@ fn coarsened(method: Method, level: u32) -> Method {
 
 fn set_seed(method: &mut Method, seed: u64) {
     match method {
-        Method::RayCast(p) => p.seed = seed,
+        Method::Raycast(p) => p.seed = seed,
         Method::Hemicube(p) => p.seed = seed,
         Method::Analytic(p) => p.seed = seed,
     }

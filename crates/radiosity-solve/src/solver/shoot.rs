@@ -186,7 +186,7 @@ fn shooter<'a>(
     hemicube: bool,
 ) -> Result<Shooter<'a>> {
     // Every mesh face is one-sided: a two-sided polygon is meshed as two faces.
-    let shooter = Shooter::try_new(p as u32, mesh.patch_corners(PatchId(p as u32)), false)?;
+    let shooter = Shooter::new(p as u32, mesh.patch_corners(PatchId(p as u32)), false)?;
     Ok(match burial.open_centroid[p] {
         Some(eye) if hemicube => shooter.with_eye(eye).with_dark_parts(&burial.dark_parts[p]),
         _ => shooter,

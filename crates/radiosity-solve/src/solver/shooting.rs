@@ -104,7 +104,7 @@ impl ShootingState {
     ) -> Result<&'a mut Self> {
         match slot {
             Some(state) => Ok(state),
-            None => Ok(slot.insert(Self::build(mesh, FormFactors::try_new(method)?)?)),
+            None => Ok(slot.insert(Self::build(mesh, FormFactors::new(method)?)?)),
         }
     }
 
@@ -117,7 +117,7 @@ impl ShootingState {
     ) -> Result<&'a mut Self> {
         let form_factors = match slot.take() {
             Some(old) => old.form_factors,
-            None => FormFactors::try_new(method)?,
+            None => FormFactors::new(method)?,
         };
         Ok(slot.insert(Self::build(mesh, form_factors)?))
     }
@@ -144,25 +144,17 @@ fn visibility(
         .iter()
         .map(|e| leaf_of[e.index()])
         .collect();
-    let mut visibility = Visibility::with_occluders_indexed(
-        mesh.positions().to_vec(),
-        indices,
-        &tags,
-        triangles,
-        &occluders.back_to_back,
-    )?;
     let back_to_back: Vec<bool> = display
         .triangle_element
         .iter()
         .map(|e| mesh.element_two_sided()[e.index()])
         .collect();
-    visibility.set_back_to_back(&back_to_back)?;
-    Ok(visibility)
-}
-
-/// An empty visibility structure: what the solver shows while its shooting state is released.
-pub(super) fn no_visibility() -> Result<Visibility> {
-    Ok(Visibility::try_new(&[], &[])?)
+    Ok(
+        Visibility::builder(mesh.positions().to_vec(), indices, &tags)
+            .back_to_back(&back_to_back)
+            .occluders(triangles, &occluders.back_to_back)
+            .build()?,
+    )
 }
 
 impl LeafGeometry {
