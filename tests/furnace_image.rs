@@ -4,19 +4,20 @@
 
 mod support;
 
-use std::ops::ControlFlow;
-
-use radiosity::display::{self, RenderOptions, Shading};
+use radiosity::display::{RenderOptions, Shading};
 use radiosity::scene::FormFactorMethod;
+use radiosity::solve::Stop;
 use radiosity::{Scene, Session};
 
 fn furnace() -> Session {
-    let mut scene = Scene::load(support::scene_path("furnace.json")).unwrap();
-    scene.mesh.elements = Some(150);
-    scene.solver.form_factors = FormFactorMethod::Analytic;
-    scene.solver.stop = 1e-6;
-    let mut session = Session::new(scene).unwrap();
-    session.solve(|_| ControlFlow::Continue(())).unwrap();
+    let scene = Scene::load(support::scene_path("furnace.json")).unwrap();
+    let mut session = Session::builder(scene)
+        .elements(150)
+        .form_factors(FormFactorMethod::Analytic)
+        .stop(Stop::below(1e-6))
+        .build()
+        .unwrap();
+    session.solve().unwrap();
     session
 }
 
@@ -32,10 +33,10 @@ fn the_furnace_exr_is_le_over_one_minus_rho_in_every_pixel() {
         let options = RenderOptions {
             shading,
             supersampling: 2,
+            ..RenderOptions::new(camera)
         };
-        let image = session.render(&camera, &options, false);
-        let path = dir.join(format!("furnace-{}.exr", shading.name()));
-        display::write_exr(&path, &image).unwrap();
+        let path = dir.join(format!("furnace-{shading}.exr"));
+        session.render(&options).unwrap().save(&path).unwrap();
         let read = image::open(&path).unwrap().into_rgb32f();
         assert_eq!(read.dimensions(), (48, 48));
         for p in read.pixels() {
@@ -43,11 +44,7 @@ fn the_furnace_exr_is_le_over_one_minus_rho_in_every_pixel() {
                 worst = worst.max((c / 2.0 - 1.0).abs());
             }
         }
-        assert!(
-            worst < 2e-3,
-            "{}: worst relative error {worst}",
-            shading.name()
-        );
+        assert!(worst < 2e-3, "{shading}: worst relative error {worst}");
     }
     eprintln!("furnace EXR: worst relative pixel error {worst:.2e}");
 }
@@ -61,14 +58,15 @@ fn wireframe_draws_element_edges_over_black() {
     let options = RenderOptions {
         shading: Shading::Wireframe,
         supersampling: 1,
+        ..RenderOptions::new(camera)
     };
-    let image = session.render(&camera, &options, false);
+    let image = session.render(&options).unwrap();
     let lit = image
-        .pixels
+        .pixels()
         .iter()
         .filter(|p| p.max_element() > 0.0)
         .count();
     // Lines, not surfaces: some pixels, far from all.
     assert!(lit > 64 && lit < 64 * 64 / 2, "{lit} lit pixels");
-    assert!(image.pixels.iter().all(|p| p.x == 0.0 || p.x == 1.0));
+    assert!(image.pixels().iter().all(|p| p.x == 0.0 || p.x == 1.0));
 }

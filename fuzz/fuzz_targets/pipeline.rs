@@ -7,8 +7,7 @@
 
 use libfuzzer_sys::fuzz_target;
 use radiosity_display::{
-    Boundary, DisplayOptions, ExportOptions, Highlights, RenderOptions, Report, Shaded, Shading,
-    SolverSummary, render, write_bake,
+    BakeOptions, Boundary, DisplayOptions, Exposure, RenderOptions, Shading, Solution,
 };
 use radiosity_fuzz::{TinyScene, check_scene, check_solver, scratch};
 use radiosity_mesh::Mesh;
@@ -52,8 +51,11 @@ fuzz_target!(|tiny: TinyScene| {
         },
         ambient: tiny.output & 8 == 0,
     };
-    let shaded = Shaded::from_solver(&solver, &options);
-    let bake = shaded.to_bake(solver.mesh(), &scene);
+    let solution = match Solution::new(&scene, &solver, &options) {
+        Ok(solution) => solution,
+        Err(e) => panic!("the solver's own scene is refused: {e}\n{json}"),
+    };
+    let bake = solution.bake();
     for object in &bake.objects {
         for l in &object.radiance {
             assert!(
@@ -64,33 +66,28 @@ fuzz_target!(|tiny: TinyScene| {
         }
     }
     let ext = ["glb", "ply", "ply", "obj"][usize::from(tiny.output % 4)];
-    let export = ExportOptions {
-        exposure_scale: bake.auto_exposure(),
+    let export = BakeOptions {
+        exposure: Exposure::Auto,
         ascii: tiny.output % 4 == 2,
     };
-    let _ = write_bake(&dir.join(format!("bake.{ext}")), &bake, &export);
-    let report = Report {
-        objects: shaded.object_summaries(solver.mesh(), &scene),
-        solver: SolverSummary::from_solver(&solver),
-    };
-    let _ = report.to_json();
-    let render_mesh = shaded.to_render_mesh(solver.mesh(), &scene);
-    let highlights = Highlights::new(&scene, &solver, &shaded);
+    let _ = bake.save_with(dir.join(format!("bake.{ext}")), &export);
+    let _ = solution.report().to_json();
     let shading = [
         Shading::Constant,
         Shading::Flat,
         Shading::Gouraud,
         Shading::Wireframe,
     ][usize::from(tiny.output / 16 % 4)];
-    let image = render(
-        &render_mesh,
-        &scene.camera,
-        &RenderOptions {
-            shading,
-            supersampling: 1 + u32::from(tiny.output / 64 % 2),
-        },
-        &|f| highlights.at(f),
-    );
+    let render = RenderOptions {
+        shading,
+        supersampling: 1 + u32::from(tiny.output / 64 % 2),
+        specular: true,
+        ..RenderOptions::new(scene.camera)
+    };
+    let image = match solution.render(&render) {
+        Ok(image) => image,
+        Err(e) => panic!("a valid scene's camera is refused: {e}\n{json}"),
+    };
     for y in 0..scene.camera.height {
         for x in 0..scene.camera.width {
             let p = image.pixel(x, y);

@@ -275,19 +275,17 @@ pub fn compare_points(
 /// Our render of the solution at the reference image's size, from the scene's camera, as
 /// `radiosity render` draws it (Gouraud, 4×4 samples per pixel, no highlights).
 pub fn render(scene: &Scene, solver: &Solver, reference: &Reference) -> Image {
-    use radiosity_display::{DisplayOptions, RenderOptions, Shaded};
+    use radiosity_display::{DisplayOptions, RenderOptions, Solution};
     let (width, height) = (reference.image.width, reference.image.height);
-    let shaded = Shaded::from_solver(solver, &DisplayOptions::default());
-    let mesh = shaded.to_render_mesh(solver.mesh(), scene);
+    let solution = Solution::new(scene, solver, &DisplayOptions::default()).unwrap();
     let mut camera = scene.camera;
     camera.width = width;
     camera.height = height;
-    let image =
-        radiosity_display::render(&mesh, &camera, &RenderOptions::default(), &|_| Vec3::ZERO);
+    let image = solution.render(&RenderOptions::new(camera)).unwrap();
     Image {
         width,
         height,
-        pixels: image.pixels,
+        pixels: image.into_pixels(),
     }
 }
 

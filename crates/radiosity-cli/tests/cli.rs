@@ -585,7 +585,7 @@ fn bad_flags_exit_2_naming_the_value() {
                 "--camera-target",
                 "0.5,0.5,0.95",
             ],
-            "equals its target",
+            "equals position",
         ),
         (
             vec!["bake", "scenes/missing.json", "-o", s(&glb)],
@@ -890,4 +890,46 @@ fn requests_beyond_the_machine_are_refused_with_the_numbers() {
         "{}",
         stderr(&o)
     );
+}
+
+#[test]
+fn images_beyond_the_machine_are_refused_at_once_with_the_numbers() {
+    let dir = out_dir("image_too_large");
+    let out = dir.join("big.png");
+    // 4096² pixels at 16×16 samples each: 2³² samples, every value within the flags' ranges.
+    let started = std::time::Instant::now();
+    let o = radiosity(&[
+        "render",
+        "scenes/furnace.json",
+        "-o",
+        s(&out),
+        "--width",
+        "4096",
+        "--height",
+        "4096",
+        "--supersampling",
+        "16",
+    ]);
+    assert!(started.elapsed() < std::time::Duration::from_secs(1));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("4096×4096 pixels at 16×16 samples"), "{err}");
+    assert!(err.contains("4294967296 samples"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    // A 16384×16384 camera in the scene file, at the default 4×4 samples: the same count.
+    let text = std::fs::read_to_string(repo().join("scenes/furnace.json")).unwrap();
+    let mut scene: serde_json::Value = serde_json::from_str(&text).unwrap();
+    scene["camera"]["width"] = 16384.into();
+    scene["camera"]["height"] = 16384.into();
+    scene.as_object_mut().unwrap().remove("$schema");
+    let path = dir.join("huge_camera.json");
+    std::fs::write(&path, scene.to_string()).unwrap();
+    let started = std::time::Instant::now();
+    let o = radiosity(&["render", s(&path), "-o", s(&out)]);
+    assert!(started.elapsed() < std::time::Duration::from_secs(1));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("16384×16384 pixels at 4×4 samples"), "{err}");
+    assert!(!out.exists());
+    assert!(temporaries(&dir).is_empty());
 }

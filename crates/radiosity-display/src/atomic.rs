@@ -1,18 +1,42 @@
 //! Whole-or-nothing file output: write beside the target under a unique temporary name,
-//! flush to disk, then rename over the target.
+//! flush to disk, then rename over the target. The temporary names in use are listed, so a
+//! program ending abruptly (a panic hook that exits) can remove them: [`remove_unfinished`].
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::error::{Error, Result};
 
 static COUNTER: AtomicU64 = AtomicU64::new(0);
 
+/// The temporary files being written now.
+static UNFINISHED: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// Removes the temporary files of writes still under way, so that a process ending now leaves
+/// no partial file behind (the targets are untouched: a write replaces its target only when
+/// complete). For a panic hook that exits the process; the writes themselves then fail.
+pub fn remove_unfinished() {
+    let unfinished = UNFINISHED.lock().unwrap_or_else(|e| e.into_inner());
+    for tmp in unfinished.iter() {
+        let _ = std::fs::remove_file(tmp);
+    }
+}
+
+fn set_unfinished(tmp: &Path, unfinished: bool) {
+    let mut list = UNFINISHED.lock().unwrap_or_else(|e| e.into_inner());
+    if unfinished {
+        list.push(tmp.to_owned());
+    } else {
+        list.retain(|p| p != tmp);
+    }
+}
+
 /// The temporary name used while `path` is written: hidden, in the same folder (so the
 /// rename cannot cross file systems), unique per process and call.
-pub fn temporary_path(path: &Path) -> PathBuf {
+fn temporary_path(path: &Path) -> PathBuf {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -32,6 +56,7 @@ pub fn write_atomically(
         path: path.to_owned(),
         source,
     };
+    set_unfinished(&tmp, true);
     let result = (|| {
         let file = File::create(&tmp)?;
         let mut out = BufWriter::new(file);
@@ -41,6 +66,7 @@ pub fn write_atomically(
         drop(out);
         std::fs::rename(&tmp, path)
     })();
+    set_unfinished(&tmp, false);
     if let Err(e) = result {
         let _ = std::fs::remove_file(&tmp);
         return Err(io(e));

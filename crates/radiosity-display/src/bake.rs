@@ -1,6 +1,12 @@
-//! A baked mesh: per-object vertices with outgoing radiance, ready to export or render.
+//! A baked mesh: per-object vertices with outgoing radiance, ready to export or render, and
+//! the exposure that turns radiance into display colours.
+
+use std::path::Path;
 
 use glam::Vec3;
+
+use crate::error::{Error, Result};
+use crate::export::{write_glb, write_obj, write_ply};
 
 /// One scene object's display mesh: welded within smooth surfaces, duplicated across creases
 /// and material boundaries.
@@ -56,21 +62,93 @@ impl Bake {
     }
 }
 
-/// How display colours are scaled from radiance.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// How display colours are scaled from radiance, for bakes and images alike.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub enum Exposure {
-    /// Brightest non-emitting surface at 1 ([`Bake::auto_exposure`]).
+    /// Chosen from the data: the brightest non-emitting vertex at 1 for a bake
+    /// ([`Bake::auto_exposure`]), the 99th percentile of luminance at 1 for an image
+    /// ([`Image::auto_exposure`](crate::Image::auto_exposure)).
+    #[default]
     Auto,
     /// Photographic exposure value: colours are radiance × 2^EV.
     Ev(f32),
 }
 
 impl Exposure {
-    /// The linear scale from radiance to display colour.
-    pub fn scale(self, bake: &Bake) -> f32 {
+    /// The linear scale from radiance to display colour, with `auto` for [`Exposure::Auto`].
+    pub(crate) fn scale(self, auto: impl FnOnce() -> f32) -> f32 {
         match self {
-            Exposure::Auto => bake.auto_exposure(),
+            Exposure::Auto => auto(),
             Exposure::Ev(ev) => ev.exp2(),
+        }
+    }
+}
+
+/// The file formats a [`Bake`] is written in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum BakeFormat {
+    /// glTF 2.0 binary (`.glb`): one node and mesh per object, vertex colours and radiance.
+    Glb,
+    /// PLY (`.ply`), binary little-endian or ASCII: all objects in one vertex list.
+    Ply,
+    /// Wavefront OBJ (`.obj`) with vertex colours, and a white material library beside it.
+    Obj,
+}
+
+impl BakeFormat {
+    /// Every format, in the order of [`BakeFormat::EXTENSIONS`].
+    pub const ALL: [BakeFormat; 3] = [Self::Glb, Self::Ply, Self::Obj];
+    /// The extensions understood, without dots, lower case (any case is accepted).
+    pub const EXTENSIONS: &'static [&'static str] = &["glb", "ply", "obj"];
+
+    /// The format `path`'s extension names (like `image::ImageFormat::from_path`).
+    pub fn from_path(path: impl AsRef<Path>) -> Result<Self> {
+        let path = path.as_ref();
+        match_extension(path, Self::EXTENSIONS, &Self::ALL).ok_or_else(|| Error::UnknownFormat {
+            path: path.to_owned(),
+            what: "bake",
+            expected: Self::EXTENSIONS,
+        })
+    }
+}
+
+/// The entry of `values` whose extension in `extensions` (same order) `path` has, ignoring
+/// case.
+pub(crate) fn match_extension<T: Copy>(
+    path: &Path,
+    extensions: &[&str],
+    values: &[T],
+) -> Option<T> {
+    let ext = path.extension()?.to_string_lossy().to_ascii_lowercase();
+    let k = extensions.iter().position(|e| *e == ext)?;
+    values.get(k).copied()
+}
+
+/// How to write a bake.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BakeOptions {
+    /// From radiance to display colour.
+    pub exposure: Exposure,
+    /// PLY only: ASCII instead of binary little-endian.
+    pub ascii: bool,
+}
+
+impl Bake {
+    /// Writes the bake to `path` in the format its extension names ([`BakeFormat::from_path`]),
+    /// with automatic exposure; whole or not at all.
+    pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
+        self.save_with(path, &BakeOptions::default())
+    }
+
+    /// Writes the bake to `path` in the format its extension names, with `options`.
+    pub fn save_with(&self, path: impl AsRef<Path>, options: &BakeOptions) -> Result<()> {
+        let path = path.as_ref();
+        let format = BakeFormat::from_path(path)?;
+        let scale = options.exposure.scale(|| self.auto_exposure());
+        match format {
+            BakeFormat::Glb => write_glb(path, self, scale),
+            BakeFormat::Ply => write_ply(path, self, scale, options.ascii),
+            BakeFormat::Obj => write_obj(path, self, scale),
         }
     }
 }
@@ -116,6 +194,7 @@ mod tests {
             }],
         };
         assert_eq!(bake.auto_exposure(), 0.5);
-        assert_eq!(Exposure::Ev(-1.0).scale(&bake), 0.5);
+        assert_eq!(Exposure::Ev(-1.0).scale(|| bake.auto_exposure()), 0.5);
+        assert_eq!(Exposure::Auto.scale(|| bake.auto_exposure()), 0.5);
     }
 }

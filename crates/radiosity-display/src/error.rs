@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-/// Why an output could not be written.
+/// Why an output could not be made or written.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
@@ -23,12 +23,14 @@ pub enum Error {
         message: String,
     },
     /// The output's extension names no format this crate writes.
-    #[error("{}: unknown output format (expected {expected})", path.display())]
+    #[error("{}: unknown {what} format (expected {})", path.display(), dotted(expected))]
     UnknownFormat {
         /// The output file.
         path: PathBuf,
-        /// The extensions that are understood.
-        expected: &'static str,
+        /// What was to be written ("bake", "image").
+        what: &'static str,
+        /// The extensions that are understood, without their dots.
+        expected: &'static [&'static str],
     },
     /// The data does not fit the format (for example more vertices than its indices address).
     #[error("{}: {message}", path.display())]
@@ -38,6 +40,44 @@ pub enum Error {
         /// What does not fit.
         message: String,
     },
+    /// An image would need more memory than allowed (or more samples than 32-bit indices
+    /// count); nothing was allocated.
+    #[error(
+        "rendering {width}×{height} pixels at {supersampling}×{supersampling} samples each \
+         needs {samples} samples and about {bytes} bytes, more than the limit of {limit} \
+         bytes{}; use a smaller image or less supersampling",
+        if *samples > u128::from(u32::MAX) { " (and more than 32-bit indices count)" } else { "" }
+    )]
+    ImageTooLarge {
+        /// Image width, pixels.
+        width: u32,
+        /// Image height, pixels.
+        height: u32,
+        /// Samples per pixel along each axis.
+        supersampling: u32,
+        /// Samples in all.
+        samples: u128,
+        /// Estimated bytes for the samples and the image.
+        bytes: u128,
+        /// The memory limit in force, bytes.
+        limit: u64,
+    },
+    /// Values that do not belong together: pixels that do not fill an image's size, a
+    /// radiosity per leaf of another mesh, a scene that is not the solver's.
+    #[error("{0}")]
+    Mismatch(String),
+    /// The camera cannot form an image.
+    #[error(transparent)]
+    Scene(#[from] radiosity_scene::Error),
+}
+
+/// `["glb", "ply"]` as ".glb, .ply".
+fn dotted(extensions: &[&str]) -> String {
+    extensions
+        .iter()
+        .map(|e| format!(".{e}"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// The crate's result type.

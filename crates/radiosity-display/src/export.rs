@@ -11,34 +11,6 @@ use crate::atomic::write_atomically;
 use crate::bake::{Bake, srgb_u8};
 use crate::error::{Error, Result};
 
-/// How to write a bake.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ExportOptions {
-    /// Linear scale from radiance to display colour (see [`crate::Exposure::scale`]).
-    pub exposure_scale: f32,
-    /// PLY only: ASCII instead of binary little-endian.
-    pub ascii: bool,
-}
-
-/// The formats [`write_bake`] chooses from by extension.
-pub const BAKE_EXTENSIONS: &str = ".glb, .ply or .obj";
-
-/// Writes `bake` to `path` in the format its extension names.
-pub fn write_bake(path: &Path, bake: &Bake, options: &ExportOptions) -> Result<()> {
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase());
-    match ext.as_deref() {
-        Some("glb") => write_glb(path, bake, options.exposure_scale),
-        Some("ply") => write_ply(path, bake, options.exposure_scale, options.ascii),
-        Some("obj") => write_obj(path, bake, options.exposure_scale),
-        _ => Err(Error::UnknownFormat {
-            path: path.to_owned(),
-            expected: BAKE_EXTENSIONS,
-        }),
-    }
-}
-
 fn display_colour(radiance: Vec3, scale: f32) -> Vec3 {
     (radiance * scale).clamp(Vec3::ZERO, Vec3::ONE)
 }
@@ -54,7 +26,7 @@ fn push_vec3s(bin: &mut Vec<u8>, values: impl Iterator<Item = Vec3>) {
 /// glTF 2.0 binary: one node and mesh per object, POSITION, NORMAL, COLOR_0 (linear radiance
 /// × exposure, clamped to [0, 1]), `_RADIANCE` (linear radiance), u32 indices, and an unlit
 /// white material so viewers show the baked light as it is.
-pub fn write_glb(path: &Path, bake: &Bake, exposure_scale: f32) -> Result<()> {
+pub(crate) fn write_glb(path: &Path, bake: &Bake, exposure_scale: f32) -> Result<()> {
     let mut bin: Vec<u8> = Vec::new();
     let mut views = Vec::new();
     let mut accessors = Vec::new();
@@ -186,7 +158,7 @@ pub fn write_glb(path: &Path, bake: &Bake, exposure_scale: f32) -> Result<()> {
 /// PLY: per vertex `float x y z`, `float nx ny nz`, `uchar red green blue` (exposure, then
 /// sRGB), `float radiance_r radiance_g radiance_b` (linear L = B/π); faces as
 /// `list uchar int vertex_indices`. All objects in one file.
-pub fn write_ply(path: &Path, bake: &Bake, exposure_scale: f32, ascii: bool) -> Result<()> {
+pub(crate) fn write_ply(path: &Path, bake: &Bake, exposure_scale: f32, ascii: bool) -> Result<()> {
     let n_vertices = bake.n_vertices();
     if i32::try_from(n_vertices).is_err() {
         return Err(Error::TooLarge {
@@ -256,7 +228,7 @@ pub fn write_ply(path: &Path, bake: &Bake, exposure_scale: f32, ascii: bool) -> 
 
 /// OBJ + MTL: `v x y z r g b` with linear colours after exposure (clamped to [0, 1]), `vn`,
 /// one `o` per object, and a white material library beside it.
-pub fn write_obj(path: &Path, bake: &Bake, exposure_scale: f32) -> Result<()> {
+pub(crate) fn write_obj(path: &Path, bake: &Bake, exposure_scale: f32) -> Result<()> {
     let mtl_path = path.with_extension("mtl");
     let mtl_name = mtl_path
         .file_name()

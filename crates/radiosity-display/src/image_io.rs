@@ -1,4 +1,4 @@
-//! Images to files: linear radiance to OpenEXR, tone-mapped sRGB to PNG.
+//! Images and their files: linear radiance to OpenEXR, tone-mapped sRGB to PNG.
 
 use std::io::{Cursor, Write};
 use std::path::Path;
@@ -6,9 +6,136 @@ use std::path::Path;
 use glam::Vec3;
 
 use crate::atomic::write_atomically;
-use crate::bake::srgb_u8;
+use crate::bake::{Exposure, match_extension, srgb_u8};
 use crate::error::{Error, Result};
-use crate::raster::Image;
+
+/// Linear RGB image of outgoing radiance, W·sr⁻¹·m⁻², row-major from the top-left pixel.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Image {
+    width: u32,
+    height: u32,
+    pixels: Vec<Vec3>,
+}
+
+impl Image {
+    /// An image of `width × height` pixels, row-major from the top-left; refuses a pixel count
+    /// that does not match the size.
+    pub fn new(width: u32, height: u32, pixels: Vec<Vec3>) -> Result<Self> {
+        if u64::from(width) * u64::from(height) != pixels.len() as u64 {
+            return Err(Error::Mismatch(format!(
+                "{} pixels do not fill an image of {width}×{height}",
+                pixels.len()
+            )));
+        }
+        Ok(Self {
+            width,
+            height,
+            pixels,
+        })
+    }
+
+    /// Width in pixels.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height in pixels.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// The `width × height` pixels, row-major from the top-left.
+    pub fn pixels(&self) -> &[Vec3] {
+        &self.pixels
+    }
+
+    /// The pixels, giving up the image.
+    pub fn into_pixels(self) -> Vec<Vec3> {
+        self.pixels
+    }
+
+    /// The pixel at column `x`, row `y` (row 0 at the top). Panics outside the image, as
+    /// slice indexing does (`image`'s `get_pixel` likewise).
+    pub fn pixel(&self, x: u32, y: u32) -> Vec3 {
+        assert!(
+            x < self.width && y < self.height,
+            "pixel ({x}, {y}) outside the image"
+        );
+        self.pixels[y as usize * self.width as usize + x as usize]
+    }
+
+    /// Automatic exposure: the scale that puts the 99th percentile of the lit pixels'
+    /// luminance at 1, so a few bright emitters clip and the rest keeps its contrast.
+    pub fn auto_exposure(&self) -> f32 {
+        let mut lum: Vec<f32> = self
+            .pixels
+            .iter()
+            .map(|&p| luminance(p))
+            .filter(|l| *l > 0.0 && l.is_finite())
+            .collect();
+        if lum.is_empty() {
+            return 1.0;
+        }
+        let k = ((lum.len() - 1) as f32 * 0.99) as usize;
+        let (_, p99, _) = lum.select_nth_unstable_by(k, f32::total_cmp);
+        1.0 / *p99
+    }
+
+    /// Writes the image to `path` in the format its extension names
+    /// ([`ImageFormat::from_path`]), PNG with automatic exposure and clamping; whole or not at
+    /// all.
+    pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
+        self.save_with(path, &ImageOptions::default())
+    }
+
+    /// Writes the image to `path` in the format its extension names, with `options` (which
+    /// only PNG uses: EXR keeps linear radiance).
+    pub fn save_with(&self, path: impl AsRef<Path>, options: &ImageOptions) -> Result<()> {
+        let path = path.as_ref();
+        match ImageFormat::from_path(path)? {
+            ImageFormat::Exr => write_exr(path, self),
+            ImageFormat::Png => {
+                let scale = options.exposure.scale(|| self.auto_exposure());
+                write_png(path, self, scale, options.tonemap)
+            }
+        }
+    }
+}
+
+/// The file formats an [`Image`] is written in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ImageFormat {
+    /// OpenEXR (`.exr`), 32-bit float RGB: linear radiance as it is.
+    Exr,
+    /// PNG (`.png`), 8-bit sRGB after exposure and a tone curve.
+    Png,
+}
+
+impl ImageFormat {
+    /// Every format, in the order of [`ImageFormat::EXTENSIONS`].
+    pub const ALL: [ImageFormat; 2] = [Self::Exr, Self::Png];
+    /// The extensions understood, without dots, lower case (any case is accepted).
+    pub const EXTENSIONS: &'static [&'static str] = &["exr", "png"];
+
+    /// The format `path`'s extension names (like `image::ImageFormat::from_path`).
+    pub fn from_path(path: impl AsRef<Path>) -> Result<Self> {
+        let path = path.as_ref();
+        match_extension(path, Self::EXTENSIONS, &Self::ALL).ok_or_else(|| Error::UnknownFormat {
+            path: path.to_owned(),
+            what: "image",
+            expected: Self::EXTENSIONS,
+        })
+    }
+}
+
+/// How to write an image.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ImageOptions {
+    /// PNG only: from radiance to display value before the tone curve.
+    pub exposure: Exposure,
+    /// PNG only: the tone curve.
+    pub tonemap: Tonemap,
+}
 
 /// The curve that maps exposed radiance to display values in [0, 1] for PNG.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -55,54 +182,45 @@ pub fn luminance(c: Vec3) -> f32 {
     c.dot(Vec3::new(0.2126, 0.7152, 0.0722))
 }
 
-/// Automatic exposure for an image: the scale that puts the 99th percentile of the lit
-/// pixels' luminance at 1, so a few bright emitters clip and the rest keeps its contrast.
-pub fn auto_exposure(image: &Image) -> f32 {
-    let mut lum: Vec<f32> = image
-        .pixels
-        .iter()
-        .map(|&p| luminance(p))
-        .filter(|l| *l > 0.0 && l.is_finite())
-        .collect();
-    if lum.is_empty() {
-        return 1.0;
-    }
-    let k = ((lum.len() - 1) as f32 * 0.99) as usize;
-    let (_, p99, _) = lum.select_nth_unstable_by(k, f32::total_cmp);
-    1.0 / *p99
-}
-
 /// Writes linear radiance as a 32-bit float RGB OpenEXR file.
-pub fn write_exr(path: &Path, image: &Image) -> Result<()> {
+fn write_exr(path: &Path, image: &Image) -> Result<()> {
     let data: Vec<f32> = image.pixels.iter().flat_map(|p| p.to_array()).collect();
-    let buffer = image::Rgb32FImage::from_raw(image.width, image.height, data)
-        .expect("the pixel count matches the size");
+    let buffer = ::image::Rgb32FImage::from_raw(image.width, image.height, data)
+        .ok_or_else(|| mismatch(path))?;
     encode(
         path,
-        image::DynamicImage::ImageRgb32F(buffer),
-        image::ImageFormat::OpenExr,
+        ::image::DynamicImage::ImageRgb32F(buffer),
+        ::image::ImageFormat::OpenExr,
     )
 }
 
 /// Writes an 8-bit sRGB PNG: radiance × `exposure_scale`, then `tonemap`, then the sRGB
 /// transfer function.
-pub fn write_png(path: &Path, image: &Image, exposure_scale: f32, tonemap: Tonemap) -> Result<()> {
+fn write_png(path: &Path, image: &Image, exposure_scale: f32, tonemap: Tonemap) -> Result<()> {
     let data: Vec<u8> = image
         .pixels
         .iter()
         .flat_map(|p| (*p * exposure_scale).to_array())
         .map(|c| srgb_u8(tonemap.apply(c)))
         .collect();
-    let buffer = image::RgbImage::from_raw(image.width, image.height, data)
-        .expect("the pixel count matches the size");
+    let buffer = ::image::RgbImage::from_raw(image.width, image.height, data)
+        .ok_or_else(|| mismatch(path))?;
     encode(
         path,
-        image::DynamicImage::ImageRgb8(buffer),
-        image::ImageFormat::Png,
+        ::image::DynamicImage::ImageRgb8(buffer),
+        ::image::ImageFormat::Png,
     )
 }
 
-fn encode(path: &Path, image: image::DynamicImage, format: image::ImageFormat) -> Result<()> {
+/// An [`Image`]'s fields always agree, so this is an encoder's refusal in other words.
+fn mismatch(path: &Path) -> Error {
+    Error::Encode {
+        path: path.to_owned(),
+        message: "the pixels do not fill the image's size".to_owned(),
+    }
+}
+
+fn encode(path: &Path, image: ::image::DynamicImage, format: ::image::ImageFormat) -> Result<()> {
     let mut bytes = Cursor::new(Vec::new());
     image
         .write_to(&mut bytes, format)
@@ -135,11 +253,8 @@ mod tests {
     fn auto_exposure_puts_the_99th_percentile_at_one() {
         let mut pixels: Vec<Vec3> = (1..=100).map(|i| Vec3::splat(i as f32)).collect();
         pixels.push(Vec3::ZERO);
-        let img = Image {
-            width: 101,
-            height: 1,
-            pixels,
-        };
-        assert!((auto_exposure(&img) - 1.0 / 99.0).abs() < 1e-6);
+        let img = Image::new(101, 1, pixels).unwrap();
+        assert!((img.auto_exposure() - 1.0 / 99.0).abs() < 1e-6);
+        assert!(Image::new(2, 2, vec![Vec3::ZERO; 3]).is_err());
     }
 }

@@ -4,21 +4,29 @@
 //! shading, with an extra term for Phong highlights (Phong 1975); images are written as linear
 //! OpenEXR or tone-mapped PNG.
 //!
-//! From a solved [`radiosity_solve::Solver`], [`Shaded`] gives radiosity at the vertices (the
-//! area-weighted mean of the elements around each vertex within one smooth surface,
+//! From a solved [`radiosity_solve::Solver`], a [`Solution`] gives radiosity at the vertices
+//! (the area-weighted mean of the elements around each vertex within one smooth surface,
 //! extrapolated at a surface's boundary, see [`Boundary`]) and builds the [`Bake`], the
-//! [`RenderMesh`] and the per-object means of a [`Report`]. [`Highlights`] adds the
-//! view-dependent Phong term Is on top of the radiosity, which computes Ia + Id globally.
+//! [`RenderMesh`] and image ([`Solution::render`]) and the per-object means of a [`Report`].
+//! [`Highlights`] adds the view-dependent Phong term Is on top of the radiosity, which
+//! computes Ia + Id globally.
 //!
-//! Every file is written under a temporary name and renamed when complete, so a failed or
-//! interrupted run leaves no partial file.
+//! Outputs are saved like the `image` crate's: [`Bake::save`], [`Image::save`] and
+//! [`Report::save`] choose the format from the extension ([`BakeFormat::from_path`],
+//! [`ImageFormat::from_path`]); `save_with` takes [`BakeOptions`] or [`ImageOptions`], both
+//! with one [`Exposure`]. Every file is written under a temporary name and renamed when
+//! complete, so a failed or interrupted run leaves no partial file.
+//!
+//! Sizes are checked before allocating: [`render`] refuses an image the machine cannot hold
+//! ([`Error::ImageTooLarge`]). Work runs on rayon's global pool; run inside a rayon
+//! `pool.install(..)` to choose threads (results are the same bits on any number).
 //!
 //! Units: radiance values are outgoing radiance L = B/π in W·sr⁻¹·m⁻², linear RGB; display
 //! colours are radiance × an exposure scale ([`Exposure`]).
 //!
 //! ```
 //! use glam::Vec3;
-//! use radiosity_display::{Bake, BakedObject, ExportOptions, write_bake};
+//! use radiosity_display::{Bake, BakeOptions, BakedObject};
 //!
 //! let bake = Bake {
 //!     objects: vec![BakedObject {
@@ -32,7 +40,7 @@
 //! };
 //! let path = std::path::Path::new("../../target/radiosity-doc-floor.ply");
 //! # std::fs::create_dir_all("../../target").ok();
-//! write_bake(path, &bake, &ExportOptions { exposure_scale: bake.auto_exposure(), ascii: true })?;
+//! bake.save_with(path, &BakeOptions { ascii: true, ..BakeOptions::default() })?;
 //! # std::fs::remove_file(path).ok();
 //! # Ok::<(), radiosity_display::Error>(())
 //! ```
@@ -43,17 +51,22 @@ mod bake;
 mod error;
 mod export;
 mod image_io;
+mod progress;
 mod raster;
+mod render;
 mod report;
+mod shade;
+mod solution;
 mod specular;
 mod vertex;
 
-pub use atomic::{temporary_path, write_atomically};
-pub use bake::{Bake, BakedObject, Exposure, srgb_encode, srgb_u8};
+pub use atomic::{remove_unfinished, write_atomically};
+pub use bake::{Bake, BakeFormat, BakeOptions, BakedObject, Exposure, srgb_encode, srgb_u8};
 pub use error::{Error, Result};
-pub use export::{BAKE_EXTENSIONS, ExportOptions, write_bake, write_glb, write_obj, write_ply};
-pub use image_io::{Tonemap, auto_exposure, luminance, write_exr, write_png};
-pub use raster::{Fragment, Image, RenderMesh, RenderOptions, Shading, render};
-pub use report::{Report, SolverSummary, write_report};
+pub use image_io::{Image, ImageFormat, ImageOptions, Tonemap, luminance};
+pub use progress::{shots_per_second, step_json_line};
+pub use render::{Fragment, RenderMesh, RenderOptions, Shading, render};
+pub use report::{Report, SolverSummary};
+pub use solution::{DisplayOptions, ObjectSummary, Solution, SolutionValues};
 pub use specular::Highlights;
-pub use vertex::{Boundary, DisplayOptions, ObjectSummary, Shaded, vertex_radiosity};
+pub use vertex::{Boundary, vertex_radiosity};

@@ -7,8 +7,8 @@ use radiosity_solve::Solver;
 use serde_json::json;
 
 use crate::atomic::write_atomically;
-use crate::error::Result;
-use crate::vertex::ObjectSummary;
+use crate::error::{Error, Result};
+use crate::solution::ObjectSummary;
 
 /// The solver's side of a [`Report`].
 #[derive(Clone, Debug, PartialEq)]
@@ -54,7 +54,7 @@ impl SolverSummary {
     }
 }
 
-/// What `--report` writes.
+/// Per-object means and the solver's numbers, as `radiosity --report` writes them.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Report {
     /// One entry per scene object, in scene order.
@@ -72,7 +72,7 @@ impl Report {
         json!({
             "objects": self.objects.iter().map(|o| json!({
                 "name": o.name,
-                "material": o.material,
+                "material": o.materials.join(", "),
                 "area": o.area,
                 "n_elements": o.n_elements,
                 "radiosity": o.radiosity.to_array(),
@@ -92,11 +92,15 @@ impl Report {
             }
         })
     }
-}
 
-/// Writes `report` as pretty JSON to `path`, whole or not at all.
-pub fn write_report(path: &Path, report: &Report) -> Result<()> {
-    let mut bytes = serde_json::to_vec_pretty(&report.to_json()).expect("a JSON value serialises");
-    bytes.push(b'\n');
-    write_atomically(path, |w| w.write_all(&bytes))
+    /// Writes the report as pretty JSON to `path`, whole or not at all.
+    pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
+        let path = path.as_ref();
+        let mut bytes = serde_json::to_vec_pretty(&self.to_json()).map_err(|e| Error::Encode {
+            path: path.to_owned(),
+            message: e.to_string(),
+        })?;
+        bytes.push(b'\n');
+        write_atomically(path, |w| w.write_all(&bytes))
+    }
 }

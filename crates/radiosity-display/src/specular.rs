@@ -18,11 +18,11 @@
 use glam::Vec3;
 use radiosity_formfactor::Visibility;
 use radiosity_mesh::PatchId;
-use radiosity_scene::{LightKind, PointSource, Scene, Specular};
-use radiosity_solve::{Solver, lights::spot_falloff};
+use radiosity_scene::{LightKind, PointSource, Specular};
+use radiosity_solve::lights::spot_falloff;
 
-use crate::raster::Fragment;
-use crate::vertex::Shaded;
+use crate::render::Fragment;
+use crate::solution::Solution;
 
 /// A source of highlights.
 #[derive(Clone, Copy, Debug)]
@@ -39,7 +39,8 @@ enum Source {
     },
 }
 
-/// The highlight term for [`crate::render`]'s `extra` closure: `&|f| highlights.at(f)`.
+/// The highlight term for [`crate::render`]'s `extra` closure: `&|f| highlights.at(f)`
+/// ([`Solution::render`] adds it when asked).
 #[derive(Debug)]
 pub struct Highlights<'a> {
     visibility: &'a Visibility,
@@ -50,9 +51,10 @@ pub struct Highlights<'a> {
 }
 
 impl<'a> Highlights<'a> {
-    /// The highlights of `scene`'s lights and emissive patches on the triangles of `shaded`
-    /// (the display triangulation of `solver`'s mesh), shadowed with the solver's visibility.
-    pub fn new(scene: &Scene, solver: &'a Solver, shaded: &Shaded) -> Self {
+    /// The highlights of the scene's lights and emissive patches on the display triangles of
+    /// `solution`, shadowed with the solver's visibility.
+    pub fn new(solution: &Solution<'a>) -> Self {
+        let (scene, solver) = (solution.scene(), solution.solver());
         let mesh = solver.mesh();
         let mut sources: Vec<Source> = scene
             .lights
@@ -78,8 +80,9 @@ impl<'a> Highlights<'a> {
                 });
             }
         }
-        let triangle_specular = shaded
-            .display
+        let triangle_specular = solution
+            .values()
+            .display_mesh()
             .triangle_element
             .iter()
             .map(|e| {

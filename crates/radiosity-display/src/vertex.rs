@@ -1,6 +1,5 @@
-//! From a radiosity solution per leaf element to what is displayed: radiosity at the vertices
-//! (for Gouraud shading and vertex-colour bakes), per-element and per-object radiance, and the
-//! [`Bake`] and [`RenderMesh`] built from them.
+//! Radiosity at the vertices of a mesh's display triangulation, from the radiosity of its leaf
+//! elements (for Gouraud shading and vertex-colour bakes).
 //!
 //! A vertex takes the area-weighted mean radiosity of the leaf elements around it. The mesher
 //! never shares a vertex across a crease or a material boundary, so the mean stays within one
@@ -9,16 +8,12 @@
 //! the manner of 2·B_element − B_interior clamped at 0 (Cohen & Wallace 1993): from each
 //! element around the vertex along a least-squares gradient of its neighbourhood, which is
 //! that rule on a regular grid and stays defined on any mesh. On a regular grid both rules
-//! reproduce a linear field exactly inside; only the extrapolation does at the boundary. Measured on a floor under a point light against the closed form
-//! (`tests/vertex_radiosity.rs` of this crate), extrapolation is the closer of the two.
+//! reproduce a linear field exactly inside; only the extrapolation does at the boundary.
+//! Against the closed form of a floor under a point light (`tests/vertex_radiosity.rs` of
+//! this crate), extrapolation is the closer of the two.
 
-use glam::{DVec3, Vec3};
+use glam::DVec3;
 use radiosity_mesh::{DisplayMesh, ElementId, Mesh, VertexId};
-use radiosity_scene::Scene;
-use radiosity_solve::Solver;
-
-use crate::bake::{Bake, BakedObject};
-use crate::raster::RenderMesh;
 
 /// How vertices on a surface's boundary get their radiosity.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -31,26 +26,6 @@ pub enum Boundary {
     /// B_interior the value at the corner opposite the vertex. The default (measured closer).
     #[default]
     Extrapolate,
-}
-
-/// What to display of a solver's state.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct DisplayOptions {
-    /// The boundary rule for vertex radiosity.
-    pub boundary: Boundary,
-    /// Add the ambient term of Cohen et al. 1988 (ρ × the unshot power spread over the
-    /// scene), so that an unfinished solution looks like the converged one. Zero once
-    /// converged.
-    pub ambient: bool,
-}
-
-impl Default for DisplayOptions {
-    fn default() -> Self {
-        Self {
-            boundary: Boundary::Extrapolate,
-            ambient: true,
-        }
-    }
 }
 
 /// Vertex radiosity over a mesh's display triangulation, W·m⁻² per channel, indexed by
@@ -155,7 +130,7 @@ pub fn vertex_radiosity(
 }
 
 /// Position of every leaf in [`Mesh::leaves`], by element id (`u32::MAX` for split parents).
-fn leaf_index(mesh: &Mesh) -> Vec<u32> {
+pub(crate) fn leaf_index(mesh: &Mesh) -> Vec<u32> {
     let mut index = vec![u32::MAX; mesh.n_elements()];
     for (k, e) in mesh.leaves().iter().enumerate() {
         index[e.index()] = k as u32;
@@ -287,188 +262,4 @@ fn boundary_vertices(n_vertices: usize, display: &DisplayMesh) -> Vec<bool> {
         }
     }
     on_boundary
-}
-
-/// A solution ready to display: radiosity per leaf and per vertex, with the display
-/// triangulation they refer to. Build it with [`Shaded::from_solver`] (or [`Shaded::new`]
-/// from any per-leaf radiosity), then ask for a [`Bake`], a [`RenderMesh`] or per-object
-/// means.
-#[derive(Clone, Debug)]
-pub struct Shaded {
-    /// Radiosity B of each leaf, W·m⁻², in [`Mesh::leaves`] order.
-    pub leaf_radiosity: Vec<DVec3>,
-    /// Radiosity at each mesh vertex, W·m⁻², indexed by [`VertexId`].
-    pub vertex_radiosity: Vec<DVec3>,
-    /// The conforming triangulation of the leaves.
-    pub display: DisplayMesh,
-}
-
-/// Area-weighted means over one scene object.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ObjectSummary {
-    /// The object's name.
-    pub name: String,
-    /// Its materials' names, in order of first use, joined by ", ".
-    pub material: String,
-    /// Area, square scene units.
-    pub area: f64,
-    /// Number of leaf elements.
-    pub n_elements: usize,
-    /// Area-weighted mean radiosity, W·m⁻².
-    pub radiosity: DVec3,
-    /// Area-weighted mean outgoing radiance L = B/π, W·sr⁻¹·m⁻².
-    pub radiance: DVec3,
-}
-
-impl Shaded {
-    /// Vertex radiosity for `leaf_radiosity` (in [`Mesh::leaves`] order) on `mesh`.
-    pub fn new(mesh: &Mesh, leaf_radiosity: Vec<DVec3>, boundary: Boundary) -> Self {
-        assert_eq!(
-            leaf_radiosity.len(),
-            mesh.n_leaves(),
-            "one radiosity per leaf"
-        );
-        let display = mesh.display();
-        let vertex_radiosity = vertex_radiosity(mesh, &display, &leaf_radiosity, boundary);
-        Self {
-            leaf_radiosity,
-            vertex_radiosity,
-            display,
-        }
-    }
-
-    /// The solver's current solution (with the ambient term if `options.ambient`).
-    pub fn from_solver(solver: &Solver, options: &DisplayOptions) -> Self {
-        let leaf_radiosity = if options.ambient {
-            solver.radiosity_with_ambient()
-        } else {
-            solver.radiosity().to_vec()
-        };
-        Self::new(solver.mesh(), leaf_radiosity, options.boundary)
-    }
-
-    /// Per scene object: area, element count and area-weighted mean radiosity and radiance.
-    pub fn object_summaries(&self, mesh: &Mesh, scene: &Scene) -> Vec<ObjectSummary> {
-        let n = scene.objects.len();
-        let mut area = vec![0.0f64; n];
-        let mut count = vec![0usize; n];
-        let mut sum = vec![DVec3::ZERO; n];
-        for (k, e) in mesh.leaves().iter().enumerate() {
-            let o = mesh.element_object()[e.index()] as usize;
-            let a = f64::from(mesh.element_areas()[e.index()]);
-            area[o] += a;
-            count[o] += 1;
-            sum[o] += self.leaf_radiosity[k] * a;
-        }
-        scene
-            .objects
-            .iter()
-            .enumerate()
-            .map(|(o, object)| {
-                let mut materials: Vec<&str> = Vec::new();
-                for p in &object.polygons {
-                    let name = scene.material(p.material).name.as_str();
-                    if !materials.contains(&name) {
-                        materials.push(name);
-                    }
-                }
-                let radiosity = if area[o] > 0.0 {
-                    sum[o] / area[o]
-                } else {
-                    DVec3::ZERO
-                };
-                ObjectSummary {
-                    name: object.name.clone(),
-                    material: materials.join(", "),
-                    area: area[o],
-                    n_elements: count[o],
-                    radiosity,
-                    radiance: radiosity / std::f64::consts::PI,
-                }
-            })
-            .collect()
-    }
-
-    /// One [`BakedObject`] per scene object (objects without elements are empty), with
-    /// outgoing radiance L = B/π at the vertices.
-    pub fn to_bake(&self, mesh: &Mesh, scene: &Scene) -> Bake {
-        let mut objects: Vec<BakedObject> = scene
-            .objects
-            .iter()
-            .map(|o| BakedObject {
-                name: o.name.clone(),
-                ..BakedObject::default()
-            })
-            .collect();
-        // Per object, mesh vertex → local index, filled as triangles reach the vertex.
-        let mut local = vec![u32::MAX; mesh.n_vertices()];
-        let mut local_owner = vec![u32::MAX; mesh.n_vertices()];
-        for (t, &e) in self
-            .display
-            .triangles
-            .iter()
-            .zip(&self.display.triangle_element)
-        {
-            let o = mesh.element_object()[e.index()];
-            let emits = mesh.element_emission()[e.index()].max_element() > 0.0;
-            let object = &mut objects[o as usize];
-            let tri = t.map(|v| {
-                let i = v.index();
-                if local_owner[i] != o {
-                    local_owner[i] = o;
-                    local[i] = object.positions.len() as u32;
-                    object.positions.push(mesh.positions()[i]);
-                    object.normals.push(mesh.vertex_normals()[i]);
-                    object.radiance.push(radiance(self.vertex_radiosity[i]));
-                    object.emissive.push(false);
-                }
-                let l = local[i];
-                object.emissive[l as usize] |= emits;
-                l
-            });
-            object.triangles.push(tri);
-        }
-        Bake { objects }
-    }
-
-    /// Triangles for [`crate::render`]: vertex radiance for Gouraud, element radiance for flat,
-    /// object means for constant shading.
-    pub fn to_render_mesh(&self, mesh: &Mesh, scene: &Scene) -> RenderMesh {
-        let leaf_index = leaf_index(mesh);
-        let elements = &self.display.triangle_element;
-        RenderMesh {
-            positions: mesh.positions().to_vec(),
-            normals: mesh.vertex_normals().to_vec(),
-            vertex_radiance: self.vertex_radiosity.iter().map(|&b| radiance(b)).collect(),
-            triangles: self
-                .display
-                .triangles
-                .iter()
-                .map(|t| t.map(|v| v.0))
-                .collect(),
-            triangle_radiance: elements
-                .iter()
-                .map(|e| radiance(self.leaf_radiosity[leaf_index[e.index()] as usize]))
-                .collect(),
-            triangle_element: elements.iter().map(|e| e.0).collect(),
-            triangle_object: elements
-                .iter()
-                .map(|e| mesh.element_object()[e.index()])
-                .collect(),
-            triangle_two_sided: elements
-                .iter()
-                .map(|e| mesh.element_two_sided()[e.index()])
-                .collect(),
-            object_radiance: self
-                .object_summaries(mesh, scene)
-                .iter()
-                .map(|s| s.radiance.as_vec3())
-                .collect(),
-        }
-    }
-}
-
-/// Outgoing radiance L = B/π of a Lambertian surface of radiosity B.
-fn radiance(b: DVec3) -> Vec3 {
-    (b / std::f64::consts::PI).as_vec3()
 }

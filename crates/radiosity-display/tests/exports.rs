@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use glam::Vec3;
 use radiosity_display::{
-    Bake, BakedObject, ExportOptions, Image, Tonemap, srgb_u8, write_bake, write_exr, write_png,
+    Bake, BakeOptions, BakedObject, Exposure, Image, ImageOptions, Tonemap, srgb_u8,
 };
 
 fn out_dir(test: &str) -> PathBuf {
@@ -62,11 +62,10 @@ fn glb_reads_back_with_the_gltf_crate() {
         "brightest non-emitting channel is 0.8"
     );
     let path = out_dir("glb").join("bake.glb");
-    write_bake(
+    bake.save_with(
         &path,
-        &bake,
-        &ExportOptions {
-            exposure_scale: scale,
+        &BakeOptions {
+            exposure: Exposure::Auto,
             ascii: false,
         },
     )
@@ -206,14 +205,13 @@ fn read_ply(bytes: &[u8]) -> Ply {
 #[test]
 fn ply_binary_and_ascii_read_back() {
     let bake = sample_bake();
-    let scale = 1.25;
+    let scale = bake.auto_exposure();
     for ascii in [false, true] {
         let path = out_dir(if ascii { "ply_ascii" } else { "ply_binary" }).join("bake.ply");
-        write_bake(
+        bake.save_with(
             &path,
-            &bake,
-            &ExportOptions {
-                exposure_scale: scale,
+            &BakeOptions {
+                exposure: Exposure::Auto,
                 ascii,
             },
         )
@@ -240,11 +238,10 @@ fn ply_binary_and_ascii_read_back() {
 fn obj_reads_back_with_colours_and_objects() {
     let bake = sample_bake();
     let path = out_dir("obj").join("bake.obj");
-    write_bake(
+    bake.save_with(
         &path,
-        &bake,
-        &ExportOptions {
-            exposure_scale: 0.5,
+        &BakeOptions {
+            exposure: Exposure::Ev(-1.0),
             ascii: false,
         },
     )
@@ -268,31 +265,35 @@ fn obj_reads_back_with_colours_and_objects() {
 #[test]
 fn unknown_extensions_are_refused_and_leave_nothing() {
     let dir = out_dir("unknown_ext");
-    let e = write_bake(
-        &dir.join("bake.fbx"),
-        &sample_bake(),
-        &ExportOptions {
-            exposure_scale: 1.0,
-            ascii: false,
-        },
-    )
-    .unwrap_err();
-    assert!(e.to_string().contains("unknown output format"), "{e}");
+    let e = sample_bake()
+        .save_with(
+            dir.join("bake.fbx"),
+            &BakeOptions {
+                exposure: Exposure::Ev(0.0),
+                ascii: false,
+            },
+        )
+        .unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("bake.fbx: unknown bake format (expected .glb, .ply, .obj)"),
+        "{e}"
+    );
     assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
 }
 
 #[test]
 fn a_missing_folder_is_an_error_naming_the_file() {
     let path = out_dir("missing_folder").join("no/such/dir/bake.glb");
-    let e = write_bake(
-        &path,
-        &sample_bake(),
-        &ExportOptions {
-            exposure_scale: 1.0,
-            ascii: false,
-        },
-    )
-    .unwrap_err();
+    let e = sample_bake()
+        .save_with(
+            &path,
+            &BakeOptions {
+                exposure: Exposure::Ev(0.0),
+                ascii: false,
+            },
+        )
+        .unwrap_err();
     assert!(e.to_string().contains("bake.glb"), "{e}");
 }
 
@@ -302,18 +303,18 @@ fn exr_holds_linear_radiance_and_png_is_tone_mapped() {
     let pixels: Vec<Vec3> = (0..12)
         .map(|i| Vec3::new(i as f32 * 0.1, 2.0, 1e-3))
         .collect();
-    let img = Image {
-        width: 4,
-        height: 3,
-        pixels: pixels.clone(),
-    };
-    write_exr(&dir.join("a.exr"), &img).unwrap();
+    let img = Image::new(4, 3, pixels.clone()).unwrap();
+    img.save(dir.join("a.exr")).unwrap();
     let back = image::open(dir.join("a.exr")).unwrap().into_rgb32f();
     assert_eq!((back.width(), back.height()), (4, 3));
     for (p, q) in back.pixels().zip(&pixels) {
         assert_eq!(p.0, q.to_array());
     }
-    write_png(&dir.join("a.png"), &img, 0.5, Tonemap::Clamp).unwrap();
+    let options = ImageOptions {
+        exposure: Exposure::Ev(-1.0),
+        tonemap: Tonemap::Clamp,
+    };
+    img.save_with(dir.join("a.png"), &options).unwrap();
     let png = image::open(dir.join("a.png")).unwrap().into_rgb8();
     for (p, q) in png.pixels().zip(&pixels) {
         let e = (*q * 0.5).min(Vec3::ONE);
@@ -334,25 +335,24 @@ fn glb_passes_the_khronos_gltf_validator() {
     let dir = out_dir("glb_validator");
     let bake = sample_bake();
     let path = dir.join("bake.glb");
-    write_bake(
+    bake.save_with(
         &path,
-        &bake,
-        &ExportOptions {
-            exposure_scale: bake.auto_exposure(),
+        &BakeOptions {
+            exposure: Exposure::Auto,
             ascii: false,
         },
     )
     .unwrap();
     let empty = dir.join("empty.glb");
-    write_bake(
-        &empty,
-        &Bake::default(),
-        &ExportOptions {
-            exposure_scale: 1.0,
-            ascii: false,
-        },
-    )
-    .unwrap();
+    Bake::default()
+        .save_with(
+            &empty,
+            &BakeOptions {
+                exposure: Exposure::Ev(0.0),
+                ascii: false,
+            },
+        )
+        .unwrap();
     let out = match std::process::Command::new("node")
         .arg(tool.join("validate.mjs"))
         .arg(&path)

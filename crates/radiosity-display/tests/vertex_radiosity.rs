@@ -6,12 +6,18 @@
 use std::sync::Arc;
 
 use glam::{DVec3, Vec3};
-use radiosity_display::{Boundary, Shaded};
+use radiosity_display::{Boundary, Solution, SolutionValues};
 use radiosity_mesh::Mesh;
 use radiosity_scene::{
     Camera, Material, MaterialId, MeshSettings, Object, Polygon, Scene, SolverSettings,
     SourceLocation,
 };
+use radiosity_solve::{Solver, SolverOptions};
+
+/// Vertex values for per-leaf radiosity `b` on `mesh`.
+fn shade(mesh: &Mesh, b: Vec<DVec3>, boundary: Boundary) -> SolutionValues {
+    SolutionValues::from_leaf_radiosity(mesh, b, boundary).unwrap()
+}
 
 /// A unit square floor (y = 0, facing +y), emitting, meshed into an n × n grid.
 fn floor(n: u32) -> (Scene, Mesh) {
@@ -67,9 +73,9 @@ fn a_uniform_field_interpolates_exactly_with_either_rule() {
     let (_, mesh) = floor(5);
     let b = vec![DVec3::new(1.0, 2.0, 3.0); mesh.n_leaves()];
     for boundary in [Boundary::Mean, Boundary::Extrapolate] {
-        let s = Shaded::new(&mesh, b.clone(), boundary);
-        assert_eq!(s.vertex_radiosity.len(), 36);
-        for v in &s.vertex_radiosity {
+        let s = shade(&mesh, b.clone(), boundary);
+        assert_eq!(s.vertex_radiosity().len(), 36);
+        for v in s.vertex_radiosity() {
             assert!((*v - DVec3::new(1.0, 2.0, 3.0)).abs().max_element() < 1e-12);
         }
     }
@@ -81,7 +87,9 @@ fn a_linear_field_is_reproduced_inside_and_by_extrapolation_also_at_the_boundary
     let f = |p: Vec3| DVec3::new(1.0 + 2.0 * p.x as f64, 3.0 - p.z as f64, 2.0);
     let b = at_centres(&mesh, f);
     for boundary in [Boundary::Mean, Boundary::Extrapolate] {
-        let v = Shaded::new(&mesh, b.clone(), boundary).vertex_radiosity;
+        let v = shade(&mesh, b.clone(), boundary)
+            .vertex_radiosity()
+            .to_vec();
         let mut checked = 0;
         for (i, p) in mesh.positions().iter().enumerate() {
             if !on_edge(*p) || boundary == Boundary::Extrapolate {
@@ -93,7 +101,7 @@ fn a_linear_field_is_reproduced_inside_and_by_extrapolation_also_at_the_boundary
         assert!(checked >= 25);
     }
     // The mean is biased at the boundary: the corner (0, 0) sees only its one element.
-    let v = Shaded::new(&mesh, b, Boundary::Mean).vertex_radiosity;
+    let v = shade(&mesh, b, Boundary::Mean).vertex_radiosity().to_vec();
     let corner = mesh
         .positions()
         .iter()
@@ -106,8 +114,17 @@ fn a_linear_field_is_reproduced_inside_and_by_extrapolation_also_at_the_boundary
 fn bakes_reports_and_render_meshes_carry_radiance_and_emitters() {
     let (scene, mesh) = floor(2);
     let pi = std::f64::consts::PI;
-    let s = Shaded::new(&mesh, vec![DVec3::splat(pi); 4], Boundary::Extrapolate);
-    let bake = s.to_bake(&mesh, &scene);
+    assert!(
+        SolutionValues::from_leaf_radiosity(&mesh, vec![DVec3::ONE; 3], Boundary::Mean).is_err()
+    );
+    let solver = Solver::new(&scene, mesh, SolverOptions::from_scene(&scene)).unwrap();
+    let values = shade(
+        solver.mesh(),
+        vec![DVec3::splat(pi); 4],
+        Boundary::Extrapolate,
+    );
+    let s = Solution::from_values(&scene, &solver, &values).unwrap();
+    let bake = s.bake();
     assert_eq!(bake.objects.len(), 1);
     assert_eq!(bake.objects[0].name, "floor");
     assert_eq!(bake.objects[0].positions.len(), 9);
@@ -116,7 +133,7 @@ fn bakes_reports_and_render_meshes_carry_radiance_and_emitters() {
     for l in &bake.objects[0].radiance {
         assert!((*l - Vec3::ONE).abs().max_element() < 1e-6, "L = B/π");
     }
-    let r = s.to_render_mesh(&mesh, &scene);
+    let r = s.render_mesh();
     assert_eq!(r.triangles.len(), 8);
     assert!((r.object_radiance[0] - Vec3::ONE).abs().max_element() < 1e-6);
     assert!(
@@ -124,9 +141,9 @@ fn bakes_reports_and_render_meshes_carry_radiance_and_emitters() {
             .iter()
             .all(|l| (*l - Vec3::ONE).abs().max_element() < 1e-6)
     );
-    let summary = &s.object_summaries(&mesh, &scene)[0];
+    let summary = &s.object_summaries()[0];
     assert_eq!(summary.n_elements, 4);
-    assert_eq!(summary.material, "default");
+    assert_eq!(summary.materials, ["default"]);
     assert!((summary.area - 1.0).abs() < 1e-6);
     assert!((summary.radiance - DVec3::ONE).abs().max_element() < 1e-12);
 }
@@ -142,10 +159,10 @@ fn errors(mesh: &Mesh, light: Vec3, boundary: Boundary) -> (f64, f64) {
         .iter()
         .map(|e| DVec3::splat(exact(mesh.element_centres()[e.index()])))
         .collect();
-    let shaded = Shaded::new(mesh, b, boundary);
+    let shaded = shade(mesh, b, boundary);
     let (mut edge, mut inner) = ((0.0, 0usize), (0.0, 0usize));
     for (i, p) in mesh.positions().iter().enumerate() {
-        let rel = shaded.vertex_radiosity[i].x / exact(*p) - 1.0;
+        let rel = shaded.vertex_radiosity()[i].x / exact(*p) - 1.0;
         let acc = if on_edge(*p) { &mut edge } else { &mut inner };
         acc.0 += rel * rel;
         acc.1 += 1;

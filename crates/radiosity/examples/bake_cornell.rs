@@ -2,22 +2,22 @@
 //! `cargo run --release -p radiosity --example bake_cornell [OUT.glb]`.
 
 use std::ops::ControlFlow;
-use std::path::{Path, PathBuf};
 
-use radiosity::display::{ExportOptions, Exposure, write_bake};
+use radiosity::scene::Quality;
+use radiosity::{Scene, Session};
 
 fn main() -> Result<(), radiosity::Error> {
-    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let out = std::env::args()
         .nth(1)
-        .map(PathBuf::from)
-        .unwrap_or_else(|| repo.join("target/cornell_box.glb"));
-    let mut scene = radiosity::Scene::load(repo.join("scenes/cornell_box.json"))?;
+        .map_or_else(|| repo.join("target/cornell_box.glb"), Into::into);
     // A quick preview: fewer elements and draft form factors than the scene asks for.
-    scene.mesh.elements = Some(3000);
-    scene.solver.quality = radiosity::scene::Quality::Draft;
-    let mut session = radiosity::Session::new(scene)?;
-    let stop = session.solve(|step| {
+    let scene = Scene::load(repo.join("scenes/cornell_box.json"))?;
+    let mut session = Session::builder(scene)
+        .elements(3000)
+        .quality(Quality::Draft)
+        .build()?;
+    let stop = session.solve_with(|step| {
         if step.shots % 100 == 0 {
             eprintln!(
                 "{} shots, {:.2}% unshot",
@@ -27,16 +27,7 @@ fn main() -> Result<(), radiosity::Error> {
         }
         ControlFlow::Continue(())
     })?;
-    let bake = session.bake();
-    let exposure_scale = Exposure::Auto.scale(&bake);
-    write_bake(
-        &out,
-        &bake,
-        &ExportOptions {
-            exposure_scale,
-            ascii: false,
-        },
-    )?;
+    session.save_bake(&out, &Default::default())?;
     let report = session.report();
     println!("stopped: {stop:?} after {} shots", report.solver.shots);
     for o in &report.objects {

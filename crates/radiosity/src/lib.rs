@@ -7,27 +7,39 @@
 //! - [`solve`]: progressive-refinement shooting (Cohen, Chen, Wallace & Greenberg 1988).
 //! - [`display`]: vertex radiosity, bakes (.glb, .ply, .obj), images (.exr, .png), reports.
 //!
-//! [`Session`] runs the whole pipeline: load → mesh → solve (with progress, cancellable) →
-//! bake, render or report, all from the current solution, which is valid after every shot.
+//! [`Session`] runs the whole pipeline: configure with [`Session::builder`] (or
+//! [`Session::load`] a scene as it is) → [`solve`](Session::solve) (or
+//! [`solve_with`](Session::solve_with) progress, cancellable) → the [`Solution`]
+//! (cached until the next shot) → bake, render or report. The solution is valid after
+//! every shot, and a solve resumes where it stopped ([`Session::set_stop`]).
+//!
+//! Threads: the work runs on rayon's global pool; run inside a rayon `pool.install(..)` to
+//! choose threads. Results are the same bits on any number of threads.
 //!
 //! ```
+//! use radiosity::scene::FormFactorMethod;
+//! use radiosity::{Scene, Session};
+//!
 //! # fn main() -> Result<(), radiosity::Error> {
-//! let mut scene = radiosity::Scene::load("../../scenes/furnace.json")?;
-//! scene.mesh.elements = Some(96);
-//! scene.solver.form_factors = radiosity::scene::FormFactorMethod::Analytic;
-//! let mut session = radiosity::Session::new(scene)?;
-//! session.solve(|_| std::ops::ControlFlow::Continue(()))?;
+//! let scene = Scene::load("../../scenes/furnace.json")?;
+//! let mut session = Session::builder(scene)
+//!     .elements(96)
+//!     .form_factors(FormFactorMethod::Analytic)
+//!     .build()?;
+//! session.solve()?;
 //! // The furnace: outgoing radiance Le / (1 − ρ) = 2 everywhere.
-//! let report = session.report();
-//! assert!((report.objects[0].radiance.x - 2.0).abs() < 0.01);
-//! let bake = session.bake();
-//! assert_eq!(bake.objects[0].name, "box");
+//! let solution = session.solution();
+//! assert!((solution.report().objects[0].radiance.x - 2.0).abs() < 0.01);
+//! assert_eq!(solution.bake().objects[0].name, "box");
+//! # std::fs::create_dir_all("../../target").ok();
+//! session.save_bake("../../target/radiosity-doc-furnace.glb", &Default::default())?;
 //! # Ok(()) }
 //! ```
 #![deny(missing_docs)]
 
 use std::ops::ControlFlow;
 use std::path::Path;
+use std::sync::OnceLock;
 
 pub use radiosity_display as display;
 pub use radiosity_formfactor as formfactor;
@@ -36,12 +48,11 @@ pub use radiosity_scene as scene;
 pub use radiosity_scene::Scene;
 pub use radiosity_solve as solve;
 
-use display::{
-    Bake, DisplayOptions, Highlights, Image, RenderMesh, RenderOptions, Report, Shaded,
-    SolverSummary,
-};
-use scene::Camera;
-use solve::{Solver, SolverOptions, StepReport, StopReason};
+pub use display::Solution;
+use display::{Bake, BakeFormat, BakeOptions, DisplayOptions, Image, RenderOptions, Report};
+use formfactor::Method;
+use scene::{FormFactorMethod, Quality};
+use solve::{Solver, SolverOptions, StepReport, Stop, StopReason};
 
 /// Why a session step failed: the stage's own error, with its context.
 #[derive(Debug, thiserror::Error)]
@@ -56,7 +67,7 @@ pub enum Error {
     /// Setting up or running the solver failed.
     #[error(transparent)]
     Solve(#[from] solve::Error),
-    /// Writing an output failed.
+    /// Rendering or writing an output failed.
     #[error(transparent)]
     Display(#[from] display::Error),
 }
@@ -64,29 +75,151 @@ pub enum Error {
 /// The facade's result type.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
+/// How to set up a [`Session`]: the scene's own settings, overridden by what is set here.
+/// Made by [`Session::builder`]; [`build`](SessionBuilder::build) meshes the scene and
+/// prepares the solver.
+#[derive(Debug)]
+#[must_use]
+pub struct SessionBuilder {
+    scene: Scene,
+    sizes_set: bool,
+    stop: Option<Stop>,
+    method: Option<Method>,
+    display: DisplayOptions,
+}
+
+impl SessionBuilder {
+    /// The form-factor estimator (instead of the scene's).
+    pub fn form_factors(mut self, method: FormFactorMethod) -> Self {
+        self.scene.solver.form_factors = method;
+        self
+    }
+
+    /// The quality preset (instead of the scene's).
+    pub fn quality(mut self, quality: Quality) -> Self {
+        self.scene.solver.quality = quality;
+        self
+    }
+
+    /// The seed for every random choice (instead of the scene's).
+    pub fn seed(mut self, seed: u64) -> Self {
+        self.scene.solver.seed = seed;
+        self
+    }
+
+    /// Overshooting on or off (instead of the scene's).
+    pub fn overshoot(mut self, on: bool) -> Self {
+        self.scene.solver.overshoot = on;
+        self
+    }
+
+    /// The target number of elements. The first of the three mesh sizes set here replaces
+    /// the scene's three as a whole, so that a patch or element size from the scene file does
+    /// not override this count.
+    pub fn elements(mut self, n: u32) -> Self {
+        self.own_sizes().elements = Some(n);
+        self
+    }
+
+    /// The largest patch edge, scene units (see [`SessionBuilder::elements`] on the scene's
+    /// sizes).
+    pub fn patch_size(mut self, size: f32) -> Self {
+        self.own_sizes().patch_size = Some(size);
+        self
+    }
+
+    /// The largest element edge, scene units (see [`SessionBuilder::elements`] on the
+    /// scene's sizes).
+    pub fn element_size(mut self, size: f32) -> Self {
+        self.own_sizes().element_size = Some(size);
+        self
+    }
+
+    /// When [`Session::solve`] stops (instead of the scene's stop, shot and time limits).
+    pub fn stop(mut self, stop: Stop) -> Self {
+        self.stop = Some(stop);
+        self
+    }
+
+    /// The form-factor method with all its parameters, seed included: the escape hatch
+    /// beyond [`form_factors`](Self::form_factors) and [`quality`](Self::quality), which it
+    /// replaces.
+    pub fn method(mut self, method: Method) -> Self {
+        self.method = Some(method);
+        self
+    }
+
+    /// How the solution is displayed (boundary rule, ambient term).
+    pub fn display(mut self, options: DisplayOptions) -> Self {
+        self.display = options;
+        self
+    }
+
+    /// The stop the session will use: the one set here, else the scene's.
+    pub fn current_stop(&self) -> Stop {
+        self.stop
+            .unwrap_or_else(|| SolverOptions::from_scene(&self.scene).stop)
+    }
+
+    /// Meshes the scene and prepares the solver.
+    pub fn build(self) -> Result<Session> {
+        let mesh = mesh::Mesh::from_scene_with(&self.scene, &self.scene.mesh)?;
+        let mut options = SolverOptions::from_scene(&self.scene);
+        if let Some(stop) = self.stop {
+            options.stop = stop;
+        }
+        if let Some(method) = self.method {
+            options.method = method;
+        }
+        let solver = Solver::new(&self.scene, mesh, options)?;
+        Ok(Session {
+            scene: self.scene,
+            solver,
+            display: self.display,
+            solution: OnceLock::new(),
+        })
+    }
+
+    fn own_sizes(&mut self) -> &mut scene::MeshSettings {
+        let m = &mut self.scene.mesh;
+        if !self.sizes_set {
+            self.sizes_set = true;
+            m.patch_size = None;
+            m.element_size = None;
+            m.elements = None;
+        }
+        m
+    }
+}
+
 /// A scene being solved, and everything that can be made from its current solution.
 #[derive(Debug)]
 pub struct Session {
     scene: Scene,
     solver: Solver,
     display: DisplayOptions,
+    /// The current solution's values, until the next shot.
+    solution: OnceLock<display::SolutionValues>,
 }
 
 impl Session {
-    /// Meshes `scene` with its [`scene::MeshSettings`] and prepares a solve with its
-    /// [`scene::SolverSettings`]. Change `scene.mesh` and `scene.solver` first to override.
-    pub fn new(scene: Scene) -> Result<Self> {
-        let mesh = mesh::Mesh::from_scene_with(&scene, &scene.mesh)?;
-        let options = SolverOptions::from_scene(&scene);
-        let solver = Solver::new(&scene, mesh, options)?;
-        Ok(Self {
+    /// A builder for a session on `scene`, with the scene's settings until overridden.
+    pub fn builder(scene: Scene) -> SessionBuilder {
+        SessionBuilder {
             scene,
-            solver,
+            sizes_set: false,
+            stop: None,
+            method: None,
             display: DisplayOptions::default(),
-        })
+        }
     }
 
-    /// Loads the scene at `path` ([`Scene::load`]) and prepares it ([`Session::new`]).
+    /// A session on `scene` with its own settings (`Session::builder(scene).build()`).
+    pub fn new(scene: Scene) -> Result<Self> {
+        Self::builder(scene).build()
+    }
+
+    /// Loads the scene at `path` ([`Scene::load`]) and prepares it with its own settings.
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
         Self::new(Scene::load(path.as_ref())?)
     }
@@ -101,61 +234,69 @@ impl Session {
         &self.solver
     }
 
-    /// The solver, to [`step`](Solver::step) it yourself.
-    pub fn solver_mut(&mut self) -> &mut Solver {
-        &mut self.solver
+    /// Changes when the next [`solve`](Session::solve) stops, for example to resume to a lower
+    /// fraction; its shot and time budgets count that call afresh.
+    pub fn set_stop(&mut self, stop: Stop) -> Result<()> {
+        Ok(self.solver.set_stop(stop)?)
     }
 
-    /// How solutions are displayed (boundary rule, ambient term).
-    pub fn set_display_options(&mut self, options: DisplayOptions) {
-        self.display = options;
+    /// Shoots until a stop criterion holds.
+    pub fn solve(&mut self) -> Result<StopReason> {
+        self.solve_with(|_| ControlFlow::Continue(()))
     }
 
-    /// Shoots until the scene's stop criteria hold; `progress` sees every shot and may
-    /// return `ControlFlow::Break(())` to stop early (the solution stays valid).
-    pub fn solve(
+    /// Shoots until a stop criterion holds; `progress` sees every shot and may return
+    /// `ControlFlow::Break(())` to stop early (the solution stays valid).
+    pub fn solve_with(
         &mut self,
         progress: impl FnMut(&StepReport) -> ControlFlow<()>,
     ) -> Result<StopReason> {
+        self.solution.take();
         Ok(self.solver.run(progress)?)
     }
 
-    /// The current solution with radiosity at the vertices.
-    pub fn shaded(&self) -> Shaded {
-        Shaded::from_solver(&self.solver, &self.display)
+    /// The current solution, computed on first use and kept until the next shot.
+    pub fn solution(&self) -> Solution<'_> {
+        let values = self
+            .solution
+            .get_or_init(|| display::SolutionValues::new(&self.solver, &self.display));
+        Solution::from_values(&self.scene, &self.solver, values)
+            .expect("a session's scene, solver and cached solution belong together")
     }
 
     /// One baked object per scene object, outgoing radiance at the vertices.
     pub fn bake(&self) -> Bake {
-        self.shaded().to_bake(self.solver.mesh(), &self.scene)
-    }
-
-    /// Triangles for [`display::render`].
-    pub fn render_mesh(&self) -> RenderMesh {
-        self.shaded()
-            .to_render_mesh(self.solver.mesh(), &self.scene)
+        self.solution().bake()
     }
 
     /// Per-object means and the solver's numbers.
     pub fn report(&self) -> Report {
-        Report {
-            objects: self
-                .shaded()
-                .object_summaries(self.solver.mesh(), &self.scene),
-            solver: SolverSummary::from_solver(&self.solver),
-        }
+        self.solution().report()
     }
 
-    /// Renders the current solution from `camera` (use `&session.scene().camera` for the
-    /// scene's), with Phong highlights from the lights and emitters if `specular`.
-    pub fn render(&self, camera: &Camera, options: &RenderOptions, specular: bool) -> Image {
-        let shaded = self.shaded();
-        let mesh = shaded.to_render_mesh(self.solver.mesh(), &self.scene);
-        if specular {
-            let highlights = Highlights::new(&self.scene, &self.solver, &shaded);
-            display::render(&mesh, camera, options, &|f| highlights.at(f))
-        } else {
-            display::render(&mesh, camera, options, &|_| glam::Vec3::ZERO)
-        }
+    /// Renders the current solution ([`Solution::render`]); use
+    /// `RenderOptions::new(session.scene().camera)` for the scene's camera.
+    pub fn render(&self, options: &RenderOptions) -> Result<Image> {
+        Ok(self.solution().render(options)?)
+    }
+
+    /// Writes the bake of the current solution to `path` (format from the extension) with the
+    /// least memory: it frees the solver's shooting buffers first (the next shot rebuilds
+    /// them, to the same bits) and exports on a worker of the rayon pool, whose allocator
+    /// arena then holds the freed memory. For the least peak, build and solve the session on
+    /// that pool too (inside `rayon::scope` or `pool.install`).
+    pub fn save_bake(&mut self, path: impl AsRef<Path>, options: &BakeOptions) -> Result<()> {
+        let path = path.as_ref();
+        BakeFormat::from_path(path)?;
+        self.solver.release_shooting_buffers()?;
+        let this = &*self;
+        rayon::scope(|_| {
+            // The values live only until the bake is made, unless already cached.
+            let bake = match this.solution.get() {
+                Some(values) => Solution::from_values(&this.scene, &this.solver, values)?.bake(),
+                None => Solution::new(&this.scene, &this.solver, &this.display)?.bake(),
+            };
+            Ok(bake.save_with(path, options)?)
+        })
     }
 }

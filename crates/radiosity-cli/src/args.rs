@@ -1,0 +1,244 @@
+//! The flags of `bake` and `render`, their value parsers, and how they configure a session
+//! ([`SolveArgs::configure`]) and a camera ([`RenderArgs::camera`]).
+
+use std::path::PathBuf;
+use std::str::FromStr;
+use std::time::Duration;
+
+use clap::builder::{PossibleValuesParser, TypedValueParser};
+use clap::{Args, ValueEnum};
+use glam::Vec3;
+use radiosity::SessionBuilder;
+use radiosity::display::{Shading, Tonemap};
+use radiosity::scene::{Camera, FormFactorMethod, Quality};
+use radiosity::solve::Stop;
+
+#[derive(Debug, Args)]
+pub struct BakeArgs {
+    /// A .json scene or an .obj file.
+    pub scene: PathBuf,
+    /// Output file; the format follows the extension: .glb, .ply or .obj (+ .mtl).
+    #[arg(short, long, value_name = "OUT")]
+    pub output: PathBuf,
+    /// Display colours are radiance × 2^EV (default: brightest non-emitting surface at 1).
+    #[arg(long, value_name = "EV", value_parser = finite_f32, allow_negative_numbers = true)]
+    pub exposure: Option<f32>,
+    /// PLY only: ASCII instead of binary little-endian.
+    #[arg(long)]
+    pub ascii: bool,
+    #[command(flatten)]
+    pub solve: SolveArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// A .json scene or an .obj file.
+    pub scene: PathBuf,
+    /// Output image: .exr (linear radiance) or .png (tone mapped sRGB).
+    #[arg(short, long, value_name = "IMAGE")]
+    pub output: PathBuf,
+    /// Image width in pixels (default: the scene camera's).
+    #[arg(long, value_name = "W", value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub width: Option<u32>,
+    /// Image height in pixels (default: the scene camera's).
+    #[arg(long, value_name = "H", value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub height: Option<u32>,
+    /// Eye position.
+    #[arg(long, value_name = "X,Y,Z", value_parser = vec3, allow_negative_numbers = true)]
+    pub camera_position: Option<Vec3>,
+    /// Point looked at.
+    #[arg(long, value_name = "X,Y,Z", value_parser = vec3, allow_negative_numbers = true)]
+    pub camera_target: Option<Vec3>,
+    /// Up direction.
+    #[arg(long, value_name = "X,Y,Z", value_parser = vec3, allow_negative_numbers = true)]
+    pub camera_up: Option<Vec3>,
+    /// Vertical field of view, degrees in (0, 180).
+    #[arg(long, value_name = "DEG", value_parser = fov)]
+    pub fov_y: Option<f32>,
+    /// Shading model.
+    #[arg(long, default_value_t = Shading::Gouraud, value_parser = names::<Shading>(Shading::ALL.map(Shading::name)))]
+    pub shading: Shading,
+    /// Add Phong highlights from lights and emitters (materials with a specular term).
+    #[arg(long)]
+    pub specular: bool,
+    /// PNG only: pixels are radiance × 2^EV (default: automatic from the image).
+    #[arg(long, value_name = "EV", value_parser = finite_f32, allow_negative_numbers = true)]
+    pub exposure: Option<f32>,
+    /// PNG only: tone curve.
+    #[arg(long, default_value_t = Tonemap::Clamp, value_parser = names::<Tonemap>(Tonemap::ALL.map(Tonemap::name)))]
+    pub tonemap: Tonemap,
+    /// Samples per pixel along each axis (box filter).
+    #[arg(long, value_name = "N", default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=16))]
+    pub supersampling: u32,
+    #[command(flatten)]
+    pub solve: SolveArgs,
+}
+
+/// Mesh, solver, report and progress flags shared by `bake` and `render`.
+#[derive(Debug, Args)]
+pub struct SolveArgs {
+    /// Also write per-object means and the solver's numbers as JSON.
+    #[arg(long, value_name = "FILE.json")]
+    pub report: Option<PathBuf>,
+    /// Form-factor estimator (default: the scene's, else hemicube).
+    #[arg(long, value_parser = names::<FormFactorMethod>(FormFactorMethod::ALL.map(FormFactorMethod::name)))]
+    pub form_factors: Option<FormFactorMethod>,
+    /// Quality preset (default: the scene's, else default).
+    #[arg(long, value_parser = names::<Quality>(Quality::ALL.map(Quality::name)))]
+    pub quality: Option<Quality>,
+    /// Stop when unshot power / emitted power is below F, in (0, 1).
+    #[arg(long, value_name = "F", value_parser = stop_fraction)]
+    pub stop: Option<f64>,
+    /// Stop after N shots.
+    #[arg(long, value_name = "N")]
+    pub max_shots: Option<u64>,
+    /// Stop after S seconds of shooting.
+    #[arg(long, value_name = "S", value_parser = positive_f64)]
+    pub time_limit: Option<f64>,
+    /// Largest patch edge, scene units.
+    #[arg(long, value_name = "L", value_parser = positive_f32)]
+    pub patch_size: Option<f32>,
+    /// Largest element edge, scene units.
+    #[arg(long, value_name = "L", value_parser = positive_f32)]
+    pub element_size: Option<f32>,
+    /// Target number of elements (sets both sizes when they are not given).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub elements: Option<u32>,
+    /// Worker threads (default: all cores). Results are the same bits on any number.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]
+    pub threads: Option<u32>,
+    /// Seed for every random choice.
+    #[arg(long, value_name = "N")]
+    pub seed: Option<u64>,
+    /// No progress display.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Progress as one JSON object per line on stderr instead of a bar.
+    #[arg(long, value_enum, value_name = "FORMAT")]
+    pub progress: Option<ProgressArg>,
+}
+
+pub fn finite_f32(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(format!("'{s}' is not a finite number")),
+    }
+}
+
+pub fn positive_f32(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("'{s}' is not a positive number")),
+    }
+}
+
+pub fn positive_f64(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("'{s}' is not a positive number")),
+    }
+}
+
+pub fn stop_fraction(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v > 0.0 && v < 1.0 => Ok(v),
+        _ => Err(format!("'{s}' must be a number in (0, 1)")),
+    }
+}
+
+pub fn fov(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if v > 0.0 && v < 180.0 => Ok(v),
+        _ => Err(format!("'{s}' must be a number of degrees in (0, 180)")),
+    }
+}
+
+pub fn vec3(s: &str) -> Result<Vec3, String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let values: Option<Vec<f32>> = parts
+        .iter()
+        .map(|p| p.parse::<f32>().ok().filter(|v| v.is_finite()))
+        .collect();
+    match values {
+        Some(v) if v.len() == 3 => Ok(Vec3::new(v[0], v[1], v[2])),
+        _ => Err(format!("'{s}' is not three finite numbers X,Y,Z")),
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ProgressArg {
+    Json,
+}
+
+/// A parser for a library enum by its names (`FromStr`), listing them in `--help` and in the
+/// error for an unknown one.
+fn names<T>(names: impl IntoIterator<Item = &'static str>) -> impl TypedValueParser<Value = T>
+where
+    T: FromStr + Clone + Send + Sync + 'static,
+    T::Err: std::error::Error + Send + Sync + 'static,
+{
+    PossibleValuesParser::new(names).try_map(|name| name.parse::<T>())
+}
+
+impl SolveArgs {
+    /// Applies the mesh and solver flags to `session` (`stop` is the scene's, which the stop
+    /// flags amend one by one).
+    pub fn configure(&self, mut session: SessionBuilder) -> SessionBuilder {
+        // The first size replaces the scene's sizes as a whole, so that --elements is not
+        // overridden by a size the scene file gives.
+        if let Some(l) = self.patch_size {
+            session = session.patch_size(l);
+        }
+        if let Some(l) = self.element_size {
+            session = session.element_size(l);
+        }
+        if let Some(n) = self.elements {
+            session = session.elements(n);
+        }
+        if let Some(f) = self.form_factors {
+            session = session.form_factors(f);
+        }
+        if let Some(q) = self.quality {
+            session = session.quality(q);
+        }
+        if let Some(seed) = self.seed {
+            session = session.seed(seed);
+        }
+        let scene = session.current_stop();
+        let stop = Stop {
+            unshot_fraction: self.stop.unwrap_or(scene.unshot_fraction),
+            max_shots: self.max_shots.or(scene.max_shots),
+            time_limit: self
+                .time_limit
+                .map(Duration::from_secs_f64)
+                .or(scene.time_limit),
+        };
+        session.stop(stop)
+    }
+}
+
+impl RenderArgs {
+    /// The scene's camera with the camera flags applied.
+    pub fn camera(&self, scene: &Camera) -> Camera {
+        let mut camera = *scene;
+        if let Some(p) = self.camera_position {
+            camera.position = p;
+        }
+        if let Some(t) = self.camera_target {
+            camera.target = t;
+        }
+        if let Some(u) = self.camera_up {
+            camera.up = u;
+        }
+        if let Some(f) = self.fov_y {
+            camera.fov_y_deg = f;
+        }
+        if let Some(w) = self.width {
+            camera.width = w;
+        }
+        if let Some(h) = self.height {
+            camera.height = h;
+        }
+        camera
+    }
+}

@@ -1,0 +1,174 @@
+//! The `bake` and `render` commands over the session API: load, configure, solve with
+//! progress, write, report.
+
+use std::path::Path;
+use std::process::ExitCode;
+
+use anyhow::Context as _;
+use radiosity::Session;
+use radiosity::display::{
+    BakeFormat, BakeOptions, Exposure, ImageFormat, ImageOptions, RenderOptions,
+};
+use radiosity::scene::{Scene, SourceLocation};
+use radiosity::solve::{StepReport, StopReason};
+
+use crate::args::{BakeArgs, RenderArgs, SolveArgs};
+use crate::progress::{Progress, interrupted};
+use crate::{EXIT_INTERRUPTED, Failure, bad_input, failure};
+
+/// `radiosity bake`.
+pub fn bake(args: &BakeArgs) -> Result<ExitCode, Failure> {
+    BakeFormat::from_path(&args.output).map_err(bad_input)?;
+    start_workers(&args.solve)?;
+    // The whole bake on one worker of the pool, so that the export reuses the memory the
+    // solve frees ([`Session::save_bake`]).
+    rayon::scope(|_| {
+        let scene = load(&args.scene)?;
+        let mut session = prepare(scene, &args.scene, &args.solve)?;
+        let reason = solve(&mut session, &args.solve)?;
+        let options = BakeOptions {
+            exposure: args.exposure.map_or(Exposure::Auto, Exposure::Ev),
+            ascii: args.ascii,
+        };
+        session
+            .save_bake(&args.output, &options)
+            .context("cannot write the bake")
+            .map_err(failure)?;
+        save_report(&session, &args.solve)?;
+        Ok(exit_status(reason, &args.output))
+    })
+}
+
+/// `radiosity render`.
+pub fn render(args: &RenderArgs) -> Result<ExitCode, Failure> {
+    ImageFormat::from_path(&args.output).map_err(bad_input)?;
+    start_workers(&args.solve)?;
+    let scene = load(&args.scene)?;
+    let camera = args.camera(&scene.camera);
+    camera
+        .validate(&SourceLocation::named(&args.scene))
+        .map_err(bad_input)?;
+    let options = RenderOptions {
+        camera,
+        shading: args.shading,
+        supersampling: args.supersampling,
+        specular: args.specular,
+    };
+    options.validate().map_err(bad_input)?;
+    let mut session = prepare(scene, &args.scene, &args.solve)?;
+    let reason = solve(&mut session, &args.solve)?;
+    let image = session
+        .render(&options)
+        .context("cannot render")
+        .map_err(failure)?;
+    let options = ImageOptions {
+        exposure: args.exposure.map_or(Exposure::Auto, Exposure::Ev),
+        tonemap: args.tonemap,
+    };
+    image
+        .save_with(&args.output, &options)
+        .context("cannot write the image")
+        .map_err(failure)?;
+    save_report(&session, &args.solve)?;
+    Ok(exit_status(reason, &args.output))
+}
+
+/// The thread pool, with `--threads` workers if given.
+fn start_workers(args: &SolveArgs) -> Result<(), Failure> {
+    if let Some(n) = args.threads {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n as usize)
+            .build_global()
+            .context("cannot start the worker threads")
+            .map_err(failure)?;
+    }
+    Ok(())
+}
+
+/// Loads the scene and prints its warnings.
+fn load(path: &Path) -> Result<Scene, Failure> {
+    let scene = Scene::load(path).map_err(bad_input)?;
+    for warning in &scene.warnings {
+        eprintln!("warning: {warning}");
+    }
+    Ok(scene)
+}
+
+/// Applies the flags, meshes the scene and prepares the solver.
+fn prepare(scene: Scene, path: &Path, args: &SolveArgs) -> Result<Session, Failure> {
+    args.configure(Session::builder(scene))
+        .build()
+        .with_context(|| format!("cannot prepare {}", path.display()))
+        .map_err(bad_input)
+}
+
+/// Solves with progress until a stop criterion or Ctrl-C.
+fn solve(session: &mut Session, args: &SolveArgs) -> Result<StopReason, Failure> {
+    let stop = session.solver().options().stop.unshot_fraction;
+    let mut progress = Progress::new(args);
+    let mut last: Option<StepReport> = None;
+    let reason = if interrupted() {
+        StopReason::Cancelled
+    } else {
+        session
+            .solve_with(|step| {
+                progress.update(step, stop, false);
+                last = Some(step.clone());
+                if interrupted() {
+                    std::ops::ControlFlow::Break(())
+                } else {
+                    std::ops::ControlFlow::Continue(())
+                }
+            })
+            .context("solving failed")
+            .map_err(failure)?
+    };
+    if let Some(step) = &last {
+        progress.update(step, stop, true);
+    }
+    progress.clear();
+    if !args.quiet {
+        let solver = session.solver();
+        let why = match reason {
+            StopReason::Converged => "converged",
+            StopReason::MaxShots => "shot limit reached",
+            StopReason::TimeLimit => "time limit reached",
+            StopReason::Cancelled => "interrupted",
+            StopReason::NothingToShoot => "nothing left to shoot",
+        };
+        eprintln!(
+            "{why}: {} shots, {:.3}% unshot, {} patches, {} elements, {:.2} s",
+            solver.shots(),
+            100.0 * solver.unshot_fraction(),
+            solver.mesh().n_patches(),
+            solver.mesh().n_leaves(),
+            solver.elapsed().as_secs_f64()
+        );
+    }
+    Ok(reason)
+}
+
+/// Writes the `--report`, if asked for.
+fn save_report(session: &Session, args: &SolveArgs) -> Result<(), Failure> {
+    if let Some(path) = &args.report {
+        session
+            .report()
+            .save(path)
+            .context("cannot write the report")
+            .map_err(failure)?;
+    }
+    Ok(())
+}
+
+/// Success, or the interrupted exit after saying what was written.
+fn exit_status(reason: StopReason, output: &Path) -> ExitCode {
+    if reason == StopReason::Cancelled {
+        eprintln!(
+            "interrupted: wrote the solution so far to {}",
+            output.display()
+        );
+        ExitCode::from(EXIT_INTERRUPTED)
+    } else {
+        ExitCode::SUCCESS
+    }
+}

@@ -1,0 +1,398 @@
+//! A solution ready to display: radiosity per leaf element and per vertex over the display
+//! triangulation, with the scene and solver it belongs to, and what is made from it (a
+//! [`Bake`], a [`RenderMesh`] and images, per-object means and a [`Report`]).
+
+use glam::{DVec3, Vec3};
+use radiosity_mesh::{DisplayMesh, Mesh};
+use radiosity_scene::Scene;
+use radiosity_solve::Solver;
+
+use crate::bake::{Bake, BakedObject};
+use crate::error::{Error, Result};
+use crate::image_io::Image;
+use crate::render::{RenderMesh, RenderOptions, render};
+use crate::report::{Report, SolverSummary};
+use crate::specular::Highlights;
+use crate::vertex::{Boundary, leaf_index, vertex_radiosity};
+
+/// What to display of a solver's state.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct DisplayOptions {
+    /// The boundary rule for vertex radiosity.
+    pub boundary: Boundary,
+    /// Add the ambient term of Cohen et al. 1988 (ρ × the unshot power spread over the
+    /// scene), so that an unfinished solution looks like the converged one. Zero once
+    /// converged.
+    pub ambient: bool,
+}
+
+impl Default for DisplayOptions {
+    fn default() -> Self {
+        Self {
+            boundary: Boundary::Extrapolate,
+            ambient: true,
+        }
+    }
+}
+
+/// Radiosity per leaf and per vertex over a mesh's display triangulation, W·m⁻²: what a
+/// [`Solution`] computes from a solver, apart from it so that it can be kept (a session caches
+/// it until the next shot) and tested on its own.
+#[derive(Clone, Debug)]
+pub struct SolutionValues {
+    leaf_radiosity: Vec<DVec3>,
+    vertex_radiosity: Vec<DVec3>,
+    display: DisplayMesh,
+    /// The solver's shot count when made from a solver, to refuse a stale use.
+    shots: Option<u64>,
+}
+
+impl SolutionValues {
+    /// The solver's current solution (with the ambient term if `options.ambient`).
+    pub fn new(solver: &Solver, options: &DisplayOptions) -> Self {
+        let leaf_radiosity = if options.ambient {
+            solver.radiosity_with_ambient()
+        } else {
+            solver.radiosity().to_vec()
+        };
+        let mesh = solver.mesh();
+        let display = mesh.display();
+        let vertex_radiosity = vertex_radiosity(mesh, &display, &leaf_radiosity, options.boundary);
+        Self {
+            leaf_radiosity,
+            vertex_radiosity,
+            display,
+            shots: Some(solver.shots()),
+        }
+    }
+
+    /// Vertex radiosity for `leaf_radiosity` (in [`Mesh::leaves`] order) on `mesh`; refuses a
+    /// length other than the mesh's leaf count.
+    pub fn from_leaf_radiosity(
+        mesh: &Mesh,
+        leaf_radiosity: Vec<DVec3>,
+        boundary: Boundary,
+    ) -> Result<Self> {
+        if leaf_radiosity.len() != mesh.n_leaves() {
+            return Err(Error::Mismatch(format!(
+                "{} radiosity values for a mesh of {} leaf elements",
+                leaf_radiosity.len(),
+                mesh.n_leaves()
+            )));
+        }
+        let display = mesh.display();
+        let vertex_radiosity = vertex_radiosity(mesh, &display, &leaf_radiosity, boundary);
+        Ok(Self {
+            leaf_radiosity,
+            vertex_radiosity,
+            display,
+            shots: None,
+        })
+    }
+
+    /// Radiosity B of each leaf element, W·m⁻², in [`Mesh::leaves`] order.
+    pub fn leaf_radiosity(&self) -> &[DVec3] {
+        &self.leaf_radiosity
+    }
+
+    /// Radiosity at each mesh vertex, W·m⁻², indexed by [`radiosity_mesh::VertexId`]
+    /// (vertices no leaf touches get zero).
+    pub fn vertex_radiosity(&self) -> &[DVec3] {
+        &self.vertex_radiosity
+    }
+
+    /// The conforming triangulation of the leaves that the vertex values shade.
+    pub fn display_mesh(&self) -> &DisplayMesh {
+        &self.display
+    }
+}
+
+/// Area-weighted means over one scene object.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObjectSummary {
+    /// The object's name.
+    pub name: String,
+    /// Its materials' names, in order of first use.
+    pub materials: Vec<String>,
+    /// Area, square scene units.
+    pub area: f64,
+    /// Number of leaf elements.
+    pub n_elements: usize,
+    /// Area-weighted mean radiosity, W·m⁻².
+    pub radiosity: DVec3,
+    /// Area-weighted mean outgoing radiance L = B/π, W·sr⁻¹·m⁻².
+    pub radiance: DVec3,
+}
+
+/// Values owned by a solution, or borrowed from a cache.
+#[derive(Debug)]
+enum Values<'a> {
+    Owned(Box<SolutionValues>),
+    Borrowed(&'a SolutionValues),
+}
+
+/// A solver's solution ready to display, holding the scene and solver it belongs to, so that
+/// what it makes cannot mix one solution with another scene's mesh.
+#[derive(Debug)]
+pub struct Solution<'a> {
+    scene: &'a Scene,
+    solver: &'a Solver,
+    values: Values<'a>,
+}
+
+impl<'a> Solution<'a> {
+    /// The current solution of `solver`, which was built for `scene`.
+    pub fn new(scene: &'a Scene, solver: &'a Solver, options: &DisplayOptions) -> Result<Self> {
+        check_scene(scene, solver.mesh())?;
+        Ok(Self {
+            scene,
+            solver,
+            values: Values::Owned(Box::new(SolutionValues::new(solver, options))),
+        })
+    }
+
+    /// A solution from `values` computed earlier for `solver` (refused when the solver has
+    /// shot since, or `values` are for another mesh) and `scene`.
+    pub fn from_values(
+        scene: &'a Scene,
+        solver: &'a Solver,
+        values: &'a SolutionValues,
+    ) -> Result<Self> {
+        check_scene(scene, solver.mesh())?;
+        let leaves = solver.mesh().n_leaves();
+        if values.leaf_radiosity.len() != leaves
+            || values.vertex_radiosity.len() != solver.mesh().n_vertices()
+        {
+            return Err(Error::Mismatch(format!(
+                "the values are for {} leaf elements, the solver's mesh has {leaves}",
+                values.leaf_radiosity.len()
+            )));
+        }
+        if values.shots.is_some_and(|s| s != solver.shots()) {
+            return Err(Error::Mismatch(format!(
+                "the values are of shot {}, the solver has made {}",
+                values.shots.unwrap_or_default(),
+                solver.shots()
+            )));
+        }
+        Ok(Self {
+            scene,
+            solver,
+            values: Values::Borrowed(values),
+        })
+    }
+
+    /// The scene.
+    pub fn scene(&self) -> &'a Scene {
+        self.scene
+    }
+
+    /// The solver.
+    pub fn solver(&self) -> &'a Solver {
+        self.solver
+    }
+
+    /// The solver's mesh.
+    pub fn mesh(&self) -> &'a Mesh {
+        self.solver.mesh()
+    }
+
+    /// The per-leaf and per-vertex values.
+    pub fn values(&self) -> &SolutionValues {
+        match &self.values {
+            Values::Owned(v) => v,
+            Values::Borrowed(v) => v,
+        }
+    }
+
+    /// Radiosity B of each leaf element, W·m⁻², in [`Mesh::leaves`] order.
+    pub fn element_radiosity(&self) -> &[DVec3] {
+        &self.values().leaf_radiosity
+    }
+
+    /// Radiosity at each mesh vertex, W·m⁻², indexed by [`radiosity_mesh::VertexId`].
+    pub fn vertex_radiosity(&self) -> &[DVec3] {
+        &self.values().vertex_radiosity
+    }
+
+    /// Per scene object: area, element count and area-weighted mean radiosity and radiance.
+    pub fn object_summaries(&self) -> Vec<ObjectSummary> {
+        let (mesh, scene) = (self.mesh(), self.scene);
+        let values = self.values();
+        let n = scene.objects.len();
+        let mut area = vec![0.0f64; n];
+        let mut count = vec![0usize; n];
+        let mut sum = vec![DVec3::ZERO; n];
+        for (k, e) in mesh.leaves().iter().enumerate() {
+            let o = mesh.element_object()[e.index()] as usize;
+            let a = f64::from(mesh.element_areas()[e.index()]);
+            area[o] += a;
+            count[o] += 1;
+            sum[o] += values.leaf_radiosity[k] * a;
+        }
+        scene
+            .objects
+            .iter()
+            .enumerate()
+            .map(|(o, object)| {
+                let mut materials: Vec<String> = Vec::new();
+                for p in &object.polygons {
+                    let name = &scene.material(p.material).name;
+                    if !materials.contains(name) {
+                        materials.push(name.clone());
+                    }
+                }
+                let radiosity = if area[o] > 0.0 {
+                    sum[o] / area[o]
+                } else {
+                    DVec3::ZERO
+                };
+                ObjectSummary {
+                    name: object.name.clone(),
+                    materials,
+                    area: area[o],
+                    n_elements: count[o],
+                    radiosity,
+                    radiance: radiosity / std::f64::consts::PI,
+                }
+            })
+            .collect()
+    }
+
+    /// Per-object means and the solver's numbers.
+    pub fn report(&self) -> Report {
+        Report {
+            objects: self.object_summaries(),
+            solver: SolverSummary::from_solver(self.solver),
+        }
+    }
+
+    /// One [`BakedObject`] per scene object (objects without elements are empty), with
+    /// outgoing radiance L = B/π at the vertices.
+    pub fn bake(&self) -> Bake {
+        let (mesh, scene) = (self.mesh(), self.scene);
+        let values = self.values();
+        let mut objects: Vec<BakedObject> = scene
+            .objects
+            .iter()
+            .map(|o| BakedObject {
+                name: o.name.clone(),
+                ..BakedObject::default()
+            })
+            .collect();
+        // Per object, mesh vertex → local index, filled as triangles reach the vertex.
+        let mut local = vec![u32::MAX; mesh.n_vertices()];
+        let mut local_owner = vec![u32::MAX; mesh.n_vertices()];
+        for (t, &e) in values
+            .display
+            .triangles
+            .iter()
+            .zip(&values.display.triangle_element)
+        {
+            let o = mesh.element_object()[e.index()];
+            let emits = mesh.element_emission()[e.index()].max_element() > 0.0;
+            let object = &mut objects[o as usize];
+            let tri = t.map(|v| {
+                let i = v.index();
+                if local_owner[i] != o {
+                    local_owner[i] = o;
+                    local[i] = object.positions.len() as u32;
+                    object.positions.push(mesh.positions()[i]);
+                    object.normals.push(mesh.vertex_normals()[i]);
+                    object.radiance.push(radiance(values.vertex_radiosity[i]));
+                    object.emissive.push(false);
+                }
+                let l = local[i];
+                object.emissive[l as usize] |= emits;
+                l
+            });
+            object.triangles.push(tri);
+        }
+        Bake { objects }
+    }
+
+    /// Triangles for [`crate::render`]: vertex radiance for Gouraud, element radiance for flat,
+    /// object means for constant shading.
+    pub fn render_mesh(&self) -> RenderMesh {
+        let mesh = self.mesh();
+        let values = self.values();
+        let leaf_index = leaf_index(mesh);
+        let elements = &values.display.triangle_element;
+        RenderMesh {
+            positions: mesh.positions().to_vec(),
+            normals: mesh.vertex_normals().to_vec(),
+            vertex_radiance: values
+                .vertex_radiosity
+                .iter()
+                .map(|&b| radiance(b))
+                .collect(),
+            triangles: values
+                .display
+                .triangles
+                .iter()
+                .map(|t| t.map(|v| v.0))
+                .collect(),
+            triangle_radiance: elements
+                .iter()
+                .map(|e| radiance(values.leaf_radiosity[leaf_index[e.index()] as usize]))
+                .collect(),
+            triangle_element: elements.iter().map(|e| e.0).collect(),
+            triangle_object: elements
+                .iter()
+                .map(|e| mesh.element_object()[e.index()])
+                .collect(),
+            triangle_two_sided: elements
+                .iter()
+                .map(|e| mesh.element_two_sided()[e.index()])
+                .collect(),
+            object_radiance: self
+                .object_summaries()
+                .iter()
+                .map(|s| s.radiance.as_vec3())
+                .collect(),
+        }
+    }
+
+    /// Renders the solution with `options`, with Phong highlights from the lights and
+    /// emitters if `options.specular`. Refuses what [`RenderOptions::validate`] refuses, before
+    /// building anything.
+    pub fn render(&self, options: &RenderOptions) -> Result<Image> {
+        options.validate()?;
+        let mesh = self.render_mesh();
+        if options.specular {
+            let highlights = Highlights::new(self);
+            render(&mesh, options, &|f| highlights.at(f))
+        } else {
+            render(&mesh, options, &|_| Vec3::ZERO)
+        }
+    }
+}
+
+/// Refuses a scene whose objects or materials do not cover `mesh`'s.
+fn check_scene(scene: &Scene, mesh: &Mesh) -> Result<()> {
+    let objects = mesh
+        .element_object()
+        .iter()
+        .max()
+        .map_or(0, |&o| o as usize + 1);
+    let materials = mesh
+        .patch_material()
+        .iter()
+        .map(|m| m.index() + 1)
+        .max()
+        .unwrap_or(0);
+    if objects > scene.objects.len() || materials > scene.materials.len() {
+        return Err(Error::Mismatch(format!(
+            "the mesh has {objects} objects and {materials} materials, the scene {} and {}: \
+             it is another scene's",
+            scene.objects.len(),
+            scene.materials.len()
+        )));
+    }
+    Ok(())
+}
+
+/// Outgoing radiance L = B/π of a Lambertian surface of radiosity B.
+fn radiance(b: DVec3) -> Vec3 {
+    (b / std::f64::consts::PI).as_vec3()
+}
