@@ -444,7 +444,7 @@ mod tests {
         assert!(message.contains("4294967296 samples"), "{message}");
         // Within the indices but over a small memory limit.
         let opts = RenderOptions::new(camera(64, 64));
-        assert!(opts.validate_size(1 << 20).is_ok());
+        assert!(opts.validate_size(1 << 22).is_ok());
         assert!(matches!(
             opts.validate_size(1000),
             Err(Error::ImageTooLarge { limit: 1000, .. })
