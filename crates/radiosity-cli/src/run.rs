@@ -34,8 +34,7 @@ pub fn bake(args: &BakeArgs) -> Result<ExitCode, Failure> {
             .save_bake(&args.output, &options)
             .context("cannot write the bake")
             .map_err(failure)?;
-        save_report(&session, &args.solve)?;
-        Ok(exit_status(reason, &args.output))
+        finish(&session, &args.solve, reason, &args.output)
     })
 }
 
@@ -69,8 +68,7 @@ pub fn render(args: &RenderArgs) -> Result<ExitCode, Failure> {
         .save_with(&args.output, &options)
         .context("cannot write the image")
         .map_err(failure)?;
-    save_report(&session, &args.solve)?;
-    Ok(exit_status(reason, &args.output))
+    finish(&session, &args.solve, reason, &args.output)
 }
 
 /// The thread pool, with `--threads` workers if given.
@@ -148,8 +146,14 @@ fn solve(session: &mut Session, args: &SolveArgs) -> Result<StopReason, Failure>
     Ok(reason)
 }
 
-/// Writes the `--report`, if asked for.
-fn save_report(session: &Session, args: &SolveArgs) -> Result<(), Failure> {
+/// After the output: the `--report` if asked for, then success, or the interrupted exit
+/// after saying what was written.
+fn finish(
+    session: &Session,
+    args: &SolveArgs,
+    reason: StopReason,
+    output: &Path,
+) -> Result<ExitCode, Failure> {
     if let Some(path) = &args.report {
         session
             .report()
@@ -157,18 +161,13 @@ fn save_report(session: &Session, args: &SolveArgs) -> Result<(), Failure> {
             .context("cannot write the report")
             .map_err(failure)?;
     }
-    Ok(())
-}
-
-/// Success, or the interrupted exit after saying what was written.
-fn exit_status(reason: StopReason, output: &Path) -> ExitCode {
     if reason == StopReason::Cancelled {
         eprintln!(
             "interrupted: wrote the solution so far to {}",
             output.display()
         );
-        ExitCode::from(EXIT_INTERRUPTED)
+        Ok(ExitCode::from(EXIT_INTERRUPTED))
     } else {
-        ExitCode::SUCCESS
+        Ok(ExitCode::SUCCESS)
     }
 }

@@ -103,25 +103,28 @@ impl BakeFormat {
 
     /// The format `path`'s extension names (like `image::ImageFormat::from_path`).
     pub fn from_path(path: impl AsRef<Path>) -> Result<Self> {
-        let path = path.as_ref();
-        match_extension(path, Self::EXTENSIONS, &Self::ALL).ok_or_else(|| Error::UnknownFormat {
-            path: path.to_owned(),
-            what: "bake",
-            expected: Self::EXTENSIONS,
-        })
+        format_from_path(path.as_ref(), "bake", Self::EXTENSIONS, &Self::ALL)
     }
 }
 
 /// The entry of `values` whose extension in `extensions` (same order) `path` has, ignoring
-/// case.
-pub(crate) fn match_extension<T: Copy>(
+/// case; refused naming `what` and the extensions otherwise.
+pub(crate) fn format_from_path<T: Copy>(
     path: &Path,
-    extensions: &[&str],
+    what: &'static str,
+    extensions: &'static [&'static str],
     values: &[T],
-) -> Option<T> {
-    let ext = path.extension()?.to_string_lossy().to_ascii_lowercase();
-    let k = extensions.iter().position(|e| *e == ext)?;
-    values.get(k).copied()
+) -> Result<T> {
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    ext.and_then(|ext| extensions.iter().position(|e| *e == ext))
+        .and_then(|k| values.get(k).copied())
+        .ok_or_else(|| Error::UnknownFormat {
+            path: path.to_owned(),
+            what,
+            expected: extensions,
+        })
 }
 
 /// How to write a bake.

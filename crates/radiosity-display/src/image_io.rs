@@ -6,7 +6,7 @@ use std::path::Path;
 use glam::Vec3;
 
 use crate::atomic::write_atomically;
-use crate::bake::{Exposure, match_extension, srgb_u8};
+use crate::bake::{Exposure, format_from_path, srgb_u8};
 use crate::error::{Error, Result};
 
 /// Linear RGB image of outgoing radiance, W·sr⁻¹·m⁻², row-major from the top-left pixel.
@@ -119,12 +119,7 @@ impl ImageFormat {
 
     /// The format `path`'s extension names (like `image::ImageFormat::from_path`).
     pub fn from_path(path: impl AsRef<Path>) -> Result<Self> {
-        let path = path.as_ref();
-        match_extension(path, Self::EXTENSIONS, &Self::ALL).ok_or_else(|| Error::UnknownFormat {
-            path: path.to_owned(),
-            what: "image",
-            expected: Self::EXTENSIONS,
-        })
+        format_from_path(path.as_ref(), "image", Self::EXTENSIONS, &Self::ALL)
     }
 }
 

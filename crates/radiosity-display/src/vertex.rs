@@ -42,8 +42,8 @@ pub fn vertex_radiosity(
     let leaf_index = leaf_index(mesh);
     let areas = mesh.element_areas();
     // The area-weighted mean of the elements around each vertex, summed into the array it is
-    // returned in (and the boundary's values are written over it below): at 100k elements
-    // each such array is 2.4 MB of a bake's peak memory.
+    // returned in (and the boundary's values are written over it below), as each such array
+    // counts in a bake's peak memory (docs/performance.md#design-notes-radiosity-display).
     let mut mean = vec![DVec3::ZERO; n];
     let mut weight = vec![0.0f64; n];
     for (e, ring) in rings.iter() {
@@ -140,7 +140,7 @@ pub(crate) fn leaf_index(mesh: &Mesh) -> Vec<u32> {
 
 /// Each leaf with the vertices of its display triangles (its corners and the vertices its
 /// neighbours' refinement put on its edges), each once: in compressed rows, as a Vec per leaf
-/// costs more than its vertices (at 100k leaves 6 MB against 2).
+/// costs more than its vertices (docs/performance.md#design-notes-radiosity-display).
 struct Rings {
     elements: Vec<ElementId>,
     vertices: Rows<VertexId>,
@@ -235,9 +235,9 @@ impl Rows<u32> {
 /// Whether each vertex lies on a surface boundary: on an edge that only one display triangle
 /// uses. The display mesh is conforming, so inside a welded surface every edge has two.
 fn boundary_vertices(n_vertices: usize, display: &DisplayMesh) -> Vec<bool> {
-    // The triangles around each vertex, in compressed rows (a fifth less memory than a sorted
-    // list of every triangle's edges): an edge (a, b) is used by the triangles in both a's and
-    // b's rows.
+    // The triangles around each vertex, in compressed rows (less memory than a sorted list of
+    // every triangle's edges, see docs/performance.md#design-notes-radiosity-display): an edge
+    // (a, b) is used by the triangles in both a's and b's rows.
     let around = Rows::from_pairs(
         n_vertices,
         display
