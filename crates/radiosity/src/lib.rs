@@ -300,3 +300,50 @@ impl Session {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn furnace(stop: Stop) -> Session {
+        let scene = Scene::load(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../scenes/furnace.json"
+        ))
+        .unwrap();
+        Session::builder(scene)
+            .elements(96)
+            .form_factors(FormFactorMethod::Analytic)
+            .stop(stop)
+            .build()
+            .unwrap()
+    }
+
+    #[test]
+    fn the_solution_is_kept_until_the_next_shot_and_a_resumed_solve_has_its_own_budget() {
+        let mut session = furnace(Stop::below(1e-6).max_shots(5));
+        assert_eq!(session.solve().unwrap(), StopReason::MaxShots);
+        assert_eq!(session.solver().shots(), 5);
+        let first = session.solution().vertex_radiosity().as_ptr();
+        assert_eq!(session.solution().vertex_radiosity().as_ptr(), first);
+        let before = session.solution().element_radiosity().to_vec();
+        assert_eq!(session.solve().unwrap(), StopReason::MaxShots);
+        assert_eq!(session.solver().shots(), 10);
+        assert_ne!(session.solution().element_radiosity(), &before[..]);
+        session.set_stop(Stop::below(1e-6)).unwrap();
+        assert_eq!(session.solve().unwrap(), StopReason::Converged);
+        assert!(session.set_stop(Stop::below(2.0)).is_err());
+    }
+
+    #[test]
+    fn the_first_mesh_size_set_replaces_the_scene_sizes_as_a_whole() {
+        let session = furnace(Stop::default());
+        assert_eq!(session.scene().mesh.elements, Some(96));
+        assert_eq!(session.scene().mesh.patch_size, None);
+        assert_eq!(session.scene().mesh.element_size, None);
+        assert_eq!(
+            session.solver().options().method.kind().name(),
+            FormFactorMethod::Analytic.name()
+        );
+    }
+}
