@@ -35,7 +35,7 @@ pub(crate) fn write_glb(path: &Path, bake: &Bake, exposure_scale: f32) -> Result
     let mut view = |bin: &mut Vec<u8>, bytes: Vec<u8>, target: u32| {
         let offset = bin.len();
         bin.extend_from_slice(&bytes);
-        while bin.len() % 4 != 0 {
+        while !bin.len().is_multiple_of(4) {
             bin.push(0);
         }
         views.push(
@@ -130,7 +130,7 @@ pub(crate) fn write_glb(path: &Path, bake: &Bake, exposure_scale: f32) -> Result
         document["scenes"] = json!([{"name": "bake"}]);
     }
     let mut json_bytes = serde_json::to_vec(&document).expect("a JSON value serialises");
-    while json_bytes.len() % 4 != 0 {
+    while !json_bytes.len().is_multiple_of(4) {
         json_bytes.push(b' ');
     }
     let has_bin = !bin.is_empty();

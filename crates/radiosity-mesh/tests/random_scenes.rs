@@ -82,7 +82,7 @@ fn refine_randomly(rng: &mut Rng, scene: &Scene, mesh: &mut Mesh, what: &str) {
             .leaves()
             .iter()
             .copied()
-            .filter(|_| rng.next() % 5 == 0)
+            .filter(|_| rng.next().is_multiple_of(5))
             .collect();
         mesh.refine(&picks).expect("refines");
         check(scene, mesh, &format!("{what}, refinement round {round}"));

@@ -88,11 +88,12 @@ impl Hemicube {
                 if c > 0.0 && s == 0.0 {
                     return 0; // covered pixels, all hidden: no need for the exact value
                 }
-                if reciprocity && pt.distance_squared(centroid) >= far_squared {
-                    if let Some(&a_j) = areas.get(j).filter(|&&a| a > 0.0) {
-                        *o = s * a_i / a_j;
-                        return 0;
-                    }
+                if reciprocity
+                    && pt.distance_squared(centroid) >= far_squared
+                    && let Some(&a_j) = areas.get(j).filter(|&&a| a > 0.0)
+                {
+                    *o = s * a_i / a_j;
+                    return 0;
                 }
                 let f = point_to_polygon(pt, nrm, shooter.vertices());
                 if f == 0.0 {

@@ -92,7 +92,7 @@ impl HemicubeParams {
                 value: self.eyes as f64,
             });
         }
-        if self.resolution < 8 || self.resolution % 2 != 0 || self.resolution > 8192 {
+        if self.resolution < 8 || !self.resolution.is_multiple_of(2) || self.resolution > 8192 {
             return Err(Error::BadParameter {
                 name: "hemicube resolution",
                 value: self.resolution as f64,
