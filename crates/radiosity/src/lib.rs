@@ -37,10 +37,16 @@
 //! ```
 #![deny(missing_docs)]
 
+// The README's examples run as doctests, so the README cannot drift from the API.
+#[doc = include_str!("../../../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;
+
 use std::ops::ControlFlow;
 use std::path::Path;
 use std::sync::OnceLock;
 
+pub use glam;
 pub use radiosity_display as display;
 pub use radiosity_formfactor as formfactor;
 pub use radiosity_mesh as mesh;
