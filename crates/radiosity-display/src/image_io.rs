@@ -174,7 +174,7 @@ radiosity_scene::impl_names!(Tonemap, "tone-mapping curve");
 
 /// Rec. 709 luminance of linear RGB.
 pub fn luminance(c: Vec3) -> f32 {
-    c.dot(Vec3::new(0.2126, 0.7152, 0.0722))
+    radiosity_geom::luminance(c)
 }
 
 /// Writes linear radiance as a 32-bit float RGB OpenEXR file.

@@ -1,6 +1,7 @@
 //! Deterministic random numbers and stratified sample points on a convex polygon.
 
 use glam::Vec3;
+use radiosity_geom::fan_areas;
 
 use crate::MAX_SHOOTER_VERTICES;
 use crate::geometry::clip_to_half_space;
@@ -64,9 +65,9 @@ impl PolygonSampler {
         v[..n].copy_from_slice(vertices);
         let mut cumulative = [0.0; MAX_SHOOTER_VERTICES + 1];
         let mut total = 0.0;
-        for k in 1..n - 1 {
-            total += 0.5 * (v[k] - v[0]).cross(v[k + 1] - v[0]).length();
-            cumulative[k - 1] = total;
+        for (k, area) in fan_areas(&v[..n]).enumerate() {
+            total += area;
+            cumulative[k] = total;
         }
         let kind = match n {
             3 => Kind::Triangle,
@@ -103,9 +104,7 @@ impl PolygonSampler {
         }
         let part = &clipped[..count];
         // A convex polygon's area: its fan's.
-        let area: f32 = (1..count - 1)
-            .map(|k| 0.5 * (part[k] - part[0]).cross(part[k + 1] - part[0]).length())
-            .sum();
+        let area: f32 = fan_areas(part).sum();
         (area > 0.0).then(|| Self::new(part, area))
     }
 

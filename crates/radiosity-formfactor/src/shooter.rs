@@ -51,11 +51,7 @@ impl<'a> Shooter<'a> {
         // Newell's method: robust normal and area for any planar polygon, about its first
         // vertex (in absolute coordinates, f32 cancellation tilts the normal of a small
         // polygon far from the origin by up to a degree).
-        let origin = vertices[0];
-        let mut newell = Vec3::ZERO;
-        for k in 0..n {
-            newell += (vertices[k] - origin).cross(vertices[(k + 1) % n] - origin);
-        }
+        let newell = radiosity_geom::newell(vertices.iter().copied());
         let twice_area = newell.length();
         let size = bounding_radius(vertices, vertices[0]).max(f32::MIN_POSITIVE);
         if twice_area.is_nan() || twice_area <= 1e-12 * size * size {
@@ -66,15 +62,7 @@ impl<'a> Shooter<'a> {
         }
         let normal = newell / twice_area;
         let area = 0.5 * twice_area;
-        // Area-weighted centroid of the fan triangles.
-        let mut centroid = Vec3::ZERO;
-        for k in 1..n - 1 {
-            let a = (vertices[k] - vertices[0])
-                .cross(vertices[k + 1] - vertices[0])
-                .dot(normal);
-            centroid += a * (vertices[0] + vertices[k] + vertices[k + 1]);
-        }
-        let centroid = centroid / (3.0 * twice_area);
+        let centroid = radiosity_geom::planar_centroid(vertices, newell);
         let tolerance = 1e-3 * size;
         for (k, v) in vertices.iter().enumerate() {
             let off_plane = (*v - centroid).dot(normal).abs();

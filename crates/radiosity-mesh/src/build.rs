@@ -2,6 +2,7 @@
 //! into patch-major lattices of elements with shared vertices.
 
 use glam::{DVec3, Vec3};
+use radiosity_geom::{area_centroid, newell};
 use radiosity_scene::{MeshSettings, Scene};
 
 use crate::error::{Error, Result};
@@ -135,27 +136,15 @@ impl Mesh {
 }
 
 /// Area centroid and area (f64) of a convex element or patch from its corners.
+///
+/// The area is the vector area's length (half Newell's): equal to the fan's for a planar convex
+/// polygon, and exact for the lattice, whose element areas then telescope to the polygon's area.
 pub(crate) fn polygon_geometry(corners: &[Vec3]) -> (Vec3, f64) {
-    let o = corners[0].as_dvec3();
-    let mut weighted = DVec3::ZERO;
-    let mut vector_area = DVec3::ZERO;
-    let mut total = 0.0;
-    for k in 1..corners.len() - 1 {
-        let (b, c) = (corners[k].as_dvec3(), corners[k + 1].as_dvec3());
-        let cross = 0.5 * (b - o).cross(c - o);
-        let a = cross.length();
-        weighted += a * (o + b + c) / 3.0;
-        total += a;
-        vector_area += cross;
-    }
-    let centre = if total > 0.0 {
-        weighted / total
-    } else {
-        corners.iter().map(|c| c.as_dvec3()).sum::<DVec3>() / corners.len() as f64
-    };
-    // The vector area's length: equal to `total` for a planar convex polygon, and exact for
-    // the lattice, whose element areas then telescope to the polygon's area.
-    (centre.as_vec3(), vector_area.length())
+    let points = corners.iter().map(|c| c.as_dvec3());
+    (
+        area_centroid(points.clone()).as_vec3(),
+        0.5 * newell(points).length(),
+    )
 }
 
 /// Where a piece's lattice vertices live: its corners, the runs of its edges, its interior.

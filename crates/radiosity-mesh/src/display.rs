@@ -3,6 +3,7 @@
 //! interpolation is continuous.
 
 use glam::DVec3;
+use radiosity_geom::triangle_area;
 
 use crate::ids::{ElementId, VertexId};
 use crate::mesh::{Mesh, edge_key};
@@ -82,7 +83,7 @@ impl Mesh {
 
 /// Triangle quality: 4√3·area / Σ side², 1 for equilateral, 0 for degenerate.
 fn quality(a: DVec3, b: DVec3, c: DVec3) -> f64 {
-    let area = 0.5 * (b - a).cross(c - a).length();
+    let area = triangle_area(a, b, c);
     let sum = (b - a).length_squared() + (c - b).length_squared() + (a - c).length_squared();
     if sum > 0.0 {
         4.0 * 3f64.sqrt() * area / sum
@@ -107,7 +108,7 @@ fn triangulate_ring(
         // The common case, an unsplit quad: the diagonal whose smaller triangle is larger
         // (so a quad with a 180° corner still gives two proper triangles), then the shorter.
         let [a, b, c, d] = [ring[0], ring[1], ring[2], ring[3]];
-        let area = |x, y, z| (p(y) - p(x)).cross(p(z) - p(x)).length();
+        let area = |x, y, z| triangle_area(p(x), p(y), p(z));
         let score02 = area(a, b, c).min(area(a, c, d));
         let score13 = area(b, c, d).min(area(b, d, a));
         let longer02 = p(a).distance_squared(p(c)) > p(b).distance_squared(p(d));

@@ -11,6 +11,7 @@
 use std::collections::HashMap;
 
 use glam::{DVec3, Vec3};
+use radiosity_geom::{area_centroid, newell};
 use radiosity_scene::{MaterialId, Scene};
 
 use crate::error::{Error, Result};
@@ -92,21 +93,6 @@ pub(crate) struct Topology {
     /// Longest edge of each division class, which fixes the class's divisions.
     pub(crate) class_max_length: Vec<f64>,
     pub(crate) total_area: f64,
-}
-
-/// Newell's vector (twice the vector area) in f64, relative to the first vertex so that
-/// coordinates far from the origin keep their precision.
-pub(crate) fn newell(points: impl Iterator<Item = DVec3> + Clone) -> DVec3 {
-    let mut it = points.clone();
-    let Some(o) = it.next() else {
-        return DVec3::ZERO;
-    };
-    let pts: Vec<DVec3> = points.map(|p| p - o).collect();
-    let mut n = DVec3::ZERO;
-    for i in 0..pts.len() {
-        n += pts[i].cross(pts[(i + 1) % pts.len()]);
-    }
-    n
 }
 
 impl Topology {
@@ -448,10 +434,7 @@ fn pieces(
             });
             continue;
         }
-        let pts: Vec<DVec3> = (0..n)
-            .map(|k| slots.positions[first + k].as_dvec3())
-            .collect();
-        let centre = area_centroid(&pts);
+        let centre = area_centroid((0..n).map(|k| slots.positions[first + k].as_dvec3()));
         let centre_normal = (0..n)
             .map(|k| corners.normals[vertex(k) as usize].as_dvec3())
             .sum::<DVec3>()
@@ -538,23 +521,6 @@ fn is_smooth_edge(
     cos > smooth_cos
 }
 
-/// Area centroid of a convex polygon (f64).
-pub(crate) fn area_centroid(pts: &[DVec3]) -> DVec3 {
-    let o = pts[0];
-    let mut weighted = DVec3::ZERO;
-    let mut total = 0.0;
-    for k in 1..pts.len() - 1 {
-        let a = 0.5 * (pts[k] - o).cross(pts[k + 1] - o).length();
-        weighted += a * (o + pts[k] + pts[k + 1]) / 3.0;
-        total += a;
-    }
-    if total > 0.0 {
-        weighted / total
-    } else {
-        pts.iter().sum::<DVec3>() / pts.len() as f64
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -573,7 +539,7 @@ mod tests {
     #[test]
     fn area_centroid_of_a_square_is_its_centre() {
         let pts = [DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y];
-        assert!(area_centroid(&pts).distance(DVec3::new(0.5, 0.5, 0.0)) < 1e-12);
+        assert!(area_centroid(pts.into_iter()).distance(DVec3::new(0.5, 0.5, 0.0)) < 1e-12);
         assert!((0.5 * newell(pts.iter().copied()).length() - 1.0).abs() < 1e-12);
     }
 }

@@ -1,24 +1,16 @@
 //! Polygon geometry the loaders need: normals, planarity, convexity and triangulation.
 
 use glam::{DVec3, Vec3};
+use radiosity_geom::{newell, triangle_area};
 
-/// Newell's normal: its direction is the polygon's normal, its length twice the area.
-pub(crate) fn newell_normal(vertices: &[Vec3]) -> Vec3 {
-    newell_normal_f64(vertices).as_vec3()
+/// Newell's vector summed in f64: its direction is the polygon's normal, its length twice the area.
+fn newell_f64(vertices: &[Vec3]) -> DVec3 {
+    newell(vertices.iter().map(|v| v.as_dvec3()))
 }
 
-fn newell_normal_f64(vertices: &[Vec3]) -> DVec3 {
-    // Relative to the first vertex, so large offsets (1e6 units) do not eat the precision.
-    let Some(&origin) = vertices.first() else {
-        return DVec3::ZERO;
-    };
-    let o = origin.as_dvec3();
-    let mut n = DVec3::ZERO;
-    for (i, a) in vertices.iter().enumerate() {
-        let b = vertices[(i + 1) % vertices.len()];
-        n += (a.as_dvec3() - o).cross(b.as_dvec3() - o);
-    }
-    n
+/// Newell's normal: [`newell_f64`] rounded to f32.
+pub(crate) fn newell_normal(vertices: &[Vec3]) -> Vec3 {
+    newell_f64(vertices).as_vec3()
 }
 
 /// Axis-aligned bounds of the points; `(0, 0)` when there are none.
@@ -76,7 +68,7 @@ pub(crate) fn prepare(vertices: &[Vec3]) -> Prepared {
     let pts: Vec<DVec3> = keep.iter().map(|&i| vertices[i].as_dvec3()).collect();
     let size = diameter(&pts);
     let sub: Vec<Vec3> = keep.iter().map(|&i| vertices[i]).collect();
-    let n = newell_normal_f64(&sub);
+    let n = newell_f64(&sub);
     let area = 0.5 * n.length();
     if area.is_nan() || area <= ZERO_AREA_TOLERANCE * size * size {
         return Prepared::ZeroArea;
@@ -107,7 +99,7 @@ pub(crate) fn prepare(vertices: &[Vec3]) -> Prepared {
     for t in local {
         let tri = [pts[t[0]], pts[t[1]], pts[t[2]]];
         let d = diameter(&tri);
-        let a = 0.5 * (tri[1] - tri[0]).cross(tri[2] - tri[0]).length();
+        let a = triangle_area(tri[0], tri[1], tri[2]);
         if a > ZERO_AREA_TOLERANCE * d * d {
             triangles.push([keep[t[0]], keep[t[1]], keep[t[2]]]);
         } else {

@@ -15,6 +15,7 @@
 
 use glam::{DVec3, Vec3};
 use radiosity_formfactor::Visibility;
+use radiosity_geom::triangle_area;
 use radiosity_mesh::{ElementId, Mesh};
 use radiosity_scene::{Light, LightKind, PointSource};
 use rayon::prelude::*;
@@ -196,7 +197,7 @@ fn adaptive(
 fn for_each_triangle(corners: &[Vec3], k: usize, mut f: impl FnMut(Vec3, Vec3, Vec3, f64)) {
     let c0 = corners[0];
     let n_fan = corners.len() - 2;
-    let fan_area = |t: usize| f64::from((corners[t + 1] - c0).cross(corners[t + 2] - c0).length());
+    let fan_area = |t: usize| f64::from(triangle_area(c0, corners[t + 1], corners[t + 2]));
     let total: f64 = (0..n_fan).map(fan_area).sum();
     if total <= 0.0 {
         return;

@@ -11,6 +11,7 @@
 
 use glam::DVec3;
 use radiosity_formfactor::{FormFactors, Method, MethodKind, Receivers, Shooter};
+use radiosity_geom::luminance;
 use radiosity_mesh::{ElementId, PatchId};
 
 use super::shooting::ShootingState;
@@ -53,8 +54,6 @@ pub struct RefineReport {
     pub rays: u64,
 }
 
-const LUMINANCE: DVec3 = DVec3::new(0.2126, 0.7152, 0.0722);
-
 impl Solver {
     /// A refinement pass if one is due: refinement is on, passes remain, and every emitter has
     /// shot (the brightest unshot patch emits nothing).
@@ -90,7 +89,7 @@ impl Solver {
             .solution
             .radiosity
             .iter()
-            .map(|b| b.dot(LUMINANCE))
+            .map(|&b| luminance(b))
             .collect();
         let (mut sum, mut area) = (0.0, 0.0);
         for (k, e) in self.solution.leaf_ids.iter().enumerate() {
