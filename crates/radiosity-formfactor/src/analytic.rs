@@ -316,12 +316,7 @@ mod tests {
 
     #[test]
     fn corner_of_unit_square_matches_the_closed_form_and_ignores_orientation() {
-        let ccw = [
-            vec3(0.0, 0.0, 1.0),
-            vec3(1.0, 0.0, 1.0),
-            vec3(1.0, 1.0, 1.0),
-            vec3(0.0, 1.0, 1.0),
-        ];
+        let ccw = [Vec3::Z, Vec3::X + Vec3::Z, Vec3::ONE, Vec3::Y + Vec3::Z];
         let f = point_to_polygon(Vec3::ZERO, Vec3::Z, &ccw) as f64;
         assert!(
             (f - 0.138532).abs() < 1e-6 && (f - corner(1.0, 1.0, 1.0)).abs() < 1e-6,
@@ -364,12 +359,7 @@ mod tests {
 
     #[test]
     fn one_sided_shooters_do_not_light_their_back() {
-        let v = [
-            vec3(0.0, 0.0, 1.0),
-            vec3(0.0, 1.0, 1.0),
-            vec3(1.0, 1.0, 1.0),
-            vec3(1.0, 0.0, 1.0),
-        ];
+        let v = [Vec3::Z, Vec3::Y + Vec3::Z, Vec3::ONE, Vec3::X + Vec3::Z];
         let down = Shooter::new(0, &v, false).unwrap();
         assert!(down.normal().z < 0.0);
         assert!(point_to_shooter(Vec3::ZERO, Vec3::Z, &down) > 0.13);

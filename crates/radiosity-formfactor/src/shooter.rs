@@ -199,12 +199,7 @@ mod tests {
 
     #[test]
     fn square_shooter_has_area_normal_centroid() {
-        let v = [
-            vec3(0.0, 0.0, 0.0),
-            vec3(2.0, 0.0, 0.0),
-            vec3(2.0, 1.0, 0.0),
-            vec3(0.0, 1.0, 0.0),
-        ];
+        let v = [Vec3::ZERO, 2.0 * Vec3::X, vec3(2.0, 1.0, 0.0), Vec3::Y];
         let s = Shooter::new(7, &v, false).unwrap();
         assert!((s.area() - 2.0).abs() < 1e-6);
         assert!((s.normal() - Vec3::Z).length() < 1e-6);

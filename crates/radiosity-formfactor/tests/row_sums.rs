@@ -83,12 +83,7 @@ fn hemicube_receivers_smaller_than_a_pixel_keep_their_form_factor() {
     // hemicube (side 1e-4 at distance ≥ 1, against 2/res across): none covers a pixel centre, so
     // their visibility comes from the z-buffer lookup (or a ray, in the near field), and each
     // reads the exact point-to-polygon value.
-    let light = [
-        vec3(0.0, 0.0, 1.0),
-        vec3(0.0, 1.0, 1.0),
-        vec3(1.0, 1.0, 1.0),
-        vec3(1.0, 0.0, 1.0),
-    ];
+    let light = [Vec3::Z, Vec3::Y + Vec3::Z, Vec3::ONE, Vec3::X + Vec3::Z];
     let h = 5e-5;
     let mut tris = Vec::new();
     let mut ids = Vec::new();

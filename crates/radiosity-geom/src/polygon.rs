@@ -115,17 +115,17 @@ mod tests {
 
     #[test]
     fn newell_matches_the_sum_written_out() {
-        let p = [
-            vec3(555.33795, 435.25516, 327.80692),
-            vec3(555.4483, 454.1793, 327.80692),
-            vec3(555.33795, 435.25516, 308.52414),
-            vec3(555.3, 440.0, 300.0),
-        ];
+        // The L in f32, bent out of its plane so that every term rounds.
+        let p: Vec<Vec3> = l_shape()
+            .iter()
+            .enumerate()
+            .map(|(k, q)| q.as_vec3() + vec3(0.1, 0.3, 0.37) * k as f32)
+            .collect();
         let mut expected = Vec3::ZERO;
         for k in 0..p.len() {
             expected += (p[k] - p[0]).cross(p[(k + 1) % p.len()] - p[0]);
         }
-        assert_eq!(newell(p), expected);
+        assert_eq!(newell(p.iter().copied()), expected);
     }
 
     #[test]

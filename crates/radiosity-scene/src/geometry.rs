@@ -208,6 +208,11 @@ mod tests {
         Vec3::new(x, y, z)
     }
 
+    /// A polygon in the plane z = 0 from its corners' (x, y).
+    fn in_xy<const N: usize>(corners: [(i8, i8); N]) -> [Vec3; N] {
+        corners.map(|(x, y)| v(x.into(), y.into(), 0.))
+    }
+
     #[test]
     fn unit_square_keeps_and_has_area_one() {
         let sq = [v(0., 0., 0.), v(1., 0., 0.), v(1., 1., 0.), v(0., 1., 0.)];
@@ -219,14 +224,7 @@ mod tests {
     #[test]
     fn concave_l_shape_is_ear_clipped_with_area_preserved() {
         // An L of area 3, counter-clockwise about +z.
-        let l = [
-            v(0., 0., 0.),
-            v(2., 0., 0.),
-            v(2., 1., 0.),
-            v(1., 1., 0.),
-            v(1., 2., 0.),
-            v(0., 2., 0.),
-        ];
+        let l = in_xy([(0, 0), (2, 0), (2, 1), (1, 1), (1, 2), (0, 2)]);
         let Prepared::Triangulated {
             triangles,
             n_dropped,
@@ -269,14 +267,7 @@ mod tests {
 
     #[test]
     fn repeated_vertices_are_removed() {
-        let sq = [
-            v(0., 0., 0.),
-            v(1., 0., 0.),
-            v(1., 0., 0.),
-            v(1., 1., 0.),
-            v(0., 1., 0.),
-            v(0., 0., 0.),
-        ];
+        let sq = in_xy([(0, 0), (1, 0), (1, 0), (1, 1), (0, 1), (0, 0)]);
         assert_eq!(prepare(&sq), Prepared::Keep(vec![0, 1, 3, 4]));
     }
 
