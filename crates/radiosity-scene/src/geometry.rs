@@ -1,24 +1,16 @@
 //! Polygon geometry the loaders need: normals, planarity, convexity and triangulation.
 
 use glam::{DVec3, Vec3};
+use radiosity_geom::{newell, triangle_area};
 
-/// Newell's normal: its direction is the polygon's normal, its length twice the area.
-pub(crate) fn newell_normal(vertices: &[Vec3]) -> Vec3 {
-    newell_normal_f64(vertices).as_vec3()
+/// Newell's vector summed in f64: its direction is the polygon's normal, its length twice the area.
+fn newell_f64(vertices: &[Vec3]) -> DVec3 {
+    newell(vertices.iter().map(|v| v.as_dvec3()))
 }
 
-fn newell_normal_f64(vertices: &[Vec3]) -> DVec3 {
-    // Relative to the first vertex, so large offsets (1e6 units) do not eat the precision.
-    let Some(&origin) = vertices.first() else {
-        return DVec3::ZERO;
-    };
-    let o = origin.as_dvec3();
-    let mut n = DVec3::ZERO;
-    for (i, a) in vertices.iter().enumerate() {
-        let b = vertices[(i + 1) % vertices.len()];
-        n += (a.as_dvec3() - o).cross(b.as_dvec3() - o);
-    }
-    n
+/// Newell's normal: [`newell_f64`] rounded to f32.
+pub(crate) fn newell_normal(vertices: &[Vec3]) -> Vec3 {
+    newell_f64(vertices).as_vec3()
 }
 
 /// Axis-aligned bounds of the points; `(0, 0)` when there are none.
@@ -76,7 +68,7 @@ pub(crate) fn prepare(vertices: &[Vec3]) -> Prepared {
     let pts: Vec<DVec3> = keep.iter().map(|&i| vertices[i].as_dvec3()).collect();
     let size = diameter(&pts);
     let sub: Vec<Vec3> = keep.iter().map(|&i| vertices[i]).collect();
-    let n = newell_normal_f64(&sub);
+    let n = newell_f64(&sub);
     let area = 0.5 * n.length();
     if area.is_nan() || area <= ZERO_AREA_TOLERANCE * size * size {
         return Prepared::ZeroArea;
@@ -107,7 +99,7 @@ pub(crate) fn prepare(vertices: &[Vec3]) -> Prepared {
     for t in local {
         let tri = [pts[t[0]], pts[t[1]], pts[t[2]]];
         let d = diameter(&tri);
-        let a = 0.5 * (tri[1] - tri[0]).cross(tri[2] - tri[0]).length();
+        let a = triangle_area(tri[0], tri[1], tri[2]);
         if a > ZERO_AREA_TOLERANCE * d * d {
             triangles.push([keep[t[0]], keep[t[1]], keep[t[2]]]);
         } else {
@@ -216,6 +208,11 @@ mod tests {
         Vec3::new(x, y, z)
     }
 
+    /// A polygon in the plane z = 0 from its corners' (x, y).
+    fn in_xy<const N: usize>(corners: [(i8, i8); N]) -> [Vec3; N] {
+        corners.map(|(x, y)| v(x.into(), y.into(), 0.))
+    }
+
     #[test]
     fn unit_square_keeps_and_has_area_one() {
         let sq = [v(0., 0., 0.), v(1., 0., 0.), v(1., 1., 0.), v(0., 1., 0.)];
@@ -227,14 +224,7 @@ mod tests {
     #[test]
     fn concave_l_shape_is_ear_clipped_with_area_preserved() {
         // An L of area 3, counter-clockwise about +z.
-        let l = [
-            v(0., 0., 0.),
-            v(2., 0., 0.),
-            v(2., 1., 0.),
-            v(1., 1., 0.),
-            v(1., 2., 0.),
-            v(0., 2., 0.),
-        ];
+        let l = in_xy([(0, 0), (2, 0), (2, 1), (1, 1), (1, 2), (0, 2)]);
         let Prepared::Triangulated {
             triangles,
             n_dropped,
@@ -277,14 +267,7 @@ mod tests {
 
     #[test]
     fn repeated_vertices_are_removed() {
-        let sq = [
-            v(0., 0., 0.),
-            v(1., 0., 0.),
-            v(1., 0., 0.),
-            v(1., 1., 0.),
-            v(0., 1., 0.),
-            v(0., 0., 0.),
-        ];
+        let sq = in_xy([(0, 0), (1, 0), (1, 0), (1, 1), (0, 1), (0, 0)]);
         assert_eq!(prepare(&sq), Prepared::Keep(vec![0, 1, 3, 4]));
     }
 
