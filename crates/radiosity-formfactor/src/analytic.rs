@@ -3,10 +3,11 @@
 
 use glam::{Vec3, Vec4};
 
+use crate::Result;
+use crate::error::check_at_most;
 use crate::geometry::clip_to_half_space;
 use crate::sampling::{PolygonSampler, Rng, grid_side, hash3};
 use crate::visibility::Visibility;
-use crate::{Error, Result};
 use crate::{MAX_SHOOTER_VERTICES, Shooter};
 
 /// Settings of the analytic estimator.
@@ -40,13 +41,7 @@ impl AnalyticParams {
 impl AnalyticParams {
     /// Checks the settings' ranges.
     pub fn validate(&self) -> Result<()> {
-        if self.visibility_rays > 1 << 20 {
-            return Err(Error::BadParameter {
-                name: "visibility rays",
-                value: self.visibility_rays as f64,
-            });
-        }
-        Ok(())
+        check_at_most("visibility rays", self.visibility_rays, 1 << 20)
     }
 }
 

@@ -112,3 +112,44 @@ pub enum Error {
 
 /// The crate's result type.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Refuses a setting outside its range: [`Error::BadParameter`] with its name and value unless
+/// `in_range`. Every estimator's `validate` checks its settings through this.
+pub(crate) fn check_parameter(
+    name: &'static str,
+    value: impl Into<f64>,
+    in_range: bool,
+) -> Result<()> {
+    if in_range {
+        Ok(())
+    } else {
+        Err(Error::BadParameter {
+            name,
+            value: value.into(),
+        })
+    }
+}
+
+/// Refuses a count above `max`.
+pub(crate) fn check_at_most(name: &'static str, value: u32, max: u32) -> Result<()> {
+    check_parameter(name, value, value <= max)
+}
+
+/// Refuses a negative, NaN or infinite number.
+pub(crate) fn check_non_negative(name: &'static str, value: f32) -> Result<()> {
+    check_parameter(name, value, value >= 0.0 && value.is_finite())
+}
+
+/// Refuses a slice of the wrong length: [`Error::LengthMismatch`] naming `what` unless
+/// `actual` is `expected`.
+pub(crate) fn check_length(what: &'static str, expected: usize, actual: usize) -> Result<()> {
+    if actual == expected {
+        Ok(())
+    } else {
+        Err(Error::LengthMismatch {
+            what,
+            expected,
+            actual,
+        })
+    }
+}

@@ -112,6 +112,7 @@ pub use receivers::{GroupLinks, ReceiverLinks, Receivers};
 pub use shooter::{MAX_SHOOTER_VERTICES, Shooter};
 pub use visibility::{DEFAULT_RELATIVE_EPSILON, Hit, NO_ELEMENT, Visibility, VisibilityBuilder};
 
+use error::check_length;
 use hemicube::Hemicube;
 use sampling::PolygonSampler;
 
@@ -176,20 +177,8 @@ impl FormFactors {
         out: &mut [f32],
     ) -> Result<ShotReport> {
         let n = receivers.points.len();
-        if receivers.normals.len() != n {
-            return Err(Error::LengthMismatch {
-                what: "receiver normals",
-                expected: n,
-                actual: receivers.normals.len(),
-            });
-        }
-        if out.len() != n {
-            return Err(Error::LengthMismatch {
-                what: "output",
-                expected: n,
-                actual: out.len(),
-            });
-        }
+        check_length("receiver normals", n, receivers.normals.len())?;
+        check_length("output", n, out.len())?;
         let n_rays = match (&self.method, &mut self.hemicube) {
             (Method::Hemicube(_), Some(hemicube)) => {
                 hemicube.shoot(vis, shooter, receivers, out)?

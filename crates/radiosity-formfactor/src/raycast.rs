@@ -5,10 +5,10 @@ use std::f32::consts::{PI, TAU};
 
 use glam::Vec3;
 
-use crate::Shooter;
+use crate::error::{check_at_most, check_non_negative, check_parameter};
 use crate::sampling::{PolygonSampler, Rng, grid_side, hash3};
 use crate::visibility::Visibility;
-use crate::{Error, Result};
+use crate::{Result, Shooter};
 
 /// Settings of the ray-cast estimator.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -58,34 +58,12 @@ impl RaycastParams {
 impl RaycastParams {
     /// Checks the settings' ranges.
     pub fn validate(&self) -> Result<()> {
-        if !(self.samples_per_steradian >= 0.0 && self.samples_per_steradian.is_finite()) {
-            return Err(Error::BadParameter {
-                name: "samples per steradian",
-                value: self.samples_per_steradian as f64,
-            });
-        }
-        if self.max_samples == 0
-            || self.max_samples > 1 << 20
-            || self.min_samples > self.max_samples
-        {
-            return Err(Error::BadParameter {
-                name: "max samples",
-                value: self.max_samples as f64,
-            });
-        }
-        if self.max_splits > 8 {
-            return Err(Error::BadParameter {
-                name: "max splits",
-                value: self.max_splits as f64,
-            });
-        }
-        if !(self.split_ratio >= 0.0 && self.split_ratio.is_finite()) {
-            return Err(Error::BadParameter {
-                name: "split ratio",
-                value: self.split_ratio as f64,
-            });
-        }
-        Ok(())
+        check_non_negative("samples per steradian", self.samples_per_steradian)?;
+        let (min, max) = (self.min_samples, self.max_samples);
+        let in_range = (1..=1 << 20).contains(&max) && min <= max;
+        check_parameter("max samples", max, in_range)?;
+        check_at_most("max splits", self.max_splits, 8)?;
+        check_non_negative("split ratio", self.split_ratio)
     }
 }
 

@@ -2,6 +2,7 @@
 
 use glam::Vec3;
 
+use crate::error::check_length;
 use crate::{Error, NO_ELEMENT, Result};
 
 /// Which element (or elements) each receiver point stands for: the hemicube computes one value
@@ -60,13 +61,7 @@ pub struct GroupLinks<'a> {
 impl GroupLinks<'_> {
     /// Lengths and group ids for `n` receivers: what a shot needs to index safely.
     pub(crate) fn check_shape(&self, n: usize) -> Result<()> {
-        if self.element_groups.len() != n {
-            return Err(Error::LengthMismatch {
-                what: "receiver groups",
-                expected: n,
-                actual: self.element_groups.len(),
-            });
-        }
+        check_length("receiver groups", n, self.element_groups.len())?;
         let m = self.triangles.len();
         if self.triangle_groups.len() != m || self.back_to_back.len() != m {
             return Err(Error::LengthMismatch {
@@ -179,13 +174,7 @@ impl<'a> Receivers<'a> {
     /// Checks that the slices agree in length, normals are unit, areas positive and links in range.
     pub fn validate(&self) -> Result<()> {
         let n = self.points.len();
-        if self.normals.len() != n {
-            return Err(Error::LengthMismatch {
-                what: "receiver normals",
-                expected: n,
-                actual: self.normals.len(),
-            });
-        }
+        check_length("receiver normals", n, self.normals.len())?;
         for (j, (p, nrm)) in self.points.iter().zip(self.normals).enumerate() {
             if !p.is_finite() {
                 return Err(Error::NonFinite {
@@ -224,13 +213,7 @@ impl<'a> Receivers<'a> {
 
 /// Receivers at element centres: one element per receiver.
 fn check_one_element_each(n: usize, n_elements: usize) -> Result<()> {
-    if n_elements != n {
-        return Err(Error::LengthMismatch {
-            what: "element areas (receivers at centres)",
-            expected: n,
-            actual: n_elements,
-        });
-    }
+    check_length("element areas (receivers at centres)", n, n_elements)?;
     Ok(())
 }
 
@@ -241,13 +224,7 @@ fn check_vertex_links(
     offsets: &[u32],
     elements: &[u32],
 ) -> Result<()> {
-    if offsets.len() != n + 1 {
-        return Err(Error::LengthMismatch {
-            what: "vertex link offsets",
-            expected: n + 1,
-            actual: offsets.len(),
-        });
-    }
+    check_length("vertex link offsets", n + 1, offsets.len())?;
     if offsets.windows(2).any(|w| w[0] > w[1])
         || offsets
             .last()

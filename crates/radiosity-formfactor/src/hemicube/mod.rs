@@ -20,6 +20,7 @@ use rayon::prelude::*;
 pub use face::{side_delta_form_factors, top_delta_form_factors};
 pub use params::{AUTO_EYE_ANGLE, AUTO_MAX_EYES, DEFAULT_NEAR_FIELD_RADII, HemicubeParams};
 
+use crate::error::check_length;
 use crate::geometry::clip_to_half_space;
 use crate::sampling::{Rng, hash3};
 use crate::visibility::Visibility;
@@ -277,22 +278,14 @@ impl Hemicube {
         let areas = receivers.element_areas;
         match receivers.links {
             ReceiverLinks::Centres | ReceiverLinks::Groups(_) => {
-                if areas.len() != out.len() {
-                    return Err(Error::LengthMismatch {
-                        what: "element areas (receivers at centres)",
-                        expected: out.len(),
-                        actual: areas.len(),
-                    });
-                }
+                check_length(
+                    "element areas (receivers at centres)",
+                    out.len(),
+                    areas.len(),
+                )?;
             }
             ReceiverLinks::Vertices { offsets, .. } => {
-                if offsets.len() != out.len() + 1 {
-                    return Err(Error::LengthMismatch {
-                        what: "vertex link offsets",
-                        expected: out.len() + 1,
-                        actual: offsets.len(),
-                    });
-                }
+                check_length("vertex link offsets", out.len() + 1, offsets.len())?;
             }
         }
         let groups = match &receivers.links {

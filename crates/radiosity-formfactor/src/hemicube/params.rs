@@ -1,7 +1,8 @@
 //! The hemicube's settings, their presets and ranges, and the constants that tune where it
 //! trusts the z-buffer, rays or reciprocity.
 
-use crate::{Error, Result};
+use crate::Result;
+use crate::error::{check_at_most, check_parameter};
 
 /// Settings of the hemicube estimator.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -74,31 +75,14 @@ impl HemicubeParams {
 
     /// Checks the settings' ranges.
     pub fn validate(&self) -> Result<()> {
-        if !(self.near_field_radii >= 0.0 && self.near_field_radii <= 1e3) {
-            return Err(Error::BadParameter {
-                name: "hemicube near-field radii",
-                value: self.near_field_radii as f64,
-            });
-        }
-        if self.near_field_rays > 1 << 20 {
-            return Err(Error::BadParameter {
-                name: "hemicube near-field rays",
-                value: self.near_field_rays as f64,
-            });
-        }
-        if self.eyes > 8 {
-            return Err(Error::BadParameter {
-                name: "hemicube eyes",
-                value: self.eyes as f64,
-            });
-        }
-        if self.resolution < 8 || !self.resolution.is_multiple_of(2) || self.resolution > 8192 {
-            return Err(Error::BadParameter {
-                name: "hemicube resolution",
-                value: self.resolution as f64,
-            });
-        }
-        Ok(())
+        let radii = self.near_field_radii;
+        let in_range = (0.0..=1e3).contains(&radii);
+        check_parameter("hemicube near-field radii", radii, in_range)?;
+        check_at_most("hemicube near-field rays", self.near_field_rays, 1 << 20)?;
+        check_at_most("hemicube eyes", self.eyes, 8)?;
+        let side = self.resolution;
+        let in_range = (8..=8192).contains(&side) && side.is_multiple_of(2);
+        check_parameter("hemicube resolution", side, in_range)
     }
 }
 
@@ -151,22 +135,13 @@ mod tests {
 
     #[test]
     fn bad_resolutions_are_refused() {
-        assert!(
-            HemicubeParams {
-                resolution: 7,
+        for resolution in [7, 0] {
+            let params = HemicubeParams {
+                resolution,
                 ..Default::default()
-            }
-            .validate()
-            .is_err()
-        );
-        assert!(
-            HemicubeParams {
-                resolution: 0,
-                ..Default::default()
-            }
-            .validate()
-            .is_err()
-        );
+            };
+            assert!(params.validate().is_err(), "{resolution}");
+        }
         HemicubeParams::default().validate().unwrap();
     }
 }

@@ -9,6 +9,7 @@ use glam::Vec3;
 
 pub use bvh::Hit;
 
+use crate::error::check_length;
 use crate::geometry::index_vertices;
 use crate::{Error, Result};
 use bvh::RayBvh;
@@ -338,13 +339,7 @@ fn check_indices(positions: &[Vec3], indices: &[[u32; 3]]) -> Result<()> {
 
 /// One tag per triangle, and no more triangles than the BVH indexes.
 fn check_count(n_triangles: usize, n_tags: usize, what: &'static str) -> Result<()> {
-    if n_triangles != n_tags {
-        return Err(Error::LengthMismatch {
-            what,
-            expected: n_triangles,
-            actual: n_tags,
-        });
-    }
+    check_length(what, n_triangles, n_tags)?;
     if n_triangles >= u32::MAX as usize {
         return Err(Error::TooManyTriangles { n_triangles });
     }
