@@ -180,11 +180,10 @@ pub fn luminance(c: Vec3) -> f32 {
 /// Writes linear radiance as a 32-bit float RGB OpenEXR file.
 fn write_exr(path: &Path, image: &Image) -> Result<()> {
     let data: Vec<f32> = image.pixels.iter().flat_map(|p| p.to_array()).collect();
-    let buffer = ::image::Rgb32FImage::from_raw(image.width, image.height, data)
-        .ok_or_else(|| mismatch(path))?;
+    let buffer = ::image::Rgb32FImage::from_raw(image.width, image.height, data);
     encode(
         path,
-        ::image::DynamicImage::ImageRgb32F(buffer),
+        buffer.map(::image::DynamicImage::ImageRgb32F),
         ::image::ImageFormat::OpenExr,
     )
 }
@@ -198,31 +197,32 @@ fn write_png(path: &Path, image: &Image, exposure_scale: f32, tonemap: Tonemap) 
         .flat_map(|p| (*p * exposure_scale).to_array())
         .map(|c| srgb_u8(tonemap.apply(c)))
         .collect();
-    let buffer = ::image::RgbImage::from_raw(image.width, image.height, data)
-        .ok_or_else(|| mismatch(path))?;
+    let buffer = ::image::RgbImage::from_raw(image.width, image.height, data);
     encode(
         path,
-        ::image::DynamicImage::ImageRgb8(buffer),
+        buffer.map(::image::DynamicImage::ImageRgb8),
         ::image::ImageFormat::Png,
     )
 }
 
-/// An [`Image`]'s fields always agree, so this is an encoder's refusal in other words.
-fn mismatch(path: &Path) -> Error {
-    Error::Encode {
+/// Encodes `image` as `format` and writes it to `path`. `None` is the image crate refusing
+/// pixels that do not fill the size; an [`Image`]'s fields always agree, so that is an
+/// encoder's refusal in other words.
+fn encode(
+    path: &Path,
+    image: Option<::image::DynamicImage>,
+    format: ::image::ImageFormat,
+) -> Result<()> {
+    let encode_error = |message: String| Error::Encode {
         path: path.to_owned(),
-        message: "the pixels do not fill the image's size".to_owned(),
-    }
-}
-
-fn encode(path: &Path, image: ::image::DynamicImage, format: ::image::ImageFormat) -> Result<()> {
+        message,
+    };
+    let image =
+        image.ok_or_else(|| encode_error("the pixels do not fill the image's size".to_owned()))?;
     let mut bytes = Cursor::new(Vec::new());
     image
         .write_to(&mut bytes, format)
-        .map_err(|e| Error::Encode {
-            path: path.to_owned(),
-            message: e.to_string(),
-        })?;
+        .map_err(|e| encode_error(e.to_string()))?;
     write_atomically(path, |w| w.write_all(bytes.get_ref()))
 }
 

@@ -231,6 +231,27 @@ mod tests {
         }
     }
 
+    /// Appends a square of one-sided elements 2 and 3 (object 0) to `mesh`: `corners` with
+    /// `normal` and vertex radiance `radiance`, its triangles by corner (0 to 3).
+    fn add_square(
+        mesh: &mut RenderMesh,
+        corners: [Vec3; 4],
+        normal: Vec3,
+        radiance: f32,
+        triangles: [[u32; 3]; 2],
+    ) {
+        let base = mesh.positions.len() as u32;
+        mesh.positions.extend(corners);
+        mesh.normals.extend([normal; 4]);
+        mesh.vertex_radiance.extend([Vec3::splat(radiance); 4]);
+        mesh.triangles
+            .extend(triangles.map(|t| t.map(|corner| base + corner)));
+        mesh.triangle_radiance.extend([Vec3::ONE; 2]);
+        mesh.triangle_element.extend([2, 3]);
+        mesh.triangle_object.extend([0, 0]);
+        mesh.triangle_two_sided.extend([false, false]);
+    }
+
     fn camera(width: u32, height: u32) -> Camera {
         Camera {
             position: Vec3::new(0.0, 0.0, 1.0),
@@ -302,18 +323,9 @@ mod tests {
         let mut mesh = wall([Vec3::splat(2.0); 4]);
         // A smaller, nearer square in front, radiance 5: at half the distance it covers the
         // middle half of the view.
-        let base = mesh.positions.len() as u32;
-        for p in [[-0.25, -0.25], [0.25, -0.25], [0.25, 0.25], [-0.25, 0.25]] {
-            mesh.positions.push(Vec3::new(p[0], p[1], 0.5));
-            mesh.normals.push(Vec3::Z);
-            mesh.vertex_radiance.push(Vec3::splat(5.0));
-        }
-        mesh.triangles
-            .extend([[base, base + 1, base + 2], [base, base + 2, base + 3]]);
-        mesh.triangle_radiance.extend([Vec3::ONE; 2]);
-        mesh.triangle_element.extend([2, 3]);
-        mesh.triangle_object.extend([0, 0]);
-        mesh.triangle_two_sided.extend([false, false]);
+        let corners = [[-0.25, -0.25], [0.25, -0.25], [0.25, 0.25], [-0.25, 0.25]];
+        let corners = corners.map(|p| Vec3::new(p[0], p[1], 0.5));
+        add_square(&mut mesh, corners, Vec3::Z, 5.0, [[0, 1, 2], [0, 2, 3]]);
         let img = render(&mesh, &RenderOptions::new(camera(16, 16)), &|_| Vec3::ZERO).unwrap();
         assert_eq!(img.pixel(8, 8), Vec3::splat(5.0));
         assert_eq!(img.pixel(0, 0), Vec3::splat(2.0));
@@ -331,17 +343,8 @@ mod tests {
         // The wall (radiance 2, facing +z) and its back face (radiance 7, the same corners
         // wound the other way), coincident: from each side, that side's face.
         let mut mesh = wall([Vec3::splat(2.0); 4]);
-        let base = mesh.positions.len() as u32;
-        for k in 0..4 {
-            mesh.positions.push(mesh.positions[k]);
-            mesh.normals.push(Vec3::NEG_Z);
-            mesh.vertex_radiance.push(Vec3::splat(7.0));
-        }
-        mesh.triangles
-            .extend([[base, base + 2, base + 1], [base, base + 3, base + 2]]);
-        mesh.triangle_radiance.extend([Vec3::ONE; 2]);
-        mesh.triangle_element.extend([2, 3]);
-        mesh.triangle_object.extend([0, 0]);
+        let corners = [0, 1, 2, 3].map(|k| mesh.positions[k]);
+        add_square(&mut mesh, corners, Vec3::NEG_Z, 7.0, [[0, 2, 1], [0, 3, 2]]);
         mesh.triangle_two_sided = vec![true; 4];
         let behind = Camera {
             position: Vec3::new(0.0, 0.0, -1.0),
