@@ -9,7 +9,7 @@ use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Args, ValueEnum};
 use glam::Vec3;
 use radiosity::SessionBuilder;
-use radiosity::display::{Shading, Tonemap};
+use radiosity::display::{BakeOptions, Exposure, ImageOptions, Shading, Tonemap};
 use radiosity::scene::{Camera, FormFactorMethod, Quality};
 use radiosity::solve::Stop;
 
@@ -183,27 +183,15 @@ where
 impl SolveArgs {
     /// Applies the mesh and solver flags to `session` (`stop` is the scene's, which the stop
     /// flags amend one by one).
-    pub fn configure(&self, mut session: SessionBuilder) -> SessionBuilder {
+    pub fn configure(&self, session: SessionBuilder) -> SessionBuilder {
         // The first size replaces the scene's sizes as a whole, so that --elements is not
         // overridden by a size the scene file gives.
-        if let Some(l) = self.patch_size {
-            session = session.patch_size(l);
-        }
-        if let Some(l) = self.element_size {
-            session = session.element_size(l);
-        }
-        if let Some(n) = self.elements {
-            session = session.elements(n);
-        }
-        if let Some(f) = self.form_factors {
-            session = session.form_factors(f);
-        }
-        if let Some(q) = self.quality {
-            session = session.quality(q);
-        }
-        if let Some(seed) = self.seed {
-            session = session.seed(seed);
-        }
+        let session = given(session, self.patch_size, SessionBuilder::patch_size);
+        let session = given(session, self.element_size, SessionBuilder::element_size);
+        let session = given(session, self.elements, SessionBuilder::elements);
+        let session = given(session, self.form_factors, SessionBuilder::form_factors);
+        let session = given(session, self.quality, SessionBuilder::quality);
+        let session = given(session, self.seed, SessionBuilder::seed);
         let scene = session.current_stop();
         let stop = Stop {
             unshot_fraction: self.stop.unwrap_or(scene.unshot_fraction),
@@ -217,28 +205,51 @@ impl SolveArgs {
     }
 }
 
+impl BakeArgs {
+    /// How the bake is written: `--exposure` and `--ascii`.
+    pub fn options(&self) -> BakeOptions {
+        BakeOptions {
+            exposure: exposure(self.exposure),
+            ascii: self.ascii,
+        }
+    }
+}
+
 impl RenderArgs {
     /// The scene's camera with the camera flags applied.
     pub fn camera(&self, scene: &Camera) -> Camera {
-        let mut camera = *scene;
-        if let Some(p) = self.camera_position {
-            camera.position = p;
+        Camera {
+            position: self.camera_position.unwrap_or(scene.position),
+            target: self.camera_target.unwrap_or(scene.target),
+            up: self.camera_up.unwrap_or(scene.up),
+            fov_y_deg: self.fov_y.unwrap_or(scene.fov_y_deg),
+            width: self.width.unwrap_or(scene.width),
+            height: self.height.unwrap_or(scene.height),
         }
-        if let Some(t) = self.camera_target {
-            camera.target = t;
-        }
-        if let Some(u) = self.camera_up {
-            camera.up = u;
-        }
-        if let Some(f) = self.fov_y {
-            camera.fov_y_deg = f;
-        }
-        if let Some(w) = self.width {
-            camera.width = w;
-        }
-        if let Some(h) = self.height {
-            camera.height = h;
-        }
-        camera
     }
+
+    /// How the image is written: `--exposure` and `--tonemap`.
+    pub fn image_options(&self) -> ImageOptions {
+        ImageOptions {
+            exposure: exposure(self.exposure),
+            tonemap: self.tonemap,
+        }
+    }
+}
+
+/// `session` with `set` applied to a flag's value if the flag is given.
+fn given<T>(
+    session: SessionBuilder,
+    value: Option<T>,
+    set: fn(SessionBuilder, T) -> SessionBuilder,
+) -> SessionBuilder {
+    match value {
+        Some(value) => set(session, value),
+        None => session,
+    }
+}
+
+/// `--exposure`: the EV given, else automatic.
+fn exposure(ev: Option<f32>) -> Exposure {
+    ev.map_or(Exposure::Auto, Exposure::Ev)
 }

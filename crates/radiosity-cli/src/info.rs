@@ -2,7 +2,7 @@
 
 use std::fmt::Write as _;
 
-use radiosity::scene::{self, LightKind, Scene};
+use radiosity::scene::{self, LightKind, PointSource, Scene};
 
 fn rgb(v: scene::Rgb) -> String {
     format!("({:.4}, {:.4}, {:.4})", v.x, v.y, v.z)
@@ -86,36 +86,7 @@ fn lights(s: &mut String, scene: &Scene) {
         let _ = writeln!(s, "  (none besides emissive surfaces)");
     }
     for l in &scene.lights {
-        let line = match l.kind {
-            LightKind::Point {
-                position,
-                intensity,
-            } => format!(
-                "point at {} intensity {} W/sr",
-                rgb(position),
-                rgb(intensity)
-            ),
-            LightKind::Spot {
-                position,
-                direction,
-                inner_angle_deg,
-                outer_angle_deg,
-                intensity,
-            } => format!(
-                "spot at {} towards {} cone {inner_angle_deg}°–{outer_angle_deg}° intensity {} W/sr",
-                rgb(position),
-                rgb(direction),
-                rgb(intensity)
-            ),
-            LightKind::Directional {
-                direction,
-                irradiance,
-            } => format!(
-                "directional towards {} irradiance {} W/m²",
-                rgb(direction),
-                rgb(irradiance)
-            ),
-        };
+        let line = light(l.kind);
         let _ = writeln!(s, "  {:<20} {line}", l.name);
     }
     let emitted = scene.surface_emitted_power();
@@ -124,6 +95,42 @@ fn lights(s: &mut String, scene: &Scene) {
         "  emissive surfaces emit ({:.6e}, {:.6e}, {:.6e}) W (with the scene in metres)",
         emitted.x, emitted.y, emitted.z
     );
+}
+
+/// A light's line: where it is, which way it shines and how strongly.
+fn light(kind: LightKind) -> String {
+    if let LightKind::Directional {
+        direction,
+        irradiance,
+    } = kind
+    {
+        return format!(
+            "directional towards {} irradiance {} W/m²",
+            rgb(direction),
+            rgb(irradiance)
+        );
+    }
+    let Some(PointSource {
+        position,
+        intensity,
+        cone,
+    }) = kind.point_source()
+    else {
+        unreachable!("every light but a directional one is a point source");
+    };
+    match cone {
+        None => format!(
+            "point at {} intensity {} W/sr",
+            rgb(position),
+            rgb(intensity)
+        ),
+        Some((axis, inner, outer)) => format!(
+            "spot at {} towards {} cone {inner}°–{outer}° intensity {} W/sr",
+            rgb(position),
+            rgb(axis),
+            rgb(intensity)
+        ),
+    }
 }
 
 /// The camera, and the mesh and solver settings.

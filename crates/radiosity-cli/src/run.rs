@@ -6,9 +6,7 @@ use std::process::ExitCode;
 
 use anyhow::Context as _;
 use radiosity::Session;
-use radiosity::display::{
-    BakeFormat, BakeOptions, Exposure, ImageFormat, ImageOptions, RenderOptions,
-};
+use radiosity::display::{BakeFormat, ImageFormat, RenderOptions};
 use radiosity::scene::{Scene, SourceLocation};
 use radiosity::solve::{StepReport, StopReason};
 
@@ -26,15 +24,10 @@ pub fn bake(args: &BakeArgs) -> Result<ExitCode, Failure> {
         let scene = load(&args.scene)?;
         let mut session = prepare(scene, &args.scene, &args.solve)?;
         let reason = solve(&mut session, &args.solve)?;
-        let options = BakeOptions {
-            exposure: args.exposure.map_or(Exposure::Auto, Exposure::Ev),
-            ascii: args.ascii,
-        };
-        session
-            .save_bake(&args.output, &options)
-            .context("cannot write the bake")
-            .map_err(failure)?;
-        finish(&session, &args.solve, reason, &args.output)
+        let written = session
+            .save_bake(&args.output, &args.options())
+            .context("cannot write the bake");
+        finish(&session, &args.solve, reason, &args.output, written)
     })
 }
 
@@ -60,15 +53,10 @@ pub fn render(args: &RenderArgs) -> Result<ExitCode, Failure> {
         .render(&options)
         .context("cannot render")
         .map_err(failure)?;
-    let options = ImageOptions {
-        exposure: args.exposure.map_or(Exposure::Auto, Exposure::Ev),
-        tonemap: args.tonemap,
-    };
-    image
-        .save_with(&args.output, &options)
-        .context("cannot write the image")
-        .map_err(failure)?;
-    finish(&session, &args.solve, reason, &args.output)
+    let written = image
+        .save_with(&args.output, &args.image_options())
+        .context("cannot write the image");
+    finish(&session, &args.solve, reason, &args.output, written)
 }
 
 /// The thread pool, with `--threads` workers if given.
@@ -146,14 +134,16 @@ fn solve(session: &mut Session, args: &SolveArgs) -> Result<StopReason, Failure>
     Ok(reason)
 }
 
-/// After the output: the `--report` if asked for, then success, or the interrupted exit
-/// after saying what was written.
+/// After writing the output (`written`, the bake or the image): its failure, else the
+/// `--report` if asked for, then success, or the interrupted exit after saying what was written.
 fn finish(
     session: &Session,
     args: &SolveArgs,
     reason: StopReason,
     output: &Path,
+    written: anyhow::Result<()>,
 ) -> Result<ExitCode, Failure> {
+    written.map_err(failure)?;
     if let Some(path) = &args.report {
         session
             .report()
