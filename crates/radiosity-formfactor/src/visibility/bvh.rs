@@ -272,7 +272,7 @@ fn make_ray(origin: Vec3A, direction: Vec3A, t_max: f32) -> Ray {
 
 #[cfg(test)]
 mod tests {
-    use super::super::tests::{build, unit_square};
+    use super::super::tests::{build, random_ray, unit_square};
     use super::*;
     use glam::vec3;
 
@@ -357,14 +357,7 @@ mod tests {
         let v = build(&items);
         let mut rng = crate::sampling::Rng::new(11);
         for _ in 0..500 {
-            let o = vec3(rng.next_f32() * 4.0, rng.next_f32() * 3.0, 0.0);
-            let d = vec3(
-                rng.next_f32() - 0.5,
-                rng.next_f32() - 0.5,
-                0.5 + rng.next_f32(),
-            )
-            .normalize();
-            let t_max = 3.0 * rng.next_f32();
+            let (o, d, t_max) = random_ray(&mut rng, (4.0, 3.0), 0.5, 3.0);
             let brute = items.iter().any(|(t, _)| {
                 let tri = RtTriangle::new(t[0].into(), t[1].into(), t[2].into());
                 tri.intersect(&Ray::new(o.into(), d.into(), 0.0, t_max)) < t_max

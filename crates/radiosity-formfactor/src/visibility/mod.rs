@@ -372,6 +372,25 @@ mod tests {
         v
     }
 
+    /// A random ray for checking one occlusion test against another: from a point of the
+    /// rectangle [0, `width`) × [0, `height`) at z = 0, upwards (the direction's z at least
+    /// `lift` before normalising against x and y within ±0.5), of length below `reach`.
+    pub(super) fn random_ray(
+        rng: &mut crate::sampling::Rng,
+        (width, height): (f32, f32),
+        lift: f32,
+        reach: f32,
+    ) -> (Vec3, Vec3, f32) {
+        let o = vec3(rng.next_f32() * width, rng.next_f32() * height, 0.0);
+        let d = vec3(
+            rng.next_f32() - 0.5,
+            rng.next_f32() - 0.5,
+            lift + rng.next_f32(),
+        )
+        .normalize();
+        (o, d, reach * rng.next_f32())
+    }
+
     #[test]
     fn indexed_triangles_build_what_their_corners_build() {
         // Two floors of 4 × 4 cells; rays meet only the coarse occluder at height 1 (one square).
@@ -504,14 +523,7 @@ mod tests {
         assert_eq!(v.occluders().len(), coarse.len());
         let mut rng = crate::sampling::Rng::new(5);
         for _ in 0..2000 {
-            let o = vec3(rng.next_f32() * 3.2, rng.next_f32() * 2.7, 0.0);
-            let d = vec3(
-                rng.next_f32() - 0.5,
-                rng.next_f32() - 0.5,
-                0.3 + rng.next_f32(),
-            )
-            .normalize();
-            let t_max = 4.0 * rng.next_f32();
+            let (o, d, t_max) = random_ray(&mut rng, (3.2, 2.7), 0.3, 4.0);
             assert_eq!(
                 v.is_occluded(o, d, t_max),
                 reference.is_occluded(o, d, t_max)
