@@ -379,128 +379,35 @@ fn specular_adds_highlights_on_shiny_surfaces_only() {
 fn bad_flags_exit_2_naming_the_value() {
     let dir = out_dir("bad_flags");
     let glb = dir.join("x.glb");
+    // A flag's value refused by its parser: the error quotes it.
+    let bake = |flag, value| {
+        let args = vec!["bake", "scenes/furnace.json", "-o", s(&glb), flag, value];
+        (args, format!("'{value}'"))
+    };
+    let render = |flag, value| {
+        let args = vec!["render", "scenes/furnace.json", "-o", "x.png", flag, value];
+        (args, format!("'{value}'"))
+    };
+    let mut cases = vec![
+        bake("--stop", "1.5"),
+        bake("--form-factors", "magic"),
+        bake("--quality", "best"),
+        bake("--elements", "0"),
+        bake("--element-size", "-1"),
+        bake("--patch-size", "nan"),
+        bake("--time-limit", "0"),
+        bake("--threads", "0"),
+        bake("--max-shots", "many"),
+        bake("--progress", "xml"),
+        bake("--exposure", "inf"),
+        render("--shading", "phong"),
+        render("--tonemap", "filmic"),
+        render("--width", "0"),
+        render("--fov-y", "180"),
+        render("--supersampling", "0"),
+        render("--camera-up", "1,2"),
+    ];
     for (args, needle) in [
-        (
-            vec![
-                "bake",
-                "scenes/furnace.json",
-                "-o",
-                s(&glb),
-                "--stop",
-                "1.5",
-            ],
-            "'1.5'",
-        ),
-        (
-            vec![
-                "bake",
-                "scenes/furnace.json",
-                "-o",
-                s(&glb),
-                "--form-factors",
-                "magic",
-            ],
-            "'magic'",
-        ),
-        (
-            vec![
-                "bake",
-                "scenes/furnace.json",
-                "-o",
-                s(&glb),
-                "--quality",
-                "best",
-            ],
-            "'best'",
-        ),
-        (
-            vec![
-                "bake",
-                "scenes/furnace.json",
-                "-o",
-                s(&glb),
-                "--elements",
-                "0",
-            ],
-            "'0'",
-        ),
-        (
-            vec![
-                "bake",
-                "scenes/furnace.json",
-                "-o",
-                s(&glb),
-                "--element-size",
-                "-1",
-            ],
-            "'-1'",
-        ),
-        (
-            vec![
-                "bake",
-                "scenes/furnace.json",
-                "-o",
-                s(&glb),
-                "--patch-size",
-                "nan",
-            ],
-            "'nan'",
-        ),
-        (
-            vec![
-                "bake",
-                "scenes/furnace.json",
-                "-o",
-                s(&glb),
-                "--time-limit",
-                "0",
-            ],
-            "'0'",
-        ),
-        (
-            vec![
-                "bake",
-                "scenes/furnace.json",
-                "-o",
-                s(&glb),
-                "--threads",
-                "0",
-            ],
-            "'0'",
-        ),
-        (
-            vec![
-                "bake",
-                "scenes/furnace.json",
-                "-o",
-                s(&glb),
-                "--max-shots",
-                "many",
-            ],
-            "'many'",
-        ),
-        (
-            vec![
-                "bake",
-                "scenes/furnace.json",
-                "-o",
-                s(&glb),
-                "--progress",
-                "xml",
-            ],
-            "'xml'",
-        ),
-        (
-            vec![
-                "bake",
-                "scenes/furnace.json",
-                "-o",
-                s(&glb),
-                "--exposure",
-                "inf",
-            ],
-            "'inf'",
-        ),
         (vec!["bake", "scenes/furnace.json"], "--output"),
         (
             vec!["bake", "scenes/furnace.json", "-o", "out.xyz"],
@@ -509,72 +416,6 @@ fn bad_flags_exit_2_naming_the_value() {
         (
             vec!["render", "scenes/furnace.json", "-o", "out.glb"],
             "out.glb: unknown image format",
-        ),
-        (
-            vec![
-                "render",
-                "scenes/furnace.json",
-                "-o",
-                "x.png",
-                "--shading",
-                "phong",
-            ],
-            "'phong'",
-        ),
-        (
-            vec![
-                "render",
-                "scenes/furnace.json",
-                "-o",
-                "x.png",
-                "--tonemap",
-                "filmic",
-            ],
-            "'filmic'",
-        ),
-        (
-            vec![
-                "render",
-                "scenes/furnace.json",
-                "-o",
-                "x.png",
-                "--width",
-                "0",
-            ],
-            "'0'",
-        ),
-        (
-            vec![
-                "render",
-                "scenes/furnace.json",
-                "-o",
-                "x.png",
-                "--fov-y",
-                "180",
-            ],
-            "'180'",
-        ),
-        (
-            vec![
-                "render",
-                "scenes/furnace.json",
-                "-o",
-                "x.png",
-                "--supersampling",
-                "0",
-            ],
-            "'0'",
-        ),
-        (
-            vec![
-                "render",
-                "scenes/furnace.json",
-                "-o",
-                "x.png",
-                "--camera-up",
-                "1,2",
-            ],
-            "'1,2'",
         ),
         (
             vec![
@@ -592,10 +433,13 @@ fn bad_flags_exit_2_naming_the_value() {
             "scenes/missing.json",
         ),
     ] {
+        cases.push((args, needle.to_owned()));
+    }
+    for (args, needle) in cases {
         let o = radiosity(&args);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
         assert!(
-            stderr(&o).contains(needle),
+            stderr(&o).contains(&needle),
             "{args:?}: {needle} not in {}",
             stderr(&o)
         );
