@@ -62,14 +62,7 @@ fn glb_reads_back_with_the_gltf_crate() {
         "brightest non-emitting channel is 0.8"
     );
     let path = out_dir("glb").join("bake.glb");
-    bake.save_with(
-        &path,
-        &BakeOptions {
-            exposure: Exposure::Auto,
-            ascii: false,
-        },
-    )
-    .unwrap();
+    bake.save(&path).unwrap();
     let (doc, buffers, _) = gltf::import(&path).unwrap();
     let extras = doc.as_json().extras.as_ref().unwrap().get();
     let extras: serde_json::Value = serde_json::from_str(extras).unwrap();
@@ -335,14 +328,7 @@ fn glb_passes_the_khronos_gltf_validator() {
     let dir = out_dir("glb_validator");
     let bake = sample_bake();
     let path = dir.join("bake.glb");
-    bake.save_with(
-        &path,
-        &BakeOptions {
-            exposure: Exposure::Auto,
-            ascii: false,
-        },
-    )
-    .unwrap();
+    bake.save(&path).unwrap();
     let empty = dir.join("empty.glb");
     Bake::default()
         .save_with(
