@@ -46,8 +46,7 @@ fn unit_square_grid_counts_are_closed_form() {
         (2.0, 2.0, 1, 1),
     ] {
         let s = unit_square(sizes(patch, element));
-        let mesh = Mesh::from_scene(&s).expect("meshes");
-        mesh.validate().expect("valid");
+        let mesh = meshed(&s);
         assert_eq!(
             mesh.n_patches(),
             n_p * n_p,
@@ -82,8 +81,7 @@ fn rectangle_grid_keeps_cells_near_square() {
         vec![grey()],
         sizes(1.0, 0.5),
     );
-    let mesh = Mesh::from_scene(&s).expect("meshes");
-    mesh.validate().expect("valid");
+    let mesh = meshed(&s);
     assert_eq!(mesh.n_patches(), 3);
     assert_eq!(mesh.n_elements(), 12);
     assert_eq!(mesh.n_vertices(), 7 * 3);
@@ -97,8 +95,7 @@ fn triangle_subdivision_is_regular() {
     // Right triangle with legs 1 at element size 0.26: longest edge √2 → 6 divisions per edge,
     // 36 sub-triangles, (6 + 1)(6 + 2)/2 = 28 vertices, each sub-triangle 1/36 of the area.
     let s = unit_triangle(sizes(0.5, 0.26));
-    let mesh = Mesh::from_scene(&s).expect("meshes");
-    mesh.validate().expect("valid");
+    let mesh = meshed(&s);
     // Patches: ⌈√2 / 0.5⌉ = 3 per edge → 9 patch triangles, each ⌈(√2/3)/0.26⌉ = 2 → 4 elements.
     assert_eq!(mesh.n_patches(), 9);
     assert_eq!(mesh.n_elements(), 36);
@@ -129,8 +126,7 @@ fn hexagon_is_fanned_around_its_centre() {
         vec![grey()],
         sizes(1.5, 1.5),
     );
-    let mesh = Mesh::from_scene(&s).expect("meshes");
-    mesh.validate().expect("valid");
+    let mesh = meshed(&s);
     assert_eq!(mesh.n_elements(), 6);
     assert_eq!(mesh.n_vertices(), 7);
     assert_area_conserved(&s, &mesh);
@@ -139,8 +135,7 @@ fn hexagon_is_fanned_around_its_centre() {
 #[test]
 fn cornell_box_conserves_area_and_gets_the_default_counts() {
     let s = cornell_box(MeshSettings::default());
-    let mesh = Mesh::from_scene(&s).expect("meshes");
-    mesh.validate().expect("valid");
+    let mesh = meshed(&s);
     assert_area_conserved(&s, &mesh);
     let (n_p, n_e) = (mesh.n_patches() as f64, mesh.n_elements() as f64);
     assert!(
@@ -165,8 +160,7 @@ fn cornell_box_conserves_area_and_gets_the_default_counts() {
 fn furnace_box_conserves_area() {
     for element in [0.1, 0.07, 0.5] {
         let s = furnace_box(1.0, sizes(0.5, element));
-        let mesh = Mesh::from_scene(&s).expect("meshes");
-        mesh.validate().expect("valid");
+        let mesh = meshed(&s);
         assert_area_conserved(&s, &mesh);
         let total: f64 = mesh.element_areas().iter().map(|&a| f64::from(a)).sum();
         assert!((total - 6.0).abs() < 6e-6, "total {total}");
@@ -304,8 +298,7 @@ fn tiny_and_huge_scales_mesh_alike() {
     let base = Mesh::from_scene(&cornell_box(MeshSettings::default())).expect("meshes");
     for factor in [1e-6f32, 1e6] {
         let s = scaled(cornell_box(MeshSettings::default()), factor);
-        let mesh = Mesh::from_scene(&s).expect("meshes");
-        mesh.validate().expect("valid");
+        let mesh = meshed(&s);
         assert_area_conserved(&s, &mesh);
         // The default sizes follow the scene's area, so the counts do not change with scale.
         assert_eq!(mesh.n_elements(), base.n_elements(), "scale {factor}");

@@ -47,8 +47,7 @@ fn a_wall_of_several_quads_is_one_grid() {
         vec![grey()],
         sizes(0.5, 0.25),
     );
-    let mesh = Mesh::from_scene(&s).expect("meshes");
-    mesh.validate().expect("valid");
+    let mesh = meshed(&s);
     assert_eq!(mesh.n_elements(), 12 * 8);
     assert_eq!(mesh.n_vertices(), 13 * 9);
     assert_eq!(duplicate_positions(&mesh), 0);
@@ -68,8 +67,7 @@ fn welded_neighbours_are_divided_alike() {
         vec![grey()],
         sizes(1.0, 0.25),
     );
-    let mesh = Mesh::from_scene(&s).expect("meshes");
-    mesh.validate().expect("valid");
+    let mesh = meshed(&s);
     assert_eq!(mesh.n_elements(), 4 * 4 + 4 * 2);
     assert_eq!(mesh.n_vertices(), 5 * (4 + 2 + 1));
 }
@@ -100,8 +98,7 @@ fn welding_spans_objects_of_one_material() {
         vec![grey()],
         sizes(0.5, 0.25),
     );
-    let mesh = Mesh::from_scene(&s).expect("meshes");
-    mesh.validate().expect("valid");
+    let mesh = meshed(&s);
     assert_eq!(mesh.n_vertices(), 9 * 5);
     // Elements still report their own object.
     let on_right = mesh.element_object().iter().filter(|&&o| o == 1).count();
@@ -116,8 +113,7 @@ fn no_welding_across_a_right_angle() {
         quad_at([1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0], 0),
     ];
     let s = scene(vec![object("l", polygons)], vec![grey()], sizes(0.5, 0.25));
-    let mesh = Mesh::from_scene(&s).expect("meshes");
-    mesh.validate().expect("valid");
+    let mesh = meshed(&s);
     assert_eq!(mesh.n_vertices(), 2 * 5 * 5);
     assert_eq!(
         duplicate_positions(&mesh),
@@ -142,8 +138,7 @@ fn a_shallow_bend_welds_below_the_smoothing_angle_only() {
         vec![grey()],
         sizes(0.5, 0.25),
     );
-    let mesh = Mesh::from_scene(&smooth).expect("meshes");
-    mesh.validate().expect("valid");
+    let mesh = meshed(&smooth);
     assert_eq!(mesh.n_vertices(), 9 * 5);
     // The shared vertices' normals bisect the bend: 10° from each face.
     let seam = mesh
@@ -165,8 +160,7 @@ fn a_shallow_bend_welds_below_the_smoothing_angle_only() {
             ..sizes(0.5, 0.25)
         },
     );
-    let mesh = Mesh::from_scene(&sharp).expect("meshes");
-    mesh.validate().expect("valid");
+    let mesh = meshed(&sharp);
     assert_eq!(mesh.n_vertices(), 2 * 5 * 5);
 }
 
@@ -184,8 +178,7 @@ fn no_welding_across_a_material_boundary() {
         ],
         sizes(0.5, 0.25),
     );
-    let mesh = Mesh::from_scene(&s).expect("meshes");
-    mesh.validate().expect("valid");
+    let mesh = meshed(&s);
     assert_eq!(mesh.n_vertices(), 2 * 5 * 5);
     assert_eq!(mesh.element_reflectance()[0], Vec3::splat(0.5));
     assert_eq!(
@@ -199,8 +192,7 @@ fn a_smooth_sphere_shares_its_vertices() {
     let (n_lon, n_lat) = (16, 8);
     // Coarse (one element per polygon): the polyhedron's own vertices, each once.
     let coarse = uv_sphere(1.0, n_lon, n_lat, true, sizes(2.0, 2.0));
-    let mesh = Mesh::from_scene(&coarse).expect("meshes");
-    mesh.validate().expect("valid");
+    let mesh = meshed(&coarse);
     assert_eq!(mesh.n_elements(), n_lon * n_lat);
     assert_eq!(mesh.n_vertices(), n_lon * (n_lat - 1) + 2);
     // Shading normals are the given ones: the exact sphere normals.
@@ -212,8 +204,7 @@ fn a_smooth_sphere_shares_its_vertices() {
     // Euler's V − E + F = 2.
     for normals in [true, false] {
         let fine = uv_sphere(1.0, n_lon, n_lat, normals, sizes(0.3, 0.1));
-        let mesh = Mesh::from_scene(&fine).expect("meshes");
-        mesh.validate().expect("valid");
+        let mesh = meshed(&fine);
         assert_eq!(duplicate_positions(&mesh), 0, "normals {normals}");
         let display = mesh.display();
         let mut edges = HashSet::new();
@@ -242,8 +233,7 @@ fn a_faceted_sphere_keeps_its_facets() {
         let n = p.normal();
         p.normals = Some(vec![n; p.vertices.len()]);
     }
-    let mesh = Mesh::from_scene(&s).expect("meshes");
-    mesh.validate().expect("valid");
+    let mesh = meshed(&s);
     let corners: usize = s.polygons().map(|p| p.vertices.len()).sum();
     assert_eq!(mesh.n_vertices(), corners);
 }
@@ -258,7 +248,6 @@ fn smoothing_groups_decide_when_normals_are_absent() {
     for p in &mut s.objects[0].polygons {
         p.smoothing_group = 1;
     }
-    let smooth = Mesh::from_scene(&s).expect("meshes");
-    smooth.validate().expect("valid");
+    let smooth = meshed(&s);
     assert_eq!(smooth.n_vertices(), 8);
 }

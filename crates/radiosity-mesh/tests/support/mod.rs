@@ -200,3 +200,10 @@ pub fn polygon_area(p: &Polygon) -> f64 {
     }
     0.5 * n.length()
 }
+
+/// `scene` meshed, with the mesh's invariants checked.
+pub fn meshed(scene: &Scene) -> radiosity_mesh::Mesh {
+    let mesh = radiosity_mesh::Mesh::from_scene(scene).expect("meshes");
+    mesh.validate().expect("valid");
+    mesh
+}
