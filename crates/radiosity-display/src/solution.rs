@@ -7,9 +7,11 @@ use radiosity_mesh::{DisplayMesh, Mesh};
 use radiosity_scene::Scene;
 use radiosity_solve::Solver;
 
-use crate::bake::{Bake, BakedObject};
+use std::path::Path;
+
+use crate::bake::{Bake, BakeFormat, BakedObject};
 use crate::error::{Error, Result};
-use crate::image_io::Image;
+use crate::image_io::{Image, ImageFormat};
 use crate::render::{RenderMesh, RenderOptions, render};
 use crate::report::{Report, SolverSummary};
 use crate::specular::Highlights;
@@ -366,7 +368,35 @@ impl<'a> Solution<'a> {
             render(&mesh, options, &|_| Vec3::ZERO)
         }
     }
+
+    /// Saves the solution in the format `path`'s extension names, with default options: a
+    /// bake (`.glb`, `.ply`, `.obj`), an image from the scene's camera (`.exr`, `.png`), or
+    /// the report (`.json`). For options, use [`Bake::save_with`], [`Solution::render`] and
+    /// [`Image::save_with`].
+    pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
+        let path = path.as_ref();
+        if BakeFormat::from_path(path).is_ok() {
+            self.bake().save(path)
+        } else if ImageFormat::from_path(path).is_ok() {
+            self.render(&RenderOptions::new(self.scene.camera))?
+                .save(path)
+        } else if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+        {
+            self.report().save(path)
+        } else {
+            Err(Error::UnknownFormat {
+                path: path.to_owned(),
+                what: "solution",
+                expected: &SOLUTION_EXTENSIONS,
+            })
+        }
+    }
 }
+
+/// What [`Solution::save`] writes, by extension: bakes, images, the report.
+const SOLUTION_EXTENSIONS: [&str; 6] = ["glb", "ply", "obj", "exr", "png", "json"];
 
 /// Refuses a scene whose objects or materials do not cover `mesh`'s.
 fn check_scene(scene: &Scene, mesh: &Mesh) -> Result<()> {

@@ -342,6 +342,31 @@ mod tests {
     }
 
     #[test]
+    fn a_solution_saves_as_the_extension_says_and_names_the_ones_it_knows() {
+        let mut session = furnace(Stop::below(1e-3));
+        session.solve().unwrap();
+        let dir = std::env::temp_dir().join(format!("radiosity-save-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let solution = session.solution();
+        for name in ["f.glb", "f.ply", "f.obj", "f.exr", "f.png", "f.json"] {
+            solution.save(dir.join(name)).unwrap();
+        }
+        let png = std::fs::read(dir.join("f.png")).unwrap();
+        assert_eq!(&png[1..4], b"PNG");
+        let ply = std::fs::read(dir.join("f.ply")).unwrap();
+        assert!(ply.starts_with(b"ply\n"));
+        let report = std::fs::read_to_string(dir.join("f.json")).unwrap();
+        assert!(report.contains("\"objects\""), "{report}");
+        let e = solution.save(dir.join("f.txt")).unwrap_err().to_string();
+        assert!(
+            e.contains("f.txt") && e.contains("glb") && e.contains("json"),
+            "{e}"
+        );
+        assert!(!dir.join("f.txt").exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
     fn the_first_mesh_size_set_replaces_the_scene_sizes_as_a_whole() {
         let session = furnace(Stop::default());
         assert_eq!(session.scene().mesh.elements, Some(96));
