@@ -280,6 +280,7 @@ fn build(scene: &Scene, topo: &Topology, sizes: &MeshSizes, estimate: &MeshEstim
         patch_object: Vec::with_capacity(n_patches),
         patch_leaf_offsets: Vec::with_capacity(n_patches + 1),
         leaves: (0..n_elements as u32).map(ElementId).collect(),
+        polygon_inputs: topo.polygons.iter().map(|p| p.inputs).collect(),
         polygon_object: topo.polygons.iter().map(|p| p.object).collect(),
         polygon_material: topo.polygons.iter().map(|p| p.material).collect(),
         polygon_area: topo.polygons.iter().map(|p| p.area).collect(),

@@ -4,7 +4,9 @@
 //!
 //! Two-level substructuring (Cohen, Greenberg, Immel & Brock 1986, "An efficient radiosity
 //! approach for realistic image synthesis"): every polygon is split into patches no larger than
-//! the patch size, every patch into elements no larger than the element size. Quads become
+//! the patch size, every patch into elements no larger than the element size. Two coplanar
+//! triangles of one object that make a convex quad are meshed as that quad, so a scene meshes
+//! alike whether its quads were exported whole or split in two. Quads become
 //! grids of quads aligned with the quad, triangles regular subdivisions of k² triangles, other
 //! convex polygons a fan of triangles around their centroid first. Elements of one surface
 //! share vertices, also across adjacent coplanar polygons of one material and across the smooth
@@ -81,6 +83,7 @@ mod build;
 mod display;
 mod error;
 mod ids;
+mod merge;
 mod mesh;
 mod refine;
 mod sizes;

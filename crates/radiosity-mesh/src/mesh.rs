@@ -57,6 +57,8 @@ pub struct Mesh {
     pub(crate) patch_leaf_offsets: Vec<u32>,
     pub(crate) leaves: Vec<ElementId>,
 
+    /// Per polygon: the input polygons it holds (the second `u32::MAX` for one).
+    pub(crate) polygon_inputs: Vec<[u32; 2]>,
     pub(crate) polygon_object: Vec<u32>,
     pub(crate) polygon_material: Vec<MaterialId>,
     pub(crate) polygon_area: Vec<f64>,
@@ -128,8 +130,22 @@ impl Mesh {
 
     /// Number of polygons meshed: the scene's, object by object, with the back face of each
     /// two-sided polygon (its corners reversed) right after its front. Every face is one-sided.
+    /// Two coplanar triangles of one object that make a convex quad (as exporters split every
+    /// quad) are meshed as that quad, one polygon here; [`Mesh::polygon_inputs`] says which.
     pub fn n_polygons(&self) -> usize {
         self.polygon_area.len()
+    }
+
+    /// The input polygons meshed as polygon `p`, as indices into
+    /// [`Scene::polygons`](radiosity_scene::Scene::polygons): one, or the two triangles of a
+    /// merged quad (see [`Mesh::n_polygons`]). A two-sided polygon's front and back both name it.
+    pub fn polygon_inputs(&self, p: usize) -> &[u32] {
+        let inputs = &self.polygon_inputs[p];
+        if inputs[1] == u32::MAX {
+            &inputs[..1]
+        } else {
+            inputs
+        }
     }
 
     /// Vertex positions, world space.
@@ -293,7 +309,8 @@ impl Mesh {
         &self.polygon_object
     }
 
-    /// Area of each input polygon as the scene gave it, square scene units (f64).
+    /// Area of each polygon as the scene gave it (a merged quad's the sum of its triangles'),
+    /// square scene units (f64).
     pub fn polygon_areas(&self) -> &[f64] {
         &self.polygon_area
     }
@@ -330,6 +347,7 @@ impl Mesh {
             + b(&self.patch_object)
             + b(&self.patch_leaf_offsets)
             + b(&self.leaves)
+            + b(&self.polygon_inputs)
             + b(&self.polygon_object)
             + b(&self.polygon_material)
             + b(&self.polygon_area)

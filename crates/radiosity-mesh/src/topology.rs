@@ -15,6 +15,7 @@ use radiosity_geom::{area_centroid, newell};
 use radiosity_scene::{MaterialId, Scene};
 
 use crate::error::{Error, Result};
+use crate::merge;
 use crate::union_find::UnionFind;
 
 /// Corner welding tolerance, relative to the diagonal of the scene's bounding box. Corners of
@@ -26,7 +27,7 @@ pub const WELD_TOLERANCE: f64 = 1e-6;
 /// Polygons whose unit normals differ by less than about 1 mrad (0.06°) are coplanar. The
 /// loaders accept polygons planar within 1e-4 of their diameter, so normals of one flat wall
 /// agree far better than this, while the gentlest curved tessellation bends far more.
-const COPLANAR_COS: f64 = 1.0 - 5e-7;
+pub(crate) const COPLANAR_COS: f64 = 1.0 - 5e-7;
 
 /// Vertex normals closer than about 1.4° count as the same normal when deciding whether an
 /// edge is smooth (exporters write normals with 4–6 decimals).
@@ -63,6 +64,10 @@ pub(crate) struct EdgeGroup {
 /// What the mesher keeps about each input polygon.
 #[derive(Clone, Debug)]
 pub(crate) struct PolygonInfo {
+    /// The input polygons this face is made of, as indices into
+    /// [`Scene::polygons`](radiosity_scene::Scene::polygons): one, or two for a pair of
+    /// coplanar triangles merged into a quad (the second [`NONE`] otherwise).
+    pub(crate) inputs: [u32; 2],
     pub(crate) object: u32,
     pub(crate) material: MaterialId,
     /// Unit geometric normal (Newell), f64.
@@ -104,13 +109,14 @@ impl Topology {
         }
         let smooth_cos = f64::from(smooth_angle_deg).to_radians().cos();
         let slots = Slots::new(scene);
+        let total_area = slots.polygons.iter().map(|p| p.area).sum();
         let slot_point = match_points(scene, &slots);
         let partner = pair_edges(&slots, &slot_point, smooth_cos);
+        let (slots, partner) = merge::quads_from_triangle_pairs(slots, partner);
         let mut corners = join_corners(&slots, &partner);
         let (mut edges, slot_edge) = edge_groups(&slots, &partner, &corners.slot_vertex);
         let pieces = pieces(&slots, &mut corners, &mut edges, &slot_edge);
         let class_max_length = division_classes(&pieces, &mut edges, &corners.positions);
-        let total_area = slots.polygons.iter().map(|p| p.area).sum();
         Ok(Self {
             polygons: slots.polygons,
             slot_positions: slots.positions,
@@ -126,18 +132,18 @@ impl Topology {
 }
 
 /// The polygons and their corner slots, in scene order, with what each slot was given.
-struct Slots {
-    polygons: Vec<PolygonInfo>,
+pub(crate) struct Slots {
+    pub(crate) polygons: Vec<PolygonInfo>,
     /// Position of each slot.
-    positions: Vec<Vec3>,
+    pub(crate) positions: Vec<Vec3>,
     /// The shading normal the file gave each slot, if any.
-    given_normals: Vec<Option<Vec3>>,
+    pub(crate) given_normals: Vec<Option<Vec3>>,
     /// The polygon each slot belongs to.
-    polygon: Vec<u32>,
+    pub(crate) polygon: Vec<u32>,
     /// Smoothing group of each polygon.
-    smoothing: Vec<u32>,
+    pub(crate) smoothing: Vec<u32>,
     /// Whether each polygon came with shading normals.
-    has_normals: Vec<bool>,
+    pub(crate) has_normals: Vec<bool>,
 }
 
 impl Slots {
@@ -152,6 +158,7 @@ impl Slots {
         };
         // A two-sided polygon is two one-sided faces back to back, each with its own elements
         // and radiosity: light that reaches one face is reflected by that face alone.
+        let mut input = 0u32;
         for (object_idx, object) in scene.objects.iter().enumerate() {
             for polygon in &object.polygons {
                 let sides: &[bool] = if scene.material(polygon.material).two_sided {
@@ -165,6 +172,7 @@ impl Slots {
                     let corner = |k: usize| if back { n_corners - 1 - k } else { k };
                     let n = newell((0..n_corners).map(|k| polygon.vertices[corner(k)].as_dvec3()));
                     slots.polygons.push(PolygonInfo {
+                        inputs: [input, NONE],
                         object: object_idx as u32,
                         material: polygon.material,
                         normal: n.normalize_or_zero(),
@@ -185,22 +193,23 @@ impl Slots {
                         slots.polygon.push((slots.polygons.len() - 1) as u32);
                     }
                 }
+                input += 1;
             }
         }
         slots
     }
 
-    fn len(&self) -> usize {
+    pub(crate) fn len(&self) -> usize {
         self.positions.len()
     }
 
     /// The polygon slot `s` belongs to.
-    fn polygon_of(&self, s: usize) -> &PolygonInfo {
+    pub(crate) fn polygon_of(&self, s: usize) -> &PolygonInfo {
         &self.polygons[self.polygon[s] as usize]
     }
 
     /// The slot after `s` round its polygon.
-    fn next(&self, s: usize) -> usize {
+    pub(crate) fn next(&self, s: usize) -> usize {
         let p = self.polygon_of(s);
         let k = s as u32 - p.first_slot;
         (p.first_slot + (k + 1) % p.n_corners) as usize

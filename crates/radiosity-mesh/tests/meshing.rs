@@ -7,35 +7,6 @@ use radiosity_mesh::{Error, Mesh, Mesher};
 use radiosity_scene::MeshSettings;
 use support::*;
 
-/// Sum of leaf element areas per polygon, f64.
-fn leaf_area_per_polygon(mesh: &Mesh) -> Vec<f64> {
-    let mut sums = vec![0.0; mesh.n_polygons()];
-    for &e in mesh.leaves() {
-        sums[mesh.element_polygon()[e.index()] as usize] +=
-            f64::from(mesh.element_areas()[e.index()]);
-    }
-    sums
-}
-
-fn assert_area_conserved(scene: &radiosity_scene::Scene, mesh: &Mesh) {
-    let sums = leaf_area_per_polygon(mesh);
-    for (i, p) in scene.polygons().enumerate() {
-        let want = polygon_area(p);
-        let rel = (sums[i] - want).abs() / want;
-        assert!(
-            rel <= 1e-6,
-            "polygon {i}: elements {} vs polygon {want} (relative {rel:.2e})",
-            sums[i]
-        );
-    }
-    let total: f64 = sums.iter().sum();
-    let want: f64 = scene.polygons().map(polygon_area).sum();
-    assert!(
-        (total - want).abs() <= 1e-6 * want,
-        "total {total} vs {want}"
-    );
-}
-
 #[test]
 fn unit_square_grid_counts_are_closed_form() {
     // Patch 0.5, element 0.25 on a unit square: 2 × 2 patches of 2 × 2 elements, a 4 × 4 grid.
@@ -129,14 +100,14 @@ fn hexagon_is_fanned_around_its_centre() {
     let mesh = meshed(&s);
     assert_eq!(mesh.n_elements(), 6);
     assert_eq!(mesh.n_vertices(), 7);
-    assert_area_conserved(&s, &mesh);
+    assert_area_conserved(&s, &mesh, "");
 }
 
 #[test]
 fn cornell_box_conserves_area_and_gets_the_default_counts() {
     let s = cornell_box(MeshSettings::default());
     let mesh = meshed(&s);
-    assert_area_conserved(&s, &mesh);
+    assert_area_conserved(&s, &mesh, "");
     let (n_p, n_e) = (mesh.n_patches() as f64, mesh.n_elements() as f64);
     assert!(
         (n_e / 10_000.0 - 1.0).abs() <= 0.1,
@@ -161,7 +132,7 @@ fn furnace_box_conserves_area() {
     for element in [0.1, 0.07, 0.5] {
         let s = furnace_box(1.0, sizes(0.5, element));
         let mesh = meshed(&s);
-        assert_area_conserved(&s, &mesh);
+        assert_area_conserved(&s, &mesh, "");
         let total: f64 = mesh.element_areas().iter().map(|&a| f64::from(a)).sum();
         assert!((total - 6.0).abs() < 6e-6, "total {total}");
         // Faces meet at 90°: no vertex is shared between faces, 6 separate (n+1)² grids, with
@@ -299,7 +270,7 @@ fn tiny_and_huge_scales_mesh_alike() {
     for factor in [1e-6f32, 1e6] {
         let s = scaled(cornell_box(MeshSettings::default()), factor);
         let mesh = meshed(&s);
-        assert_area_conserved(&s, &mesh);
+        assert_area_conserved(&s, &mesh, "");
         // The default sizes follow the scene's area, so the counts do not change with scale.
         assert_eq!(mesh.n_elements(), base.n_elements(), "scale {factor}");
         assert_eq!(mesh.n_patches(), base.n_patches());
@@ -345,7 +316,7 @@ fn thin_slivers_beside_a_floor_mesh_and_conserve_area() {
         let mesh = Mesh::from_scene(&s).expect("meshes");
         // The quad sliver keeps one row of cells; the triangle is subdivided regularly.
         mesh.validate().expect("valid");
-        assert_area_conserved(&s, &mesh);
+        assert_area_conserved(&s, &mesh, "");
     }
 }
 

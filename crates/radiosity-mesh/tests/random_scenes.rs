@@ -61,19 +61,7 @@ fn random_convex(rng: &mut Rng, offset: Vec3) -> Polygon {
 
 fn check(scene: &Scene, mesh: &Mesh, what: &str) {
     mesh.validate().unwrap_or_else(|e| panic!("{what}: {e}"));
-    let mut sums = vec![0.0f64; mesh.n_polygons()];
-    for &e in mesh.leaves() {
-        sums[mesh.element_polygon()[e.index()] as usize] +=
-            f64::from(mesh.element_areas()[e.index()]);
-    }
-    for (i, p) in scene.polygons().enumerate() {
-        let want = polygon_area(p);
-        assert!(
-            (sums[i] - want).abs() <= 1e-6 * want,
-            "{what}: polygon {i}: {} vs {want}",
-            sums[i]
-        );
-    }
+    assert_area_conserved(scene, mesh, what);
 }
 
 fn refine_randomly(rng: &mut Rng, scene: &Scene, mesh: &mut Mesh, what: &str) {
@@ -167,6 +155,7 @@ fn random_walls_of_welded_quads() {
 #[test]
 fn random_triangle_fans() {
     let mut rng = Rng(7);
+    let mut merged_fans = 0;
     for case in 0..20 {
         // A disc of triangles around a shared centre: welded, one division class.
         let n = 3 + (rng.next() % 9) as usize;
@@ -188,11 +177,23 @@ fn random_triangle_fans() {
             })
             .collect();
         let element = rng.range(0.1, 0.6);
-        let s = scene(
-            vec![object("fan", polygons)],
+        // As one object, neighbouring coplanar triangles merge into quads (kites): check
+        // those meshes and their refinement too.
+        let one = scene(
+            vec![object("fan", polygons.clone())],
             vec![grey()],
             sizes(element * 2.0, element),
         );
+        let mut mesh = Mesh::from_scene(&one).expect("meshes");
+        merged_fans += usize::from(mesh.n_polygons() < n);
+        check(&one, &mesh, &format!("merged fan {case}"));
+        refine_randomly(&mut rng, &one, &mut mesh, &format!("merged fan {case}"));
+        // One object per triangle: still welded (one material), never merged, so every
+        // triangle keeps its own lattice.
+        let objects = (0..n)
+            .map(|k| object(&format!("slice {k}"), vec![polygons[k].clone()]))
+            .collect();
+        let s = scene(objects, vec![grey()], sizes(element * 2.0, element));
         let mut mesh = Mesh::from_scene(&s).expect("meshes");
         check(&s, &mesh, &format!("fan {case}"));
         // All triangles share one division count k: the disc has 1 + n·k + n·(k−1)k/2 vertices
@@ -207,4 +208,9 @@ fn random_triangle_fans() {
         );
         refine_randomly(&mut rng, &s, &mut mesh, &format!("fan {case}"));
     }
+    // Pairs merge where two neighbouring slices make a convex kite (not in fans of 3 or 4).
+    assert!(
+        merged_fans >= 10,
+        "only {merged_fans} of 20 fans merged a pair"
+    );
 }

@@ -40,19 +40,6 @@ fn every_shipped_scene_meshes_and_conserves_area() {
             mesh.n_elements(),
             mesh.n_vertices()
         );
-        let mut sums = vec![0.0f64; mesh.n_polygons()];
-        for &e in mesh.leaves() {
-            sums[mesh.element_polygon()[e.index()] as usize] +=
-                f64::from(mesh.element_areas()[e.index()]);
-        }
-        for (i, p) in scene.polygons().enumerate() {
-            let want = support::polygon_area(p);
-            assert!(
-                (sums[i] - want).abs() <= 1e-6 * want,
-                "{} polygon {i}: {} vs {want}",
-                path.display(),
-                sums[i]
-            );
-        }
+        support::assert_area_conserved(&scene, &mesh, &path.display().to_string());
     }
 }

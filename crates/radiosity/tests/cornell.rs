@@ -27,9 +27,20 @@ struct Tolerances {
     render: f64,
 }
 
+/// The hemicube's tolerances (see `cornell_hemicube_matches_path_tracer`).
+const HEMICUBE: Tolerances = Tolerances {
+    objects: 0.005,
+    points: 0.05,
+    render: 0.03,
+};
+
 fn check(method: FormFactorMethod, tol: &Tolerances) {
+    check_file("scenes/cornell_box.json", method, tol);
+}
+
+fn check_file(path: &str, method: FormFactorMethod, tol: &Tolerances) {
     let reference = refs::reference("cornell_box");
-    let scene = refs::scene("scenes/cornell_box.json", method, None);
+    let scene = refs::scene(path, method, None);
     let mut solver = refs::solver(&scene);
     refs::run(&mut solver);
     let what = format!("{} with {} leaves", method.name(), solver.leaves().len());
@@ -114,13 +125,18 @@ fn check(method: FormFactorMethod, tol: &Tolerances) {
 /// they averaged it over the part under the block, and the blocks read 2.5% low.
 #[test]
 fn cornell_hemicube_matches_path_tracer() {
-    check(
+    check(FormFactorMethod::Hemicube, &HEMICUBE);
+}
+
+/// The same box written as 32 triangles (`scenes/cornell_box_triangles.json`, each quad split
+/// along its shorter diagonal, as exporters write it) is meshed as its quads and held to the
+/// same tolerances as the 16-quad file.
+#[test]
+fn cornell_as_triangles_matches_path_tracer() {
+    check_file(
+        "scenes/cornell_box_triangles.json",
         FormFactorMethod::Hemicube,
-        &Tolerances {
-            objects: 0.005,
-            points: 0.05,
-            render: 0.03,
-        },
+        &HEMICUBE,
     );
 }
 

@@ -207,3 +207,44 @@ pub fn meshed(scene: &Scene) -> radiosity_mesh::Mesh {
     mesh.validate().expect("valid");
     mesh
 }
+
+/// Checks that `mesh`'s leaf elements tile each of its polygons with the area of the input
+/// polygons it holds (within 1e-6, f64), that every input polygon is meshed (once, or twice
+/// for a two-sided one's front and back) and that the total is the scene's.
+pub fn assert_area_conserved(scene: &Scene, mesh: &radiosity_mesh::Mesh, what: &str) {
+    let inputs: Vec<&Polygon> = scene.polygons().collect();
+    let mut sums = vec![0.0f64; mesh.n_polygons()];
+    for &e in mesh.leaves() {
+        sums[mesh.element_polygon()[e.index()] as usize] +=
+            f64::from(mesh.element_areas()[e.index()]);
+    }
+    let mut uses = vec![0u32; inputs.len()];
+    let mut total_want = 0.0;
+    for (p, &sum) in sums.iter().enumerate() {
+        let mut want = 0.0;
+        for &i in mesh.polygon_inputs(p) {
+            want += polygon_area(inputs[i as usize]);
+            uses[i as usize] += 1;
+        }
+        total_want += want;
+        let rel = (sum - want).abs() / want;
+        assert!(
+            rel <= 1e-6,
+            "{what}: polygon {p} (inputs {:?}): elements {sum} vs {want} (relative {rel:.2e})",
+            mesh.polygon_inputs(p)
+        );
+    }
+    for (i, &n) in uses.iter().enumerate() {
+        let sides = if scene.material(inputs[i].material).two_sided {
+            2
+        } else {
+            1
+        };
+        assert_eq!(n, sides, "{what}: input polygon {i} meshed {n} times");
+    }
+    let total: f64 = sums.iter().sum();
+    assert!(
+        (total - total_want).abs() <= 1e-6 * total_want,
+        "{what}: total {total} vs {total_want}"
+    );
+}
