@@ -86,7 +86,8 @@ impl<'s> Mesher<'s> {
 
     /// The sizes the settings ask for. Explicit sizes win; otherwise `elements: Some(N)` sets
     /// the element size so that the count is the nearest reachable to N (an error if not within
-    /// 25%) and the patch size to [`MeshSizes::ELEMENTS_PER_PATCH_EDGE`] elements; otherwise the
+    /// 25%) and the patch size to [`MeshSizes::ELEMENTS_PER_PATCH_EDGE`] elements but no smaller
+    /// than the default patch (finer elements do not multiply the shooters); otherwise the
     /// element size is `1.12·sqrt(A / 10,000)` for total area A (the Cornell box gets about
     /// 10,000 elements) and the patch size 4 element sizes. A given patch size with no element
     /// size keeps the default element size, capped at the patch size; a given element size

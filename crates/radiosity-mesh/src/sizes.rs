@@ -175,9 +175,9 @@ impl Topology {
                 with_min(patch.unwrap_or(default_patch.max(element)), element)
             }
             (patch, None, Some(target)) => {
-                let element = self.search_element_size(target, patch)?;
+                let element = self.search_element_size(target, patch, default_patch)?;
                 with_min(
-                    patch.unwrap_or(element * MeshSizes::ELEMENTS_PER_PATCH_EDGE),
+                    patch.unwrap_or(target_patch_size(element, default_patch)),
                     element,
                 )
             }
@@ -194,14 +194,19 @@ impl Topology {
 
     /// The element size whose count is nearest `target`, by bisection on a log scale (the count
     /// falls as the size grows). Fails when the nearest count is not within 25%.
-    fn search_element_size(&self, target: u32, patch: Option<f32>) -> Result<f32> {
+    fn search_element_size(
+        &self,
+        target: u32,
+        patch: Option<f32>,
+        default_patch: f32,
+    ) -> Result<f32> {
         if target == 0 {
             return Err(Error::ZeroElementTarget);
         }
         let count = |element: f64| -> u128 {
             let element = element as f32;
             let sizes = MeshSizes {
-                patch_size: patch.unwrap_or(element * MeshSizes::ELEMENTS_PER_PATCH_EDGE),
+                patch_size: patch.unwrap_or(target_patch_size(element, default_patch)),
                 element_size: element,
                 min_element_size: element,
             };
@@ -286,6 +291,16 @@ pub(crate) fn piece_counts(piece: &Piece, topo: &Topology, div: &[Divisions]) ->
             interior_vertices: (n.saturating_sub(1)).saturating_mul(n.saturating_sub(2)) / 2,
         }
     }
+}
+
+/// The patch size for an element count target: [`MeshSizes::ELEMENTS_PER_PATCH_EDGE`] elements,
+/// but never smaller than the default patch. Finer elements then resolve more detail while the
+/// shooters stay as many as at the default size: a solve's shots grow with its patches and
+/// each shot's work with its elements, so the time grows as the element count, not its square.
+/// A strong shot from a patch large against its distance to what it lights still splits into
+/// several eyes (`HemicubeParams::eyes`), so direct shadows keep their shape.
+fn target_patch_size(element: f32, default_patch: f32) -> f32 {
+    (element * MeshSizes::ELEMENTS_PER_PATCH_EDGE).max(default_patch)
 }
 
 #[cfg(test)]

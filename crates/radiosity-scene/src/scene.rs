@@ -384,7 +384,9 @@ pub struct MeshSettings {
     pub patch_size: Option<f32>,
     /// Largest element (receiver) edge, scene units. Default: derived from the scene's area.
     pub element_size: Option<f32>,
-    /// Target total element count; sets both sizes when they are not given.
+    /// Target total element count; sets both sizes when they are not given: the element size
+    /// to reach the count, the patch size to five elements but never below the default patch,
+    /// so that a finer mesh resolves more without multiplying the shooters.
     pub elements: Option<u32>,
     /// Faces meeting at a dihedral angle below this many degrees shade smoothly across their
     /// shared edge (OBJ smoothing groups and vertex normals also count). Default: 30°.

@@ -50,7 +50,16 @@ fn every_patch_of_a_fine_mesh_is_a_valid_shooter() {
     let mut scene = Scene::load(path).unwrap();
     for n in [10_000, 100_000, 400_000] {
         scene.mesh.elements = Some(n);
-        let mesh = radiosity_mesh::Mesh::from_scene(&scene).unwrap();
+        // Patches of five elements, the smallest shooters a mesh makes (an element target
+        // alone keeps the default patches).
+        let sizes = radiosity_mesh::MeshSizes::resolve(&scene, &scene.mesh).unwrap();
+        let settings = radiosity_scene::MeshSettings {
+            patch_size: Some(5.0 * sizes.element_size),
+            element_size: Some(sizes.element_size),
+            ..scene.mesh
+        };
+        let mesh = radiosity_mesh::Mesh::from_scene_with(&scene, &settings).unwrap();
+        assert!(mesh.n_patches() as f64 >= mesh.n_elements() as f64 / 30.0);
         for p in 0..mesh.n_patches() {
             let corners = mesh.patch_corners(radiosity_mesh::PatchId(p as u32));
             if let Err(e) = radiosity_formfactor::Shooter::new(p as u32, corners, false) {

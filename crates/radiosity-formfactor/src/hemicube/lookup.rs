@@ -93,7 +93,10 @@ impl Face {
             return Lookup::Unknown;
         }
         let idx = up as usize * self.width as usize + across as usize;
-        if self.inv_depth[idx] <= inv_w * (1.0 + 1e-3) {
+        // A tenth of a per mille of the depth absorbs the f32 rounding of the z-buffer's
+        // interpolated inverse depth, while a face just in front of the plane (the Cornell
+        // box's light 0.1 mm under the ceiling, 1.8e-4 of the depth) still counts as nearer.
+        if self.inv_depth[idx] <= inv_w * (1.0 + 1e-4) {
             Lookup::SeesPlane
         } else {
             Lookup::Nearer(self.items[idx])
