@@ -6,8 +6,8 @@ use glam::{Vec3, Vec4};
 use crate::Result;
 use crate::error::check_at_most;
 use crate::geometry::clip_to_half_space;
-use crate::sampling::{PolygonSampler, Rng, grid_side, hash3};
-use crate::visibility::Visibility;
+use crate::kernel::{FacingReceiver, PointShot};
+use crate::sampling::{Rng, grid_side, hash3};
 use crate::{MAX_SHOOTER_VERTICES, Shooter};
 
 /// Settings of the analytic estimator.
@@ -193,16 +193,15 @@ pub fn point_to_shooter(p: Vec3, n: Vec3, shooter: &Shooter<'_>) -> f32 {
 /// kernel cosθᵢ·cosθⱼ/r² of every stratified sample. Returns (F_j→i, rays traced).
 pub(crate) fn receiver(
     params: &AnalyticParams,
-    vis: &Visibility,
-    shooter: &Shooter<'_>,
-    sampler: &PolygonSampler,
-    j: usize,
-    p: Vec3,
-    n: Vec3,
+    shot: &PointShot<'_>,
+    at: FacingReceiver,
 ) -> (f32, u64) {
-    let Some(n_i) = shooter.facing_normal(p) else {
-        return (0.0, 0);
-    };
+    let &PointShot {
+        vis,
+        shooter,
+        ref sampler,
+    } = shot;
+    let FacingReceiver { j, p, n, n_i } = at;
     let f = point_to_polygon(p, n, shooter.vertices());
     if f == 0.0 || params.visibility_rays == 0 || vis.is_empty() {
         return (f, 0);

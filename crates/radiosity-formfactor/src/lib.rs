@@ -91,14 +91,13 @@ mod analytic;
 mod error;
 mod geometry;
 mod hemicube;
+mod kernel;
 mod method;
 mod raycast;
 mod receivers;
 mod sampling;
 mod shooter;
 mod visibility;
-
-use rayon::prelude::*;
 
 pub use analytic::{AnalyticParams, point_to_polygon, point_to_shooter};
 pub use error::{Error, Result};
@@ -114,7 +113,7 @@ pub use visibility::{DEFAULT_RELATIVE_EPSILON, Hit, NO_ELEMENT, Visibility, Visi
 
 use error::check_length;
 use hemicube::Hemicube;
-use sampling::PolygonSampler;
+use kernel::{PointShot, each_facing_receiver};
 
 /// What one shot cost.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -184,15 +183,15 @@ impl FormFactors {
                 hemicube.shoot(vis, shooter, receivers, out)?
             }
             (Method::Raycast(p), _) => {
-                let sampler = PolygonSampler::new(shooter.vertices(), shooter.area());
-                each_receiver(receivers, out, |j, pt, nrm| {
-                    raycast::receiver(p, vis, shooter, &sampler, j, pt, nrm)
+                let shot = PointShot::new(vis, shooter);
+                each_facing_receiver(shooter, receivers, out, 64, |at| {
+                    raycast::receiver(p, &shot, at)
                 })
             }
             (Method::Analytic(p), _) => {
-                let sampler = PolygonSampler::new(shooter.vertices(), shooter.area());
-                each_receiver(receivers, out, |j, pt, nrm| {
-                    analytic::receiver(p, vis, shooter, &sampler, j, pt, nrm)
+                let shot = PointShot::new(vis, shooter);
+                each_facing_receiver(shooter, receivers, out, 64, |at| {
+                    analytic::receiver(p, &shot, at)
                 })
             }
             (Method::Hemicube(p), slot @ None) => {
@@ -205,22 +204,4 @@ impl FormFactors {
             n_receivers: n,
         })
     }
-}
-
-/// Runs a point kernel over all receivers in parallel and sums the rays it traced.
-fn each_receiver(
-    receivers: &Receivers<'_>,
-    out: &mut [f32],
-    kernel: impl Fn(usize, glam::Vec3, glam::Vec3) -> (f32, u64) + Sync,
-) -> u64 {
-    out.par_iter_mut()
-        .zip(receivers.points.par_iter().zip(receivers.normals))
-        .enumerate()
-        .with_min_len(64)
-        .map(|(j, (o, (p, n)))| {
-            let (f, rays) = kernel(j, *p, *n);
-            *o = f;
-            rays
-        })
-        .sum()
 }

@@ -3,12 +3,11 @@
 
 use std::f32::consts::{PI, TAU};
 
-use glam::Vec3;
-
+use crate::Result;
 use crate::error::{check_at_most, check_non_negative, check_parameter};
+use crate::kernel::{FacingReceiver, PointShot};
 use crate::sampling::{PolygonSampler, Rng, grid_side, hash3};
 use crate::visibility::Visibility;
-use crate::{Result, Shooter};
 
 /// Settings of the ray-cast estimator.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -87,23 +86,17 @@ impl Default for RaycastParams {
 /// stays finite as r → 0. Returns (F_j→i, rays traced).
 pub(crate) fn receiver(
     params: &RaycastParams,
-    vis: &Visibility,
-    shooter: &Shooter<'_>,
-    sampler: &PolygonSampler,
-    j: usize,
-    p: Vec3,
-    n: Vec3,
+    shot: &PointShot<'_>,
+    at: FacingReceiver,
 ) -> (f32, u64) {
-    let Some(n_i) = shooter.facing_normal(p) else {
-        return (0.0, 0);
-    };
     // Only the part of the shooter above the receiver's tangent plane sends light: sample
     // that (nothing above: nothing arrives).
-    let Some(part) = sampler.above(p, n) else {
+    let Some(part) = shot.sampler.above(at.p, at.n) else {
         return (0.0, 0);
     };
+    let (vis, shooter) = (shot.vis, shot.shooter);
     // Solid angle bound from the nearest point of the shooter's bounding sphere.
-    let near = (p.distance(shooter.centroid()) - shooter.radius()).max(1e-6 * shooter.radius());
+    let near = (at.p.distance(shooter.centroid()) - shooter.radius()).max(1e-6 * shooter.radius());
     // (Of the part above the tangent plane.)
     let omega = (part.area() / (near * near)).min(TAU);
     let wanted = (params.samples_per_steradian * omega).clamp(
@@ -115,10 +108,8 @@ pub(crate) fn receiver(
         params,
         vis,
         sampler: &part,
-        p,
-        n,
-        n_i,
-        rng: Rng::new(hash3(params.seed, shooter.patch_idx() as u64, j as u64)),
+        at,
+        rng: Rng::new(hash3(params.seed, shooter.patch_idx() as u64, at.j as u64)),
         check_visibility: !vis.is_empty(),
         f: 0.0,
         rays: 0,
@@ -135,9 +126,7 @@ struct Cell<'a> {
     params: &'a RaycastParams,
     vis: &'a Visibility,
     sampler: &'a PolygonSampler,
-    p: Vec3,
-    n: Vec3,
-    n_i: Vec3,
+    at: FacingReceiver,
     rng: Rng,
     check_visibility: bool,
     f: f32,
@@ -153,7 +142,7 @@ impl Cell<'_> {
             v0 + self.rng.next_f32() * size,
         );
         let da = density * size * size;
-        let d = s - self.p;
+        let d = s - self.at.p;
         let r2 = d.length_squared();
         if depth < self.params.max_splits && da > self.params.split_ratio * PI * r2 {
             let half = 0.5 * size;
@@ -162,14 +151,14 @@ impl Cell<'_> {
             }
             return;
         }
-        let cos_j = self.n.dot(d);
-        let cos_i = -self.n_i.dot(d);
+        let cos_j = self.at.n.dot(d);
+        let cos_i = -self.at.n_i.dot(d);
         if cos_j <= 0.0 || cos_i <= 0.0 {
             return;
         }
         if self.check_visibility {
             self.rays += 1;
-            if !self.vis.is_visible(self.p, self.n, s, self.n_i) {
+            if !self.vis.is_visible(self.at.p, self.at.n, s, self.at.n_i) {
                 return;
             }
         }

@@ -7,7 +7,7 @@ use super::Hemicube;
 use super::lookup::{Lookup, ZBuffer, eye_behind, look_up_reach};
 use super::params::RECIPROCITY_FAR_RADII;
 use crate::analytic::{self, AnalyticParams, point_to_polygon};
-use crate::sampling::PolygonSampler;
+use crate::kernel::{FacingReceiver, PointShot, each_facing_receiver};
 use crate::visibility::Visibility;
 use crate::{GroupLinks, NO_ELEMENT, ReceiverLinks, Receivers, Result, Shooter};
 
@@ -38,7 +38,7 @@ impl Hemicube {
             visibility_rays: p.near_field_rays,
             seed: p.seed,
         };
-        let sampler = PolygonSampler::new(shooter.vertices(), shooter.area());
+        let shot = PointShot::new(vis, shooter);
         let (seen, covered) = (&self.seen, &self.covered);
         let links = receivers.links;
         let zbuf = ZBuffer {
@@ -54,96 +54,80 @@ impl Hemicube {
         let far_squared = (RECIPROCITY_FAR_RADII * shooter.radius()).powi(2);
         // A pixel's width at unit distance, on the top face's finest part.
         let pixel_angle = 2.0 / p.resolution as f32;
-        let rays = out
-            .par_iter_mut()
-            .zip(receivers.points.par_iter().zip(receivers.normals))
-            .enumerate()
-            .with_min_len(256)
-            .map(|(j, (o, (&pt, &nrm)))| {
-                *o = 0.0;
-                let Some(n_i) = shooter.facing_normal(pt) else {
-                    return 0;
-                };
-                // Near the shooter, and with the eye behind the receiver's plane, visibility
-                // comes from rays.
-                if pt.distance_squared(centroid) < reach_squared || eye_behind(centre, pt, nrm) {
-                    let (f, rays) =
-                        analytic::receiver(&near_field, vis, shooter, &sampler, j, pt, nrm);
-                    *o = f;
-                    return rays;
-                }
-                let (s, c) = match links {
-                    // (Grouped receivers took `shoot_grouped` above.)
-                    ReceiverLinks::Centres | ReceiverLinks::Groups(_) => (seen[j], covered[j]),
-                    ReceiverLinks::Vertices { offsets, elements } => {
-                        let range = offsets[j] as usize..offsets[j + 1] as usize;
-                        let (mut s, mut c) = (0.0f32, 0.0f32);
-                        for &e in elements.get(range).unwrap_or(&[]) {
-                            s += seen.get(e as usize).copied().unwrap_or(0.0);
-                            c += covered.get(e as usize).copied().unwrap_or(0.0);
-                        }
-                        (s, c)
+        let rays = each_facing_receiver(shooter, receivers, out, 256, |at| {
+            let FacingReceiver {
+                j,
+                p: pt,
+                n: nrm,
+                n_i,
+            } = at;
+            // Near the shooter, and with the eye behind the receiver's plane, visibility
+            // comes from rays.
+            if pt.distance_squared(centroid) < reach_squared || eye_behind(centre, pt, nrm) {
+                return analytic::receiver(&near_field, &shot, at);
+            }
+            let (s, c) = match links {
+                // (Grouped receivers took `shoot_grouped` above.)
+                ReceiverLinks::Centres | ReceiverLinks::Groups(_) => (seen[j], covered[j]),
+                ReceiverLinks::Vertices { offsets, elements } => {
+                    let range = offsets[j] as usize..offsets[j + 1] as usize;
+                    let (mut s, mut c) = (0.0f32, 0.0f32);
+                    for &e in elements.get(range).unwrap_or(&[]) {
+                        s += seen.get(e as usize).copied().unwrap_or(0.0);
+                        c += covered.get(e as usize).copied().unwrap_or(0.0);
                     }
-                };
-                if c > 0.0 && s == 0.0 {
-                    return 0; // covered pixels, all hidden: no need for the exact value
+                    (s, c)
                 }
-                if reciprocity
-                    && pt.distance_squared(centroid) >= far_squared
-                    && let Some(&a_j) = areas.get(j).filter(|&&a| a > 0.0)
-                {
-                    *o = s * a_i / a_j;
-                    return 0;
+            };
+            if c > 0.0 && s == 0.0 {
+                return (0.0, 0); // covered pixels, all hidden: no need for the exact value
+            }
+            if reciprocity
+                && pt.distance_squared(centroid) >= far_squared
+                && let Some(&a_j) = areas.get(j).filter(|&&a| a > 0.0)
+            {
+                return (s * a_i / a_j, 0);
+            }
+            let f = point_to_polygon(pt, nrm, shooter.vertices());
+            if f == 0.0 {
+                return (0.0, 0);
+            }
+            if c > 0.0 {
+                return (f * (s / c).min(1.0), 0);
+            }
+            // Smaller than a pixel: look the receiver up in the z-buffer (one-sided
+            // shooters, whose last pass is the only one), else ask one ray to where the
+            // hemicube looks from.
+            let reach = look_up_reach(receivers, j, pt.distance(centre) * pixel_angle);
+            let local = zbuf.to_local(pt);
+            let lookup = zbuf.look_up(local, nrm, reach);
+            // The z-buffer is trusted when it sees the receiver's plane. A pixel that shows
+            // something nearer, well away from the receiver, is an occluder. Only what the
+            // z-buffer cannot tell apart costs a ray: a neighbour close by, which may be
+            // round a corner, and a coplanar one at grazing angles, which may lie beyond an
+            // occluder standing on the plane between them (a partition on a wall).
+            let far_from = |item: u32, depth: f32| {
+                matches!(links, ReceiverLinks::Centres)
+                    && receivers.points.get(item as usize).is_some_and(|&q| {
+                        let sizes = areas.get(item as usize).map_or(0.0, |a| a.sqrt())
+                            + areas.get(j).map_or(0.0, |a| a.sqrt());
+                        q.distance(pt) > 2.0 * (sizes + depth * pixel_angle)
+                    })
+            };
+            match lookup {
+                Lookup::SeesPlane => (f, 0),
+                // An occluder well away from the receiver (beyond both elements' sizes and
+                // the pixel's footprint there) hides it; one close by may be a neighbour
+                // round a corner that only the pixel's offset ray meets.
+                Lookup::Nearer(item) if item != NO_ELEMENT && far_from(item, local.length()) => {
+                    (0.0, 0)
                 }
-                let f = point_to_polygon(pt, nrm, shooter.vertices());
-                if f == 0.0 {
-                    return 0;
+                _ => {
+                    let visible = vis.is_visible(pt, nrm, centre, n_i);
+                    (if visible { f } else { 0.0 }, 1)
                 }
-                if c > 0.0 {
-                    *o = f * (s / c).min(1.0);
-                    return 0;
-                }
-                // Smaller than a pixel: look the receiver up in the z-buffer (one-sided
-                // shooters, whose last pass is the only one), else ask one ray to where the
-                // hemicube looks from.
-                let reach = look_up_reach(receivers, j, pt.distance(centre) * pixel_angle);
-                let local = zbuf.to_local(pt);
-                let lookup = zbuf.look_up(local, nrm, reach);
-                // The z-buffer is trusted when it sees the receiver's plane. A pixel that shows
-                // something nearer, well away from the receiver, is an occluder. Only what the
-                // z-buffer cannot tell apart costs a ray: a neighbour close by, which may be
-                // round a corner, and a coplanar one at grazing angles, which may lie beyond an
-                // occluder standing on the plane between them (a partition on a wall).
-                let far_from = |item: u32, depth: f32| {
-                    matches!(links, ReceiverLinks::Centres)
-                        && receivers.points.get(item as usize).is_some_and(|&q| {
-                            let sizes = areas.get(item as usize).map_or(0.0, |a| a.sqrt())
-                                + areas.get(j).map_or(0.0, |a| a.sqrt());
-                            q.distance(pt) > 2.0 * (sizes + depth * pixel_angle)
-                        })
-                };
-                match lookup {
-                    Lookup::SeesPlane => {
-                        *o = f;
-                        0
-                    }
-                    // An occluder well away from the receiver (beyond both elements' sizes and
-                    // the pixel's footprint there) hides it; one close by may be a neighbour
-                    // round a corner that only the pixel's offset ray meets.
-                    Lookup::Nearer(item)
-                        if item != NO_ELEMENT && far_from(item, local.length()) =>
-                    {
-                        0
-                    }
-                    _ => {
-                        if vis.is_visible(pt, nrm, centre, n_i) {
-                            *o = f;
-                        }
-                        1
-                    }
-                }
-            })
-            .sum();
+            }
+        });
         self.remove_dark_parts(shooter, receivers, out);
         Ok(rays)
     }

@@ -9,7 +9,7 @@ use super::lookup::{Lookup, ZBuffer, eye_behind, look_up_reach};
 use super::params::GROUP_FAR_RADII;
 use crate::analytic::{self, AnalyticParams, point_to_polygon};
 use crate::geometry::{distance_squared_to_triangle, index_vertices, mark_fan_quads};
-use crate::sampling::PolygonSampler;
+use crate::kernel::{FacingReceiver, PointShot};
 use crate::visibility::Visibility;
 use crate::{GroupLinks, Receivers, Shooter};
 
@@ -100,8 +100,6 @@ impl Hemicube {
             ),
         );
         let shot = GroupedShot {
-            vis,
-            shooter,
             receivers,
             far: &self.group.far,
             shown: &self.group.shown,
@@ -116,7 +114,7 @@ impl Hemicube {
                 visibility_rays: p.near_field_rays,
                 seed: p.seed,
             },
-            sampler: PolygonSampler::new(shooter.vertices(), shooter.area()),
+            point: PointShot::new(vis, shooter),
             centroid,
             centre,
             reach_squared,
@@ -160,11 +158,8 @@ impl Hemicube {
                 let ids = &members[row(k)];
                 for (v, &j) in values.iter_mut().zip(ids) {
                     // (Checked by `Receivers::validate`; out-of-range links get nothing.)
-                    let j = j as usize;
-                    if let (Some(&pt), Some(&nrm)) =
-                        (receivers.points.get(j), receivers.normals.get(j))
-                    {
-                        let (f, r) = shot.value(j, k, pt, nrm);
+                    if let Some(at) = FacingReceiver::of(shooter, receivers, j as usize) {
+                        let (f, r) = shot.value(at, k);
                         *v = f;
                         rays += r;
                     }
@@ -203,8 +198,6 @@ impl Hemicube {
 /// What every receiver of one grouped shot reads: the shooter, the groups' state after the
 /// pass, the z-buffer and the near field's settings.
 struct GroupedShot<'a> {
-    vis: &'a Visibility,
-    shooter: &'a Shooter<'a>,
     receivers: &'a Receivers<'a>,
     /// Per group: whether it lies wholly beyond [`GROUP_FAR_RADII`].
     far: &'a [bool],
@@ -214,7 +207,8 @@ struct GroupedShot<'a> {
     areas: &'a [f32],
     zbuf: ZBuffer<'a>,
     near_field: AnalyticParams,
-    sampler: PolygonSampler,
+    /// The occluders, the shooter and its sampler, for the near field's rays and the rest.
+    point: PointShot<'a>,
     centroid: Vec3,
     centre: Vec3,
     reach_squared: f32,
@@ -232,17 +226,20 @@ impl GroupedShot<'_> {
         self.reciprocity && self.far[k] && self.areas[k] > 0.0 && self.shown[k] > 0.0
     }
 
-    /// Receiver `j`'s value (at `pt`, normal `nrm`, in group `k`) and the rays it traced: for
-    /// a far group taking the classic value, its weight, the point kernel cosθi·cosθj/r² from
-    /// the eye (0 for an element whose centre is hidden), so that the group's share spreads
-    /// over its elements the way the light falls off across it; else its exact value, times
-    /// what it sees of the shooter.
-    fn value(&self, j: usize, k: usize, pt: Vec3, nrm: Vec3) -> (f32, u64) {
+    /// The value of receiver `at` (in group `k`) and the rays it traced: for a far group
+    /// taking the classic value, its weight, the point kernel cosθi·cosθj/r² from the eye (0
+    /// for an element whose centre is hidden), so that the group's share spreads over its
+    /// elements the way the light falls off across it; else its exact value, times what it
+    /// sees of the shooter.
+    fn value(&self, at: FacingReceiver, k: usize) -> (f32, u64) {
         let partly = |f: f32| f > 0.0 && f < 1.0 - 1e-5;
         let far = self.far[k];
-        let Some(n_i) = self.shooter.facing_normal(pt) else {
-            return (0.0, 0);
-        };
+        let FacingReceiver {
+            j,
+            p: pt,
+            n: nrm,
+            n_i,
+        } = at;
         // Near the shooter, and with the eye behind the receiver's plane, visibility
         // comes from rays. (Far groups seen only from behind are not drawn and get
         // nothing, though where such a group's plane cuts the shooter its front part does
@@ -251,15 +248,7 @@ impl GroupedShot<'_> {
         if (!far && pt.distance_squared(self.centroid) < self.reach_squared)
             || eye_behind(self.centre, pt, nrm)
         {
-            return analytic::receiver(
-                &self.near_field,
-                self.vis,
-                self.shooter,
-                &self.sampler,
-                j,
-                pt,
-                nrm,
-            );
+            return analytic::receiver(&self.near_field, &self.point, at);
         }
         let fraction = self.shown[k];
         if fraction == 0.0 {
@@ -269,7 +258,8 @@ impl GroupedShot<'_> {
         // reciprocity, as in the classic hemicube (its neighbours took its pixels'
         // share: far groups were skipped), nor one in the shooter's plane; other such
         // groups take exact values and rays.
-        if fraction < 0.0 && (pt - self.centroid).dot(self.shooter.normal()) <= self.plane_tolerance
+        if fraction < 0.0
+            && (pt - self.centroid).dot(self.point.shooter.normal()) <= self.plane_tolerance
         {
             return (0.0, 0);
         }
@@ -281,7 +271,7 @@ impl GroupedShot<'_> {
             let inv = 1.0 / d.length_squared();
             (n_i.dot(d) * inv * -nrm.dot(d) * inv).max(0.0)
         } else {
-            point_to_polygon(pt, nrm, self.shooter.vertices())
+            point_to_polygon(pt, nrm, self.point.shooter.vertices())
         };
         if classic && !partly(fraction) {
             return (exact, 0);
@@ -300,10 +290,10 @@ impl GroupedShot<'_> {
                 Lookup::SeesPlane => (true, 0),
                 Lookup::Nearer(item) if item as usize == k => (true, 0),
                 Lookup::Nearer(_) => (false, 0),
-                Lookup::Unknown => (self.vis.is_visible(pt, nrm, self.centre, n_i), 1),
+                Lookup::Unknown => (self.point.vis.is_visible(pt, nrm, self.centre, n_i), 1),
             }
         } else {
-            (self.vis.is_visible(pt, nrm, self.centre, n_i), 1)
+            (self.point.vis.is_visible(pt, nrm, self.centre, n_i), 1)
         };
         (if visible { exact } else { 0.0 }, rays)
     }
