@@ -3,6 +3,7 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::str::FromStr;
 use std::sync::Arc;
 
 use glam::{Affine3A, EulerRot, Quat, Vec3};
@@ -15,8 +16,8 @@ use crate::json_spec::{
 };
 use crate::validate;
 use crate::{
-    Camera, FormFactorMethod, Light, Material, MaterialId, MeshSettings, Quality, SolverSettings,
-    SourceLocation, Specular,
+    Camera, Light, Material, MaterialId, MeshSettings, SolverSettings, SourceLocation, Specular,
+    UnknownName,
 };
 
 /// Checks the JSON numbers one value at a time, naming each by its path.
@@ -57,6 +58,34 @@ impl Checker {
             return Err(self.invalid(what, x, "must be > 0"));
         }
         Ok(y)
+    }
+
+    /// A positive finite number, kept in double precision.
+    fn positive_f64(&self, what: &str, x: f64) -> Result<f64> {
+        if !(x > 0.0 && x.is_finite()) {
+            return Err(self.invalid(what, x, "must be > 0"));
+        }
+        Ok(x)
+    }
+
+    /// One of an enum's named values (`"raycast"`), or `default` where the key is absent.
+    fn named<T: FromStr<Err = UnknownName>>(
+        &self,
+        what: &str,
+        name: Option<&str>,
+        default: T,
+    ) -> Result<T> {
+        let Some(n) = name else {
+            return Ok(default);
+        };
+        n.parse().map_err(|e: UnknownName| {
+            let quoted: Vec<String> = e.expected.iter().map(|v| format!("\"{v}\"")).collect();
+            self.invalid(
+                what,
+                format!("\"{n}\""),
+                &format!("one of {}", quoted.join(", ")),
+            )
+        })
     }
 }
 
@@ -329,46 +358,28 @@ fn mesh_settings(spec: &MeshSpec, check: &Checker) -> Result<MeshSettings> {
 fn solver_settings(s: &SolverSpec, check: &Checker) -> Result<SolverSettings> {
     let defaults = SolverSettings::default();
     Ok(SolverSettings {
-        form_factors: match &s.form_factors {
-            None => defaults.form_factors,
-            Some(n) => n.parse::<FormFactorMethod>().map_err(|_| {
-                check.invalid(
-                    "solver.form_factors",
-                    format!("\"{n}\""),
-                    "one of \"raycast\", \"hemicube\", \"analytic\"",
-                )
-            })?,
-        },
-        quality: match &s.quality {
-            None => defaults.quality,
-            Some(n) => n.parse::<Quality>().map_err(|_| {
-                check.invalid(
-                    "solver.quality",
-                    format!("\"{n}\""),
-                    "one of \"draft\", \"default\", \"high\"",
-                )
-            })?,
-        },
+        form_factors: check.named(
+            "solver.form_factors",
+            s.form_factors.as_deref(),
+            defaults.form_factors,
+        )?,
+        quality: check.named("solver.quality", s.quality.as_deref(), defaults.quality)?,
         stop: match s.stop {
             None => defaults.stop,
             Some(x) if x > 0.0 && x < 1.0 => x,
             Some(x) => return Err(check.invalid("solver.stop", x, "must be in (0, 1)")),
         },
         max_shots: s.max_shots,
-        time_limit_s: match s.time_limit_s {
-            Some(t) if !(t > 0.0 && t.is_finite()) => {
-                return Err(check.invalid("solver.time_limit_s", t, "must be > 0"));
-            }
-            t => t,
-        },
+        time_limit_s: s
+            .time_limit_s
+            .map(|t| check.positive_f64("solver.time_limit_s", t))
+            .transpose()?,
         seed: s.seed.unwrap_or(defaults.seed),
         overshoot: s.overshoot.unwrap_or(defaults.overshoot),
-        refine_threshold: match s.refine_threshold {
-            Some(t) if !(t > 0.0 && t.is_finite()) => {
-                return Err(check.invalid("solver.refine_threshold", t, "must be > 0"));
-            }
-            t => t,
-        },
+        refine_threshold: s
+            .refine_threshold
+            .map(|t| check.positive_f64("solver.refine_threshold", t))
+            .transpose()?,
         refine_passes: s.refine_passes.unwrap_or(defaults.refine_passes),
     })
 }
@@ -472,40 +483,27 @@ fn transform(spec: Option<&TransformSpec>, check: &Checker, what: &str) -> Resul
 
 fn light(spec: &LightSpec, check: &Checker, what: &str, k: usize) -> Result<Light> {
     let name = |n: &Option<String>| n.clone().unwrap_or_else(|| format!("light{k}"));
-    let f = |field: &str| format!("{what}.{field}");
-    Ok(match spec {
-        LightSpec::Point {
-            name: n,
-            position,
-            intensity,
-        } => Light::point(
-            name(n),
-            check.vec3(&f("position"), *position)?,
-            check.vec3(&f("intensity"), *intensity)?,
+    // Each variant, its constructor and its fields in the constructor's order, with the
+    // check of each: a field's path in messages is its name.
+    macro_rules! lights {
+        ($($variant:ident => $new:ident($($field:ident: $check:ident),*),)*) => {
+            match spec {
+                $(LightSpec::$variant { name: n, $($field),* } => Light::$new(
+                    name(n),
+                    $(check.$check(&format!("{what}.{}", stringify!($field)), *$field)?),*
+                ),)*
+            }
+        };
+    }
+    Ok(lights! {
+        Point => point(position: vec3, intensity: vec3),
+        Spot => spot(
+            position: vec3,
+            direction: vec3,
+            inner_angle_deg: f32,
+            outer_angle_deg: f32,
+            intensity: vec3
         ),
-        LightSpec::Spot {
-            name: n,
-            position,
-            direction,
-            inner_angle_deg,
-            outer_angle_deg,
-            intensity,
-        } => Light::spot(
-            name(n),
-            check.vec3(&f("position"), *position)?,
-            check.vec3(&f("direction"), *direction)?,
-            check.f32(&f("inner_angle_deg"), *inner_angle_deg)?,
-            check.f32(&f("outer_angle_deg"), *outer_angle_deg)?,
-            check.vec3(&f("intensity"), *intensity)?,
-        ),
-        LightSpec::Directional {
-            name: n,
-            direction,
-            irradiance,
-        } => Light::directional(
-            name(n),
-            check.vec3(&f("direction"), *direction)?,
-            check.vec3(&f("irradiance"), *irradiance)?,
-        ),
+        Directional => directional(direction: vec3, irradiance: vec3),
     })
 }
