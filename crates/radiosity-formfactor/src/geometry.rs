@@ -77,25 +77,21 @@ pub(crate) fn distance_squared_to_triangle(p: Vec3, t: &[Vec3; 3]) -> f32 {
     if d1 <= 0.0 && d2 <= 0.0 {
         return ap.length_squared();
     }
-    let bp = p - b;
+    let (bp, cp) = (p - b, p - c);
     let (d3, d4) = (ab.dot(bp), ac.dot(bp));
-    if d3 >= 0.0 && d4 <= d3 {
-        return bp.length_squared();
-    }
-    let vc = d1 * d4 - d3 * d2;
-    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-        let v = d1 / (d1 - d3);
-        return (ap - ab * v).length_squared();
-    }
-    let cp = p - c;
     let (d5, d6) = (ab.dot(cp), ac.dot(cp));
-    if d6 >= 0.0 && d5 <= d6 {
-        return cp.length_squared();
-    }
-    let vb = d5 * d2 - d1 * d6;
-    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-        let w = d2 / (d2 - d6);
-        return (ap - ac * w).length_squared();
+    let (vc, vb) = (d1 * d4 - d3 * d2, d5 * d2 - d1 * d6);
+    // Vertex b, then the edge ab; vertex c, then the edge ac: the same tests with the two
+    // edges from a swapped. Per vertex x: p − x, the edge a→x, the dot products of that
+    // edge with p − a and p − x, the other edge's with p − x, and x's opposite barycentric
+    // numerator.
+    for (xp, ax, d_a, d_x, d_other, v) in [(bp, ab, d1, d3, d4, vc), (cp, ac, d2, d6, d5, vb)] {
+        if d_x >= 0.0 && d_other <= d_x {
+            return xp.length_squared();
+        }
+        if v <= 0.0 && d_a >= 0.0 && d_x <= 0.0 {
+            return (ap - ax * (d_a / (d_a - d_x))).length_squared();
+        }
     }
     let va = d3 * d6 - d5 * d4;
     if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
