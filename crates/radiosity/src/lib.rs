@@ -94,71 +94,53 @@ pub struct SessionBuilder {
     display: DisplayOptions,
 }
 
+/// Builder setters from a table: each stores its value the way its closure says and returns
+/// the builder.
+macro_rules! setters {
+    ($($(#[$doc:meta])* $name:ident($value:ident: $ty:ty) $set:expr;)*) => {
+        $($(#[$doc])* pub fn $name(self, $value: $ty) -> Self {
+            self.with($set)
+        })*
+    };
+}
+
 impl SessionBuilder {
-    /// The form-factor estimator (instead of the scene's).
-    pub fn form_factors(mut self, method: FormFactorMethod) -> Self {
-        self.scene.solver.form_factors = method;
-        self
-    }
+    setters! {
+        /// The form-factor estimator (instead of the scene's).
+        form_factors(method: FormFactorMethod) |b| b.scene.solver.form_factors = method;
 
-    /// The quality preset (instead of the scene's).
-    pub fn quality(mut self, quality: Quality) -> Self {
-        self.scene.solver.quality = quality;
-        self
-    }
+        /// The quality preset (instead of the scene's).
+        quality(quality: Quality) |b| b.scene.solver.quality = quality;
 
-    /// The seed for every random choice (instead of the scene's).
-    pub fn seed(mut self, seed: u64) -> Self {
-        self.scene.solver.seed = seed;
-        self
-    }
+        /// The seed for every random choice (instead of the scene's).
+        seed(seed: u64) |b| b.scene.solver.seed = seed;
 
-    /// Overshooting on or off (instead of the scene's).
-    pub fn overshoot(mut self, on: bool) -> Self {
-        self.scene.solver.overshoot = on;
-        self
-    }
+        /// Overshooting on or off (instead of the scene's).
+        overshoot(on: bool) |b| b.scene.solver.overshoot = on;
 
-    /// The target number of elements. The first of the three mesh sizes set here replaces
-    /// the scene's three as a whole, so that a patch or element size from the scene file does
-    /// not override this count.
-    pub fn elements(mut self, n: u32) -> Self {
-        self.own_sizes().elements = Some(n);
-        self
-    }
+        /// The target number of elements. The first of the three mesh sizes set here replaces
+        /// the scene's three as a whole, so that a patch or element size from the scene file
+        /// does not override this count.
+        elements(n: u32) |b| b.own_sizes().elements = Some(n);
 
-    /// The largest patch edge, scene units (see [`SessionBuilder::elements`] on the scene's
-    /// sizes).
-    pub fn patch_size(mut self, size: f32) -> Self {
-        self.own_sizes().patch_size = Some(size);
-        self
-    }
+        /// The largest patch edge, scene units (see [`SessionBuilder::elements`] on the
+        /// scene's sizes).
+        patch_size(size: f32) |b| b.own_sizes().patch_size = Some(size);
 
-    /// The largest element edge, scene units (see [`SessionBuilder::elements`] on the
-    /// scene's sizes).
-    pub fn element_size(mut self, size: f32) -> Self {
-        self.own_sizes().element_size = Some(size);
-        self
-    }
+        /// The largest element edge, scene units (see [`SessionBuilder::elements`] on the
+        /// scene's sizes).
+        element_size(size: f32) |b| b.own_sizes().element_size = Some(size);
 
-    /// When [`Session::solve`] stops (instead of the scene's stop, shot and time limits).
-    pub fn stop(mut self, stop: Stop) -> Self {
-        self.stop = Some(stop);
-        self
-    }
+        /// When [`Session::solve`] stops (instead of the scene's stop, shot and time limits).
+        stop(stop: Stop) |b| b.stop = Some(stop);
 
-    /// The form-factor method with all its parameters, seed included: the escape hatch
-    /// beyond [`form_factors`](Self::form_factors) and [`quality`](Self::quality), which it
-    /// replaces.
-    pub fn method(mut self, method: Method) -> Self {
-        self.method = Some(method);
-        self
-    }
+        /// The form-factor method with all its parameters, seed included: the escape hatch
+        /// beyond [`form_factors`](Self::form_factors) and [`quality`](Self::quality), which it
+        /// replaces.
+        method(method: Method) |b| b.method = Some(method);
 
-    /// How the solution is displayed (boundary rule, ambient term).
-    pub fn display(mut self, options: DisplayOptions) -> Self {
-        self.display = options;
-        self
+        /// How the solution is displayed (boundary rule, ambient term).
+        display(options: DisplayOptions) |b| b.display = options;
     }
 
     /// The stop the session will use: the one set here, else the scene's.
@@ -184,6 +166,12 @@ impl SessionBuilder {
             display: self.display,
             solution: OnceLock::new(),
         })
+    }
+
+    /// The builder after `set`: what every setter does.
+    fn with(mut self, set: impl FnOnce(&mut Self)) -> Self {
+        set(&mut self);
+        self
     }
 
     fn own_sizes(&mut self) -> &mut scene::MeshSettings {
