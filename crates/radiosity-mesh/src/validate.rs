@@ -13,6 +13,24 @@ fn invalid(check: &'static str, detail: String) -> Error {
     Error::Invalid { check, detail }
 }
 
+/// The named arrays of a mesh, each with its length, for [`check_lengths`].
+macro_rules! lengths {
+    ($mesh:expr; $($array:ident),+) => {
+        [$((stringify!($array), $mesh.$array.len())),+]
+    };
+}
+
+/// That every array in `lengths` (name, length) has `expected` entries (`what` says why).
+fn check_lengths(what: &str, expected: usize, lengths: &[(&str, usize)]) -> Result<()> {
+    match lengths.iter().find(|&&(_, n)| n != expected) {
+        Some((name, n)) => Err(invalid(
+            "array lengths",
+            format!("{name} has {n} entries, expected {expected} ({what})"),
+        )),
+        None => Ok(()),
+    }
+}
+
 impl Mesh {
     /// Checks the mesh's invariants:
     /// - array lengths agree, ids are in range, the hierarchy and the patch → leaves table are
@@ -49,36 +67,31 @@ impl Mesh {
 
     fn validate_structure(&self) -> Result<()> {
         let ne = self.n_elements();
-        let lens = [
-            self.element_vertices.len(),
-            self.element_centres.len(),
-            self.element_normals.len(),
-            self.element_reflectance.len(),
-            self.element_emission.len(),
-            self.element_two_sided.len(),
-            self.element_patch.len(),
-            self.element_polygon.len(),
-            self.element_object.len(),
-            self.element_parent.len(),
-            self.element_first_child.len(),
-            self.element_level.len(),
-        ];
-        if lens.iter().any(|&l| l != ne) {
-            return Err(invalid(
-                "array lengths",
-                format!("element arrays {lens:?}, areas {ne}"),
-            ));
-        }
         let np = self.n_patches();
-        if self.patch_leaf_offsets.len() != np + 1 || self.patch_corners.len() != np {
-            return Err(invalid(
-                "array lengths",
-                format!("{np} patches, offsets {}", self.patch_leaf_offsets.len()),
-            ));
-        }
-        if self.vertex_normals.len() != self.n_vertices() {
-            return Err(invalid("array lengths", "vertex normals".to_owned()));
-        }
+        check_lengths(
+            "one per element",
+            ne,
+            &lengths!(self; element_vertices, element_centres, element_normals,
+                element_reflectance, element_emission, element_two_sided, element_patch,
+                element_polygon, element_object, element_parent, element_first_child,
+                element_level),
+        )?;
+        check_lengths(
+            "one per patch",
+            np,
+            &lengths!(self; patch_centres, patch_normals, patch_corners, patch_n_corners,
+                patch_reflectance, patch_emission, patch_material, patch_polygon, patch_object),
+        )?;
+        check_lengths(
+            "one more than patches",
+            np + 1,
+            &lengths!(self; patch_leaf_offsets),
+        )?;
+        check_lengths(
+            "one per vertex",
+            self.n_vertices(),
+            &lengths!(self; vertex_normals),
+        )?;
         for (e, v) in self.element_vertices.iter().enumerate() {
             let n = if v[3] == VertexId::NONE { 3 } else { 4 };
             if v[..n].iter().any(|x| x.index() >= self.n_vertices()) {
@@ -417,5 +430,18 @@ mod tests {
                 ..
             })
         ));
+    }
+
+    #[test]
+    fn an_array_of_the_wrong_length_is_named() {
+        let mut mesh = grid();
+        mesh.patch_emission.pop();
+        match mesh.validate() {
+            Err(Error::Invalid {
+                check: "array lengths",
+                detail,
+            }) => assert!(detail.starts_with("patch_emission has"), "{detail}"),
+            other => panic!("expected an array length error, got {other:?}"),
+        }
     }
 }
