@@ -34,6 +34,15 @@ impl FacingReceiver {
     }
 }
 
+/// One shot's inputs, as [`crate::FormFactors::shoot`] takes them: the occluders, the shooter
+/// and the receivers.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Shot<'a> {
+    pub(crate) vis: &'a Visibility,
+    pub(crate) shooter: &'a Shooter<'a>,
+    pub(crate) receivers: &'a Receivers<'a>,
+}
+
 /// What a point kernel reads of one shot: the occluders, the shooter, and the sampler of its
 /// polygon.
 #[derive(Clone, Copy, Debug)]

@@ -113,7 +113,7 @@ pub use visibility::{DEFAULT_RELATIVE_EPSILON, Hit, NO_ELEMENT, Visibility, Visi
 
 use error::check_length;
 use hemicube::Hemicube;
-use kernel::{PointShot, each_facing_receiver};
+use kernel::{PointShot, Shot, each_facing_receiver};
 
 /// What one shot cost.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -178,25 +178,27 @@ impl FormFactors {
         let n = receivers.points.len();
         check_length("receiver normals", n, receivers.normals.len())?;
         check_length("output", n, out.len())?;
+        let shot = Shot {
+            vis,
+            shooter,
+            receivers,
+        };
         let n_rays = match (&self.method, &mut self.hemicube) {
-            (Method::Hemicube(_), Some(hemicube)) => {
-                hemicube.shoot(vis, shooter, receivers, out)?
-            }
+            (Method::Hemicube(_), Some(hemicube)) => hemicube.shoot(shot, out)?,
             (Method::Raycast(p), _) => {
-                let shot = PointShot::new(vis, shooter);
+                let point = PointShot::new(vis, shooter);
                 each_facing_receiver(shooter, receivers, out, 64, |at| {
-                    raycast::receiver(p, &shot, at)
+                    raycast::receiver(p, &point, at)
                 })
             }
             (Method::Analytic(p), _) => {
-                let shot = PointShot::new(vis, shooter);
+                let point = PointShot::new(vis, shooter);
                 each_facing_receiver(shooter, receivers, out, 64, |at| {
-                    analytic::receiver(p, &shot, at)
+                    analytic::receiver(p, &point, at)
                 })
             }
             (Method::Hemicube(p), slot @ None) => {
-                let hemicube = slot.insert(Hemicube::new(*p));
-                hemicube.shoot(vis, shooter, receivers, out)?
+                slot.insert(Hemicube::new(*p)).shoot(shot, out)?
             }
         };
         Ok(ShotReport {

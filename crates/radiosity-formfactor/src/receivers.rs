@@ -161,6 +161,14 @@ impl<'a> Receivers<'a> {
         }
     }
 
+    /// The groups the hemicube draws instead of the elements, if the receivers have them.
+    pub(crate) fn groups(&self) -> Option<&GroupLinks<'a>> {
+        match &self.links {
+            ReceiverLinks::Groups(g) => Some(g),
+            _ => None,
+        }
+    }
+
     /// Number of receivers.
     pub fn len(&self) -> usize {
         self.points.len()

@@ -7,9 +7,8 @@ use super::Hemicube;
 use super::lookup::{Lookup, ZBuffer, eye_behind, look_up_reach};
 use super::params::RECIPROCITY_FAR_RADII;
 use crate::analytic::{self, AnalyticParams, point_to_polygon};
-use crate::kernel::{FacingReceiver, PointShot, each_facing_receiver};
-use crate::visibility::Visibility;
-use crate::{GroupLinks, NO_ELEMENT, ReceiverLinks, Receivers, Result, Shooter};
+use crate::kernel::{FacingReceiver, PointShot, Shot, each_facing_receiver};
+use crate::{NO_ELEMENT, ReceiverLinks, Result};
 
 impl Hemicube {
     /// The shot's values from the pass [`Hemicube::render`] just drew. Receivers within
@@ -17,17 +16,19 @@ impl Hemicube {
     /// [`crate::HemicubeParams::near_field_radii`]; grouped receivers use the parameter directly).
     pub(super) fn receiver_values(
         &mut self,
-        vis: &Visibility,
-        shooter: &Shooter<'_>,
-        receivers: &Receivers<'_>,
-        groups: Option<&GroupLinks<'_>>,
+        shot: Shot<'_>,
         out: &mut [f32],
         near_field: f32,
     ) -> Result<u64> {
+        let Shot {
+            vis,
+            shooter,
+            receivers,
+        } = shot;
         let areas = receivers.element_areas;
-        if let Some(g) = groups {
-            let rays = self.shoot_grouped(vis, shooter, receivers, g, out);
-            self.remove_dark_parts(shooter, receivers, out);
+        if let Some(g) = receivers.groups() {
+            let rays = self.shoot_grouped(shot, g, out);
+            self.remove_dark_parts(shot, out);
             return Ok(rays);
         }
         let p = &self.params;
@@ -38,7 +39,7 @@ impl Hemicube {
             visibility_rays: p.near_field_rays,
             seed: p.seed,
         };
-        let shot = PointShot::new(vis, shooter);
+        let point = PointShot::new(vis, shooter);
         let (seen, covered) = (&self.seen, &self.covered);
         let links = receivers.links;
         let zbuf = ZBuffer {
@@ -64,7 +65,7 @@ impl Hemicube {
             // Near the shooter, and with the eye behind the receiver's plane, visibility
             // comes from rays.
             if pt.distance_squared(centroid) < reach_squared || eye_behind(centre, pt, nrm) {
-                return analytic::receiver(&near_field, &shot, at);
+                return analytic::receiver(&near_field, &point, at);
             }
             let (s, c) = match links {
                 // (Grouped receivers took `shoot_grouped` above.)
@@ -128,18 +129,16 @@ impl Hemicube {
                 }
             }
         });
-        self.remove_dark_parts(shooter, receivers, out);
+        self.remove_dark_parts(shot, out);
         Ok(rays)
     }
 
     /// Parts of the shooter that emit nothing: their share out of the values beyond the near
     /// field, which count the whole polygon (the near field's rays already found them dark).
-    pub(super) fn remove_dark_parts(
-        &self,
-        shooter: &Shooter<'_>,
-        receivers: &Receivers<'_>,
-        out: &mut [f32],
-    ) {
+    pub(super) fn remove_dark_parts(&self, shot: Shot<'_>, out: &mut [f32]) {
+        let Shot {
+            shooter, receivers, ..
+        } = shot;
         let dark = shooter.dark_parts();
         if dark.is_empty() {
             return;

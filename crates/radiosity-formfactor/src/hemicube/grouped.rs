@@ -9,9 +9,8 @@ use super::lookup::{Lookup, ZBuffer, eye_behind, look_up_reach};
 use super::params::GROUP_FAR_RADII;
 use crate::analytic::{self, AnalyticParams, point_to_polygon};
 use crate::geometry::{distance_squared_to_triangle, index_vertices, mark_fan_quads};
-use crate::kernel::{FacingReceiver, PointShot};
-use crate::visibility::Visibility;
-use crate::{GroupLinks, Receivers, Shooter};
+use crate::kernel::{FacingReceiver, PointShot, Shot};
+use crate::{GroupLinks, Receivers};
 
 /// The buffers of shots to grouped receivers ([`GroupLinks`]): the groups' triangles as the
 /// hemicube draws them, kept from shot to shot while the groups stay the same, and the per-group
@@ -64,12 +63,15 @@ impl Hemicube {
     /// the group's classic value, or take their exact values. Within the near field, rays.
     pub(super) fn shoot_grouped(
         &mut self,
-        vis: &Visibility,
-        shooter: &Shooter<'_>,
-        receivers: &Receivers<'_>,
+        shot: Shot<'_>,
         g: &GroupLinks<'_>,
         out: &mut [f32],
     ) -> u64 {
+        let Shot {
+            vis,
+            shooter,
+            receivers,
+        } = shot;
         let p = &self.params;
         let reach = p.near_field_radii * shooter.radius();
         let reach_squared = reach * reach;

@@ -22,11 +22,9 @@ pub use params::{AUTO_EYE_ANGLE, AUTO_MAX_EYES, DEFAULT_NEAR_FIELD_RADII, Hemicu
 
 use crate::error::check_length;
 use crate::geometry::clip_to_half_space;
+use crate::kernel::Shot;
 use crate::sampling::{Rng, hash3};
-use crate::visibility::Visibility;
-use crate::{
-    Error, GroupLinks, MAX_SHOOTER_VERTICES, NO_ELEMENT, ReceiverLinks, Receivers, Result, Shooter,
-};
+use crate::{Error, MAX_SHOOTER_VERTICES, NO_ELEMENT, ReceiverLinks, Result, Shooter};
 use face::{Face, HIDDEN, new_faces};
 use grouped::GroupCache;
 
@@ -118,17 +116,17 @@ impl Hemicube {
 
     /// Renders every element from the shooter's eye and leaves, per element, the delta form
     /// factors seen and covered in `self.seen` and `self.covered`.
-    /// With `groups`, the groups' triangles are drawn instead and the sums are per group.
+    /// With [`Receivers::groups`], the groups' triangles are drawn instead and the sums are per
+    /// group.
     /// `rotation_seed_index` picks the random rotation about the normal among the patch's
     /// (0 for the whole shooter, the cell's index for each of several eyes).
-    fn render(
-        &mut self,
-        vis: &Visibility,
-        shooter: &Shooter<'_>,
-        n_elements: usize,
-        groups: Option<&GroupLinks<'_>>,
-        rotation_seed_index: u64,
-    ) -> Result<()> {
+    fn render(&mut self, shot: Shot<'_>, rotation_seed_index: u64) -> Result<()> {
+        let Shot {
+            vis,
+            shooter,
+            receivers,
+        } = shot;
+        let groups = receivers.groups();
         if let Some(g) = groups {
             self.group.draw(g);
         }
@@ -139,7 +137,12 @@ impl Hemicube {
                 g.triangle_groups,
                 g.areas.len(),
             ),
-            None => (vis.positions(), vis.indices(), vis.elements(), n_elements),
+            None => (
+                vis.positions(),
+                vis.indices(),
+                vis.elements(),
+                receivers.element_areas.len(),
+            ),
         };
         let quads = match groups {
             Some(_) => &self.group.quads,
@@ -268,13 +271,10 @@ impl Hemicube {
     /// times the fraction of its element(s) the hemicube saw (Baum, Rushmeier & Winget 1989);
     /// in the near field, or where the element covers no pixel, the visible fraction comes from
     /// rays instead. Returns the rays traced.
-    pub(crate) fn shoot(
-        &mut self,
-        vis: &Visibility,
-        shooter: &Shooter<'_>,
-        receivers: &Receivers<'_>,
-        out: &mut [f32],
-    ) -> Result<u64> {
+    pub(crate) fn shoot(&mut self, shot: Shot<'_>, out: &mut [f32]) -> Result<u64> {
+        let Shot {
+            shooter, receivers, ..
+        } = shot;
         let areas = receivers.element_areas;
         match receivers.links {
             ReceiverLinks::Centres | ReceiverLinks::Groups(_) => {
@@ -288,13 +288,10 @@ impl Hemicube {
                 check_length("vertex link offsets", out.len() + 1, offsets.len())?;
             }
         }
-        let groups = match &receivers.links {
-            ReceiverLinks::Groups(g) => {
-                g.check_shape(out.len())?;
-                Some(g)
-            }
-            _ => None,
-        };
+        let groups = receivers.groups();
+        if let Some(g) = groups {
+            g.check_shape(out.len())?;
+        }
         // Three ways to shoot: several eyes, one per part of the shooter (asked for, or chosen
         // after a first look from the centre); or one eye, for shooters that cannot be cut
         // into parts (grouped receivers, dark parts, an eye of their own, too many vertices)
@@ -305,22 +302,22 @@ impl Hemicube {
             && shooter.vertices().len() + 4 <= MAX_SHOOTER_VERTICES;
         let near_field = self.params.near_field_radii * shooter.radius();
         match self.params.eyes {
-            k if k > 1 && can_split => self.shoot_parts(vis, shooter, receivers, out, k),
+            k if k > 1 && can_split => self.shoot_parts(shot, out, k),
             0 if can_split => {
                 // As many eyes as the shooter's size against the distance to what it lights
                 // asks for: render from the centre, then split if that was too far off.
-                self.render(vis, shooter, areas.len(), None, 0)?;
+                self.render(shot, 0)?;
                 let angle = shooter.radius() * self.mean_inverse_depth();
                 let k = ((angle / AUTO_EYE_ANGLE).ceil() as u32).clamp(1, AUTO_MAX_EYES);
                 if k > 1 {
-                    self.shoot_parts(vis, shooter, receivers, out, k)
+                    self.shoot_parts(shot, out, k)
                 } else {
-                    self.receiver_values(vis, shooter, receivers, None, out, near_field)
+                    self.receiver_values(shot, out, near_field)
                 }
             }
             _ => {
-                self.render(vis, shooter, areas.len(), groups, 0)?;
-                self.receiver_values(vis, shooter, receivers, groups, out, near_field)
+                self.render(shot, 0)?;
+                self.receiver_values(shot, out, near_field)
             }
         }
     }
@@ -329,14 +326,8 @@ impl Hemicube {
     /// a grid along its first edge and across it, each clipped to the polygon. Parts too thin
     /// to be a shooter (slivers at the corners of a polygon that is not a rectangle) are left
     /// out: their share is of the order of their area.
-    fn shoot_parts(
-        &mut self,
-        vis: &Visibility,
-        shooter: &Shooter<'_>,
-        receivers: &Receivers<'_>,
-        out: &mut [f32],
-        eyes: u32,
-    ) -> Result<u64> {
+    fn shoot_parts(&mut self, shot: Shot<'_>, out: &mut [f32], eyes: u32) -> Result<u64> {
+        let shooter = shot.shooter;
         let poly = shooter.vertices();
         let k = eyes as usize;
         let n = shooter.normal();
@@ -381,12 +372,14 @@ impl Hemicube {
                 continue;
             };
             // The whole shooter's near field, not the part's.
-            let shot = self
-                .render(vis, &sub, receivers.element_areas.len(), None, cell as u64)
-                .and_then(|()| {
-                    self.receiver_values(vis, &sub, receivers, None, &mut part_out, near_field)
-                });
-            match shot {
+            let part = Shot {
+                shooter: &sub,
+                ..shot
+            };
+            let values = self
+                .render(part, cell as u64)
+                .and_then(|()| self.receiver_values(part, &mut part_out, near_field));
+            match values {
                 Ok(r) => rays += r,
                 Err(e) => {
                     result = Err(e);
