@@ -1,6 +1,6 @@
 //! The polygon formulas the radiosity crates share, written once for both precisions: Newell's
 //! vector (a polygon's normal and twice its area), triangle and fan areas, area centroids, and
-//! the Rec. 709 luminance weights.
+//! the Rec. 709 luminance weights; and a union-find over ids.
 //!
 //! Every formula is generic over [`Vector`], which glam's [`Vec3`] (f32) and [`DVec3`] (f64)
 //! implement with glam's own operations, so a call computes exactly what the same expression
@@ -18,9 +18,11 @@
 
 mod color;
 mod polygon;
+mod union_find;
 
 pub use color::{LUMINANCE, luminance};
 pub use polygon::{area_centroid, fan_areas, newell, planar_centroid, triangle_area};
+pub use union_find::UnionFind;
 
 use std::ops::{Add, AddAssign, Div, Mul, Sub};
 

@@ -88,7 +88,6 @@ mod mesh;
 mod refine;
 mod sizes;
 mod topology;
-mod union_find;
 mod validate;
 
 pub use build::Mesher;

@@ -16,7 +16,7 @@ use radiosity_scene::{MaterialId, Scene};
 
 use crate::error::{Error, Result};
 use crate::merge;
-use crate::union_find::UnionFind;
+use radiosity_geom::UnionFind;
 
 /// Corner welding tolerance, relative to the diagonal of the scene's bounding box. Corners of
 /// different polygons closer than this are one point. 1e-6 is about 16 f32 ulps at the
@@ -533,17 +533,6 @@ fn is_smooth_edge(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn union_find_roots_at_the_smallest_index() {
-        let mut uf = UnionFind::new(6);
-        uf.union(5, 3);
-        uf.union(3, 4);
-        uf.union(4, 1);
-        assert_eq!(uf.find(5), 1);
-        assert_eq!(uf.find(0), 0);
-        assert_eq!(uf.find(2), 2);
-    }
 
     #[test]
     fn area_centroid_of_a_square_is_its_centre() {

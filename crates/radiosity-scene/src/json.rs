@@ -376,6 +376,7 @@ fn solver_settings(s: &SolverSpec, check: &Checker) -> Result<SolverSettings> {
             .transpose()?,
         seed: s.seed.unwrap_or(defaults.seed),
         overshoot: s.overshoot.unwrap_or(defaults.overshoot),
+        clusters: s.clusters.unwrap_or(defaults.clusters),
         refine_threshold: s
             .refine_threshold
             .map(|t| check.positive_f64("solver.refine_threshold", t))

@@ -118,6 +118,7 @@ pub(crate) struct SolverSpec {
     pub(crate) time_limit_s: Option<f64>,
     pub(crate) seed: Option<u64>,
     pub(crate) overshoot: Option<bool>,
+    pub(crate) clusters: Option<bool>,
     pub(crate) refine_threshold: Option<f64>,
     pub(crate) refine_passes: Option<u32>,
 }

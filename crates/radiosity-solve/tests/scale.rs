@@ -1,6 +1,8 @@
 //! One scene at 1e-6, 1 and 1e6 scene units gives the same radiosity: nothing in the
 //! pipeline depends on the unit of length.
 
+mod support;
+
 use std::ops::ControlFlow;
 use std::path::Path;
 
@@ -16,15 +18,7 @@ fn object_means(name: &str, method: FormFactorMethod) -> Vec<DVec3> {
     scene.solver.form_factors = method;
     let mut solver = Solver::from_scene(&scene).unwrap();
     solver.run(|_| ControlFlow::Continue(())).unwrap();
-    let mesh = solver.mesh();
-    let mut sums = vec![(DVec3::ZERO, 0.0); scene.objects.len()];
-    for (k, e) in solver.leaves().iter().enumerate() {
-        let a = f64::from(mesh.element_areas()[e.index()]);
-        let o = mesh.element_object()[e.index()] as usize;
-        sums[o].0 += solver.radiosity()[k] * a;
-        sums[o].1 += a;
-    }
-    sums.into_iter().map(|(s, a)| s / a).collect()
+    support::object_means(&scene, &solver)
 }
 
 #[test]

@@ -118,6 +118,9 @@ impl SessionBuilder {
         /// Overshooting on or off (instead of the scene's).
         overshoot(on: bool) |b| b.scene.solver.overshoot = on;
 
+        /// Shooter clusters on or off (instead of the scene's).
+        clusters(on: bool) |b| b.scene.solver.clusters = on;
+
         /// The target number of elements. The first of the three mesh sizes set here replaces
         /// the scene's three as a whole, so that a patch or element size from the scene file
         /// does not override this count.

@@ -13,6 +13,7 @@ use crate::error::Result;
 use crate::lights;
 
 mod burial;
+mod clusters;
 mod options;
 pub mod refine;
 mod report;
@@ -77,12 +78,21 @@ struct Solution {
     received: Vec<DVec3>,
     /// Per patch: the area-weighted sum of its leaves' ΔB, W.
     patch_unshot_power: Vec<DVec3>,
+    /// Per shooter cluster: the sum of its patches' unshot power, W.
+    cluster_unshot_power: Vec<DVec3>,
     /// Per patch: reflectance ρ.
     patch_reflectance: Vec<DVec3>,
     /// The leaves' total area.
     total_area: f64,
     /// The leaves' area-weighted mean reflectance.
     mean_reflectance: DVec3,
+}
+
+/// What shoots: a patch, or a cluster of small patches.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Unit {
+    Patch(usize),
+    Cluster(usize),
 }
 
 /// What the steps so far cost.
@@ -269,9 +279,9 @@ impl Solver {
         } else if let Some(split) = self.due_refinement()? {
             split
         } else {
-            match self.brightest_patch() {
+            match self.brightest() {
                 None => return Ok(None),
-                Some(p) => {
+                Some(Unit::Patch(p)) => {
                     let (radiosity, rays) = self.shoot_patch(p)?;
                     (
                         Shot::Patch {
@@ -281,6 +291,7 @@ impl Solver {
                         rays,
                     )
                 }
+                Some(Unit::Cluster(c)) => self.shoot_cluster(c)?,
             }
         };
         if !matches!(shot, Shot::Refinement(_)) {
@@ -352,6 +363,46 @@ impl Solver {
         }
         best.map(|(p, _)| p)
     }
+
+    /// What shoots next: the patch or weak cluster with the most unshot power (as
+    /// [`Solver::brightest_patch`] weighs it; patches first on ties). A cluster whose power is
+    /// not weak ([`clusters::WEAK`] of the strongest shot so far) is open: its patches compete
+    /// on their own. `None` when all is shot.
+    fn brightest(&self) -> Option<Unit> {
+        let solution = &self.solution;
+        let weak = clusters::WEAK * self.max_shot_power;
+        let of_patch = self
+            .shooting
+            .as_ref()
+            .filter(|_| self.options.clusters)
+            .map(|s| &s.geometry.clusters.of_patch);
+        // Positive and weak: a cluster with overshoot of its members to take back is open.
+        let is_weak = |c: usize| {
+            let w = solution.cluster_unshot_power[c].element_sum();
+            w > 0.0 && w < weak
+        };
+        let mut best: Option<(Unit, f64)> = None;
+        for (p, power) in solution.patch_unshot_power.iter().enumerate() {
+            if let Some(c) = of_patch.map(|o| o[p]).filter(|&c| c != clusters::NONE)
+                && is_weak(c as usize)
+            {
+                continue;
+            }
+            let w = power.element_sum().abs();
+            if w > 0.0 && best.is_none_or(|(_, b)| w > b) {
+                best = Some((Unit::Patch(p), w));
+            }
+        }
+        if of_patch.is_some() {
+            for (c, power) in solution.cluster_unshot_power.iter().enumerate() {
+                let w = power.element_sum().abs();
+                if w > 0.0 && is_weak(c) && best.is_none_or(|(_, b)| w > b) {
+                    best = Some((Unit::Cluster(c), w));
+                }
+            }
+        }
+        best.map(|(unit, _)| unit)
+    }
 }
 
 impl Solution {
@@ -365,6 +416,7 @@ impl Solution {
             unshot: Vec::new(),
             received: Vec::new(),
             patch_unshot_power: Vec::new(),
+            cluster_unshot_power: Vec::new(),
             patch_reflectance: Vec::new(),
             total_area: 0.0,
             mean_reflectance: DVec3::ZERO,
@@ -402,11 +454,12 @@ impl Solution {
         };
     }
 
-    /// Per patch, the area-weighted sum of its leaves' unshot radiosity; returns the total.
-    /// After a shot from patch `shooter`, only the patches with a leaf that received (a
-    /// nonzero factor in `shooting`) or that shot are summed again, the others holding the
-    /// same sum of the same values.
-    fn update_patch_power(&mut self, shooting: &ShootingState, shooter: Option<usize>) -> DVec3 {
+    /// Per patch, the area-weighted sum of its leaves' unshot radiosity, and per cluster the
+    /// sum of its patches'; returns the total. After a shot from the patches `shooters`
+    /// (ascending), only the patches with a leaf that received (a nonzero factor in
+    /// `shooting`) or that shot are summed again, the others holding the same sum of the same
+    /// values.
+    fn update_patch_power(&mut self, shooting: &ShootingState, shooters: Option<&[u32]>) -> DVec3 {
         let (unshot, factors) = (&self.unshot, &shooting.factors);
         let (areas, rows) = (&shooting.geometry.leaves.areas, &shooting.geometry.rows);
         self.patch_unshot_power
@@ -415,7 +468,7 @@ impl Solution {
             .with_min_len(16)
             .for_each(|(p, power)| {
                 let leaves = rows.of(p);
-                if shooter.is_some_and(|s| s != p)
+                if shooters.is_some_and(|s| s.binary_search(&(p as u32)).is_err())
                     && leaves.iter().all(|&k| factors[k as usize] == 0.0)
                 {
                     return;
@@ -425,6 +478,21 @@ impl Solution {
                     .map(|&k| unshot[k as usize] * f64::from(areas[k as usize]))
                     .sum();
                 *power = sum;
+            });
+        let clusters = &shooting.geometry.clusters;
+        let patch_power = &self.patch_unshot_power;
+        self.cluster_unshot_power
+            .resize(clusters.len(), DVec3::ZERO);
+        self.cluster_unshot_power
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(64)
+            .for_each(|(c, power)| {
+                *power = clusters
+                    .members(c)
+                    .iter()
+                    .map(|&p| patch_power[p as usize])
+                    .sum();
             });
         self.patch_unshot_power.iter().copied().sum::<DVec3>()
     }

@@ -20,6 +20,14 @@ pub enum Shot {
         /// Radiosity shot, W·m⁻² per channel (unshot plus overshoot).
         radiosity: DVec3,
     },
+    /// A cluster of small patches shot their unshot radiosity (plus their overshoot) as one,
+    /// while it was weak (see [`crate::SolverOptions::clusters`]).
+    Cluster {
+        /// The cluster's patches, ascending.
+        patches: Vec<PatchId>,
+        /// Radiosity shot, W·m⁻² per channel, over the patches' summed area.
+        radiosity: DVec3,
+    },
     /// A point, spot or directional light shot (lights shoot first, once each).
     Light {
         /// Index into the scene's lights.

@@ -2,14 +2,14 @@
 //! Purgathofer 1992), or a light's power, to every receiver.
 
 use glam::DVec3;
-use radiosity_formfactor::{GroupLinks, Method, Receivers, Shooter};
+use radiosity_formfactor::{FormFactors, GroupLinks, Method, Receivers, Shooter};
 use radiosity_mesh::{Mesh, PatchId};
 use rayon::prelude::*;
 
 use super::burial::Burial;
 use super::options::Tier;
 use super::shooting::{Geometry, ShootingState};
-use super::{CHUNK, Solution, Solver};
+use super::{CHUNK, Shot, Solution, Solver};
 use crate::error::Result;
 use crate::lights::{self, light_on_elements};
 
@@ -57,11 +57,13 @@ impl Solver {
     pub(super) fn shoot_patch(&mut self, p: usize) -> Result<(DVec3, u64)> {
         let overshoot = self.overshoot(p);
         let shooting = ShootingState::ensure(&mut self.shooting, &self.mesh, self.tiers.full)?;
-        let geometry = &shooting.geometry;
         // Where a box stands on a patch, the buried part holds no light (its leaves keep no
         // overshoot) and none can leave from it.
-        let open = geometry.burial.open_area[p];
+        let open = shooting.geometry.burial.open_area[p];
         let power = self.solution.patch_unshot_power[p] + overshoot * open;
+        let grouped = self.set_tier(power)?;
+        let shooting = ShootingState::ensure(&mut self.shooting, &self.mesh, self.tiers.full)?;
+        let geometry = &shooting.geometry;
         let hemicube = matches!(self.options.method, Method::Hemicube(_));
         let shooter = shooter(&self.mesh, &geometry.burial, p, hemicube)?;
         // A partly buried patch's light leaves from its open part, with that part's
@@ -72,34 +74,8 @@ impl Solver {
         } else {
             power / f64::from(self.mesh.patch_areas()[p])
         };
-        let strength = power.element_sum().abs();
-        self.max_shot_power = self.max_shot_power.max(strength);
-        let tier = Tier::of(strength, self.max_shot_power);
-        let method = self.tiers.method(tier);
-        if *shooting.form_factors.method() != method {
-            shooting.form_factors.set_method(method)?;
-        }
-        let grouped = tier == Tier::Quarter && hemicube;
-        let receivers = receivers(geometry, grouped);
-        let report = shooting.form_factors.shoot(
-            &geometry.visibility,
-            &shooter,
-            &receivers,
-            &mut shooting.factors,
-        )?;
-        if grouped {
-            // A patch's share went to its open leaves (its open area); the buried take none.
-            shooting
-                .factors
-                .par_iter_mut()
-                .zip(geometry.burial.buried.par_iter())
-                .with_min_len(CHUNK)
-                .for_each(|(f, &buried)| {
-                    if buried {
-                        *f = 0.0;
-                    }
-                });
-        }
+        let (form_factors, factors) = (&mut shooting.form_factors, &mut shooting.factors);
+        let rays = form_factors_of(form_factors, geometry, &shooter, grouped, factors)?;
         exclude_shooter(
             geometry,
             p,
@@ -107,38 +83,107 @@ impl Solver {
             &mut shooting.factors,
             &mut self.solution.unshot,
         );
+        self.book(power, shot, &[p as u32])?;
+        Ok((shot, rays))
+    }
+
+    /// Shoots cluster `c`'s unshot power as one, from its proxy with the weak tiers'
+    /// estimators: see [`super::clusters`]. Returns the shot and the rays traced.
+    pub(super) fn shoot_cluster(&mut self, c: usize) -> Result<(Shot, u64)> {
+        // No overshoot: a cluster shoots only positive power, so it never takes light back
+        // from receivers its members lit on their own.
+        let power = self.solution.cluster_unshot_power[c];
+        let grouped = self.set_tier(power)?;
+        let shooting = ShootingState::ensure(&mut self.shooting, &self.mesh, self.tiers.full)?;
+        let geometry = &shooting.geometry;
+        let members = geometry.clusters.members(c).to_vec();
+        // Named after the patches, past the last: its own seeds.
+        let id = (self.mesh.n_patches() + c) as u32;
+        let shooter = Shooter::new(id, &geometry.clusters.proxies[c], false)?;
+        // The proxy's radiosity, over its own area, carries the members' power.
+        let shot = power / f64::from(shooter.area());
+        let (form_factors, factors) = (&mut shooting.form_factors, &mut shooting.factors);
+        let rays = form_factors_of(form_factors, geometry, &shooter, grouped, factors)?;
+        for &p in &members {
+            let unshot = &mut self.solution.unshot;
+            exclude_shooter(
+                geometry,
+                p as usize,
+                DVec3::ZERO,
+                &mut shooting.factors,
+                unshot,
+            );
+        }
+        self.book(power, shot, &members)?;
+        let patches = members.iter().map(|&p| PatchId(p)).collect();
+        Ok((
+            Shot::Cluster {
+                patches,
+                radiosity: shot,
+            },
+            rays,
+        ))
+    }
+
+    /// Sets the estimator to the tier a shot of `power` calls for, the strongest so far
+    /// included; returns whether its receivers go in groups (the weakest hemicube shots).
+    fn set_tier(&mut self, power: DVec3) -> Result<bool> {
+        let strength = power.element_sum().abs();
+        self.max_shot_power = self.max_shot_power.max(strength);
+        let tier = Tier::of(strength, self.max_shot_power);
+        let method = self.tiers.method(tier);
+        let shooting = ShootingState::ensure(&mut self.shooting, &self.mesh, self.tiers.full)?;
+        if *shooting.form_factors.method() != method {
+            shooting.form_factors.set_method(method)?;
+        }
+        Ok(tier == Tier::Quarter && matches!(method, Method::Hemicube(_)))
+    }
+
+    /// Delivers a shot of radiosity `shot` (power `power`) from the patches `shooters`
+    /// (ascending) over the form factors the estimator left: the receivers' radiosity, the
+    /// energy books, the patches' unshot power and the shot totals.
+    fn book(&mut self, power: DVec3, shot: DVec3, shooters: &[u32]) -> Result<()> {
+        let shooting = ShootingState::ensure(&mut self.shooting, &self.mesh, self.tiers.full)?;
         let incident = self.solution.receive(
             &shooting.factors,
-            &geometry.leaves.areas,
+            &shooting.geometry.leaves.areas,
             &mut self.energy.absorbed,
             |_, f| shot * f64::from(f),
         );
         self.energy.escaped += power - incident;
-        self.energy.unshot = self.solution.update_patch_power(shooting, Some(p))
+        self.energy.unshot = self.solution.update_patch_power(shooting, Some(shooters))
             + lights::pending_power(&self.lights[self.next_light..]);
-        self.shot_totals.add(p, shot);
-        Ok((shot, report.n_rays))
+        for &p in shooters {
+            self.shot_totals.add(p as usize, shot);
+        }
+        Ok(())
     }
 
     /// The overshoot of patch `p` if on and the patch has light to shoot: the light it will
     /// still receive, by the ambient estimate, reflected, W·m⁻². Shooting it now saves
     /// shooting it later (Feda & Purgathofer 1992).
     fn overshoot(&self, p: usize) -> DVec3 {
+        let ambient = self.ambient_excluding(self.solution.patch_unshot_power[p]);
+        self.overshoot_with(p, ambient)
+    }
+
+    /// [`Solver::overshoot`] with the ambient estimate `ambient` given.
+    fn overshoot_with(&self, p: usize, ambient: DVec3) -> DVec3 {
         let solution = &self.solution;
         if self.options.overshoot && solution.patch_unshot_power[p].element_sum() > 0.0 {
-            (solution.patch_reflectance[p] * self.ambient_excluding(p)).max(DVec3::ZERO)
+            (solution.patch_reflectance[p] * ambient).max(DVec3::ZERO)
         } else {
             DVec3::ZERO
         }
     }
 
-    /// The ambient estimate without the patch's own unshot power (it is being shot).
-    fn ambient_excluding(&self, p: usize) -> DVec3 {
+    /// The ambient estimate without `shooting`, the unshot power being shot.
+    fn ambient_excluding(&self, shooting: DVec3) -> DVec3 {
         let solution = &self.solution;
         if solution.total_area <= 0.0 {
             return DVec3::ZERO;
         }
-        let unshot = (self.energy.unshot - solution.patch_unshot_power[p]).max(DVec3::ZERO);
+        let unshot = (self.energy.unshot - shooting).max(DVec3::ZERO);
         unshot / solution.total_area / (DVec3::ONE - solution.mean_reflectance)
     }
 
@@ -217,6 +262,32 @@ fn receivers(geometry: &Geometry, grouped: bool) -> Receivers<'_> {
     } else {
         Receivers::at_element_centres(&leaves.centres, &leaves.normals, &leaves.areas)
     }
+}
+
+/// Every receiver's form factor to `shooter` into `factors`, by `form_factors` (in groups if
+/// `grouped`); returns the rays traced. In a grouped shot a patch's share goes to its open
+/// leaves (its open area): the buried take none.
+fn form_factors_of(
+    form_factors: &mut FormFactors,
+    geometry: &Geometry,
+    shooter: &Shooter<'_>,
+    grouped: bool,
+    factors: &mut [f32],
+) -> Result<u64> {
+    let receivers = receivers(geometry, grouped);
+    let report = form_factors.shoot(&geometry.visibility, shooter, &receivers, factors)?;
+    if grouped {
+        factors
+            .par_iter_mut()
+            .zip(geometry.burial.buried.par_iter())
+            .with_min_len(CHUNK)
+            .for_each(|(f, &buried)| {
+                if buried {
+                    *f = 0.0;
+                }
+            });
+    }
+    Ok(report.n_rays)
 }
 
 /// The shooter's own leaves receive nothing from it (a planar patch does not see itself) and

@@ -8,6 +8,7 @@ use radiosity_formfactor::{FormFactors, Method, Visibility};
 use radiosity_mesh::{ElementId, Mesh, PatchId};
 
 use super::burial::Burial;
+use super::clusters::Clusters;
 use crate::error::Result;
 
 /// The shooting structures over the mesh's current leaves (see the module documentation).
@@ -34,6 +35,8 @@ pub(super) struct Geometry {
     pub(super) occluders: OccluderTags,
     /// Which receivers are buried, and what that leaves open of each patch.
     pub(super) burial: Burial,
+    /// The small patches that may shoot together.
+    pub(super) clusters: Clusters,
     /// The leaves' triangles for the hemicube, the patches' triangles for rays.
     pub(super) visibility: Visibility,
     /// Longer than any ray inside the scene.
@@ -81,6 +84,7 @@ impl ShootingState {
         let visibility = visibility(mesh, &leaf_of, &triangles, &occluders)?;
         let ray_length = visibility.diagonal() * 4.0 + 1.0;
         let burial = Burial::new(mesh, &leaves, &rows, &visibility, ray_length);
+        let clusters = Clusters::new(mesh, &burial);
         Ok(Self {
             factors: vec![0.0; leaves.areas.len()],
             geometry: Geometry {
@@ -88,6 +92,7 @@ impl ShootingState {
                 rows,
                 occluders,
                 burial,
+                clusters,
                 visibility,
                 ray_length,
             },
