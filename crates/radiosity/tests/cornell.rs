@@ -104,8 +104,8 @@ fn check_file(path: &str, method: FormFactorMethod, tol: &Tolerances) {
     );
 }
 
-/// Achieved: objects within 0.17% (green wall, green), points off the blocks within 3.17%, on
-/// the blocks within 4.07% (1.2% low on average), render 1.78%. (One eye per shooter puts
+/// Achieved: objects within 0.17% (green wall, green), points off the blocks within 3.18%, on
+/// the blocks within 4.07% (1.2% low on average), render 1.77%. (One eye per shooter puts
 /// each leaf twice as far from the analytic method's solve: see
 /// `cornell_hemicube_leaves_match_the_analytic_solve`. The lights' patches render 2 × 2
 /// hemicubes each.)
@@ -130,7 +130,8 @@ fn cornell_hemicube_matches_path_tracer() {
 
 /// The same box written as 32 triangles (`scenes/cornell_box_triangles.json`, each quad split
 /// along its shorter diagonal, as exporters write it) is meshed as its quads and held to the
-/// same tolerances as the 16-quad file.
+/// same tolerances as the 16-quad file. Achieved: objects within 0.21% (green wall, green),
+/// points off the blocks within 3.43%, on the blocks within 4.08%, render 1.77%.
 #[test]
 fn cornell_as_triangles_matches_path_tracer() {
     check_file(
