@@ -1,6 +1,6 @@
 """Scale figures of issue 19, measured in one run: the Cornell box as 16 quads and as 32
 triangles (alternating pairs), the Cornell box at 100k and 1M elements, and the zdm2 game level
-(benchsuite/scenes/zdm2) with and without shooter clusters. Each run is the whole `radiosity
+(benchsuite/scenes/zdm2) at default settings and with shooter clusters off. Each run is the whole `radiosity
 bake` process (load, mesh, solve, write) under `/usr/bin/time`; the solve time is the report's.
 
     cargo build --release -p radiosity-cli
@@ -72,12 +72,12 @@ def main():
     zdm2 = os.path.join(ROOT, "benchsuite", "scenes", "zdm2", "zdm2.json")
     results, lines = {}, []
     with tempfile.TemporaryDirectory() as work:
-        clustered = os.path.join(work, "zdm2_clusters.json")
+        unclustered = os.path.join(work, "zdm2_no_clusters.json")
         with open(zdm2) as f:
             spec = json.load(f)
         spec["objects"][0]["obj"] = os.path.join(os.path.dirname(zdm2), spec["objects"][0]["obj"])
-        spec["solver"] = {"clusters": True}
-        with open(clustered, "w") as f:
+        spec["solver"] = {"clusters": False}
+        with open(unclustered, "w") as f:
             json.dump(spec, f)
         runs = []
         for k in range(3):
@@ -87,7 +87,7 @@ def main():
         if not args.quick:
             runs.append(("Cornell box, 1M elements", "scenes/cornell_box.json", ["--elements", "1000000"], True))
         runs.append(("zdm2 (reversed winding), default", zdm2, [], False))
-        runs.append(("zdm2 (reversed winding), clusters on", clustered, [], False))
+        runs.append(("zdm2 (reversed winding), clusters off", unclustered, [], False))
         for label, scene, extra, cornell in runs:
             run = bake(scene, *extra, work=work)
             print(row(label, run, cornell), flush=True)

@@ -120,14 +120,17 @@ def world_from_object(t):
 
 def triangulate(poly):
     """A planar convex polygon as a fan; a non-planar quad along its shorter diagonal (as our
-    loader does). Concave polygons are not supported here (the reference scenes have none)."""
+    loader does); none for a polygon of zero area. Concave polygons are not supported here (the
+    reference scenes have none)."""
     n = len(poly)
     normal = np.zeros(3)
     for k in range(n):  # Newell's normal
         a, b = poly[k], poly[(k + 1) % n]
         normal += np.cross(a, b)
-    normal /= np.linalg.norm(normal)
     diameter = max(np.linalg.norm(a - b) for a in poly for b in poly)
+    if not np.linalg.norm(normal) > 1e-12 * diameter**2:
+        return []  # zero area: dropped, as our loader drops it
+    normal /= np.linalg.norm(normal)
     planar = max(abs(np.dot(p - poly[0], normal)) for p in poly) <= 1e-4 * diameter
     if not planar:
         if n != 4:

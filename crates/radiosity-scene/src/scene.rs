@@ -472,8 +472,8 @@ pub struct SolverSettings {
     /// Overshooting (Feda & Purgathofer 1992). Default: on.
     pub overshoot: bool,
     /// Shooter clusters: small touching patches on one flat or convex surface shoot their
-    /// weak unshot power as one, for scenes of many small polygons. Default: off (see
-    /// `docs/performance.md` for what they save and cost).
+    /// weak unshot power as one, so that a scene of many small polygons does not multiply the
+    /// shots. Default: on.
     pub clusters: bool,
     /// Adaptive refinement: split elements whose luminance differs from a neighbour's by more
     /// than this fraction of the scene's mean reflected luminance. Default: off (`None`).
@@ -499,7 +499,7 @@ impl Default for SolverSettings {
             time_limit_s: None,
             seed: 0,
             overshoot: true,
-            clusters: false,
+            clusters: true,
             refine_threshold: None,
             refine_passes: Self::DEFAULT_REFINE_PASSES,
         }

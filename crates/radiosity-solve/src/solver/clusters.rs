@@ -11,8 +11,9 @@
 //! lost when the cluster shoots past its own members. The oracle is the shot's strength: a
 //! cluster shoots as one only while its unshot power is positive and below [`WEAK`] of the
 //! strongest shot so far, where the weakest tier's estimator serves (grouped receivers, one
-//! eye); otherwise it is open and its members shoot as patches. Off by default
-//! ([`crate::SolverOptions::clusters`]): see docs/performance.md for what they cost.
+//! eye); otherwise it is open and its members shoot as patches. On by default
+//! ([`crate::SolverOptions::clusters`]); docs/performance.md measures what they save and
+//! change.
 
 use std::collections::HashMap;
 use std::collections::hash_map::Entry;

@@ -24,9 +24,8 @@ pub struct SolverOptions {
     pub refine: Option<refine::RefineOptions>,
     /// Shooter clusters: small touching patches (of polygons much smaller than a patch) on
     /// one flat or convex surface shoot their unshot power as one while it is weak, so that a
-    /// scene of many small polygons takes fewer shots. Off by default (the scene's
-    /// `solver.clusters`): on the zdm2 level they save a third of the time but read 1.3%
-    /// darker overall (docs/performance.md).
+    /// scene of many small polygons takes fewer shots. On by default (the scene's
+    /// `solver.clusters`): the zdm2 level solves in about half the time (docs/performance.md).
     pub clusters: bool,
     /// Seed for every random choice of the form-factor pass.
     pub seed: u64,
