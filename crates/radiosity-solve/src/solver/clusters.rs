@@ -50,11 +50,9 @@ pub(super) struct Clusters {
     /// `members[offsets[c]..offsets[c + 1]]` are cluster `c`'s patches, ascending.
     offsets: Vec<u32>,
     members: Vec<u32>,
-    /// Per cluster: the proxy shooter, a square of the members' summed area, counter-clockwise
-    /// seen from its front, in front of every member.
+    /// Per cluster: the proxy shooter, the rectangle that bounds its members (see [`proxy`]),
+    /// counter-clockwise seen from its front.
     pub(super) proxies: Vec<[Vec3; 4]>,
-    /// Per cluster: the members' summed area, f64.
-    pub(super) areas: Vec<f64>,
 }
 
 impl Clusters {
@@ -121,22 +119,20 @@ impl Clusters {
             if members.len() < 2 {
                 continue;
             }
-            let c = clusters.areas.len() as u32;
-            let (proxy, area) = proxy(mesh, members);
+            let c = clusters.proxies.len() as u32;
             for &p in members {
                 clusters.of_patch[p as usize] = c;
             }
             clusters.members.extend_from_slice(members);
             clusters.offsets.push(clusters.members.len() as u32);
-            clusters.proxies.push(proxy);
-            clusters.areas.push(area);
+            clusters.proxies.push(proxy(mesh, members));
         }
         clusters
     }
 
     /// Number of clusters.
     pub(super) fn len(&self) -> usize {
-        self.areas.len()
+        self.proxies.len()
     }
 
     /// Cluster `c`'s patches, ascending.
@@ -176,13 +172,13 @@ fn direction_cone(n: Vec3) -> [i8; 3] {
     })
 }
 
-/// The proxy shooter of `members` and their summed area: the rectangle that bounds their
+/// The proxy shooter of `members`: the rectangle that bounds their
 /// corners in the plane through their area centroid facing their area-weighted normal, along
 /// the principal axes of those corners, raised along the normal in front of every member's
 /// corner so that the hemicube at its centre sees none of them. Bounding the members (instead
 /// of a square of their area) keeps the proxy off the surfaces they stand on: the proxy of a
 /// strip of trim along a floor does not reach below the floor.
-fn proxy(mesh: &Mesh, members: &[u32]) -> ([Vec3; 4], f64) {
+fn proxy(mesh: &Mesh, members: &[u32]) -> [Vec3; 4] {
     let (mut area, mut centre, mut normal) = (0.0f64, DVec3::ZERO, DVec3::ZERO);
     for &p in members {
         let a = f64::from(mesh.patch_areas()[p as usize]);
@@ -223,15 +219,12 @@ fn proxy(mesh: &Mesh, members: &[u32]) -> ([Vec3; 4], f64) {
     // the eye.
     let lift = lift + 1e-3 * (hi - lo).length();
     let at = |x: f64, y: f64| (centre + normal * lift + t * x + b * y).as_vec3();
-    (
-        [
-            at(lo.x, lo.y),
-            at(hi.x, lo.y),
-            at(hi.x, hi.y),
-            at(lo.x, hi.y),
-        ],
-        area,
-    )
+    [
+        at(lo.x, lo.y),
+        at(hi.x, lo.y),
+        at(hi.x, hi.y),
+        at(lo.x, hi.y),
+    ]
 }
 
 #[cfg(test)]

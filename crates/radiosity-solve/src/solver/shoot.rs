@@ -84,6 +84,7 @@ impl Solver {
             &mut self.solution.unshot,
         );
         self.book(power, shot, &[p as u32])?;
+        self.shot_totals.add(p, shot);
         Ok((shot, rays))
     }
 
@@ -97,6 +98,15 @@ impl Solver {
         let shooting = ShootingState::ensure(&mut self.shooting, &self.mesh, self.tiers.full)?;
         let geometry = &shooting.geometry;
         let members = geometry.clusters.members(c).to_vec();
+        // What each member would have shot on its own, for refinement's gathers: its power
+        // over its own area (the proxy spreads the sum over its larger area).
+        let own: Vec<DVec3> = members
+            .iter()
+            .map(|&p| {
+                let p = p as usize;
+                self.solution.patch_unshot_power[p] / f64::from(self.mesh.patch_areas()[p])
+            })
+            .collect();
         // Named after the patches, past the last: its own seeds.
         let id = (self.mesh.n_patches() + c) as u32;
         let shooter = Shooter::new(id, &geometry.clusters.proxies[c], false)?;
@@ -115,6 +125,9 @@ impl Solver {
             );
         }
         self.book(power, shot, &members)?;
+        for (&p, &own) in members.iter().zip(&own) {
+            self.shot_totals.add(p as usize, own);
+        }
         let patches = members.iter().map(|&p| PatchId(p)).collect();
         Ok((
             Shot::Cluster {
@@ -141,7 +154,7 @@ impl Solver {
 
     /// Delivers a shot of radiosity `shot` (power `power`) from the patches `shooters`
     /// (ascending) over the form factors the estimator left: the receivers' radiosity, the
-    /// energy books, the patches' unshot power and the shot totals.
+    /// energy books and the patches' unshot power.
     fn book(&mut self, power: DVec3, shot: DVec3, shooters: &[u32]) -> Result<()> {
         let shooting = ShootingState::ensure(&mut self.shooting, &self.mesh, self.tiers.full)?;
         let incident = self.solution.receive(
@@ -153,9 +166,6 @@ impl Solver {
         self.energy.escaped += power - incident;
         self.energy.unshot = self.solution.update_patch_power(shooting, Some(shooters))
             + lights::pending_power(&self.lights[self.next_light..]);
-        for &p in shooters {
-            self.shot_totals.add(p as usize, shot);
-        }
         Ok(())
     }
 
@@ -163,27 +173,21 @@ impl Solver {
     /// still receive, by the ambient estimate, reflected, W·m⁻². Shooting it now saves
     /// shooting it later (Feda & Purgathofer 1992).
     fn overshoot(&self, p: usize) -> DVec3 {
-        let ambient = self.ambient_excluding(self.solution.patch_unshot_power[p]);
-        self.overshoot_with(p, ambient)
-    }
-
-    /// [`Solver::overshoot`] with the ambient estimate `ambient` given.
-    fn overshoot_with(&self, p: usize, ambient: DVec3) -> DVec3 {
         let solution = &self.solution;
         if self.options.overshoot && solution.patch_unshot_power[p].element_sum() > 0.0 {
-            (solution.patch_reflectance[p] * ambient).max(DVec3::ZERO)
+            (solution.patch_reflectance[p] * self.ambient_excluding(p)).max(DVec3::ZERO)
         } else {
             DVec3::ZERO
         }
     }
 
-    /// The ambient estimate without `shooting`, the unshot power being shot.
-    fn ambient_excluding(&self, shooting: DVec3) -> DVec3 {
+    /// The ambient estimate without the patch's own unshot power (it is being shot).
+    fn ambient_excluding(&self, p: usize) -> DVec3 {
         let solution = &self.solution;
         if solution.total_area <= 0.0 {
             return DVec3::ZERO;
         }
-        let unshot = (self.energy.unshot - shooting).max(DVec3::ZERO);
+        let unshot = (self.energy.unshot - solution.patch_unshot_power[p]).max(DVec3::ZERO);
         unshot / solution.total_area / (DVec3::ONE - solution.mean_reflectance)
     }
 
