@@ -88,6 +88,7 @@
 #![deny(missing_docs)]
 
 mod analytic;
+mod chunks;
 mod error;
 mod geometry;
 mod hemicube;

@@ -4,6 +4,7 @@
 use glam::{Vec2, Vec3};
 
 use crate::NO_ELEMENT;
+use crate::chunks::Chunks;
 use crate::geometry::clip_convex;
 
 /// Delta form factors of the top face, `res × res` cells over [-1, 1]² at height 1 (row-major):
@@ -111,6 +112,19 @@ pub(super) struct Face {
     pub(super) covered: Vec<(u32, f32)>,
 }
 
+/// What one pass draws: the vertices in hemicube coordinates, the triangles as indices into
+/// them with their tags this pass and their quads (see [`crate::geometry::mark_fan_quads`]),
+/// and the triangles' runs (see [`Chunks`]) with their boxes' corners in hemicube coordinates.
+#[derive(Clone, Copy)]
+pub(super) struct Drawn<'a> {
+    pub(super) local: &'a [Vec3],
+    pub(super) indices: &'a [[u32; 3]],
+    pub(super) tags: &'a [u32],
+    pub(super) quads: &'a [bool],
+    pub(super) chunks: &'a Chunks,
+    pub(super) corners: &'a [[Vec3; 8]],
+}
+
 /// The most vertices a quad has after clipping at the near plane and the horizon.
 pub(super) const MAX_CLIPPED: usize = 6;
 
@@ -133,18 +147,18 @@ impl Face {
         }
     }
 
-    /// Scan-converts every triangle (in hemicube coordinates) into this face; a triangle
-    /// flagged in `quads` is drawn with the next as one quad (see
-    /// [`crate::geometry::mark_fan_quads`]) when both have the same tag this shot.
-    pub(super) fn render(
-        &mut self,
-        local: &[Vec3],
-        indices: &[[u32; 3]],
-        tags: &[u32],
-        quads: &[bool],
-        near: f32,
-        df: &[f32],
-    ) {
+    /// Scan-converts every triangle of `drawn` into this face, skipping runs whose box lies
+    /// outside its frustum; a triangle flagged in `quads` is drawn with the next as one quad
+    /// (see [`crate::geometry::mark_fan_quads`]) when both have the same tag this shot.
+    pub(super) fn render(&mut self, drawn: Drawn<'_>, near: f32, df: &[f32]) {
+        let Drawn {
+            local,
+            indices,
+            tags,
+            quads,
+            chunks,
+            corners,
+        } = drawn;
         self.inv_depth.fill(0.0);
         self.items.fill(NO_ELEMENT);
         self.covered.clear();
@@ -156,9 +170,30 @@ impl Face {
         } else {
             (half_w, 1.0)
         };
+        // Outside one of the frustum's planes entirely (each a half-space through the eye).
+        let outside = |v: &[Vec3]| {
+            let out = |f: fn(Vec3, f32) -> bool| v.iter().all(|&p| f(p, near));
+            out(|p, near| p.z < near)
+                || out(|p, _| p.x > p.z)
+                || out(|p, _| p.x < -p.z)
+                || out(|p, _| p.y > p.z)
+                || (side && out(|p, _| p.y < 0.0))
+                || (!side && out(|p, _| p.y < -p.z))
+        };
         let mut k = 0;
+        let mut run = 0;
         let vertex = |i: u32| local[i as usize];
         while k < indices.len() {
+            // A run whose box lies outside is skipped whole (runs start where no quad pairs
+            // across, so the loop lands on each run's first triangle).
+            if run < corners.len() && k == chunks.start(run) {
+                let box_corners = corners[run].map(|p| self.kind.face_from_local(p));
+                run += 1;
+                if outside(&box_corners) {
+                    k = chunks.start(run);
+                    continue;
+                }
+            }
             let (first, tag) = (k, tags[k]);
             let count = if quads.get(k) == Some(&true) && tags.get(k + 1) == Some(&tag) {
                 4
@@ -178,15 +213,7 @@ impl Face {
                 v[3] = self.kind.face_from_local(vertex(indices[first + 1][2]));
             }
             let v = &v[..count];
-            // Outside one of the frustum's planes entirely (each a half-space through the eye).
-            let out = |f: fn(Vec3, f32) -> bool| v.iter().all(|&p| f(p, near));
-            if out(|p, near| p.z < near)
-                || out(|p, _| p.x > p.z)
-                || out(|p, _| p.x < -p.z)
-                || out(|p, _| p.y > p.z)
-                || (side && out(|p, _| p.y < 0.0))
-                || (!side && out(|p, _| p.y < -p.z))
-            {
+            if outside(v) {
                 continue;
             }
             // Clip at the near plane (keeping what is just in front of the eye: the nearest

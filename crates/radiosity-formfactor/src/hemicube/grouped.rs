@@ -8,6 +8,7 @@ use super::Hemicube;
 use super::lookup::{Lookup, ZBuffer, eye_behind, look_up_reach};
 use super::params::GROUP_FAR_RADII;
 use crate::analytic::{self, AnalyticParams, point_to_polygon};
+use crate::chunks::Chunks;
 use crate::geometry::{distance_squared_to_triangle, index_vertices, mark_fan_quads};
 use crate::kernel::{FacingReceiver, PointShot, Shot};
 use crate::{GroupLinks, Receivers};
@@ -25,6 +26,8 @@ pub(super) struct GroupCache {
     pub(super) indices: Vec<[u32; 3]>,
     /// Per triangle: whether it makes a quad with the next.
     pub(super) quads: Vec<bool>,
+    /// Runs of the triangles with their boxes, for the faces' culling.
+    pub(super) chunks: Chunks,
     /// Per group, whether all of it lies beyond [`GROUP_FAR_RADII`] (its elements take the
     /// classic value together, or none does).
     far: Vec<bool>,
@@ -49,6 +52,7 @@ impl GroupCache {
             self.source_tags.extend_from_slice(g.triangle_groups);
             mark_fan_quads(g.triangles, g.triangle_groups, &mut self.quads);
             index_vertices(g.triangles, &mut self.positions, &mut self.indices);
+            self.chunks = Chunks::new(&self.positions, &self.indices, &self.quads);
         }
     }
 }

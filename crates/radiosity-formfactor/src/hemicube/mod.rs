@@ -25,7 +25,7 @@ use crate::geometry::clip_to_half_space;
 use crate::kernel::Shot;
 use crate::sampling::{Rng, hash3};
 use crate::{Error, MAX_SHOOTER_VERTICES, NO_ELEMENT, ReceiverLinks, Result, Shooter};
-use face::{Face, HIDDEN, new_faces};
+use face::{Drawn, Face, HIDDEN, new_faces};
 use grouped::GroupCache;
 
 /// The hemicube's reusable buffers: five faces, the triangles in hemicube coordinates, and per
@@ -39,6 +39,8 @@ pub(crate) struct Hemicube {
     faces: Vec<Face>,
     /// The vertices drawn, in hemicube coordinates.
     local: Vec<Vec3>,
+    /// The corners of the drawn triangles' runs' boxes, in hemicube coordinates.
+    chunk_corners: Vec<[Vec3; 8]>,
     tags: Vec<u32>,
     /// Σ ΔF over the pixels that show element e: the classic hemicube's F_i→e.
     seen: Vec<f32>,
@@ -105,6 +107,7 @@ impl Hemicube {
             faces: new_faces(res),
             parked: Vec::new(),
             local: Vec::new(),
+            chunk_corners: Vec::new(),
             tags: Vec::new(),
             seen: Vec::new(),
             covered: Vec::new(),
@@ -144,9 +147,9 @@ impl Hemicube {
                 receivers.element_areas.len(),
             ),
         };
-        let quads = match groups {
-            Some(_) => &self.group.quads,
-            None => vis.quad_with_next(),
+        let (quads, chunks) = match groups {
+            Some(_) => (&self.group.quads[..], &self.group.chunks),
+            None => (vis.quad_with_next(), vis.chunks()),
         };
         let back_to_back = |k: usize| match groups {
             Some(g) => g.back_to_back[k],
@@ -196,6 +199,9 @@ impl Hemicube {
                 .zip(positions)
                 .with_min_len(4096)
                 .for_each(|(local, &p)| *local = to_local(p));
+            self.chunk_corners.clear();
+            self.chunk_corners
+                .extend((0..chunks.len()).map(|c| chunks.corners(c, to_local)));
             let local = &self.local;
             self.tags
                 .par_iter_mut()
@@ -217,11 +223,18 @@ impl Hemicube {
                         NO_ELEMENT
                     };
                 });
-            let (local, tags) = (&self.local, &self.tags);
+            let drawn = Drawn {
+                local: &self.local,
+                indices,
+                tags: &self.tags,
+                quads,
+                chunks,
+                corners: &self.chunk_corners,
+            };
             let (top_df, side_df) = (&self.top_df[..], &self.side_df[..]);
             self.faces.par_iter_mut().for_each(|face| {
                 let df = face.kind.pick(top_df, side_df);
-                face.render(local, indices, tags, quads, near, df)
+                face.render(drawn, near, df)
             });
             for face in &self.faces {
                 let df = face.kind.pick(&self.top_df[..], &self.side_df[..]);

@@ -9,6 +9,7 @@ use glam::Vec3;
 
 pub use bvh::Hit;
 
+use crate::chunks::Chunks;
 use crate::error::check_length;
 use crate::geometry::index_vertices;
 use crate::{Error, Result};
@@ -236,6 +237,11 @@ impl Visibility {
     /// Per triangle, whether it and the next make one planar convex quad of one element.
     pub(crate) fn quad_with_next(&self) -> &[bool] {
         &self.draw.quad_with_next
+    }
+
+    /// The drawn triangles' runs and their boxes (see [`Chunks`]).
+    pub(crate) fn chunks(&self) -> &Chunks {
+        &self.draw.chunks
     }
 
     /// Length of the scene's bounding-box diagonal.

@@ -5,6 +5,7 @@
 use glam::{Vec3, Vec3A};
 
 use super::DEFAULT_RELATIVE_EPSILON;
+use crate::chunks::Chunks;
 use crate::geometry::mark_fan_quads_by;
 
 /// The triangles in input order as indices into `positions`, the distinct vertices: a fifth of
@@ -21,6 +22,8 @@ pub(super) struct TaggedTriangles {
     /// Per triangle: one face of a two-sided polygon, with the other face back to back (empty:
     /// none is).
     pub(super) back_to_back: Vec<bool>,
+    /// Runs of consecutive triangles with their bounding boxes, for the hemicube's culling.
+    pub(super) chunks: Chunks,
 }
 
 /// Where the scene lies, from the drawn triangles' vertices: the ray offsets and the BVH's
@@ -48,12 +51,14 @@ impl TaggedTriangles {
         let mut quad_with_next = Vec::new();
         let triangle = |k: usize| indices[k].map(|i| positions[i as usize]);
         mark_fan_quads_by(indices.len(), triangle, elements, &mut quad_with_next);
+        let chunks = Chunks::new(&positions, &indices, &quad_with_next);
         Self {
             positions,
             indices,
             elements: elements.to_vec(),
             quad_with_next,
             back_to_back,
+            chunks,
         }
     }
 
