@@ -64,48 +64,132 @@ pub(crate) fn load_mtl(path: &Path) -> std::result::Result<(String, MtlData), Mt
     Ok((text, data))
 }
 
-/// Checks the colour lines of an MTL file with their line numbers and gives tobj a copy it
-/// can parse: tobj panics on a colour with fewer than three numbers, and the format allows
-/// `Kd r` to mean grey (`Kd r r r`).
+/// Checks the lines of an MTL file with their line numbers and gives tobj a copy it can
+/// parse, reading what published files contain as their tools mean it: trailing `#` comments
+/// go; a colour with one number is grey (`Kd r` means `Kd r r r`; tobj panics on fewer than
+/// three); a texture map's options (`-s 1 1 1`, `-clamp on`, …) go and its file name, spaces
+/// and all, stays; `d`, `Tr`, `Ni` and `illum`, which nothing here reads, are checked and
+/// dropped (tobj refuses `d -halo 0.5`).
 fn clean_mtl(text: &str, path: &Path) -> Result<String> {
     let file: Arc<Path> = Arc::from(path);
     let mut cleaned = String::with_capacity(text.len());
     for (i, raw) in text.split('\n').enumerate() {
-        let line = raw.trim_end_matches('\r').trim();
+        let line = strip_comment(raw.trim_end_matches('\r')).trim();
         let keyword = line.split_whitespace().next().unwrap_or("");
-        if matches!(keyword, "Ka" | "Kd" | "Ks" | "Ke" | "Tf") {
-            let syntax = |message: String| Error::Syntax {
-                at: SourceLocation::new(file.clone(), Some(i as u32 + 1)),
-                message,
-            };
-            let nums = parse_floats(line, keyword).map_err(|t| {
-                syntax(format!(
-                    "{keyword}: '{t}' is not a number (spectral and xyz colours are not supported)"
-                ))
-            })?;
-            match nums[..] {
-                [r] => cleaned.push_str(&format!("{keyword} {r} {r} {r}")),
-                [r, g, b] => cleaned.push_str(&format!("{keyword} {r} {g} {b}")),
-                _ => {
+        let syntax = |message: String| Error::Syntax {
+            at: SourceLocation::new(file.clone(), Some(i as u32 + 1)),
+            message,
+        };
+        match keyword {
+            "Ka" | "Kd" | "Ks" | "Ke" | "Tf" => {
+                let nums = parse_floats(line, keyword).map_err(|t| {
+                    syntax(format!(
+                        "{keyword}: '{t}' is not a number (spectral and xyz colours are not supported)"
+                    ))
+                })?;
+                match nums[..] {
+                    [r] => cleaned.push_str(&format!("{keyword} {r} {r} {r}")),
+                    [r, g, b] => cleaned.push_str(&format!("{keyword} {r} {g} {b}")),
+                    _ => {
+                        return Err(syntax(format!(
+                            "{keyword}: expected r g b (or one grey value), found {} number(s)",
+                            nums.len()
+                        )));
+                    }
+                }
+            }
+            "d" | "Tr" | "Ni" | "illum" => {
+                let mut words = line[keyword.len()..].split_whitespace();
+                let value = match words.next() {
+                    Some("-halo") if keyword == "d" => words.next(),
+                    v => v,
+                };
+                let number = value.filter(|v| {
+                    if keyword == "illum" {
+                        v.parse::<u32>().is_ok()
+                    } else {
+                        v.parse::<f32>().is_ok_and(f32::is_finite)
+                    }
+                });
+                if number.is_none() {
+                    let what = if keyword == "illum" {
+                        "an illumination model number"
+                    } else {
+                        "a number"
+                    };
                     return Err(syntax(format!(
-                        "{keyword}: expected r g b (or one grey value), found {} number(s)",
-                        nums.len()
+                        "{keyword}: expected {what}, found '{}'",
+                        value.unwrap_or("")
                     )));
                 }
             }
-        } else {
-            cleaned.push_str(line);
+            _ if TEXTURE_KEYWORDS.contains(&keyword) => {
+                let name = texture_file_name(&line[keyword.len()..]);
+                if name.is_empty() {
+                    return Err(syntax(format!("{keyword}: no file name after its options")));
+                }
+                cleaned.push_str(&format!("{keyword} {name}"));
+            }
+            _ => cleaned.push_str(line),
         }
         cleaned.push('\n');
     }
     Ok(cleaned)
 }
 
+/// The MTL statements that name a texture map (with options before the file name).
+const TEXTURE_KEYWORDS: [&str; 13] = [
+    "map_Ka", "map_Kd", "map_Ks", "map_Ke", "map_Ns", "map_ns", "map_NS", "map_d", "map_Bump",
+    "map_bump", "bump", "disp", "decal",
+];
+
+/// `line` without a trailing comment: from a `#` that starts a word (one inside a word, as in
+/// `tile#2.png`, is part of it).
+pub(crate) fn strip_comment(line: &str) -> &str {
+    let bytes = line.as_bytes();
+    for (k, &b) in bytes.iter().enumerate() {
+        if b == b'#' && (k == 0 || bytes[k - 1].is_ascii_whitespace()) {
+            return &line[..k];
+        }
+    }
+    line
+}
+
+/// The file name of a texture statement's arguments: what follows its options (the MTL
+/// format's `-blendu on`, `-bm 0.5`, `-o u [v [w]]`, …), spaces kept.
+fn texture_file_name(args: &str) -> &str {
+    let mut rest = args.trim_start();
+    loop {
+        let (word, after) = rest.split_once(char::is_whitespace).unwrap_or((rest, ""));
+        // How many arguments the option takes: a fixed count, or up to three numbers.
+        let (fixed, numbers) = match word {
+            "-blendu" | "-blendv" | "-cc" | "-clamp" | "-bm" | "-boost" | "-texres"
+            | "-imfchan" | "-type" => (1, 0),
+            "-mm" => (2, 0),
+            "-o" | "-s" | "-t" => (0, 3),
+            _ => return rest.trim_end(),
+        };
+        rest = after.trim_start();
+        for _ in 0..fixed {
+            rest = rest
+                .split_once(char::is_whitespace)
+                .map_or("", |(_, after)| after.trim_start());
+        }
+        for _ in 0..numbers {
+            let (value, after) = rest.split_once(char::is_whitespace).unwrap_or((rest, ""));
+            if value.parse::<f32>().is_err() {
+                break;
+            }
+            rest = after.trim_start();
+        }
+    }
+}
+
 /// The line of each `newmtl`, by material name.
 fn newmtl_lines(text: &str) -> HashMap<String, u32> {
     let mut lines = HashMap::new();
     for (i, line) in text.split('\n').enumerate() {
-        let line = line.trim();
+        let line = strip_comment(line).trim();
         if line.starts_with("newmtl") && line[6..].starts_with(char::is_whitespace) {
             lines
                 .entry(line[6..].trim().to_owned())

@@ -18,7 +18,7 @@ use glam::{Affine3A, Vec3};
 
 use crate::builder::{RawPolygon, SceneBuilder};
 use crate::error::{Error, Result};
-use crate::mtl::{self, MtlFile};
+use crate::mtl::{self, MtlFile, strip_comment};
 use crate::warning::Warning;
 use crate::{MaterialId, SourceLocation};
 
@@ -77,6 +77,8 @@ struct PreScan {
     object_names: Vec<String>,
     usemtl_names: Vec<String>,
     mtllib_lines: HashMap<String, u32>,
+    /// What the `mtllib` lines' names were read as, where that differs.
+    warnings: Vec<Warning>,
     n_ignored: usize,
     first_ignored: Option<u32>,
 }
@@ -138,7 +140,7 @@ fn pre_scan(text: &str, file: &Arc<Path>, stem: &str) -> Result<PreScan> {
         smoothing_group: 0,
     };
     for (i, raw_line) in text.split('\n').enumerate() {
-        let line = raw_line.trim_end_matches('\r').trim();
+        let line = strip_comment(raw_line.trim_end_matches('\r')).trim();
         match scanner.line(line, (i + 1) as u32)? {
             Cleaned::Dropped => {}
             Cleaned::Rewritten(r) => scanner.scan.cleaned.push_str(&r),
@@ -207,15 +209,58 @@ impl Scanner<'_> {
                 if name.is_empty() {
                     return Err(self.syntax(line_no, "mtllib without a file name".into()));
                 }
-                self.scan
-                    .mtllib_lines
-                    .entry(name.to_owned())
-                    .or_insert(line_no);
-                // tobj splits at the first space and trims: give it the name exactly once.
-                Ok(Cleaned::Rewritten(format!("mtllib {name}")))
+                // tobj takes one file per line, named exactly once after one space.
+                let names = self.mtl_names(name, line_no);
+                for name in &names {
+                    self.scan
+                        .mtllib_lines
+                        .entry(name.clone())
+                        .or_insert(line_no);
+                }
+                let lines: Vec<String> = names.iter().map(|n| format!("mtllib {n}")).collect();
+                Ok(Cleaned::Rewritten(lines.join("\n")))
             }
             _ => Ok(Cleaned::Same),
         }
+    }
+
+    /// The MTL files an `mtllib` line's `names` mean, relative to the OBJ's folder: the whole
+    /// text if such a file exists (names may hold spaces), else each word (the format lists
+    /// several); a name that does not exist, when a file of its last component sits beside
+    /// the OBJ (exporters write absolute paths and other machines' folders), is read from
+    /// there with a warning. Names that exist nowhere stay as they are (a warning later).
+    fn mtl_names(&mut self, names: &str, line_no: u32) -> Vec<String> {
+        let dir = self.file.parent().unwrap_or(Path::new(""));
+        let beside = |name: &str| {
+            let last = name.rsplit(['/', '\\']).next().unwrap_or(name);
+            (!last.is_empty() && last != name && dir.join(last).is_file()).then(|| last.to_owned())
+        };
+        let found = |name: &str| dir.join(name).is_file() || beside(name).is_some();
+        let words: Vec<&str> = names.split_whitespace().collect();
+        let names = if found(names) || words.len() < 2 || !words.iter().all(|w| found(w)) {
+            vec![names]
+        } else {
+            words
+        };
+        names
+            .into_iter()
+            .map(|name| {
+                if dir.join(name).is_file() {
+                    return name.to_owned();
+                }
+                match beside(name) {
+                    Some(last) => {
+                        self.scan.warnings.push(Warning::MtlFoundBeside {
+                            named: name.to_owned(),
+                            path: dir.join(&last),
+                            at: self.at(line_no),
+                        });
+                        last
+                    }
+                    None => name.to_owned(),
+                }
+            })
+            .collect()
     }
 
     /// `v x y z [w]`, or `v x y z r g b` (vertex colours, a common extension).
@@ -401,7 +446,10 @@ pub(crate) fn load_obj(
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "object".to_owned());
-    let scan = pre_scan(&text, &file, &stem)?;
+    let mut scan = pre_scan(&text, &file, &stem)?;
+    for w in scan.warnings.drain(..) {
+        builder.log.push(w);
+    }
     if scan.n_ignored > 0 {
         builder.log.push(Warning::IgnoredLinesAndPoints {
             count: scan.n_ignored,

@@ -25,6 +25,16 @@ pub enum Warning {
         /// The `mtllib` line.
         at: SourceLocation,
     },
+    /// An `mtllib` names a path that does not exist (an exporter's absolute or other folder's
+    /// path); an MTL of that file name beside the OBJ was read instead.
+    MtlFoundBeside {
+        /// The path as the `mtllib` line gives it.
+        named: String,
+        /// The file read instead.
+        path: PathBuf,
+        /// The `mtllib` line.
+        at: SourceLocation,
+    },
     /// Faces used a material no MTL file defines; they got the default grey (ρ = 0.5).
     MissingMaterial {
         /// The material name after `usemtl`.
@@ -70,6 +80,11 @@ impl fmt::Display for Warning {
             Warning::MtlOutsideSceneFolder { path, at } => write!(
                 f,
                 "{at}: material library {} is outside the scene's folder",
+                path.display()
+            ),
+            Warning::MtlFoundBeside { named, path, at } => write!(
+                f,
+                "{at}: material library '{named}' does not exist; read {} beside the OBJ instead",
                 path.display()
             ),
             Warning::MissingMaterial {

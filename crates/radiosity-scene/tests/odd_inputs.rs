@@ -190,6 +190,65 @@ fn a_one_number_colour_is_grey_and_a_two_number_colour_is_an_error() {
 }
 
 #[test]
+fn published_mtl_statements_and_comments_read_as_their_tools_mean_them() {
+    // Trailing comments on OBJ and MTL lines, `Ka`, `Ni`, `d -halo`, `Tr`, `illum`, and a
+    // texture map's options before a file name with a space and a `#` in it.
+    let s = load("trailing_comments.obj");
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    assert_eq!(s.objects[0].name, "square");
+    assert_eq!(s.n_polygons(), 2);
+    assert!((s.total_area() - 2.0).abs() < 1e-6);
+    let m = s.material(s.objects[0].polygons[0].material);
+    assert_eq!(m.name, "red");
+    let light = s.material(s.objects[1].polygons[0].material);
+    assert_eq!(
+        (light.name.as_str(), light.emission),
+        ("light", Vec3::new(17.0, 12.0, 4.0))
+    );
+    assert_eq!(m.reflectance, Vec3::new(0.63, 0.065, 0.05));
+    assert!(m.specular.is_none());
+    let texture = m.texture.as_ref().expect("map_Kd is kept");
+    assert!(
+        texture.ends_with("red tiles#2.png"),
+        "{}",
+        texture.display()
+    );
+
+    // An exporter's absolute path to an MTL that sits beside the OBJ: read, with a warning.
+    let s = load("elsewhere.obj");
+    assert!(
+        matches!(&s.warnings[..], [Warning::MtlFoundBeside { named, path, at }]
+            if named.starts_with("C:\\Users") && path.ends_with("lit.mtl") && at.line == Some(2)),
+        "{:?}",
+        s.warnings
+    );
+    assert_eq!(
+        s.material(s.objects[0].polygons[0].material).emission,
+        Vec3::ONE
+    );
+
+    // Several libraries on one `mtllib` line, as the format allows.
+    let s = load("one_line_mtllibs.obj");
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    let blue = s.material(s.objects[1].polygons[0].material);
+    assert_eq!(blue.reflectance, Vec3::new(0.1, 0.2, 0.7));
+
+    // What cannot mean anything is still refused, with its file and line.
+    let e = error("bad_illum.obj");
+    assert!(
+        matches!(&e, Error::Syntax { at, message } if at.line == Some(3)
+            && at.file.ends_with("bad_illum.mtl") && message.contains("illum")),
+        "{e}"
+    );
+    let e = error("bad_map.obj");
+    assert!(
+        matches!(&e, Error::Syntax { at, message } if at.line == Some(3)
+            && at.file.ends_with("bad_map.mtl") && message.contains("no file name")),
+        "{e}"
+    );
+}
+
+#[test]
 fn broken_numbers_and_indices_are_errors_with_lines() {
     let e = error("nan.obj");
     assert!(
@@ -252,6 +311,10 @@ fn every_file_in_the_corpus_has_an_outcome_here() {
     let covered = [
         "bad_colour.mtl",
         "bad_colour.obj",
+        "bad_illum.mtl",
+        "bad_illum.obj",
+        "bad_map.mtl",
+        "bad_map.obj",
         "bad_number.obj",
         "binary.obj",
         "bom.obj",
@@ -261,6 +324,7 @@ fn every_file_in_the_corpus_has_an_outcome_here() {
         "crlf.obj",
         "crlf_mtl.obj",
         "duplicate_faces.obj",
+        "elsewhere.obj",
         "empty.obj",
         "folder.obj",
         "latin1.obj",
@@ -272,6 +336,7 @@ fn every_file_in_the_corpus_has_an_outcome_here() {
         "nan.obj",
         "negative_indices.obj",
         "ngon.obj",
+        "one_line_mtllibs.obj",
         "out_of_range.obj",
         "outside.mtl",
         "overflow.obj",
@@ -284,6 +349,8 @@ fn every_file_in_the_corpus_has_an_outcome_here() {
         "spaces.mtl",
         "sub",
         "tabs_trailing.obj",
+        "trailing_comments.mtl",
+        "trailing_comments.obj",
         "unreferenced.obj",
         "w_coords.obj",
         "wound_away.obj",
