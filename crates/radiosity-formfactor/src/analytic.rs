@@ -180,6 +180,18 @@ fn atan2_positive(y: f32, x: f32) -> f32 {
     if x < 0.0 { std::f32::consts::PI - r } else { r }
 }
 
+/// The share of the near field's rays a receiver of area `a_j` takes from a shooter of area
+/// `a_i`: all of them down to 1/64 of the shooter (a default patch holds about 25 elements),
+/// in proportion below, so that the rays per unit area stay about those of a default mesh
+/// where receivers are far smaller (a fine mesh, a scanned statue's facets).
+pub(crate) fn near_field_density(a_j: f32, a_i: f32) -> f32 {
+    if a_i > 0.0 {
+        (64.0 * a_j / a_i).clamp(f32::MIN_POSITIVE, 1.0)
+    } else {
+        1.0
+    }
+}
+
 /// [`point_to_polygon`] for a shooter: zero when `p` is behind a one-sided shooter or in its
 /// plane.
 pub fn point_to_shooter(p: Vec3, n: Vec3, shooter: &Shooter<'_>) -> f32 {
@@ -190,11 +202,14 @@ pub fn point_to_shooter(p: Vec3, n: Vec3, shooter: &Shooter<'_>) -> f32 {
 }
 
 /// One receiver: the exact unoccluded value times the visible fraction, weighted by the point
-/// kernel cosθᵢ·cosθⱼ/r² of every stratified sample. Returns (F_j→i, rays traced).
+/// kernel cosθᵢ·cosθⱼ/r² of every stratified sample. `density` in (0, 1] scales the rays (one
+/// at least) for receivers much smaller than the shooter, whose neighbours sample the same
+/// shooter a little apart (see [`near_field_density`]). Returns (F_j→i, rays traced).
 pub(crate) fn receiver(
     params: &AnalyticParams,
     shot: &PointShot<'_>,
     at: FacingReceiver,
+    density: f32,
 ) -> (f32, u64) {
     let &PointShot {
         vis,
@@ -214,7 +229,10 @@ pub(crate) fn receiver(
     // Rays in proportion to the part's share of the shooter (what sampling the whole
     // traced), four at least.
     let share = (part.area() / sampler.area()).min(1.0);
-    let wanted = (params.visibility_rays as f32 * share).max(params.visibility_rays.min(4) as f32);
+    let wanted = ((params.visibility_rays as f32 * share)
+        .max(params.visibility_rays.min(4) as f32)
+        * density)
+        .max(1.0);
     let m = grid_side(wanted);
     let mut rng = Rng::new(hash3(params.seed, shooter.patch_idx() as u64, j as u64));
     let (mut total, mut visible, mut rays) = (0.0f32, 0.0f32, 0u64);
@@ -281,6 +299,15 @@ mod tests {
             worst = worst.max((four - five).abs() / five.max(1e-3));
         }
         assert!(worst < 1e-4, "{worst}");
+    }
+
+    #[test]
+    fn near_field_rays_follow_the_receivers_area_below_a_64th_of_the_shooter() {
+        assert_eq!(near_field_density(1.0 / 25.0, 1.0), 1.0); // a default element
+        assert_eq!(near_field_density(1.0 / 64.0, 1.0), 1.0);
+        assert!((near_field_density(1.0 / 256.0, 1.0) - 0.25).abs() < 1e-6);
+        assert!(near_field_density(0.0, 1.0) > 0.0);
+        assert_eq!(near_field_density(1.0, 0.0), 1.0);
     }
 
     #[test]

@@ -195,7 +195,7 @@ impl FormFactors {
             (Method::Analytic(p), _) => {
                 let point = PointShot::new(vis, shooter);
                 each_facing_receiver(shooter, receivers, out, 64, |at| {
-                    analytic::receiver(p, &point, at)
+                    analytic::receiver(p, &point, at, 1.0)
                 })
             }
             (Method::Hemicube(p), slot @ None) => {

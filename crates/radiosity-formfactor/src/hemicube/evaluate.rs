@@ -4,9 +4,9 @@
 use rayon::prelude::*;
 
 use super::Hemicube;
-use super::lookup::{Lookup, ZBuffer, eye_behind, look_up_reach};
+use super::lookup::{Lookup, ZBuffer, eye_behind, look_up_reach, receiver_area};
 use super::params::RECIPROCITY_FAR_RADII;
-use crate::analytic::{self, AnalyticParams, point_to_polygon};
+use crate::analytic::{self, AnalyticParams, near_field_density, point_to_polygon};
 use crate::kernel::{FacingReceiver, PointShot, Shot, each_facing_receiver};
 use crate::{NO_ELEMENT, ReceiverLinks, Result};
 
@@ -65,7 +65,8 @@ impl Hemicube {
             // Near the shooter, and with the eye behind the receiver's plane, visibility
             // comes from rays.
             if pt.distance_squared(centroid) < reach_squared || eye_behind(centre, pt, nrm) {
-                return analytic::receiver(&near_field, &point, at);
+                let density = near_field_density(receiver_area(receivers, j), a_i);
+                return analytic::receiver(&near_field, &point, at, density);
             }
             let (s, c) = match links {
                 // (Grouped receivers took `shoot_grouped` above.)

@@ -5,9 +5,9 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use super::Hemicube;
-use super::lookup::{Lookup, ZBuffer, eye_behind, look_up_reach};
+use super::lookup::{Lookup, ZBuffer, eye_behind, look_up_reach, receiver_area};
 use super::params::GROUP_FAR_RADII;
-use crate::analytic::{self, AnalyticParams, point_to_polygon};
+use crate::analytic::{self, AnalyticParams, near_field_density, point_to_polygon};
 use crate::chunks::Chunks;
 use crate::geometry::{distance_squared_to_triangle, index_vertices, mark_fan_quads};
 use crate::kernel::{FacingReceiver, PointShot, Shot};
@@ -254,7 +254,9 @@ impl GroupedShot<'_> {
         if (!far && pt.distance_squared(self.centroid) < self.reach_squared)
             || eye_behind(self.centre, pt, nrm)
         {
-            return analytic::receiver(&self.near_field, &self.point, at);
+            let a_i = self.point.shooter.area();
+            let density = near_field_density(receiver_area(self.receivers, j), a_i);
+            return analytic::receiver(&self.near_field, &self.point, at, density);
         }
         let fraction = self.shown[k];
         if fraction == 0.0 {

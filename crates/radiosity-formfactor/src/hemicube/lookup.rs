@@ -120,13 +120,17 @@ pub(super) fn eye_behind(centre: Vec3, pt: Vec3, nrm: Vec3) -> bool {
 /// angles, where an occluder standing on the plane may hide the receiver from where the
 /// pixel's ray meets the plane.)
 pub(super) fn look_up_reach(receivers: &Receivers<'_>, j: usize, pixel: f32) -> f32 {
+    0.4 * receiver_area(receivers, j).sqrt() + pixel
+}
+
+/// Receiver `j`'s area: its element's, or for a vertex its largest element's.
+pub(super) fn receiver_area(receivers: &Receivers<'_>, j: usize) -> f32 {
     let areas = receivers.element_areas;
-    let area = match receivers.links {
+    match receivers.links {
         ReceiverLinks::Vertices { offsets, elements } => (offsets[j]..offsets[j + 1])
             .filter_map(|e| elements.get(e as usize))
             .filter_map(|&e| areas.get(e as usize))
             .fold(0.0f32, |a, &b| a.max(b)),
         _ => areas.get(j).copied().unwrap_or(0.0),
-    };
-    0.4 * area.sqrt() + pixel
+    }
 }
