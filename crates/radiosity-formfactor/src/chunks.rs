@@ -61,6 +61,14 @@ impl Chunks {
         self.starts[c] as usize
     }
 
+    /// Squared distance from `p` to run `c`'s box (0 inside): at most that to any of its
+    /// triangles, by more than the rounding of [`crate::geometry::distance_squared_to_triangle`]
+    /// (the box is widened by the slack).
+    pub(crate) fn distance_squared_to_box(&self, c: usize, p: Vec3) -> f32 {
+        let [lo, hi] = self.boxes[c];
+        (lo - p).max(p - hi).max(Vec3::ZERO).length_squared()
+    }
+
     /// The eight corners of run `c`'s box under `map` (an affine map, so that a half-space
     /// holding all eight holds the whole box).
     pub(crate) fn corners(&self, c: usize, map: impl Fn(Vec3) -> Vec3) -> [Vec3; 8] {

@@ -90,9 +90,17 @@ impl Hemicube {
             .max(reach_squared);
         self.group.far.clear();
         self.group.far.resize(g.areas.len(), true);
-        for (t, &k) in g.triangles.iter().zip(g.triangle_groups) {
-            if let Some(far) = self.group.far.get_mut(k as usize) {
-                *far &= distance_squared_to_triangle(centroid, t) >= far_squared;
+        // Run by run: a run whose box is far leaves its groups as they are.
+        let chunks = &self.group.chunks;
+        for c in 0..chunks.len() {
+            if chunks.distance_squared_to_box(c, centroid) >= far_squared {
+                continue;
+            }
+            let run = chunks.start(c)..chunks.start(c + 1);
+            for (t, &k) in g.triangles[run.clone()].iter().zip(&g.triangle_groups[run]) {
+                if let Some(far) = self.group.far.get_mut(k as usize) {
+                    *far &= distance_squared_to_triangle(centroid, t) >= far_squared;
+                }
             }
         }
         // Whether a group's pixels were all shown (1), none (0) or some (in between); -1 for
