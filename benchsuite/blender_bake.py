@@ -4,12 +4,16 @@
         --samples 16,64 --seeds 1,2 --threads 2
 
 IN.json (written by bench.py): positions (flat, metres), triangles (flat vertex indices),
-face_material (index per triangle), materials [{reflectance, emission}]. The mesh is built with
-exactly these vertices (no merging), so vertex k of the bake is vertex k of our PLY.
+face_material (index per triangle), materials [{reflectance, emission}], and optionally lights
+[{position, intensity}] (point lights, intensity in W/sr as in our scenes). The mesh is built
+with exactly these vertices (no merging), so vertex k of the bake is vertex k of our PLY.
 
 Per material: a Diffuse BSDF with our reflectance plus an Emission shader of colour Ke and
 strength 1 (Cycles' emission strength is radiance for mesh emitters); back faces are black and
-emit nothing, as our surfaces and Mitsuba's are one-sided. The world is black.
+emit nothing, as our surfaces and Mitsuba's are one-sided. The world is black. A point light is
+a POINT lamp of radius 0 (a true point; Blender 3.4 has no soft falloff to turn off) and power
+4*pi*I: Cycles' point lamp of power P has radiant intensity P/(4*pi), which
+cycles_point_light.py checks against the closed form rho*I/(pi*h^2) below it.
 
 Bake: type DIFFUSE, pass filter DIRECT + INDIRECT + COLOR, target VERTEX_COLORS into a float
 colour attribute on the point domain. That is the reflected radiance rho*E/pi, the same as our
@@ -21,6 +25,7 @@ OUT.json: {"blender": version, "runs": [{"samples", "seed", "seconds", "radiance
 """
 
 import json
+import math
 import sys
 import time
 
@@ -89,6 +94,19 @@ for k, m in enumerate(data["materials"]):
     nt.links.new(back.outputs[0], mix.inputs[2])
     nt.links.new(mix.outputs[0], out.inputs["Surface"])
     mesh.materials.append(mat)
+
+for k, light in enumerate(data.get("lights", [])):
+    intensity = light["intensity"]
+    peak = max(intensity)
+    lamp = bpy.data.lights.new(f"point{k}", "POINT")
+    lamp.energy = 4 * math.pi * peak
+    lamp.color = [i / peak for i in intensity] if peak > 0 else [0, 0, 0]
+    lamp.shadow_soft_size = 0.0
+    if hasattr(lamp, "use_soft_falloff"):  # Blender 4.0 on
+        lamp.use_soft_falloff = False
+    lamp_ob = bpy.data.objects.new(f"point{k}", lamp)
+    lamp_ob.location = light["position"]
+    scene.collection.objects.link(lamp_ob)
 
 ob = bpy.data.objects.new("bake", mesh)
 scene.collection.objects.link(ob)
