@@ -157,13 +157,15 @@ def stage_points(cfg, ours, scene):
 
 
 class Mitsuba:
-    def __init__(self, threads):
+    """Mitsuba 3 and one of our scenes, built by reference.py, with the per-point estimator."""
+
+    def __init__(self, threads, scene_path=SCENE):
         import mitsuba as mi
         import drjit as dr
         mi.set_variant("llvm_ad_rgb")
         dr.set_thread_count(threads)
         self.mi, self.dr = mi, dr
-        self.scene = reference.load_scene(SCENE)
+        self.scene = reference.load_scene(scene_path)
         self.tmp = os.path.join("/tmp", f"benchsuite-mitsuba-{os.getpid()}")
         os.makedirs(self.tmp, exist_ok=True)
         t = time.time()
@@ -171,7 +173,9 @@ class Mitsuba:
         self.integrator = mi.load_dict({"type": "path", "max_depth": -1})
         self.load_seconds = time.time() - t
         self.eps = 2e-5 * self.scene["diagonal"]
-        self.estimate(np.array([[278.0, 0.0, 278.0]]), np.array([[0.0, 1.0, 0.0]]), 64, 0)  # compile once
+        first = next(iter(self.scene["objects"].values()))[0]["triangles"][0]
+        n = np.cross(first[1] - first[0], first[2] - first[0])
+        self.estimate(first.mean(0)[None], (n / np.linalg.norm(n))[None], 64, 0)  # compile once
 
     def estimate(self, pos, nrm, spp, seed, max_rays=1 << 21):
         """Mean radiance over spp paths per point and its standard error (n,3) each."""
@@ -257,6 +261,9 @@ def stage_mitsuba(cfg, ours, pts, ref, mits, size="10k"):
 
 
 def blender_input(ply, scene, path, scale=1e-3):
+    """blender_bake.py's input: our bake's mesh (scaled by `scale`, mm to m for the Cornell
+    box), each triangle's material from the polygon its vertices lie on, and the point lights
+    (intensity times scale^2, so the irradiance stays the same)."""
     pos, nrm, _, tris = read_ply(ply)
     owner, _, polys = classify_vertices(scene, pos, nrm, 1e-3 * scene["diagonal"])
     if (owner < 0).any():
@@ -265,17 +272,22 @@ def blender_input(ply, scene, path, scale=1e-3):
     if (np.max(owner[tris], axis=1) < 0).any():
         raise ValueError("a triangle has no vertex on a scene polygon: its material is unknown")
     tri_owner = np.max(owner[tris], axis=1)
-    mats = sorted({p["object"] for p in polys})
-    obj_mat = {}
+    materials, index = [], {}
     for p in polys:
-        obj_mat[p["object"]] = p["material"]
-    names = list(obj_mat)
-    face_material = [names.index(polys[k]["object"]) for k in tri_owner]
+        m = p["material"]
+        key = (tuple(map(float, m["reflectance"])), tuple(map(float, m["emission"])))
+        p["material_index"] = index.setdefault(key, len(index))
+        if len(materials) < len(index):
+            materials.append({"reflectance": list(key[0]), "emission": list(key[1])})
+    lights = []
+    for light in scene["lights"]:
+        if light["type"] != "point":
+            raise ValueError(f"blender_bake.py has no {light['type']} lights")
+        lights.append({"position": [c * scale for c in light["position"]],
+                       "intensity": [i * scale**2 for i in light["intensity"]]})
     dump(path, {"positions": (pos * scale).reshape(-1).tolist(), "triangles": tris.reshape(-1).tolist(),
-                "face_material": face_material,
-                "materials": [{"reflectance": list(map(float, obj_mat[n]["reflectance"])),
-                               "emission": list(map(float, obj_mat[n]["emission"]))} for n in names]})
-    del mats
+                "face_material": [polys[k]["material_index"] for k in tri_owner], "materials": materials,
+                "lights": lights})
 
 
 def stage_cycles(cfg, pts, ref, scene, work, size="10k"):

@@ -45,16 +45,25 @@ def read_ply(path):
     return vv[:, 0:3], vv[:, 3:6], vv[:, 9:12], ff
 
 
+def _cross(u, v):
+    """u x v of two 3-vectors (np.cross's overhead is most of the time on 70k small polygons)."""
+    return np.array([u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]])
+
+
 def scene_polygons(scene):
     """Flat list of the scene's polygons: dicts with object, material, corners (k,3), unit
-    normal, and whether the material emits."""
+    normal, and whether the material emits. Polygons of zero area (zdm2 has some) are left out,
+    as reference.py's triangulate and our loader drop them."""
     out = []
     for name, parts in scene["objects"].items():
         for part in parts:
             for poly in part["polygons"]:
                 n = np.zeros(3)
                 for k in range(len(poly)):
-                    n += np.cross(poly[k], poly[(k + 1) % len(poly)])
+                    n += _cross(poly[k], poly[(k + 1) % len(poly)])
+                diameter = max(np.linalg.norm(a - b) for a in poly for b in poly)
+                if not np.linalg.norm(n) > 1e-12 * diameter**2:
+                    continue
                 n /= np.linalg.norm(n)
                 out.append({"object": name, "material": part["material"], "corners": poly, "normal": n,
                             "emits": max(part["material"]["emission"]) > 0})
@@ -78,7 +87,7 @@ def polygon_distance(p, poly, scale):
     for k in range(len(c)):
         a, b = c[k], c[(k + 1) % len(c)]
         # Points on an edge count as inside (f32 positions stray off it, and the red wall is 0.8 mm non-planar).
-        inside &= (np.cross(b - a, q - a) @ n) >= -1e-3 * scale * np.linalg.norm(b - a)
+        inside &= ((q - a) @ _cross(n, b - a)) >= -1e-3 * scale * np.linalg.norm(b - a)  # (b-a)x(q-a).n
         edge = np.minimum(edge, _segment_distance(q, a, b))
     dist = np.where(inside, np.abs(h), np.sqrt(h**2 + edge**2))
     return dist, edge, inside
@@ -88,25 +97,42 @@ def classify_vertices(scene, pos, nrm, crease_tol):
     """For each vertex: the polygon it lies on (-1 if none found), and whether it is usable for
     the accuracy measure: inside its polygon at least `crease_tol` from the polygon's edges and
     at least `crease_tol` from every other polygon (so no vertex of a crease, of a contact line
-    such as a block standing on the floor, or hidden under the light), and not on an emitter."""
+    such as a block standing on the floor, or hidden under the light), and not on an emitter.
+    Each polygon looks only at the vertices in its bounding box grown by what either test can
+    reach (so a 70k-triangle level takes seconds, with the same answer)."""
     polys = scene_polygons(scene)
     diag = scene["diagonal"]
     n = len(pos)
     owner = np.full(n, -1)
     best = np.full(n, np.inf)
-    dists = []
+    reach = 4e-3 * diag + crease_tol  # on: 3e-3 off the plane, 1e-3 past an edge; near: crease_tol
+    # Vertices binned on a grid in x and z, cells of 1/50 of the diagonal.
+    cell = diag / 50
+    lo_all = pos.min(0)
+    ij = np.floor((pos[:, [0, 2]] - lo_all[[0, 2]]) / cell).astype(np.int64)
+    rows, width = ij.max(0) + 1
+    key = ij[:, 0] * width + ij[:, 1]
+    order = np.argsort(key, kind="stable")
+    starts = np.searchsorted(key[order], np.arange(rows * width + 1))
+    near = []
     for k, poly in enumerate(polys):
-        d, edge, inside = polygon_distance(pos, poly, diag)
-        dists.append((d, edge))
-        facing = (nrm @ poly["normal"]) > 0.99
-        on = facing & inside & (d < 3e-3 * diag) & (d < best)  # the red wall is 0.8 mm non-planar
-        owner[on] = k
-        best[on] = d[on]
+        lo, hi = poly["corners"].min(0) - reach, poly["corners"].max(0) + reach
+        (i0, j0), (i1, j1) = [np.clip(np.floor((v[[0, 2]] - lo_all[[0, 2]]) / cell).astype(np.int64), 0, None)
+                              for v in (lo, hi)]
+        i1, j1 = min(i1, rows - 1), min(j1, width - 1)
+        cand = np.concatenate([order[starts[i * width + j0]:starts[i * width + j1 + 1]] for i in range(i0, i1 + 1)]
+                              or [np.zeros(0, np.int64)])
+        cand = cand[np.all((pos[cand] >= lo) & (pos[cand] <= hi), axis=1)]
+        d, edge, inside = polygon_distance(pos[cand], poly, diag)
+        near.append((cand, d, edge))
+        facing = (nrm[cand] @ poly["normal"]) > 0.99
+        on = facing & inside & (d < 3e-3 * diag) & (d < best[cand])  # the red wall is 0.8 mm non-planar
+        owner[cand[on]] = k
+        best[cand[on]] = d[on]
     ok = owner >= 0
-    for k, (d, edge) in enumerate(dists):
-        mine = owner == k
-        ok &= ~(mine & (edge < crease_tol))
-        ok &= ~(~mine & (d < crease_tol))
+    for k, (cand, d, edge) in enumerate(near):
+        mine = owner[cand] == k
+        ok[cand[(mine & (edge < crease_tol)) | (~mine & (d < crease_tol))]] = False
     emits = np.array([p["emits"] for p in polys])
     ok &= ~emits[np.maximum(owner, 0)]
     return owner, ok, polys
