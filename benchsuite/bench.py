@@ -265,20 +265,23 @@ def blender_input(ply, scene, path, scale=1e-3):
     box), each triangle's material from the polygon its vertices lie on, and the point lights
     (intensity times scale^2, so the irradiance stays the same)."""
     pos, nrm, _, tris = read_ply(ply)
-    owner, _, polys = classify_vertices(scene, pos, nrm, 1e-3 * scene["diagonal"])
-    if (owner < 0).any():
-        # A vertex on no polygon (should not happen): give it its triangle's other corners' polygon.
-        print(f"warning: {(owner < 0).sum()} vertices not on a polygon", flush=True)
-    if (np.max(owner[tris], axis=1) < 0).any():
-        raise ValueError("a triangle has no vertex on a scene polygon: its material is unknown")
-    tri_owner = np.max(owner[tris], axis=1)
-    materials, index = [], {}
-    for p in polys:
-        m = p["material"]
-        key = (tuple(map(float, m["reflectance"])), tuple(map(float, m["emission"])))
-        p["material_index"] = index.setdefault(key, len(index))
-        if len(materials) < len(index):
-            materials.append({"reflectance": list(key[0]), "emission": list(key[1])})
+
+    def key(m):
+        return tuple(map(float, m["reflectance"])), tuple(map(float, m["emission"]))
+
+    index = {}
+    for p in common.scene_polygons(scene):
+        index.setdefault(key(p["material"]), len(index))
+    if len(index) == 1:  # one material (zdm2's are all the default grey): no polygon lookup needed
+        face_material = [0] * len(tris)
+    else:
+        owner, _, polys = classify_vertices(scene, pos, nrm, 1e-3 * scene["diagonal"])
+        if (owner < 0).any():
+            # A vertex on no polygon (should not happen): give it its triangle's other corners' polygon.
+            print(f"warning: {(owner < 0).sum()} vertices not on a polygon", flush=True)
+        if (np.max(owner[tris], axis=1) < 0).any():
+            raise ValueError("a triangle has no vertex on a scene polygon: its material is unknown")
+        face_material = [index[key(polys[k]["material"])] for k in np.max(owner[tris], axis=1)]
     lights = []
     for light in scene["lights"]:
         if light["type"] != "point":
@@ -286,8 +289,8 @@ def blender_input(ply, scene, path, scale=1e-3):
         lights.append({"position": [c * scale for c in light["position"]],
                        "intensity": [i * scale**2 for i in light["intensity"]]})
     dump(path, {"positions": (pos * scale).reshape(-1).tolist(), "triangles": tris.reshape(-1).tolist(),
-                "face_material": [polys[k]["material_index"] for k in tri_owner], "materials": materials,
-                "lights": lights})
+                "face_material": face_material,
+                "materials": [{"reflectance": list(r), "emission": list(e)} for r, e in index], "lights": lights})
 
 
 def stage_cycles(cfg, pts, ref, scene, work, size="10k"):
