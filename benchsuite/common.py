@@ -99,7 +99,7 @@ def classify_vertices(scene, pos, nrm, crease_tol):
     at least `crease_tol` from every other polygon (so no vertex of a crease, of a contact line
     such as a block standing on the floor, or hidden under the light), and not on an emitter.
     Each polygon looks only at the vertices in its bounding box grown by what either test can
-    reach (so a 70k-triangle level takes seconds, with the same answer)."""
+    reach (so a 70k-triangle level takes about 40 s, with the same answer)."""
     polys = scene_polygons(scene)
     diag = scene["diagonal"]
     n = len(pos)
