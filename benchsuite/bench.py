@@ -16,7 +16,6 @@ import csv
 import json
 import os
 import re
-import shutil
 import subprocess
 import sys
 import time
@@ -200,6 +199,19 @@ class Mitsuba:
         return mean, se
 
 
+def lazy_mitsuba(scene_path):
+    """A getter that builds the Mitsuba scene on its first call only (stages that find their
+    results stored never need it)."""
+    made = []
+
+    def get():
+        if not made:
+            made.append(Mitsuba(2, scene_path))
+        return made[0]
+
+    return get
+
+
 def stage_reference(cfg, pts, mits):
     out = {}
     for size, p in pts["points"].items():
@@ -366,32 +378,9 @@ def main():
     cfg["converge_1m"] = args.converge_1m
     mode = "quick" if args.quick else "full"
     res = os.path.join(ROOT, "benchsuite", "results", mode)
-    os.makedirs(args.work, exist_ok=True)
-    binary = os.path.join(args.work, "radiosity")
-    if not os.path.exists(binary):
-        shutil.copy(args.binary, binary)  # others may rebuild target/ while we measure
-    redo = set(filter(None, args.redo.split(",")))
-    only = set(filter(None, args.only.split(",")))
+    binary, only, stage = common.suite_setup(args, res, "")
     scene = reference.load_scene(SCENE)
-    mits = None
-
-    def stage(name, fn):
-        path = os.path.join(res, name + ".json")
-        if os.path.exists(path) and name not in redo:
-            return load(path)
-        if only and name not in only:
-            return None
-        t = time.time()
-        out = fn()
-        out["stage_seconds"] = time.time() - t
-        dump(path, out)
-        return out
-
-    def m():
-        nonlocal mits
-        if mits is None:
-            mits = Mitsuba(2)
-        return mits
+    m = lazy_mitsuba(SCENE)
 
     ours = stage("ours", lambda: stage_ours(cfg, args.work, binary))
     pts = stage("points", lambda: stage_points(cfg, ours, scene)) if ours else None

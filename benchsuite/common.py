@@ -7,7 +7,11 @@ copied), so the suite's reference is the same independent one the tests use.
 import json
 import math
 import os
+import shutil
+import subprocess
 import sys
+import tempfile
+import time
 
 import numpy as np
 
@@ -171,3 +175,46 @@ def load(path):
 
 __all__ = ["reference", "read_ply", "classify_vertices", "rel_error", "summarize", "key_positions",
            "dump", "load", "math"]
+
+
+def suite_setup(args, res, prefix=""):
+    """A suite run's binary and stages, from its `--binary`, `--work`, `--redo` and `--only`:
+    the binary is copied into the work folder once (others may rebuild target/ while we
+    measure), and `stage(name, fn)` returns `res/<prefix><name>.json` if it exists and `name`
+    is not redone, None if `--only` leaves `name` out, else runs `fn`, stores what it returns
+    (with the time it took) and returns it, so an interrupted run resumes."""
+    os.makedirs(args.work, exist_ok=True)
+    os.makedirs(res, exist_ok=True)
+    binary = os.path.join(args.work, "radiosity")
+    if not os.path.exists(binary):
+        shutil.copy(args.binary, binary)
+    redo = set(filter(None, args.redo.split(",")))
+    only = set(filter(None, args.only.split(",")))
+
+    def stage(name, fn):
+        path = os.path.join(res, prefix + name + ".json")
+        if os.path.exists(path) and name not in redo:
+            return load(path)
+        if only and name not in only:
+            return None
+        t = time.time()
+        out = fn()
+        out["stage_seconds"] = time.time() - t
+        dump(path, out)
+        return out
+
+    return binary, only, stage
+
+
+def cycles_bake(data, samples):
+    """One Cycles vertex bake (blender_bake.py, seed 1, 2 threads) of `data` (its input format):
+    the radiance per vertex, (n, 3), and blender_bake.py's whole output."""
+    with tempfile.TemporaryDirectory() as tmp:
+        src, dst = os.path.join(tmp, "in.json"), os.path.join(tmp, "out.json")
+        dump(src, data)
+        subprocess.run(["blender", "-b", "--factory-startup", "--python",
+                        os.path.join(ROOT, "benchsuite", "blender_bake.py"), "--", src, dst,
+                        "--samples", str(samples), "--seeds", "1", "--threads", "2"],
+                       check=True, capture_output=True)
+        out = load(dst)
+    return np.array(out["runs"][0]["radiance"]).reshape(-1, 3), out

@@ -11,8 +11,6 @@ Writes results/cycles_furnace.json.
 
 import argparse
 import os
-import subprocess
-import tempfile
 
 import numpy as np
 
@@ -35,18 +33,11 @@ for k, (name, parts) in enumerate(scene["objects"].items()):
                 mats.append(k)
 material = [scene["objects"][n][0]["material"] for n in names]
 tris = np.array(tris)
-with tempfile.TemporaryDirectory() as tmp:
-    src, dst = os.path.join(tmp, "in.json"), os.path.join(tmp, "out.json")
-    common.dump(src, {"positions": tris.reshape(-1).tolist(), "triangles": list(range(3 * len(tris))),
-                      "face_material": mats,
-                      "materials": [{"reflectance": list(map(float, m["reflectance"])),
-                                     "emission": list(map(float, m["emission"]))} for m in material]})
-    subprocess.run(["blender", "-b", "--factory-startup", "--python",
-                    os.path.join(common.ROOT, "benchsuite", "blender_bake.py"), "--", src, dst,
-                    "--samples", str(args.samples), "--seeds", "1", "--threads", "2"],
-                   check=True, capture_output=True)
-    out = common.load(dst)
-rad = np.array(out["runs"][0]["radiance"]).reshape(-1, 3)
+rad, out = common.cycles_bake({"positions": tris.reshape(-1).tolist(), "triangles": list(range(3 * len(tris))),
+                              "face_material": mats,
+                              "materials": [{"reflectance": list(map(float, m["reflectance"])),
+                                              "emission": list(map(float, m["emission"]))} for m in material]},
+                              args.samples)
 rho, le = material[0]["reflectance"][0], material[0]["emission"][0]
 expected = rho * le / (1 - rho)
 mean, se = rad.mean(0), rad.std(0, ddof=1) / np.sqrt(len(rad))

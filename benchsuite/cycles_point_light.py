@@ -13,8 +13,6 @@ Writes results/cycles_point_light.json.
 
 import argparse
 import os
-import subprocess
-import tempfile
 
 import numpy as np
 
@@ -33,17 +31,10 @@ for j in range(20):
     for i in range(20):
         a, b, c, d = j * 21 + i, j * 21 + i + 1, (j + 1) * 21 + i, (j + 1) * 21 + i + 1
         tris += [(a, c, b), (b, c, d)]  # counter-clockwise seen from +y
-with tempfile.TemporaryDirectory() as tmp:
-    src, dst = os.path.join(tmp, "in.json"), os.path.join(tmp, "out.json")
-    common.dump(src, {"positions": pos.reshape(-1).tolist(), "triangles": np.array(tris).reshape(-1).tolist(),
-                      "face_material": [0] * len(tris), "materials": [{"reflectance": [rho] * 3, "emission": [0.0] * 3}],
-                      "lights": [{"position": [0.0, h, 0.0], "intensity": intensity}]})
-    subprocess.run(["blender", "-b", "--factory-startup", "--python",
-                    os.path.join(common.ROOT, "benchsuite", "blender_bake.py"), "--", src, dst,
-                    "--samples", str(args.samples), "--seeds", "1", "--threads", "2"],
-                   check=True, capture_output=True)
-    out = common.load(dst)
-rad = np.array(out["runs"][0]["radiance"]).reshape(-1, 3)
+rad, out = common.cycles_bake({"positions": pos.reshape(-1).tolist(), "triangles": np.array(tris).reshape(-1).tolist(),
+                              "face_material": [0] * len(tris),
+                              "materials": [{"reflectance": [rho] * 3, "emission": [0.0] * 3}],
+                              "lights": [{"position": [0.0, h, 0.0], "intensity": intensity}]}, args.samples)
 d = np.linalg.norm(pos - [0.0, h, 0.0], axis=1)
 expected = rho * np.array(intensity)[None, :] * h / (np.pi * d[:, None] ** 3)
 ratio = rad / expected

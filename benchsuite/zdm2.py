@@ -13,7 +13,6 @@ zdm2_summary.md and zdm2_ratios.json. The pieces are bench.py's and common.py's.
 
 import argparse
 import os
-import shutil
 import sys
 import time
 
@@ -371,33 +370,9 @@ def main():
     args = ap.parse_args()
     cfg = mode_config(args.quick)
     res = os.path.join(common.ROOT, "benchsuite", "results", "quick" if args.quick else "full")
-    os.makedirs(args.work, exist_ok=True)
-    os.makedirs(res, exist_ok=True)
-    binary = os.path.join(args.work, "radiosity")
-    if not os.path.exists(binary):
-        shutil.copy(args.binary, binary)  # others may rebuild target/ while we measure
-    redo = set(filter(None, args.redo.split(",")))
-    only = set(filter(None, args.only.split(",")))
+    binary, only, stage = common.suite_setup(args, res, "zdm2_")
     scene = reference.load_scene(SCENE)
-    mits = None
-
-    def stage(name, fn):
-        path = os.path.join(res, f"zdm2_{name}.json")
-        if os.path.exists(path) and name not in redo:
-            return load(path)
-        if only and name not in only:
-            return None
-        t = time.time()
-        out = fn()
-        out["stage_seconds"] = time.time() - t
-        dump(path, out)
-        return out
-
-    def m():
-        nonlocal mits
-        if mits is None:
-            mits = bench.Mitsuba(2, SCENE)
-        return mits
+    m = bench.lazy_mitsuba(SCENE)
 
     ours = stage("ours", lambda: stage_ours(cfg, args.work, binary))
     pts = stage("points", lambda: stage_points(cfg, ours, scene)) if ours else None
