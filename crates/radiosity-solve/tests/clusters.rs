@@ -49,10 +49,6 @@ fn run(scene: &Scene, clusters: bool) -> Run {
     let mesh = Mesh::from_scene(scene).unwrap();
     let mut options = SolverOptions::from_scene(scene);
     options.clusters = clusters;
-    run_with(scene, mesh, options)
-}
-
-fn run_with(scene: &Scene, mesh: Mesh, options: SolverOptions) -> Run {
     let mut solver = Solver::new(scene, mesh, options).unwrap();
     let mut cluster_shots = 0;
     let reason = solver

@@ -131,6 +131,7 @@ impl Hemicube {
             point: PointShot::new(vis, shooter),
             centroid,
             centre,
+            a_i,
             reach_squared,
             plane_tolerance: 4.0 * vis.epsilon(),
             pixel_angle: 2.0 / p.resolution as f32,
@@ -225,6 +226,8 @@ struct GroupedShot<'a> {
     point: PointShot<'a>,
     centroid: Vec3,
     centre: Vec3,
+    /// The shooter's area.
+    a_i: f32,
     reach_squared: f32,
     /// How far in front of the shooter's plane a receiver still counts as in it.
     plane_tolerance: f32,
@@ -262,8 +265,7 @@ impl GroupedShot<'_> {
         if (!far && pt.distance_squared(self.centroid) < self.reach_squared)
             || eye_behind(self.centre, pt, nrm)
         {
-            let a_i = self.point.shooter.area();
-            let density = near_field_density(receiver_area(self.receivers, j), a_i);
+            let density = near_field_density(receiver_area(self.receivers, j), self.a_i);
             return analytic::receiver(&self.near_field, &self.point, at, density);
         }
         let fraction = self.shown[k];
