@@ -35,6 +35,7 @@ fn floor(n: u32) -> (Scene, Mesh) {
                     Vec3::new(1.0, 0.0, 0.0),
                 ],
                 normals: None,
+                uvs: None,
                 material: MaterialId(0),
                 smoothing_group: 0,
                 source: at.clone(),

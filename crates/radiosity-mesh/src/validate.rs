@@ -364,6 +364,7 @@ mod tests {
         let polygon = Polygon {
             vertices: vec![Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y],
             normals: None,
+            uvs: None,
             material: MaterialId(0),
             smoothing_group: 0,
             source: at,

@@ -4,7 +4,7 @@
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
-use glam::{Affine3A, Vec3};
+use glam::{Affine3A, Vec2, Vec3};
 
 use crate::error::Result;
 use crate::geometry::{self, Prepared};
@@ -19,6 +19,8 @@ use crate::{
 pub(crate) struct RawPolygon<'a> {
     pub(crate) vertices: &'a [Vec3],
     pub(crate) normals: Option<&'a [Vec3]>,
+    /// Texture coordinates per vertex, in glTF's convention (see [`Polygon::uvs`]).
+    pub(crate) uvs: Option<&'a [Vec2]>,
     pub(crate) material: MaterialId,
     pub(crate) smoothing_group: u32,
     pub(crate) source: SourceLocation,
@@ -125,6 +127,7 @@ impl SceneBuilder {
         let raw = RawPolygon {
             vertices,
             normals: None,
+            uvs: None,
             material,
             smoothing_group: 0,
             source: self.at.clone(),
@@ -213,11 +216,18 @@ impl SceneBuilder {
                 .all(|n| n.is_finite() && *n != Vec3::ZERO)
                 .then_some(out)
         });
+        let mut uvs: Option<Vec<Vec2>> = raw
+            .uvs
+            .filter(|uvs| uvs.len() == vertices.len() && uvs.iter().all(|t| t.is_finite()))
+            .map(<[Vec2]>::to_vec);
         // A mirroring transform turns counter-clockwise into clockwise: restore the winding.
         if world_from_object.matrix3.determinant() < 0.0 {
             vertices.reverse();
             if let Some(ns) = normals.as_mut() {
                 ns.reverse();
+            }
+            if let Some(ts) = uvs.as_mut() {
+                ts.reverse();
             }
         }
         let make = |idx: &[usize]| Polygon {
@@ -225,6 +235,7 @@ impl SceneBuilder {
             normals: normals
                 .as_ref()
                 .map(|ns| idx.iter().map(|&i| ns[i]).collect()),
+            uvs: uvs.as_ref().map(|ts| idx.iter().map(|&i| ts[i]).collect()),
             material: raw.material,
             smoothing_group: raw.smoothing_group,
             source: raw.source.clone(),

@@ -286,6 +286,7 @@ fn add_inline_object(
         let raw = RawPolygon {
             vertices: &vertices,
             normals: None,
+            uvs: None,
             material,
             smoothing_group: 0,
             source: input.at(),

@@ -46,7 +46,8 @@ pub use error::{Error, Result};
 pub use names::UnknownName;
 pub use scene::{
     Camera, FormFactorMethod, Light, LightKind, Material, MaterialId, MeshSettings, Object,
-    PointSource, Polygon, Quality, Rgb, Scene, SolverSettings, SourceLocation, Specular,
+    PointSource, Polygon, Quality, Rgb, Scene, SolverSettings, SourceLocation, Specular, Texture,
+    Wrap,
 };
 pub use warning::Warning;
 

@@ -229,6 +229,8 @@ fn convert_material(
         }),
         two_sided: false,
         texture: m.diffuse_texture.as_ref().map(|t| dir.join(t)),
+        reflectance_texture: None,
+        emission_texture: None,
         source: SourceLocation::new(file.clone(), line),
     }
 }

@@ -556,6 +556,7 @@ fn add_faces(
             let raw = RawPolygon {
                 vertices: &corners,
                 normals: use_normals.then_some(normals.as_slice()),
+                uvs: None,
                 material,
                 smoothing_group: record.smoothing_group,
                 source: at,

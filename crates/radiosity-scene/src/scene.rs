@@ -4,7 +4,7 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 use crate::geometry;
 use crate::warning::Warning;
@@ -73,6 +73,12 @@ pub struct Material {
     /// Diffuse texture (`map_Kd`), resolved against the file that named it. Kept for later use;
     /// the solver uses `reflectance`.
     pub texture: Option<PathBuf>,
+    /// The reflectance's texture: an element's reflectance is `reflectance` times the texture's
+    /// mean over the element (through its polygon's [`Polygon::uvs`]).
+    pub reflectance_texture: Option<Arc<Texture>>,
+    /// The emission's texture: an element's emitted radiance is `emission` times the texture's
+    /// mean over the element.
+    pub emission_texture: Option<Arc<Texture>>,
     /// Where the material was defined.
     pub source: SourceLocation,
 }
@@ -89,6 +95,8 @@ impl Material {
             specular: None,
             two_sided: false,
             texture: None,
+            reflectance_texture: None,
+            emission_texture: None,
             source: SourceLocation::named(""),
         }
     }
@@ -126,6 +134,82 @@ impl Material {
     }
 }
 
+/// How texture coordinates outside [0, 1] read a texture along one axis (glTF's sampler wrap
+/// modes; OBJ maps repeat unless `-clamp on`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Wrap {
+    /// The image tiles the plane.
+    #[default]
+    Repeat,
+    /// Coordinates are clamped to the edge texels.
+    ClampToEdge,
+    /// The image tiles the plane, every other copy mirrored.
+    MirroredRepeat,
+}
+
+/// A decoded texture: linear RGB texels (sRGB decoded where the file is sRGB), row-major with
+/// row 0 the image's top (v = 0), and how it wraps.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Texture {
+    /// What the texture came from, for messages: a file path, or a glTF image's name or index.
+    pub name: String,
+    /// Width in texels, ≥ 1.
+    pub width: u32,
+    /// Height in texels, ≥ 1.
+    pub height: u32,
+    /// `width · height` linear RGB texels, each channel ≥ 0, row 0 at the top.
+    pub texels: Vec<Vec3>,
+    /// Wrapping along u.
+    pub wrap_u: Wrap,
+    /// Wrapping along v.
+    pub wrap_v: Wrap,
+}
+
+impl Texture {
+    /// A texture from 8-bit sRGB-encoded texels with `channels` (1 to 4) bytes each, row 0 at
+    /// the top; alpha, if any, is ignored. `None` if `data` does not hold `width · height`
+    /// texels or a size is zero.
+    pub fn from_srgb8(
+        name: impl Into<String>,
+        width: u32,
+        height: u32,
+        channels: usize,
+        data: &[u8],
+    ) -> Option<Texture> {
+        let n = (width as usize).checked_mul(height as usize)?;
+        if n == 0 || !(1..=4).contains(&channels) || data.len() != n.checked_mul(channels)? {
+            return None;
+        }
+        let lut: Vec<f32> = (0..=255u8).map(srgb_to_linear).collect();
+        let texels = data
+            .chunks_exact(channels)
+            .map(|t| match channels {
+                1 | 2 => Vec3::splat(lut[t[0] as usize]),
+                _ => Vec3::new(lut[t[0] as usize], lut[t[1] as usize], lut[t[2] as usize]),
+            })
+            .collect();
+        Some(Texture {
+            name: name.into(),
+            width,
+            height,
+            texels,
+            wrap_u: Wrap::Repeat,
+            wrap_v: Wrap::Repeat,
+        })
+    }
+}
+
+/// The sRGB transfer function's inverse (IEC 61966-2-1) for one 8-bit value.
+fn srgb_to_linear(value: u8) -> f32 {
+    let c = f64::from(value) / 255.0;
+    let linear = if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    };
+    linear as f32
+}
+
 /// A Phong specular term, `Ks · (R·V)^Ns`, used only when rendering images.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Specular {
@@ -145,6 +229,9 @@ pub struct Polygon {
     pub vertices: Vec<Vec3>,
     /// Per-vertex shading normals (OBJ `vn`), unit length, if the file gave them.
     pub normals: Option<Vec<Vec3>>,
+    /// Per-vertex texture coordinates, if the file gave them, in glTF's convention: u to the
+    /// right and v down from the top row of the image (an OBJ `vt` of v reads as 1 − v).
+    pub uvs: Option<Vec<Vec2>>,
     /// The polygon's material.
     pub material: MaterialId,
     /// OBJ smoothing group (`s N`); 0 means none.

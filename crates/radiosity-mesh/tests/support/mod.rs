@@ -27,6 +27,7 @@ pub fn polygon(vertices: &[[f32; 3]], material: u32) -> Polygon {
     Polygon {
         vertices: vertices.iter().map(|&v| Vec3::from(v)).collect(),
         normals: None,
+        uvs: None,
         material: MaterialId(material),
         smoothing_group: 0,
         source: at(),
@@ -160,6 +161,7 @@ pub fn uv_sphere(r: f32, n_lon: usize, n_lat: usize, normals: bool, mesh: MeshSe
             }
             polygons.push(Polygon {
                 normals: normals.then(|| v.iter().map(|p| p.normalize()).collect()),
+                uvs: None,
                 vertices: v,
                 material: MaterialId(0),
                 smoothing_group: 0,
