@@ -22,8 +22,8 @@ pub enum Error {
         /// The path.
         path: PathBuf,
     },
-    /// The scene's extension is neither `.json` nor `.obj`.
-    #[error("{}: unknown scene format (expected a .json scene or an .obj file)", path.display())]
+    /// The scene's extension is none of `.json`, `.obj`, `.gltf` and `.glb`.
+    #[error("{}: unknown scene format (expected a .json scene, an .obj file or a .gltf/.glb file)", path.display())]
     UnknownFormat {
         /// The path.
         path: PathBuf,
@@ -148,6 +148,29 @@ pub enum Error {
         at: SourceLocation,
         /// What is wrong.
         message: String,
+    },
+    /// A glTF file is malformed: not glTF, truncated, a buffer missing, an accessor that does
+    /// not fit its buffer or does not hold what its attribute needs, an index out of range.
+    #[error("{}: {message}", path.display())]
+    Gltf {
+        /// The glTF file.
+        path: PathBuf,
+        /// What is wrong, naming the mesh, primitive, accessor or buffer by index.
+        message: String,
+    },
+    /// A glTF file requires an extension this loader does not read (compressed geometry such
+    /// as `KHR_draco_mesh_compression`, `EXT_meshopt_compression`, ...).
+    #[error(
+        "{}: requires the glTF extension {extension}, which this loader does not support{hint}",
+        path.display()
+    )]
+    UnsupportedGltfExtension {
+        /// The glTF file.
+        path: PathBuf,
+        /// The extension's name, as `extensionsRequired` gives it.
+        extension: String,
+        /// What to do instead, as `" (…)"`, or empty.
+        hint: String,
     },
 }
 

@@ -175,6 +175,9 @@ fn add_object(
 ) -> Result<()> {
     let what = format!("objects[{k}]");
     let world_from_object = transform(object.transform.as_ref(), &input.check, &what)?;
+    if let Some(gltf) = &object.gltf {
+        return add_gltf_object(builder, &what, gltf, object, &world_from_object, input);
+    }
     match (&object.obj, &object.polygons) {
         (Some(obj), None) => add_obj_object(builder, &what, obj, object, &world_from_object, input),
         (None, Some(polygons)) => add_inline_object(
@@ -187,7 +190,7 @@ fn add_object(
             input,
         ),
         _ => Err(input.invalid(format!(
-            "{what}: give either \"obj\" (a file) or \"polygons\" (inline), not both or neither"
+            "{what}: give exactly one of \"obj\", \"gltf\" (a file) or \"polygons\" (inline)"
         ))),
     }
 }
@@ -207,6 +210,43 @@ fn add_obj_object(
         )));
     }
     let ids = crate::obj::load_obj(builder, &resolve(&input.dir, obj), world_from_object)?;
+    override_materials(builder, what, obj, &ids, object, input)
+}
+
+/// A `"gltf"` object: the file's geometry, materials, lights and camera (the JSON scene's own
+/// camera, if it has one, wins), then the overrides of its materials.
+fn add_gltf_object(
+    builder: &mut SceneBuilder,
+    what: &str,
+    gltf: &str,
+    object: &ObjectSpec,
+    world_from_object: &Affine3A,
+    input: &Input,
+) -> Result<()> {
+    if object.obj.is_some() || object.polygons.is_some() {
+        return Err(input.invalid(format!(
+            "{what}: give exactly one of \"obj\", \"gltf\" (a file) or \"polygons\" (inline)"
+        )));
+    }
+    if object.name.is_some() || object.material.is_some() {
+        return Err(input.invalid(format!(
+            "{what}: a \"gltf\" object takes its names and materials from the glTF file; use \"materials\" to override them"
+        )));
+    }
+    let ids = crate::gltf::load_gltf(builder, &resolve(&input.dir, gltf), world_from_object)?;
+    override_materials(builder, what, gltf, &ids, object, input)
+}
+
+/// Applies an object's `"materials"` overrides to the materials its file defined (`ids`, by
+/// name); a name the file does not define is an error.
+fn override_materials(
+    builder: &mut SceneBuilder,
+    what: &str,
+    obj: &str,
+    ids: &[(String, MaterialId)],
+    object: &ObjectSpec,
+    input: &Input,
+) -> Result<()> {
     for (name, spec) in &object.materials {
         let matching: Vec<MaterialId> = ids
             .iter()

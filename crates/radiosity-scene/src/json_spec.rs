@@ -41,6 +41,7 @@ pub(crate) struct MaterialSpec {
 #[serde(deny_unknown_fields)]
 pub(crate) struct ObjectSpec {
     pub(crate) obj: Option<String>,
+    pub(crate) gltf: Option<String>,
     pub(crate) name: Option<String>,
     pub(crate) material: Option<String>,
     pub(crate) polygons: Option<Vec<Vec<Vec3Spec>>>,

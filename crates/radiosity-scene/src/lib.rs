@@ -30,6 +30,7 @@
 mod builder;
 mod error;
 mod geometry;
+mod gltf;
 mod json;
 mod json_spec;
 mod mtl;
@@ -43,6 +44,7 @@ use std::path::Path;
 
 pub use builder::SceneBuilder;
 pub use error::{Error, Result};
+pub use gltf::{LUMENS_PER_WATT as GLTF_LUMENS_PER_WATT, MAX_REFLECTANCE as GLTF_MAX_REFLECTANCE};
 pub use names::UnknownName;
 pub use scene::{
     Camera, FormFactorMethod, Light, LightKind, Material, MaterialId, MeshSettings, Object,
@@ -52,8 +54,9 @@ pub use scene::{
 pub use warning::Warning;
 
 impl Scene {
-    /// Loads a `.json` scene or an `.obj` file (whose camera then frames its bounds, see
-    /// [`Camera::framing`]).
+    /// Loads a `.json` scene, an `.obj` file (whose camera then frames its bounds, see
+    /// [`Camera::framing`]) or a glTF 2.0 `.gltf`/`.glb` file (its first perspective camera,
+    /// else one framing its bounds).
     pub fn load(path: impl AsRef<Path>) -> Result<Scene> {
         let path = path.as_ref();
         let extension = path
@@ -66,6 +69,7 @@ impl Scene {
                 obj::load_obj(&mut builder, path, &glam::Affine3A::IDENTITY)?;
                 builder.build()
             }
+            Some("gltf" | "glb") => gltf::load_gltf_scene(path),
             _ if path.is_dir() => Err(Error::NotAFile {
                 path: path.to_owned(),
             }),

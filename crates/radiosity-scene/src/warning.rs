@@ -67,6 +67,58 @@ pub enum Warning {
         /// The first one.
         first: SourceLocation,
     },
+    /// glTF primitives of points or lines have no area and were ignored.
+    GltfIgnoredPrimitives {
+        /// The glTF file.
+        path: PathBuf,
+        /// How many primitives.
+        count: usize,
+    },
+    /// glTF materials whose baseColorFactor reaches 1 in some channel (exporters write 1, the
+    /// format's default): that channel was read as [`GLTF_MAX_REFLECTANCE`](crate::GLTF_MAX_REFLECTANCE).
+    GltfReflectanceClamped {
+        /// The glTF file.
+        path: PathBuf,
+        /// How many materials.
+        n_materials: usize,
+        /// The first one's name.
+        first: String,
+    },
+    /// glTF materials marked KHR_materials_unlit: their base colour was read as diffuse
+    /// reflectance, as if they were lit.
+    GltfUnlitAsDiffuse {
+        /// The glTF file.
+        path: PathBuf,
+        /// How many materials.
+        n_materials: usize,
+    },
+    /// KHR_lights_punctual lights with a `range`: it was ignored (the light falls off as 1/d²
+    /// everywhere).
+    GltfLightRangeIgnored {
+        /// The glTF file.
+        path: PathBuf,
+        /// How many lights.
+        n_lights: usize,
+    },
+    /// glTF cameras that were not used: orthographic ones (only perspective cameras are read).
+    GltfOrthographicCameras {
+        /// The glTF file.
+        path: PathBuf,
+        /// How many cameras.
+        n_cameras: usize,
+    },
+    /// glTF images that could not be read or decoded: the materials that use them have their
+    /// factor alone.
+    GltfMissingImages {
+        /// The glTF file.
+        path: PathBuf,
+        /// How many images.
+        n_images: usize,
+        /// The first one: its URI, name or index.
+        first: String,
+        /// Why the first could not be read.
+        reason: String,
+    },
 }
 
 impl fmt::Display for Warning {
@@ -106,6 +158,46 @@ impl fmt::Display for Warning {
             Warning::IgnoredLinesAndPoints { count, first } => write!(
                 f,
                 "{first}: ignored {count} line(s), point(s) or face(s) with fewer than 3 vertices (first here)"
+            ),
+            Warning::GltfIgnoredPrimitives { path, count } => write!(
+                f,
+                "{}: ignored {count} primitive(s) of points or lines (they have no area)",
+                path.display()
+            ),
+            Warning::GltfReflectanceClamped {
+                path,
+                n_materials,
+                first,
+            } => write!(
+                f,
+                "{}: {n_materials} material(s) (first '{first}') have a baseColorFactor of 1 or more; read as {} (a surface cannot reflect all the light it receives)",
+                path.display(),
+                crate::GLTF_MAX_REFLECTANCE
+            ),
+            Warning::GltfUnlitAsDiffuse { path, n_materials } => write!(
+                f,
+                "{}: {n_materials} unlit material(s) (KHR_materials_unlit) read as diffuse reflectors of their base colour",
+                path.display()
+            ),
+            Warning::GltfLightRangeIgnored { path, n_lights } => write!(
+                f,
+                "{}: ignored the range of {n_lights} light(s); they fall off as 1/d² at every distance",
+                path.display()
+            ),
+            Warning::GltfOrthographicCameras { path, n_cameras } => write!(
+                f,
+                "{}: skipped {n_cameras} orthographic camera(s); only perspective cameras are read",
+                path.display()
+            ),
+            Warning::GltfMissingImages {
+                path,
+                n_images,
+                first,
+                reason,
+            } => write!(
+                f,
+                "{}: {n_images} image(s) could not be read (first {first}: {reason}); their materials use their factors alone",
+                path.display()
             ),
         }
     }
