@@ -190,7 +190,7 @@ fn add_object(
             input,
         ),
         _ => Err(input.invalid(format!(
-            "{what}: give exactly one of \"obj\", \"gltf\" (a file) or \"polygons\" (inline)"
+            "{what}: give either \"obj\" or \"gltf\" (a file) or \"polygons\" (inline), exactly one"
         ))),
     }
 }
@@ -225,7 +225,7 @@ fn add_gltf_object(
 ) -> Result<()> {
     if object.obj.is_some() || object.polygons.is_some() {
         return Err(input.invalid(format!(
-            "{what}: give exactly one of \"obj\", \"gltf\" (a file) or \"polygons\" (inline)"
+            "{what}: give either \"obj\" or \"gltf\" (a file) or \"polygons\" (inline), exactly one"
         )));
     }
     if object.name.is_some() || object.material.is_some() {

@@ -6,7 +6,7 @@ mod support;
 
 use radiosity::scene::{JSON_SCHEMA, Scene};
 use serde_json::Value;
-use support::{LIT_MTL, lit_square_obj, write_files};
+use support::{LIT_GLTF, LIT_MTL, lit_square_obj, write_files};
 
 /// A validator for the part of JSON Schema 2020-12 the scene schema uses: `type`, `properties`,
 /// `additionalProperties`, `required`, `items`, `minItems`, `maxItems`, `minimum`, `maximum`,
@@ -178,7 +178,8 @@ const EVERY_KEY: &str = r#"{
     "objects": [
         {"obj": "lit.obj", "transform": {"translate": [1, 0, 0], "rotate_deg": [0, 10, 0], "scale": [1, 2, 1]},
          "materials": {"lamp": {"emission": [2, 2, 2]}}},
-        {"name": "tri", "material": "m", "transform": {"scale": 2}, "polygons": [[[0, 0, 0], [1, 0, 0], [0, 1, 0]]]}
+        {"name": "tri", "material": "m", "transform": {"scale": 2}, "polygons": [[[0, 0, 0], [1, 0, 0], [0, 1, 0]]]},
+        {"gltf": "lit.gltf", "transform": {"translate": [0, 0, 1]}, "materials": {"lamp": {"emission": [2, 2, 2]}}}
     ],
     "lights": [
         {"type": "point", "name": "p", "position": [0, 0, 1], "intensity": [1, 1, 1]},
@@ -207,6 +208,7 @@ fn a_scene_with_every_key_loads_and_validates() {
             ("scene.json", EVERY_KEY.as_bytes()),
             ("lit.obj", lit_square_obj("").as_bytes()),
             ("lit.mtl", LIT_MTL.as_bytes()),
+            ("lit.gltf", LIT_GLTF.as_bytes()),
         ],
     );
     Scene::load(dir.join("scene.json")).unwrap();
@@ -223,6 +225,9 @@ fn keys_the_loader_refuses_the_schema_refuses() {
         "/objects/0/transform",
         "/objects/0/materials/lamp",
         "/objects/1",
+        "/objects/2",
+        "/objects/2/transform",
+        "/objects/2/materials/lamp",
         "/lights/0",
         "/lights/1",
         "/lights/2",
@@ -244,6 +249,7 @@ fn keys_the_loader_refuses_the_schema_refuses() {
                 ("scene.json", v.to_string().as_bytes()),
                 ("lit.obj", lit_square_obj("").as_bytes()),
                 ("lit.mtl", LIT_MTL.as_bytes()),
+                ("lit.gltf", LIT_GLTF.as_bytes()),
             ],
         );
         let e = Scene::load(dir.join("scene.json")).unwrap_err();

@@ -1,0 +1,658 @@
+//! glTF 2.0 input: a Khronos sample, and small files written here that each exercise one part
+//! of the format (node transforms, primitive modes, materials and textures, lights, cameras,
+//! required extensions) or one way a file can be broken, against what the specification says
+//! they contain.
+
+use std::path::{Path, PathBuf};
+
+use glam::{Vec2, Vec3};
+use radiosity_scene::{Error, LightKind, Scene, Warning, Wrap};
+use serde_json::{Value, json};
+
+/// A fresh folder for one test's files.
+fn dir(test: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("gltf")
+        .join(test);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// A binary buffer under construction, with its buffer views and accessors.
+#[derive(Default)]
+struct Bin {
+    bytes: Vec<u8>,
+    views: Vec<Value>,
+    accessors: Vec<Value>,
+}
+
+impl Bin {
+    fn push(&mut self, data: &[u8], accessor: Value) -> usize {
+        while !self.bytes.len().is_multiple_of(4) {
+            self.bytes.push(0);
+        }
+        self.views
+            .push(json!({"buffer": 0, "byteOffset": self.bytes.len(), "byteLength": data.len()}));
+        self.bytes.extend_from_slice(data);
+        let mut accessor = accessor;
+        accessor["bufferView"] = json!(self.views.len() - 1);
+        self.accessors.push(accessor);
+        self.accessors.len() - 1
+    }
+
+    fn vec3(&mut self, v: &[[f32; 3]]) -> usize {
+        let data: Vec<u8> = v.iter().flatten().flat_map(|x| x.to_le_bytes()).collect();
+        // POSITION accessors must give their bounds (f32::min and max skip a NaN).
+        let bound = |f: fn(f32, f32) -> f32| -> Vec<f32> {
+            (0..3)
+                .map(|c| v.iter().map(|p| p[c]).reduce(f).unwrap())
+                .collect()
+        };
+        let (min, max) = (bound(f32::min), bound(f32::max));
+        self.push(
+            &data,
+            json!({"componentType": 5126, "count": v.len(), "type": "VEC3", "min": min, "max": max}),
+        )
+    }
+
+    fn indices(&mut self, i: &[u16]) -> usize {
+        let data: Vec<u8> = i.iter().flat_map(|x| x.to_le_bytes()).collect();
+        self.push(
+            &data,
+            json!({"componentType": 5123, "count": i.len(), "type": "SCALAR"}),
+        )
+    }
+
+    /// Writes `doc` (given its meshes, nodes … ) with this buffer as `name.bin` beside it.
+    fn write(self, dir: &Path, name: &str, mut doc: Value) -> PathBuf {
+        doc["asset"] = json!({"version": "2.0"});
+        doc["buffers"] = json!([{"byteLength": self.bytes.len(), "uri": format!("{name}.bin")}]);
+        doc["bufferViews"] = json!(self.views);
+        doc["accessors"] = json!(self.accessors);
+        std::fs::write(dir.join(format!("{name}.bin")), &self.bytes).unwrap();
+        let path = dir.join(format!("{name}.gltf"));
+        std::fs::write(&path, doc.to_string()).unwrap();
+        path
+    }
+}
+
+/// An emissive material, so that a file with nothing else loads.
+fn lamp() -> Value {
+    json!({"name": "lamp", "emissiveFactor": [1, 1, 1],
+           "pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.5, 0.5, 1]}})
+}
+
+/// A unit square in the xy plane facing +z: positions and two triangles.
+fn square(bin: &mut Bin) -> (usize, usize) {
+    let p = bin.vec3(&[
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 1.0, 0.0],
+    ]);
+    let i = bin.indices(&[0, 1, 2, 0, 2, 3]);
+    (p, i)
+}
+
+fn load_err(path: &Path) -> String {
+    match Scene::load(path) {
+        Ok(_) => panic!("{} should not load", path.display()),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn khronos_box_is_twelve_outward_triangles_of_its_red() {
+    // Box.gltf has no light; a JSON scene adds one, and names the glTF as it names OBJ files.
+    let box_path = repo().join("tests/data/gltf/khronos/Box.gltf");
+    let d = dir("khronos_box");
+    let scene_json = json!({
+        "objects": [{"gltf": box_path.to_str().unwrap()}],
+        "lights": [{"type": "point", "position": [0, 3, 0], "intensity": [1, 1, 1]}]
+    });
+    std::fs::write(d.join("box.json"), scene_json.to_string()).unwrap();
+    let scene = Scene::load(d.join("box.json")).unwrap();
+    assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
+    assert_eq!(scene.objects.len(), 1);
+    // The nodes have no names: the object is named after the mesh.
+    let object = &scene.objects[0];
+    assert_eq!(object.name, "Mesh");
+    assert_eq!(object.polygons.len(), 12);
+    assert!((object.area() - 6.0).abs() < 1e-5);
+    for p in &object.polygons {
+        // The parent node turns the box (−90° about x); every face still faces outwards, and
+        // the file's normals agree with the winding.
+        assert!(p.normal().dot(p.centroid()) > 0.0);
+        let n = p.normals.as_ref().unwrap();
+        assert!(n.iter().all(|n| n.dot(p.normal()) > 0.999));
+        assert!(
+            p.vertices
+                .iter()
+                .all(|v| v.abs().max_element() <= 0.5 + 1e-6)
+        );
+    }
+    let red = scene.material(object.polygons[0].material);
+    assert_eq!(red.reflectance, Vec3::new(0.8, 0.0, 0.0));
+    assert!(!red.two_sided);
+}
+
+#[test]
+fn strips_and_fans_give_the_triangles_the_specification_defines() {
+    let d = dir("modes");
+    let mut bin = Bin::default();
+    // A strip of 6 vertices along x (4 triangles) and a fan of 6 around the origin (4
+    // triangles), all in the plane z = 0 and wound to face +z, and 3 plain triangles' worth
+    // of vertices without indices.
+    let strip = bin.vec3(&[
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [2.0, 1.0, 0.0],
+        [2.0, 0.0, 0.0],
+    ]);
+    let strip = json!({"attributes": {"POSITION": strip}, "mode": 5, "material": 0});
+    let fan_positions: Vec<[f32; 3]> = std::iter::once([0.0, 0.0, 0.0])
+        .chain((0..5).map(|k| {
+            let a = (k as f32) * 0.5;
+            [a.cos(), a.sin(), 0.0]
+        }))
+        .collect();
+    let fan = bin.vec3(&fan_positions);
+    let fan_indices = bin.indices(&[0, 1, 2, 3, 4, 5]);
+    let fan =
+        json!({"attributes": {"POSITION": fan}, "indices": fan_indices, "mode": 6, "material": 0});
+    let tris = bin.vec3(&[
+        [5.0, 0.0, 0.0],
+        [6.0, 0.0, 0.0],
+        [5.0, 1.0, 0.0],
+        [7.0, 0.0, 0.0],
+        [8.0, 0.0, 0.0],
+        [7.0, 1.0, 0.0],
+    ]);
+    let tris = json!({"attributes": {"POSITION": tris}, "material": 0});
+    let points = json!({"attributes": {"POSITION": 0}, "mode": 0});
+    let lines = json!({"attributes": {"POSITION": 0}, "mode": 1});
+    let line_strip = json!({"attributes": {"POSITION": 0}, "mode": 3});
+    let path = bin.write(
+        &d,
+        "modes",
+        json!({
+            "scenes": [{"nodes": [0]}],
+            "nodes": [{"name": "modes", "mesh": 0}],
+            "meshes": [{"primitives": [strip, fan, tris, points, lines, line_strip]}],
+            "materials": [lamp()],
+        }),
+    );
+    let scene = Scene::load(&path).unwrap();
+    let object = &scene.objects[0];
+    assert_eq!(object.polygons.len(), 4 + 4 + 2);
+    for p in &object.polygons {
+        assert!(p.normal().z > 0.999, "{:?}", p.vertices);
+    }
+    let fan_area: f64 = (0..4).map(|_| 0.5 * 0.5f64.sin()).sum();
+    assert!((object.area() - (2.0 + fan_area + 1.0)).abs() < 1e-5);
+    assert_eq!(
+        scene.warnings,
+        [Warning::GltfIgnoredPrimitives {
+            path: path.clone(),
+            count: 3
+        }]
+    );
+}
+
+#[test]
+fn nodes_compose_down_the_tree_and_each_instance_is_an_object() {
+    let d = dir("nodes");
+    let mut bin = Bin::default();
+    let (p, i) = square(&mut bin);
+    let half_turn_about_y = [0.0, 1.0, 0.0, 0.0];
+    let path = bin.write(
+        &d,
+        "nodes",
+        json!({
+            "scene": 1,
+            "scenes": [{"nodes": [3]}, {"nodes": [0, 2, 4]}],
+            "nodes": [
+                {"name": "parent", "translation": [10, 0, 0], "scale": [2, 2, 2], "children": [1]},
+                {"name": "tile", "mesh": 0, "translation": [0, 0, 1], "rotation": half_turn_about_y},
+                {"name": "tile", "mesh": 0,
+                 "matrix": [-1, 0, 0, 0,  0, 1, 0, 0,  0, 0, 1, 0,  0, 0, 0, 1]},
+                {"name": "not in the default scene", "mesh": 0},
+                {"mesh": 0, "translation": [0, 5, 0]}
+            ],
+            "meshes": [{"name": "square", "primitives": [{"attributes": {"POSITION": p}, "indices": i, "material": 0}]}],
+            "materials": [lamp()],
+        }),
+    );
+    let scene = Scene::load(&path).unwrap();
+    let names: Vec<&str> = scene.objects.iter().map(|o| o.name.as_str()).collect();
+    // Instances are objects of their own; a repeated name gets a suffix; an unnamed node
+    // takes its mesh's name.
+    assert_eq!(names, ["tile", "tile.1", "square"]);
+    let object = |k: usize| &scene.objects[k];
+    // parent · tile: scaled by 2, turned half about y, moved 1 along z then 10 along x.
+    assert!((object(0).area() - 4.0).abs() < 1e-5);
+    for p in &object(0).polygons {
+        assert!(p.normal().z < -0.999);
+        for v in &p.vertices {
+            assert!((v.z - 2.0).abs() < 1e-5 && v.x <= 10.0 + 1e-5 && v.x >= 8.0 - 1e-5);
+        }
+    }
+    // Mirrored in x: still facing +z (the winding is restored), on the negative side.
+    for p in &object(1).polygons {
+        assert!(p.normal().z > 0.999);
+        assert!(p.vertices.iter().all(|v| v.x <= 0.0));
+    }
+    assert!(object(2).polygons[0].vertices.iter().all(|v| v.y >= 5.0));
+}
+
+/// A 2×2 sRGB PNG: red, green on the top row; blue, white below.
+const PNG_2X2: &str = "data:image/png;base64,iVBORw0KGgoAAAANSUhEUgAAAAIAAAACCAIAAAD91JpzAAAAEklEQVR4nGP4z8DAAMIM/4EAAB/uBfsL2WiLAAAAAElFTkSuQmCC";
+
+#[test]
+fn materials_read_factors_strength_sides_textures_and_the_default() {
+    let d = dir("materials");
+    let mut bin = Bin::default();
+    let (p, i) = square(&mut bin);
+    // Normalized unsigned-byte texture coordinates: 255 reads as 1.
+    let uv = bin.push(
+        &[0, 0, 255, 0, 255, 255, 0, 255],
+        json!({"componentType": 5121, "normalized": true, "count": 4, "type": "VEC2"}),
+    );
+    let prim = |m: Option<usize>| {
+        let mut v = json!({"attributes": {"POSITION": p, "TEXCOORD_0": uv}, "indices": i});
+        if let Some(m) = m {
+            v["material"] = json!(m);
+        }
+        v
+    };
+    let mesh = |m: Option<usize>| json!({"primitives": [prim(m)]});
+    let path = bin.write(
+        &d,
+        "materials",
+        json!({
+            "extensionsUsed": ["KHR_materials_emissive_strength", "KHR_materials_unlit"],
+            "scenes": [{"nodes": [0, 1, 2, 3, 4]}],
+            "nodes": [
+                {"name": "lamp", "mesh": 0},
+                {"name": "white", "mesh": 1, "translation": [2, 0, 0]},
+                {"name": "textured", "mesh": 2, "translation": [4, 0, 0]},
+                {"name": "plain", "mesh": 3, "translation": [6, 0, 0]},
+                {"name": "missing", "mesh": 4, "translation": [8, 0, 0]}
+            ],
+            "meshes": [mesh(Some(0)), mesh(Some(1)), mesh(Some(2)), mesh(None), mesh(Some(3))],
+            "materials": [
+                {"name": "lamp", "emissiveFactor": [1, 0.5, 0.25], "doubleSided": true,
+                 "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": 4}},
+                 "pbrMetallicRoughness": {"baseColorFactor": [0.2, 0.3, 0.4, 1]}},
+                {"name": "white", "extensions": {"KHR_materials_unlit": {}}},
+                {"name": "textured", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}},
+                 "emissiveTexture": {"index": 1}, "emissiveFactor": [0, 0, 0]},
+                {"name": "missing", "pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.5, 0.5, 1],
+                 "baseColorTexture": {"index": 2}}}
+            ],
+            "textures": [{"source": 0, "sampler": 0}, {"source": 0}, {"source": 1}],
+            "samplers": [{"wrapS": 33071, "wrapT": 33648}],
+            "images": [{"uri": PNG_2X2}, {"uri": "no%20such.png"}]
+        }),
+    );
+    let scene = Scene::load(&path).unwrap();
+    let material = |object: &str| {
+        let o = scene.objects.iter().find(|o| o.name == object).unwrap();
+        scene.material(o.polygons[0].material)
+    };
+    let lamp = material("lamp");
+    assert_eq!(lamp.emission, Vec3::new(4.0, 2.0, 1.0));
+    assert_eq!(lamp.reflectance, Vec3::new(0.2, 0.3, 0.4));
+    assert!(lamp.two_sided);
+    // The default baseColorFactor, 1, without a texture: just below 1, with a warning.
+    let white = material("white");
+    assert_eq!(
+        white.reflectance,
+        Vec3::splat(radiosity_scene::GLTF_MAX_REFLECTANCE)
+    );
+    let textured = material("textured");
+    let texture = textured.reflectance_texture.as_ref().unwrap();
+    assert_eq!((texture.width, texture.height), (2, 2));
+    assert_eq!(texture.texels[0], Vec3::new(1.0, 0.0, 0.0));
+    assert_eq!(texture.texels[2], Vec3::new(0.0, 0.0, 1.0));
+    assert_eq!(texture.texels[3], Vec3::ONE);
+    assert_eq!(
+        (texture.wrap_u, texture.wrap_v),
+        (Wrap::ClampToEdge, Wrap::MirroredRepeat)
+    );
+    let emission = textured.emission_texture.as_ref().unwrap();
+    assert_eq!(
+        (emission.wrap_u, emission.wrap_v),
+        (Wrap::Repeat, Wrap::Repeat)
+    );
+    // With a texture, the factor 1 is the format's default multiplier: no warning for it.
+    assert_eq!(
+        textured.reflectance,
+        Vec3::splat(radiosity_scene::GLTF_MAX_REFLECTANCE)
+    );
+    let o = scene.objects.iter().find(|o| o.name == "textured").unwrap();
+    let uvs = o.polygons[0].uvs.as_ref().unwrap();
+    assert_eq!(uvs.as_slice(), [Vec2::ZERO, Vec2::X, Vec2::ONE]);
+    // No material: the default grey, as OBJ faces without one get.
+    assert_eq!(material("plain").name, "default");
+    assert_eq!(material("plain").reflectance, Vec3::splat(0.5));
+    // The missing image: the factor alone.
+    let missing = material("missing");
+    assert!(missing.reflectance_texture.is_none());
+    assert_eq!(missing.reflectance, Vec3::splat(0.5));
+    let kinds: Vec<String> = scene.warnings.iter().map(|w| w.to_string()).collect();
+    assert_eq!(scene.warnings.len(), 3, "{kinds:?}");
+    assert!(scene.warnings.iter().any(|w| matches!(w,
+        Warning::GltfReflectanceClamped { n_materials: 1, first, .. } if first == "white")));
+    assert!(
+        scene
+            .warnings
+            .iter()
+            .any(|w| matches!(w, Warning::GltfUnlitAsDiffuse { n_materials: 1, .. }))
+    );
+    assert!(scene.warnings.iter().any(|w| matches!(w,
+        Warning::GltfMissingImages { n_images: 1, first, .. } if first == "no%20such.png")));
+}
+
+#[test]
+fn lights_and_camera_come_from_their_nodes_in_radiometric_units() {
+    let d = dir("lights");
+    let mut bin = Bin::default();
+    let (p, i) = square(&mut bin);
+    // A quarter turn about x takes −z to −y: pointing down.
+    let s = std::f32::consts::FRAC_1_SQRT_2;
+    let down = [-s, 0.0, 0.0, s];
+    let path = bin.write(
+        &d,
+        "lights",
+        json!({
+            "extensionsUsed": ["KHR_lights_punctual"],
+            "extensionsRequired": ["KHR_lights_punctual"],
+            "extensions": {"KHR_lights_punctual": {"lights": [
+                {"type": "point", "name": "bulb", "color": [1, 0.5, 0], "intensity": 683, "range": 10},
+                {"type": "spot", "intensity": 1366,
+                 "spot": {"innerConeAngle": 0.25, "outerConeAngle": 0.5}},
+                {"type": "directional", "intensity": 6830}
+            ]}},
+            "scenes": [{"nodes": [0, 1, 2, 3, 4, 5, 6]}],
+            "nodes": [
+                {"name": "floor", "mesh": 0},
+                {"translation": [1, 2, 3], "extensions": {"KHR_lights_punctual": {"light": 0}}},
+                {"name": "spot node", "translation": [0, 4, 0], "rotation": down,
+                 "extensions": {"KHR_lights_punctual": {"light": 1}}},
+                {"rotation": down, "extensions": {"KHR_lights_punctual": {"light": 2}}},
+                {"camera": 0},
+                {"camera": 1, "translation": [0, 1, 5]},
+                {"camera": 2}
+            ],
+            "cameras": [
+                {"type": "orthographic", "orthographic": {"xmag": 1, "ymag": 1, "zfar": 10, "znear": 0.1}},
+                {"type": "perspective", "perspective": {"yfov": 0.5, "aspectRatio": 2, "znear": 0.1}},
+                {"type": "perspective", "perspective": {"yfov": 1.0, "znear": 0.1}}
+            ],
+            "meshes": [{"primitives": [{"attributes": {"POSITION": p}, "indices": i}]}],
+        }),
+    );
+    let scene = Scene::load(&path).unwrap();
+    assert_eq!(scene.lights.len(), 3);
+    assert_eq!(scene.lights[0].name, "bulb");
+    assert_eq!(
+        scene.lights[0].kind,
+        LightKind::Point {
+            position: Vec3::new(1.0, 2.0, 3.0),
+            intensity: Vec3::new(1.0, 0.5, 0.0)
+        }
+    );
+    assert_eq!(scene.lights[1].name, "spot node");
+    let LightKind::Spot {
+        position,
+        direction,
+        inner_angle_deg,
+        outer_angle_deg,
+        intensity,
+    } = scene.lights[1].kind
+    else {
+        panic!("{:?}", scene.lights[1]);
+    };
+    assert_eq!(position, Vec3::new(0.0, 4.0, 0.0));
+    assert!((direction - Vec3::NEG_Y).length() < 1e-6);
+    assert!((inner_angle_deg - 0.25f32.to_degrees()).abs() < 1e-4);
+    assert!((outer_angle_deg - 0.5f32.to_degrees()).abs() < 1e-4);
+    assert_eq!(intensity, Vec3::splat(2.0));
+    let LightKind::Directional {
+        direction,
+        irradiance,
+    } = scene.lights[2].kind
+    else {
+        panic!("{:?}", scene.lights[2]);
+    };
+    assert!((direction - Vec3::NEG_Y).length() < 1e-6);
+    assert_eq!(irradiance, Vec3::splat(10.0));
+    // The first perspective camera; the orthographic one before it is skipped.
+    let c = scene.camera;
+    assert_eq!(c.position, Vec3::new(0.0, 1.0, 5.0));
+    assert!(
+        (c.target - c.position)
+            .normalize()
+            .abs_diff_eq(Vec3::NEG_Z, 1e-6)
+    );
+    assert_eq!(c.up, Vec3::Y);
+    assert!((c.fov_y_deg - 0.5f32.to_degrees()).abs() < 1e-4);
+    assert_eq!((c.width, c.height), (512, 256));
+    assert_eq!(scene.warnings.len(), 2, "{:?}", scene.warnings);
+    assert!(
+        scene
+            .warnings
+            .iter()
+            .any(|w| matches!(w, Warning::GltfLightRangeIgnored { n_lights: 1, .. }))
+    );
+    assert!(
+        scene
+            .warnings
+            .iter()
+            .any(|w| matches!(w, Warning::GltfOrthographicCameras { n_cameras: 1, .. }))
+    );
+}
+
+#[test]
+fn required_extensions_we_do_not_read_are_refused_by_name() {
+    let d = dir("extensions");
+    for extension in [
+        "KHR_draco_mesh_compression",
+        "EXT_meshopt_compression",
+        "KHR_mesh_quantization",
+        "EXT_made_up",
+    ] {
+        let mut bin = Bin::default();
+        let (p, i) = square(&mut bin);
+        let path = bin.write(
+            &d,
+            extension,
+            json!({
+                "extensionsUsed": [extension],
+                "extensionsRequired": [extension],
+                "scenes": [{"nodes": [0]}],
+                "nodes": [{"mesh": 0}],
+                "meshes": [{"primitives": [{"attributes": {"POSITION": p}, "indices": i, "material": 0}]}],
+                "materials": [lamp()],
+            }),
+        );
+        let err = Scene::load(&path).unwrap_err();
+        assert!(
+            matches!(&err, Error::UnsupportedGltfExtension { extension: e, .. } if e == extension),
+            "{err}"
+        );
+        let message = err.to_string();
+        assert!(
+            message.contains(extension) && message.contains(&*path.to_string_lossy()),
+            "{message}"
+        );
+    }
+}
+
+#[test]
+fn broken_files_are_errors_naming_the_file_and_the_part() {
+    let d = dir("broken");
+    let doc = |bin: &mut Bin, x: f32, indices: &[u16]| {
+        let p = bin.vec3(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [x, 1.0, 0.0]]);
+        let i = bin.indices(indices);
+        json!({
+            "scenes": [{"nodes": [0]}],
+            "nodes": [{"mesh": 0}],
+            "meshes": [{"primitives": [{"attributes": {"POSITION": p}, "indices": i, "material": 0}]}],
+            "materials": [lamp()],
+        })
+    };
+    // An index past the vertices.
+    let mut bin = Bin::default();
+    let json = doc(&mut bin, 0.0, &[0, 1, 7]);
+    let path = bin.write(&d, "index", json);
+    let message = load_err(&path);
+    assert!(
+        message.contains("index.gltf") && message.contains("mesh 0, primitive 0"),
+        "{message}"
+    );
+    assert!(
+        message.contains("accessor 1 (indices): index 7"),
+        "{message}"
+    );
+    // A NaN coordinate.
+    let mut bin = Bin::default();
+    let json = doc(&mut bin, f32::NAN, &[0, 1, 2]);
+    let path = bin.write(&d, "nan", json);
+    let message = load_err(&path);
+    assert!(
+        message.contains("nan.gltf") && message.contains("accessor 0 (POSITION): vertex 2"),
+        "{message}"
+    );
+    // The .bin missing.
+    std::fs::remove_file(d.join("nan.bin")).unwrap();
+    let message = load_err(&path);
+    assert!(
+        message.contains("nan.gltf") && message.contains("buffer 0") && message.contains("nan.bin"),
+        "{message}"
+    );
+    // An accessor that runs past its buffer view; a view past its buffer.
+    let text = std::fs::read_to_string(d.join("index.gltf")).unwrap();
+    let mut v: Value = serde_json::from_str(&text).unwrap();
+    v["accessors"][0]["count"] = json!(1000);
+    std::fs::write(d.join("long.gltf"), v.to_string()).unwrap();
+    let message = load_err(&d.join("long.gltf"));
+    assert!(
+        message.contains("accessor 0") && message.contains("buffer view 0"),
+        "{message}"
+    );
+    let mut v: Value = serde_json::from_str(&text).unwrap();
+    v["bufferViews"][1]["byteLength"] = json!(1 << 20);
+    std::fs::write(d.join("view.gltf"), v.to_string()).unwrap();
+    let message = load_err(&d.join("view.gltf"));
+    assert!(
+        message.contains("buffer view 1") && message.contains("runs past"),
+        "{message}"
+    );
+    // A dangling index the gltf crate's validation finds.
+    let mut v: Value = serde_json::from_str(&text).unwrap();
+    v["meshes"][0]["primitives"][0]["indices"] = json!(9);
+    std::fs::write(d.join("dangling.gltf"), v.to_string()).unwrap();
+    let message = load_err(&d.join("dangling.gltf"));
+    assert!(
+        message.contains("dangling.gltf") && message.contains("indices"),
+        "{message}"
+    );
+    // Not glTF at all.
+    std::fs::write(d.join("text.glb"), "hello").unwrap();
+    assert!(load_err(&d.join("text.glb")).contains("text.glb"));
+}
+
+#[test]
+fn truncated_and_mutated_glb_files_are_errors_not_panics() {
+    let d = dir("truncated");
+    let bytes = std::fs::read(repo().join("tests/data/gltf/cornell_box_triangles.glb")).unwrap();
+    for len in [0, 4, 12, 19, 20, 100, bytes.len() / 2, bytes.len() - 1] {
+        let path = d.join(format!("cut{len}.glb"));
+        std::fs::write(&path, &bytes[..len]).unwrap();
+        let message = load_err(&path);
+        assert!(message.contains(&format!("cut{len}.glb")), "{message}");
+    }
+    // Random byte changes: each loads or is refused, none panics.
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move || {
+        state ^= state >> 12;
+        state ^= state << 25;
+        state ^= state >> 27;
+        state.wrapping_mul(0x2545_f491_4f6c_dd1d)
+    };
+    let path = d.join("mutated.glb");
+    for _ in 0..300 {
+        let mut m = bytes.clone();
+        for _ in 0..1 + next() % 4 {
+            let at = (next() % m.len() as u64) as usize;
+            m[at] = next() as u8;
+        }
+        std::fs::write(&path, &m).unwrap();
+        let _ = Scene::load(&path);
+    }
+}
+
+#[test]
+fn a_json_scene_places_a_gltf_overrides_its_materials_and_keeps_its_own_camera() {
+    let d = dir("json");
+    let mut bin = Bin::default();
+    let (p, i) = square(&mut bin);
+    bin.write(
+        &d,
+        "lit",
+        json!({
+            "scenes": [{"nodes": [0, 1]}],
+            "nodes": [{"name": "square", "mesh": 0}, {"camera": 0, "translation": [0, 0, 3]}],
+            "cameras": [{"type": "perspective", "perspective": {"yfov": 0.7, "znear": 0.1}}],
+            "meshes": [{"primitives": [{"attributes": {"POSITION": p}, "indices": i, "material": 0}]}],
+            "materials": [lamp()],
+        }),
+    );
+    let write = |name: &str, v: Value| {
+        std::fs::write(d.join(name), v.to_string()).unwrap();
+        d.join(name)
+    };
+    let moved = write(
+        "moved.json",
+        json!({"objects": [{"gltf": "lit.gltf", "transform": {"translate": [0, 0, -1]},
+                            "materials": {"lamp": {"emission": [2, 2, 2]}}}]}),
+    );
+    let scene = Scene::load(&moved).unwrap();
+    assert!(
+        scene.objects[0].polygons[0]
+            .vertices
+            .iter()
+            .all(|v| v.z == -1.0)
+    );
+    assert_eq!(scene.materials[0].emission, Vec3::splat(2.0));
+    // The glTF's camera, placed by the object's transform, when the JSON scene has none.
+    assert_eq!(scene.camera.position, Vec3::new(0.0, 0.0, 2.0));
+    let own = write(
+        "own.json",
+        json!({"objects": [{"gltf": "lit.gltf"}],
+               "camera": {"position": [0, 0, 9], "target": [0, 0, 0]}}),
+    );
+    assert_eq!(
+        Scene::load(&own).unwrap().camera.position,
+        Vec3::new(0.0, 0.0, 9.0)
+    );
+    let unknown = write(
+        "unknown.json",
+        json!({"objects": [{"gltf": "lit.gltf", "materials": {"nothing": {"emission": [1, 1, 1]}}}]}),
+    );
+    assert!(load_err(&unknown).contains("nothing"));
+    let both = write(
+        "both.json",
+        json!({"objects": [{"gltf": "lit.gltf", "obj": "lit.obj"}]}),
+    );
+    assert!(load_err(&both).contains("either \"obj\" or \"gltf\""));
+}
