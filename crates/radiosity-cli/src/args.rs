@@ -15,7 +15,7 @@ use radiosity::solve::Stop;
 
 #[derive(Debug, Args)]
 pub struct BakeArgs {
-    /// A .json scene or an .obj file.
+    /// A .json scene, an .obj file or a glTF 2.0 file (.gltf, .glb).
     pub scene: PathBuf,
     /// Output file; the format follows the extension: .glb, .ply or .obj (+ .mtl).
     #[arg(short, long, value_name = "OUT")]
@@ -32,7 +32,7 @@ pub struct BakeArgs {
 
 #[derive(Debug, Args)]
 pub struct RenderArgs {
-    /// A .json scene or an .obj file.
+    /// A .json scene, an .obj file or a glTF 2.0 file (.gltf, .glb).
     pub scene: PathBuf,
     /// Output image: .exr (linear radiance) or .png (tone mapped sRGB).
     #[arg(short, long, value_name = "IMAGE")]

@@ -60,6 +60,28 @@ fn info_describes_every_shipped_scene() {
 }
 
 #[test]
+fn a_gltf_scene_is_described_and_baked_to_gltf() {
+    let scene = "tests/data/gltf/cornell_box_triangles.glb";
+    let o = radiosity(&["info", scene]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    for n in [
+        "8 object(s), 32 polygon(s)",
+        "tall_block",
+        "emission (17.0000, 12.0000, 4.0000)",
+        "warnings   0",
+    ] {
+        assert!(out.contains(n), "missing {n:?} in\n{out}");
+    }
+    let glb = out_dir("gltf_bake").join("cornell.glb");
+    let o = radiosity(&["bake", scene, "-o", s(&glb), "--elements", "300", "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (doc, _, _) = gltf::import(&glb).unwrap();
+    let names: Vec<&str> = doc.meshes().filter_map(|m| m.name()).collect();
+    assert!(names.contains(&"tall_block"), "{names:?}");
+}
+
+#[test]
 fn bad_input_exits_2_with_the_file_named() {
     let o = radiosity(&["info", "scenes/does_not_exist.json"]);
     assert_eq!(o.status.code(), Some(2));

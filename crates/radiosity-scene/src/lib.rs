@@ -1,6 +1,6 @@
-//! The scene description for radiosity, and its loaders: Wavefront OBJ/MTL (through tobj) and
-//! the JSON scene format (through serde_json), with validation that names the file, line or
-//! value at fault.
+//! The scene description for radiosity, and its loaders: Wavefront OBJ/MTL (through tobj),
+//! glTF 2.0 (through gltf) and the JSON scene format (through serde_json), with validation that
+//! names the file, line or value at fault.
 //!
 //! A [`Scene`] is a plain description, like pbrt-v4's scene description: [`Object`]s made of
 //! world-space [`Polygon`]s, [`Material`]s (diffuse reflectance, emitted radiance), [`Light`]s
