@@ -175,12 +175,26 @@ fn add_object(
 ) -> Result<()> {
     let what = format!("objects[{k}]");
     let world_from_object = transform(object.transform.as_ref(), &input.check, &what)?;
-    if let Some(gltf) = &object.gltf {
-        return add_gltf_object(builder, &what, gltf, object, &world_from_object, input);
-    }
-    match (&object.obj, &object.polygons) {
-        (Some(obj), None) => add_obj_object(builder, &what, obj, object, &world_from_object, input),
-        (None, Some(polygons)) => add_inline_object(
+    match (&object.obj, &object.gltf, &object.polygons) {
+        (Some(obj), None, None) => add_file_object(
+            builder,
+            &what,
+            obj,
+            false,
+            object,
+            &world_from_object,
+            input,
+        ),
+        (None, Some(gltf), None) => add_file_object(
+            builder,
+            &what,
+            gltf,
+            true,
+            object,
+            &world_from_object,
+            input,
+        ),
+        (None, None, Some(polygons)) => add_inline_object(
             builder,
             k,
             polygons,
@@ -195,58 +209,33 @@ fn add_object(
     }
 }
 
-/// An `"obj"` object: the file's geometry and materials, then the overrides of its materials.
-fn add_obj_object(
+/// An `"obj"` or (`gltf`) a `"gltf"` object: the file's geometry and materials (and a glTF's
+/// lights and camera, the JSON scene's own camera winning), then the overrides of its materials.
+fn add_file_object(
     builder: &mut SceneBuilder,
     what: &str,
     obj: &str,
+    gltf: bool,
     object: &ObjectSpec,
     world_from_object: &Affine3A,
     input: &Input,
 ) -> Result<()> {
+    let (key, format) = if gltf {
+        ("a \"gltf\"", "glTF")
+    } else {
+        ("an \"obj\"", "OBJ")
+    };
     if object.name.is_some() || object.material.is_some() {
         return Err(input.invalid(format!(
-            "{what}: an \"obj\" object takes its names and materials from the OBJ file; use \"materials\" to override them"
+            "{what}: {key} object takes its names and materials from the {format} file; use \"materials\" to override them"
         )));
     }
-    let ids = crate::obj::load_obj(builder, &resolve(&input.dir, obj), world_from_object)?;
-    override_materials(builder, what, obj, &ids, object, input)
-}
-
-/// A `"gltf"` object: the file's geometry, materials, lights and camera (the JSON scene's own
-/// camera, if it has one, wins), then the overrides of its materials.
-fn add_gltf_object(
-    builder: &mut SceneBuilder,
-    what: &str,
-    gltf: &str,
-    object: &ObjectSpec,
-    world_from_object: &Affine3A,
-    input: &Input,
-) -> Result<()> {
-    if object.obj.is_some() || object.polygons.is_some() {
-        return Err(input.invalid(format!(
-            "{what}: give either \"obj\" or \"gltf\" (a file) or \"polygons\" (inline), exactly one"
-        )));
-    }
-    if object.name.is_some() || object.material.is_some() {
-        return Err(input.invalid(format!(
-            "{what}: a \"gltf\" object takes its names and materials from the glTF file; use \"materials\" to override them"
-        )));
-    }
-    let ids = crate::gltf::load_gltf(builder, &resolve(&input.dir, gltf), world_from_object)?;
-    override_materials(builder, what, gltf, &ids, object, input)
-}
-
-/// Applies an object's `"materials"` overrides to the materials its file defined (`ids`, by
-/// name); a name the file does not define is an error.
-fn override_materials(
-    builder: &mut SceneBuilder,
-    what: &str,
-    obj: &str,
-    ids: &[(String, MaterialId)],
-    object: &ObjectSpec,
-    input: &Input,
-) -> Result<()> {
+    let path = resolve(&input.dir, obj);
+    let ids = if gltf {
+        crate::gltf::load_gltf(builder, &path, world_from_object)?
+    } else {
+        crate::obj::load_obj(builder, &path, world_from_object)?
+    };
     for (name, spec) in &object.materials {
         let matching: Vec<MaterialId> = ids
             .iter()

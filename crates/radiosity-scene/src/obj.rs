@@ -22,9 +22,9 @@ use crate::mtl::{self, MtlFile, strip_comment};
 use crate::warning::Warning;
 use crate::{MaterialId, SourceLocation};
 
-/// Reads a text file: refuses directories, devices, FIFOs and sockets (`/dev/zero` would fill
-/// the memory, a FIFO block for ever), binary data and invalid UTF-8; drops a UTF-8 BOM.
-pub(crate) fn read_text(path: &Path) -> Result<String> {
+/// Reads a file's bytes: refuses directories, devices, FIFOs and sockets (`/dev/zero` would
+/// fill the memory, a FIFO block for ever).
+pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>> {
     if path.is_dir() {
         return Err(Error::NotAFile {
             path: path.to_owned(),
@@ -40,10 +40,13 @@ pub(crate) fn read_text(path: &Path) -> Result<String> {
             "not a regular file (a device, FIFO or socket)",
         )));
     }
-    let bytes = std::fs::read(path).map_err(|source| Error::Io {
-        path: path.to_owned(),
-        source,
-    })?;
+    std::fs::read(path).map_err(io)
+}
+
+/// Reads a text file: refuses what [`read_bytes`] refuses, binary data and invalid UTF-8;
+/// drops a UTF-8 BOM.
+pub(crate) fn read_text(path: &Path) -> Result<String> {
+    let bytes = read_bytes(path)?;
     let line_of = |offset: usize| 1 + bytes[..offset].iter().filter(|&&b| b == b'\n').count();
     let not_text = |offset: usize| Error::NotText {
         at: SourceLocation::new(Arc::from(path), Some(line_of(offset) as u32)),

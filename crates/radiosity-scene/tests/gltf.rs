@@ -566,6 +566,12 @@ fn broken_files_are_errors_naming_the_file_and_the_part() {
         message.contains("dangling.gltf") && message.contains("indices"),
         "{message}"
     );
+    // A node that is its own ancestor.
+    let mut v: Value = serde_json::from_str(&text).unwrap();
+    v["nodes"] = json!([{"children": [1]}, {"mesh": 0, "children": [0]}]);
+    std::fs::write(d.join("cycle.gltf"), v.to_string()).unwrap();
+    let message = load_err(&d.join("cycle.gltf"));
+    assert!(message.contains("cycle.gltf") && message.contains("cycle"), "{message}");
     // Not glTF at all.
     std::fs::write(d.join("text.glb"), "hello").unwrap();
     assert!(load_err(&d.join("text.glb")).contains("text.glb"));

@@ -34,6 +34,10 @@ const SUPPORTED_REQUIRED: [&str; 3] = [
     "KHR_materials_unlit",
 ];
 
+/// The most node visits a file may need: each parent of a shared node visits it again, so a
+/// malformed hierarchy could otherwise take exponential time.
+const MAX_NODE_VISITS: usize = 1 << 20;
+
 /// What the loader needs of a glTF file while it walks the nodes.
 pub(crate) struct GltfFile<'a> {
     pub(crate) path: &'a Path,
@@ -73,6 +77,7 @@ pub(crate) fn load_gltf(
         file: &file,
         used_names: HashSet::new(),
         n_ignored_primitives: 0,
+        n_visits: 0,
         lights: lights::Lights::default(),
     };
     let roots: Vec<gltf::Node<'_>> = match file
@@ -118,7 +123,7 @@ pub(crate) fn load_gltf(
 
 /// Reads, checks and parses the file and its buffers.
 fn open(path: &Path) -> Result<GltfFile<'_>> {
-    let bytes = read_bytes(path)?;
+    let bytes = crate::obj::read_bytes(path)?;
     let gltf_error = |message: String| Error::Gltf {
         path: path.to_owned(),
         message,
@@ -167,26 +172,6 @@ fn open(path: &Path) -> Result<GltfFile<'_>> {
         document: gltf.document,
         buffers,
     })
-}
-
-/// The file's bytes; refuses directories, devices, FIFOs and sockets, as the OBJ loader does.
-fn read_bytes(path: &Path) -> Result<Vec<u8>> {
-    if path.is_dir() {
-        return Err(Error::NotAFile {
-            path: path.to_owned(),
-        });
-    }
-    let io = |source| Error::Io {
-        path: path.to_owned(),
-        source,
-    };
-    if !std::fs::metadata(path).map_err(io)?.is_file() {
-        return Err(io(std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
-            "not a regular file (a device, FIFO or socket)",
-        )));
-    }
-    std::fs::read(path).map_err(io)
 }
 
 /// A binary glTF's 12-byte header: the length it gives must be the file's, at least a header.
@@ -288,6 +273,8 @@ struct Walk<'f, 'p> {
     file: &'f GltfFile<'p>,
     used_names: HashSet<String>,
     n_ignored_primitives: usize,
+    /// Nodes visited so far: a node listed under several parents is visited once per path.
+    n_visits: usize,
     lights: lights::Lights,
 }
 
@@ -306,6 +293,12 @@ impl Walk<'_, '_> {
             return Err(self.file.error(format!(
                 "node {} is its own ancestor (the node hierarchy has a cycle)",
                 node.index()
+            )));
+        }
+        self.n_visits += 1;
+        if self.n_visits > MAX_NODE_VISITS {
+            return Err(self.file.error(format!(
+                "the node hierarchy reaches more than {MAX_NODE_VISITS} nodes (nodes shared by several parents?)"
             )));
         }
         let world_from_node = *world_from_parent
