@@ -539,39 +539,51 @@ fn broken_files_are_errors_naming_the_file_and_the_part() {
         message.contains("nan.gltf") && message.contains("buffer 0") && message.contains("nan.bin"),
         "{message}"
     );
-    // An accessor that runs past its buffer view; a view past its buffer.
-    let text = std::fs::read_to_string(d.join("index.gltf")).unwrap();
-    let mut v: Value = serde_json::from_str(&text).unwrap();
-    v["accessors"][0]["count"] = json!(1000);
-    std::fs::write(d.join("long.gltf"), v.to_string()).unwrap();
-    let message = load_err(&d.join("long.gltf"));
-    assert!(
-        message.contains("accessor 0") && message.contains("buffer view 0"),
-        "{message}"
-    );
-    let mut v: Value = serde_json::from_str(&text).unwrap();
-    v["bufferViews"][1]["byteLength"] = json!(1 << 20);
-    std::fs::write(d.join("view.gltf"), v.to_string()).unwrap();
-    let message = load_err(&d.join("view.gltf"));
-    assert!(
-        message.contains("buffer view 1") && message.contains("runs past"),
-        "{message}"
-    );
-    // A dangling index the gltf crate's validation finds.
-    let mut v: Value = serde_json::from_str(&text).unwrap();
-    v["meshes"][0]["primitives"][0]["indices"] = json!(9);
-    std::fs::write(d.join("dangling.gltf"), v.to_string()).unwrap();
-    let message = load_err(&d.join("dangling.gltf"));
-    assert!(
-        message.contains("dangling.gltf") && message.contains("indices"),
-        "{message}"
-    );
-    // A node that is its own ancestor.
-    let mut v: Value = serde_json::from_str(&text).unwrap();
-    v["nodes"] = json!([{"children": [1]}, {"mesh": 0, "children": [0]}]);
-    std::fs::write(d.join("cycle.gltf"), v.to_string()).unwrap();
-    let message = load_err(&d.join("cycle.gltf"));
-    assert!(message.contains("cycle.gltf") && message.contains("cycle"), "{message}");
+    // The valid file changed in one place each: an accessor that runs past its buffer view, a
+    // view past its buffer, a dangling index (the gltf crate's validation finds it), a node
+    // that is its own ancestor.
+    let mut bin = Bin::default();
+    let json = doc(&mut bin, 0.0, &[0, 1, 2]);
+    let valid = bin.write(&d, "valid", json);
+    Scene::load(&valid).unwrap();
+    let text = std::fs::read_to_string(&valid).unwrap();
+    let cases: [(&str, &str, Value, [&str; 2]); 4] = [
+        (
+            "long",
+            "/accessors/0/count",
+            json!(1000),
+            ["accessor 0", "buffer view 0"],
+        ),
+        (
+            "view",
+            "/bufferViews/1/byteLength",
+            json!(1 << 20),
+            ["buffer view 1", "runs past"],
+        ),
+        (
+            "dangling",
+            "/meshes/0/primitives/0/indices",
+            json!(9),
+            ["indices", "invalid glTF"],
+        ),
+        (
+            "cycle",
+            "/nodes",
+            json!([{"children": [1]}, {"mesh": 0, "children": [0]}]),
+            ["node 0", "cycle"],
+        ),
+    ];
+    for (name, pointer, value, needles) in cases {
+        let mut v: Value = serde_json::from_str(&text).unwrap();
+        *v.pointer_mut(pointer).unwrap() = value;
+        let path = d.join(format!("{name}.gltf"));
+        std::fs::write(&path, v.to_string()).unwrap();
+        let message = load_err(&path);
+        assert!(message.contains(&format!("{name}.gltf")), "{message}");
+        for needle in needles {
+            assert!(message.contains(needle), "{name}: {message}");
+        }
+    }
     // Not glTF at all.
     std::fs::write(d.join("text.glb"), "hello").unwrap();
     assert!(load_err(&d.join("text.glb")).contains("text.glb"));
