@@ -635,6 +635,11 @@ fn a_json_scene_places_a_gltf_overrides_its_materials_and_keeps_its_own_camera()
             "materials": [lamp()],
         }),
     );
+    // A byte-order mark before the JSON, as some Windows tools write, is read past.
+    let mut bom = b"\xEF\xBB\xBF".to_vec();
+    bom.extend(std::fs::read(d.join("lit.gltf")).unwrap());
+    std::fs::write(d.join("bom.gltf"), bom).unwrap();
+    assert_eq!(Scene::load(d.join("bom.gltf")).unwrap().n_polygons(), 2);
     let write = |name: &str, v: Value| {
         std::fs::write(d.join(name), v.to_string()).unwrap();
         d.join(name)

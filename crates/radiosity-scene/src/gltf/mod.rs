@@ -124,12 +124,14 @@ pub(crate) fn load_gltf(
 /// Reads, checks and parses the file and its buffers.
 fn open(path: &Path) -> Result<GltfFile<'_>> {
     let bytes = crate::obj::read_bytes(path)?;
+    // A UTF-8 byte-order mark before a .gltf's JSON, which serde_json refuses.
+    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(&bytes);
     let gltf_error = |message: String| Error::Gltf {
         path: path.to_owned(),
         message,
     };
-    check_glb_header(&bytes).map_err(gltf_error)?;
-    let gltf = gltf::Gltf::from_slice_without_validation(&bytes)
+    check_glb_header(bytes).map_err(gltf_error)?;
+    let gltf = gltf::Gltf::from_slice_without_validation(bytes)
         .map_err(|e| gltf_error(format!("not a valid glTF file: {e}")))?;
     for extension in gltf.document.extensions_required() {
         if !SUPPORTED_REQUIRED.contains(&extension) {
