@@ -142,6 +142,55 @@ fn khronos_box_is_twelve_outward_triangles_of_its_red() {
 }
 
 #[test]
+fn khronos_mesh_primitive_modes_give_its_documented_triangles() {
+    // Seven meshes over one regular hexagon (circumradius 1), one per mode: the triangle list
+    // has 6 triangles, the strip [2, 3, 1, 4, 6, 5] 4, the fan [0, 1, …, 6, 1] 6, each
+    // covering the hexagon; points, lines, line loop and line strip have no area.
+    let modes = repo().join("tests/data/gltf/khronos/MeshPrimitiveModes.gltf");
+    let d = dir("khronos_modes");
+    let scene_json = json!({
+        "objects": [{"gltf": modes.to_str().unwrap()}],
+        "lights": [{"type": "point", "position": [0, 0, 3], "intensity": [1, 1, 1]}]
+    });
+    std::fs::write(d.join("modes.json"), scene_json.to_string()).unwrap();
+    let scene = Scene::load(d.join("modes.json")).unwrap();
+    let counts: Vec<(&str, usize)> = scene
+        .objects
+        .iter()
+        .map(|o| (o.name.as_str(), o.polygons.len()))
+        .collect();
+    assert_eq!(
+        counts,
+        [
+            ("mesh with TRIANGLES", 6),
+            ("mesh with GL_TRIANGLE_STRIP", 4),
+            ("mesh with GL_TRIANGLE_FAN", 6)
+        ]
+    );
+    let hexagon = 6.0 * 0.5 * 0.866 * 1.0;
+    for o in &scene.objects {
+        assert!(
+            (o.area() - hexagon).abs() < 1e-5,
+            "{}: {}",
+            o.name,
+            o.area()
+        );
+        assert!(
+            o.polygons.iter().all(|p| p.normal().z > 0.999),
+            "{}",
+            o.name
+        );
+    }
+    assert_eq!(
+        scene.warnings,
+        [Warning::GltfIgnoredPrimitives {
+            path: modes,
+            count: 4
+        }]
+    );
+}
+
+#[test]
 fn strips_and_fans_give_the_triangles_the_specification_defines() {
     let d = dir("modes");
     let mut bin = Bin::default();
