@@ -8,6 +8,7 @@ use glam::{Affine3A, Vec2, Vec3};
 
 use crate::error::Result;
 use crate::geometry::{self, Prepared};
+use crate::texture::{self, TextureCache};
 use crate::validate;
 use crate::warning::WarningLog;
 use crate::{
@@ -64,6 +65,8 @@ pub struct SceneBuilder {
     /// Every polygon kept so far, as its vertices' bits from the smallest vertex on, so that
     /// exact repeats are found.
     seen: HashSet<Vec<[u32; 3]>>,
+    /// The texture files read so far, each decoded once.
+    pub(crate) textures: TextureCache,
 }
 
 impl SceneBuilder {
@@ -84,6 +87,7 @@ impl SceneBuilder {
             log: WarningLog::default(),
             default_material: None,
             seen: HashSet::new(),
+            textures: TextureCache::default(),
         }
     }
 
@@ -285,6 +289,8 @@ impl SceneBuilder {
     /// [`Scene::warnings`] list what was worked around.
     pub fn build(mut self) -> Result<Scene> {
         self.objects.retain(|o| !o.polygons.is_empty());
+        self.textures.warn(&mut self.log);
+        texture::warn_bright_textures(&self.materials, &mut self.log);
         for m in &self.materials {
             validate::validate_material(m)?;
         }

@@ -14,6 +14,7 @@ use crate::json_spec::{
     CameraSpec, LightSpec, MaterialSpec, MeshSpec, ObjectSpec, ScaleSpec, SceneFile, SolverSpec,
     TransformSpec, Vec3Spec,
 };
+use crate::texture::{Sampler, TextureCache};
 use crate::validate;
 use crate::{
     Camera, Light, Material, MaterialId, MeshSettings, SolverSettings, SourceLocation, Specular,
@@ -159,6 +160,7 @@ fn add_materials(
             &input.check,
             &format!("materials.{name}"),
             &input.dir,
+            &mut builder.textures,
         )?;
         named.insert(name.clone(), builder.material(m));
     }
@@ -224,7 +226,14 @@ fn add_obj_object(
         for id in matching {
             let m = &mut builder.materials[id.index()];
             let field = format!("{what}.materials.{name}");
-            apply(m, spec, &input.check, &field, &input.dir)?;
+            apply(
+                m,
+                spec,
+                &input.check,
+                &field,
+                &input.dir,
+                &mut builder.textures,
+            )?;
             m.source = input.at();
         }
     }
@@ -413,6 +422,7 @@ fn apply(
     check: &Checker,
     what: &str,
     dir: &Path,
+    textures: &mut TextureCache,
 ) -> Result<()> {
     if let Some(r) = spec.reflectance {
         m.reflectance = check.vec3(&format!("{what}.reflectance"), r)?;
@@ -439,10 +449,25 @@ fn apply(
             },
         });
     }
-    if let Some(t) = &spec.texture {
-        m.texture = Some(resolve(dir, t));
-    }
+    apply_textures(m, spec, check, dir, textures);
     Ok(())
+}
+
+/// The material's `"texture"` (its reflectance's) and `"emission_texture"`, read with the
+/// default sampling (repeat, no transform); a file that cannot be read leaves the factor alone.
+fn apply_textures(
+    m: &mut Material,
+    spec: &MaterialSpec,
+    check: &Checker,
+    dir: &Path,
+    textures: &mut TextureCache,
+) {
+    if let Some(t) = &spec.texture {
+        m.reflectance_texture = textures.load(&resolve(dir, t), Sampler::default(), &check.at);
+    }
+    if let Some(t) = &spec.emission_texture {
+        m.emission_texture = textures.load(&resolve(dir, t), Sampler::default(), &check.at);
+    }
 }
 
 fn transform(spec: Option<&TransformSpec>, check: &Checker, what: &str) -> Result<Affine3A> {

@@ -35,6 +35,7 @@ pub(crate) struct MaterialSpec {
     pub(crate) specular: Option<Vec3Spec>,
     pub(crate) shininess: Option<f64>,
     pub(crate) texture: Option<String>,
+    pub(crate) emission_texture: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]

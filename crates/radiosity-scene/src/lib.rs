@@ -36,6 +36,7 @@ mod mtl;
 mod names;
 mod obj;
 mod scene;
+mod texture;
 mod validate;
 mod warning;
 
@@ -49,6 +50,7 @@ pub use scene::{
     PointSource, Polygon, Quality, Rgb, Scene, SolverSettings, SourceLocation, Specular, Texture,
     Wrap,
 };
+pub use texture::MAX_REFLECTANCE;
 pub use warning::Warning;
 
 impl Scene {

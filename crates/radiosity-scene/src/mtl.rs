@@ -5,13 +5,14 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 use crate::builder::SceneBuilder;
 use crate::error::{Error, Result};
 use crate::obj::{parse_floats, read_text};
+use crate::texture::{Sampler, TextureCache};
 use crate::warning::Warning;
-use crate::{Material, MaterialId, SourceLocation, Specular};
+use crate::{Material, MaterialId, SourceLocation, Specular, Wrap};
 
 /// One `mtllib` as tobj asked for it: where it is, the line that named it, its text and what
 /// reading it gave.
@@ -158,7 +159,16 @@ pub(crate) fn strip_comment(line: &str) -> &str {
 /// The file name of a texture statement's arguments: what follows its options (the MTL
 /// format's `-blendu on`, `-bm 0.5`, `-o u [v [w]]`, …), spaces kept.
 fn texture_file_name(args: &str) -> &str {
+    parse_map(args).1
+}
+
+/// A texture statement's options as read here (`-clamp on`, `-o u [v]`, `-s u [v]`; the
+/// others are skipped) and its file name, spaces kept. The format's offset and scale apply in
+/// OBJ's coordinates, `uv · s + o` with v up; they are turned into glTF's (v down).
+fn parse_map(args: &str) -> (Sampler, &str) {
     let mut rest = args.trim_start();
+    let mut clamp = false;
+    let (mut offset, mut scale) = (Vec2::ZERO, Vec2::ONE);
     loop {
         let (word, after) = rest.split_once(char::is_whitespace).unwrap_or((rest, ""));
         // How many arguments the option takes: a fixed count, or up to three numbers.
@@ -167,22 +177,78 @@ fn texture_file_name(args: &str) -> &str {
             | "-imfchan" | "-type" => (1, 0),
             "-mm" => (2, 0),
             "-o" | "-s" | "-t" => (0, 3),
-            _ => return rest.trim_end(),
+            _ => break,
         };
         rest = after.trim_start();
+        if word == "-clamp" {
+            clamp = rest.split_whitespace().next() == Some("on");
+        }
         for _ in 0..fixed {
             rest = rest
                 .split_once(char::is_whitespace)
                 .map_or("", |(_, after)| after.trim_start());
         }
+        let mut values = Vec::new();
         for _ in 0..numbers {
             let (value, after) = rest.split_once(char::is_whitespace).unwrap_or((rest, ""));
-            if value.parse::<f32>().is_err() {
-                break;
+            match value.parse::<f32>() {
+                Ok(x) if x.is_finite() => values.push(x),
+                _ => break,
             }
             rest = after.trim_start();
         }
+        match (word, &values[..]) {
+            ("-o", &[u]) => offset = Vec2::new(u, 0.0),
+            ("-o", &[u, v, ..]) => offset = Vec2::new(u, v),
+            ("-s", &[u]) => scale = Vec2::new(u, 1.0),
+            ("-s", &[u, v, ..]) => scale = Vec2::new(u, v),
+            _ => {}
+        }
     }
+    let sampler = Sampler {
+        wrap: if clamp {
+            Wrap::ClampToEdge
+        } else {
+            Wrap::Repeat
+        },
+        // v_gltf' = 1 − v_obj' = 1 − ((1 − v_gltf)·s + o) = v_gltf·s + (1 − s − o).
+        offset: Vec2::new(offset.x, 1.0 - scale.y - offset.y),
+        scale,
+    };
+    (sampler, rest.trim_end())
+}
+
+/// A material's `map_Kd` and `map_Ke`: each file as written and how it is read.
+#[derive(Debug, Default)]
+struct Maps {
+    reflectance: Option<(String, Sampler)>,
+    emission: Option<(String, Sampler)>,
+}
+
+/// The `map_Kd` and `map_Ke` statements of each material, by name; a later one wins.
+fn texture_maps(text: &str) -> HashMap<String, Maps> {
+    let mut maps: HashMap<String, Maps> = HashMap::new();
+    let mut current: Option<String> = None;
+    for raw in text.split('\n') {
+        let line = strip_comment(raw.trim_end_matches('\r')).trim();
+        let keyword = line.split_whitespace().next().unwrap_or("");
+        let args = &line[keyword.len()..];
+        match (keyword, &current) {
+            ("newmtl", _) => current = Some(args.trim().to_owned()),
+            ("map_Kd" | "map_Ke", Some(name)) => {
+                let (sampler, file) = parse_map(args);
+                let entry = maps.entry(name.clone()).or_default();
+                let slot = if keyword == "map_Kd" {
+                    &mut entry.reflectance
+                } else {
+                    &mut entry.emission
+                };
+                *slot = Some((file.to_owned(), sampler));
+            }
+            _ => {}
+        }
+    }
+    maps
 }
 
 /// The line of each `newmtl`, by material name.
@@ -216,7 +282,13 @@ fn convert_material(
     file: &Arc<Path>,
     line: Option<u32>,
     dir: &Path,
+    maps: Option<&Maps>,
+    textures: &mut TextureCache,
 ) -> Material {
+    let at = SourceLocation::new(file.clone(), line);
+    let mut texture = |map: Option<&(String, Sampler)>| {
+        map.and_then(|(name, sampler)| textures.load(&dir.join(name), *sampler, &at))
+    };
     let rgb = |c: Option<[f32; 3]>, default: f32| c.map(Vec3::from).unwrap_or(Vec3::splat(default));
     let ks = rgb(m.specular, 0.0);
     Material {
@@ -228,10 +300,9 @@ fn convert_material(
             exponent: m.shininess.unwrap_or(1.0),
         }),
         two_sided: false,
-        texture: m.diffuse_texture.as_ref().map(|t| dir.join(t)),
-        reflectance_texture: None,
-        emission_texture: None,
-        source: SourceLocation::new(file.clone(), line),
+        reflectance_texture: texture(maps.and_then(|x| x.reflectance.as_ref())),
+        emission_texture: texture(maps.and_then(|x| x.emission.as_ref())),
+        source: at.clone(),
     }
 }
 
@@ -255,11 +326,20 @@ pub(crate) fn add_materials(
                     });
                 }
                 let lines = newmtl_lines(&mtl.text);
+                let maps = texture_maps(&mtl.text);
                 let mtl_file: Arc<Path> = Arc::from(mtl.path.as_path());
                 let mtl_dir = mtl.path.parent().unwrap_or(Path::new(""));
                 for m in &mats {
                     let line = lines.get(&m.name).copied();
-                    let id = builder.material(convert_material(m, &mtl_file, line, mtl_dir));
+                    let material = convert_material(
+                        m,
+                        &mtl_file,
+                        line,
+                        mtl_dir,
+                        maps.get(&m.name),
+                        &mut builder.textures,
+                    );
+                    let id = builder.material(material);
                     ids.push((m.name.clone(), id));
                 }
             }

@@ -14,7 +14,7 @@ use std::collections::HashMap;
 use std::path::Path;
 use std::sync::Arc;
 
-use glam::{Affine3A, Vec3};
+use glam::{Affine3A, Vec2, Vec3};
 
 use crate::builder::{RawPolygon, SceneBuilder};
 use crate::error::{Error, Result};
@@ -67,6 +67,8 @@ struct FaceRecord {
     usemtl: Option<u32>,
     smoothing_group: u32,
     has_normals: bool,
+    /// Whether every corner has a texture coordinate (`v/vt` or `v/vt/vn`).
+    has_uvs: bool,
 }
 
 /// The pre-scan's findings.
@@ -329,9 +331,11 @@ impl Scanner<'_> {
     /// `f v v v ...`: every corner in range; recorded if it has three corners or more.
     fn face(&mut self, line: &str, line_no: u32) -> Result<Cleaned> {
         let mut n_corners = 0;
-        let mut has_normals = true;
+        let (mut has_uvs, mut has_normals) = (true, true);
         for token in line.split_whitespace().skip(1) {
-            has_normals &= self.corner(token, line_no)?;
+            let (uv, normal) = self.corner(token, line_no)?;
+            has_uvs &= uv;
+            has_normals &= normal;
             n_corners += 1;
         }
         if n_corners < 3 {
@@ -353,14 +357,16 @@ impl Scanner<'_> {
             usemtl: self.usemtl,
             smoothing_group: self.smoothing_group,
             has_normals,
+            has_uvs,
         });
         Ok(Cleaned::Same)
     }
 
-    /// One `v`, `v/vt`, `v//vn` or `v/vt/vn` corner: whether it has a normal.
-    fn corner(&self, token: &str, line_no: u32) -> Result<bool> {
+    /// One `v`, `v/vt`, `v//vn` or `v/vt/vn` corner: whether it has a texture coordinate and
+    /// whether it has a normal.
+    fn corner(&self, token: &str, line_no: u32) -> Result<(bool, bool)> {
         let mut parts = token.split('/');
-        let mut has_normal = true;
+        let (mut has_uv, mut has_normal) = (true, true);
         let kinds: [(&'static str, usize); 3] = [
             ("vertex", self.n_v),
             ("texture coordinate", self.n_vt),
@@ -369,7 +375,9 @@ impl Scanner<'_> {
         for (slot, (kind, count)) in kinds.into_iter().enumerate() {
             match parts.next() {
                 Some("") if slot > 0 => {
-                    if slot == 2 {
+                    if slot == 1 {
+                        has_uv = false;
+                    } else {
                         has_normal = false;
                     }
                 }
@@ -400,7 +408,9 @@ impl Scanner<'_> {
                             self.syntax(line_no, format!("face: empty vertex reference '{token}'"))
                         );
                     }
-                    if slot == 2 {
+                    if slot == 1 {
+                        has_uv = false;
+                    } else {
                         has_normal = false;
                     }
                 }
@@ -412,7 +422,7 @@ impl Scanner<'_> {
                 format!("face: '{token}' has more than three '/'-separated parts"),
             ));
         }
-        Ok(has_normal)
+        Ok((has_uv, has_normal))
     }
 
     /// A line, point or face of fewer than three corners: counted, and left out for tobj.
@@ -516,6 +526,7 @@ fn add_faces(
     let mut faces_in_object: HashMap<u32, usize> = HashMap::new();
     let mut corners: Vec<Vec3> = Vec::new();
     let mut normals: Vec<Vec3> = Vec::new();
+    let mut uvs: Vec<Vec2> = Vec::new();
     for model in models {
         let mesh = &model.mesh;
         let n_faces = if mesh.face_arities.is_empty() {
@@ -524,6 +535,7 @@ fn add_faces(
             mesh.face_arities.len()
         };
         let mesh_has_normals = mesh.normal_indices.len() == mesh.indices.len();
+        let mesh_has_uvs = mesh.texcoord_indices.len() == mesh.indices.len();
         let mut start = 0usize;
         for f in 0..n_faces {
             let arity = if mesh.face_arities.is_empty() {
@@ -543,6 +555,15 @@ fn add_faces(
                 corners.push(Vec3::from_slice(&mesh.positions[i..i + 3]));
             }
             let use_normals = record.has_normals && mesh_has_normals;
+            let use_uvs = record.has_uvs && mesh_has_uvs;
+            if use_uvs {
+                uvs.clear();
+                for &i in &mesh.texcoord_indices[range.clone()] {
+                    let i = i as usize * 2;
+                    // OBJ's v runs up from the image's bottom row, glTF's down from its top.
+                    uvs.push(Vec2::new(mesh.texcoords[i], 1.0 - mesh.texcoords[i + 1]));
+                }
+            }
             if use_normals {
                 normals.clear();
                 for &i in &mesh.normal_indices[range] {
@@ -556,7 +577,7 @@ fn add_faces(
             let raw = RawPolygon {
                 vertices: &corners,
                 normals: use_normals.then_some(normals.as_slice()),
-                uvs: None,
+                uvs: use_uvs.then_some(uvs.as_slice()),
                 material,
                 smoothing_group: record.smoothing_group,
                 source: at,

@@ -70,9 +70,6 @@ pub struct Material {
     /// Whether the back face reflects and emits like the front. One-sided surfaces still block
     /// light from behind.
     pub two_sided: bool,
-    /// Diffuse texture (`map_Kd`), resolved against the file that named it. Kept for later use;
-    /// the solver uses `reflectance`.
-    pub texture: Option<PathBuf>,
     /// The reflectance's texture: an element's reflectance is `reflectance` times the texture's
     /// mean over the element (through its polygon's [`Polygon::uvs`]).
     pub reflectance_texture: Option<Arc<Texture>>,
@@ -94,7 +91,6 @@ impl Material {
             emission: Vec3::ZERO,
             specular: None,
             two_sided: false,
-            texture: None,
             reflectance_texture: None,
             emission_texture: None,
             source: SourceLocation::named(""),
@@ -163,6 +159,11 @@ pub struct Texture {
     pub wrap_u: Wrap,
     /// Wrapping along v.
     pub wrap_v: Wrap,
+    /// Added to the scaled texture coordinates: the texture is read at `uv · scale + offset`
+    /// (glTF's convention; an MTL map's `-o`). Default 0.
+    pub offset: Vec2,
+    /// Multiplies the texture coordinates (an MTL map's `-s`). Default 1.
+    pub scale: Vec2,
 }
 
 impl Texture {
@@ -180,7 +181,9 @@ impl Texture {
         if n == 0 || !(1..=4).contains(&channels) || data.len() != n.checked_mul(channels)? {
             return None;
         }
-        let lut: Vec<f32> = (0..=255u8).map(srgb_to_linear).collect();
+        let lut: Vec<f32> = (0..=255u8)
+            .map(|v| srgb_to_linear(f64::from(v) / 255.0))
+            .collect();
         let texels = data
             .chunks_exact(channels)
             .map(|t| match channels {
@@ -195,13 +198,14 @@ impl Texture {
             texels,
             wrap_u: Wrap::Repeat,
             wrap_v: Wrap::Repeat,
+            offset: Vec2::ZERO,
+            scale: Vec2::ONE,
         })
     }
 }
 
-/// The sRGB transfer function's inverse (IEC 61966-2-1) for one 8-bit value.
-fn srgb_to_linear(value: u8) -> f32 {
-    let c = f64::from(value) / 255.0;
+/// The sRGB transfer function's inverse (IEC 61966-2-1) for one encoded value in [0, 1].
+pub(crate) fn srgb_to_linear(c: f64) -> f32 {
     let linear = if c <= 0.04045 {
         c / 12.92
     } else {

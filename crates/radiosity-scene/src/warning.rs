@@ -67,6 +67,22 @@ pub enum Warning {
         /// The first one.
         first: SourceLocation,
     },
+    /// Texture files (`map_Kd`, `map_Ke`, a JSON material's textures) that could not be read
+    /// or decoded; their materials use the factor alone (`Kd`, `Ke`) as if untextured.
+    MissingTextures {
+        /// Each file as resolved, with why it could not be used.
+        files: Vec<(PathBuf, String)>,
+        /// The material that named the first of them.
+        first: SourceLocation,
+    },
+    /// Materials whose reflectance times their texture's brightest texel reaches 1 in some
+    /// channel: where it does, an element's reflectance is clamped just below 1.
+    ReflectanceClamped {
+        /// The materials' names.
+        materials: Vec<String>,
+        /// The first one's definition.
+        first: SourceLocation,
+    },
 }
 
 impl fmt::Display for Warning {
@@ -106,6 +122,33 @@ impl fmt::Display for Warning {
             Warning::IgnoredLinesAndPoints { count, first } => write!(
                 f,
                 "{first}: ignored {count} line(s), point(s) or face(s) with fewer than 3 vertices (first here)"
+            ),
+            Warning::MissingTextures { files, first } => {
+                // A level exported without its textures names hundreds: the first few say enough.
+                const SHOWN: usize = 5;
+                let mut list: Vec<String> = files
+                    .iter()
+                    .take(SHOWN)
+                    .map(|(path, reason)| format!("{} ({reason})", path.display()))
+                    .collect();
+                if files.len() > SHOWN {
+                    list.push(format!("and {} more", files.len() - SHOWN));
+                }
+                write!(
+                    f,
+                    "{first}: {} texture file(s) could not be read; their materials use the factor alone: {}",
+                    files.len(),
+                    list.join(", ")
+                )
+            }
+            Warning::ReflectanceClamped { materials, first } => write!(
+                f,
+                "{first}: reflectance times texture reaches 1 in material(s) {}; clamped below 1 where it does",
+                materials
+                    .iter()
+                    .map(|m| format!("'{m}'"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ),
         }
     }

@@ -194,7 +194,14 @@ fn published_mtl_statements_and_comments_read_as_their_tools_mean_them() {
     // Trailing comments on OBJ and MTL lines, `Ka`, `Ni`, `d -halo`, `Tr`, `illum`, and a
     // texture map's options before a file name with a space and a `#` in it.
     let s = load("trailing_comments.obj");
-    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    // The map's file does not exist: one warning naming it, and the factor alone.
+    assert!(
+        matches!(&s.warnings[..], [Warning::MissingTextures { files, first }]
+            if files.len() == 1 && files[0].0.ends_with("red tiles#2.png")
+                && first.file.ends_with("trailing_comments.mtl")),
+        "{:?}",
+        s.warnings
+    );
     assert_eq!(s.objects[0].name, "square");
     assert_eq!(s.n_polygons(), 2);
     assert!((s.total_area() - 2.0).abs() < 1e-6);
@@ -207,12 +214,7 @@ fn published_mtl_statements_and_comments_read_as_their_tools_mean_them() {
     );
     assert_eq!(m.reflectance, Vec3::new(0.63, 0.065, 0.05));
     assert!(m.specular.is_none());
-    let texture = m.texture.as_ref().expect("map_Kd is kept");
-    assert!(
-        texture.ends_with("red tiles#2.png"),
-        "{}",
-        texture.display()
-    );
+    assert!(m.reflectance_texture.is_none());
 
     // An exporter's absolute path to an MTL that sits beside the OBJ: read, with a warning.
     let s = load("elsewhere.obj");

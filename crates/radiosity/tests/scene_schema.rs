@@ -174,7 +174,8 @@ fn check(value: &Value) -> Result<(), String> {
 const EVERY_KEY: &str = r#"{
     "$schema": "scene.schema.json",
     "materials": {"m": {"reflectance": [0.5, 0.5, 0.5], "emission": [1, 1, 1], "two_sided": true,
-                        "specular": [0.2, 0.2, 0.2], "shininess": 10, "texture": "wood.png"}},
+                        "specular": [0.2, 0.2, 0.2], "shininess": 10, "texture": "wood.png",
+                        "emission_texture": "glow.png"}},
     "objects": [
         {"obj": "lit.obj", "transform": {"translate": [1, 0, 0], "rotate_deg": [0, 10, 0], "scale": [1, 2, 1]},
          "materials": {"lamp": {"emission": [2, 2, 2]}}},
