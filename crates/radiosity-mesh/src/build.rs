@@ -9,6 +9,7 @@ use crate::error::{Error, Result};
 use crate::ids::{ElementId, PatchId, VertexId};
 use crate::mesh::Mesh;
 use crate::sizes::{Divisions, MeshEstimate, MeshSizes, piece_counts};
+use crate::texture::{self, Texturing};
 use crate::topology::{NONE, Piece, Topology};
 
 /// Welds a scene's polygons once, then resolves sizes, estimates and builds meshes from it.
@@ -295,6 +296,11 @@ fn build(scene: &Scene, topo: &Topology, sizes: &MeshSizes, estimate: &MeshEstim
         polygon_edge_welded: topo.slot_welded.clone(),
         midpoints: Default::default(),
         split_endpoint: Vec::new(),
+        texturing: Texturing::new(
+            scene,
+            texture::textured_inputs(scene).as_deref(),
+            &topo.polygons,
+        ),
     };
     mesh.patch_leaf_offsets.push(0);
 
@@ -317,6 +323,9 @@ fn build(scene: &Scene, topo: &Topology, sizes: &MeshSizes, estimate: &MeshEstim
             first_patch,
             polygon_geometry(&corners).1,
         );
+        if mesh.texturing.is_textured(piece.polygon) {
+            texture_elements(&mut mesh, first_element, first_patch);
+        }
     }
     debug_assert_eq!(mesh.element_areas.len(), n_elements);
     debug_assert_eq!(mesh.positions.len(), n_vertices);
@@ -350,6 +359,36 @@ pub(crate) fn conserve_area(mesh: &mut Mesh, first_element: usize, first_patch: 
             .iter()
             .map(|&x| f64::from(x))
             .sum::<f64>() as f32;
+    }
+}
+
+/// Sets the textured reflectance and emission of the elements from `first_element` on, and of
+/// the patches from `first_patch` on to their elements' area-weighted means.
+fn texture_elements(mesh: &mut Mesh, first_element: usize, first_patch: usize) {
+    for e in first_element..mesh.element_areas.len() {
+        let v = mesh.element_vertices(ElementId(e as u32));
+        let corners: Vec<Vec3> = v.iter().map(|x| mesh.positions[x.index()]).collect();
+        if let Some((rho, le)) = mesh
+            .texturing
+            .element_values(mesh.element_polygon[e], &corners)
+        {
+            mesh.element_reflectance[e] = rho;
+            mesh.element_emission[e] = le;
+        }
+    }
+    for p in first_patch..mesh.patch_areas.len() {
+        let range = mesh.patch_leaf_offsets[p] as usize..mesh.patch_leaf_offsets[p + 1] as usize;
+        let (mut rho, mut le, mut area) = (DVec3::ZERO, DVec3::ZERO, 0.0);
+        for e in range {
+            let a = f64::from(mesh.element_areas[e]);
+            rho += mesh.element_reflectance[e].as_dvec3() * a;
+            le += mesh.element_emission[e].as_dvec3() * a;
+            area += a;
+        }
+        if area > 0.0 {
+            mesh.patch_reflectance[p] = (rho / area).as_vec3();
+            mesh.patch_emission[p] = (le / area).as_vec3();
+        }
     }
 }
 

@@ -16,6 +16,24 @@
 //! 1988, and keeps the display triangulation free of T-vertices (Baum, Mann, Smith & Winget
 //! 1991, "Making radiosity usable").
 //!
+//! Textured materials ([`Material::reflectance_texture`](radiosity_scene::Material::reflectance_texture)
+//! and `emission_texture`) give each element the material's factor times the texture's area
+//! average over the element, reflectance clamped below 1
+//! ([`MAX_REFLECTANCE`](radiosity_scene::MAX_REFLECTANCE)), and each patch the area-weighted
+//! mean of its elements'. A point's texture coordinates are its polygon's per-vertex uvs
+//! interpolated barycentrically over the fan of triangles from vertex 0 (the triangles the
+//! display draws). The average is the midpoint rule over a regular subdivision of each of the
+//! element's triangles into k² equal sub-triangles, the texture filtered bilinearly at their
+//! centroids, with k growing with the triangle's footprint in texels (about four samples per
+//! texel, k from 4 to 32): this integrates the piecewise-bilinear texture to well under a
+//! percent for the footprints radiosity elements have, in time proportional to the texels
+//! covered, and stays a stratified estimate of the mean beyond the cap (over about 256 texels per
+//! triangle). A summed-area table would be exact at any footprint for box-filtered texels, but
+//! not for the bilinear filtering glTF viewers and path tracers apply. Refined children take
+//! their own averages, scaled so that they add up to their parent's (the energy books stay
+//! exact); two triangles of a textured material are merged into a quad only when one affine uv
+//! map fits both. Untextured materials mesh exactly as before.
+//!
 //! Main types:
 //! - [`Mesher`] welds a [`Scene`](radiosity_scene::Scene) once, resolves [`MeshSizes`] from
 //!   its [`MeshSettings`](radiosity_scene::MeshSettings), [estimates](Mesher::estimate) the
@@ -87,6 +105,7 @@ mod merge;
 mod mesh;
 mod refine;
 mod sizes;
+mod texture;
 mod topology;
 mod validate;
 

@@ -18,10 +18,15 @@ use crate::topology::{COPLANAR_COS, NONE, PolygonInfo, Slots};
 /// is as well shaped as the triangles' were.
 const MIN_CORNER_SINE: f64 = 0.17;
 
-/// Merges pairs of triangles of one object that share a welded edge, lie in one plane and form
-/// a well-shaped convex quad. Returns the new slots (scene order: a quad stands where its first
-/// triangle stood) and the welded partner of each new slot.
-pub(crate) fn quads_from_triangle_pairs(slots: Slots, partner: Vec<u32>) -> (Slots, Vec<u32>) {
+/// Merges pairs of triangles of one object that share a welded edge, lie in one plane, form
+/// a well-shaped convex quad and that `allowed` accepts (a textured pair: one uv map). Returns
+/// the new slots (scene order: a quad stands where its first triangle stood) and the welded
+/// partner of each new slot.
+pub(crate) fn quads_from_triangle_pairs(
+    slots: Slots,
+    partner: Vec<u32>,
+    allowed: &dyn Fn(&PolygonInfo, &PolygonInfo) -> bool,
+) -> (Slots, Vec<u32>) {
     let mut candidates: Vec<(f64, u32)> = Vec::new();
     for (s, &t) in partner.iter().enumerate() {
         if t == NONE || (t as usize) < s {
@@ -33,6 +38,7 @@ pub(crate) fn quads_from_triangle_pairs(slots: Slots, partner: Vec<u32>) -> (Slo
             || q.n_corners != 3
             || p.object != q.object
             || p.normal.dot(q.normal) < COPLANAR_COS
+            || !allowed(p, q)
         {
             continue;
         }

@@ -9,6 +9,7 @@ use radiosity_scene::{MaterialId, Rgb};
 
 use crate::ids::{ElementId, PatchId, VertexId};
 use crate::sizes::MeshSizes;
+use crate::texture::Texturing;
 
 /// A scene meshed into patches (shooters) and elements (receivers).
 ///
@@ -74,6 +75,8 @@ pub struct Mesh {
     /// Per vertex: whether it ends some split edge. The display looks an edge up in
     /// `midpoints` only when both its ends are marked, which skips almost every lookup.
     pub(crate) split_endpoint: Vec<bool>,
+    /// The textured polygons' factors, textures and uv maps (empty if none is textured).
+    pub(crate) texturing: Texturing,
 }
 
 /// Heap bytes per element: the per-element arrays plus the leaf list.

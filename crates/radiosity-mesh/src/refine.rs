@@ -2,11 +2,13 @@
 //! midpoints with the neighbours across each edge.
 
 use glam::Vec3;
+use radiosity_scene::Rgb;
 
 use crate::build::polygon_geometry;
 use crate::error::{Error, Result};
 use crate::ids::{ElementId, VertexId};
 use crate::mesh::{Mesh, edge_key};
+use crate::texture::Texturing;
 
 /// What one call to [`Mesh::refine`] did.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
@@ -208,7 +210,37 @@ impl Mesh {
             self.element_level.push(self.element_level[i] + 1);
         }
         self.element_first_child[i] = first;
+        if self.texturing.is_textured(self.element_polygon[i]) {
+            self.texture_children(e, first);
+        }
         first
+    }
+
+    /// Gives the four children of `parent` from `first` on their own texture averages, scaled
+    /// to add up to the parent's.
+    fn texture_children(&mut self, parent: ElementId, first: ElementId) {
+        let polygon = self.element_polygon[parent.index()];
+        let mut children: [(Rgb, Rgb, f64); 4] = [(Vec3::ZERO, Vec3::ZERO, 0.0); 4];
+        for (k, child) in children.iter_mut().enumerate() {
+            let c = ElementId(first.0 + k as u32);
+            let corners: Vec<Vec3> = self
+                .element_vertices(c)
+                .iter()
+                .map(|v| self.positions[v.index()])
+                .collect();
+            let area = f64::from(self.element_areas[c.index()]);
+            *child = match self.texturing.element_values(polygon, &corners) {
+                Some((rho, le)) => (rho, le, area),
+                None => return,
+            };
+        }
+        let p = parent.index();
+        let values = (self.element_reflectance[p], self.element_emission[p]);
+        Texturing::conserve(values, f64::from(self.element_areas[p]), &mut children);
+        for (k, (rho, le, _)) in children.into_iter().enumerate() {
+            self.element_reflectance[first.index() + k] = rho;
+            self.element_emission[first.index() + k] = le;
+        }
     }
 
     /// Rebuilds the patch → leaves table (a counting sort by patch, ids ascending).

@@ -16,6 +16,7 @@ use radiosity_scene::{MaterialId, Scene};
 
 use crate::error::{Error, Result};
 use crate::merge;
+use crate::texture;
 use radiosity_geom::UnionFind;
 
 /// Corner welding tolerance, relative to the diagonal of the scene's bounding box. Corners of
@@ -112,7 +113,10 @@ impl Topology {
         let total_area = slots.polygons.iter().map(|p| p.area).sum();
         let slot_point = match_points(scene, &slots);
         let partner = pair_edges(&slots, &slot_point, smooth_cos);
-        let (slots, partner) = merge::quads_from_triangle_pairs(slots, partner);
+        let inputs = texture::textured_inputs(scene);
+        let allowed =
+            |p: &PolygonInfo, q: &PolygonInfo| texture::one_uv_map(scene, inputs.as_deref(), p, q);
+        let (slots, partner) = merge::quads_from_triangle_pairs(slots, partner, &allowed);
         let mut corners = join_corners(&slots, &partner);
         let (mut edges, slot_edge) = edge_groups(&slots, &partner, &corners.slot_vertex);
         let pieces = pieces(&slots, &mut corners, &mut edges, &slot_edge);
