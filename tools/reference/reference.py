@@ -56,7 +56,107 @@ def parse_mtl(path):
                 if len(vals) == 1:
                     vals = vals * 3
                 mats[cur]["reflectance" if tok[0] == "Kd" else "emission"] = vals
+            elif cur is not None and tok[0] == "map_Kd":
+                mats[cur]["texture"] = parse_map(line.strip()[len("map_Kd"):], os.path.dirname(path))
     return mats
+
+
+def parse_map(args, base):
+    """A map statement's options and file -> {"file", "clamp", "scale", "offset"}: `-clamp on`,
+    `-s u [v [w]]` and `-o u [v [w]]` (uv' = uv * s + o in OBJ's coordinates, v up); the file
+    name is what follows the options."""
+    tok = args.split()
+    tex = {"clamp": False, "scale": [1.0, 1.0], "offset": [0.0, 0.0]}
+    i = 0
+    while i < len(tok) and tok[i].startswith("-"):
+        opt = tok[i]
+        i += 1
+        if opt == "-clamp":
+            tex["clamp"] = tok[i] == "on"
+            i += 1
+        elif opt in ("-s", "-o"):
+            vals = []
+            while i < len(tok) and len(vals) < 3:
+                try:
+                    vals.append(float(tok[i]))
+                except ValueError:
+                    break
+                i += 1
+            default = 1.0 if opt == "-s" else 0.0
+            vals = (vals + [default, default])[:2]
+            tex["scale" if opt == "-s" else "offset"] = vals
+        else:
+            raise ValueError(f"texture option {opt} is not supported by the reference script")
+    tex["file"] = os.path.join(base, " ".join(tok[i:]))
+    return tex
+
+
+def parse_obj_uvs(path):
+    """The texture coordinates of an OBJ file's faces, in parse_obj's order: per (object,
+    material) group, per face an (n,2) array of (u, v) as the file writes them (v up), or None
+    for a face without them."""
+    stem = os.path.splitext(os.path.basename(path))[0]
+    vts, groups, order = [], {}, []
+    name, mtl, n_unnamed = None, None, 0
+    with open(path, encoding="utf-8-sig") as f:
+        for line in f:
+            tok = line.split()
+            if not tok or tok[0].startswith("#"):
+                continue
+            if tok[0] == "vt":
+                vts.append([float(x) for x in (tok[1:3] + ["0"])[:2]])
+            elif tok[0] in ("o", "g"):
+                name = line.strip()[1:].strip() or None
+            elif tok[0] == "usemtl":
+                mtl = line.strip()[len("usemtl"):].strip()
+            elif tok[0] == "f":
+                if len(tok) < 4:
+                    continue
+                parts = [c.split("/") for c in tok[1:]]
+                uv = None
+                if all(len(c) > 1 and c[1] for c in parts):
+                    idx = [int(c[1]) for c in parts]
+                    uv = np.array([vts[i - 1 if i > 0 else len(vts) + i] for i in idx], dtype=np.float64)
+                if name is None:
+                    n_unnamed += 1
+                    name = f"{stem}_{n_unnamed}"
+                append_group(groups, order, (name, mtl), uv)
+    return [groups[k] for k in order]
+
+
+def append_group(groups, order, key, item):
+    """Appends `item` to the group `key` of `groups`, recording new keys in `order`."""
+    if key not in groups:
+        groups[key] = []
+        order.append(key)
+    groups[key].append(item)
+
+
+def texture_uvs(polys, uvs, mat):
+    """Per triangle (fan from vertex 0, as `triangulate` gives it for planar convex polygons)
+    the texture coordinates Mitsuba's bitmap reads: the map's `uv * s + o` in OBJ's
+    coordinates, then v flipped (Mitsuba's bitmap, like glTF, has v = 0 at the image's top
+    row). None unless the material is textured and every face has coordinates."""
+    tex = mat.get("texture")
+    if tex is None or any(uv is None for uv in uvs):
+        return None
+    out = []
+    for p, uv in zip(polys, uvs):
+        t = uv * np.array(tex["scale"]) + np.array(tex["offset"])
+        t[:, 1] = 1.0 - t[:, 1]
+        out += [[t[i] for i in tri] for tri in triangulate(p)]
+    return np.array(out)
+
+
+def texture_bitmap(tex, factor):
+    """Mitsuba's `bitmap` texture of a map: the image decoded by Mitsuba from sRGB to linear,
+    times the material's factor (Kd), filtered bilinearly, repeating unless `-clamp on`."""
+    import mitsuba as mi
+
+    bitmap = mi.Bitmap(tex["file"]).convert(mi.Bitmap.PixelFormat.RGB, mi.Struct.Type.Float32, srgb_gamma=False)
+    linear = np.array(bitmap, dtype=np.float64) * np.array(factor, dtype=np.float64)
+    return {"type": "bitmap", "bitmap": mi.Bitmap(linear.astype(np.float32)), "raw": True,
+            "filter_type": "bilinear", "wrap_mode": "clamp" if tex["clamp"] else "repeat"}
 
 
 def parse_obj(path):
@@ -93,11 +193,7 @@ def parse_obj(path):
                 if name is None:
                     n_unnamed += 1
                     name = f"{stem}_{n_unnamed}"
-                key = (name, mtl)
-                if key not in groups:
-                    groups[key] = []
-                    order.append(key)
-                groups[key].append(np.array([verts[i] for i in idx], dtype=np.float64))
+                append_group(groups, order, (name, mtl), np.array([verts[i] for i in idx], dtype=np.float64))
     return [(k[0], k[1], groups[k]) for k in order], mats
 
 
@@ -168,20 +264,25 @@ def load_scene(path):
                 mats[name] = {**mats[name], **over}
             parts = [(n, mats.get(m, {"reflectance": [0.5] * 3, "emission": [0.0] * 3, "two_sided": False}), polys)
                      for n, m, polys in groups]
+            group_uvs = parse_obj_uvs(os.path.join(base, o["obj"]))
         else:
             polys = [np.array(p, dtype=np.float64) for p in o["polygons"]]
             parts = [(o.get("name", f"object{k}"), top_mats[o["material"]], polys)]
-        for name, mat, polys in parts:
+            group_uvs = [[None] * len(polys)]
+        for (name, mat, polys), uvs in zip(parts, group_uvs):
             out = []
             for p in polys:
                 p = (np.c_[p, np.ones(len(p))] @ xf.T)[:, :3]
                 if mirror:
                     p = p[::-1]
                 out.append(p)
+            if mirror:
+                uvs = [None if uv is None else uv[::-1] for uv in uvs]
             tris = [(k, [p[i] for i in t]) for k, p in enumerate(out) for t in triangulate(p)]
             objects.setdefault(name, []).append({"material": mat, "polygons": out,
                                                  "triangles": np.array([t for _, t in tris]),
-                                                 "tri_poly": np.array([k for k, _ in tris])})
+                                                 "tri_poly": np.array([k for k, _ in tris]),
+                                                 "tri_uvs": texture_uvs(out, uvs, mat)})
     cam = doc.get("camera")
     if cam is None:
         raise ValueError("the reference needs an explicit camera in the scene")
@@ -206,15 +307,21 @@ def build_mitsuba(scene, tmpdir, width, height):
     for name, parts in scene["objects"].items():
         for part in parts:
             tris = part["triangles"].astype(np.float32)
-            mesh = mi.Mesh(f"{name}_{n}", len(tris) * 3, len(tris), has_vertex_normals=False)
+            uvs = part.get("tri_uvs")
+            mesh = mi.Mesh(f"{name}_{n}", len(tris) * 3, len(tris), has_vertex_normals=False,
+                           has_vertex_texcoords=uvs is not None)
             params = mi.traverse(mesh)
             params["vertex_positions"] = mi.Float(tris.reshape(-1))
             params["faces"] = mi.UInt32(np.arange(len(tris) * 3, dtype=np.uint32))
+            if uvs is not None:
+                params["vertex_texcoords"] = mi.Float(uvs.astype(np.float32).reshape(-1))
             params.update()
             ply = os.path.join(tmpdir, f"shape{n}.ply")
             mesh.write_ply(ply)
             mat = part["material"]
             bsdf = {"type": "diffuse", "reflectance": {"type": "rgb", "value": list(map(float, mat["reflectance"]))}}
+            if uvs is not None:
+                bsdf["reflectance"] = texture_bitmap(mat["texture"], mat["reflectance"])
             if mat.get("two_sided"):
                 bsdf = {"type": "twosided", "material": bsdf}
             shape = {"type": "ply", "filename": ply, "face_normals": True, "bsdf": bsdf}
@@ -341,13 +448,16 @@ def distance_to_boundary(p, poly):
     return best
 
 
-def pick_points(scene, mscene, integrator, n_points, n_candidates, radius, spp_probe, seed, slope=0.05, tolerance=0.02):
+def pick_points(scene, mscene, integrator, n_points, n_candidates, radius, spp_probe, seed, slope=0.05, tolerance=0.02,
+                per_channel=False):
     """Candidates uniform on each object; keep those at least `radius` from their polygon's
     edges, not in the dark (radiance at least a tenth of the object's mean), and whose radiance
     (full path tracing, spp_probe paths per probe) at six points on a ring of that radius stays
     within `slope` of the centre's and whose opposite pairs average to within `tolerance` of it
     (each plus twice the noise of the difference), so that no shadow boundary or steep gradient
-    is near; then take them round-robin over objects."""
+    is near; then take them round-robin over objects. The radiance tested is the sum of the
+    channels, or with `per_channel` each channel on its own (a texture's colours may change
+    where the sum does not)."""
     rng = np.random.default_rng(seed)
     eps = 2e-5 * scene["diagonal"]
     accepted = {}
@@ -365,27 +475,17 @@ def pick_points(scene, mscene, integrator, n_points, n_candidates, radius, spp_p
         probes = [pos] + [pos + radius * (math.cos(a) * t1 + math.sin(a) * t2) for a in np.arange(6) * math.pi / 3]
         P = np.concatenate(probes)
         N = np.tile(nrm, (7, 1))
-        lum = np.zeros((len(P), 2))
+        signals = [lambda L, c=c: L[:, c] for c in range(3)] if per_channel else [lambda L: L.sum(-1)]
+        lums = np.zeros((len(signals), len(P), 2))
         chunk = max(1, (1 << 22) // spp_probe)
         for c in range(0, len(P), chunk):
             Pr, Nr = np.repeat(P[c:c + chunk], spp_probe, 0), np.repeat(N[c:c + chunk], spp_probe, 0)
             L, _ = trace_back(mscene, integrator, Pr, Nr, eps, seed + 7919 * (k + 1) + c)
-            y = L.sum(-1).reshape(-1, spp_probe)
-            lum[c:c + chunk, 0] = y.mean(1)
-            lum[c:c + chunk, 1] = y.std(1, ddof=1) / math.sqrt(spp_probe)
-        lum = lum.reshape(7, len(pos), 2)
-        centre, ring = lum[0], lum[1:]
-        # Slope: no ring point differs from the centre by more than `slope`; curvature: the mean
-        # of each opposite pair is within `tolerance` of the centre (a linear ramp passes, a
-        # shadow edge or a kink does not). Both less twice the noise of the difference.
-        noise1 = np.sqrt(centre[None, :, 1] ** 2 + ring[:, :, 1] ** 2)
-        dev1 = np.abs(ring[:, :, 0] - centre[None, :, 0]) - 2 * noise1
-        pair = 0.5 * (ring[:3, :, 0] + ring[3:, :, 0])
-        noise2 = np.sqrt(centre[None, :, 1] ** 2 + 0.25 * (ring[:3, :, 1] ** 2 + ring[3:, :, 1] ** 2))
-        dev2 = np.abs(pair - centre[None, :, 0]) - 2 * noise2
-        mean_lum = np.mean(centre[:, 0])
-        good = np.where((dev1.max(0) < slope * centre[:, 0]) & (dev2.max(0) < tolerance * centre[:, 0])
-                        & (centre[:, 0] > 0.1 * mean_lum))[0]
+            for s_, signal in enumerate(signals):
+                y = signal(L).reshape(-1, spp_probe)
+                lums[s_, c:c + chunk, 0] = y.mean(1)
+                lums[s_, c:c + chunk, 1] = y.std(1, ddof=1) / math.sqrt(spp_probe)
+        good = np.where(np.all([smooth(lum.reshape(7, len(pos), 2), slope, tolerance) for lum in lums], axis=0))[0]
         # An emitter's radiance is mostly its own emission: two points of it are enough.
         cap = 2 if any(max(part["material"]["emission"]) > 0 for part in parts) else len(good)
         accepted[name] = [(pos[i], nrm[i]) for i in good[:cap]]
@@ -400,6 +500,23 @@ def pick_points(scene, mscene, integrator, n_points, n_candidates, radius, spp_p
             chosen.append((name, p, nrm))
         i += 1
     return chosen
+
+
+def smooth(lum, slope, tolerance):
+    """Which candidates pass pick_points' tests, from (7, n, 2) probe means and standard errors
+    (the centre, then the ring)."""
+    centre, ring = lum[0], lum[1:]
+    # Slope: no ring point differs from the centre by more than `slope`; curvature: the mean
+    # of each opposite pair is within `tolerance` of the centre (a linear ramp passes, a
+    # shadow edge or a kink does not). Both less twice the noise of the difference.
+    noise1 = np.sqrt(centre[None, :, 1] ** 2 + ring[:, :, 1] ** 2)
+    dev1 = np.abs(ring[:, :, 0] - centre[None, :, 0]) - 2 * noise1
+    pair = 0.5 * (ring[:3, :, 0] + ring[3:, :, 0])
+    noise2 = np.sqrt(centre[None, :, 1] ** 2 + 0.25 * (ring[:3, :, 1] ** 2 + ring[3:, :, 1] ** 2))
+    dev2 = np.abs(pair - centre[None, :, 0]) - 2 * noise2
+    mean_lum = np.mean(centre[:, 0])
+    return ((dev1.max(0) < slope * centre[:, 0]) & (dev2.max(0) < tolerance * centre[:, 0])
+            & (centre[:, 0] > 0.1 * mean_lum))
 
 
 def point_values(scene, mscene, integrator, chosen, spp, seed):
@@ -437,6 +554,8 @@ def main():
     ap.add_argument("--candidates", type=int, default=60, help="candidate points per object")
     ap.add_argument("--probe-spp", type=int, default=8192, help="paths per probe when choosing points")
     ap.add_argument("--ring", type=float, default=0.025, help="smoothness ring radius / scene diagonal")
+    ap.add_argument("--per-channel", action="store_true",
+                    help="points smooth in each channel, not only in their sum (textured scenes)")
     ap.add_argument("--size", type=int, default=256, help="image height in pixels (width keeps the aspect)")
     ap.add_argument("--image-spp", type=int, default=1024, help="paths per pixel (two halves)")
     ap.add_argument("--seed", type=int, default=1, help="base seed")
@@ -494,7 +613,8 @@ def main():
             print("fixed points", flush=True)
             t = time.time()
             chosen = pick_points(scene, mscene, integrator, args.points, args.candidates,
-                                 args.ring * scene["diagonal"], args.probe_spp, args.seed + 17)
+                                 args.ring * scene["diagonal"], args.probe_spp, args.seed + 17,
+                                 per_channel=args.per_channel)
             pts = point_values(scene, mscene, integrator, chosen, args.point_spp, args.seed + 29)
             with open(os.path.join(args.out, "points.json"), "w") as f:
                 json.dump({**meta, "quantity": "outgoing radiance L along the normal, W sr^-1 m^-2 per channel",
@@ -502,6 +622,7 @@ def main():
                                         f"from polygon edges, radiance on a ring of that radius within 5% "
                                         f"of the centre and opposite pairs' means within 2% (each plus twice the noise), "
                                         f"radiance above a tenth of the object's mean "
+                                        f"{'(each channel) ' if args.per_channel else ''}"
                                         f"({args.probe_spp} paths per probe)",
                            "paths_per_point": args.point_spp, "seconds": time.time() - t, "points": pts}, f, indent=1)
         if "image" not in skip:
