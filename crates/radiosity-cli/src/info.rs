@@ -60,13 +60,13 @@ fn objects(s: &mut String, scene: &Scene) {
     }
 }
 
-/// Each material's reflectance, emission, sidedness and specular term.
+/// Each material's reflectance, emission, sidedness, specular term and textures.
 fn materials(s: &mut String, scene: &Scene) {
     let _ = writeln!(s, "\nmaterials");
     for m in &scene.materials {
         let _ = writeln!(
             s,
-            "  {:<20} reflectance {}  emission {}{}{}",
+            "  {:<20} reflectance {}  emission {}{}{}{}",
             m.name,
             rgb(m.reflectance),
             rgb(m.emission),
@@ -74,9 +74,24 @@ fn materials(s: &mut String, scene: &Scene) {
             match m.specular {
                 Some(sp) => format!("  specular {} ^{}", rgb(sp.color), sp.exponent),
                 None => String::new(),
-            }
+            },
+            textures(m)
         );
     }
+}
+
+/// A material's textures: file (or image) name and size in texels.
+fn textures(m: &scene::Material) -> String {
+    let mut out = String::new();
+    for (what, t) in [
+        ("reflectance", &m.reflectance_texture),
+        ("emission", &m.emission_texture),
+    ] {
+        if let Some(t) = t {
+            let _ = write!(out, "  {what} × {} ({}×{})", t.name, t.width, t.height);
+        }
+    }
+    out
 }
 
 /// The lights, and the power the emissive surfaces emit.

@@ -358,6 +358,7 @@ impl Mesh {
             + b(&self.polygon_corners)
             + b(&self.polygon_edge_welded)
             + b(&self.split_endpoint)
+            + self.texturing.heap_bytes()
             // A hash table slot holds the key, the value and a control byte.
             + self.midpoints.capacity() * (size_of::<u64>() + size_of::<VertexId>() + 1)
     }

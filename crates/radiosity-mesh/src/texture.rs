@@ -178,6 +178,17 @@ impl Texturing {
         texturing
     }
 
+    /// Heap bytes of the uv maps and the polygon table (the textures are the scene's).
+    pub(crate) fn heap_bytes(&self) -> usize {
+        self.of_polygon.capacity() * std::mem::size_of::<u32>()
+            + self.polygons.capacity() * std::mem::size_of::<TexturedPolygon>()
+            + self
+                .polygons
+                .iter()
+                .map(|t| t.map.capacity() * std::mem::size_of::<UvTriangle>())
+                .sum::<usize>()
+    }
+
     /// Whether mesh polygon `polygon` is textured.
     pub(crate) fn is_textured(&self, polygon: u32) -> bool {
         self.of_polygon

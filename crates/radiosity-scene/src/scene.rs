@@ -191,16 +191,7 @@ impl Texture {
                 _ => Vec3::new(lut[t[0] as usize], lut[t[1] as usize], lut[t[2] as usize]),
             })
             .collect();
-        Some(Texture {
-            name: name.into(),
-            width,
-            height,
-            texels,
-            wrap_u: Wrap::Repeat,
-            wrap_v: Wrap::Repeat,
-            offset: Vec2::ZERO,
-            scale: Vec2::ONE,
-        })
+        Texture::from_linear(name, width, height, texels)
     }
 }
 
