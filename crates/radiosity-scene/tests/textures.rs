@@ -200,23 +200,25 @@ fn json_materials_name_reflectance_and_emission_textures() {
 
 #[test]
 fn sixteen_bit_images_decode_as_srgb_at_full_precision() {
-    let dir = folder("sixteen_bit", &[]);
+    let dir = folder(
+        "sixteen_bit",
+        &[
+            (
+                "d.mtl",
+                "newmtl deep\nKd 0.5 0.5 0.5\nKe 1 1 1\nmap_Kd deep.png\n",
+            ),
+            (
+                "d.obj",
+                "mtllib d.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl deep\nf 1 2 3\n",
+            ),
+        ],
+    );
     let path = dir.join("deep.png");
     let data: Vec<u16> = vec![65535, 0, 0, 32768, 0, 0];
     image::ImageBuffer::<image::Rgb<u16>, _>::from_raw(2, 1, data)
         .unwrap()
         .save(&path)
         .unwrap();
-    std::fs::write(
-        dir.join("d.mtl"),
-        "newmtl deep\nKd 0.5 0.5 0.5\nKe 1 1 1\nmap_Kd deep.png\n",
-    )
-    .unwrap();
-    std::fs::write(
-        dir.join("d.obj"),
-        "mtllib d.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl deep\nf 1 2 3\n",
-    )
-    .unwrap();
     let s = Scene::load(dir.join("d.obj")).unwrap();
     let t = s.materials[0].reflectance_texture.clone().unwrap();
     assert_eq!(t.texels[0], Vec3::new(1.0, 0.0, 0.0));
@@ -260,4 +262,36 @@ fn mirroring_transforms_keep_each_vertex_its_texture_coordinates() {
         let image = Vec3::new(5.0 - v.x, v.y, v.z);
         assert_eq!(uv_of(mirrored, image), original.uvs.as_ref().unwrap()[k]);
     }
+}
+
+#[test]
+fn jpeg_is_srgb_and_exr_is_linear() {
+    let dir = folder(
+        "formats",
+        &[
+            (
+                "f.mtl",
+                "newmtl a\nKe 1 1 1\nmap_Kd grey.jpg\nnewmtl b\nKd 0.1 0.1 0.1\nmap_Kd bright.exr\n",
+            ),
+            (
+                "f.obj",
+                "mtllib f.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nusemtl a\nf 1 2 3\nusemtl b\nf 2 4 3\n",
+            ),
+        ],
+    );
+    let grey = image::RgbImage::from_pixel(8, 8, image::Rgb([128, 128, 128]));
+    grey.save(dir.join("grey.jpg")).unwrap();
+    let bright = image::Rgb32FImage::from_pixel(2, 2, image::Rgb([2.5, 0.25, 0.0]));
+    image::DynamicImage::from(bright)
+        .save(dir.join("bright.exr"))
+        .unwrap();
+    let s = Scene::load(dir.join("f.obj")).unwrap();
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    let jpeg = s.materials[0].reflectance_texture.clone().unwrap();
+    // sRGB 128/255 is 0.2158605 linear; JPEG's rounding moves a flat grey by a level at most.
+    for t in &jpeg.texels {
+        assert!((t.x - 0.215_860_5).abs() < 0.004, "{t}");
+    }
+    let exr = s.materials[1].reflectance_texture.clone().unwrap();
+    assert_eq!(exr.texels, vec![Vec3::new(2.5, 0.25, 0.0); 4]);
 }
