@@ -106,17 +106,22 @@ fn load_err(path: &Path) -> String {
     }
 }
 
+/// A Khronos sample of `tests/data/gltf/khronos`, which has no light: a JSON scene names it, as
+/// it names OBJ files, and adds a point light at `light`. Returns the scene and the sample's path.
+fn khronos_sample(name: &str, light: [f32; 3]) -> (Scene, PathBuf) {
+    let sample = repo().join(format!("tests/data/gltf/khronos/{name}.gltf"));
+    let d = dir(&format!("khronos_{name}"));
+    let scene_json = json!({
+        "objects": [{"gltf": sample.to_str().unwrap()}],
+        "lights": [{"type": "point", "position": light, "intensity": [1, 1, 1]}]
+    });
+    std::fs::write(d.join("scene.json"), scene_json.to_string()).unwrap();
+    (Scene::load(d.join("scene.json")).unwrap(), sample)
+}
+
 #[test]
 fn khronos_box_is_twelve_outward_triangles_of_its_red() {
-    // Box.gltf has no light; a JSON scene adds one, and names the glTF as it names OBJ files.
-    let box_path = repo().join("tests/data/gltf/khronos/Box.gltf");
-    let d = dir("khronos_box");
-    let scene_json = json!({
-        "objects": [{"gltf": box_path.to_str().unwrap()}],
-        "lights": [{"type": "point", "position": [0, 3, 0], "intensity": [1, 1, 1]}]
-    });
-    std::fs::write(d.join("box.json"), scene_json.to_string()).unwrap();
-    let scene = Scene::load(d.join("box.json")).unwrap();
+    let (scene, _) = khronos_sample("Box", [0.0, 3.0, 0.0]);
     assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
     assert_eq!(scene.objects.len(), 1);
     // The nodes have no names: the object is named after the mesh.
@@ -146,14 +151,7 @@ fn khronos_mesh_primitive_modes_give_its_documented_triangles() {
     // Seven meshes over one regular hexagon (circumradius 1), one per mode: the triangle list
     // has 6 triangles, the strip [2, 3, 1, 4, 6, 5] 4, the fan [0, 1, …, 6, 1] 6, each
     // covering the hexagon; points, lines, line loop and line strip have no area.
-    let modes = repo().join("tests/data/gltf/khronos/MeshPrimitiveModes.gltf");
-    let d = dir("khronos_modes");
-    let scene_json = json!({
-        "objects": [{"gltf": modes.to_str().unwrap()}],
-        "lights": [{"type": "point", "position": [0, 0, 3], "intensity": [1, 1, 1]}]
-    });
-    std::fs::write(d.join("modes.json"), scene_json.to_string()).unwrap();
-    let scene = Scene::load(d.join("modes.json")).unwrap();
+    let (scene, modes) = khronos_sample("MeshPrimitiveModes", [0.0, 0.0, 3.0]);
     let counts: Vec<(&str, usize)> = scene
         .objects
         .iter()
