@@ -10,6 +10,7 @@ use clap::{Args, ValueEnum};
 use glam::Vec3;
 use radiosity::SessionBuilder;
 use radiosity::display::{BakeOptions, Exposure, ImageOptions, Shading, Tonemap};
+use radiosity::scene::Orientation;
 use radiosity::scene::{Camera, FormFactorMethod, Quality};
 use radiosity::solve::Stop;
 
@@ -116,6 +117,14 @@ pub struct SolveArgs {
     /// Progress as one JSON object per line on stderr instead of a bar.
     #[arg(long, value_enum, value_name = "FORMAT")]
     pub progress: Option<ProgressArg>,
+    /// Which side of each surface is its front (default: the scene's, else auto).
+    #[arg(long, value_parser = orientation_names())]
+    pub orientation: Option<Orientation>,
+}
+
+/// The parser of `--orientation` (`bake`, `render` and `info`): auto, as-given or two-sided.
+pub fn orientation_names() -> impl TypedValueParser<Value = Orientation> {
+    names::<Orientation>(Orientation::ALL.map(Orientation::name))
 }
 
 pub fn finite_f32(s: &str) -> Result<f32, String> {
@@ -192,6 +201,7 @@ impl SolveArgs {
         let session = given(session, self.form_factors, SessionBuilder::form_factors);
         let session = given(session, self.quality, SessionBuilder::quality);
         let session = given(session, self.seed, SessionBuilder::seed);
+        let session = given(session, self.orientation, SessionBuilder::orientation);
         let scene = session.current_stop();
         let stop = Stop {
             unshot_fraction: self.stop.unwrap_or(scene.unshot_fraction),

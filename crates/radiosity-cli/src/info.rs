@@ -2,10 +2,66 @@
 
 use std::fmt::Write as _;
 
-use radiosity::scene::{self, LightKind, PointSource, Scene};
+use std::process::ExitCode;
+
+use radiosity::scene::{self, LightKind, Orientation, PointSource, Scene};
+use radiosity::solve::OrientationReport;
+
+use crate::{Failure, bad_input};
 
 fn rgb(v: scene::Rgb) -> String {
     format!("({:.4}, {:.4}, {:.4})", v.x, v.y, v.z)
+}
+
+/// `radiosity info`: the scene after the orientation pass (`orientation`, else the scene's
+/// mode), described, then what the pass turned.
+pub fn run(mut scene: Scene, orientation: Option<Orientation>) -> Result<ExitCode, Failure> {
+    if let Some(mode) = orientation {
+        scene.mesh.orientation = mode;
+    }
+    let report = radiosity::solve::orient(&mut scene).map_err(bad_input)?;
+    print!("{}", describe(&scene));
+    print!("{}", describe_orientation(&report));
+    Ok(ExitCode::SUCCESS)
+}
+
+/// What the orientation pass did: pieces, the faces and pieces turned per object, and a
+/// warning when most of the direct light lands on backs.
+pub fn describe_orientation(report: &OrientationReport) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "\norientation {}: {} piece(s), {} face(s) turned ({} rays, {:.1} ms)",
+        report.mode,
+        report.n_pieces,
+        report.faces_flipped(),
+        report.rays,
+        1e3 * report.seconds
+    );
+    for o in report.flipped_objects() {
+        let _ = writeln!(
+            s,
+            "  {:<20} {:>6} of {} face(s) turned, {} piece(s) turned round",
+            o.name, o.faces_flipped, o.n_faces, o.pieces_flipped
+        );
+    }
+    if let Some(warning) = back_light_warning(report) {
+        let _ = writeln!(s, "warning: {warning}");
+    }
+    s
+}
+
+/// The warning when most of the lights' direct power lands on the backs of one-sided faces.
+pub fn back_light_warning(report: &OrientationReport) -> Option<String> {
+    let b = &report.back_light;
+    b.is_most().then(|| {
+        format!(
+            "{:.0}% of the direct light lands on the backs of {} one-sided face(s), which \
+             neither reflect nor absorb it: try --orientation auto or two-sided",
+            100.0 * b.fraction,
+            b.n_faces
+        )
+    })
 }
 
 /// What `radiosity info` prints: the scene's geometry, objects, materials, lights, camera and
@@ -150,12 +206,14 @@ fn settings(s: &mut String, scene: &Scene) {
     let opt = |v: Option<f32>| v.map_or("auto".to_owned(), |v| format!("{v}"));
     let _ = writeln!(
         s,
-        "mesh       patch size {}, element size {}, elements {}, smooth angle {}°",
+        "mesh       patch size {}, element size {}, elements {}, smooth angle {}°, \
+         orientation {}",
         opt(m.patch_size),
         opt(m.element_size),
         m.elements.map_or("auto".to_owned(), |n| n.to_string()),
         m.smooth_angle_deg
-            .unwrap_or(scene::MeshSettings::DEFAULT_SMOOTH_ANGLE_DEG)
+            .unwrap_or(scene::MeshSettings::DEFAULT_SMOOTH_ANGLE_DEG),
+        m.orientation
     );
     let v = &scene.solver;
     let _ = writeln!(

@@ -41,6 +41,10 @@ enum Command {
     Info {
         /// A .json scene or an .obj file.
         scene: PathBuf,
+        /// Which side of each surface is its front (default: the scene's, else auto); says
+        /// what it turns.
+        #[arg(long, value_parser = args::orientation_names())]
+        orientation: Option<radiosity::scene::Orientation>,
     },
     /// Print the JSON Schema of the scene format (for editors: "$schema" in a scene file).
     Schema,
@@ -84,11 +88,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Bake(args) => run::bake(&args),
         Command::Render(args) => run::render(&args),
-        Command::Info { scene } => match Scene::load(&scene) {
-            Ok(scene) => {
-                print!("{}", info::describe(&scene));
-                Ok(ExitCode::SUCCESS)
-            }
+        Command::Info { scene, orientation } => match Scene::load(&scene) {
+            Ok(scene) => info::run(scene, orientation),
             Err(e) => Err(bad_input(e)),
         },
         Command::Schema => {

@@ -82,10 +82,24 @@ fn load(path: &Path) -> Result<Scene, Failure> {
 
 /// Applies the flags, meshes the scene and prepares the solver.
 fn prepare(scene: Scene, path: &Path, args: &SolveArgs) -> Result<Session, Failure> {
-    args.configure(Session::builder(scene))
+    let session = args
+        .configure(Session::builder(scene))
         .build()
         .with_context(|| format!("cannot prepare {}", path.display()))
-        .map_err(bad_input)
+        .map_err(bad_input)?;
+    let report = session.orientation();
+    if let Some(warning) = crate::info::back_light_warning(report) {
+        eprintln!("warning: {warning}");
+    }
+    if !args.quiet && report.faces_flipped() > 0 {
+        for o in report.flipped_objects() {
+            eprintln!(
+                "orientation: {}: {} of {} face(s) turned, {} piece(s) turned round",
+                o.name, o.faces_flipped, o.n_faces, o.pieces_flipped
+            );
+        }
+    }
+    Ok(session)
 }
 
 /// Solves with progress until a stop criterion or Ctrl-C.

@@ -3,7 +3,7 @@
 use std::io::Write;
 use std::path::Path;
 
-use radiosity_solve::Solver;
+use radiosity_solve::{OrientationReport, Solver};
 use serde_json::json;
 
 use crate::atomic::write_atomically;
@@ -61,6 +61,9 @@ pub struct Report {
     pub objects: Vec<ObjectSummary>,
     /// The solver's numbers.
     pub solver: SolverSummary,
+    /// What the orientation pass turned, when it turned anything or most of the direct light
+    /// lands on backs (`None` otherwise, and in a report made from a solver alone).
+    pub orientation: Option<OrientationReport>,
 }
 
 impl Report {
@@ -69,7 +72,7 @@ impl Report {
     /// W·sr⁻¹·m⁻².
     pub fn to_json(&self) -> serde_json::Value {
         let s = &self.solver;
-        json!({
+        let mut report = json!({
             "objects": self.objects.iter().map(|o| json!({
                 "name": o.name,
                 "material": o.materials.join(", "),
@@ -90,7 +93,11 @@ impl Report {
                 "absorbed_power": s.absorbed_power,
                 "escaped_power": s.escaped_power,
             }
-        })
+        });
+        if let Some(o) = &self.orientation {
+            report["orientation"] = orientation_json(o);
+        }
+        report
     }
 
     /// Writes the report as pretty JSON to `path`, whole or not at all.
@@ -103,4 +110,24 @@ impl Report {
         bytes.push(b'\n');
         write_atomically(path, |w| w.write_all(&bytes))
     }
+}
+
+/// The orientation pass's numbers: `{"mode", "pieces", "faces_flipped", "rays", "seconds",
+/// "back_light_fraction", "objects": [{"name", "faces", "faces_flipped", "pieces_flipped"}]}`,
+/// listing the objects that had faces turned.
+fn orientation_json(o: &OrientationReport) -> serde_json::Value {
+    json!({
+        "mode": o.mode.name(),
+        "pieces": o.n_pieces,
+        "faces_flipped": o.faces_flipped(),
+        "rays": o.rays,
+        "seconds": o.seconds,
+        "back_light_fraction": o.back_light.fraction,
+        "objects": o.flipped_objects().map(|f| json!({
+            "name": f.name,
+            "faces": f.n_faces,
+            "faces_flipped": f.faces_flipped,
+            "pieces_flipped": f.pieces_flipped,
+        })).collect::<Vec<_>>(),
+    })
 }

@@ -266,6 +266,7 @@ impl<'a> Solution<'a> {
         Report {
             objects: self.object_summaries(),
             solver: SolverSummary::from_solver(self.solver),
+            orientation: None,
         }
     }
 

@@ -343,6 +343,11 @@ fn mesh_settings(spec: &MeshSpec, check: &Checker) -> Result<MeshSettings> {
             }
             a => a.map(|a| a as f32),
         },
+        orientation: check.named(
+            "mesh.orientation",
+            spec.orientation.as_deref(),
+            crate::Orientation::default(),
+        )?,
     };
     if let (Some(p), Some(e)) = (mesh.patch_size, mesh.element_size)
         && e > p

@@ -106,6 +106,7 @@ pub(crate) struct MeshSpec {
     pub(crate) element_size: Option<f64>,
     pub(crate) elements: Option<u32>,
     pub(crate) smooth_angle_deg: Option<f64>,
+    pub(crate) orientation: Option<String>,
 }
 
 #[derive(Debug, Default, Deserialize)]

@@ -478,12 +478,44 @@ pub struct MeshSettings {
     /// Faces meeting at a dihedral angle below this many degrees shade smoothly across their
     /// shared edge (OBJ smoothing groups and vertex normals also count). Default: 30°.
     pub smooth_angle_deg: Option<f32>,
+    /// Which side of each surface is its front. Default: [`Orientation::Auto`].
+    pub orientation: Orientation,
 }
 
 impl MeshSettings {
     /// Default for [`MeshSettings::smooth_angle_deg`].
     pub const DEFAULT_SMOOTH_ANGLE_DEG: f32 = 30.0;
 }
+
+/// Which side of each surface is its front, for files whose exporters wind faces either way.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Orientation {
+    /// Faces wound against their neighbours are turned to agree, and a connected piece whose
+    /// fronts face away from the lights and the rest of the scene is turned round, where the
+    /// evidence is clear (scenes wound counter-clockwise from their fronts stay as they are).
+    #[default]
+    Auto,
+    /// Every face as the file winds it: counter-clockwise seen from its front.
+    AsGiven,
+    /// Every material two-sided: both sides of every surface receive and reflect light.
+    TwoSided,
+}
+
+impl Orientation {
+    /// Every mode, in documentation order.
+    pub const ALL: [Orientation; 3] = [Self::Auto, Self::AsGiven, Self::TwoSided];
+
+    /// The name used in scene files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Auto => "auto",
+            Self::AsGiven => "as-given",
+            Self::TwoSided => "two-sided",
+        }
+    }
+}
+
+crate::impl_names!(Orientation, "orientation");
 
 /// The form-factor estimator, by name.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]

@@ -32,8 +32,10 @@
 
 mod error;
 pub mod lights;
+pub mod orient;
 mod solver;
 
 pub use error::{Error, Result};
+pub use orient::{BackLight, ObjectFlips, OrientationReport, orient};
 pub use solver::refine::{RefineOptions, RefineReport};
 pub use solver::{Energy, Shot, Solver, SolverOptions, StepReport, Stop, StopReason};

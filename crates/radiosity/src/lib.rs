@@ -57,8 +57,8 @@ pub use radiosity_solve as solve;
 pub use display::Solution;
 use display::{Bake, BakeFormat, BakeOptions, DisplayOptions, Image, RenderOptions, Report};
 use formfactor::Method;
-use scene::{FormFactorMethod, Quality};
-use solve::{Solver, SolverOptions, StepReport, Stop, StopReason};
+use scene::{FormFactorMethod, Orientation, Quality};
+use solve::{OrientationReport, Solver, SolverOptions, StepReport, Stop, StopReason};
 
 /// Why a session step failed: the stage's own error, with its context.
 #[derive(Debug, thiserror::Error)]
@@ -144,6 +144,11 @@ impl SessionBuilder {
 
         /// How the solution is displayed (boundary rule, ambient term).
         display(options: DisplayOptions) |b| b.display = options;
+
+        /// Which side of each surface is its front (instead of the scene's): `Auto` turns
+        /// faces wound against their neighbours and pieces wound inside out
+        /// ([`solve::orient`]).
+        orientation(mode: Orientation) |b| b.scene.mesh.orientation = mode;
     }
 
     /// The stop the session will use: the one set here, else the scene's.
@@ -153,7 +158,8 @@ impl SessionBuilder {
     }
 
     /// Meshes the scene and prepares the solver.
-    pub fn build(self) -> Result<Session> {
+    pub fn build(mut self) -> Result<Session> {
+        let orientation = solve::orient(&mut self.scene)?;
         let mesh = mesh::Mesh::from_scene_with(&self.scene, &self.scene.mesh)?;
         let mut options = SolverOptions::from_scene(&self.scene);
         if let Some(stop) = self.stop {
@@ -165,6 +171,7 @@ impl SessionBuilder {
         let solver = Solver::new(&self.scene, mesh, options)?;
         Ok(Session {
             scene: self.scene,
+            orientation,
             solver,
             display: self.display,
             solution: OnceLock::new(),
@@ -193,6 +200,7 @@ impl SessionBuilder {
 #[derive(Debug)]
 pub struct Session {
     scene: Scene,
+    orientation: OrientationReport,
     solver: Solver,
     display: DisplayOptions,
     /// The current solution's values, until the next shot.
@@ -224,6 +232,12 @@ impl Session {
     /// The scene.
     pub fn scene(&self) -> &Scene {
         &self.scene
+    }
+
+    /// What the orientation pass did to the scene before meshing (see
+    /// [`SessionBuilder::orientation`]).
+    pub fn orientation(&self) -> &OrientationReport {
+        &self.orientation
     }
 
     /// The solver, for its numbers ([`Solver::energy`], [`Solver::shots`], ...).
@@ -268,7 +282,10 @@ impl Session {
 
     /// Per-object means and the solver's numbers.
     pub fn report(&self) -> Report {
-        self.solution().report()
+        let mut report = self.solution().report();
+        report.orientation =
+            Some(self.orientation.clone()).filter(|o| !o.is_unchanged() || o.back_light.is_most());
+        report
     }
 
     /// Renders the current solution ([`Solution::render`]); use

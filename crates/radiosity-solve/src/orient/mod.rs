@@ -1,0 +1,298 @@
+//! Orientation as exporters write it: which side of each one-sided surface is its front.
+//!
+//! Radiosity's surfaces are one-sided: a face receives and reflects light only on the side
+//! from which its corners run counter-clockwise. Exporters do not all agree (game levels are
+//! often wound clockwise from their playable space), so [`orient`] in
+//! [`Orientation::Auto`](radiosity_scene::Orientation::Auto) mode turns faces round before
+//! meshing, in two steps:
+//!
+//! 1. **Consistency** ([`pieces`]): faces that share an edge must run along it in opposite
+//!    directions; a breadth-first walk over the edges used by exactly two faces (edges of
+//!    three or more faces do not propagate) splits the one-sided faces into connected pieces
+//!    and turns the faces wound against the larger part of their piece.
+//! 2. **Side** ([`sides`]): each piece keeps its winding or is turned round as a whole, by the
+//!    evidence of rays cast from points on its faces to both sides: the file's vertex normals
+//!    where they agree strongly with one winding; else the point, spot and directional lights
+//!    and emitting surfaces' fronts each side sees; else, for a piece that sees no light (and
+//!    for pieces that emit), the side whose rays meet other geometry rather than escaping.
+//!    A piece turns only when the evidence is clear, so a scene already wound
+//!    counter-clockwise from its fronts stays exactly as it is.
+//!
+//! Two-sided materials are never turned. [`OrientationReport`] says what was turned, per
+//! object, and how much of the light the surfaces' backs would catch ([`backs`]).
+
+mod backs;
+mod pieces;
+mod sides;
+
+use std::time::Instant;
+
+use glam::Vec3;
+use radiosity_formfactor::{Visibility, VisibilityBuilder};
+use radiosity_scene::{Orientation, Polygon, Scene};
+
+pub use backs::BackLight;
+
+use crate::error::Result;
+
+/// What one object's faces went through.
+#[derive(Clone, Debug, PartialEq, Eq, Default)]
+pub struct ObjectFlips {
+    /// The object's name.
+    pub name: String,
+    /// Its faces (input polygons).
+    pub n_faces: usize,
+    /// Faces whose winding was reversed.
+    pub faces_flipped: usize,
+    /// Connected pieces with faces in this object that were turned round as a whole.
+    pub pieces_flipped: usize,
+}
+
+/// What [`orient`] did to a scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OrientationReport {
+    /// The mode it ran in.
+    pub mode: Orientation,
+    /// Connected pieces of one-sided faces found (0 unless the mode is `auto`).
+    pub n_pieces: usize,
+    /// Per scene object, in scene order.
+    pub objects: Vec<ObjectFlips>,
+    /// Rays cast to choose the pieces' sides and to measure [`OrientationReport::back_light`].
+    pub rays: u64,
+    /// Time the pass took, seconds.
+    pub seconds: f64,
+    /// How much of the lights' direct power lands on the backs of one-sided faces, after the
+    /// pass.
+    pub back_light: BackLight,
+}
+
+impl OrientationReport {
+    /// Faces reversed in the whole scene.
+    pub fn faces_flipped(&self) -> usize {
+        self.objects.iter().map(|o| o.faces_flipped).sum()
+    }
+
+    /// Whether the scene was left as it was given.
+    pub fn is_unchanged(&self) -> bool {
+        self.faces_flipped() == 0 && self.mode != Orientation::TwoSided
+    }
+
+    /// The objects that had faces reversed.
+    pub fn flipped_objects(&self) -> impl Iterator<Item = &ObjectFlips> + '_ {
+        self.objects.iter().filter(|o| o.faces_flipped > 0)
+    }
+}
+
+/// Brings the scene's fronts where its `mesh.orientation` setting says: `auto` turns faces
+/// (see the module's documentation), `as-given` leaves them, `two-sided` makes every material
+/// two-sided. Returns what it did; the scene stays valid.
+pub fn orient(scene: &mut Scene) -> Result<OrientationReport> {
+    let start = Instant::now();
+    scene.validate()?;
+    let mode = scene.mesh.orientation;
+    if mode == Orientation::TwoSided {
+        for material in &mut scene.materials {
+            material.two_sided = true;
+        }
+    }
+    let faces = Faces::new(scene);
+    let visibility = faces.visibility()?;
+    let mut flips = vec![false; faces.len()];
+    let mut piece_flipped = Vec::new();
+    let mut piece_of = Vec::new();
+    let mut rays = 0;
+    if mode == Orientation::Auto {
+        let pieces = pieces::Pieces::new(scene, &faces);
+        let sides = sides::choose(scene, &faces, &pieces, &visibility);
+        rays += sides.rays;
+        for (f, flip) in flips.iter_mut().enumerate() {
+            let p = pieces.piece_of[f];
+            if p != pieces::NONE {
+                *flip = pieces.against[f] ^ sides.flip[p as usize];
+            }
+        }
+        piece_flipped = sides.flip;
+        piece_of = pieces.piece_of;
+    }
+    let mut objects: Vec<ObjectFlips> = scene
+        .objects
+        .iter()
+        .map(|o| ObjectFlips {
+            name: o.name.clone(),
+            n_faces: o.polygons.len(),
+            ..ObjectFlips::default()
+        })
+        .collect();
+    let mut counted: Vec<(u32, u32)> = Vec::new();
+    for (f, &(object, polygon)) in faces.ids.iter().enumerate() {
+        if flips[f] {
+            let polygon = &mut scene.objects[object as usize].polygons[polygon as usize];
+            reverse(polygon);
+            objects[object as usize].faces_flipped += 1;
+        }
+        if let Some(&p) = piece_of.get(f)
+            && p != pieces::NONE
+            && piece_flipped[p as usize]
+        {
+            counted.push((object, p));
+        }
+    }
+    counted.sort_unstable();
+    counted.dedup();
+    for (object, _) in counted {
+        objects[object as usize].pieces_flipped += 1;
+    }
+    let back_light = backs::measure(scene, &faces, &visibility);
+    rays += back_light.rays;
+    Ok(OrientationReport {
+        mode,
+        n_pieces: piece_flipped.len(),
+        objects,
+        rays,
+        seconds: start.elapsed().as_secs_f64(),
+        back_light,
+    })
+}
+
+/// Reverses a polygon's winding (its corners in the opposite order, with their normals and
+/// texture coordinates); normals that then point to its back are turned with it.
+fn reverse(polygon: &mut Polygon) {
+    polygon.vertices.reverse();
+    if let Some(uvs) = &mut polygon.uvs {
+        uvs.reverse();
+    }
+    let normal = polygon.normal();
+    if let Some(normals) = &mut polygon.normals {
+        normals.reverse();
+        if normals.iter().map(|n| n.dot(normal)).sum::<f32>() < 0.0 {
+            for n in normals.iter_mut() {
+                *n = -*n;
+            }
+        }
+    }
+}
+
+/// Every polygon of the scene as a face, in scene order, with its triangles for rays.
+pub(crate) struct Faces {
+    /// (object, polygon within it) of each face.
+    pub(crate) ids: Vec<(u32, u32)>,
+    /// Whether each face's material is two-sided (never turned, and not in any piece).
+    pub(crate) two_sided: Vec<bool>,
+    /// Unit normal (as given) and area of each face.
+    pub(crate) normals: Vec<Vec3>,
+    pub(crate) areas: Vec<f32>,
+    /// Fan triangles of every face, and the face of each.
+    pub(crate) triangles: Vec<[Vec3; 3]>,
+    pub(crate) triangle_face: Vec<u32>,
+    /// Range of each face's triangles in `triangles`.
+    pub(crate) first_triangle: Vec<u32>,
+}
+
+impl Faces {
+    fn new(scene: &Scene) -> Self {
+        let n = scene.n_polygons();
+        let mut faces = Faces {
+            ids: Vec::with_capacity(n),
+            two_sided: Vec::with_capacity(n),
+            normals: Vec::with_capacity(n),
+            areas: Vec::with_capacity(n),
+            triangles: Vec::new(),
+            triangle_face: Vec::new(),
+            first_triangle: Vec::with_capacity(n + 1),
+        };
+        for (o, object) in scene.objects.iter().enumerate() {
+            for (k, polygon) in object.polygons.iter().enumerate() {
+                let f = faces.ids.len() as u32;
+                faces.ids.push((o as u32, k as u32));
+                faces
+                    .two_sided
+                    .push(scene.material(polygon.material).two_sided);
+                faces.normals.push(polygon.normal());
+                faces.areas.push(polygon.area());
+                faces.first_triangle.push(faces.triangles.len() as u32);
+                let v = &polygon.vertices;
+                for i in 1..v.len() - 1 {
+                    faces.triangles.push([v[0], v[i], v[i + 1]]);
+                    faces.triangle_face.push(f);
+                }
+            }
+        }
+        faces.first_triangle.push(faces.triangles.len() as u32);
+        faces
+    }
+
+    fn len(&self) -> usize {
+        self.ids.len()
+    }
+
+    /// The polygon of face `f`.
+    pub(crate) fn polygon<'s>(&self, scene: &'s Scene, f: usize) -> &'s Polygon {
+        let (o, k) = self.ids[f];
+        &scene.objects[o as usize].polygons[k as usize]
+    }
+
+    /// The triangles of face `f`.
+    pub(crate) fn triangles_of(&self, f: usize) -> &[[Vec3; 3]] {
+        let (a, b) = (self.first_triangle[f], self.first_triangle[f + 1]);
+        &self.triangles[a as usize..b as usize]
+    }
+
+    /// Rays against every face, each triangle tagged with its face.
+    fn visibility(&self) -> Result<Visibility> {
+        Ok(VisibilityBuilder::from_triangles(&self.triangles, &self.triangle_face).build()?)
+    }
+}
+
+/// A hash of `(a, b, c)` as a number in [0, 1) (SplitMix64): the pass's one source of
+/// randomness, the same on any number of threads.
+pub(crate) fn unit_random(a: u64, b: u64, c: u64) -> f32 {
+    let mut z = a
+        .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        .wrapping_add(b.wrapping_mul(0xBF58_476D_1CE4_E5B9))
+        .wrapping_add(c.wrapping_mul(0x94D0_49BB_1331_11EB))
+        .wrapping_add(0x2545_F491_4F6C_DD1D);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    (z >> 40) as f32 / (1u64 << 24) as f32
+}
+
+/// A uniform point on face `f` from the hash stream `(stream, i)`.
+pub(crate) fn point_in_face(faces: &Faces, f: usize, stream: u64, i: u64) -> Vec3 {
+    let triangles = faces.triangles_of(f);
+    let areas: Vec<f32> = triangles
+        .iter()
+        .map(|t| 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length())
+        .collect();
+    let total: f32 = areas.iter().sum();
+    let mut pick = unit_random(stream, i, 1) * total;
+    let mut k = 0;
+    while k + 1 < triangles.len() && pick >= areas[k] {
+        pick -= areas[k];
+        k += 1;
+    }
+    point_on_triangle(
+        &triangles[k],
+        unit_random(stream, i, 2),
+        unit_random(stream, i, 3),
+    )
+}
+
+/// A uniform point on triangle `t` from two numbers in [0, 1).
+fn point_on_triangle(t: &[Vec3; 3], u: f32, v: f32) -> Vec3 {
+    let (u, v) = if u + v > 1.0 {
+        (1.0 - u, 1.0 - v)
+    } else {
+        (u, v)
+    };
+    t[0] + (t[1] - t[0]) * u + (t[2] - t[0]) * v
+}
+
+/// A cosine-distributed unit direction about unit `n` from two numbers in [0, 1).
+pub(crate) fn cosine_direction(n: Vec3, u: f32, v: f32) -> Vec3 {
+    let (a, b) = n.any_orthonormal_pair();
+    let r = u.sqrt();
+    let phi = std::f32::consts::TAU * v;
+    let z = (1.0 - u).max(0.0).sqrt();
+    (a * (r * phi.cos()) + b * (r * phi.sin()) + n * z).normalize_or_zero()
+}

@@ -1,0 +1,481 @@
+//! Which side of each consistently wound piece is its front: the side that faces the lights
+//! and the rest of the scene, by rays from points on the piece to both sides.
+//!
+//! Evidence, in order, the first that speaks deciding:
+//! 1. the file's vertex normals, where they cover most of the piece and agree with one
+//!    winding on nearly all of it;
+//! 2. direct light each side receives (luminance-weighted irradiance) from point, spot and
+//!    directional lights and from emitting surfaces' fronts; pieces that emit are decided
+//!    first, without other emitters, so that the others see their final fronts;
+//! 3. for a piece that sees no light on either side: the side whose rays meet other pieces
+//!    (a hit on the piece itself is neither side's: the inside of a closed block sees only
+//!    itself, the outside of a closed level sees nothing). A hit closer than a hundredth of the
+//!    scene counts in proportion to its distance, so that a panel mounted on a wall faces away
+//!    from it.
+//!
+//! A piece turns only when the other side's evidence is clearly stronger; otherwise it keeps
+//! its winding.
+
+use glam::Vec3;
+use radiosity_formfactor::Visibility;
+use radiosity_geom::luminance;
+use radiosity_scene::{LightKind, Scene};
+use rayon::prelude::*;
+
+use super::pieces::{NONE, Pieces};
+use super::{Faces, cosine_direction, point_in_face, unit_random};
+use crate::lights::spot_falloff;
+
+/// Most sample points on one piece.
+const MAX_SAMPLES: usize = 64;
+/// Sample points per face of a small piece (at least [`MIN_SAMPLES`]).
+const SAMPLES_PER_FACE: usize = 4;
+/// Fewest sample points on one piece.
+const MIN_SAMPLES: usize = 16;
+/// Points on emitting surfaces each sample point looks at.
+const EMITTER_PICKS: usize = 8;
+/// Points in the pool over all emitting surfaces.
+const EMITTER_POOL: usize = 1024;
+/// Geometry rays per sample point and side.
+const GEOMETRY_RAYS: usize = 4;
+/// The back's light must exceed the front's by this factor for a piece to turn.
+const LIGHT_CLEAR: f64 = 4.0;
+/// The back's geometry hits must exceed the front's by this factor for a piece to turn...
+const GEOMETRY_CLEAR: f64 = 2.0;
+/// ... and be at least this fraction of the back's rays.
+const GEOMETRY_MIN: f64 = 0.1;
+/// Rounds of [`Stage::Fronts`]: each decides pieces that see the fronts of pieces decided
+/// before.
+const FRONTS_ROUNDS: usize = 4;
+/// Vertex normals decide when they cover this fraction of a piece's area...
+const NORMALS_COVER: f64 = 0.5;
+/// ... and agree with one winding on all but this fraction of what they cover.
+const NORMALS_AGREE: f64 = 0.8;
+
+/// The pieces' sides.
+#[derive(Debug)]
+pub(crate) struct Sides {
+    /// Per piece: whether it is turned round.
+    pub(crate) flip: Vec<bool>,
+    /// Rays cast.
+    pub(crate) rays: u64,
+}
+
+/// A point on an emitting surface: position, unit front normal (as the piece stands), the
+/// face it lies on, whether that face is two-sided, and its share of the emitters' luminous
+/// power (radiance × area).
+#[derive(Clone, Copy, Debug)]
+struct EmitterPoint {
+    q: Vec3,
+    n: Vec3,
+    face: u32,
+    two_sided: bool,
+    weight: f32,
+}
+
+/// What every piece's decision reads.
+struct Context<'a> {
+    scene: &'a Scene,
+    faces: &'a Faces,
+    pieces: &'a Pieces,
+    visibility: &'a Visibility,
+    /// Per face: its unit normal as its piece is wound now.
+    normals: Vec<Vec3>,
+    emitters: Vec<EmitterPoint>,
+    /// Per piece: whether it has an emitting face.
+    emits: Vec<bool>,
+    epsilon: f32,
+    reach: f32,
+    near: f32,
+}
+
+/// Chooses every piece's side.
+pub(crate) fn choose(
+    scene: &Scene,
+    faces: &Faces,
+    pieces: &Pieces,
+    visibility: &Visibility,
+) -> Sides {
+    let normals: Vec<Vec3> = (0..faces.len())
+        .map(|f| {
+            let turned = pieces.piece_of[f] != NONE && pieces.against[f];
+            if turned {
+                -faces.normals[f]
+            } else {
+                faces.normals[f]
+            }
+        })
+        .collect();
+    let mut emits = vec![false; pieces.len()];
+    for (f, &p) in pieces.piece_of.iter().enumerate() {
+        if p != NONE && is_emitter(scene, faces, f) {
+            emits[p as usize] = true;
+        }
+    }
+    let diagonal = visibility.diagonal().max(f32::MIN_POSITIVE);
+    let mut ctx = Context {
+        scene,
+        faces,
+        pieces,
+        visibility,
+        emitters: Vec::new(),
+        normals,
+        emits,
+        epsilon: visibility.epsilon(),
+        reach: 4.0 * diagonal,
+        near: 0.01 * diagonal,
+    };
+    ctx.emitters = emitter_pool(&ctx);
+    let n = pieces.len();
+    let mut decided: Vec<Option<bool>> = vec![None; n];
+    let mut rays = 0;
+    let stages = [
+        (
+            Stage::Lights {
+                other_emitters: false,
+            },
+            Some(true),
+        ),
+        (
+            Stage::Lights {
+                other_emitters: false,
+            },
+            Some(false),
+        ),
+        (Stage::Openness, Some(true)),
+        (
+            Stage::Lights {
+                other_emitters: true,
+            },
+            Some(false),
+        ),
+    ]
+    .into_iter()
+    .chain(std::iter::repeat_n(
+        (Stage::Fronts, Some(false)),
+        FRONTS_ROUNDS,
+    ));
+    for (stage, emitting) in stages {
+        if stage == Stage::Fronts && decided.iter().all(Option::is_some) {
+            break;
+        }
+        let verdicts: Vec<(usize, Option<bool>, u64)> = (0..n)
+            .into_par_iter()
+            .filter(|&p| decided[p].is_none() && emitting.is_none_or(|e| ctx.emits[p] == e))
+            .map(|p| {
+                let (verdict, n_rays) = ctx.decide(p, stage, &decided);
+                (p, verdict, n_rays)
+            })
+            .collect();
+        for (p, verdict, n_rays) in verdicts {
+            decided[p] = verdict;
+            rays += n_rays;
+        }
+        if stage == Stage::Openness {
+            // The other pieces see the emitters' final fronts.
+            for e in &mut ctx.emitters {
+                let p = pieces.piece_of[e.face as usize];
+                if p != NONE && decided[p as usize] == Some(true) {
+                    e.n = -e.n;
+                }
+            }
+        }
+    }
+    let flip = decided.iter().map(|d| d == &Some(true)).collect();
+    Sides { flip, rays }
+}
+
+/// Whether face `f` emits.
+fn is_emitter(scene: &Scene, faces: &Faces, f: usize) -> bool {
+    let polygon = faces.polygon(scene, f);
+    scene.material(polygon.material).emission.max_element() > 0.0
+}
+
+/// Points over every emitting face, by area times luminance of its emission, stratified.
+fn emitter_pool(ctx: &Context<'_>) -> Vec<EmitterPoint> {
+    let (scene, faces) = (ctx.scene, ctx.faces);
+    let mut cdf = Vec::new();
+    let mut ids = Vec::new();
+    let mut total = 0.0f64;
+    for f in 0..faces.len() {
+        if is_emitter(scene, faces, f) {
+            let l = luminance(scene.material(faces.polygon(scene, f).material).emission);
+            total += f64::from(l) * f64::from(faces.areas[f]);
+            cdf.push(total);
+            ids.push(f);
+        }
+    }
+    if ids.is_empty() || total <= 0.0 {
+        return Vec::new();
+    }
+    let weight = (total / EMITTER_POOL as f64) as f32;
+    (0..EMITTER_POOL)
+        .map(|i| {
+            let u = (i as f64 + f64::from(unit_random(1, i as u64, 0))) / EMITTER_POOL as f64;
+            let k = cdf.partition_point(|&c| c < u * total).min(ids.len() - 1);
+            let f = ids[k];
+            EmitterPoint {
+                q: point_in_face(faces, f, 2, i as u64),
+                n: ctx.normals[f],
+                face: f as u32,
+                two_sided: faces.two_sided[f],
+                weight,
+            }
+        })
+        .collect()
+}
+
+/// A sample point on a piece: position, face and the area it stands for.
+struct Sample {
+    p: Vec3,
+    face: usize,
+    weight: f64,
+}
+
+impl Context<'_> {
+    /// Piece `p`'s verdict at `stage` (whether it turns), or `None` if the stage's evidence
+    /// is silent, and the rays cast; `decided` holds the verdicts so far.
+    fn decide(&self, p: usize, stage: Stage, decided: &[Option<bool>]) -> (Option<bool>, u64) {
+        let first = stage
+            == Stage::Lights {
+                other_emitters: false,
+            };
+        if first && let Some(turn) = self.normals_say(p) {
+            return (Some(turn), 0);
+        }
+        let samples = self.samples(p);
+        let mut rays = 0;
+        let (mut front, mut back, mut total) = (0.0, 0.0, 0.0);
+        for (i, s) in samples.iter().enumerate() {
+            let [f, b] = match stage {
+                Stage::Lights { other_emitters } => {
+                    self.light(p, s, i as u64, other_emitters, &mut rays)
+                }
+                Stage::Openness | Stage::Fronts => {
+                    self.geometry(p, s, i as u64, stage, decided, &mut rays)
+                }
+            };
+            front += f * s.weight;
+            back += b * s.weight;
+            total += GEOMETRY_RAYS as f64 * s.weight;
+        }
+        let verdict = match stage {
+            Stage::Lights { .. } => {
+                (front > 0.0 || back > 0.0).then_some(back > LIGHT_CLEAR * front)
+            }
+            Stage::Openness => Some(back > GEOMETRY_CLEAR * front && back >= GEOMETRY_MIN * total),
+            Stage::Fronts if back > GEOMETRY_CLEAR * front => Some(true),
+            Stage::Fronts if front > GEOMETRY_CLEAR * back => Some(false),
+            Stage::Fronts => None,
+        };
+        (verdict, rays)
+    }
+
+    /// The vertex normals' verdict on piece `p`, if they give a clear one.
+    fn normals_say(&self, p: usize) -> Option<bool> {
+        let (mut piece_area, mut covered, mut agree) = (0.0f64, 0.0f64, 0.0f64);
+        for &f in self.pieces.faces_of(p) {
+            let f = f as usize;
+            let a = f64::from(self.faces.areas[f]);
+            piece_area += a;
+            if let Some(normals) = &self.faces.polygon(self.scene, f).normals {
+                let dot: f32 = normals.iter().map(|n| n.dot(self.normals[f])).sum();
+                covered += a;
+                agree += if dot >= 0.0 { a } else { -a };
+            }
+        }
+        (covered > 0.0 && covered >= NORMALS_COVER * piece_area)
+            .then_some(agree)
+            .filter(|agree| agree.abs() >= NORMALS_AGREE * covered)
+            .map(|agree| agree < 0.0)
+    }
+
+    /// Sample points over piece `p`, stratified by area.
+    fn samples(&self, p: usize) -> Vec<Sample> {
+        let members = self.pieces.faces_of(p);
+        let n = (SAMPLES_PER_FACE * members.len()).clamp(MIN_SAMPLES, MAX_SAMPLES);
+        let mut cdf = Vec::with_capacity(members.len());
+        let mut total = 0.0f64;
+        for &f in members {
+            total += f64::from(self.faces.areas[f as usize]);
+            cdf.push(total);
+        }
+        (0..n)
+            .map(|i| {
+                let key = (p as u64) << 8 | i as u64;
+                let u = (i as f64 + f64::from(unit_random(3, key, 0))) / n as f64;
+                let k = cdf
+                    .partition_point(|&c| c < u * total)
+                    .min(members.len() - 1);
+                let face = members[k] as usize;
+                Sample {
+                    p: point_in_face(self.faces, face, 4, key),
+                    face,
+                    weight: total / n as f64,
+                }
+            })
+            .collect()
+    }
+
+    /// Luminance-weighted irradiance on the front and the back of sample `s` on piece `p`.
+    fn light(
+        &self,
+        p: usize,
+        s: &Sample,
+        i: u64,
+        other_emitters: bool,
+        rays: &mut u64,
+    ) -> [f64; 2] {
+        let n = self.normals[s.face];
+        let mut sides = [0.0f64; 2];
+        for light in &self.scene.lights {
+            let (from_light, e) = match light.kind {
+                LightKind::Directional {
+                    direction,
+                    irradiance,
+                } => (-direction, luminance(irradiance)),
+                _ => {
+                    let Some(source) = light.kind.point_source() else {
+                        continue;
+                    };
+                    let d = source.position - s.p;
+                    let d2 = d.length_squared();
+                    let mut e = luminance(source.intensity) / d2.max(f32::MIN_POSITIVE);
+                    if let Some((axis, inner, outer)) = source.cone {
+                        let theta = axis.dot(-d / d2.sqrt()).clamp(-1.0, 1.0).acos();
+                        e *= spot_falloff(theta, inner, outer);
+                    }
+                    (d / d2.sqrt(), e)
+                }
+            };
+            let cos = from_light.dot(n);
+            if e <= 0.0 || cos == 0.0 || !from_light.is_finite() {
+                continue;
+            }
+            let side_n = if cos > 0.0 { n } else { -n };
+            let from = s.p + side_n * self.epsilon;
+            let t_max = match light.kind {
+                LightKind::Directional { .. } => self.reach,
+                _ => light
+                    .kind
+                    .point_source()
+                    .map_or(0.0, |src| (src.position - from).length()),
+            };
+            *rays += 1;
+            if !self.visibility.is_occluded(from, from_light, t_max) {
+                sides[usize::from(cos < 0.0)] += f64::from(e * cos.abs());
+            }
+        }
+        if self.emitters.is_empty() {
+            return sides;
+        }
+        let scale = self.emitters.len() as f32 / EMITTER_PICKS as f32;
+        for k in 0..EMITTER_PICKS {
+            let pick = unit_random(5, (p as u64) << 8 | i, k as u64);
+            let e =
+                &self.emitters[(pick * self.emitters.len() as f32) as usize % self.emitters.len()];
+            if e.face as usize == s.face {
+                continue;
+            }
+            let own = self.pieces.piece_of[e.face as usize] == p as u32;
+            if !own && !other_emitters && !e.two_sided {
+                continue;
+            }
+            let d = e.q - s.p;
+            let d2 = d.length_squared();
+            let (cos_p, cos_q) = (d.dot(n), -d.dot(e.n));
+            if cos_p == 0.0 || d2 <= 0.0 {
+                continue;
+            }
+            // The emitter's front must face the point: as it stands, or, in the point's own
+            // piece, as it would stand were the piece turned (the point's back).
+            let faces_point = e.two_sided
+                || if own {
+                    (cos_q > 0.0) == (cos_p > 0.0)
+                } else {
+                    cos_q > 0.0
+                };
+            if !faces_point {
+                continue;
+            }
+            let side_n = if cos_p > 0.0 { n } else { -n };
+            let side_q = if cos_q > 0.0 { e.n } else { -e.n };
+            *rays += 1;
+            if self.visibility.is_visible(s.p, side_n, e.q, side_q) {
+                let g = cos_p.abs() * cos_q.abs() / (d2 * d2);
+                sides[usize::from(cos_p < 0.0)] += f64::from(e.weight * scale * g);
+            }
+        }
+        sides
+    }
+
+    /// Rays from sample `s` on piece `p` to each side: at [`Stage::Openness`] those that
+    /// meet other pieces, weighted by distance up to [`Context::near`]; at [`Stage::Fronts`]
+    /// those that meet the front of a piece already decided.
+    fn geometry(
+        &self,
+        p: usize,
+        s: &Sample,
+        i: u64,
+        stage: Stage,
+        decided: &[Option<bool>],
+        rays: &mut u64,
+    ) -> [f64; 2] {
+        let n = self.normals[s.face];
+        let mut sides = [0.0f64; 2];
+        for (side, side_n) in [n, -n].into_iter().enumerate() {
+            let from = s.p + side_n * self.epsilon;
+            for k in 0..GEOMETRY_RAYS {
+                let key = (p as u64) << 8 | i;
+                let stream = (side * GEOMETRY_RAYS + k) as u64;
+                let dir = cosine_direction(
+                    side_n,
+                    unit_random(6 + stream, key, 0),
+                    unit_random(6 + stream, key, 1),
+                );
+                *rays += 1;
+                let Some(hit) = self.visibility.closest_hit(from, dir, self.reach) else {
+                    continue;
+                };
+                let face = hit.element as usize;
+                let q = self.pieces.piece_of[face];
+                if q == p as u32 {
+                    continue;
+                }
+                sides[side] += match stage {
+                    Stage::Fronts => {
+                        let turned = match decided.get(q as usize) {
+                            Some(Some(turned)) => *turned,
+                            // Two-sided faces show a front to every side.
+                            _ if q == NONE => {
+                                sides[side] += 1.0;
+                                continue;
+                            }
+                            _ => continue,
+                        };
+                        let n_hit = if turned {
+                            -self.normals[face]
+                        } else {
+                            self.normals[face]
+                        };
+                        if dir.dot(n_hit) < 0.0 { 1.0 } else { 0.0 }
+                    }
+                    _ => f64::from((hit.t / self.near).min(1.0)),
+                };
+            }
+        }
+        sides
+    }
+}
+
+/// The stages of evidence, in the order they run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Stage {
+    /// Vertex normals (first stage only), then direct light; emitters in other pieces count
+    /// once the emitting pieces are decided.
+    Lights { other_emitters: bool },
+    /// Emitting pieces that see no light: the side whose rays meet other pieces.
+    Openness,
+    /// Pieces that see no light: the side whose rays meet the fronts of decided pieces.
+    Fronts,
+}
