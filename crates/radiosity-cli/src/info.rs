@@ -31,10 +31,12 @@ pub fn describe_orientation(report: &OrientationReport) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "\norientation {}: {} piece(s), {} face(s) turned ({} rays, {:.1} ms)",
+        "\norientation {}: {} piece(s), {} face(s) turned, {:.1}% of the direct light on \
+         backs ({} rays, {:.1} ms)",
         report.mode,
         report.n_pieces,
         report.faces_flipped(),
+        100.0 * report.back_light.fraction,
         report.rays,
         1e3 * report.seconds
     );

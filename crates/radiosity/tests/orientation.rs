@@ -162,7 +162,16 @@ fn the_published_zdm2_is_turned_to_face_its_lights() {
     assert!(before.back_light.fraction > 0.6, "{:?}", before.back_light);
 
     let report = orient(&mut published).unwrap();
-    assert!(report.back_light.fraction < 0.2, "{:?}", report.back_light);
+    // What still lands on backs is lit from both sides (both sides of thin walls are lit),
+    // as in the hand-reversed copy.
+    let mut committed_as_given = committed.clone();
+    committed_as_given.mesh.orientation = Orientation::AsGiven;
+    let hand = orient(&mut committed_as_given).unwrap().back_light.fraction;
+    assert!(
+        report.back_light.fraction < hand + 0.01,
+        "{:?} against {hand}",
+        report.back_light
+    );
     let mut auto_committed = committed.clone();
     orient(&mut auto_committed).unwrap();
     // Area on which the turned level is wound as the hand-reversed copy, and as that copy

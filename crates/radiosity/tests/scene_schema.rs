@@ -186,7 +186,8 @@ const EVERY_KEY: &str = r#"{
         {"type": "directional", "name": "d", "direction": [0, -1, 0], "irradiance": [1, 1, 1]}
     ],
     "camera": {"position": [0, 0, 5], "target": [0, 0, 0], "up": [0, 1, 0], "fov_y_deg": 40, "width": 64, "height": 48},
-    "mesh": {"patch_size": 0.5, "element_size": 0.1, "elements": 1000, "smooth_angle_deg": 30},
+    "mesh": {"patch_size": 0.5, "element_size": 0.1, "elements": 1000, "smooth_angle_deg": 30,
+             "orientation": "auto"},
     "solver": {"form_factors": "raycast", "quality": "draft", "stop": 0.01, "max_shots": 10, "time_limit_s": 5, "seed": 1, "overshoot": false, "refine_threshold": 0.5, "refine_passes": 3}
 }"#;
 
