@@ -296,3 +296,103 @@ pub(crate) fn cosine_direction(n: Vec3, u: f32, v: f32) -> Vec3 {
     let z = (1.0 - u).max(0.0).sqrt();
     (a * (r * phi.cos()) + b * (r * phi.sin()) + n * z).normalize_or_zero()
 }
+
+#[cfg(test)]
+mod tests {
+    use glam::{Vec3, vec3};
+    use radiosity_scene::{Light, Material, Orientation, Scene, SceneBuilder};
+
+    use super::{Faces, orient, pieces::Pieces};
+
+    /// The six faces of the unit cube, counter-clockwise seen from outside.
+    fn cube_faces(at: Vec3, size: f32) -> Vec<[Vec3; 4]> {
+        let c = |x: f32, y: f32, z: f32| at + vec3(x, y, z) * size;
+        vec![
+            [c(0., 0., 0.), c(0., 1., 0.), c(1., 1., 0.), c(1., 0., 0.)],
+            [c(0., 0., 1.), c(1., 0., 1.), c(1., 1., 1.), c(0., 1., 1.)],
+            [c(0., 0., 0.), c(1., 0., 0.), c(1., 0., 1.), c(0., 0., 1.)],
+            [c(0., 1., 0.), c(0., 1., 1.), c(1., 1., 1.), c(1., 1., 0.)],
+            [c(0., 0., 0.), c(0., 0., 1.), c(0., 1., 1.), c(0., 1., 0.)],
+            [c(1., 0., 0.), c(1., 1., 0.), c(1., 1., 1.), c(1., 0., 1.)],
+        ]
+    }
+
+    /// A room (the cube of side 4, fronts inside) lit by a point light, around a block (the
+    /// unit cube, fronts outside); `reverse(object, face)` says which faces are wound the
+    /// other way.
+    fn room(reverse: impl Fn(&str, usize) -> bool) -> Scene {
+        let mut b = SceneBuilder::new("room");
+        let grey = b.material(Material::diffuse("grey", Vec3::splat(0.5)));
+        for (name, faces, inside) in [
+            ("room", cube_faces(Vec3::ZERO, 4.0), true),
+            ("block", cube_faces(vec3(1.5, 0.0, 1.5), 1.0), false),
+        ] {
+            for (k, mut face) in faces.into_iter().enumerate() {
+                if inside != reverse(name, k) {
+                    face.reverse();
+                }
+                b.polygon(name, &face, grey).unwrap();
+            }
+        }
+        b.light(Light::point("bulb", vec3(2.0, 3.0, 2.5), Vec3::ONE))
+            .unwrap();
+        b.build().unwrap()
+    }
+
+    #[test]
+    fn a_face_wound_against_its_closed_mesh_is_the_one_its_piece_turns() {
+        let scene = room(|name, k| name == "block" && k == 3);
+        let faces = Faces::new(&scene);
+        let pieces = Pieces::new(&scene, &faces);
+        assert_eq!(pieces.len(), 2);
+        let against: Vec<usize> = (0..faces.len()).filter(|&f| pieces.against[f]).collect();
+        assert_eq!(against, [6 + 3]);
+    }
+
+    #[test]
+    fn meshes_that_meet_along_a_little_of_their_boundary_stay_apart() {
+        // Two strips of four squares, wound against each other, sharing one edge.
+        let mut b = SceneBuilder::new("strips");
+        let lamp = b.material(Material::diffuse("lamp", Vec3::ZERO).with_emission(Vec3::ONE));
+        for k in 0..4 {
+            let x = k as f32;
+            let a = [
+                vec3(x, 0., 0.),
+                vec3(x + 1., 0., 0.),
+                vec3(x + 1., 1., 0.),
+                vec3(x, 1., 0.),
+            ];
+            b.polygon("a", &a, lamp).unwrap();
+            let mut c = a.map(|v| vec3(v.x + 3.0, v.y + 1.0, 0.0));
+            c.reverse();
+            b.polygon("b", &c, lamp).unwrap();
+        }
+        let scene = b.build().unwrap();
+        let faces = Faces::new(&scene);
+        let pieces = Pieces::new(&scene, &faces);
+        assert_eq!(pieces.len(), 2);
+        assert!(pieces.against.iter().all(|&a| !a));
+    }
+
+    #[test]
+    fn a_room_and_block_wound_inside_out_are_turned_to_face_the_light() {
+        let shipped = room(|_, _| false);
+        for reverse in [
+            &(|_: &str, _: usize| true) as &dyn Fn(&str, usize) -> bool,
+            &|name: &str, _: usize| name == "block",
+            &|name: &str, k: usize| name == "room" && k == 2,
+        ] {
+            let mut scene = room(reverse);
+            let report = orient(&mut scene).unwrap();
+            assert_eq!(scene.objects, shipped.objects, "{report:?}");
+            assert!(report.back_light.fraction < 1e-3, "{report:?}");
+        }
+        let mut scene = room(|_, _| true);
+        scene.mesh.orientation = Orientation::AsGiven;
+        let report = orient(&mut scene).unwrap();
+        assert!(report.back_light.is_most(), "{report:?}");
+        assert_eq!(report.faces_flipped(), 0);
+        let mut scene = shipped.clone();
+        assert_eq!(orient(&mut scene).unwrap().faces_flipped(), 0);
+    }
+}
