@@ -3,23 +3,25 @@
 //! Radiosity's surfaces are one-sided: a face receives and reflects light only on the side
 //! from which its corners run counter-clockwise. Exporters do not all agree (game levels are
 //! often wound clockwise from their playable space), so [`orient`] in
-//! [`Orientation::Auto`](radiosity_scene::Orientation::Auto) mode turns faces round before
+//! [`Orientation::Auto`] mode turns faces round before
 //! meshing, in two steps:
 //!
-//! 1. **Consistency** ([`pieces`]): faces that share an edge must run along it in opposite
-//!    directions; a breadth-first walk over the edges used by exactly two faces (edges of
-//!    three or more faces do not propagate) splits the one-sided faces into connected pieces
-//!    and turns the faces wound against the larger part of their piece.
-//! 2. **Side** ([`sides`]): each piece keeps its winding or is turned round as a whole, by the
+//! 1. **Consistency** (`pieces.rs`): faces that share an edge must run along it in opposite
+//!    directions. Faces that agree across their two-face edges (edges of three or more faces
+//!    link nothing) form components; a component wound against a neighbour along at least
+//!    half of its boundary joins it, turned. The result is the connected pieces of one-sided
+//!    faces, each turned to agree with the larger part (by area) of its piece.
+//! 2. **Side** (`sides.rs`): each piece keeps its winding or is turned round as a whole, by the
 //!    evidence of rays cast from points on its faces to both sides: the file's vertex normals
 //!    where they agree strongly with one winding; else the point, spot and directional lights
-//!    and emitting surfaces' fronts each side sees; else, for a piece that sees no light (and
-//!    for pieces that emit), the side whose rays meet other geometry rather than escaping.
-//!    A piece turns only when the evidence is clear, so a scene already wound
-//!    counter-clockwise from its fronts stays exactly as it is.
+//!    and emitting surfaces' fronts each side sees; else, for a piece that emits, the side
+//!    whose rays meet other geometry rather than escaping, and for one that does not, the side
+//!    whose rays meet the fronts of pieces already decided. A piece turns only when the
+//!    evidence is clear, so a scene already wound counter-clockwise from its fronts stays
+//!    exactly as it is.
 //!
 //! Two-sided materials are never turned. [`OrientationReport`] says what was turned, per
-//! object, and how much of the light the surfaces' backs would catch ([`backs`]).
+//! object, and how much of the light the surfaces' backs would catch ([`BackLight`]).
 
 mod backs;
 mod pieces;
@@ -304,17 +306,23 @@ mod tests {
 
     use super::{Faces, orient, pieces::Pieces};
 
-    /// The six faces of the unit cube, counter-clockwise seen from outside.
+    /// The six faces of a cube of side `size` with its lowest corner at `at`, counter-clockwise
+    /// seen from outside.
     fn cube_faces(at: Vec3, size: f32) -> Vec<[Vec3; 4]> {
-        let c = |x: f32, y: f32, z: f32| at + vec3(x, y, z) * size;
-        vec![
-            [c(0., 0., 0.), c(0., 1., 0.), c(1., 1., 0.), c(1., 0., 0.)],
-            [c(0., 0., 1.), c(1., 0., 1.), c(1., 1., 1.), c(0., 1., 1.)],
-            [c(0., 0., 0.), c(1., 0., 0.), c(1., 0., 1.), c(0., 0., 1.)],
-            [c(0., 1., 0.), c(0., 1., 1.), c(1., 1., 1.), c(1., 1., 0.)],
-            [c(0., 0., 0.), c(0., 0., 1.), c(0., 1., 1.), c(0., 1., 0.)],
-            [c(1., 0., 0.), c(1., 1., 0.), c(1., 1., 1.), c(1., 0., 1.)],
-        ]
+        let mut faces = Vec::new();
+        for axis in 0..3 {
+            // u × v = the axis, so (o, o + u, o + u + v, o + v) runs counter-clockwise about it.
+            let (u, v) = (Vec3::AXES[(axis + 1) % 3], Vec3::AXES[(axis + 2) % 3]);
+            for far in [false, true] {
+                let o = at + Vec3::AXES[axis] * if far { size } else { 0.0 };
+                let mut quad = [o, o + u * size, o + (u + v) * size, o + v * size];
+                if !far {
+                    quad.reverse();
+                }
+                faces.push(quad);
+            }
+        }
+        faces
     }
 
     /// A room (the cube of side 4, fronts inside) lit by a point light, around a block (the

@@ -7,11 +7,13 @@
 //! 2. direct light each side receives (luminance-weighted irradiance) from point, spot and
 //!    directional lights and from emitting surfaces' fronts; pieces that emit are decided
 //!    first, without other emitters, so that the others see their final fronts;
-//! 3. for a piece that sees no light on either side: the side whose rays meet other pieces
-//!    (a hit on the piece itself is neither side's: the inside of a closed block sees only
-//!    itself, the outside of a closed level sees nothing). A hit closer than a hundredth of the
-//!    scene counts in proportion to its distance, so that a panel mounted on a wall faces away
-//!    from it.
+//! 3. for an emitting piece that sees no light: the side whose rays meet other pieces (a hit
+//!    on the piece itself is neither side's: the inside of a closed block sees only itself,
+//!    the outside of a closed level sees nothing); a hit closer than a hundredth of the scene
+//!    counts in proportion to its distance, so that a panel mounted on a ceiling faces away
+//!    from it;
+//! 4. for any other piece that sees no light: the side whose rays meet the fronts of pieces
+//!    already decided, in rounds (a consistently wound scene shows fronts to fronts).
 //!
 //! A piece turns only when the other side's evidence is clearly stronger; otherwise it keeps
 //! its winding.
