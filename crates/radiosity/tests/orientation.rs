@@ -154,7 +154,10 @@ fn two_sided_makes_every_material_two_sided_and_the_mode_reads_from_json() {
 #[test]
 fn the_published_zdm2_is_turned_to_face_its_lights() {
     let path = support::repo().join("benchsuite/scenes/zdm2/zdm2.json");
-    let committed = Scene::load(&path).unwrap();
+    // The copy pins `as-given` for the benchmarks, which Mitsuba reads as it is.
+    let mut committed = Scene::load(&path).unwrap();
+    assert_eq!(committed.mesh.orientation, Orientation::AsGiven);
+    committed.mesh.orientation = Orientation::Auto;
     let mut published = reversed(committed.clone(), |_| true);
     let mut as_given = published.clone();
     as_given.mesh.orientation = Orientation::AsGiven;
