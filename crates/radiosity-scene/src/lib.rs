@@ -47,6 +47,7 @@ pub use builder::SceneBuilder;
 pub use error::{Error, Result};
 pub use gltf::{LUMENS_PER_WATT as GLTF_LUMENS_PER_WATT, MAX_REFLECTANCE as GLTF_MAX_REFLECTANCE};
 pub use names::UnknownName;
+pub use scene::Orientation;
 pub use scene::{
     Camera, FormFactorMethod, Light, LightKind, Material, MaterialId, MeshSettings, Object,
     PointSource, Polygon, Quality, Rgb, Scene, SolverSettings, SourceLocation, Specular, Texture,
