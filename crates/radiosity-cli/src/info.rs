@@ -99,6 +99,20 @@ fn lights(s: &mut String, scene: &Scene) {
 
 /// A light's line: where it is, which way it shines and how strongly.
 fn light(kind: LightKind) -> String {
+    if let LightKind::Sky {
+        radiance,
+        distribution,
+    } = kind
+    {
+        return format!(
+            "sky ({distribution}) radiance {} W/(sr·m²){}",
+            rgb(radiance),
+            match distribution {
+                scene::SkyDistribution::Uniform => "",
+                scene::SkyDistribution::CieOvercast => " at the zenith",
+            }
+        );
+    }
     if let LightKind::Directional {
         direction,
         irradiance,
@@ -116,7 +130,7 @@ fn light(kind: LightKind) -> String {
         cone,
     }) = kind.point_source()
     else {
-        unreachable!("every light but a directional one is a point source");
+        unreachable!("every light but a directional one or a sky is a point source");
     };
     match cone {
         None => format!(

@@ -8,6 +8,7 @@ use std::sync::Arc;
 
 use glam::{Affine3A, EulerRot, Quat, Vec3};
 
+use crate::SkyDistribution;
 use crate::builder::{RawPolygon, SceneBuilder};
 use crate::error::{Error, Result};
 use crate::json_spec::{
@@ -494,6 +495,9 @@ fn light(spec: &LightSpec, check: &Checker, what: &str, k: usize) -> Result<Ligh
                     name(n),
                     $(check.$check(&format!("{what}.{}", stringify!($field)), *$field)?),*
                 ),)*
+                LightSpec::Sky { name: n, radiance, distribution } => {
+                    sky(check, what, name(n), *radiance, distribution.as_deref())?
+                }
             }
         };
     }
@@ -508,4 +512,23 @@ fn light(spec: &LightSpec, check: &Checker, what: &str, k: usize) -> Result<Ligh
         ),
         Directional => directional(direction: vec3, irradiance: vec3),
     })
+}
+
+/// A sky light: its radiance and its distribution's name (uniform if absent).
+fn sky(
+    check: &Checker,
+    what: &str,
+    name: String,
+    radiance: Vec3Spec,
+    distribution: Option<&str>,
+) -> Result<Light> {
+    Ok(Light::sky(
+        name,
+        check.vec3(&format!("{what}.radiance"), radiance)?,
+        check.named(
+            &format!("{what}.distribution"),
+            distribution,
+            SkyDistribution::Uniform,
+        )?,
+    ))
 }

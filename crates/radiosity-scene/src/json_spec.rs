@@ -86,6 +86,11 @@ pub(crate) enum LightSpec {
         direction: Vec3Spec,
         irradiance: Vec3Spec,
     },
+    Sky {
+        name: Option<String>,
+        radiance: Vec3Spec,
+        distribution: Option<String>,
+    },
 }
 
 #[derive(Debug, Deserialize)]

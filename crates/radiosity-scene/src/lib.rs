@@ -44,6 +44,7 @@ use std::path::Path;
 pub use builder::SceneBuilder;
 pub use error::{Error, Result};
 pub use names::UnknownName;
+pub use scene::SkyDistribution;
 pub use scene::{
     Camera, FormFactorMethod, Light, LightKind, Material, MaterialId, MeshSettings, Object,
     PointSource, Polygon, Quality, Rgb, Scene, SolverSettings, SourceLocation, Specular, Texture,

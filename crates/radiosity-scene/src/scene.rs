@@ -328,6 +328,18 @@ impl Light {
             },
         }
     }
+
+    /// A sky of `radiance` (W·sr⁻¹·m⁻² per channel; the zenith's for a CIE overcast sky)
+    /// from every direction above the horizon (see [`LightKind::Sky`]).
+    pub fn sky(name: impl Into<String>, radiance: Rgb, distribution: SkyDistribution) -> Self {
+        Self {
+            name: name.into(),
+            kind: LightKind::Sky {
+                radiance,
+                distribution,
+            },
+        }
+    }
 }
 
 /// The kinds of non-surface light.
@@ -363,7 +375,57 @@ pub enum LightKind {
         /// Irradiance on a surface facing the light, W·m⁻², per channel.
         irradiance: Rgb,
     },
+    /// Light from every direction above the horizon (world y > 0) that no surface blocks,
+    /// as from a sky dome at infinity; nothing comes from below the horizon (model a ground
+    /// as geometry).
+    Sky {
+        /// Radiance, W·sr⁻¹·m⁻² per channel: everywhere for a uniform sky, at the zenith for
+        /// a CIE overcast one.
+        radiance: Rgb,
+        /// How the radiance varies with the angle from the zenith.
+        distribution: SkyDistribution,
+    },
 }
+
+/// How a sky's radiance varies with the angle θ of a direction from the zenith.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum SkyDistribution {
+    /// The same radiance L in every direction above the horizon: a horizontal surface under
+    /// an open sky receives E = π·L.
+    #[default]
+    Uniform,
+    /// The CIE standard overcast sky (Moon & Spencer 1942, CIE S 011): L(θ) = L_z·(1 + 2 cos θ)/3
+    /// with L_z the zenith radiance; a horizontal surface under an open sky receives
+    /// E = 7π·L_z/9.
+    CieOvercast,
+}
+
+impl SkyDistribution {
+    /// Every distribution, in documentation order.
+    pub const ALL: [SkyDistribution; 2] = [Self::Uniform, Self::CieOvercast];
+
+    /// The name used in scene files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Uniform => "uniform",
+            Self::CieOvercast => "cie-overcast",
+        }
+    }
+
+    /// The radiance towards unit direction `d` of a sky whose `radiance` is given, or zero
+    /// below the horizon.
+    pub fn radiance(self, radiance: Rgb, d: Vec3) -> Rgb {
+        if d.y <= 0.0 {
+            return Rgb::ZERO;
+        }
+        match self {
+            Self::Uniform => radiance,
+            Self::CieOvercast => radiance * ((1.0 + 2.0 * d.y) / 3.0),
+        }
+    }
+}
+
+crate::impl_names!(SkyDistribution, "sky distribution");
 
 impl LightKind {
     /// Whether the light emits anything.
@@ -373,11 +435,12 @@ impl LightKind {
                 intensity.max_element() > 0.0
             }
             LightKind::Directional { irradiance, .. } => irradiance.max_element() > 0.0,
+            LightKind::Sky { radiance, .. } => radiance.max_element() > 0.0,
         }
     }
 
     /// A point or spot light as a point source: position, intensity and, for a spot, its cone
-    /// (axis, inner and outer half-angles in degrees). `None` for a directional light.
+    /// (axis, inner and outer half-angles in degrees). `None` for a directional light or a sky.
     pub fn point_source(&self) -> Option<PointSource> {
         match *self {
             LightKind::Point {
@@ -399,7 +462,7 @@ impl LightKind {
                 intensity,
                 cone: Some((direction, inner_angle_deg, outer_angle_deg)),
             }),
-            LightKind::Directional { .. } => None,
+            LightKind::Directional { .. } | LightKind::Sky { .. } => None,
         }
     }
 }

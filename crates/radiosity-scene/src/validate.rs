@@ -359,5 +359,6 @@ pub(crate) fn validate_light(light: &Light, at: &SourceLocation, what: &str) -> 
             direction(d)?;
             rgb("irradiance", irradiance)
         }
+        LightKind::Sky { radiance, .. } => rgb("radiance", radiance),
     }
 }

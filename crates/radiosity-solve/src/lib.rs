@@ -6,7 +6,8 @@
 //!   and per-patch unshot power; [`Solver::step`] shoots once and returns a [`StepReport`];
 //!   [`Solver::run`] steps until a [`StopReason`] with a progress callback that may cancel.
 //! - Point, spot and directional lights ([`lights`]) shoot first, with exact
-//!   inverse-square transfer, cosine at the receiver and a shadow ray.
+//!   inverse-square transfer, cosine at the receiver and a shadow ray; so does a sky
+//!   ([`sky`]), by stratified shadow rays over the sky's directions.
 //! - The ambient term ([`Solver::ambient`], Cohen et al. 1988) shows intermediate solutions;
 //!   overshooting ([`SolverOptions::overshoot`], Feda & Purgathofer 1992) reaches the stop in
 //!   fewer shots.
@@ -32,6 +33,7 @@
 
 mod error;
 pub mod lights;
+pub mod sky;
 mod solver;
 
 pub use error::{Error, Result};

@@ -20,6 +20,8 @@ use radiosity_mesh::{ElementId, Mesh};
 use radiosity_scene::{Light, LightKind, PointSource};
 use rayon::prelude::*;
 
+use crate::sky;
+
 /// The spot cone's falloff at angle `theta` (radians) from its axis: 1 inside the inner
 /// half-angle, 0 beyond the outer, and a ramp linear in angle between them — the falloff
 /// Mitsuba 3's `spot` emitter uses (`beam_width` inner, `cutoff_angle` outer), so the two
@@ -36,8 +38,8 @@ pub fn spot_falloff(theta: f32, inner_deg: f32, outer_deg: f32) -> f32 {
 }
 
 /// Radiant power a light emits, W per channel: 4π·I for a point light, 2π·I·∫ falloff(θ)
-/// sinθ dθ for a spot (by 4096-interval midpoint quadrature). A directional light has no
-/// finite power; `None`, and the solver counts what reaches the scene instead.
+/// sinθ dθ for a spot (by 4096-interval midpoint quadrature). A directional light and a sky
+/// have no finite power; `None`, and the solver counts what reaches the scene instead.
 pub fn emitted_power(light: &LightKind) -> Option<DVec3> {
     match *light {
         LightKind::Point { intensity, .. } => {
@@ -62,7 +64,7 @@ pub fn emitted_power(light: &LightKind) -> Option<DVec3> {
                 .sum();
             Some(intensity.as_dvec3() * 2.0 * std::f64::consts::PI * integral)
         }
-        LightKind::Directional { .. } => None,
+        LightKind::Directional { .. } | LightKind::Sky { .. } => None,
     }
 }
 
@@ -75,7 +77,9 @@ const MAX_SUB: usize = 4;
 
 /// Mean irradiance (W·m⁻² per channel) that `light` delivers over the planar element with
 /// counter-clockwise `corners` (3 or 4), unit normal `n` and `area`, shadows included; and the
-/// shadow rays traced. `ray_length` bounds rays towards a directional light.
+/// shadow rays traced. `ray_length` bounds rays towards a directional light or the sky. A sky
+/// is estimated by [`crate::sky::element_irradiance`] with random-number key 0 here; the
+/// solver gives each element its own key.
 pub fn element_irradiance(
     light: &LightKind,
     vis: &Visibility,
@@ -86,6 +90,13 @@ pub fn element_irradiance(
 ) -> (Vec3, u64) {
     if area <= 0.0 || corners.len() < 3 {
         return (Vec3::ZERO, 0);
+    }
+    if let LightKind::Sky {
+        radiance,
+        distribution,
+    } = *light
+    {
+        return sky::element_irradiance(radiance, distribution, vis, corners, n, ray_length, 0);
     }
     let centre = corners.iter().copied().sum::<Vec3>() / corners.len() as f32;
     if let LightKind::Directional {
@@ -237,14 +248,31 @@ pub(crate) fn pending_power(lights: &[Light]) -> DVec3 {
 }
 
 /// The mean irradiance `light` gives each of `elements` (see [`element_irradiance`]),
-/// and the shadow rays traced, each ray at most `ray_length` long.
+/// and the shadow rays traced, each ray at most `ray_length` long; a sky's rays draw their
+/// random numbers from `seed` and the element.
 pub(crate) fn light_on_elements(
     light: &LightKind,
     mesh: &Mesh,
     vis: &Visibility,
     elements: &[ElementId],
     ray_length: f32,
+    seed: u64,
 ) -> (Vec<Vec3>, u64) {
+    if let LightKind::Sky {
+        radiance,
+        distribution,
+    } = *light
+    {
+        return sky::on_elements(
+            radiance,
+            distribution,
+            mesh,
+            vis,
+            elements,
+            ray_length,
+            seed,
+        );
+    }
     let results: Vec<(Vec3, u64)> = elements
         .par_iter()
         .map(|&e| {

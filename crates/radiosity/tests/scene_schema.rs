@@ -183,7 +183,8 @@ const EVERY_KEY: &str = r#"{
     "lights": [
         {"type": "point", "name": "p", "position": [0, 0, 1], "intensity": [1, 1, 1]},
         {"type": "spot", "name": "s", "position": [0, 0, 1], "direction": [0, 0, -1], "inner_angle_deg": 10, "outer_angle_deg": 20, "intensity": [1, 1, 1]},
-        {"type": "directional", "name": "d", "direction": [0, -1, 0], "irradiance": [1, 1, 1]}
+        {"type": "directional", "name": "d", "direction": [0, -1, 0], "irradiance": [1, 1, 1]},
+        {"type": "sky", "name": "k", "radiance": [1, 1, 1], "distribution": "cie-overcast"}
     ],
     "camera": {"position": [0, 0, 5], "target": [0, 0, 0], "up": [0, 1, 0], "fov_y_deg": 40, "width": 64, "height": 48},
     "mesh": {"patch_size": 0.5, "element_size": 0.1, "elements": 1000, "smooth_angle_deg": 30},
@@ -226,6 +227,7 @@ fn keys_the_loader_refuses_the_schema_refuses() {
         "/lights/0",
         "/lights/1",
         "/lights/2",
+        "/lights/3",
         "/camera",
         "/mesh",
         "/solver",

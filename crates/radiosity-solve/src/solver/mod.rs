@@ -224,11 +224,16 @@ impl Solver {
     }
 
     /// Unshot power / emitted power, summed over channels, counting overshoot (negative
-    /// unshot) by its magnitude.
+    /// unshot) by its magnitude. 1 while nothing has been emitted yet but lights are still to
+    /// shoot (a directional light or a sky counts its power only when it reaches the scene).
     pub fn unshot_fraction(&self) -> f64 {
         let emitted = self.energy.emitted.element_sum();
         if emitted <= 0.0 {
-            return 0.0;
+            return if self.next_light < self.lights.len() {
+                1.0
+            } else {
+                0.0
+            };
         }
         let pending: f64 = self.lights[self.next_light..]
             .iter()

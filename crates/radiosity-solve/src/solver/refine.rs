@@ -208,7 +208,14 @@ impl Solver {
         let mut received = vec![DVec3::ZERO; children.len()];
         let (vis, ray_length) = (&geometry.visibility, geometry.ray_length);
         for light in &self.lights[..self.next_light] {
-            let (e, rays) = light_on_elements(&light.kind, mesh, vis, children, ray_length);
+            let (e, rays) = light_on_elements(
+                &light.kind,
+                mesh,
+                vis,
+                children,
+                ray_length,
+                self.options.seed,
+            );
             for (r, e) in received.iter_mut().zip(e) {
                 *r += e.as_dvec3();
             }

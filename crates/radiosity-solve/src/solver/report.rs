@@ -73,7 +73,7 @@ pub enum StopReason {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Energy {
     /// Power emitted by emissive surfaces (π·Le·A) and lights (4π·I for a point light; for a
-    /// directional light, what reaches the scene).
+    /// directional light or a sky, what reaches the scene).
     pub emitted: DVec3,
     /// Power absorbed by surfaces, (1 − ρ) of what they received.
     pub absorbed: DVec3,

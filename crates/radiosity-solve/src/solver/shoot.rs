@@ -202,6 +202,7 @@ impl Solver {
             &geometry.visibility,
             &self.solution.leaf_ids,
             geometry.ray_length,
+            self.options.seed,
         );
         // Factors mark who receives; the irradiance itself is read by index.
         for (f, e) in shooting.factors.iter_mut().zip(&irradiance) {
@@ -215,7 +216,7 @@ impl Solver {
         );
         match lights::emitted_power(&kind) {
             Some(p) => self.energy.escaped += p - incident,
-            // A directional light's power is what reaches the scene.
+            // A directional light's or a sky's power is what reaches the scene.
             None => self.energy.emitted += incident,
         }
         self.energy.unshot = self.solution.update_patch_power(shooting, None)
