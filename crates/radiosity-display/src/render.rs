@@ -178,6 +178,21 @@ pub fn render(
     options: &RenderOptions,
     extra: &(dyn Fn(&Fragment) -> Vec3 + Sync),
 ) -> Result<Image> {
+    render_over(mesh, options, extra, None)
+}
+
+/// The radiance (W·sr⁻¹·m⁻² per channel) seen along a unit world direction where no surface
+/// is: the scene's sky.
+pub(crate) type Background<'a> = &'a (dyn Fn(Vec3) -> Vec3 + Sync);
+
+/// [`render`], with the samples that see no surface showing `background` if given (else
+/// black).
+pub(crate) fn render_over(
+    mesh: &RenderMesh,
+    options: &RenderOptions,
+    extra: &(dyn Fn(&Fragment) -> Vec3 + Sync),
+    background: Option<Background<'_>>,
+) -> Result<Image> {
     options.validate()?;
     let camera = &options.camera;
     let s = options.supersampling.max(1);
@@ -185,7 +200,10 @@ pub fn render(
     let view = View::new(camera);
     let projected = project(mesh, &view, w, h);
     let items = rasterize(&projected, w, h);
-    let samples = shade(mesh, &view, &items, w, h, options.shading, extra);
+    let mut samples = shade(mesh, &view, &items, w, h, options.shading, extra);
+    if let Some(background) = background {
+        fill_background(&mut samples, &items, &view, w, h, background);
+    }
     // Box filter s×s samples into each pixel.
     let inv = 1.0 / (s * s) as f32;
     let pixels: Vec<Vec3> = (0..camera.width * camera.height)
@@ -203,6 +221,31 @@ pub fn render(
         })
         .collect();
     Image::new(camera.width, camera.height, pixels)
+}
+
+/// Sets every sample of the `w` × `h` grid whose item is no triangle to `background` along
+/// the ray through the sample's centre.
+fn fill_background(
+    samples: &mut [Vec3],
+    items: &[Item],
+    view: &View,
+    w: u32,
+    h: u32,
+    background: Background<'_>,
+) {
+    samples
+        .par_iter_mut()
+        .zip(items)
+        .enumerate()
+        .for_each(|(i, (sample, item))| {
+            if item.triangle == u32::MAX {
+                let (x, y) = ((i as u32 % w) as f32 + 0.5, (i as u32 / w) as f32 + 0.5);
+                let sx = (2.0 * x / w as f32 - 1.0) * view.tan_half_y * view.aspect;
+                let sy = (1.0 - 2.0 * y / h as f32) * view.tan_half_y;
+                let d = (view.forward + view.right * sx + view.up * sy).normalize();
+                *sample = background(d);
+            }
+        });
 }
 
 #[cfg(test)]
@@ -336,6 +379,49 @@ mod tests {
         };
         let img = render(&mesh, &RenderOptions::new(behind), &|_| Vec3::ZERO).unwrap();
         assert_eq!(img.pixel(8, 8), Vec3::ZERO);
+    }
+
+    #[test]
+    fn samples_that_see_no_surface_show_the_background_along_their_ray() {
+        // Looking away from the wall (+z, so the image's right is −x): each pixel shows the
+        // background of its own direction.
+        let mesh = wall([Vec3::ONE; 4]);
+        let away = Camera {
+            target: Vec3::new(0.0, 0.0, 3.0),
+            ..camera(16, 16)
+        };
+        let sky = |d: Vec3| d;
+        let img = render_over(
+            &mesh,
+            &RenderOptions::new(away),
+            &|_| Vec3::ZERO,
+            Some(&sky),
+        )
+        .unwrap();
+        let centre = img.pixel(8, 8);
+        assert!(
+            centre.z > 0.99 && centre.x.abs() < 0.1 && centre.y.abs() < 0.1,
+            "{centre}"
+        );
+        // Near 45° at the image's edges (a 90° view): the mean over the pixel's samples.
+        assert!(
+            (img.pixel(15, 8).x + 0.68).abs() < 0.03,
+            "{}",
+            img.pixel(15, 8)
+        );
+        assert!(
+            (img.pixel(8, 0).y - 0.68).abs() < 0.03,
+            "{}",
+            img.pixel(8, 0)
+        );
+        // Facing the wall, no sample sees the background.
+        let front = render_over(
+            &mesh,
+            &RenderOptions::new(camera(16, 16)),
+            &|_| Vec3::ZERO,
+            Some(&sky),
+        );
+        assert!(front.unwrap().pixels().iter().all(|p| *p == Vec3::ONE));
     }
 
     #[test]

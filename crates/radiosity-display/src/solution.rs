@@ -5,6 +5,7 @@
 use glam::{DVec3, Vec3};
 use radiosity_mesh::{DisplayMesh, Mesh};
 use radiosity_scene::Scene;
+use radiosity_scene::{LightKind, SkyDistribution};
 use radiosity_solve::Solver;
 
 use std::path::Path;
@@ -12,7 +13,7 @@ use std::path::Path;
 use crate::bake::{Bake, BakeFormat, BakedObject};
 use crate::error::{Error, Result};
 use crate::image_io::{Image, ImageFormat};
-use crate::render::{RenderMesh, RenderOptions, render};
+use crate::render::{Background, RenderMesh, RenderOptions, render_over};
 use crate::report::{Report, SolverSummary};
 use crate::specular::Highlights;
 use crate::vertex::{Boundary, leaf_index, vertex_radiosity};
@@ -356,16 +357,30 @@ impl<'a> Solution<'a> {
     }
 
     /// Renders the solution with `options`, with Phong highlights from the lights and
-    /// emitters if `options.specular`. Refuses what [`RenderOptions::validate`] refuses, before
+    /// emitters if `options.specular`, and the scene's sky where no surface is. Refuses what [`RenderOptions::validate`] refuses, before
     /// building anything.
     pub fn render(&self, options: &RenderOptions) -> Result<Image> {
         options.validate()?;
         let mesh = self.render_mesh();
+        let skies: Vec<(Vec3, SkyDistribution)> = self
+            .scene()
+            .lights
+            .iter()
+            .filter_map(|l| match l.kind {
+                LightKind::Sky {
+                    radiance,
+                    distribution,
+                } => Some((radiance, distribution)),
+                _ => None,
+            })
+            .collect();
+        let sky = |d: Vec3| skies.iter().map(|(l, s)| s.radiance(*l, d)).sum::<Vec3>();
+        let background = (!skies.is_empty()).then_some(&sky as Background<'_>);
         if options.specular {
             let highlights = Highlights::new(self);
-            render(&mesh, options, &|f| highlights.at(f))
+            render_over(&mesh, options, &|f| highlights.at(f), background)
         } else {
-            render(&mesh, options, &|_| Vec3::ZERO)
+            render_over(&mesh, options, &|_| Vec3::ZERO, background)
         }
     }
 
