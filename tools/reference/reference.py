@@ -244,6 +244,8 @@ def build_mitsuba(scene, tmpdir, width, height):
         elif t == "directional":
             d[f"light{k}"] = {"type": "directional", "direction": light["direction"],
                               "irradiance": {"type": "rgb", "value": light["irradiance"]}}
+        elif t == "sky":
+            d[f"light{k}"] = sky_emitter(light)
         else:
             raise ValueError(f"unknown light type {t}")
     cam = scene["camera"]
@@ -257,6 +259,37 @@ def build_mitsuba(scene, tmpdir, width, height):
         "sampler": {"type": "independent"},
     }
     return mi.load_dict(d)
+
+
+SKY_HEIGHT = 2048  # rows of the sky's latitude-longitude map (twice as many columns)
+
+
+def sky_radiance(light, cos_zenith):
+    """Our sky's radiance (n, 3) towards directions whose cosine from the zenith (+y) is
+    `cos_zenith`: zero below the horizon; "uniform" is constant, "cie-overcast" is the CIE
+    standard overcast sky L_z (1 + 2 cos theta) / 3 with `radiance` the zenith's L_z."""
+    L = np.asarray(light["radiance"], dtype=np.float64)
+    dist = light.get("distribution", "uniform")
+    if dist == "uniform":
+        shape = np.ones_like(cos_zenith)
+    elif dist == "cie-overcast":
+        shape = (1.0 + 2.0 * cos_zenith) / 3.0
+    else:
+        raise ValueError(f"unknown sky distribution {dist}")
+    return np.where(cos_zenith[:, None] > 0, shape[:, None] * L[None, :], 0.0)
+
+
+def sky_emitter(light):
+    """Our sky as Mitsuba's `envmap`: a latitude-longitude map, its rows from the zenith (+y,
+    Mitsuba's default up) to the nadir, black below the horizon. Rows are uniform in the polar
+    angle, so with an even count the horizon falls on a row boundary."""
+    import mitsuba as mi
+
+    h = SKY_HEIGHT
+    theta = (np.arange(h) + 0.5) * math.pi / h
+    rows = sky_radiance(light, np.cos(theta))
+    image = np.repeat(rows[:, None, :], 2 * h, axis=1).astype(np.float32)
+    return {"type": "envmap", "bitmap": mi.Bitmap(image)}
 
 
 # ---------------------------------------------------------------------------------------------
