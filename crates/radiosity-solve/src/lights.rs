@@ -263,15 +263,13 @@ pub(crate) fn light_on_elements(
         distribution,
     } = *light
     {
-        return sky::on_elements(
+        let sky = sky::SkyRays {
             radiance,
             distribution,
-            mesh,
             vis,
-            elements,
             ray_length,
-            seed,
-        );
+        };
+        return sky::on_elements(&sky, mesh, elements, seed);
     }
     let results: Vec<(Vec3, u64)> = elements
         .par_iter()

@@ -45,7 +45,7 @@ pub fn element_irradiance(
     ray_length: f32,
     key: u64,
 ) -> (Vec3, u64) {
-    let rays = Rays {
+    let rays = SkyRays {
         radiance,
         distribution,
         vis,
@@ -64,20 +64,12 @@ pub fn element_irradiance(
 /// by an element's own rays would bias it: one whose few rays all missed a small window would
 /// keep the zero they found, and the room would get too little light.
 pub fn on_elements(
-    radiance: Vec3,
-    distribution: SkyDistribution,
+    sky: &SkyRays<'_>,
     mesh: &Mesh,
-    vis: &Visibility,
     elements: &[ElementId],
-    ray_length: f32,
     seed: u64,
 ) -> (Vec<Vec3>, u64) {
-    let rays = Rays {
-        radiance,
-        distribution,
-        vis,
-        ray_length,
-    };
+    let (rays, radiance, distribution) = (sky, sky.radiance, sky.distribution);
     let corners = |e: ElementId| {
         let mut corners = [Vec3::ZERO; 4];
         let vertices = mesh.element_vertices(e);
@@ -155,15 +147,20 @@ impl Pass {
     }
 }
 
-/// The sky and the scene its rays are traced in.
-struct Rays<'a> {
-    radiance: Vec3,
-    distribution: SkyDistribution,
-    vis: &'a Visibility,
-    ray_length: f32,
+/// A sky and the scene its shadow rays are traced in.
+#[derive(Clone, Copy, Debug)]
+pub struct SkyRays<'a> {
+    /// The sky's radiance (at the zenith for a CIE overcast sky), W·sr⁻¹·m⁻² per channel.
+    pub radiance: Vec3,
+    /// How the radiance varies with the angle from the zenith.
+    pub distribution: SkyDistribution,
+    /// What blocks the sky.
+    pub vis: &'a Visibility,
+    /// The longest ray, scene units.
+    pub ray_length: f32,
 }
 
-impl Rays<'_> {
+impl SkyRays<'_> {
     /// One stratified pass of `side`² directions from the element with `corners` and normal
     /// `n`, its random numbers from `key` and `stream`.
     fn pass(&self, corners: &[Vec3], n: Vec3, key: u64, side: usize, stream: u64) -> Pass {

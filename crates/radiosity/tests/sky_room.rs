@@ -31,17 +31,20 @@ fn a_room_lit_through_a_window_matches_path_tracer() {
     let table = refs::describe(&rows);
     eprintln!("{what}:\n{table}");
     const OBJECTS: f64 = 0.02;
-    for (name, _, _, err, se) in &rows {
-        assert!(
-            OBJECTS >= 3.0 * se.max_element(),
-            "{what}: tolerance below 3 standard errors for {name}"
-        );
-        assert!(
-            err.abs().max_element() <= OBJECTS,
-            "{what}: {name} off by more than {}%:\n{table}",
-            OBJECTS * 100.0
-        );
-    }
+    let noisiest = rows.iter().map(|r| r.4.max_element()).fold(0.0, f64::max);
+    assert!(
+        OBJECTS >= 3.0 * noisiest,
+        "{what}: tolerance below 3 standard errors"
+    );
+    let worst = rows
+        .iter()
+        .map(|r| r.3.abs().max_element())
+        .fold(0.0, f64::max);
+    assert!(
+        worst <= OBJECTS,
+        "{what}: an object off by {:.2}%:\n{table}",
+        worst * 100.0
+    );
 
     let points = refs::compare_points(&scene, &solver, &reference);
     let worst = points
