@@ -13,9 +13,10 @@
 //! A first pass of [`FIRST_SIDE`]² rays per element decides: where the rays of a patch's
 //! other elements all see the sky, or none does, the element keeps its own first pass; where
 //! they disagree, an edge of the visible sky (a window, an opening) lies within the patch's
-//! view, and [`MIXED_SIDE`]² more rays refine the element. Random
-//! numbers come from a hash of the seed, the element and the ray, so the result is the same on
-//! any thread count.
+//! view, and more rays refine the element: as many as the share of sky those other elements
+//! saw calls for (fewer where most rays see the sky), at most [`MIXED_SIDE`]². Random numbers
+//! come from a hash of the seed, the element and the ray, so the result is the same on any
+//! thread count.
 
 use glam::Vec3;
 use radiosity_formfactor::Visibility;
@@ -27,8 +28,8 @@ use rayon::prelude::*;
 /// Strata per side of the first pass (64 rays).
 pub const FIRST_SIDE: usize = 8;
 
-/// Strata per side of the second pass, where the first pass saw both sky and surfaces
-/// (4,096 rays more).
+/// The most strata per side of the second pass, where the first pass saw both sky and
+/// surfaces (at most 4,096 rays more).
 pub const MIXED_SIDE: usize = 64;
 
 /// Mean irradiance (W·m⁻² per channel) that a sky of `radiance` with `distribution` gives the
@@ -60,9 +61,10 @@ pub fn element_irradiance(
 
 /// The mean irradiance a sky gives each of `elements` of `mesh`, and the shadow rays traced.
 /// Every element first traces [`FIRST_SIDE`]² rays; where the first passes of the other
-/// elements of its patch saw both sky and surfaces, it traces [`MIXED_SIDE`]² more. Deciding
-/// by an element's own rays would bias it: one whose few rays all missed a small window would
-/// keep the zero they found, and the room would get too little light.
+/// elements of its patch saw both sky and surfaces, it traces more, as many as their share of
+/// sky calls for (up to [`MIXED_SIDE`]²). Deciding by an element's own rays would bias it: one
+/// whose few rays all missed a small window would keep the zero they found, and the room
+/// would get too little light.
 pub fn on_elements(
     sky: &SkyRays<'_>,
     mesh: &Mesh,
@@ -86,13 +88,15 @@ pub fn on_elements(
             rays.pass(&c[..k], normal(e), element_key(seed, e.0), FIRST_SIDE, 0)
         })
         .collect();
-    // Per patch: how many of its elements' first passes saw the sky, and how many saw
-    // surfaces.
-    let mut counts = vec![[0u32; 2]; mesh.n_patches()];
+    // Per patch: how many of its elements' first passes saw the sky, how many saw
+    // surfaces, and the rays of all of them that did each.
+    let mut counts = vec![[0u64; 4]; mesh.n_patches()];
     for (e, pass) in elements.iter().zip(&first) {
         let c = &mut counts[mesh.element_patch()[e.index()].index()];
-        c[0] += u32::from(pass.lit > 0);
-        c[1] += u32::from(pass.dark > 0);
+        c[0] += u64::from(pass.lit > 0);
+        c[1] += u64::from(pass.dark > 0);
+        c[2] += u64::from(pass.lit);
+        c[3] += u64::from(pass.dark);
     }
     let results: Vec<(Vec3, u64)> = elements
         .par_iter()
@@ -104,13 +108,16 @@ pub fn on_elements(
             // for that reason).
             let c = counts[mesh.element_patch()[e.index()].index()];
             let others = [
-                c[0] - u32::from(sum.lit > 0),
-                c[1] - u32::from(sum.dark > 0),
+                c[0] - u64::from(sum.lit > 0),
+                c[1] - u64::from(sum.dark > 0),
             ];
             if others[0] > 0 && others[1] > 0 {
+                let lit = c[2] - u64::from(sum.lit);
+                let dark = c[3] - u64::from(sum.dark);
+                let side = mixed_side(lit, dark);
                 let (c, k) = corners(e);
                 let key = element_key(seed, e.0);
-                sum.add(&rays.pass(&c[..k], n, key, MIXED_SIDE, SECOND_STREAM));
+                sum.add(&rays.pass(&c[..k], n, key, side, SECOND_STREAM));
             }
             (sum.irradiance(radiance, distribution, n), sum.rays)
         })
@@ -118,6 +125,19 @@ pub fn on_elements(
     let total = results.iter().map(|r| r.1).sum();
     (results.into_iter().map(|r| r.0).collect(), total)
 }
+
+/// Strata per side of the second pass of an element whose patch's other elements sent `lit`
+/// first-pass rays that saw the sky and `dark` that did not. A ratio estimate of a sky share p
+/// from N independent rays has a relative standard error of about √((1 − p)/(p·N)); the side
+/// is chosen so that this is [`MIXED_ERROR`], between [`FIRST_SIDE`] and [`MIXED_SIDE`].
+fn mixed_side(lit: u64, dark: u64) -> usize {
+    let p = (lit as f64 / (lit + dark).max(1) as f64).max(1e-6);
+    let n = (1.0 - p) / (p * MIXED_ERROR * MIXED_ERROR);
+    (n.sqrt().ceil() as usize).clamp(FIRST_SIDE, MIXED_SIDE)
+}
+
+/// The relative standard error the second pass aims at (see [`mixed_side`]).
+const MIXED_ERROR: f64 = 0.05;
 
 /// What one pass of rays from an element found: the sky's radiance summed over the
 /// directions drawn above the horizon (`all`) and over those of them that see the sky
