@@ -5,8 +5,8 @@
 //! black below the horizon).
 //!
 //! One solve with the hemicube at 12,000 elements (at the scene's default 6,800, the block,
-//! under the sun's shadow edges with 320 elements, reads 2.05% high in blue; at 20,000, 0.7%
-//! low; the walls are within 1.4% at all three). Objects are held to the 2% (and at
+//! under the sun's shadow edges with 320 elements, reads 2.2% high in blue, the meshing of
+//! those edges rather than the sky's noise). Objects are held to the 2% (and at
 //! least three of the reference's standard errors), every point to 5%. The render is not
 //! compared: the reference image's own noise is 4.1%.
 
