@@ -306,6 +306,14 @@ fn convert_material(
     }
 }
 
+/// Reads each channel of exactly 1 (as exporters write white, or a `Kd 1 1 1` under a
+/// `map_Kd`) just below 1, as glTF's default factor is read; whether any was.
+fn read_reflectance_of_one(reflectance: &mut Vec3) -> bool {
+    let ones = reflectance.cmpeq(Vec3::ONE);
+    *reflectance = Vec3::select(ones, Vec3::splat(crate::GLTF_MAX_REFLECTANCE), *reflectance);
+    ones.any()
+}
+
 /// Adds the materials of every MTL file, in the order of the `mtllib` lines; a later
 /// definition of a name wins, as in tobj. Returns their ids by name.
 pub(crate) fn add_materials(
@@ -329,9 +337,11 @@ pub(crate) fn add_materials(
                 let maps = texture_maps(&mtl.text);
                 let mtl_file: Arc<Path> = Arc::from(mtl.path.as_path());
                 let mtl_dir = mtl.path.parent().unwrap_or(Path::new(""));
+                let mut of_one: Vec<String> = Vec::new();
+                let mut first_of_one: Option<SourceLocation> = None;
                 for m in &mats {
                     let line = lines.get(&m.name).copied();
-                    let material = convert_material(
+                    let mut material = convert_material(
                         m,
                         &mtl_file,
                         line,
@@ -339,8 +349,18 @@ pub(crate) fn add_materials(
                         maps.get(&m.name),
                         &mut builder.textures,
                     );
+                    if read_reflectance_of_one(&mut material.reflectance) {
+                        of_one.push(material.name.clone());
+                        first_of_one.get_or_insert_with(|| material.source.clone());
+                    }
                     let id = builder.material(material);
                     ids.push((m.name.clone(), id));
+                }
+                if let Some(first) = first_of_one {
+                    builder.log.push(Warning::MtlReflectanceOfOne {
+                        materials: of_one,
+                        first,
+                    });
                 }
             }
             Err(MtlError::Syntax(err)) => return Err(err),

@@ -127,6 +127,15 @@ pub enum Warning {
         /// The material that named the first of them.
         first: SourceLocation,
     },
+    /// MTL materials with a `Kd` channel of exactly 1 (exporters write `Kd 1 1 1` under a
+    /// `map_Kd`, or for white): that channel was read as
+    /// [`GLTF_MAX_REFLECTANCE`](crate::GLTF_MAX_REFLECTANCE).
+    MtlReflectanceOfOne {
+        /// The materials' names.
+        materials: Vec<String>,
+        /// The first one's definition.
+        first: SourceLocation,
+    },
     /// Materials whose reflectance times their texture's brightest texel reaches 1 in some
     /// channel: where it does, an element's reflectance is clamped just below 1.
     ReflectanceClamped {
@@ -233,6 +242,16 @@ impl fmt::Display for Warning {
                     list.join(", ")
                 )
             }
+            Warning::MtlReflectanceOfOne { materials, first } => write!(
+                f,
+                "{first}: Kd of 1 in material(s) {} read as {} (a surface cannot reflect all the light it receives)",
+                materials
+                    .iter()
+                    .map(|m| format!("'{m}'"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                crate::GLTF_MAX_REFLECTANCE
+            ),
             Warning::ReflectanceClamped { materials, first } => write!(
                 f,
                 "{first}: reflectance times texture reaches 1 in material(s) {}; clamped below 1 where it does",

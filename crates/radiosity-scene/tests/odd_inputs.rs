@@ -329,6 +329,8 @@ fn every_file_in_the_corpus_has_an_outcome_here() {
         "elsewhere.obj",
         "empty.obj",
         "folder.obj",
+        "kd_one.mtl",
+        "kd_one.obj",
         "latin1.obj",
         "lines_points.obj",
         "lit.mtl",
@@ -368,4 +370,35 @@ fn every_file_in_the_corpus_has_an_outcome_here() {
     for f in &found {
         assert!(covered.contains(&f.as_str()), "{f} has no test");
     }
+}
+
+#[test]
+fn a_kd_of_one_reads_just_below_one_with_one_warning() {
+    let s = load("kd_one.obj");
+    let by_name = |n: &str| s.materials.iter().find(|m| m.name == n).unwrap();
+    let below = radiosity_scene::GLTF_MAX_REFLECTANCE;
+    assert!(below < 1.0);
+    assert_eq!(by_name("white").reflectance, Vec3::splat(below));
+    assert_eq!(by_name("half").reflectance, Vec3::new(0.5, below, 0.25));
+    assert_eq!(by_name("lamp").reflectance, Vec3::splat(0.5));
+    let warned: Vec<&Vec<String>> = s
+        .warnings
+        .iter()
+        .filter_map(|w| match w {
+            Warning::MtlReflectanceOfOne { materials, first } => {
+                assert!(first.file.ends_with("kd_one.mtl"));
+                assert_eq!(first.line, Some(2));
+                Some(materials)
+            }
+            _ => None,
+        })
+        .collect();
+    assert_eq!(warned, [&vec!["white".to_owned(), "half".to_owned()]]);
+    // Kd 1.000000 under a missing map_Kd: the texture's own warning too, and the factor alone.
+    assert!(by_name("white").reflectance_texture.is_none());
+    assert!(
+        s.warnings
+            .iter()
+            .any(|w| matches!(w, Warning::MissingTextures { .. }))
+    );
 }

@@ -581,7 +581,7 @@ fn reflectance_outside_zero_one_names_material_and_value() {
     let e = obj_err(
         "rho_mtl",
         &lit_square_obj(""),
-        "# lamp\n\nnewmtl lamp\nKd 0.5 1.0 0.5\nKe 1 1 1\n",
+        "# lamp\n\nnewmtl lamp\nKd 0.5 1.5 0.5\nKe 1 1 1\n",
     );
     match &e {
         Error::InvalidValue {
@@ -590,7 +590,7 @@ fn reflectance_outside_zero_one_names_material_and_value() {
             assert!(at.file.ends_with("lit.mtl"));
             assert_eq!(at.line, Some(3));
             assert_eq!(what, "material 'lamp' reflectance (green)");
-            assert_eq!(value, "1");
+            assert_eq!(value, "1.5");
         }
         e => panic!("unexpected {e}"),
     }
