@@ -96,7 +96,7 @@ mod kernel;
 mod method;
 mod raycast;
 mod receivers;
-mod sampling;
+pub mod sampling;
 mod shooter;
 mod visibility;
 

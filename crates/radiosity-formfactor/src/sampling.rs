@@ -1,4 +1,7 @@
-//! Deterministic random numbers and stratified sample points on a convex polygon.
+//! Deterministic random numbers and sampling: the project's one hash ([`mix64`], and [`hash3`]
+//! built on it) and its conversion to a number in [0, 1) ([`unit_f32`]), shared by the form
+//! factors, the sky and the orientation pass; and, inside this crate, stratified sample points
+//! on a convex polygon.
 
 use glam::Vec3;
 use radiosity_geom::fan_areas;
@@ -6,15 +9,45 @@ use radiosity_geom::fan_areas;
 use crate::MAX_SHOOTER_VERTICES;
 use crate::geometry::clip_to_half_space;
 
-/// Mixes a seed and two indices into one well-scrambled 64-bit value (SplitMix64 finaliser), so
-/// that every shooter–receiver pair has its own reproducible stream whatever the thread count.
-pub(crate) fn hash3(seed: u64, a: u64, b: u64) -> u64 {
-    let mut z = seed
-        ^ a.wrapping_mul(0x9e37_79b9_7f4a_7c15)
-        ^ b.wrapping_mul(0xc2b2_ae3d_27d4_eb4f).rotate_left(31);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+/// SplitMix64's increment, the golden ratio's fraction in 64 bits: the `n`-th output of a
+/// SplitMix64 generator seeded with `s` is [`mix64`]`(s + n · GOLDEN_GAMMA)`.
+pub const GOLDEN_GAMMA: u64 = 0x9e37_79b9_7f4a_7c15;
+
+/// SplitMix64's finaliser (Steele, Lea & Flood 2014, Stafford's variant 13): a bijection of
+/// 64-bit values that scrambles every input bit into every output bit. Every random number in
+/// the project is this of some combination of a seed and indices, so that each sample has its
+/// own reproducible value whatever the thread count: [`hash3`] for the form factors, the
+/// SplitMix64 sequence of an element's key for the sky, a weighted sum of (stream, sample,
+/// coordinate) for the orientation pass.
+///
+/// ```
+/// use radiosity_formfactor::sampling::mix64;
+/// assert_eq!(mix64(0), 0);
+/// assert_ne!(mix64(1), mix64(2));
+/// ```
+pub fn mix64(z: u64) -> u64 {
+    let z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    let z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
     z ^ (z >> 31)
+}
+
+/// Mixes a seed and two indices into one well-scrambled 64-bit value ([`mix64`]), so that
+/// every shooter–receiver pair has its own reproducible stream whatever the thread count.
+///
+/// ```
+/// use radiosity_formfactor::sampling::hash3;
+/// assert_eq!(hash3(1, 2, 3), hash3(1, 2, 3));
+/// assert_ne!(hash3(1, 2, 3), hash3(1, 3, 2));
+/// ```
+pub fn hash3(seed: u64, a: u64, b: u64) -> u64 {
+    mix64(
+        seed ^ a.wrapping_mul(GOLDEN_GAMMA) ^ b.wrapping_mul(0xc2b2_ae3d_27d4_eb4f).rotate_left(31),
+    )
+}
+
+/// The top 24 bits of a hash as a number in [0, 1), every value exactly representable.
+pub fn unit_f32(h: u64) -> f32 {
+    (h >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
 }
 
 /// A small counter-based generator (SplitMix64) for jitter inside strata.
@@ -28,9 +61,8 @@ impl Rng {
 
     /// Uniform in [0, 1).
     pub(crate) fn next_f32(&mut self) -> f32 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let z = hash3(self.0, 0, 0);
-        (z >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
+        self.0 = self.0.wrapping_add(GOLDEN_GAMMA);
+        unit_f32(mix64(self.0))
     }
 }
 

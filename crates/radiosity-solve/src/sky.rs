@@ -20,6 +20,7 @@
 
 use glam::Vec3;
 use radiosity_formfactor::Visibility;
+use radiosity_formfactor::sampling::{GOLDEN_GAMMA, mix64};
 use radiosity_geom::triangle_area;
 use radiosity_mesh::{ElementId, Mesh};
 use radiosity_scene::SkyDistribution;
@@ -342,12 +343,10 @@ impl<'a> ElementSampler<'a> {
     }
 }
 
-/// Mixes a key and an index into a well-scrambled 64-bit value (the SplitMix64 finaliser).
+/// The `index + 1`-th output of a SplitMix64 generator seeded with `key`: a well-scrambled
+/// 64-bit value for every (key, index).
 fn mix(key: u64, index: u64) -> u64 {
-    let mut z = key.wrapping_add(index.wrapping_add(1).wrapping_mul(0x9e37_79b9_7f4a_7c15));
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
+    mix64(key.wrapping_add(index.wrapping_add(1).wrapping_mul(GOLDEN_GAMMA)))
 }
 
 /// The low 21 bits of `h` as a number in [0, 1).

@@ -30,6 +30,7 @@ mod sides;
 use std::time::Instant;
 
 use glam::Vec3;
+use radiosity_formfactor::sampling::{GOLDEN_GAMMA, mix64, unit_f32};
 use radiosity_formfactor::{Visibility, VisibilityBuilder};
 use radiosity_scene::{Orientation, Polygon, Scene};
 
@@ -245,18 +246,15 @@ impl Faces {
     }
 }
 
-/// A hash of `(a, b, c)` as a number in [0, 1) (SplitMix64): the pass's one source of
-/// randomness, the same on any number of threads.
+/// A hash of `(a, b, c)` as a number in [0, 1) ([`mix64`] of a weighted sum): the pass's one
+/// source of randomness, the same on any number of threads.
 pub(crate) fn unit_random(a: u64, b: u64, c: u64) -> f32 {
-    let mut z = a
-        .wrapping_mul(0x9E37_79B9_7F4A_7C15)
-        .wrapping_add(b.wrapping_mul(0xBF58_476D_1CE4_E5B9))
-        .wrapping_add(c.wrapping_mul(0x94D0_49BB_1331_11EB))
-        .wrapping_add(0x2545_F491_4F6C_DD1D);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^= z >> 31;
-    (z >> 40) as f32 / (1u64 << 24) as f32
+    unit_f32(mix64(
+        a.wrapping_mul(GOLDEN_GAMMA)
+            .wrapping_add(b.wrapping_mul(0xBF58_476D_1CE4_E5B9))
+            .wrapping_add(c.wrapping_mul(0x94D0_49BB_1331_11EB))
+            .wrapping_add(0x2545_F491_4F6C_DD1D),
+    ))
 }
 
 /// A uniform point on face `f` from the hash stream `(stream, i)`.
