@@ -18,7 +18,7 @@
 //!
 //! Textured materials ([`Material::reflectance_texture`](radiosity_scene::Material::reflectance_texture)
 //! and `emission_texture`) give each element the material's factor times the texture's area
-//! average over the element, reflectance clamped below 1
+//! average over the element, reflectance clamped to 0.999
 //! ([`MAX_REFLECTANCE`](radiosity_scene::MAX_REFLECTANCE)), and each patch the area-weighted
 //! mean of its elements'. A point's texture coordinates are its polygon's per-vertex uvs
 //! interpolated barycentrically over the fan of triangles from vertex 0 (the triangles the

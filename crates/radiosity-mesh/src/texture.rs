@@ -196,7 +196,7 @@ impl Texturing {
             .is_some_and(|&t| t != NONE)
     }
 
-    /// The reflectance (clamped below 1) and emission of an element of `polygon` with these
+    /// The reflectance (clamped to [`MAX_REFLECTANCE`]) and emission of an element of `polygon` with these
     /// corners (3 or 4, a planar convex polygon), or `None` if the polygon is untextured.
     pub(crate) fn element_values(&self, polygon: u32, corners: &[Vec3]) -> Option<(Rgb, Rgb)> {
         let t = &self.polygons[*self.of_polygon.get(polygon as usize)? as usize];
@@ -273,7 +273,7 @@ impl TexturedPolygon {
         ]
     }
 
-    /// The factors times the texture means, reflectance clamped below 1.
+    /// The factors times the texture means, reflectance clamped to [`MAX_REFLECTANCE`].
     fn scaled(&self, rho: Vec3, le: Vec3) -> (Rgb, Rgb) {
         (
             (self.reflectance * rho).min(Vec3::splat(MAX_REFLECTANCE)),

@@ -188,10 +188,7 @@ fn bright_textures_keep_reflectance_below_one() {
     let mesh = mesh_square(textured(Vec3::splat(0.9), t), 1.0, 2);
     for e in square_elements(&mesh) {
         let rho = mesh.element_reflectance()[e.index()];
-        assert!(
-            rho.max_element() < 1.0 && rho.min_element() > 0.9999,
-            "{rho}"
-        );
+        assert_eq!(rho, Vec3::splat(radiosity_scene::MAX_REFLECTANCE));
     }
     mesh.validate().unwrap();
 }

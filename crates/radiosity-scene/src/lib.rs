@@ -45,8 +45,9 @@ use std::path::Path;
 
 pub use builder::SceneBuilder;
 pub use error::{Error, Result};
-pub use gltf::{LUMENS_PER_WATT as GLTF_LUMENS_PER_WATT, MAX_REFLECTANCE as GLTF_MAX_REFLECTANCE};
+pub use gltf::LUMENS_PER_WATT as GLTF_LUMENS_PER_WATT;
 pub use names::UnknownName;
+pub use scene::MAX_REFLECTANCE;
 pub use scene::Orientation;
 pub use scene::SkyDistribution;
 pub use scene::{
@@ -54,7 +55,6 @@ pub use scene::{
     PointSource, Polygon, Quality, Rgb, Scene, SolverSettings, SourceLocation, Specular, Texture,
     Wrap,
 };
-pub use texture::MAX_REFLECTANCE;
 pub use warning::Warning;
 
 impl Scene {

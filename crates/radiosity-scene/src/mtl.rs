@@ -307,10 +307,11 @@ fn convert_material(
 }
 
 /// Reads each channel of exactly 1 (as exporters write white, or a `Kd 1 1 1` under a
-/// `map_Kd`) just below 1, as glTF's default factor is read; whether any was.
+/// `map_Kd`) as [`MAX_REFLECTANCE`](crate::MAX_REFLECTANCE), as glTF's default factor is read;
+/// whether any was.
 fn read_reflectance_of_one(reflectance: &mut Vec3) -> bool {
     let ones = reflectance.cmpeq(Vec3::ONE);
-    *reflectance = Vec3::select(ones, Vec3::splat(crate::GLTF_MAX_REFLECTANCE), *reflectance);
+    *reflectance = Vec3::select(ones, Vec3::splat(crate::MAX_REFLECTANCE), *reflectance);
     ones.any()
 }
 

@@ -55,6 +55,12 @@ impl MaterialId {
     }
 }
 
+/// The largest reflectance a channel is given where a file or a texture asks for 1 or more: a
+/// glTF baseColorFactor of 1 or more, an MTL `Kd` of exactly 1, and an element's factor times
+/// texture that reaches 1 all read as this, since a surface that reflected all the light it
+/// receives would make a closed scene's solution diverge.
+pub const MAX_REFLECTANCE: f32 = 0.999;
+
 /// A diffuse material with optional emission and a specular term for display only.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Material {

@@ -10,7 +10,7 @@ use glam::{Vec2, Vec3};
 
 use crate::scene::srgb_to_linear;
 use crate::warning::{Warning, WarningLog};
-use crate::{Material, SourceLocation, Texture, Wrap};
+use crate::{MAX_REFLECTANCE, Material, SourceLocation, Texture, Wrap};
 
 /// How a material reads its texture, as an MTL map's options give it: wrap (`-clamp on` clamps
 /// both axes) and the transform `uv · scale + offset` in glTF's convention (see
@@ -203,10 +203,6 @@ impl Texture {
         self.texels.iter().fold(Vec3::ZERO, |m, &t| m.max(t))
     }
 }
-
-/// The largest reflectance below 1 (the validator's open bound), where a texture's average
-/// times its factor is clamped.
-pub const MAX_REFLECTANCE: f32 = 1.0 - f32::EPSILON / 2.0;
 
 /// Warns once, naming them, about materials whose reflectance factor times their texture's
 /// brightest texel reaches 1 in some channel: the mesher clamps those elements' reflectance to

@@ -75,7 +75,7 @@ pub enum Warning {
         count: usize,
     },
     /// glTF materials whose baseColorFactor reaches 1 in some channel (exporters write 1, the
-    /// format's default): that channel was read as [`GLTF_MAX_REFLECTANCE`](crate::GLTF_MAX_REFLECTANCE).
+    /// format's default): that channel was read as [`MAX_REFLECTANCE`](crate::MAX_REFLECTANCE).
     GltfReflectanceClamped {
         /// The glTF file.
         path: PathBuf,
@@ -129,7 +129,7 @@ pub enum Warning {
     },
     /// MTL materials with a `Kd` channel of exactly 1 (exporters write `Kd 1 1 1` under a
     /// `map_Kd`, or for white): that channel was read as
-    /// [`GLTF_MAX_REFLECTANCE`](crate::GLTF_MAX_REFLECTANCE).
+    /// [`MAX_REFLECTANCE`](crate::MAX_REFLECTANCE).
     MtlReflectanceOfOne {
         /// The materials' names.
         materials: Vec<String>,
@@ -137,7 +137,8 @@ pub enum Warning {
         first: SourceLocation,
     },
     /// Materials whose reflectance times their texture's brightest texel reaches 1 in some
-    /// channel: where it does, an element's reflectance is clamped just below 1.
+    /// channel: where it does, an element's reflectance is clamped to
+    /// [`MAX_REFLECTANCE`](crate::MAX_REFLECTANCE).
     ReflectanceClamped {
         /// The materials' names.
         materials: Vec<String>,
@@ -197,7 +198,7 @@ impl fmt::Display for Warning {
                 f,
                 "{}: {n_materials} material(s) (first '{first}') have a baseColorFactor of 1 or more; read as {} (a surface cannot reflect all the light it receives)",
                 path.display(),
-                crate::GLTF_MAX_REFLECTANCE
+                crate::MAX_REFLECTANCE
             ),
             Warning::GltfUnlitAsDiffuse { path, n_materials } => write!(
                 f,
@@ -250,16 +251,17 @@ impl fmt::Display for Warning {
                     .map(|m| format!("'{m}'"))
                     .collect::<Vec<_>>()
                     .join(", "),
-                crate::GLTF_MAX_REFLECTANCE
+                crate::MAX_REFLECTANCE
             ),
             Warning::ReflectanceClamped { materials, first } => write!(
                 f,
-                "{first}: reflectance times texture reaches 1 in material(s) {}; clamped below 1 where it does",
+                "{first}: reflectance times texture reaches 1 in material(s) {}; clamped to {} where it does",
                 materials
                     .iter()
                     .map(|m| format!("'{m}'"))
                     .collect::<Vec<_>>()
-                    .join(", ")
+                    .join(", "),
+                crate::MAX_REFLECTANCE
             ),
         }
     }

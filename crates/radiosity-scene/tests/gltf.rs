@@ -362,7 +362,7 @@ fn materials_read_factors_strength_sides_textures_and_the_default() {
     let white = material("white");
     assert_eq!(
         white.reflectance,
-        Vec3::splat(radiosity_scene::GLTF_MAX_REFLECTANCE)
+        Vec3::splat(radiosity_scene::MAX_REFLECTANCE)
     );
     let textured = material("textured");
     let texture = textured.reflectance_texture.as_ref().unwrap();
@@ -382,7 +382,7 @@ fn materials_read_factors_strength_sides_textures_and_the_default() {
     // With a texture, the factor 1 is the format's default multiplier: no warning for it.
     assert_eq!(
         textured.reflectance,
-        Vec3::splat(radiosity_scene::GLTF_MAX_REFLECTANCE)
+        Vec3::splat(radiosity_scene::MAX_REFLECTANCE)
     );
     let o = scene.objects.iter().find(|o| o.name == "textured").unwrap();
     let uvs = o.polygons[0].uvs.as_ref().unwrap();

@@ -376,7 +376,7 @@ fn every_file_in_the_corpus_has_an_outcome_here() {
 fn a_kd_of_one_reads_just_below_one_with_one_warning() {
     let s = load("kd_one.obj");
     let by_name = |n: &str| s.materials.iter().find(|m| m.name == n).unwrap();
-    let below = radiosity_scene::GLTF_MAX_REFLECTANCE;
+    let below = radiosity_scene::MAX_REFLECTANCE;
     assert!(below < 1.0);
     assert_eq!(by_name("white").reflectance, Vec3::splat(below));
     assert_eq!(by_name("half").reflectance, Vec3::new(0.5, below, 0.25));

@@ -12,12 +12,7 @@ use gltf::texture::WrappingMode;
 use super::{GltfFile, relative_file};
 use crate::builder::SceneBuilder;
 use crate::warning::Warning;
-use crate::{Material, MaterialId, Texture, Wrap};
-
-/// What a glTF baseColorFactor channel of 1 or more, or an MTL `Kd` channel of exactly 1, is
-/// read as: just below 1, since a surface that reflected all the light it receives would make a
-/// closed scene's solution diverge.
-pub const MAX_REFLECTANCE: f32 = 0.999;
+use crate::{MAX_REFLECTANCE, Material, MaterialId, Texture, Wrap};
 
 /// The file's materials as they are first used, their textures, and what to warn about.
 pub(super) struct Materials {

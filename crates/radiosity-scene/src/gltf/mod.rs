@@ -24,7 +24,6 @@ use crate::warning::Warning;
 use crate::{MaterialId, SourceLocation};
 
 pub use lights::LUMENS_PER_WATT;
-pub use materials::MAX_REFLECTANCE;
 
 /// Extensions a file may require that the loader reads (or may ignore without changing what
 /// the radiosity solution sees).
