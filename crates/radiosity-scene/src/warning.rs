@@ -107,22 +107,13 @@ pub enum Warning {
         /// How many cameras.
         n_cameras: usize,
     },
-    /// glTF images that could not be read or decoded: the materials that use them have their
-    /// factor alone.
-    GltfMissingImages {
-        /// The glTF file.
-        path: PathBuf,
-        /// How many images.
-        n_images: usize,
-        /// The first one: its URI, name or index.
-        first: String,
-        /// Why the first could not be read.
-        reason: String,
-    },
-    /// Texture files (`map_Kd`, `map_Ke`, a JSON material's textures) that could not be read
-    /// or decoded; their materials use the factor alone (`Kd`, `Ke`) as if untextured.
+    /// Textures (`map_Kd`, `map_Ke`, a JSON material's textures, a glTF file's images) that
+    /// could not be read or decoded; their materials use the factor alone (`Kd`, `Ke`,
+    /// baseColorFactor, emissiveFactor) as if untextured.
     MissingTextures {
-        /// Each file as resolved, with why it could not be used.
+        /// Each file as resolved, with why it could not be used. An image inside a glTF file (a
+        /// data URI or a buffer view) is named by the file's path, `#` and the image's name or
+        /// `image N`.
         files: Vec<(PathBuf, String)>,
         /// The material that named the first of them.
         first: SourceLocation,
@@ -215,16 +206,6 @@ impl fmt::Display for Warning {
                 "{}: skipped {n_cameras} orthographic camera(s); only perspective cameras are read",
                 path.display()
             ),
-            Warning::GltfMissingImages {
-                path,
-                n_images,
-                first,
-                reason,
-            } => write!(
-                f,
-                "{}: {n_images} image(s) could not be read (first {first}: {reason}); their materials use their factors alone",
-                path.display()
-            ),
             Warning::MissingTextures { files, first } => {
                 // A level exported without its textures names hundreds: the first few say enough.
                 const SHOWN: usize = 5;
@@ -238,7 +219,7 @@ impl fmt::Display for Warning {
                 }
                 write!(
                     f,
-                    "{first}: {} texture file(s) could not be read; their materials use the factor alone: {}",
+                    "{first}: {} texture(s) could not be read; their materials use the factor alone: {}",
                     files.len(),
                     list.join(", ")
                 )

@@ -405,7 +405,9 @@ fn materials_read_factors_strength_sides_textures_and_the_default() {
             .any(|w| matches!(w, Warning::GltfUnlitAsDiffuse { n_materials: 1, .. }))
     );
     assert!(scene.warnings.iter().any(|w| matches!(w,
-        Warning::GltfMissingImages { n_images: 1, first, .. } if first == "no%20such.png")));
+        Warning::MissingTextures { files, first }
+            if files.len() == 1 && files[0].0.ends_with("no%20such.png")
+                && first.file.ends_with("materials.gltf"))));
 }
 
 #[test]

@@ -167,7 +167,7 @@ fn unreadable_texture_files_are_one_warning_and_the_factor_alone() {
     assert_eq!(m.reflectance, Vec3::splat(0.4));
     let text = missing[0].to_string();
     assert!(
-        text.contains("2 texture file(s)") && text.contains("nowhere.png"),
+        text.contains("2 texture(s)") && text.contains("nowhere.png"),
         "{text}"
     );
 }

@@ -3,7 +3,7 @@
 //! colour and emissive textures decoded (sRGB) with their samplers' wrap modes.
 
 use std::collections::HashMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use glam::Vec3;
@@ -12,7 +12,7 @@ use gltf::texture::WrappingMode;
 use super::{GltfFile, relative_file};
 use crate::builder::SceneBuilder;
 use crate::warning::Warning;
-use crate::{MAX_REFLECTANCE, Material, MaterialId, Texture, Wrap};
+use crate::{MAX_REFLECTANCE, Material, MaterialId, SourceLocation, Texture, Wrap};
 
 /// The file's materials as they are first used, their textures, and what to warn about.
 pub(super) struct Materials {
@@ -23,8 +23,8 @@ pub(super) struct Materials {
     n_clamped: usize,
     first_clamped: Option<String>,
     n_unlit: usize,
-    n_missing_images: usize,
-    first_missing: Option<(String, String)>,
+    /// Images that could not be read: their URI, name or index, and why.
+    missing: Vec<(PathBuf, String)>,
 }
 
 impl Materials {
@@ -36,8 +36,7 @@ impl Materials {
             n_clamped: 0,
             first_clamped: None,
             n_unlit: 0,
-            n_missing_images: 0,
-            first_missing: None,
+            missing: Vec::new(),
         }
     }
 
@@ -126,8 +125,7 @@ impl Materials {
                 Some(Arc::new(t))
             }
             Err((name, reason)) => {
-                self.n_missing_images += 1;
-                self.first_missing.get_or_insert((name, reason));
+                self.missing.push((PathBuf::from(name), reason));
                 None
             }
         };
@@ -154,12 +152,10 @@ impl Materials {
                 n_materials: self.n_unlit,
             });
         }
-        if let Some((first, reason)) = self.first_missing {
-            builder.log.push(Warning::GltfMissingImages {
-                path: path.to_owned(),
-                n_images: self.n_missing_images,
-                first,
-                reason,
+        if !self.missing.is_empty() {
+            builder.log.push(Warning::MissingTextures {
+                files: self.missing,
+                first: SourceLocation::named(path),
             });
         }
         self.names
