@@ -1,4 +1,4 @@
-//! Texture files: decoded once per file through the `image` crate into linear RGB
+//! Texture files and glTF images: decoded once each through the `image` crate into linear RGB
 //! [`Texture`]s, sampled bilinearly with their wrap modes, and the warnings about files that
 //! could not be read and reflectance that a texture would push to 1.
 
@@ -53,10 +53,35 @@ impl TextureCache {
         sampler: Sampler,
         at: &SourceLocation,
     ) -> Option<Arc<Texture>> {
+        self.load_with(path, sampler, at, || decode_file(path))
+    }
+
+    /// The texture of an encoded image kept inside a scene file (a glTF data URI or buffer
+    /// view), known as `name`, decoded as a file is; `bytes` gives its encoded bytes, or why it
+    /// has none. `None` (recorded for the warning) if it cannot be had or decoded.
+    pub(crate) fn load_encoded<B: AsRef<[u8]>>(
+        &mut self,
+        name: &Path,
+        at: &SourceLocation,
+        bytes: impl FnOnce() -> std::result::Result<B, String>,
+    ) -> Option<Arc<Texture>> {
+        self.load_with(name, Sampler::default(), at, || {
+            decode_bytes(name, bytes()?.as_ref())
+        })
+    }
+
+    /// The texture known as `path`, decoded by `decode` the first time it is asked for.
+    fn load_with(
+        &mut self,
+        path: &Path,
+        sampler: Sampler,
+        at: &SourceLocation,
+        decode: impl FnOnce() -> std::result::Result<Texture, String>,
+    ) -> Option<Arc<Texture>> {
         let decoded = self
             .decoded
             .entry(path.to_owned())
-            .or_insert_with(|| decode(path).map(Arc::new));
+            .or_insert_with(|| decode().map(Arc::new));
         match decoded {
             Ok(texture) if sampler == Sampler::default() => Some(texture.clone()),
             Ok(texture) => Some(Arc::new(Texture {
@@ -87,16 +112,31 @@ impl TextureCache {
     }
 }
 
-/// Decodes an image file into linear RGB: 8- and 16-bit images as sRGB-encoded, float images
-/// (HDR, EXR) as linear; alpha is ignored.
-fn decode(path: &Path) -> std::result::Result<Texture, String> {
+/// Decodes an image file into linear RGB (see [`to_texture`]).
+fn decode_file(path: &Path) -> std::result::Result<Texture, String> {
     let image = image::ImageReader::open(path)
         .map_err(|e| e.to_string())?
         .with_guessed_format()
         .map_err(|e| e.to_string())?
         .decode()
         .map_err(|e| e.to_string())?;
-    let name = path.display().to_string();
+    to_texture(path.display().to_string(), image)
+}
+
+/// Decodes an image's encoded bytes (PNG, JPEG, … by their signature) into linear RGB (see
+/// [`to_texture`]); `name` names it.
+fn decode_bytes(name: &Path, bytes: &[u8]) -> std::result::Result<Texture, String> {
+    let image = image::ImageReader::new(std::io::Cursor::new(bytes))
+        .with_guessed_format()
+        .map_err(|e| e.to_string())?
+        .decode()
+        .map_err(|e| e.to_string())?;
+    to_texture(name.display().to_string(), image)
+}
+
+/// A decoded image as linear RGB texels: 8- and 16-bit images as sRGB-encoded (16-bit at full
+/// precision), float images (HDR, EXR) as linear; alpha is ignored.
+fn to_texture(name: String, image: image::DynamicImage) -> std::result::Result<Texture, String> {
     let (width, height) = (image.width(), image.height());
     let texture = match image {
         image::DynamicImage::ImageLuma8(i) => Texture::from_srgb8(name, width, height, 1, &i),

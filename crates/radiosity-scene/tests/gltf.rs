@@ -32,15 +32,21 @@ struct Bin {
 }
 
 impl Bin {
-    fn push(&mut self, data: &[u8], accessor: Value) -> usize {
+    /// Appends `data` as a buffer view of its own; returns the view's index.
+    fn view(&mut self, data: &[u8]) -> usize {
         while !self.bytes.len().is_multiple_of(4) {
             self.bytes.push(0);
         }
         self.views
             .push(json!({"buffer": 0, "byteOffset": self.bytes.len(), "byteLength": data.len()}));
         self.bytes.extend_from_slice(data);
+        self.views.len() - 1
+    }
+
+    fn push(&mut self, data: &[u8], accessor: Value) -> usize {
+        let view = self.view(data);
         let mut accessor = accessor;
-        accessor["bufferView"] = json!(self.views.len() - 1);
+        accessor["bufferView"] = json!(view);
         self.accessors.push(accessor);
         self.accessors.len() - 1
     }
@@ -406,8 +412,119 @@ fn materials_read_factors_strength_sides_textures_and_the_default() {
     );
     assert!(scene.warnings.iter().any(|w| matches!(w,
         Warning::MissingTextures { files, first }
-            if files.len() == 1 && files[0].0.ends_with("no%20such.png")
+            if files.len() == 1 && files[0].0 == d.join("no such.png")
                 && first.file.ends_with("materials.gltf"))));
+}
+
+/// The sRGB transfer function's inverse (IEC 61966-2-1) of a 16-bit value, in f64.
+fn srgb16_to_linear(v: u16) -> f64 {
+    let c = f64::from(v) / 65535.0;
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// Standard base64 with padding (RFC 4648), for a data URI.
+fn base64(bytes: &[u8]) -> String {
+    const ALPHABET: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::new();
+    for chunk in bytes.chunks(3) {
+        let b = [
+            chunk[0],
+            *chunk.get(1).unwrap_or(&0),
+            *chunk.get(2).unwrap_or(&0),
+        ];
+        let n = u32::from(b[0]) << 16 | u32::from(b[1]) << 8 | u32::from(b[2]);
+        for k in 0..4 {
+            if k <= chunk.len() {
+                out.push(ALPHABET[(n >> (18 - 6 * k) & 63) as usize] as char);
+            } else {
+                out.push('=');
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn sixteen_bit_images_decode_at_full_precision_wherever_the_file_keeps_them() {
+    let d = dir("sixteen_bit");
+    // 2 × 1 RGB texels whose low bytes matter: read by the high byte alone, 0x00ff would be 0
+    // and 0x1234 0.7% darker.
+    let values: [u16; 6] = [0x1234, 0x00ff, 0x8001, 0xfedc, 0x0000, 0xffff];
+    let mut png = Vec::new();
+    image::ImageBuffer::<image::Rgb<u16>, _>::from_raw(2, 1, values.to_vec())
+        .unwrap()
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap();
+    std::fs::write(d.join("sixteen bit.png"), &png).unwrap();
+    let mut bin = Bin::default();
+    let (p, i) = square(&mut bin);
+    let uv = bin.push(
+        &[0, 0, 255, 0, 255, 255, 0, 255],
+        json!({"componentType": 5121, "normalized": true, "count": 4, "type": "VEC2"}),
+    );
+    let view = bin.view(&png);
+    let prim = |m: usize| {
+        json!({"primitives": [{"attributes": {"POSITION": p, "TEXCOORD_0": uv}, "indices": i,
+                               "material": m}]})
+    };
+    let path = bin.write(
+        &d,
+        "sixteen_bit",
+        json!({
+            "scenes": [{"nodes": [0, 1, 2]}],
+            "nodes": [
+                {"name": "file", "mesh": 0},
+                {"name": "data", "mesh": 1, "translation": [2, 0, 0]},
+                {"name": "view", "mesh": 2, "translation": [4, 0, 0]}
+            ],
+            "meshes": [prim(0), prim(1), prim(2)],
+            "materials": [
+                {"name": "file", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}},
+                 "emissiveTexture": {"index": 0}, "emissiveFactor": [1, 1, 1]},
+                {"name": "data", "pbrMetallicRoughness": {"baseColorTexture": {"index": 1}}},
+                {"name": "view", "pbrMetallicRoughness": {"baseColorTexture": {"index": 2}}}
+            ],
+            "textures": [{"source": 0}, {"source": 1}, {"source": 2}],
+            "images": [
+                {"uri": "sixteen%20bit.png"},
+                {"uri": format!("data:image/png;base64,{}", base64(&png))},
+                {"bufferView": view, "mimeType": "image/png"}
+            ]
+        }),
+    );
+    let scene = Scene::load(&path).unwrap();
+    assert!(
+        !scene
+            .warnings
+            .iter()
+            .any(|w| matches!(w, Warning::MissingTextures { .. })),
+        "{:?}",
+        scene.warnings
+    );
+    let exact: Vec<f64> = values.iter().map(|&v| srgb16_to_linear(v)).collect();
+    for name in ["file", "data", "view"] {
+        let m = scene.materials.iter().find(|m| m.name == name).unwrap();
+        let t = m.reflectance_texture.as_ref().unwrap();
+        assert_eq!((t.width, t.height), (2, 1));
+        for (k, &e) in exact.iter().enumerate() {
+            let got = f64::from(t.texels[k / 3][k % 3]);
+            assert!(
+                (got - e).abs() <= 1e-7 + 1e-6 * e,
+                "{name} {k}: {got} against {e}"
+            );
+        }
+    }
+    // The emissive texture decodes as sRGB too, and the one image is decoded once.
+    let file = scene.materials.iter().find(|m| m.name == "file").unwrap();
+    let (base, emissive) = (
+        file.reflectance_texture.as_ref().unwrap(),
+        file.emission_texture.as_ref().unwrap(),
+    );
+    assert!(std::sync::Arc::ptr_eq(base, emissive));
 }
 
 #[test]

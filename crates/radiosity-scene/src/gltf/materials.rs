@@ -1,6 +1,7 @@
 //! glTF materials as ours: baseColorFactor as diffuse reflectance, emissiveFactor times
 //! KHR_materials_emissive_strength as emitted radiance, doubleSided as two-sided, and the base
-//! colour and emissive textures decoded (sRGB) with their samplers' wrap modes.
+//! colour and emissive textures decoded (sRGB) as texture files are, with their samplers' wrap
+//! modes.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -11,8 +12,9 @@ use gltf::texture::WrappingMode;
 
 use super::{GltfFile, relative_file};
 use crate::builder::SceneBuilder;
+use crate::texture::Sampler;
 use crate::warning::Warning;
-use crate::{MAX_REFLECTANCE, Material, MaterialId, SourceLocation, Texture, Wrap};
+use crate::{MAX_REFLECTANCE, Material, MaterialId, Texture, Wrap};
 
 /// The file's materials as they are first used, their textures, and what to warn about.
 pub(super) struct Materials {
@@ -23,8 +25,6 @@ pub(super) struct Materials {
     n_clamped: usize,
     first_clamped: Option<String>,
     n_unlit: usize,
-    /// Images that could not be read: their URI, name or index, and why.
-    missing: Vec<(PathBuf, String)>,
 }
 
 impl Materials {
@@ -36,7 +36,6 @@ impl Materials {
             n_clamped: 0,
             first_clamped: None,
             n_unlit: 0,
-            missing: Vec::new(),
         }
     }
 
@@ -54,7 +53,7 @@ impl Materials {
         if let Some(&id) = self.ids.get(&index) {
             return id;
         }
-        let m = self.convert(file, material, index);
+        let m = self.convert(builder, file, material, index);
         let name = m.name.clone();
         let id = builder.material(m);
         self.ids.insert(index, id);
@@ -64,6 +63,7 @@ impl Materials {
 
     fn convert(
         &mut self,
+        builder: &mut SceneBuilder,
         file: &GltfFile<'_>,
         material: &gltf::Material<'_>,
         index: usize,
@@ -77,7 +77,7 @@ impl Materials {
         let base = Vec3::new(r, g, b);
         let reflectance_texture = pbr
             .base_color_texture()
-            .and_then(|info| self.texture(file, &info.texture()));
+            .and_then(|info| self.texture(builder, file, &info.texture()));
         if base.max_element() >= 1.0 {
             // With a texture the factor 1 is the format's default, a multiplier: no warning.
             if pbr.base_color_texture().is_none() {
@@ -93,7 +93,7 @@ impl Materials {
         let emission = Vec3::from(material.emissive_factor()) * strength;
         let emission_texture = material
             .emissive_texture()
-            .and_then(|info| self.texture(file, &info.texture()));
+            .and_then(|info| self.texture(builder, file, &info.texture()));
         Material {
             reflectance,
             emission,
@@ -109,26 +109,27 @@ impl Materials {
     /// uses the same pair; `None` (and a warning) if its image cannot be read.
     fn texture(
         &mut self,
+        builder: &mut SceneBuilder,
         file: &GltfFile<'_>,
         texture: &gltf::Texture<'_>,
     ) -> Option<Arc<Texture>> {
-        let image = texture.source();
         let sampler = texture.sampler();
-        let key = (image.index(), sampler.index());
+        let key = (texture.source().index(), sampler.index());
         if let Some(t) = self.textures.get(&key) {
             return t.clone();
         }
-        let decoded = match decode(file, &image) {
-            Ok(mut t) => {
-                t.wrap_u = wrap(sampler.wrap_s());
-                t.wrap_v = wrap(sampler.wrap_t());
-                Some(Arc::new(t))
+        let decoded = image_texture(builder, file, &texture.source()).map(|t| {
+            let (wrap_u, wrap_v) = (wrap(sampler.wrap_s()), wrap(sampler.wrap_t()));
+            if (t.wrap_u, t.wrap_v) == (wrap_u, wrap_v) {
+                t
+            } else {
+                Arc::new(Texture {
+                    wrap_u,
+                    wrap_v,
+                    ..Texture::clone(&t)
+                })
             }
-            Err((name, reason)) => {
-                self.missing.push((PathBuf::from(name), reason));
-                None
-            }
-        };
+        });
         self.textures.insert(key, decoded.clone());
         decoded
     }
@@ -152,12 +153,6 @@ impl Materials {
                 n_materials: self.n_unlit,
             });
         }
-        if !self.missing.is_empty() {
-            builder.log.push(Warning::MissingTextures {
-                files: self.missing,
-                first: SourceLocation::named(path),
-            });
-        }
         self.names
     }
 }
@@ -170,89 +165,50 @@ fn wrap(mode: WrappingMode) -> Wrap {
     }
 }
 
-/// An image decoded as a texture (8- or 16-bit sRGB), or its name and why it could not be.
-fn decode(file: &GltfFile<'_>, image: &gltf::Image<'_>) -> Result<Texture, (String, String)> {
+/// A glTF image's texture, decoded by the scene's texture cache as texture files are (each
+/// image once, 16-bit images at full precision): a file beside the glTF by its resolved path,
+/// an image inside it (a data URI or a buffer view) by the file's path, `#` and its name.
+/// `None`, recorded for the scene's one warning about textures, if it cannot be read or
+/// decoded.
+fn image_texture(
+    builder: &mut SceneBuilder,
+    file: &GltfFile<'_>,
+    image: &gltf::Image<'_>,
+) -> Option<Arc<Texture>> {
     let dir = file.path.parent().unwrap_or(Path::new(""));
-    let (name, checked) = match image.source() {
-        gltf::image::Source::Uri { uri, .. } => {
-            let name = if uri.starts_with("data:") {
-                image.name().map_or_else(
-                    || format!("image {} (a data URI)", image.index()),
-                    str::to_owned,
-                )
-            } else {
-                uri.to_owned()
-            };
-            let checked = if uri.starts_with("data:") {
-                Ok(())
-            } else {
-                relative_file(dir, uri).and_then(|p| {
-                    if p.is_file() {
-                        Ok(())
-                    } else {
-                        Err(format!("{} does not exist", p.display()))
-                    }
-                })
-            };
-            (name, checked)
+    let inside = |what: &str| {
+        let name = image
+            .name()
+            .map_or_else(|| format!("image {}", image.index()), str::to_owned);
+        PathBuf::from(format!("{}#{name}{what}", file.path.display()))
+    };
+    let textures = &mut builder.textures;
+    match image.source() {
+        gltf::image::Source::Uri { uri, .. } if uri.starts_with("data:") => {
+            textures.load_encoded(&inside(" (a data URI)"), &file.at, || {
+                gltf::buffer::Data::from_source(gltf::buffer::Source::Uri(uri), None)
+                    .map(|d| d.0)
+                    .map_err(|e| format!("cannot decode its data URI: {e}"))
+            })
         }
+        gltf::image::Source::Uri { uri, .. } => match relative_file(dir, uri) {
+            Ok(path) => textures.load(&path, Sampler::default(), &file.at),
+            Err(why) => textures.load_encoded(Path::new(uri), &file.at, || Err::<Vec<u8>, _>(why)),
+        },
         gltf::image::Source::View { view, .. } => {
-            let name = image
-                .name()
-                .map_or_else(|| format!("image {}", image.index()), str::to_owned);
-            let buffer_len = file
-                .buffers
-                .get(view.buffer().index())
-                .map_or(0, |b| b.0.len());
-            let fits = view
-                .offset()
-                .checked_add(view.length())
-                .is_some_and(|end| end <= buffer_len);
-            let checked = if fits {
-                Ok(())
-            } else {
-                Err(format!(
-                    "buffer view {} runs past the end of its buffer",
-                    view.index()
-                ))
-            };
-            (name, checked)
+            textures.load_encoded(&inside(""), &file.at, || {
+                let buffer = file.buffers.get(view.buffer().index()).map(|b| &b.0[..]);
+                let end = view.offset().checked_add(view.length());
+                buffer
+                    .zip(end)
+                    .and_then(|(bytes, end)| bytes.get(view.offset()..end))
+                    .ok_or_else(|| {
+                        format!(
+                            "buffer view {} runs past the end of its buffer",
+                            view.index()
+                        )
+                    })
+            })
         }
-    };
-    checked.map_err(|why| (name.clone(), why))?;
-    let data = gltf::image::Data::from_source(image.source(), Some(dir), &file.buffers)
-        .map_err(|e| (name.clone(), e.to_string()))?;
-    to_texture(&name, &data).ok_or_else(|| {
-        (
-            name.clone(),
-            format!("pixel format {:?} is not supported", data.format),
-        )
-    })
-}
-
-/// The gltf crate's decoded pixels as linear texels: 8-bit channels as they are, 16-bit ones
-/// by their high byte; alpha dropped.
-fn to_texture(name: &str, data: &gltf::image::Data) -> Option<Texture> {
-    use gltf::image::Format;
-    let (channels, wide) = match data.format {
-        Format::R8 => (1, false),
-        Format::R8G8 => (2, false),
-        Format::R8G8B8 => (3, false),
-        Format::R8G8B8A8 => (4, false),
-        Format::R16 => (1, true),
-        Format::R16G16 => (2, true),
-        Format::R16G16B16 => (3, true),
-        Format::R16G16B16A16 => (4, true),
-        _ => return None,
-    };
-    if wide {
-        let bytes: Vec<u8> = data
-            .pixels
-            .chunks_exact(2)
-            .map(|c| (u16::from_ne_bytes([c[0], c[1]]) >> 8) as u8)
-            .collect();
-        Texture::from_srgb8(name, data.width, data.height, channels, &bytes)
-    } else {
-        Texture::from_srgb8(name, data.width, data.height, channels, &data.pixels)
     }
 }
