@@ -1,11 +1,12 @@
 //! Orientation as exporters write it: scenes wound inside out, in part or in one face, bake as
 //! the shipped scenes do with `auto`; the published zdm2 level, wound clockwise from its
-//! playable space, is turned to face its lights.
+//! playable space, is turned to face its lights; and `auto` ends with the same fronts, to the
+//! bit, whichever way a scene's faces are wound, pieces without clear evidence included.
 
 mod support;
 
-use radiosity::glam::DVec3;
-use radiosity::scene::{Orientation, Quality, Scene};
+use radiosity::glam::{DVec3, Vec3, vec3};
+use radiosity::scene::{Light, Material, Orientation, Quality, Scene, SceneBuilder};
 use radiosity::solve::{OrientationReport, Stop, orient};
 use radiosity::{Session, SessionBuilder};
 
@@ -200,4 +201,91 @@ fn the_published_zdm2_is_turned_to_face_its_lights() {
         "{}",
         as_auto_committed / total
     );
+}
+
+/// A square of side `size` at `at` spanned by `u` and `v`, counter-clockwise about u × v.
+fn square(at: Vec3, u: Vec3, v: Vec3, size: f32) -> [Vec3; 4] {
+    [at, at + u * size, at + (u + v) * size, at + v * size]
+}
+
+/// A closed room of side 4 (fronts inside) lit by a point light, with two pieces no evidence
+/// decides clearly: a plate across the middle of the room in the light's plane (no direct
+/// light on either side, the room's fronts alike on both), and a plate outside the room, in
+/// the dark, that sees only the room's backs.
+fn ambiguous_room() -> Scene {
+    let mut b = SceneBuilder::new("ambiguous");
+    let grey = b.material(Material::diffuse("grey", Vec3::splat(0.5)));
+    for axis in 0..3 {
+        let (u, v) = (Vec3::AXES[(axis + 1) % 3], Vec3::AXES[(axis + 2) % 3]);
+        let near = square(Vec3::ZERO, u, v, 4.0);
+        b.polygon("room", &near, grey).unwrap();
+        let mut far = square(Vec3::AXES[axis] * 4.0, u, v, 4.0);
+        far.reverse();
+        b.polygon("room", &far, grey).unwrap();
+    }
+    let plate = square(vec3(2.0, 1.0, 1.0), Vec3::Y, Vec3::Z, 1.5);
+    b.polygon("plate", &plate, grey).unwrap();
+    let outside = square(vec3(6.0, 1.0, 1.0), Vec3::Y, Vec3::Z, 1.0);
+    b.polygon("outside", &outside, grey).unwrap();
+    b.light(Light::point("bulb", vec3(2.0, 3.5, 2.0), Vec3::splat(4.0)))
+        .unwrap();
+    b.build().unwrap()
+}
+
+/// A lone plate lit only edge-on: every piece of evidence is exactly the same on both sides
+/// (no light, nothing to meet, its centre the centre of the scene's bounds).
+fn symmetric_plate() -> Scene {
+    let mut b = SceneBuilder::new("symmetric");
+    let grey = b.material(Material::diffuse("grey", Vec3::splat(0.5)));
+    b.polygon("plate", &square(Vec3::ZERO, Vec3::X, Vec3::Y, 1.0), grey)
+        .unwrap();
+    b.light(Light::point("bulb", vec3(3.0, 0.5, 0.0), Vec3::ONE))
+        .unwrap();
+    b.build().unwrap()
+}
+
+/// `auto` on `scene` and on its copy with every face reversed turns them to the same faces,
+/// corner for corner; when `bake_too`, both bake to the same per-object radiosity, bit for
+/// bit. Returns the faces `auto` turned in `scene`.
+fn assert_winding_independent(scene: &Scene, bake_too: bool, what: &str) -> usize {
+    let copy = reversed(scene.clone(), |_| true);
+    let (mut a, mut b) = (scene.clone(), copy.clone());
+    let turned = orient(&mut a).unwrap().faces_flipped();
+    let turned_copy = orient(&mut b).unwrap().faces_flipped();
+    assert_eq!(turned + turned_copy, scene.n_polygons(), "{what}");
+    for (object, (x, y)) in a.objects.iter().zip(&b.objects).enumerate() {
+        for (k, (p, q)) in x.polygons.iter().zip(&y.polygons).enumerate() {
+            assert_eq!(
+                p.vertices, q.vertices,
+                "{what}: object '{}' face {k} ({object}) ends wound differently",
+                x.name
+            );
+        }
+    }
+    if bake_too {
+        let (want, _) = bake(scene.clone(), |b| b);
+        let (got, _) = bake(copy, |b| b);
+        assert_eq!(got, want, "{what}: per-object radiosity");
+    }
+    turned
+}
+
+#[test]
+fn auto_gives_the_same_fronts_whichever_way_a_scene_is_wound() {
+    let room = ambiguous_room();
+    assert_winding_independent(&room, true, "room with ambiguous plates");
+    assert_winding_independent(&symmetric_plate(), false, "a plate lit edge-on");
+    let cornell = Scene::load(support::scene_path("cornell_box.json")).unwrap();
+    let turned = assert_winding_independent(&cornell, true, "Cornell box");
+    assert_eq!(turned, 0, "the shipped Cornell box keeps its winding");
+}
+
+/// zdm2 as published and the hand-reversed copy, every face reversed from it: `auto` leaves
+/// both with the same fronts, its thousands of small pieces without clear evidence included.
+#[test]
+fn the_published_zdm2_and_its_reverse_get_the_same_fronts() {
+    let path = support::repo().join("benchsuite/scenes/zdm2/zdm2.json");
+    let mut committed = Scene::load(&path).unwrap();
+    committed.mesh.orientation = Orientation::Auto;
+    assert_winding_independent(&committed, false, "zdm2");
 }

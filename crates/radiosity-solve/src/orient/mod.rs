@@ -16,9 +16,13 @@
 //!    where they agree strongly with one winding; else the point, spot and directional lights
 //!    and emitting surfaces' fronts each side sees; else, for a piece that emits, the side
 //!    whose rays meet other geometry rather than escaping, and for one that does not, the side
-//!    whose rays meet the fronts of pieces already decided. A piece turns only when the
-//!    evidence is clear, so a scene already wound counter-clockwise from its fronts stays
-//!    exactly as it is.
+//!    whose rays meet the fronts of pieces already decided. A piece no evidence decides
+//!    clearly takes the side its weaker evidence favours, else the side facing the centre of
+//!    the scene's bounds, else a fixed rule of its geometry.
+//!
+//! Nothing reads the winding a piece was given: faces are read in a canonical corner order
+//! (the lesser of the corners as given and reversed), so `auto` on a scene and on a copy with
+//! every face reversed gives the same faces.
 //!
 //! Two-sided materials are never turned. [`OrientationReport`] says what was turned, per
 //! object, and how much of the light the surfaces' backs would catch ([`BackLight`]).
@@ -31,6 +35,7 @@ use std::time::Instant;
 
 use glam::Vec3;
 use radiosity_formfactor::{Visibility, VisibilityBuilder};
+use radiosity_geom::newell;
 use radiosity_scene::{Orientation, Polygon, Scene};
 
 pub use backs::BackLight;
@@ -127,16 +132,18 @@ pub fn orient(scene: &mut Scene) -> Result<OrientationReport> {
         .collect();
     let mut counted: Vec<(u32, u32)> = Vec::new();
     for (f, &(object, polygon)) in faces.ids.iter().enumerate() {
+        let polygon = &mut scene.objects[object as usize].polygons[polygon as usize];
         if flips[f] {
-            let polygon = &mut scene.objects[object as usize].polygons[polygon as usize];
             reverse(polygon);
             objects[object as usize].faces_flipped += 1;
         }
         if let Some(&p) = piece_of.get(f)
             && p != pieces::NONE
-            && piece_flipped[p as usize]
         {
-            counted.push((object, p));
+            align_normals(polygon);
+            if piece_flipped[p as usize] {
+                counted.push((object, p));
+            }
         }
     }
     counted.sort_unstable();
@@ -156,20 +163,27 @@ pub fn orient(scene: &mut Scene) -> Result<OrientationReport> {
     })
 }
 
-/// Reverses a polygon's winding (its corners in the opposite order, with their normals and
-/// texture coordinates); normals that then point to its back are turned with it.
+/// Reverses a polygon's winding: its corners in the opposite order, with their normals and
+/// texture coordinates.
 fn reverse(polygon: &mut Polygon) {
     polygon.vertices.reverse();
     if let Some(uvs) = &mut polygon.uvs {
         uvs.reverse();
     }
-    let normal = polygon.normal();
     if let Some(normals) = &mut polygon.normals {
         normals.reverse();
-        if normals.iter().map(|n| n.dot(normal)).sum::<f32>() < 0.0 {
-            for n in normals.iter_mut() {
-                *n = -*n;
-            }
+    }
+}
+
+/// Turns a polygon's vertex normals round if they point, together, to its back: a face of a
+/// piece then has the same normals whichever way the file wound it.
+fn align_normals(polygon: &mut Polygon) {
+    let normal = polygon.normal();
+    if let Some(normals) = &mut polygon.normals
+        && normals.iter().map(|n| n.dot(normal)).sum::<f32>() < 0.0
+    {
+        for n in normals.iter_mut() {
+            *n = -*n;
         }
     }
 }
@@ -180,10 +194,14 @@ pub(crate) struct Faces {
     pub(crate) ids: Vec<(u32, u32)>,
     /// Whether each face's material is two-sided (never turned, and not in any piece).
     pub(crate) two_sided: Vec<bool>,
-    /// Unit normal (as given) and area of each face.
+    /// Whether each face is given in its canonical winding (see [`canonical_order`]).
+    pub(crate) canonical: Vec<bool>,
+    /// Unit normal (as given), area and centroid of each face.
     pub(crate) normals: Vec<Vec3>,
     pub(crate) areas: Vec<f32>,
-    /// Fan triangles of every face, and the face of each.
+    pub(crate) centroids: Vec<Vec3>,
+    /// Fan triangles of every face (from its corners in canonical order), and the face of
+    /// each.
     pub(crate) triangles: Vec<[Vec3; 3]>,
     pub(crate) triangle_face: Vec<u32>,
     /// Range of each face's triangles in `triangles`.
@@ -196,8 +214,10 @@ impl Faces {
         let mut faces = Faces {
             ids: Vec::with_capacity(n),
             two_sided: Vec::with_capacity(n),
+            canonical: Vec::with_capacity(n),
             normals: Vec::with_capacity(n),
             areas: Vec::with_capacity(n),
+            centroids: Vec::with_capacity(n),
             triangles: Vec::new(),
             triangle_face: Vec::new(),
             first_triangle: Vec::with_capacity(n + 1),
@@ -209,10 +229,17 @@ impl Faces {
                 faces
                     .two_sided
                     .push(scene.material(polygon.material).two_sided);
-                faces.normals.push(polygon.normal());
-                faces.areas.push(polygon.area());
+                let canonical = is_canonical(&polygon.vertices);
+                let v = canonical_order(&polygon.vertices, canonical);
+                let newell = newell(v.iter().map(|c| c.as_dvec3())).as_vec3();
+                let normal = newell.normalize_or_zero();
+                faces.canonical.push(canonical);
+                faces.normals.push(if canonical { normal } else { -normal });
+                faces.areas.push(0.5 * newell.length());
+                faces
+                    .centroids
+                    .push(v.iter().copied().sum::<Vec3>() / v.len() as f32);
                 faces.first_triangle.push(faces.triangles.len() as u32);
-                let v = &polygon.vertices;
                 for i in 1..v.len() - 1 {
                     faces.triangles.push([v[0], v[i], v[i + 1]]);
                     faces.triangle_face.push(f);
@@ -233,6 +260,11 @@ impl Faces {
         &scene.objects[o as usize].polygons[k as usize]
     }
 
+    /// The corners of face `f` in its canonical order.
+    pub(crate) fn canonical_vertices(&self, scene: &Scene, f: usize) -> Vec<Vec3> {
+        canonical_order(&self.polygon(scene, f).vertices, self.canonical[f])
+    }
+
     /// The triangles of face `f`.
     pub(crate) fn triangles_of(&self, f: usize) -> &[[Vec3; 3]] {
         let (a, b) = (self.first_triangle[f], self.first_triangle[f + 1]);
@@ -242,6 +274,29 @@ impl Faces {
     /// Rays against every face, each triangle tagged with its face.
     fn visibility(&self) -> Result<Visibility> {
         Ok(VisibilityBuilder::from_triangles(&self.triangles, &self.triangle_face).build()?)
+    }
+}
+
+/// Whether `vertices` read, in the order given, no later than reversed, comparing corner by
+/// corner and coordinate by coordinate: of a face and its reverse exactly one is canonical
+/// (both if they are the same), so a copy of the scene wound the other way has the same
+/// canonical faces, and every ray and sample the pass draws from them is the same.
+fn is_canonical(vertices: &[Vec3]) -> bool {
+    let forward = vertices.iter().flat_map(|v| v.to_array());
+    let backward = vertices.iter().rev().flat_map(|v| v.to_array());
+    forward
+        .zip(backward)
+        .map(|(a, b)| a.total_cmp(&b))
+        .find(|o| o.is_ne())
+        .is_none_or(std::cmp::Ordering::is_lt)
+}
+
+/// `vertices` in canonical order: as given if `canonical`, else reversed.
+fn canonical_order(vertices: &[Vec3], canonical: bool) -> Vec<Vec3> {
+    if canonical {
+        vertices.to_vec()
+    } else {
+        vertices.iter().rev().copied().collect()
     }
 }
 

@@ -9,7 +9,9 @@
 //! the mesh around it) is wound against it and joins it, turned; one that touches another
 //! along a little of its boundary only (a correct surface meeting a stray edge) stays a piece
 //! of its own, for [`super::sides`] to judge. Within a piece, the part with the smaller area
-//! is the one turned, so that a piece keeps the winding most of it was given.
+//! is the one turned, so that a piece keeps the winding most of it was given. Every corner and
+//! edge is read in each face's canonical order, so that a copy of the scene with every face
+//! reversed finds the same pieces and turns the same faces within them.
 
 use std::collections::HashMap;
 
@@ -211,7 +213,9 @@ fn links(scene: &Scene, faces: &Faces) -> Links {
         if faces.two_sided[f] {
             continue;
         }
-        let vertices = &faces.polygon(scene, f).vertices;
+        // Corners in canonical order, so that the points' ids, the edges' order and every
+        // sum are the same whichever way the scene is wound.
+        let vertices = faces.canonical_vertices(scene, f);
         let ids: Vec<u32> = vertices
             .iter()
             .map(|&v| {
@@ -225,7 +229,8 @@ fn links(scene: &Scene, faces: &Faces) -> Links {
             let length = f64::from(vertices[k].distance(vertices[next]));
             *perimeter += length;
             if a != b {
-                edges.push((a.min(b), a.max(b), f as u32, a < b, length));
+                let low_to_high = (a < b) == faces.canonical[f];
+                edges.push((a.min(b), a.max(b), f as u32, low_to_high, length));
             }
         }
     }

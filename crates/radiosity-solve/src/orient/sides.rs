@@ -15,8 +15,14 @@
 //! 4. for any other piece that sees no light: the side whose rays meet the fronts of pieces
 //!    already decided, in rounds (a consistently wound scene shows fronts to fronts).
 //!
-//! A piece turns only when the other side's evidence is clearly stronger; otherwise it keeps
-//! its winding.
+//! Normals, light and fronts decide only when one side's evidence is clearly stronger; an
+//! emitting piece's geometry decides whenever its sides differ at all. A piece that none
+//! decides (evidence weak, or exactly the same on both sides) takes, at the end, the side
+//! favoured by the first of these that differs at all: the direct light, the decided fronts
+//! seen, the geometry met rather than escaping, facing the centre of the scene's bounds, and
+//! last the winding its first face has in canonical order. None of these reads the winding
+//! the piece was given, and every ray is drawn from the faces' canonical order: a copy of the
+//! scene with every face reversed ends with the same fronts.
 
 use glam::Vec3;
 use radiosity_formfactor::Visibility;
@@ -40,12 +46,10 @@ const EMITTER_PICKS: usize = 8;
 const EMITTER_POOL: usize = 1024;
 /// Geometry rays per sample point and side.
 const GEOMETRY_RAYS: usize = 4;
-/// The back's light must exceed the front's by this factor for a piece to turn.
+/// One side's light must exceed the other's by this factor to decide.
 const LIGHT_CLEAR: f64 = 4.0;
-/// The back's geometry hits must exceed the front's by this factor for a piece to turn...
+/// One side's hits on decided fronts must exceed the other's by this factor to decide.
 const GEOMETRY_CLEAR: f64 = 2.0;
-/// ... and be at least this fraction of the back's rays.
-const GEOMETRY_MIN: f64 = 0.1;
 /// Rounds of [`Stage::Fronts`]: each decides pieces that see the fronts of pieces decided
 /// before.
 const FRONTS_ROUNDS: usize = 4;
@@ -83,6 +87,10 @@ struct Context<'a> {
     visibility: &'a Visibility,
     /// Per face: its unit normal as its piece is wound now.
     normals: Vec<Vec3>,
+    /// Per face: whether its piece as wound now gives it its canonical winding.
+    canonical_now: Vec<bool>,
+    /// The centre of the scene's bounds.
+    centre: Vec3,
     emitters: Vec<EmitterPoint>,
     /// Per piece: whether it has an emitting face.
     emits: Vec<bool>,
@@ -98,16 +106,20 @@ pub(crate) fn choose(
     pieces: &Pieces,
     visibility: &Visibility,
 ) -> Sides {
+    let turned = |f: usize| pieces.piece_of[f] != NONE && pieces.against[f];
     let normals: Vec<Vec3> = (0..faces.len())
         .map(|f| {
-            let turned = pieces.piece_of[f] != NONE && pieces.against[f];
-            if turned {
+            if turned(f) {
                 -faces.normals[f]
             } else {
                 faces.normals[f]
             }
         })
         .collect();
+    let canonical_now = (0..faces.len())
+        .map(|f| faces.canonical[f] != turned(f))
+        .collect();
+    let (lo, hi) = scene.bounds();
     let mut emits = vec![false; pieces.len()];
     for (f, &p) in pieces.piece_of.iter().enumerate() {
         if p != NONE && is_emitter(scene, faces, f) {
@@ -122,6 +134,8 @@ pub(crate) fn choose(
         visibility,
         emitters: Vec::new(),
         normals,
+        canonical_now,
+        centre: (lo + hi) * 0.5,
         emits,
         epsilon: visibility.epsilon(),
         reach: 4.0 * diagonal,
@@ -130,6 +144,8 @@ pub(crate) fn choose(
     ctx.emitters = emitter_pool(&ctx);
     let n = pieces.len();
     let mut decided: Vec<Option<bool>> = vec![None; n];
+    // Per piece: the direct light on its front and back, from the last stage that measured it.
+    let mut light = vec![[0.0f64; 2]; n];
     let mut rays = 0;
     let stages = [
         (
@@ -156,22 +172,23 @@ pub(crate) fn choose(
     .chain(std::iter::repeat_n(
         (Stage::Fronts, Some(false)),
         FRONTS_ROUNDS,
-    ));
+    ))
+    .chain([(Stage::Last, None)]);
     for (stage, emitting) in stages {
-        if stage == Stage::Fronts && decided.iter().all(Option::is_some) {
+        if matches!(stage, Stage::Fronts | Stage::Last) && decided.iter().all(Option::is_some) {
             break;
         }
-        let verdicts: Vec<(usize, Option<bool>, u64)> = (0..n)
+        let verdicts: Vec<(usize, Verdict)> = (0..n)
             .into_par_iter()
             .filter(|&p| decided[p].is_none() && emitting.is_none_or(|e| ctx.emits[p] == e))
-            .map(|p| {
-                let (verdict, n_rays) = ctx.decide(p, stage, &decided);
-                (p, verdict, n_rays)
-            })
+            .map(|p| (p, ctx.decide(p, stage, &decided, light[p])))
             .collect();
-        for (p, verdict, n_rays) in verdicts {
-            decided[p] = verdict;
-            rays += n_rays;
+        for (p, verdict) in verdicts {
+            decided[p] = verdict.turn;
+            rays += verdict.rays;
+            if let Some(seen) = verdict.light {
+                light[p] = seen;
+            }
         }
         if stage == Stage::Openness {
             // The other pieces see the emitters' final fronts.
@@ -227,6 +244,33 @@ fn emitter_pool(ctx: &Context<'_>) -> Vec<EmitterPoint> {
         .collect()
 }
 
+/// A stage's verdict on one piece.
+struct Verdict {
+    /// Whether the piece turns, or `None` if the stage's evidence is not clear.
+    turn: Option<bool>,
+    /// The direct light on its front and back, at a stage that measures it.
+    light: Option<[f64; 2]>,
+    /// Rays cast.
+    rays: u64,
+}
+
+/// Whether the back's evidence is clearly (`factor` times) stronger than the front's (turn),
+/// or the front's than the back's (keep), or neither.
+fn clear([front, back]: [f64; 2], factor: f64) -> Option<bool> {
+    if back > factor * front {
+        Some(true)
+    } else if front > factor * back {
+        Some(false)
+    } else {
+        None
+    }
+}
+
+/// Whether the back's evidence is stronger than the front's, if they differ at all.
+fn differs([front, back]: [f64; 2]) -> Option<bool> {
+    (front != back).then_some(back > front)
+}
+
 /// A sample point on a piece: position, face and the area it stands for.
 struct Sample {
     p: Vec3,
@@ -235,42 +279,77 @@ struct Sample {
 }
 
 impl Context<'_> {
-    /// Piece `p`'s verdict at `stage` (whether it turns), or `None` if the stage's evidence
-    /// is silent, and the rays cast; `decided` holds the verdicts so far.
-    fn decide(&self, p: usize, stage: Stage, decided: &[Option<bool>]) -> (Option<bool>, u64) {
+    /// Piece `p`'s verdict at `stage`; `decided` holds the verdicts so far and `light` the
+    /// direct light the piece's front and back received at the last stage that measured it.
+    fn decide(&self, p: usize, stage: Stage, decided: &[Option<bool>], light: [f64; 2]) -> Verdict {
         let first = stage
             == Stage::Lights {
                 other_emitters: false,
             };
         if first && let Some(turn) = self.normals_say(p) {
-            return (Some(turn), 0);
+            return Verdict {
+                turn: Some(turn),
+                light: None,
+                rays: 0,
+            };
         }
         let samples = self.samples(p);
         let mut rays = 0;
-        let (mut front, mut back, mut total) = (0.0, 0.0, 0.0);
+        // Per side (front, back): direct light, or the decided fronts and the geometry met.
+        let (mut seen, mut fronts, mut open) = ([0.0f64; 2], [0.0f64; 2], [0.0f64; 2]);
         for (i, s) in samples.iter().enumerate() {
-            let [f, b] = match stage {
+            match stage {
                 Stage::Lights { other_emitters } => {
-                    self.light(p, s, i as u64, other_emitters, &mut rays)
+                    let l = self.light(p, s, i as u64, other_emitters, &mut rays);
+                    for side in 0..2 {
+                        seen[side] += l[side] * s.weight;
+                    }
                 }
-                Stage::Openness | Stage::Fronts => {
-                    self.geometry(p, s, i as u64, stage, decided, &mut rays)
+                Stage::Openness | Stage::Fronts | Stage::Last => {
+                    let [f, o] = self.geometry(p, s, i as u64, decided, &mut rays);
+                    for side in 0..2 {
+                        fronts[side] += f[side] * s.weight;
+                        open[side] += o[side] * s.weight;
+                    }
                 }
-            };
-            front += f * s.weight;
-            back += b * s.weight;
-            total += GEOMETRY_RAYS as f64 * s.weight;
-        }
-        let verdict = match stage {
-            Stage::Lights { .. } => {
-                (front > 0.0 || back > 0.0).then_some(back > LIGHT_CLEAR * front)
             }
-            Stage::Openness => Some(back > GEOMETRY_CLEAR * front && back >= GEOMETRY_MIN * total),
-            Stage::Fronts if back > GEOMETRY_CLEAR * front => Some(true),
-            Stage::Fronts if front > GEOMETRY_CLEAR * back => Some(false),
-            Stage::Fronts => None,
+        }
+        let turn = match stage {
+            Stage::Lights { .. } => clear(seen, LIGHT_CLEAR),
+            Stage::Openness => self.tie_break(p, &[open]),
+            Stage::Fronts => clear(fronts, GEOMETRY_CLEAR),
+            Stage::Last => {
+                clear(fronts, GEOMETRY_CLEAR).or_else(|| self.tie_break(p, &[light, fronts, open]))
+            }
         };
-        (verdict, rays)
+        Verdict {
+            turn,
+            light: matches!(stage, Stage::Lights { .. }).then_some(seen),
+            rays,
+        }
+    }
+
+    /// The verdict on piece `p` when no evidence is clear: the first of `evidence` (per side,
+    /// front and back) that differs at all, else the side that faces the centre of the
+    /// scene's bounds (area-weighted over the piece), else the canonical winding of its first
+    /// face. None of these depends on the winding the piece was given.
+    fn tie_break(&self, p: usize, evidence: &[[f64; 2]]) -> Option<bool> {
+        if let Some(turn) = evidence.iter().find_map(|&e| differs(e)) {
+            return Some(turn);
+        }
+        let members = self.pieces.faces_of(p);
+        let facing: f64 = members
+            .iter()
+            .map(|&f| {
+                let f = f as usize;
+                let to_centre = self.centre - self.faces.centroids[f];
+                f64::from(self.faces.areas[f]) * f64::from(self.normals[f].dot(to_centre))
+            })
+            .sum();
+        if facing != 0.0 {
+            return Some(facing < 0.0);
+        }
+        Some(!self.canonical_now[members[0] as usize])
     }
 
     /// The vertex normals' verdict on piece `p`, if they give a clear one.
@@ -281,9 +360,15 @@ impl Context<'_> {
             let a = f64::from(self.faces.areas[f]);
             piece_area += a;
             if let Some(normals) = &self.faces.polygon(self.scene, f).normals {
-                let dot: f32 = normals.iter().map(|n| n.dot(self.normals[f])).sum();
+                let dot = |n: &Vec3| n.dot(self.normals[f]);
+                // Summed in the corners' canonical order.
+                let dot: f32 = if self.faces.canonical[f] {
+                    normals.iter().map(dot).sum()
+                } else {
+                    normals.iter().rev().map(dot).sum()
+                };
                 covered += a;
-                agree += if dot >= 0.0 { a } else { -a };
+                agree += a * f64::from(dot.signum()) * f64::from(u8::from(dot != 0.0));
             }
         }
         (covered > 0.0 && covered >= NORMALS_COVER * piece_area)
@@ -386,7 +471,7 @@ impl Context<'_> {
             let d = e.q - s.p;
             let d2 = d.length_squared();
             let (cos_p, cos_q) = (d.dot(n), -d.dot(e.n));
-            if cos_p == 0.0 || d2 <= 0.0 {
+            if cos_p == 0.0 || cos_q == 0.0 || d2 <= 0.0 {
                 continue;
             }
             // The emitter's front must face the point: as it stands, or, in the point's own
@@ -411,25 +496,28 @@ impl Context<'_> {
         sides
     }
 
-    /// Rays from sample `s` on piece `p` to each side: at [`Stage::Openness`] those that
-    /// meet other pieces, weighted by distance up to [`Context::near`]; at [`Stage::Fronts`]
-    /// those that meet the front of a piece already decided.
+    /// Rays from sample `s` on piece `p` to each side (front, back): those that meet the
+    /// front of a piece already decided (or a two-sided face), and those that meet other
+    /// pieces, weighted by distance up to [`Context::near`]. Each side's rays are drawn for
+    /// the face's canonical side, whichever of the two it is now.
     fn geometry(
         &self,
         p: usize,
         s: &Sample,
         i: u64,
-        stage: Stage,
         decided: &[Option<bool>],
         rays: &mut u64,
-    ) -> [f64; 2] {
+    ) -> [[f64; 2]; 2] {
         let n = self.normals[s.face];
-        let mut sides = [0.0f64; 2];
-        for (side, side_n) in [n, -n].into_iter().enumerate() {
+        let canonical = self.canonical_now[s.face];
+        let (mut fronts, mut open) = ([0.0f64; 2], [0.0f64; 2]);
+        let canonical_n = if canonical { n } else { -n };
+        for (k_side, side_n) in [canonical_n, -canonical_n].into_iter().enumerate() {
+            let side = k_side ^ usize::from(!canonical);
             let from = s.p + side_n * self.epsilon;
             for k in 0..GEOMETRY_RAYS {
                 let key = (p as u64) << 8 | i;
-                let stream = (side * GEOMETRY_RAYS + k) as u64;
+                let stream = (k_side * GEOMETRY_RAYS + k) as u64;
                 let dir = cosine_direction(
                     side_n,
                     unit_random(6 + stream, key, 0),
@@ -444,29 +532,23 @@ impl Context<'_> {
                 if q == p as u32 {
                     continue;
                 }
-                sides[side] += match stage {
-                    Stage::Fronts => {
-                        let turned = match decided.get(q as usize) {
-                            Some(Some(turned)) => *turned,
-                            // Two-sided faces show a front to every side.
-                            _ if q == NONE => {
-                                sides[side] += 1.0;
-                                continue;
-                            }
-                            _ => continue,
-                        };
-                        let n_hit = if turned {
+                open[side] += f64::from((hit.t / self.near).min(1.0));
+                fronts[side] += match decided.get(q as usize) {
+                    Some(Some(turned)) => {
+                        let n_hit = if *turned {
                             -self.normals[face]
                         } else {
                             self.normals[face]
                         };
                         if dir.dot(n_hit) < 0.0 { 1.0 } else { 0.0 }
                     }
-                    _ => f64::from((hit.t / self.near).min(1.0)),
+                    // Two-sided faces show a front to every side.
+                    _ if q == NONE => 1.0,
+                    _ => 0.0,
                 };
             }
         }
-        sides
+        [fronts, open]
     }
 }
 
@@ -480,4 +562,6 @@ enum Stage {
     Openness,
     /// Pieces that see no light: the side whose rays meet the fronts of decided pieces.
     Fronts,
+    /// Pieces still undecided: as [`Stage::Fronts`], else the weaker evidence in turn.
+    Last,
 }
