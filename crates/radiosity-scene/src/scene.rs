@@ -548,9 +548,9 @@ impl MeshSettings {
 /// Which side of each surface is its front, for files whose exporters wind faces either way.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub enum Orientation {
-    /// Faces wound against their neighbours are turned to agree, and a connected piece whose
-    /// fronts face away from the lights and the rest of the scene is turned round, where the
-    /// evidence is clear (scenes wound counter-clockwise from their fronts stay as they are).
+    /// Faces wound against their neighbours are turned to agree, and each connected piece
+    /// takes the side that faces the lights and the rest of the scene, whichever way the file
+    /// wound it (a scene and its copy with every face reversed end with the same fronts).
     #[default]
     Auto,
     /// Every face as the file winds it: counter-clockwise seen from its front.
