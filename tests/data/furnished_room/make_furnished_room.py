@@ -53,6 +53,32 @@ def box_faces(lo, hi, faces, rot_y_deg=0.0, pivot=None):
     return out
 
 
+def box(objects, prefix, mat, lo, hi, faces, rot_y_deg=0.0):
+    """Appends the faces of box_faces as objects named prefix_top, prefix_bottom, prefix_px …"""
+    for f, p in box_faces(lo, hi, faces, rot_y_deg).items():
+        objects.append((f"{prefix}_{ {'py': 'top', 'my': 'bottom'}.get(f, f) }", mat, [p]))
+
+
+def table(objects, lo, hi, legs, leg_size):
+    """Appends a table: a closed top slab [lo, hi] (all six faces) on legs of leg_size square at
+    the (x, z) corners `legs`, whose tops touch the slab's underside and whose bottoms stand on
+    y = 0 (no top or bottom faces on the legs)."""
+    box(objects, "table_top", "table", lo, hi, AXES)
+    for k, (x, z) in enumerate(legs, 1):
+        box(objects, f"table_leg{k}", "table", (x, 0, z), (x + leg_size, lo[1], z + leg_size),
+            ["px", "mx", "pz", "mz"])
+
+
+def write_scene(folder, stem, notes, objects):
+    """Writes folder/stem.obj: a header naming the scene's README and generator, the units and
+    the `notes`, then each (name, material, polygons) as an OBJ object."""
+    header = [f"# The {stem.replace('_', ' ')} (tests/data/{stem}/README.md), written by make_{stem}.py.",
+              "# Units: metres. Right-handed, y up; faces wind counter-clockwise seen from their front."]
+    header += [f"# {n}" for n in notes] + [f"mtllib {stem}.mtl"]
+    write(os.path.join(folder, f"{stem}.obj"), header, objects)
+    print(len(objects), "objects")
+
+
 def write(path, header, objects):
     lines = list(header)
     nv = 0
@@ -80,29 +106,16 @@ def main():
     objects.append(("light", "light", [lamp["my"]]))
     # box1: a chest against the back wall (z = 3): its back face is coplanar with the wall,
     # touching it exactly, so it has no back face (pz) and no bottom (my).
-    for f, p in box_faces((0.3, 0, 2.45), (1.1, 0.9, D), ["py", "px", "mx", "mz"]).items():
-        objects.append((f"box1_{'top' if f == 'py' else f}", "box", [p]))
+    box(objects, "box1", "box", (0.3, 0, 2.45), (1.1, 0.9, D), ["py", "px", "mx", "mz"])
     # box2: free standing, turned 20 degrees about y (its faces keep their unrotated names).
-    for f, p in box_faces((0.6, 0, 0.75), (1.2, 0.45, 1.25), ["py", "px", "mx", "pz", "mz"], 20.0).items():
-        objects.append((f"box2_{'top' if f == 'py' else f}", "box", [p]))
+    box(objects, "box2", "box", (0.6, 0, 0.75), (1.2, 0.45, 1.25), ["py", "px", "mx", "pz", "mz"], 20.0)
     # box3: a tall cabinet in the corner of wall_px (x = 4) and wall_pz (z = 3), touching both.
-    for f, p in box_faces((3.45, 0, 2.4), (W, 1.8, D), ["py", "mx", "mz"]).items():
-        objects.append((f"box3_{'top' if f == 'py' else f}", "cabinet", [p]))
-    # The table: a closed top slab (all six faces) on four legs whose tops touch its underside
-    # and whose bottoms stand on the floor (no top or bottom faces on the legs).
-    for f, p in box_faces((1.5, 0.72, 1.3), (2.7, 0.76, 2.1), AXES).items():
-        objects.append((f"table_top_{ {'py': 'top', 'my': 'bottom'}.get(f, f) }", "table", [p]))
-    legs = [(1.55, 1.35), (2.60, 1.35), (2.60, 2.00), (1.55, 2.00)]
-    for k, (x, z) in enumerate(legs, 1):
-        for f, p in box_faces((x, 0, z), (x + 0.05, 0.72, z + 0.05), ["px", "mx", "pz", "mz"]).items():
-            objects.append((f"table_leg{k}_{f}", "table", [p]))
-    header = ["# The furnished room (tests/data/furnished_room/README.md), written by make_furnished_room.py.",
-              "# Units: metres. Right-handed, y up; faces wind counter-clockwise seen from their front.",
-              "# Every planar face is its own object: box1_px is box1's side whose outward normal is +x;",
-              "# wall_mx is the wall at x = 0 (the -x side of the room), facing +x into the room.",
-              "mtllib furnished_room.mtl"]
-    write(os.path.join(HERE, "furnished_room.obj"), header, objects)
-    print(len(objects), "objects")
+    box(objects, "box3", "cabinet", (3.45, 0, 2.4), (W, 1.8, D), ["py", "mx", "mz"])
+    # The table: a closed top slab on four legs that stand on the floor.
+    table(objects, (1.5, 0.72, 1.3), (2.7, 0.76, 2.1), [(1.55, 1.35), (2.60, 1.35), (2.60, 2.00), (1.55, 2.00)], 0.05)
+    write_scene(HERE, "furnished_room", ["Every planar face is its own object: box1_px is box1's side whose outward normal is +x;",
+                                         "wall_mx is the wall at x = 0 (the -x side of the room), facing +x into the room."],
+                objects)
 
 
 if __name__ == "__main__":

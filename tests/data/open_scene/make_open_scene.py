@@ -9,7 +9,7 @@ import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "furnished_room"))
-from make_furnished_room import AXES, box_faces, write  # noqa: E402
+from make_furnished_room import box, box_faces, table, write_scene  # noqa: E402
 
 
 def main():
@@ -27,27 +27,16 @@ def main():
                 ground.append(face)
     objects.insert(0, ("ground", "ground", ground))
     # The table under the lamp: a closed top slab (its underside at y = 0.7) on four legs that
-    # stand on the ground and touch the slab (no top or bottom faces on the legs).
-    for f, p in box_faces((-0.6, 0.7, -0.4), (0.6, 0.75, 0.4), AXES).items():
-        objects.append((f"table_top_{ {'py': 'top', 'my': 'bottom'}.get(f, f) }", "table", [p]))
-    legs = [(-0.55, -0.35), (0.49, -0.35), (0.49, 0.29), (-0.55, 0.29)]
-    for k, (x, z) in enumerate(legs, 1):
-        for f, p in box_faces((x, 0, z), (x + 0.06, 0.7, z + 0.06), ["px", "mx", "pz", "mz"]).items():
-            objects.append((f"table_leg{k}_{f}", "table", [p]))
+    # stand on the ground and touch the slab.
+    table(objects, (-0.6, 0.7, -0.4), (0.6, 0.75, 0.4), [(-0.55, -0.35), (0.49, -0.35), (0.49, 0.29), (-0.55, 0.29)], 0.06)
     # box1: a 1 m cube on the ground (no bottom face).
-    for f, p in box_faces((1.5, 0, -2.0), (2.5, 1.0, -1.0), ["py", "px", "mx", "pz", "mz"]).items():
-        objects.append((f"box1_{'top' if f == 'py' else f}", "box", [p]))
+    box(objects, "box1", "box", (1.5, 0, -2.0), (2.5, 1.0, -1.0), ["py", "px", "mx", "pz", "mz"])
     # pillar: 0.4 x 3.2 x 0.4, its top 0.2 above the lamp, so the top sees only the open sky
     # and receives no light at all (its radiosity is exactly 0).
-    for f, p in box_faces((-2.2, 0, 0.8), (-1.8, 3.2, 1.2), ["py", "px", "mx", "pz", "mz"]).items():
-        objects.append((f"pillar_{'top' if f == 'py' else f}", "pillar", [p]))
-    header = ["# The open scene (tests/data/open_scene/README.md), written by make_open_scene.py.",
-              "# Units: metres. Right-handed, y up; faces wind counter-clockwise seen from their front.",
-              "# Every planar face is its own object (the ground is eight coplanar cells around",
-              "# ground_under_table): box1_px is box1's side whose outward normal is +x.",
-              "mtllib open_scene.mtl"]
-    write(os.path.join(HERE, "open_scene.obj"), header, objects)
-    print(len(objects), "objects")
+    box(objects, "pillar", "pillar", (-2.2, 0, 0.8), (-1.8, 3.2, 1.2), ["py", "px", "mx", "pz", "mz"])
+    write_scene(HERE, "open_scene", ["Every planar face is its own object (the ground is eight coplanar cells around",
+                                     "ground_under_table): box1_px is box1's side whose outward normal is +x."],
+                objects)
 
 
 if __name__ == "__main__":
