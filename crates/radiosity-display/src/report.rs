@@ -3,6 +3,7 @@
 use std::io::Write;
 use std::path::Path;
 
+use glam::DVec3;
 use radiosity_solve::{OrientationReport, Solver};
 use serde_json::json;
 
@@ -33,6 +34,13 @@ pub struct SolverSummary {
     pub absorbed_power: [f64; 3],
     /// Power that left the scene (or was lost to form-factor error), W per channel.
     pub escaped_power: [f64; 3],
+    /// Per channel, the fraction of the power surfaces shot that reached another surface
+    /// ([`Solver::kept_fraction`]), which sizes the ambient term.
+    pub kept_fraction: [f64; 3],
+    /// The ambient radiosity the reported values include (W·m⁻², before each surface's
+    /// reflectance; [`Solver::ambient`]), or `None` where they leave it out (a report made
+    /// from a solver alone).
+    pub ambient: Option<DVec3>,
 }
 
 impl SolverSummary {
@@ -50,6 +58,8 @@ impl SolverSummary {
             emitted_power: energy.emitted.to_array(),
             absorbed_power: energy.absorbed.to_array(),
             escaped_power: energy.escaped.to_array(),
+            kept_fraction: solver.kept_fraction().to_array(),
+            ambient: None,
         }
     }
 }
@@ -92,6 +102,8 @@ impl Report {
                 "emitted_power": s.emitted_power,
                 "absorbed_power": s.absorbed_power,
                 "escaped_power": s.escaped_power,
+                "kept_fraction": s.kept_fraction,
+                "ambient": s.ambient.map(|a| a.to_array()),
             }
         });
         if let Some(o) = &self.orientation {

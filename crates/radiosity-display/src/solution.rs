@@ -48,15 +48,17 @@ pub struct SolutionValues {
     display: DisplayMesh,
     /// The solver's shot count when made from a solver, to refuse a stale use.
     shots: Option<u64>,
+    /// The ambient radiosity added (before each leaf's reflectance), when it was.
+    ambient: Option<DVec3>,
 }
 
 impl SolutionValues {
     /// The solver's current solution (with the ambient term if `options.ambient`).
     pub fn new(solver: &Solver, options: &DisplayOptions) -> Self {
-        let leaf_radiosity = if options.ambient {
-            solver.radiosity_with_ambient()
+        let (leaf_radiosity, ambient) = if options.ambient {
+            (solver.radiosity_with_ambient(), Some(solver.ambient()))
         } else {
-            solver.radiosity().to_vec()
+            (solver.radiosity().to_vec(), None)
         };
         let mesh = solver.mesh();
         let display = mesh.display();
@@ -66,6 +68,7 @@ impl SolutionValues {
             vertex_radiosity,
             display,
             shots: Some(solver.shots()),
+            ambient,
         }
     }
 
@@ -90,7 +93,14 @@ impl SolutionValues {
             vertex_radiosity,
             display,
             shots: None,
+            ambient: None,
         })
+    }
+
+    /// The ambient radiosity these values include (W·m⁻², before each leaf's reflectance;
+    /// see [`Solver::ambient`]), or `None` if they leave it out.
+    pub fn ambient(&self) -> Option<DVec3> {
+        self.ambient
     }
 
     /// Radiosity B of each leaf element, W·m⁻², in [`Mesh::leaves`] order.
@@ -266,7 +276,10 @@ impl<'a> Solution<'a> {
     pub fn report(&self) -> Report {
         Report {
             objects: self.object_summaries(),
-            solver: SolverSummary::from_solver(self.solver),
+            solver: SolverSummary {
+                ambient: self.values().ambient(),
+                ..SolverSummary::from_solver(self.solver)
+            },
             orientation: None,
         }
     }

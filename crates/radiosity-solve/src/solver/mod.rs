@@ -14,6 +14,7 @@ use crate::lights;
 
 mod burial;
 mod clusters;
+mod near;
 mod options;
 pub mod refine;
 mod report;
@@ -57,7 +58,43 @@ pub struct Solver {
     no_visibility: Visibility,
     /// Radiosity shot by each patch so far, summed over its shots.
     shot_totals: ShotTotals,
+    /// What the surfaces' shots have sent and what of it other surfaces took, W per channel:
+    /// the fraction the scene keeps, which sizes the ambient term.
+    capture: Capture,
     refine_passes_done: u32,
+}
+
+/// Power shot by surfaces (patches and clusters, positive shots only) and the part of it that
+/// reached a receiver, W per channel.
+#[derive(Clone, Copy, Debug, Default)]
+struct Capture {
+    shot: DVec3,
+    received: DVec3,
+}
+
+impl Capture {
+    /// Adds a shot of `power` of which `received` reached receivers (channels with positive
+    /// power only: returning overshoot says nothing about the scene's openness).
+    fn add(&mut self, power: DVec3, received: DVec3) {
+        for c in 0..3 {
+            if power[c] > 0.0 {
+                self.shot[c] += power[c];
+                self.received[c] += received[c].clamp(0.0, power[c]);
+            }
+        }
+    }
+
+    /// Per channel, the fraction of surface-shot power that stayed in the scene; 1 before
+    /// any surface has shot (a closed scene until shown otherwise).
+    fn kept(&self) -> DVec3 {
+        let mut kept = DVec3::ONE;
+        for c in 0..3 {
+            if self.shot[c] > 0.0 {
+                kept[c] = (self.received[c] / self.shot[c]).clamp(0.0, 1.0);
+            }
+        }
+        kept
+    }
 }
 
 /// The solution: per leaf element and per patch, what shooting changes and what reads it
@@ -146,6 +183,7 @@ impl Solver {
             shooting: Some(shooting),
             no_visibility: Visibility::empty(),
             shot_totals,
+            capture: Capture::default(),
             refine_passes_done: 0,
         })
     }
@@ -195,16 +233,27 @@ impl Solver {
         &self.solution.unshot
     }
 
-    /// The ambient term of Cohen et al. 1988: the unshot power spread over the scene and
-    /// multiplied by the interreflection factor 1 / (1 − ρ̄) of the area-weighted mean
-    /// reflectance. Zero once converged, and where overshooting has run ahead of the light
-    /// still to come (a negative total unshot power) rather than negative.
+    /// The ambient term of Cohen et al. 1988, sized for scenes that let light out: the unshot
+    /// power spread over the scene, times the fraction k of surface-shot power the scene has
+    /// kept so far ([`Solver::kept_fraction`]), times the interreflection factor
+    /// 1 / (1 − ρ̄·k) of the area-weighted mean reflectance ρ̄. In a closed scene (k = 1) this
+    /// is the original term; in an open one it shrinks with what escapes, so that surfaces no
+    /// light reaches do not read the light that leaves. Zero once everything is shot, and where
+    /// overshooting has run ahead of the light still to come (a negative total unshot power)
+    /// rather than negative.
     pub fn ambient(&self) -> DVec3 {
-        if self.solution.total_area <= 0.0 {
-            return DVec3::ZERO;
-        }
-        let unshot = self.energy.unshot.max(DVec3::ZERO) / self.solution.total_area;
-        unshot / (DVec3::ONE - self.solution.mean_reflectance)
+        ambient_of(
+            self.energy.unshot,
+            self.solution.total_area,
+            self.solution.mean_reflectance,
+            self.capture.kept(),
+        )
+    }
+
+    /// Per channel, the fraction of the power surfaces have shot that reached another
+    /// surface rather than leaving the scene (1 before any surface has shot).
+    pub fn kept_fraction(&self) -> DVec3 {
+        self.capture.kept()
     }
 
     /// Radiosity for display of an intermediate solution: B + ρ·ambient per leaf.
@@ -516,4 +565,14 @@ fn chunked_sum(values: &[Vec3], areas: &[f32]) -> DVec3 {
         })
         .collect();
     partials.into_iter().sum()
+}
+
+/// The ambient radiosity (before each receiver's ρ) that `unshot` power, spread over `area`,
+/// becomes when a fraction `kept` of every bounce stays in the scene and surfaces reflect
+/// `mean_reflectance` on average: U·k / (A·(1 − ρ̄·k)).
+fn ambient_of(unshot: DVec3, area: f64, mean_reflectance: DVec3, kept: DVec3) -> DVec3 {
+    if area <= 0.0 {
+        return DVec3::ZERO;
+    }
+    unshot.max(DVec3::ZERO) / area * kept / (DVec3::ONE - mean_reflectance * kept)
 }

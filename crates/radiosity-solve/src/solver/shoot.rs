@@ -76,6 +76,15 @@ impl Solver {
         };
         let (form_factors, factors) = (&mut shooting.form_factors, &mut shooting.factors);
         let rays = form_factors_of(form_factors, geometry, &shooter, grouped, factors)?;
+        let unshot = &self.solution.unshot;
+        shooting.near.prepare(
+            &self.mesh,
+            &self.solution.leaf_ids,
+            geometry,
+            p,
+            |k| unshot[k] + overshoot,
+            &shooting.factors,
+        );
         exclude_shooter(
             geometry,
             p,
@@ -157,12 +166,20 @@ impl Solver {
     /// energy books and the patches' unshot power.
     fn book(&mut self, power: DVec3, shot: DVec3, shooters: &[u32]) -> Result<()> {
         let shooting = ShootingState::ensure(&mut self.shooting, &self.mesh, self.tiers.full)?;
+        let (near, leaves) = (&shooting.near, &shooting.geometry.leaves);
+        let scale = near.conserving_scale(&shooting.factors, leaves, shot);
         let incident = self.solution.receive(
             &shooting.factors,
-            &shooting.geometry.leaves.areas,
+            &leaves.areas,
             &mut self.energy.absorbed,
-            |_, f| shot * f64::from(f),
+            |k, f| {
+                let v = near.shot_for(k, leaves.centres[k], leaves.normals[k], shot);
+                let v = if near.is_exact(k) { v } else { v * scale };
+                v * f64::from(f)
+            },
         );
+        shooting.near.clear();
+        self.capture.add(power, incident);
         self.energy.escaped += power - incident;
         self.energy.unshot = self.solution.update_patch_power(shooting, Some(shooters))
             + lights::pending_power(&self.lights[self.next_light..]);
@@ -181,14 +198,18 @@ impl Solver {
         }
     }
 
-    /// The ambient estimate without the patch's own unshot power (it is being shot).
+    /// The ambient estimate without the patch's own unshot power (it is being shot), as if
+    /// the scene kept all of it: overshooting only moves light ahead (what it overdoes comes
+    /// back as negative unshot), and the larger estimate converges in fewer shots than the
+    /// one [`Solver::ambient`] displays.
     fn ambient_excluding(&self, p: usize) -> DVec3 {
         let solution = &self.solution;
-        if solution.total_area <= 0.0 {
-            return DVec3::ZERO;
-        }
-        let unshot = (self.energy.unshot - solution.patch_unshot_power[p]).max(DVec3::ZERO);
-        unshot / solution.total_area / (DVec3::ONE - solution.mean_reflectance)
+        super::ambient_of(
+            self.energy.unshot - solution.patch_unshot_power[p],
+            solution.total_area,
+            solution.mean_reflectance,
+            DVec3::ONE,
+        )
     }
 
     /// Shoots light `index` of the scene to every receiver. Returns the shadow rays traced.

@@ -9,6 +9,7 @@ use radiosity_mesh::{ElementId, Mesh, PatchId};
 
 use super::burial::Burial;
 use super::clusters::Clusters;
+use super::near::NearField;
 use crate::error::Result;
 
 /// The shooting structures over the mesh's current leaves (see the module documentation).
@@ -22,6 +23,8 @@ pub(super) struct ShootingState {
     /// Per receiver: the form factor to the shooter of the current shot (zero: receives
     /// nothing).
     pub(super) factors: Vec<f32>,
+    /// Per receiver near the shooter of the current shot: the radiosity it receives.
+    pub(super) near: NearField,
 }
 
 /// What shots read and do not change, from one build to the next.
@@ -87,6 +90,7 @@ impl ShootingState {
         let clusters = Clusters::new(mesh, &burial);
         Ok(Self {
             factors: vec![0.0; leaves.areas.len()],
+            near: NearField::new(mesh, leaves.areas.len()),
             geometry: Geometry {
                 leaves,
                 rows,

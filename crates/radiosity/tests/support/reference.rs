@@ -82,7 +82,15 @@ pub fn reference(name: &str) -> Reference {
             standard_error: dvec3(&o["standard_error"]),
         })
         .collect();
-    let points = read_json(&dir.join("points.json"))["points"]
+    // Per-face references hold the objects only.
+    let points_file = dir.join("points.json");
+    let no_points = serde_json::json!({ "points": [] });
+    let points_json = if points_file.exists() {
+        read_json(&points_file)
+    } else {
+        no_points
+    };
+    let points = points_json["points"]
         .as_array()
         .unwrap()
         .iter()
@@ -94,14 +102,26 @@ pub fn reference(name: &str) -> Reference {
             standard_error: dvec3(&p["standard_error"]),
         })
         .collect();
-    let render = read_json(&dir.join("render.json"));
-    let image = read_exr(&dir.join("image.exr"));
+    let (image, image_noise) = if dir.join("image.exr").exists() {
+        let render = read_json(&dir.join("render.json"));
+        (
+            read_exr(&dir.join("image.exr")),
+            render["relative_rmse_noise"].as_f64().unwrap(),
+        )
+    } else {
+        let empty = Image {
+            width: 0,
+            height: 0,
+            pixels: Vec::new(),
+        };
+        (empty, f64::NAN)
+    };
     Reference {
         dir,
         objects,
         points,
         image,
-        image_noise: render["relative_rmse_noise"].as_f64().unwrap(),
+        image_noise,
     }
 }
 

@@ -1,0 +1,372 @@
+//! Near-field shots: a receiver close to the shooting patch is lit by the leaves of the patch
+//! it sees best, not by the patch's mean radiosity.
+//!
+//! A patch shoots the mean of its leaves' unshot radiosity, as if it were uniform over the
+//! polygon. Far away that is exact enough: every leaf subtends about its share of the area.
+//! Close by it is not, and the error does not shrink with the elements: where a block stands
+//! on the floor, the floor patch at its foot is dark at the contact line and bright a patch's
+//! width away, and the block face's lowest elements see mostly the dark part. Shooting the
+//! mean there lit the shadowed sides of the Cornell box's short block 17–29% too bright at
+//! every element count. So, when a patch's leaves differ:
+//!
+//! - receivers within [`NEAR_FIELD_RADII`] patch radii take the mean of the shooter's open
+//!   leaves weighted by their exact unoccluded form factor to each (the point-to-polygon form
+//!   factor; the point-to-point kernel for leaves a few widths away);
+//! - farther receivers take it to first order in the shooter's size: the mean plus the
+//!   radiosity's dipole over the patch along the gradient of the log of the kernel;
+//! - the far receivers' share is scaled so that the shot delivers the power the uniform shot
+//!   would: the weighting moves light between receivers, and the near receivers' centre-point
+//!   weights alone would lose a little of it.
+//!
+//! The shot's visibility stays the estimator's.
+
+use glam::{DVec3, Vec3};
+use radiosity_formfactor::point_to_polygon;
+use radiosity_mesh::{ElementId, Mesh, PatchId};
+use rayon::prelude::*;
+
+use super::CHUNK;
+use super::shooting::{Geometry, LeafGeometry};
+
+/// Receivers whose centres lie within this many of the shooting patch's bounding radii of
+/// its centroid (beyond the receiving patch's own radius) take the near-field weighting.
+pub(super) const NEAR_FIELD_RADII: f32 = 2.0;
+
+/// Leaves whose shot radiosity differs from the patch mean by less than this fraction of its
+/// largest channel count as uniform: a uniform patch needs no weighting.
+const UNIFORM: f64 = 1e-3;
+
+/// Where the first-order term exceeds this fraction of the mean, the expansion is not
+/// trusted and the receiver takes the exact weighting.
+const TRUST: f64 = 0.5;
+
+/// Beyond this many shooter radii a receiver the expansion does not suit takes the mean: it
+/// sees the shooter at a grazing angle, which makes its share of the shot small.
+const UNTRUSTED_RADII: f32 = 6.0;
+
+/// A shooter leaf farther from the receiver than the square root of this many times its area
+/// is weighted by the point-to-point kernel instead of the exact polygon form factor.
+const POINT_KERNEL_AREAS: f32 = 9.0;
+
+/// Per patch its bounding radius; for the current shot the shooter's spread and, per
+/// receiver near it, its exactly weighted shot radiosity.
+#[derive(Debug)]
+pub(super) struct NearField {
+    /// Per patch: the largest distance of a corner from its centroid.
+    radii: Vec<f32>,
+    /// Per receiver: its shot radiosity, for receivers in `touched`; stale elsewhere.
+    shot: Vec<DVec3>,
+    /// Per receiver: whether `shot` holds its value for the current shot.
+    set: Vec<bool>,
+    /// The receivers set by the current shot.
+    touched: Vec<u32>,
+    /// The current shooter's leaves, if their radiosity is not uniform.
+    spread: Option<Spread>,
+}
+
+/// One open leaf of the shooter: its polygon and its shot radiosity.
+#[derive(Debug)]
+struct Source {
+    corners: [Vec3; 4],
+    n_corners: usize,
+    centre: Vec3,
+    area: f64,
+    shot: DVec3,
+}
+
+impl NearField {
+    /// Nothing set, for `mesh`'s patches and `n_receivers` leaves.
+    pub(super) fn new(mesh: &Mesh, n_receivers: usize) -> Self {
+        let radii = (0..mesh.n_patches()).map(|p| radius_of(mesh, p)).collect();
+        Self {
+            radii,
+            shot: vec![DVec3::ZERO; n_receivers],
+            set: vec![false; n_receivers],
+            touched: Vec::new(),
+            spread: None,
+        }
+    }
+
+    /// The radiosity receiver `k` (centre `c`, normal `n`) takes from the current shot:
+    /// `uniform` unless the shooter's leaves differ, else its exact weighting near the
+    /// shooter and the first-order one beyond.
+    pub(super) fn shot_for(&self, k: usize, c: Vec3, n: Vec3, uniform: DVec3) -> DVec3 {
+        let Some(spread) = &self.spread else {
+            return uniform;
+        };
+        if self.set[k] {
+            return self.shot[k];
+        }
+        if let Some(v) = spread.first_order(c, n) {
+            return v;
+        }
+        // Where the expansion fails (the shooter's centre behind the receiver's plane, or a
+        // steep kernel), weigh exactly if the shooter is close enough for it to matter.
+        let far = UNTRUSTED_RADII * spread.radius;
+        if c.distance_squared(spread.centroid) < far * far {
+            spread.weighted(c, n).unwrap_or(uniform)
+        } else {
+            uniform
+        }
+    }
+
+    /// Per channel, the factor that makes the shot's weighted values deliver the power the
+    /// uniform shot `uniform` would over the same form factors: the near field moves a
+    /// patch's light between its receivers, it does not make or lose any (in a closed scene
+    /// every leaf of a patch sends all its light somewhere, whatever its neighbours).
+    pub(super) fn conserving_scale(
+        &self,
+        factors: &[f32],
+        leaves: &LeafGeometry,
+        uniform: DVec3,
+    ) -> DVec3 {
+        if self.spread.is_none() {
+            return DVec3::ONE;
+        }
+        let (flat, near, far) = factors
+            .par_chunks(CHUNK)
+            .enumerate()
+            .map(|(c, chunk)| {
+                let (mut flat, mut near, mut far) = (0.0f64, DVec3::ZERO, DVec3::ZERO);
+                for (i, &f) in chunk.iter().enumerate() {
+                    if f != 0.0 {
+                        let k = c * CHUNK + i;
+                        let fa = f64::from(f) * f64::from(leaves.areas[k]);
+                        flat += fa;
+                        let v = self.shot_for(k, leaves.centres[k], leaves.normals[k], uniform);
+                        if self.set[k] {
+                            near += v * fa;
+                        } else {
+                            far += v * fa;
+                        }
+                    }
+                }
+                (flat, near, far)
+            })
+            .collect::<Vec<_>>()
+            .into_iter()
+            .fold((0.0, DVec3::ZERO, DVec3::ZERO), |(a, b, c), (d, e, f)| {
+                (a + d, b + e, c + f)
+            });
+        let target = uniform * flat - near;
+        let mut scale = DVec3::ONE;
+        for c in 0..3 {
+            if far[c] > 0.0 && target[c] > 0.0 {
+                scale[c] = target[c] / far[c];
+            }
+        }
+        scale
+    }
+
+    /// Whether receiver `k` took the exact weighting this shot.
+    pub(super) fn is_exact(&self, k: usize) -> bool {
+        self.set[k]
+    }
+
+    /// Forgets the last shot's values.
+    pub(super) fn clear(&mut self) {
+        for &k in &self.touched {
+            self.set[k as usize] = false;
+        }
+        self.touched.clear();
+        self.spread = None;
+    }
+
+    /// Prepares the shot of patch `p` from its open leaves' radiosity `shot_of(k)` (receiver
+    /// index k): nothing where those leaves are uniform; else the exact weighting of every
+    /// receiving leaf (`factors` nonzero) within [`NEAR_FIELD_RADII`] of it. Returns how many
+    /// receivers that set.
+    pub(super) fn prepare(
+        &mut self,
+        mesh: &Mesh,
+        leaf_ids: &[ElementId],
+        geometry: &Geometry,
+        p: usize,
+        shot_of: impl Fn(usize) -> DVec3,
+        factors: &[f32],
+    ) -> usize {
+        self.clear();
+        let Some(spread) = Spread::of(mesh, leaf_ids, geometry, p, shot_of) else {
+            return 0;
+        };
+        let centroid = mesh.patch_centres()[p];
+        let reach = NEAR_FIELD_RADII * self.radii[p];
+        for q in 0..mesh.n_patches() {
+            let limit = reach + self.radii[q];
+            if q == p || mesh.patch_centres()[q].distance_squared(centroid) > limit * limit {
+                continue;
+            }
+            for &k in geometry.rows.of(q) {
+                let centre = geometry.leaves.centres[k as usize];
+                if factors[k as usize] != 0.0 && centre.distance_squared(centroid) < reach * reach {
+                    self.touched.push(k);
+                }
+            }
+        }
+        let leaves = &geometry.leaves;
+        let values: Vec<Option<DVec3>> = self
+            .touched
+            .par_iter()
+            .with_min_len(64)
+            .map(|&k| spread.weighted(leaves.centres[k as usize], leaves.normals[k as usize]))
+            .collect();
+        let mut kept = 0;
+        for (&k, v) in self.touched.iter().zip(values) {
+            if let Some(v) = v {
+                self.shot[k as usize] = v;
+                self.set[k as usize] = true;
+                kept += 1;
+            }
+        }
+        self.spread = Some(spread);
+        kept
+    }
+}
+
+/// A shooter's open leaves and the moments of their radiosity: its mean, its first moment
+/// about the open centroid, and its range.
+#[derive(Debug)]
+struct Spread {
+    sources: Vec<Source>,
+    normal: Vec3,
+    centroid: Vec3,
+    /// The patch's bounding radius.
+    radius: f32,
+    mean: DVec3,
+    /// Per channel: Σ aₑ (Bₑ − B̄) (xₑ − x̄) / A, the radiosity's dipole over the patch.
+    dipole: [Vec3; 3],
+    lo: DVec3,
+    hi: DVec3,
+}
+
+impl Spread {
+    /// Patch `p`'s open leaves, or `None` if their radiosity is uniform.
+    fn of(
+        mesh: &Mesh,
+        leaf_ids: &[ElementId],
+        geometry: &Geometry,
+        p: usize,
+        shot_of: impl Fn(usize) -> DVec3,
+    ) -> Option<Self> {
+        let sources = sources(mesh, leaf_ids, geometry, p, shot_of);
+        let area: f64 = sources.iter().map(|s| s.area).sum();
+        if area <= 0.0 {
+            return None;
+        }
+        let mean = sources.iter().map(|s| s.shot * s.area).sum::<DVec3>() / area;
+        let centroid = (sources
+            .iter()
+            .map(|s| s.centre.as_dvec3() * s.area)
+            .sum::<DVec3>()
+            / area)
+            .as_vec3();
+        let scale = mean.abs().max_element();
+        let (mut lo, mut hi) = (mean, mean);
+        let mut dipole = [glam::DVec3::ZERO; 3];
+        for s in &sources {
+            lo = lo.min(s.shot);
+            hi = hi.max(s.shot);
+            let offset = (s.centre - centroid).as_dvec3() * s.area / area;
+            for (c, d) in dipole.iter_mut().enumerate() {
+                *d += offset * (s.shot[c] - mean[c]);
+            }
+        }
+        if scale == 0.0 || (hi - lo).max_element() <= UNIFORM * scale {
+            return None;
+        }
+        Some(Self {
+            sources,
+            normal: mesh.patch_normals()[p],
+            centroid,
+            radius: radius_of(mesh, p),
+            mean,
+            dipole: dipole.map(|d| d.as_vec3()),
+            lo,
+            hi,
+        })
+    }
+
+    /// The receiver's weighted mean to first order in the shooter's size: the mean plus the
+    /// dipole along the gradient of the log of the point-to-point kernel over the shooter;
+    /// `None` where that term is too large to trust.
+    fn first_order(&self, c: Vec3, n: Vec3) -> Option<DVec3> {
+        let r = self.centroid - c;
+        let facing = n.dot(r);
+        if facing <= 0.0 {
+            return None;
+        }
+        let g = n / facing - 4.0 * r / r.length_squared();
+        let g = g - self.normal * self.normal.dot(g);
+        let correction = DVec3::new(
+            f64::from(self.dipole[0].dot(g)),
+            f64::from(self.dipole[1].dot(g)),
+            f64::from(self.dipole[2].dot(g)),
+        );
+        let scale = self.mean.abs().max_element();
+        if correction.abs().max_element() > TRUST * scale {
+            return None;
+        }
+        Some((self.mean + correction).clamp(self.lo, self.hi))
+    }
+
+    /// The sources' radiosity weighted by the exact unoccluded form factor from a receiver at
+    /// `c` with normal `n` to each; `None` if it sees none of them.
+    fn weighted(&self, c: Vec3, n: Vec3) -> Option<DVec3> {
+        let (mut sum, mut total) = (DVec3::ZERO, 0.0f64);
+        for s in &self.sources {
+            let to = s.centre - c;
+            let d2 = to.length_squared();
+            // Beyond a few leaf widths the point-to-point kernel is as good and much cheaper.
+            let f = if d2 > POINT_KERNEL_AREAS * s.area as f32 {
+                let cos_j = n.dot(to).max(0.0);
+                let cos_i = (-self.normal.dot(to)).max(0.0);
+                f64::from(cos_i * cos_j / (d2 * d2)) * s.area
+            } else {
+                f64::from(point_to_polygon(c, n, &s.corners[..s.n_corners])) * std::f64::consts::PI
+            };
+            sum += s.shot * f;
+            total += f;
+        }
+        (total > 0.0).then(|| sum / total)
+    }
+}
+
+/// Patch `p`'s bounding radius: the largest distance of a corner from its centroid.
+fn radius_of(mesh: &Mesh, p: usize) -> f32 {
+    let c = mesh.patch_centres()[p];
+    mesh.patch_corners(PatchId(p as u32))
+        .iter()
+        .map(|v| v.distance(c))
+        .fold(0.0f32, f32::max)
+}
+
+/// Patch `p`'s open leaves with the radiosity each shoots.
+fn sources(
+    mesh: &Mesh,
+    leaf_ids: &[ElementId],
+    geometry: &Geometry,
+    p: usize,
+    shot_of: impl Fn(usize) -> DVec3,
+) -> Vec<Source> {
+    let positions = mesh.positions();
+    geometry
+        .rows
+        .of(p)
+        .iter()
+        .filter(|&&k| !geometry.burial.buried[k as usize])
+        .map(|&k| {
+            let vertices = mesh.element_vertices(leaf_ids[k as usize]);
+            let mut corners = [Vec3::ZERO; 4];
+            for (c, v) in corners.iter_mut().zip(vertices) {
+                *c = positions[v.index()];
+            }
+            Source {
+                corners,
+                n_corners: vertices.len().min(4),
+                centre: geometry.leaves.centres[k as usize],
+                area: f64::from(geometry.leaves.areas[k as usize]),
+                shot: shot_of(k as usize),
+            }
+        })
+        .collect()
+}
