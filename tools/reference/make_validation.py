@@ -54,12 +54,19 @@ def main():
            "integrator (unbounded depth) run on the same scene files by",
            "[`tools/reference/reference.py`](../tools/reference/reference.py); its numbers, seeds and",
            "commands are in [`tests/data/reference/`](../tests/data/reference/README.md). The tests",
-           "in `crates/radiosity/tests/cornell*.rs` assert these figures, all of them in CI. This page is",
+           "in `crates/radiosity/tests/cornell*.rs` and `faces.rs` assert these figures, all of them in CI. This page is",
            "made by `tools/reference/make_validation.py` from the output of the `validation` example:",
            "", "```sh",
            "cargo run --release -p radiosity --example validation -- scenes/cornell_box.json cornell_box target/validation hemicube analytic raycast",
            "cargo run --release -p radiosity --example validation -- scenes/spot_gallery.json spot_gallery target/validation hemicube analytic raycast",
+           "cargo run --release -p radiosity --example validation -- tests/data/cornell_faces/cornell_faces.json cornell_faces target/validation hemicube analytic raycast",
+           "cargo run --release -p radiosity --example validation -- tests/data/furnished_room/furnished_room.json furnished_room target/validation hemicube",
+           "cargo run --release -p radiosity --example validation -- tests/data/open_scene/open_scene.json open_scene target/validation hemicube",
            "python3 tools/reference/make_validation.py target/validation", "```", "",
+           "The last three scenes have every planar face as its own object (issue 20): per-object "
+           "means hide faces that only their neighbours light, and these tables do not. The "
+           "open scene's `pillar_top` receives no light at all (reference exactly 0) and is left "
+           "out of the worst-face figure.", "",
            "Errors are ours / reference − 1 per channel (R, G, B); the reference's standard error is",
            "about 0.1% or less per object. Every run is at the scene's own settings (a `method:N`",
            "run would target N elements instead); times are one solve on a 2-core machine. Point",
@@ -69,7 +76,7 @@ def main():
         sr = [r for r in runs if r["scene"] == scene]
         out += [f"## `{scene}`", ""]
         for r in sr:
-            pts = np.array([p["error"] for p in r["points"]])
+            pts = np.array([p["error"] for p in r["points"]]).reshape(-1, 3)
             pw = np.abs(pts).max(1)
             out += [f"### {r['method']}: {r['elements']} elements, {r['patches']} patches, "
                     f"{r['shots']} shots, {r['solve_seconds']:.1f} s", "",
@@ -78,12 +85,23 @@ def main():
                 f3 = lambda v: "(" + ", ".join(f"{x:.4g}" for x in v) + ")"
                 out.append(f"| {o['name']} | {f3(o['reference'])} | {f3(o['ours'])} | "
                            + ", ".join(f"{100 * e:+.2f}%" for e in o["error"]) + " |")
-            out += ["", f"Surface points ({len(pw)}): median |error| {100 * np.median(pw):.2f}%, "
-                        f"worst {100 * pw.max():.2f}% (on {r['points'][int(pw.argmax())]['object']}). "
-                        f"Render: relative RMSE {100 * r['render_relative_rmse']:.2f}% "
-                        f"(reference noise {100 * r['reference_image_noise']:.2f}%).", ""]
-        # Images: reference, ours (first run), difference.
-        ref = read_exr(os.path.join(ROOT, "tests", "data", "reference", stem, "image.exr"))
+            objs = [o for o in r["objects"] if min(o["reference"]) > 0]
+            worst = max(objs, key=lambda o: max(abs(e) for e in o["error"]))
+            line = (f"Worst of {len(objs)} objects: {worst['name']}, "
+                    f"{100 * max(abs(e) for e in worst['error']):.2f}%. ")
+            if len(pw):
+                line += (f"Surface points ({len(pw)}): median |error| {100 * np.median(pw):.2f}%, "
+                         f"worst {100 * pw.max():.2f}% (on {r['points'][int(pw.argmax())]['object']}). ")
+            if r["render_relative_rmse"] >= 0:
+                line += (f"Render: relative RMSE {100 * r['render_relative_rmse']:.2f}% "
+                         f"(reference noise {100 * r['reference_image_noise']:.2f}%).")
+            out += ["", line, ""]
+        # Images: reference, ours (first run), difference; per-face references have none.
+        ref_exr = os.path.join(ROOT, "tests", "data", "reference", stem, "image.exr")
+        if not os.path.exists(ref_exr) or not all(
+                os.path.exists(os.path.join(src, f"{stem}_{r['method']}.exr")) for r in sr):
+            continue
+        ref = read_exr(ref_exr)
         scale = 0.18 / max(np.median(ref.mean(-1)), 1e-12)
         png(os.path.join(IMG, f"{stem}_reference.png"), ref, scale)
         cells = [f"![reference](validation/{stem}_reference.png)"]
@@ -141,7 +159,7 @@ def main():
         '  a CIE overcast sky and a sun, against Mitsuba with the same sky as an environment map black',
         '  below the horizon. Hemicube at 12,000 elements: objects within 1.57% (the block under the',
         "  sun's shadow edges), 50 points within 4.76%. At the scene's default 6,800 elements the block",
-        '  reads 2.2% high in blue (the meshing of the sun's shadow edges, not the sky's noise). The',
+        "  reads 2.2% high in blue (the meshing of the sun's shadow edges, not the sky's noise). The",
         "  render is not compared: the reference image's own noise is 4.1%. The sky itself meets its",
         '  closed forms (`crates/radiosity-solve/tests/sky.rs`): πL on an open floor, πL/2 on a wall,',
         "  7πL_z/9 under an overcast sky, a shaft's view factor to its opening within 0.5%.",

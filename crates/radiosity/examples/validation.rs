@@ -102,17 +102,21 @@ fn main() {
         let solve_s = solver.elapsed().as_secs_f64();
         let objects = refs::compare_objects(&scene, &solver, &reference);
         let points = refs::compare_points(&scene, &solver, &reference);
-        let image = refs::render(&scene, &solver, &reference);
-        let rmse = refs::relative_rmse(&image, &reference.image);
-        let mut rgb = image::Rgb32FImage::new(image.width, image.height);
-        for (p, v) in rgb.pixels_mut().zip(&image.pixels) {
-            p.0 = v.to_array();
-        }
-        let exr = out.join(format!("{stem}_{name}.exr"));
-        rgb.save(&exr).unwrap();
+        // Per-face references hold no image.
+        let rmse = if reference.image.width > 0 {
+            let image = refs::render(&scene, &solver, &reference);
+            let mut rgb = image::Rgb32FImage::new(image.width, image.height);
+            for (p, v) in rgb.pixels_mut().zip(&image.pixels) {
+                p.0 = v.to_array();
+            }
+            rgb.save(out.join(format!("{stem}_{name}.exr"))).unwrap();
+            refs::relative_rmse(&image, &reference.image)
+        } else {
+            -1.0
+        };
         let mut json = String::new();
         writeln!(json, "{{\"scene\": \"{scene_path}\", \"method\": \"{name}\", \"elements\": {}, \"patches\": {}, \"shots\": {}, \"setup_seconds\": {setup_s:.3}, \"solve_seconds\": {solve_s:.3}, \"render_relative_rmse\": {rmse:e}, \"reference_image_noise\": {:e},",
-            solver.leaves().len(), solver.mesh().n_patches(), solver.shots(), reference.image_noise).unwrap();
+            solver.leaves().len(), solver.mesh().n_patches(), solver.shots(), if reference.image_noise.is_nan() { -1.0 } else { reference.image_noise }).unwrap();
         writeln!(json, "\"objects\": [").unwrap();
         let rows: Vec<String> = objects
             .iter()
