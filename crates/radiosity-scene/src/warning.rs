@@ -227,21 +227,13 @@ impl fmt::Display for Warning {
             Warning::MtlReflectanceOfOne { materials, first } => write!(
                 f,
                 "{first}: Kd of 1 in material(s) {} read as {} (a surface cannot reflect all the light it receives)",
-                materials
-                    .iter()
-                    .map(|m| format!("'{m}'"))
-                    .collect::<Vec<_>>()
-                    .join(", "),
+                quoted(materials),
                 crate::MAX_REFLECTANCE
             ),
             Warning::ReflectanceClamped { materials, first } => write!(
                 f,
                 "{first}: reflectance times texture reaches 1 in material(s) {}; clamped to {} where it does",
-                materials
-                    .iter()
-                    .map(|m| format!("'{m}'"))
-                    .collect::<Vec<_>>()
-                    .join(", "),
+                quoted(materials),
                 crate::MAX_REFLECTANCE
             ),
         }
@@ -308,4 +300,13 @@ impl WarningLog {
             first: at.clone(),
         });
     }
+}
+
+/// `names` quoted and joined by commas: `'a', 'b'`.
+fn quoted(names: &[String]) -> String {
+    names
+        .iter()
+        .map(|m| format!("'{m}'"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }

@@ -62,6 +62,8 @@ pub(super) struct NearField {
     touched: Vec<u32>,
     /// The current shooter's leaves, if their radiosity is not uniform.
     spread: Option<Spread>,
+    /// The factor on the far receivers' values ([`NearField::settle`]).
+    far_scale: DVec3,
 }
 
 /// One open leaf of the shooter: its polygon and its shot radiosity.
@@ -84,13 +86,14 @@ impl NearField {
             set: vec![false; n_receivers],
             touched: Vec::new(),
             spread: None,
+            far_scale: DVec3::ONE,
         }
     }
 
-    /// The radiosity receiver `k` (centre `c`, normal `n`) takes from the current shot:
-    /// `uniform` unless the shooter's leaves differ, else its exact weighting near the
-    /// shooter and the first-order one beyond.
-    pub(super) fn shot_for(&self, k: usize, c: Vec3, n: Vec3, uniform: DVec3) -> DVec3 {
+    /// The radiosity receiver `k` (centre `c`, normal `n`) takes from the current shot
+    /// before the far receivers' scaling: `uniform` unless the shooter's leaves differ, else
+    /// its exact weighting near the shooter and the first-order one beyond.
+    fn unscaled(&self, k: usize, c: Vec3, n: Vec3, uniform: DVec3) -> DVec3 {
         let Some(spread) = &self.spread else {
             return uniform;
         };
@@ -110,31 +113,47 @@ impl NearField {
         }
     }
 
-    /// Per channel, the factor that makes the shot's weighted values deliver the power the
-    /// uniform shot `uniform` would over the same form factors: the near field moves a
-    /// patch's light between its receivers, it does not make or lose any (in a closed scene
-    /// every leaf of a patch sends all its light somewhere, whatever its neighbours).
-    pub(super) fn conserving_scale(
-        &self,
-        factors: &[f32],
-        leaves: &LeafGeometry,
-        uniform: DVec3,
-    ) -> DVec3 {
-        if self.spread.is_none() {
-            return DVec3::ONE;
+    /// The radiosity receiver `k` takes from the current shot, once [`NearField::settle`]
+    /// has run: `uniform` where the shooter's leaves agree.
+    pub(super) fn shot_for(&self, k: usize, uniform: DVec3) -> DVec3 {
+        match (&self.spread, self.set[k]) {
+            (None, _) => uniform,
+            (Some(_), true) => self.shot[k],
+            (Some(_), false) => self.shot[k] * self.far_scale,
         }
-        let (flat, near, far) = factors
-            .par_chunks(CHUNK)
+    }
+
+    /// Fills in every receiving leaf's value (`factors` nonzero) and the factor on the far
+    /// receivers' values that makes the shot deliver the power the uniform shot `uniform`
+    /// would over the same form factors: the near field moves a patch's light between its
+    /// receivers, it does not make or lose any (in a closed scene every leaf of a patch sends
+    /// all its light somewhere, whatever its neighbours). Does nothing where the leaves agree.
+    pub(super) fn settle(&mut self, factors: &[f32], leaves: &LeafGeometry, uniform: DVec3) {
+        self.far_scale = DVec3::ONE;
+        if self.spread.is_none() {
+            return;
+        }
+        let mut values = std::mem::take(&mut self.shot);
+        let this = &*self;
+        let (flat, near, far) = values
+            .par_chunks_mut(CHUNK)
+            .zip(factors.par_chunks(CHUNK))
             .enumerate()
-            .map(|(c, chunk)| {
+            .map(|(c, (values, chunk))| {
                 let (mut flat, mut near, mut far) = (0.0f64, DVec3::ZERO, DVec3::ZERO);
-                for (i, &f) in chunk.iter().enumerate() {
+                for (i, (value, &f)) in values.iter_mut().zip(chunk).enumerate() {
                     if f != 0.0 {
                         let k = c * CHUNK + i;
                         let fa = f64::from(f) * f64::from(leaves.areas[k]);
                         flat += fa;
-                        let v = self.shot_for(k, leaves.centres[k], leaves.normals[k], uniform);
-                        if self.set[k] {
+                        let exact = this.set[k];
+                        let v = if exact {
+                            *value
+                        } else {
+                            this.unscaled(k, leaves.centres[k], leaves.normals[k], uniform)
+                        };
+                        *value = v;
+                        if exact {
                             near += v * fa;
                         } else {
                             far += v * fa;
@@ -148,19 +167,13 @@ impl NearField {
             .fold((0.0, DVec3::ZERO, DVec3::ZERO), |(a, b, c), (d, e, f)| {
                 (a + d, b + e, c + f)
             });
+        self.shot = values;
         let target = uniform * flat - near;
-        let mut scale = DVec3::ONE;
         for c in 0..3 {
             if far[c] > 0.0 && target[c] > 0.0 {
-                scale[c] = target[c] / far[c];
+                self.far_scale[c] = target[c] / far[c];
             }
         }
-        scale
-    }
-
-    /// Whether receiver `k` took the exact weighting this shot.
-    pub(super) fn is_exact(&self, k: usize) -> bool {
-        self.set[k]
     }
 
     /// Forgets the last shot's values.
@@ -174,8 +187,7 @@ impl NearField {
 
     /// Prepares the shot of patch `p` from its open leaves' radiosity `shot_of(k)` (receiver
     /// index k): nothing where those leaves are uniform; else the exact weighting of every
-    /// receiving leaf (`factors` nonzero) within [`NEAR_FIELD_RADII`] of it. Returns how many
-    /// receivers that set.
+    /// receiving leaf (`factors` nonzero) within [`NEAR_FIELD_RADII`] of it.
     pub(super) fn prepare(
         &mut self,
         mesh: &Mesh,
@@ -184,10 +196,10 @@ impl NearField {
         p: usize,
         shot_of: impl Fn(usize) -> DVec3,
         factors: &[f32],
-    ) -> usize {
+    ) {
         self.clear();
         let Some(spread) = Spread::of(mesh, leaf_ids, geometry, p, shot_of) else {
-            return 0;
+            return;
         };
         let centroid = mesh.patch_centres()[p];
         let reach = NEAR_FIELD_RADII * self.radii[p];
@@ -210,16 +222,13 @@ impl NearField {
             .with_min_len(64)
             .map(|&k| spread.weighted(leaves.centres[k as usize], leaves.normals[k as usize]))
             .collect();
-        let mut kept = 0;
         for (&k, v) in self.touched.iter().zip(values) {
             if let Some(v) = v {
                 self.shot[k as usize] = v;
                 self.set[k as usize] = true;
-                kept += 1;
             }
         }
         self.spread = Some(spread);
-        kept
     }
 }
 

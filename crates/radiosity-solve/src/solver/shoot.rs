@@ -166,17 +166,14 @@ impl Solver {
     /// energy books and the patches' unshot power.
     fn book(&mut self, power: DVec3, shot: DVec3, shooters: &[u32]) -> Result<()> {
         let shooting = ShootingState::ensure(&mut self.shooting, &self.mesh, self.tiers.full)?;
-        let (near, leaves) = (&shooting.near, &shooting.geometry.leaves);
-        let scale = near.conserving_scale(&shooting.factors, leaves, shot);
+        let leaves = &shooting.geometry.leaves;
+        shooting.near.settle(&shooting.factors, leaves, shot);
+        let near = &shooting.near;
         let incident = self.solution.receive(
             &shooting.factors,
             &leaves.areas,
             &mut self.energy.absorbed,
-            |k, f| {
-                let v = near.shot_for(k, leaves.centres[k], leaves.normals[k], shot);
-                let v = if near.is_exact(k) { v } else { v * scale };
-                v * f64::from(f)
-            },
+            |k, f| near.shot_for(k, shot) * f64::from(f),
         );
         shooting.near.clear();
         self.capture.add(power, incident);
