@@ -9,7 +9,9 @@ use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Args, ValueEnum};
 use glam::Vec3;
 use radiosity::SessionBuilder;
-use radiosity::display::{BakeOptions, Exposure, ImageOptions, Shading, Tonemap};
+use radiosity::display::{
+    BakeOptions, Colours, Exposure, ImageOptions, OntoOptions, Shading, Tonemap,
+};
 use radiosity::scene::Orientation;
 use radiosity::scene::{Camera, FormFactorMethod, Quality};
 use radiosity::solve::Stop;
@@ -27,8 +29,37 @@ pub struct BakeArgs {
     /// PLY only: ASCII instead of binary little-endian.
     #[arg(long)]
     pub ascii: bool,
+    /// Which mesh carries the light: the solver's elements (any scene; .glb, .ply, .obj), or
+    /// the input's own vertices, keeping its node hierarchy, vertex order, normals, UVs and
+    /// materials (a .gltf or .glb scene, written as .glb).
+    #[arg(long, value_enum, default_value_t = Onto::Elements)]
+    pub onto: Onto,
+    /// With `--onto input`: what COLOR_0 holds. `auto`: light (radiance over reflectance)
+    /// on textured materials, which keep their textures, radiance on white elsewhere.
+    #[arg(long, value_enum, default_value_t = ColoursArg::Auto)]
+    pub colours: ColoursArg,
     #[command(flatten)]
     pub solve: SolveArgs,
+}
+
+/// `bake --onto`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Onto {
+    /// The solver's display mesh.
+    Elements,
+    /// The input's own mesh.
+    Input,
+}
+
+/// `bake --colours`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ColoursArg {
+    /// Light where the base colour is textured, radiance elsewhere.
+    Auto,
+    /// Radiance on a white base colour.
+    Radiance,
+    /// Light times the material's own base colour.
+    Light,
 }
 
 #[derive(Debug, Args)]
@@ -221,6 +252,18 @@ impl BakeArgs {
         BakeOptions {
             exposure: exposure(self.exposure),
             ascii: self.ascii,
+        }
+    }
+
+    /// The options of a bake onto the input.
+    pub fn onto_options(&self) -> OntoOptions {
+        OntoOptions {
+            exposure: exposure(self.exposure),
+            colours: match self.colours {
+                ColoursArg::Auto => Colours::Auto,
+                ColoursArg::Radiance => Colours::Radiance,
+                ColoursArg::Light => Colours::Light,
+            },
         }
     }
 }

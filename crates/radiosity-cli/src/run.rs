@@ -6,17 +6,25 @@ use std::process::ExitCode;
 
 use anyhow::Context as _;
 use radiosity::Session;
-use radiosity::display::{BakeFormat, ImageFormat, RenderOptions};
-use radiosity::scene::{Scene, SourceLocation};
+use radiosity::display::{BakeFormat, ImageFormat, OntoObject, RenderOptions};
+use radiosity::scene::{GltfAsset, Scene, SourceLocation};
 use radiosity::solve::{StepReport, StopReason};
 
-use crate::args::{BakeArgs, RenderArgs, SolveArgs};
+use crate::args::{BakeArgs, ColoursArg, Onto, RenderArgs, SolveArgs};
 use crate::progress::{Progress, interrupted};
 use crate::{EXIT_INTERRUPTED, Failure, bad_input, failure};
 
 /// `radiosity bake`.
 pub fn bake(args: &BakeArgs) -> Result<ExitCode, Failure> {
     BakeFormat::from_path(&args.output).map_err(bad_input)?;
+    if args.onto == Onto::Input {
+        return bake_onto_input(args);
+    }
+    if args.colours != ColoursArg::Auto {
+        return Err(bad_input(anyhow::anyhow!(
+            "--colours applies to --onto input only"
+        )));
+    }
     start_workers(&args.solve)?;
     // The whole bake on one worker of the pool, so that the export reuses the memory the
     // solve frees ([`Session::save_bake`]).
@@ -29,6 +37,69 @@ pub fn bake(args: &BakeArgs) -> Result<ExitCode, Failure> {
             .context("cannot write the bake");
         finish(&session, &args.solve, reason, &args.output, written)
     })
+}
+
+/// `radiosity bake --onto input`: the light on the input glTF's own meshes.
+fn bake_onto_input(args: &BakeArgs) -> Result<ExitCode, Failure> {
+    let is_gltf = args
+        .scene
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"));
+    if !is_gltf {
+        return Err(bad_input(anyhow::anyhow!(
+            "{}: --onto input bakes onto a glTF scene (.gltf, .glb); for other scenes use --onto elements",
+            args.scene.display()
+        )));
+    }
+    if BakeFormat::from_path(&args.output).ok() != Some(BakeFormat::Glb) {
+        return Err(bad_input(anyhow::anyhow!(
+            "{}: --onto input writes a .glb",
+            args.output.display()
+        )));
+    }
+    start_workers(&args.solve)?;
+    rayon::scope(|_| {
+        let scene = load(&args.scene)?;
+        let asset = GltfAsset::read(&args.scene).map_err(bad_input)?;
+        let mut session = prepare(scene, &args.scene, &args.solve)?;
+        let reason = solve(&mut session, &args.solve)?;
+        let written = session
+            .save_bake_onto_gltf(&args.output, &asset, &args.onto_options())
+            .context("cannot write the bake");
+        if let Ok(objects) = &written {
+            summarise_onto(objects, args.solve.quiet);
+        }
+        finish(
+            &session,
+            &args.solve,
+            reason,
+            &args.output,
+            written.map(|_| ()),
+        )
+    })
+}
+
+/// Says how well the input's meshes hold the solution, and warns where they miss part of it.
+fn summarise_onto(objects: &[OntoObject], quiet: bool) {
+    for o in objects.iter().filter(|o| o.coverage < 0.99) {
+        eprintln!(
+            "warning: {}: the solution covers {:.1}% of its input triangles (the rest are not in the scene)",
+            o.name,
+            100.0 * o.coverage
+        );
+    }
+    let worst = objects
+        .iter()
+        .max_by(|a, b| a.relative_rms.total_cmp(&b.relative_rms));
+    if let (false, Some(worst)) = (quiet, worst) {
+        eprintln!(
+            "onto input: {} objects, {} vertices; worst relative RMS against the solution {:.2}% ({})",
+            objects.len(),
+            objects.iter().map(|o| o.vertices).sum::<usize>(),
+            100.0 * worst.relative_rms,
+            worst.name
+        );
+    }
 }
 
 /// `radiosity render`.

@@ -15,7 +15,7 @@ fn display_colour(radiance: Vec3, scale: f32) -> Vec3 {
     (radiance * scale).clamp(Vec3::ZERO, Vec3::ONE)
 }
 
-fn push_vec3s(bin: &mut Vec<u8>, values: impl Iterator<Item = Vec3>) {
+pub(crate) fn push_vec3s(bin: &mut Vec<u8>, values: impl Iterator<Item = Vec3>) {
     for v in values {
         for c in v.to_array() {
             bin.extend_from_slice(&c.to_le_bytes());
@@ -129,7 +129,17 @@ pub(crate) fn write_glb(path: &Path, bake: &Bake, exposure_scale: f32) -> Result
         }
         document["scenes"] = json!([{"name": "bake"}]);
     }
-    let mut json_bytes = serde_json::to_vec(&document).expect("a JSON value serialises");
+    write_glb_chunks(path, &document, &bin)
+}
+
+/// A `.glb` of the JSON `document` and the binary chunk `bin` (left out when empty), written
+/// whole or not at all.
+pub(crate) fn write_glb_chunks(
+    path: &Path,
+    document: &serde_json::Value,
+    bin: &[u8],
+) -> Result<()> {
+    let mut json_bytes = serde_json::to_vec(document).expect("a JSON value serialises");
     while !json_bytes.len().is_multiple_of(4) {
         json_bytes.push(b' ');
     }
@@ -149,7 +159,7 @@ pub(crate) fn write_glb(path: &Path, bake: &Bake, exposure_scale: f32) -> Result
         if has_bin {
             w.write_all(&(bin.len() as u32).to_le_bytes())?;
             w.write_all(b"BIN\0")?;
-            w.write_all(&bin)?;
+            w.write_all(bin)?;
         }
         Ok(())
     })

@@ -7,6 +7,8 @@ use glam::DVec3;
 use radiosity_solve::{OrientationReport, Solver};
 use serde_json::json;
 
+use crate::onto_gltf::OntoObject;
+
 use crate::atomic::write_atomically;
 use crate::error::{Error, Result};
 use crate::solution::ObjectSummary;
@@ -74,6 +76,9 @@ pub struct Report {
     /// What the orientation pass turned, when it turned anything or most of the direct light
     /// lands on backs (`None` otherwise, and in a report made from a solver alone).
     pub orientation: Option<OrientationReport>,
+    /// After a bake onto the input's own mesh, how well each object's mesh holds the solution
+    /// (`None` otherwise).
+    pub onto_input: Option<Vec<OntoObject>>,
 }
 
 impl Report {
@@ -108,6 +113,19 @@ impl Report {
         });
         if let Some(o) = &self.orientation {
             report["orientation"] = orientation_json(o);
+        }
+        if let Some(objects) = &self.onto_input {
+            let worst = objects.iter().map(|o| o.relative_rms).fold(0.0, f64::max);
+            report["onto_input"] = json!({
+                "worst_relative_rms": worst,
+                "objects": objects.iter().map(|o| json!({
+                    "name": o.name,
+                    "vertices": o.vertices,
+                    "triangles": o.triangles,
+                    "relative_rms": o.relative_rms,
+                    "coverage": o.coverage,
+                })).collect::<Vec<_>>(),
+            });
         }
         report
     }

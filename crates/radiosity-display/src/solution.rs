@@ -281,6 +281,7 @@ impl<'a> Solution<'a> {
                 ..SolverSummary::from_solver(self.solver)
             },
             orientation: None,
+            onto_input: None,
         }
     }
 

@@ -127,36 +127,9 @@ pub(crate) fn clip_to_half_space(
     )
 }
 
-/// Sutherland–Hodgman clip of the convex polygon `poly` to the vertices whose signed distance
-/// `dist` passes `keep` (`> 0`, or `>= 0` to keep what lies on the plane), written to `out`
-/// (room for `poly.len() + 1`); returns the vertex count, 0 when fewer than 3 are left. The one
-/// clipper of the crate: the hemicube's near plane and horizon, the receivers' tangent planes
-/// and the shooter's parts.
-#[inline]
-pub(crate) fn clip_convex(
-    poly: &[Vec3],
-    out: &mut [Vec3],
-    dist: impl Fn(Vec3) -> f32,
-    keep: impl Fn(f32) -> bool,
-) -> usize {
-    let n = poly.len();
-    let mut count = 0;
-    for k in 0..n {
-        let a = poly[k];
-        let b = poly[(k + 1) % n];
-        let (ha, hb) = (dist(a), dist(b));
-        if keep(ha) {
-            out[count] = a;
-            count += 1;
-        }
-        // (Where `keep` differs, `ha != hb`: the division is safe.)
-        if keep(ha) != keep(hb) {
-            out[count] = a + (b - a) * (ha / (ha - hb));
-            count += 1;
-        }
-    }
-    if count < 3 { 0 } else { count }
-}
+/// The one clipper of the crate ([`radiosity_geom::clip_convex`]): the hemicube's near plane
+/// and horizon, the receivers' tangent planes and the shooter's parts.
+pub(crate) use radiosity_geom::clip_convex;
 
 #[cfg(test)]
 mod tests {

@@ -21,7 +21,7 @@ mod polygon;
 mod union_find;
 
 pub use color::{LUMINANCE, luminance};
-pub use polygon::{area_centroid, fan_areas, newell, planar_centroid, triangle_area};
+pub use polygon::{area_centroid, clip_convex, fan_areas, newell, planar_centroid, triangle_area};
 pub use union_find::UnionFind;
 
 use std::ops::{Add, AddAssign, Div, Mul, Sub};
@@ -33,6 +33,7 @@ pub trait Scalar:
     Copy
     + PartialOrd
     + Add<Output = Self>
+    + Sub<Output = Self>
     + AddAssign
     + Mul<Output = Self>
     + Div<Output = Self>

@@ -82,6 +82,35 @@ pub fn planar_centroid<V: Vector>(points: &[V], newell: V) -> V {
     weighted / (V::Scalar::THREE * twice_area)
 }
 
+/// Sutherland–Hodgman clip of the convex polygon `poly` to the vertices whose signed distance
+/// `dist` passes `keep` (`> 0`, or `>= 0` to keep what lies on the plane), written to `out`
+/// (room for `poly.len() + 1`); returns the vertex count, 0 when fewer than 3 are left.
+#[inline]
+pub fn clip_convex<V: Vector>(
+    poly: &[V],
+    out: &mut [V],
+    dist: impl Fn(V) -> V::Scalar,
+    keep: impl Fn(V::Scalar) -> bool,
+) -> usize {
+    let n = poly.len();
+    let mut count = 0;
+    for k in 0..n {
+        let a = poly[k];
+        let b = poly[(k + 1) % n];
+        let (ha, hb) = (dist(a), dist(b));
+        if keep(ha) {
+            out[count] = a;
+            count += 1;
+        }
+        // (Where `keep` differs, `ha != hb`: the division is safe.)
+        if keep(ha) != keep(hb) {
+            out[count] = a + (b - a) * (ha / (ha - hb));
+            count += 1;
+        }
+    }
+    if count < 3 { 0 } else { count }
+}
+
 #[cfg(test)]
 mod tests {
     use glam::{DVec3, Vec3, dvec3, vec3};

@@ -46,6 +46,7 @@ use std::path::Path;
 pub use builder::SceneBuilder;
 pub use error::{Error, Result};
 pub use gltf::LUMENS_PER_WATT as GLTF_LUMENS_PER_WATT;
+pub use gltf::{GltfAsset, GltfInstance, GltfPrimitive};
 pub use names::UnknownName;
 pub use scene::MAX_REFLECTANCE;
 pub use scene::Orientation;

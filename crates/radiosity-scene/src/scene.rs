@@ -165,11 +165,16 @@ pub struct Texture {
     pub wrap_u: Wrap,
     /// Wrapping along v.
     pub wrap_v: Wrap,
-    /// Added to the scaled texture coordinates: the texture is read at `uv · scale + offset`
-    /// (glTF's convention; an MTL map's `-o`). Default 0.
+    /// Added to the scaled (and rotated) texture coordinates: the texture is read at
+    /// `R(rotation) · (uv · scale) + offset` (glTF's KHR_texture_transform; an MTL map's `-o`).
+    /// Default 0.
     pub offset: Vec2,
     /// Multiplies the texture coordinates (an MTL map's `-s`). Default 1.
     pub scale: Vec2,
+    /// Turns the scaled coordinates by this many radians, counter-clockwise in the image (v
+    /// down), as KHR_texture_transform defines it: `u' = cos·u + sin·v`, `v' = −sin·u + cos·v`.
+    /// Default 0.
+    pub rotation: f32,
 }
 
 impl Texture {

@@ -211,7 +211,23 @@ impl Texture {
             wrap_v: Wrap::Repeat,
             offset: Vec2::ZERO,
             scale: Vec2::ONE,
+            rotation: 0.0,
         })
+    }
+
+    /// Texture coordinates after the texture's scale, rotation and offset.
+    pub fn transform(&self, uv: Vec2) -> Vec2 {
+        let scaled = uv * self.scale;
+        let turned = if self.rotation == 0.0 {
+            scaled
+        } else {
+            let (sin, cos) = self.rotation.sin_cos();
+            Vec2::new(
+                cos * scaled.x + sin * scaled.y,
+                cos * scaled.y - sin * scaled.x,
+            )
+        };
+        turned + self.offset
     }
 
     /// The texel at column `x`, row `y` (any integers: wrapped per axis).
@@ -225,7 +241,7 @@ impl Texture {
     /// [`Texture::scale`] and [`Texture::offset`] apply), texel centres at half-integers of
     /// `uv · size`, as OpenGL, glTF viewers and Mitsuba's `bitmap` filter them.
     pub fn sample(&self, uv: Vec2) -> Vec3 {
-        let uv = uv * self.scale + self.offset;
+        let uv = self.transform(uv);
         let x = f64::from(uv.x) * f64::from(self.width) - 0.5;
         let y = f64::from(uv.y) * f64::from(self.height) - 0.5;
         // Far outside [0, 1] the integer part saturates; the fraction still interpolates.

@@ -845,3 +845,72 @@ fn a_json_scene_places_a_gltf_overrides_its_materials_and_keeps_its_own_camera()
     );
     assert!(load_err(&both).contains("either \"obj\" or \"gltf\""));
 }
+
+/// KHR_texture_transform (which Blender's exporter marks required wherever a material maps
+/// its texture): read, and applied as the extension's own example defines it: offset [0, 1],
+/// a quarter turn and scale ½ put the unit square on the image's lower-left quadrant, turned.
+#[test]
+fn texture_transforms_are_read_as_the_extension_defines_them() {
+    let d = dir("texture_transform");
+    let mut bin = Bin::default();
+    let (p, i) = square(&mut bin);
+    let uv = bin.push(
+        &[0, 0, 255, 0, 255, 255, 0, 255],
+        json!({"componentType": 5121, "normalized": true, "count": 4, "type": "VEC2"}),
+    );
+    let path = bin.write(
+        &d,
+        "texture_transform",
+        json!({
+            "extensionsUsed": ["KHR_texture_transform"],
+            "extensionsRequired": ["KHR_texture_transform"],
+            "scenes": [{"nodes": [0, 1]}],
+            "nodes": [{"name": "lamp", "mesh": 0}, {"name": "turned", "mesh": 1, "translation": [2, 0, 0]}],
+            "meshes": [
+                {"primitives": [{"attributes": {"POSITION": p}, "indices": i, "material": 0}]},
+                {"primitives": [{"attributes": {"POSITION": p, "TEXCOORD_0": uv}, "indices": i, "material": 1}]}
+            ],
+            "materials": [
+                {"name": "lamp", "emissiveFactor": [1, 1, 1]},
+                {"name": "turned", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0,
+                 "extensions": {"KHR_texture_transform": {"offset": [0, 1], "rotation": std::f32::consts::FRAC_PI_2, "scale": [0.5, 0.5]}}}}}
+            ],
+            "textures": [{"source": 0, "sampler": 0}],
+            "samplers": [{"wrapS": 33071, "wrapT": 33071}],
+            "images": [{"uri": PNG_2X2}]
+        }),
+    );
+    let scene = Scene::load(&path).unwrap();
+    let o = scene.objects.iter().find(|o| o.name == "turned").unwrap();
+    let texture = scene
+        .material(o.polygons[0].material)
+        .reflectance_texture
+        .clone()
+        .unwrap();
+    assert_eq!(
+        (texture.offset, texture.scale),
+        (Vec2::new(0.0, 1.0), Vec2::splat(0.5))
+    );
+    assert_eq!(texture.rotation, std::f32::consts::FRAC_PI_2);
+    let close = |a: Vec2, b: Vec2| (a - b).abs().max_element() < 1e-6;
+    // The square's corners land on the quadrant's, turned a quarter (v down: the image's
+    // bottom-left corner is (0, 1)).
+    for (uv, expected) in [
+        (Vec2::ZERO, Vec2::new(0.0, 1.0)),
+        (Vec2::X, Vec2::new(0.0, 0.5)),
+        (Vec2::ONE, Vec2::new(0.5, 0.5)),
+        (Vec2::Y, Vec2::new(0.5, 1.0)),
+    ] {
+        assert!(
+            close(texture.transform(uv), expected),
+            "{uv} -> {}",
+            texture.transform(uv)
+        );
+    }
+    // The square's centre reads the quadrant's centre: the bottom-left texel, blue.
+    let centre = texture.sample(Vec2::splat(0.5));
+    assert!(
+        (centre - Vec3::new(0.0, 0.0, 1.0)).abs().max_element() < 1e-6,
+        "{centre}"
+    );
+}

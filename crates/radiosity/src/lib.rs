@@ -175,6 +175,7 @@ impl SessionBuilder {
             solver,
             display: self.display,
             solution: OnceLock::new(),
+            onto_input: None,
         })
     }
 
@@ -205,6 +206,8 @@ pub struct Session {
     display: DisplayOptions,
     /// The current solution's values, until the next shot.
     solution: OnceLock<display::SolutionValues>,
+    /// What the last bake onto the input measured, for the report.
+    onto_input: Option<Vec<display::OntoObject>>,
 }
 
 impl Session {
@@ -285,6 +288,7 @@ impl Session {
         let mut report = self.solution().report();
         report.orientation =
             Some(self.orientation.clone()).filter(|o| !o.is_unchanged() || o.back_light.is_most());
+        report.onto_input.clone_from(&self.onto_input);
         report
     }
 
@@ -312,6 +316,40 @@ impl Session {
             };
             Ok(bake.save_with(path, options)?)
         })
+    }
+
+    /// Writes the current solution onto `asset`, the glTF file the scene was loaded from, as a
+    /// `.glb` at `path` ([`Solution::bake_onto_gltf`]): the user's own meshes, vertex order,
+    /// normals, UVs, materials and node hierarchy, with the light in `COLOR_0`. Returns, per
+    /// object, how well its mesh holds the solution (also in [`Session::report`] from then on).
+    pub fn save_bake_onto_gltf(
+        &mut self,
+        path: impl AsRef<Path>,
+        asset: &scene::GltfAsset,
+        options: &display::OntoOptions,
+    ) -> Result<Vec<display::OntoObject>> {
+        let path = path.as_ref();
+        if BakeFormat::from_path(path)? != BakeFormat::Glb {
+            return Err(display::Error::UnknownFormat {
+                path: path.to_owned(),
+                what: "bake onto a glTF file",
+                expected: &["glb"],
+            }
+            .into());
+        }
+        self.solver.release_shooting_buffers()?;
+        let this = &*self;
+        let objects = rayon::scope(|_| -> Result<Vec<display::OntoObject>> {
+            let solution = match this.solution.get() {
+                Some(values) => Solution::from_values(&this.scene, &this.solver, values)?,
+                None => Solution::new(&this.scene, &this.solver, &this.display)?,
+            };
+            let bake = solution.bake_onto_gltf(asset, options)?;
+            bake.save(path)?;
+            Ok(bake.objects)
+        })?;
+        self.onto_input = Some(objects.clone());
+        Ok(objects)
     }
 }
 

@@ -7,7 +7,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 use gltf::texture::WrappingMode;
 
 use super::{GltfFile, relative_file};
@@ -77,7 +77,7 @@ impl Materials {
         let base = Vec3::new(r, g, b);
         let reflectance_texture = pbr
             .base_color_texture()
-            .and_then(|info| self.texture(builder, file, &info.texture()));
+            .and_then(|info| self.texture_info(builder, file, &info));
         if base.max_element() >= 1.0 {
             // With a texture the factor 1 is the format's default, a multiplier: no warning.
             if pbr.base_color_texture().is_none() {
@@ -93,7 +93,7 @@ impl Materials {
         let emission = Vec3::from(material.emissive_factor()) * strength;
         let emission_texture = material
             .emissive_texture()
-            .and_then(|info| self.texture(builder, file, &info.texture()));
+            .and_then(|info| self.texture_info(builder, file, &info));
         Material {
             reflectance,
             emission,
@@ -103,6 +103,26 @@ impl Materials {
             source: file.at.clone(),
             ..Material::diffuse(name, Vec3::ZERO)
         }
+    }
+
+    /// The texture a material's texture reference reads, with its KHR_texture_transform (a
+    /// copy of the shared texture where there is one).
+    fn texture_info(
+        &mut self,
+        builder: &mut SceneBuilder,
+        file: &GltfFile<'_>,
+        info: &gltf::texture::Info<'_>,
+    ) -> Option<Arc<Texture>> {
+        let texture = self.texture(builder, file, &info.texture())?;
+        let Some(transform) = info.texture_transform() else {
+            return Some(texture);
+        };
+        Some(Arc::new(Texture {
+            offset: Vec2::from(transform.offset()),
+            scale: Vec2::from(transform.scale()),
+            rotation: transform.rotation(),
+            ..Texture::clone(&texture)
+        }))
     }
 
     /// A texture's decoded image with its sampler's wrapping, shared by every material that

@@ -9,6 +9,7 @@
 //! counter-clockwise, as we do: no axis change.
 
 mod accessors;
+mod asset;
 mod lights;
 mod materials;
 
@@ -23,14 +24,16 @@ use crate::error::{Error, Result};
 use crate::warning::Warning;
 use crate::{MaterialId, SourceLocation};
 
+pub use asset::{GltfAsset, GltfInstance, GltfPrimitive};
 pub use lights::LUMENS_PER_WATT;
 
 /// Extensions a file may require that the loader reads (or may ignore without changing what
 /// the radiosity solution sees).
-const SUPPORTED_REQUIRED: [&str; 3] = [
+const SUPPORTED_REQUIRED: [&str; 4] = [
     "KHR_lights_punctual",
     "KHR_materials_emissive_strength",
     "KHR_materials_unlit",
+    "KHR_texture_transform",
 ];
 
 /// The most node visits a file may need: each parent of a shared node visits it again, so a
@@ -74,30 +77,12 @@ pub(crate) fn load_gltf(
     let mut materials = materials::Materials::new();
     let mut walk = Walk {
         file: &file,
-        used_names: HashSet::new(),
+        names: Names::default(),
         n_ignored_primitives: 0,
         n_visits: 0,
         lights: lights::Lights::default(),
     };
-    let roots: Vec<gltf::Node<'_>> = match file
-        .document
-        .default_scene()
-        .or_else(|| file.document.scenes().next())
-    {
-        Some(scene) => scene.nodes().collect(),
-        // No scene: every node that is nobody's child.
-        None => {
-            let children: HashSet<usize> = file
-                .document
-                .nodes()
-                .flat_map(|n| n.children().map(|c| c.index()))
-                .collect();
-            file.document
-                .nodes()
-                .filter(|n| !children.contains(&n.index()))
-                .collect()
-        }
-    };
+    let roots = roots(&file.document);
     let mut path_nodes = Vec::new();
     for node in roots {
         walk.node(
@@ -272,7 +257,7 @@ fn percent_decode(uri: &str) -> Option<String> {
 /// The node walk's state.
 struct Walk<'f, 'p> {
     file: &'f GltfFile<'p>,
-    used_names: HashSet<String>,
+    names: Names,
     n_ignored_primitives: usize,
     /// Nodes visited so far: a node listed under several parents is visited once per path.
     n_visits: usize,
@@ -308,7 +293,7 @@ impl Walk<'_, '_> {
                     .error(format!("node {}: transform {why}", node.index()))
             })?;
         if let Some(mesh) = node.mesh() {
-            let name = self.object_name(node, &mesh);
+            let name = self.names.object(self.file.path, node, &mesh);
             self.mesh(builder, materials, &mesh, &name, &world_from_node)?;
         }
         if let Some(light) = node.light() {
@@ -323,30 +308,6 @@ impl Walk<'_, '_> {
         }
         path_nodes.pop();
         Ok(())
-    }
-
-    /// The node's name, else its mesh's, else `{stem}_node{index}`; made unique in the file
-    /// by a `.1`, `.2` … suffix (each node is an object of its own, instances too).
-    fn object_name(&mut self, node: &gltf::Node<'_>, mesh: &gltf::Mesh<'_>) -> String {
-        let base = match node.name().or(mesh.name()) {
-            Some(name) if !name.is_empty() => name.to_owned(),
-            _ => {
-                let stem = self
-                    .file
-                    .path
-                    .file_stem()
-                    .map(|s| s.to_string_lossy().into_owned())
-                    .unwrap_or_else(|| "gltf".to_owned());
-                format!("{stem}_node{}", node.index())
-            }
-        };
-        let mut name = base.clone();
-        let mut k = 0;
-        while !self.used_names.insert(name.clone()) {
-            k += 1;
-            name = format!("{base}.{k}");
-        }
-        name
     }
 
     /// Every triangle of every triangle primitive of `mesh`, in the object `name`.
@@ -401,6 +362,62 @@ impl Walk<'_, '_> {
             }
         }
         Ok(())
+    }
+}
+
+/// The nodes a walk starts from: the default scene's (else the first scene's) roots, or, in a
+/// file without scenes, every node that is nobody's child.
+pub(crate) fn roots(document: &gltf::Document) -> Vec<gltf::Node<'_>> {
+    match document
+        .default_scene()
+        .or_else(|| document.scenes().next())
+    {
+        Some(scene) => scene.nodes().collect(),
+        None => {
+            let children: HashSet<usize> = document
+                .nodes()
+                .flat_map(|n| n.children().map(|c| c.index()))
+                .collect();
+            document
+                .nodes()
+                .filter(|n| !children.contains(&n.index()))
+                .collect()
+        }
+    }
+}
+
+/// The names given to the objects a walk makes, each once.
+#[derive(Default)]
+pub(crate) struct Names {
+    used: HashSet<String>,
+}
+
+impl Names {
+    /// The node's name, else its mesh's, else `{stem}_node{index}`; made unique in the file
+    /// by a `.1`, `.2` … suffix (each node is an object of its own, instances too).
+    pub(crate) fn object(
+        &mut self,
+        path: &Path,
+        node: &gltf::Node<'_>,
+        mesh: &gltf::Mesh<'_>,
+    ) -> String {
+        let base = match node.name().or(mesh.name()) {
+            Some(name) if !name.is_empty() => name.to_owned(),
+            _ => {
+                let stem = path
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_else(|| "gltf".to_owned());
+                format!("{stem}_node{}", node.index())
+            }
+        };
+        let mut name = base.clone();
+        let mut k = 0;
+        while !self.used.insert(name.clone()) {
+            k += 1;
+            name = format!("{base}.{k}");
+        }
+        name
     }
 }
 

@@ -1,0 +1,452 @@
+//! The solution put onto a triangle mesh of the user's own (`bake --onto input`): each of its
+//! vertices gets the mean of the solution over the vertex's neighbourhood, weighted by the
+//! vertex's hat function (1 at the vertex, falling linearly to 0 at the far edges of the
+//! triangles around it), which is the L² projection with a lumped mass matrix. Point samples
+//! would alias where the user's triangles are larger than the solution's shadows; this
+//! average keeps every object's mean exact instead.
+//!
+//! The solution is the display mesh's Gouraud field (linear on each display triangle, as
+//! `--onto elements` shows it). Each user triangle is clipped against the display triangles of
+//! its object that lie in its plane (found through a uniform grid), and the products of linear
+//! functions are integrated exactly by the edge-midpoint rule, as is the squared difference
+//! between the vertex representation and the solution, whose relative RMS tells a user when
+//! their mesh is too coarse to hold the shadows.
+
+use std::collections::HashMap;
+
+use glam::{DVec3, Vec3};
+use rayon::prelude::*;
+
+use crate::solution::Solution;
+use crate::vertex::leaf_index;
+
+/// The cosine between a user triangle's normal and a display triangle's above which the two
+/// may lie in one plane (2.6°: exporters' planar quads split in two stay within it).
+const COPLANAR_COS: f64 = 0.999;
+
+/// How far from a user triangle's plane a display triangle may lie, relative to the smaller
+/// of the two triangles' diameters.
+const PLANE_TOLERANCE: f64 = 1e-3;
+
+/// What a vertex carries.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Quantity {
+    /// Outgoing radiance L = B/π.
+    Radiance,
+    /// Outgoing radiance over reflectance per channel (irradiance/π plus emission over
+    /// reflectance; 0 where a channel reflects nothing): what a material's base colour
+    /// multiplies to give the radiance, for textured materials.
+    Light,
+}
+
+/// One object's solution, ready to be put onto meshes of the user's.
+#[derive(Debug)]
+pub struct Onto {
+    sources: Vec<Source>,
+    grid: Grid,
+}
+
+/// A display triangle of the object, with its values at its corners.
+#[derive(Clone, Copy, Debug)]
+struct Source {
+    corners: [DVec3; 3],
+    /// Unit normal, and the twice-area normal for barycentric coordinates.
+    normal: DVec3,
+    doubled: DVec3,
+    diameter: f64,
+    radiance: [DVec3; 3],
+    light: [DVec3; 3],
+}
+
+/// The solution on one user triangle mesh.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Transfer {
+    /// Per vertex: the quantity asked for, linear.
+    pub values: Vec<Vec3>,
+    /// Per vertex: outgoing radiance L = B/π (the same as `values` for
+    /// [`Quantity::Radiance`]).
+    pub radiance: Vec<Vec3>,
+    /// ∫ (V − L)² over the mesh, summed over channels: the vertex representation V against the
+    /// solution L.
+    pub squared_error: f64,
+    /// ∫ L² over the mesh, summed over channels.
+    pub squared_solution: f64,
+    /// Area of the mesh's triangles.
+    pub area: f64,
+    /// Area of the mesh the solution covers (less than `area` where the user's triangles are
+    /// not in the scene: degenerate ones, or ones another file replaced).
+    pub covered_area: f64,
+    /// Vertices no covered triangle reaches (they get zero).
+    pub unreached_vertices: usize,
+}
+
+impl Transfer {
+    /// The relative RMS of the vertex representation against the solution over the surface:
+    /// √(∫(V − L)² / ∫L²), 0 for a surface without light.
+    pub fn relative_rms(&self) -> f64 {
+        relative_rms(self.squared_error, self.squared_solution)
+    }
+}
+
+/// √(error / solution), 0 when the solution is 0.
+pub fn relative_rms(squared_error: f64, squared_solution: f64) -> f64 {
+    if squared_solution > 0.0 {
+        (squared_error / squared_solution).sqrt()
+    } else {
+        0.0
+    }
+}
+
+impl Solution<'_> {
+    /// Scene object `object`'s solution (its display triangles, indexed for lookup), for
+    /// [`Onto::transfer`].
+    pub fn onto(&self, object: usize) -> Onto {
+        let mesh = self.mesh();
+        let values = self.values();
+        let leaf = leaf_index(mesh);
+        let display = values.display_mesh();
+        let vertex_radiosity = values.vertex_radiosity();
+        let leaf_radiosity = values.leaf_radiosity();
+        let sources: Vec<Source> = display
+            .triangles
+            .iter()
+            .zip(&display.triangle_element)
+            .filter(|(_, e)| mesh.element_object()[e.index()] as usize == object)
+            .filter_map(|(t, e)| {
+                let corners = t.map(|v| mesh.positions()[v.index()].as_dvec3());
+                let doubled = (corners[1] - corners[0]).cross(corners[2] - corners[0]);
+                let length = doubled.length();
+                if length <= 0.0 || !length.is_finite() {
+                    return None;
+                }
+                let rho = mesh.element_reflectance()[e.index()].as_dvec3();
+                let radiance = t.map(|v| vertex_radiosity[v.index()] / std::f64::consts::PI);
+                // Light from the leaf's own radiance: vertex values average neighbours of
+                // other reflectances (a texture's dark and bright texels), which a division by
+                // this leaf's reflectance would turn into a bias.
+                let leaf_radiance = leaf_radiosity[leaf[e.index()] as usize] / std::f64::consts::PI;
+                let light = DVec3::select(
+                    rho.cmpgt(DVec3::ZERO),
+                    leaf_radiance / rho.max(DVec3::splat(f64::MIN_POSITIVE)),
+                    DVec3::ZERO,
+                );
+                let light = [light; 3];
+                let diameter = (corners[1] - corners[0])
+                    .length()
+                    .max((corners[2] - corners[1]).length())
+                    .max((corners[0] - corners[2]).length());
+                Some(Source {
+                    corners,
+                    normal: doubled / length,
+                    doubled,
+                    diameter,
+                    radiance,
+                    light,
+                })
+            })
+            .collect();
+        let grid = Grid::new(&sources);
+        Onto { sources, grid }
+    }
+}
+
+/// One quadrature point of a user triangle: its barycentric coordinates there, the solution's
+/// values, and its weight (area).
+#[derive(Clone, Copy, Debug)]
+struct Sample {
+    lambda: [f64; 3],
+    radiance: DVec3,
+    light: DVec3,
+    weight: f64,
+}
+
+/// What one user triangle gives its three vertices.
+#[derive(Clone, Copy, Debug, Default)]
+struct Shares {
+    value: [DVec3; 3],
+    radiance: [DVec3; 3],
+    weight: [f64; 3],
+    area: f64,
+    covered: f64,
+}
+
+impl Onto {
+    /// The solution on the mesh of `positions` (world space) and `triangles`, each vertex the
+    /// hat-weighted mean of `quantity` over its triangles; with the representation's error.
+    pub fn transfer(
+        &self,
+        positions: &[Vec3],
+        triangles: &[[u32; 3]],
+        quantity: Quantity,
+    ) -> Transfer {
+        let corners = |t: &[u32; 3]| t.map(|i| positions[i as usize].as_dvec3());
+        let shares: Vec<Shares> = triangles
+            .par_iter()
+            .map_init(Vec::new, |samples, t| {
+                let corners = corners(t);
+                let area = self.samples(corners, samples);
+                let mut shares = Shares {
+                    area,
+                    ..Shares::default()
+                };
+                for s in samples.iter() {
+                    shares.covered += s.weight;
+                    let value = match quantity {
+                        Quantity::Radiance => s.radiance,
+                        Quantity::Light => s.light,
+                    };
+                    for k in 0..3 {
+                        let w = s.weight * s.lambda[k];
+                        shares.value[k] += value * w;
+                        shares.radiance[k] += s.radiance * w;
+                        shares.weight[k] += w;
+                    }
+                }
+                shares
+            })
+            .collect();
+        let n = positions.len();
+        let mut value = vec![DVec3::ZERO; n];
+        let mut radiance = vec![DVec3::ZERO; n];
+        let mut weight = vec![0.0f64; n];
+        let (mut area, mut covered) = (0.0, 0.0);
+        for (t, s) in triangles.iter().zip(&shares) {
+            area += s.area;
+            covered += s.covered;
+            for (k, &i) in t.iter().enumerate() {
+                let i = i as usize;
+                value[i] += s.value[k];
+                radiance[i] += s.radiance[k];
+                weight[i] += s.weight[k];
+            }
+        }
+        let mean = |sum: &[DVec3]| -> Vec<DVec3> {
+            sum.iter()
+                .zip(&weight)
+                .map(|(&v, &w)| if w > 0.0 { v / w } else { DVec3::ZERO })
+                .collect()
+        };
+        let radiance = mean(&radiance);
+        let (squared_error, squared_solution) = triangles
+            .par_iter()
+            .map_init(Vec::new, |samples, t| {
+                self.samples(corners(t), samples);
+                let mut error = 0.0;
+                let mut solution = 0.0;
+                for s in samples.iter() {
+                    let v: DVec3 = (0..3).map(|k| radiance[t[k] as usize] * s.lambda[k]).sum();
+                    error += s.weight * (v - s.radiance).length_squared();
+                    solution += s.weight * s.radiance.length_squared();
+                }
+                (error, solution)
+            })
+            .collect::<Vec<_>>()
+            .iter()
+            .fold((0.0, 0.0), |(e, s), (de, ds)| (e + de, s + ds));
+        let values = match quantity {
+            Quantity::Radiance => radiance.clone(),
+            Quantity::Light => mean(&value),
+        };
+        Transfer {
+            values: values.iter().map(|v| v.as_vec3()).collect(),
+            radiance: radiance.iter().map(|v| v.as_vec3()).collect(),
+            squared_error,
+            squared_solution,
+            area,
+            covered_area: covered,
+            unreached_vertices: triangles
+                .iter()
+                .flatten()
+                .map(|&i| i as usize)
+                .filter(|&i| weight[i] <= 0.0)
+                .collect::<std::collections::BTreeSet<_>>()
+                .len(),
+        }
+    }
+
+    /// The quadrature points of user triangle `t` (into `out`, cleared first): the solution's
+    /// display triangles in its plane clipped to it, three edge midpoints per fan triangle of
+    /// each piece, exact for products of two linear functions. Of the display triangles facing
+    /// the user triangle's way and those facing the other (a surface `auto` orientation turned),
+    /// the side covering more of it. Returns the triangle's area.
+    fn samples(&self, t: [DVec3; 3], out: &mut Vec<Sample>) -> f64 {
+        out.clear();
+        let doubled = (t[1] - t[0]).cross(t[2] - t[0]);
+        let length_squared = doubled.length_squared();
+        if length_squared <= 0.0 || !length_squared.is_finite() {
+            return 0.0;
+        }
+        let normal = doubled / length_squared.sqrt();
+        let diameter = (t[1] - t[0])
+            .length()
+            .max((t[2] - t[1]).length())
+            .max((t[0] - t[2]).length());
+        let lambda = |x: DVec3| {
+            let a = (t[2] - t[1]).cross(x - t[1]).dot(doubled) / length_squared;
+            let b = (t[0] - t[2]).cross(x - t[2]).dot(doubled) / length_squared;
+            [a, b, 1.0 - a - b]
+        };
+        let edges = [0, 1, 2].map(|k| (t[k], doubled.cross(t[(k + 1) % 3] - t[k])));
+        let tolerance = PLANE_TOLERANCE * diameter;
+        let mut sides: [Vec<Sample>; 2] = [Vec::new(), Vec::new()];
+        let mut cover = [0.0f64; 2];
+        let (lo, hi) = bounds(&t);
+        let mut a = [DVec3::ZERO; 6];
+        let mut b = [DVec3::ZERO; 6];
+        for s in self.grid.candidates(lo - tolerance, hi + tolerance) {
+            let source = &self.sources[s as usize];
+            let cos = source.normal.dot(normal);
+            if cos.abs() < COPLANAR_COS {
+                continue;
+            }
+            let reach = PLANE_TOLERANCE * diameter.min(source.diameter);
+            if source
+                .corners
+                .iter()
+                .any(|&c| (c - t[0]).dot(normal).abs() > reach)
+            {
+                continue;
+            }
+            a[..3].copy_from_slice(&source.corners);
+            let mut n = 3;
+            for (k, &(origin, inward)) in edges.iter().enumerate() {
+                let (from, to) = if k % 2 == 0 {
+                    (&a, &mut b)
+                } else {
+                    (&b, &mut a)
+                };
+                n = radiosity_geom::clip_convex(
+                    &from[..n],
+                    &mut to[..n + 1],
+                    |x| (x - origin).dot(inward),
+                    |d| d >= 0.0,
+                );
+                if n == 0 {
+                    break;
+                }
+            }
+            if n == 0 {
+                continue;
+            }
+            // Three clips alternate a → b → a → b: the piece is in `b`.
+            let piece = &b[..n];
+            let side = usize::from(cos < 0.0);
+            let value_at = |x: DVec3, values: &[DVec3; 3]| {
+                let c = &source.corners;
+                let d = source.doubled;
+                let l2 = d.length_squared();
+                let u = (c[2] - c[1]).cross(x - c[1]).dot(d) / l2;
+                let v = (c[0] - c[2]).cross(x - c[2]).dot(d) / l2;
+                values[0] * u + values[1] * v + values[2] * (1.0 - u - v)
+            };
+            for k in 1..n - 1 {
+                let (p0, p1, p2) = (piece[0], piece[k], piece[k + 1]);
+                let area = 0.5 * (p1 - p0).cross(p2 - p0).length();
+                if area <= 0.0 {
+                    continue;
+                }
+                cover[side] += area;
+                for m in [(p0 + p1) * 0.5, (p1 + p2) * 0.5, (p2 + p0) * 0.5] {
+                    sides[side].push(Sample {
+                        lambda: lambda(m),
+                        radiance: value_at(m, &source.radiance),
+                        light: value_at(m, &source.light),
+                        weight: area / 3.0,
+                    });
+                }
+            }
+        }
+        let side = usize::from(cover[1] > cover[0]);
+        out.append(&mut sides[side]);
+        0.5 * length_squared.sqrt()
+    }
+}
+
+/// Smallest and largest corner coordinates.
+fn bounds(points: &[DVec3]) -> (DVec3, DVec3) {
+    points.iter().fold(
+        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+        |(lo, hi), &p| (lo.min(p), hi.max(p)),
+    )
+}
+
+/// A uniform grid over the display triangles' bounding boxes: each cell lists the triangles
+/// whose box meets it.
+#[derive(Debug, Default)]
+struct Grid {
+    origin: DVec3,
+    cell: f64,
+    cells: HashMap<[i64; 3], Vec<u32>>,
+}
+
+impl Grid {
+    /// Cells about twice a typical triangle's size, so that most triangles sit in a few cells.
+    fn new(sources: &[Source]) -> Grid {
+        if sources.is_empty() {
+            return Grid::default();
+        }
+        let area: f64 = sources.iter().map(|s| 0.5 * s.doubled.length()).sum();
+        let (lo, hi) = sources.iter().map(|s| bounds(&s.corners)).fold(
+            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+            |(a, b), (l, h)| (a.min(l), b.max(h)),
+        );
+        let extent = (hi - lo).max_element().max(f64::MIN_POSITIVE);
+        // No coarser than 1/4096 of the extent per cell and no finer than the typical triangle.
+        let cell = (2.0 * (area / sources.len() as f64).sqrt()).max(extent / 4096.0);
+        let mut grid = Grid {
+            origin: lo,
+            cell,
+            cells: HashMap::new(),
+        };
+        for (k, s) in sources.iter().enumerate() {
+            let (l, h) = bounds(&s.corners);
+            let (l, h) = (grid.key(l), grid.key(h));
+            for x in l[0]..=h[0] {
+                for y in l[1]..=h[1] {
+                    for z in l[2]..=h[2] {
+                        grid.cells.entry([x, y, z]).or_default().push(k as u32);
+                    }
+                }
+            }
+        }
+        grid
+    }
+
+    fn key(&self, p: DVec3) -> [i64; 3] {
+        ((p - self.origin) / self.cell)
+            .floor()
+            .as_i64vec3()
+            .to_array()
+    }
+
+    /// The triangles whose boxes may meet the box `lo..hi`, each once, in ascending order.
+    fn candidates(&self, lo: DVec3, hi: DVec3) -> Vec<u32> {
+        if self.cells.is_empty() {
+            return Vec::new();
+        }
+        let (l, h) = (self.key(lo), self.key(hi));
+        let span = (0..3).map(|k| (h[k] - l[k] + 1) as u128).product::<u128>();
+        let mut out: Vec<u32> = if span > self.cells.len() as u128 {
+            self.cells
+                .iter()
+                .filter(|(key, _)| (0..3).all(|k| (l[k]..=h[k]).contains(&key[k])))
+                .flat_map(|(_, v)| v.iter().copied())
+                .collect()
+        } else {
+            let mut out = Vec::new();
+            for x in l[0]..=h[0] {
+                for y in l[1]..=h[1] {
+                    for z in l[2]..=h[2] {
+                        if let Some(v) = self.cells.get(&[x, y, z]) {
+                            out.extend_from_slice(v);
+                        }
+                    }
+                }
+            }
+            out
+        };
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+}

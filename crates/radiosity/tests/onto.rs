@@ -1,0 +1,439 @@
+//! `bake --onto input` (the solution on the user's own glTF meshes), checked from the written
+//! file alone, read back with the gltf crate: the input's nodes, vertices, normals, UVs and
+//! indices unchanged; per-object means of `_RADIANCE` over the input's own triangles against
+//! the element solution, Mitsuba 3 (the Cornell box) and a closed form (a lamp over a floor);
+//! instanced meshes given light of their own; and textured materials whose texture × `COLOR_0`
+//! gives the radiance.
+
+mod support;
+
+use std::path::{Path, PathBuf};
+
+use glam::{DVec3, Mat4, Vec2, Vec3};
+use radiosity::Session;
+use radiosity::display::{Colours, Exposure, OntoOptions, Quantity};
+use radiosity::scene::{GltfAsset, Scene};
+use support::reference as refs;
+
+/// One primitive of a glTF file as a viewer sees it: world-space positions, per-vertex
+/// attributes, triangles.
+#[derive(Debug)]
+struct Primitive {
+    node: String,
+    mesh: usize,
+    positions: Vec<[f32; 3]>,
+    world: Vec<Vec3>,
+    normals: Option<Vec<[f32; 3]>>,
+    uvs: Option<Vec<[f32; 2]>>,
+    indices: Vec<u32>,
+    colour: Option<Vec<Vec3>>,
+    radiance: Option<Vec<Vec3>>,
+    material: Option<usize>,
+}
+
+/// Every triangle primitive of the default scene's root nodes (the tests' files have no
+/// children).
+fn primitives(
+    path: &Path,
+) -> (
+    gltf::Document,
+    Vec<gltf::buffer::Data>,
+    Vec<gltf::image::Data>,
+    Vec<Primitive>,
+) {
+    let (document, buffers, images) = gltf::import(path).unwrap();
+    let mut out = Vec::new();
+    for node in document.default_scene().unwrap().nodes() {
+        assert_eq!(node.children().count(), 0);
+        let Some(mesh) = node.mesh() else { continue };
+        let world = Mat4::from_cols_array_2d(&node.transform().matrix());
+        for primitive in mesh.primitives() {
+            let reader = primitive.reader(|b| Some(&buffers[b.index()]));
+            let positions: Vec<[f32; 3]> = reader.read_positions().unwrap().collect();
+            let custom = |name: &str| -> Option<Vec<Vec3>> {
+                let (_, accessor) = primitive
+                    .attributes()
+                    .find(|(s, _)| s.to_string() == name)?;
+                let view = accessor.view()?;
+                let data = &buffers[view.buffer().index()];
+                let start = view.offset() + accessor.offset();
+                Some(
+                    (0..accessor.count())
+                        .map(|i| {
+                            let at = start + i * 12;
+                            let f = |k: usize| {
+                                f32::from_le_bytes(
+                                    data[at + 4 * k..at + 4 * k + 4].try_into().unwrap(),
+                                )
+                            };
+                            Vec3::new(f(0), f(1), f(2))
+                        })
+                        .collect(),
+                )
+            };
+            out.push(Primitive {
+                node: node.name().unwrap_or_default().to_owned(),
+                mesh: mesh.index(),
+                world: positions
+                    .iter()
+                    .map(|&p| world.transform_point3(Vec3::from(p)))
+                    .collect(),
+                positions,
+                normals: reader.read_normals().map(|n| n.collect()),
+                uvs: reader.read_tex_coords(0).map(|t| t.into_f32().collect()),
+                indices: reader.read_indices().unwrap().into_u32().collect(),
+                colour: custom("COLOR_0"),
+                radiance: custom("_RADIANCE"),
+                material: primitive.material().index(),
+            });
+        }
+    }
+    (document, buffers, images, out)
+}
+
+/// Area-weighted mean of a per-vertex field interpolated linearly over the triangles, and the
+/// area.
+fn mean_over(p: &Primitive, values: &[Vec3]) -> (DVec3, f64) {
+    let (mut sum, mut area) = (DVec3::ZERO, 0.0);
+    for t in p.indices.chunks_exact(3) {
+        let [a, b, c] = [0, 1, 2].map(|k| p.world[t[k] as usize].as_dvec3());
+        let w = 0.5 * (b - a).cross(c - a).length();
+        let v: DVec3 = t
+            .iter()
+            .map(|&i| values[i as usize].as_dvec3())
+            .sum::<DVec3>()
+            / 3.0;
+        sum += v * w;
+        area += w;
+    }
+    (sum / area, area)
+}
+
+/// Solves `input` with its own settings and bakes onto it; the output's path and the session.
+fn bake_onto(test: &str, input: &Path, options: &OntoOptions) -> (PathBuf, Session) {
+    let scene = Scene::load(input).unwrap();
+    let asset = GltfAsset::read(input).unwrap();
+    let mut session = Session::builder(scene).build().unwrap();
+    session.solve().unwrap();
+    let dir = support::write_files(test, &[]);
+    let out = dir.join("onto.glb");
+    session.save_bake_onto_gltf(&out, &asset, options).unwrap();
+    (out, session)
+}
+
+fn relative(a: DVec3, b: DVec3) -> f64 {
+    ((a - b).abs() / b.abs().max(DVec3::splat(1e-12))).max_element()
+}
+
+/// The Cornell box as Blender exports it: the output keeps every node, vertex, normal and
+/// index of the input bit for bit; its per-object means from `_RADIANCE` over the input's
+/// triangles equal the element solution's (the hat-weighted projection preserves means
+/// exactly, up to rounding) and lie within 1% of Mitsuba's.
+#[test]
+fn cornell_onto_input_keeps_the_asset_and_its_means() {
+    let input = support::repo().join("tests/data/gltf/cornell_box_triangles.glb");
+    let (out, session) = bake_onto("onto_cornell", &input, &OntoOptions::default());
+    let (_, _, _, before) = primitives(&input);
+    let (document, _, _, after) = primitives(&out);
+    assert_eq!(before.len(), after.len());
+    let report = session.report();
+    let reference = refs::reference("cornell_box");
+    let elements = session.solution().bake();
+    for (b, a) in before.iter().zip(&after) {
+        assert_eq!(b.node, a.node);
+        assert_eq!(b.positions, a.positions, "{}", a.node);
+        assert_eq!(b.normals, a.normals, "{}", a.node);
+        assert_eq!(b.uvs, a.uvs, "{}", a.node);
+        assert_eq!(b.indices, a.indices, "{}", a.node);
+        let radiance = a.radiance.as_ref().expect("_RADIANCE");
+        assert_eq!(radiance.len(), a.positions.len());
+        assert_eq!(a.colour.as_ref().expect("COLOR_0").len(), a.positions.len());
+        let (mean, _) = mean_over(a, radiance);
+        let ours = report.objects.iter().find(|o| o.name == a.node).unwrap();
+        let element = elements.objects.iter().find(|o| o.name == a.node).unwrap();
+        let element_mean = {
+            let (mut s, mut w) = (DVec3::ZERO, 0.0);
+            for t in &element.triangles {
+                let [p, q, r] = t.map(|i| element.positions[i as usize].as_dvec3());
+                let area = 0.5 * (q - p).cross(r - p).length();
+                s += t
+                    .iter()
+                    .map(|&i| element.radiance[i as usize].as_dvec3())
+                    .sum::<DVec3>()
+                    / 3.0
+                    * area;
+                w += area;
+            }
+            s / w
+        };
+        let e = relative(mean, element_mean);
+        assert!(
+            e < 1e-4,
+            "{}: {mean} vs the element bake's {element_mean}",
+            a.node
+        );
+        if let Some(r) = reference.objects.iter().find(|r| r.name == a.node) {
+            let e = relative(mean, r.radiosity / std::f64::consts::PI);
+            eprintln!("{}: {:.3}% from Mitsuba", a.node, 100.0 * e);
+            assert!(
+                e < 0.01,
+                "{}: {mean} vs Mitsuba {}",
+                a.node,
+                r.radiosity / std::f64::consts::PI
+            );
+        }
+        assert!((relative(ours.radiance, element_mean)) < 0.01);
+    }
+    let onto = report
+        .onto_input
+        .expect("the report says how the input holds the light");
+    assert_eq!(onto.len(), 8);
+    // Four corners cannot hold a wall's shading: the report must say so.
+    let floor = onto.iter().find(|o| o.name == "floor").unwrap();
+    assert!(floor.relative_rms > 0.1, "{floor:?}");
+    assert!(
+        onto.iter().all(|o| (o.coverage - 1.0).abs() < 1e-6),
+        "{onto:?}"
+    );
+    assert!(
+        document
+            .extensions_used()
+            .any(|e| e == "KHR_materials_unlit")
+    );
+}
+
+/// The closed box of uniform emission and reflectance: radiosity is the same everywhere
+/// (B = E / (1 − ρ)), so every vertex of any mesh laid on its walls gets exactly that, and the
+/// vertex representation has no error.
+#[test]
+fn a_uniform_solution_lands_exactly_on_any_mesh() {
+    let scene = Scene::load(support::scene_path("furnace.json")).unwrap();
+    let mut session = Session::builder(scene).build().unwrap();
+    session.solve().unwrap();
+    let solution = session.solution();
+    let expected = {
+        let m = &session.scene().materials[0];
+        m.emission.as_dvec3() / (DVec3::ONE - m.reflectance.as_dvec3())
+    };
+    for (k, object) in session.scene().objects.iter().enumerate() {
+        let onto = solution.onto(k);
+        for polygon in &object.polygons {
+            // The polygon as a fan, and again split at an off-centre point, so that the user's
+            // triangles cut across the elements.
+            let n = polygon.vertices.len() as u32;
+            let fan: Vec<[u32; 3]> = (1..n - 1).map(|i| [0, i, i + 1]).collect();
+            let mut positions = polygon.vertices.clone();
+            let c =
+                polygon.vertices[0] * 0.3 + polygon.vertices[1] * 0.45 + polygon.vertices[2] * 0.25;
+            positions.push(c);
+            let star: Vec<[u32; 3]> = (0..n).map(|i| [i, (i + 1) % n, n]).collect();
+            for (positions, triangles) in [(&polygon.vertices, &fan), (&positions, &star)] {
+                let t = onto.transfer(positions, triangles, Quantity::Radiance);
+                assert!(t.relative_rms() < 1e-3, "{}", t.relative_rms());
+                assert!((t.covered_area / t.area - 1.0).abs() < 1e-6);
+                for v in &t.values {
+                    let e = relative(v.as_dvec3(), expected);
+                    assert!(e < 2e-3, "{v} vs {expected}");
+                }
+            }
+        }
+    }
+}
+
+/// A glTF written here: one floor mesh instanced by two nodes, one under a black lamp of
+/// radiance 1 (the lamp a unit square 1 above the unit floor, facing it), one far away.
+fn instanced_floors() -> PathBuf {
+    let floor = [
+        [0.0f32, 0.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [1.0, 0.0, 1.0],
+        [1.0, 0.0, 0.0],
+    ];
+    let lamp = [
+        [0.0f32, 1.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [1.0, 1.0, 1.0],
+        [0.0, 1.0, 1.0],
+    ];
+    let mut bin = Vec::new();
+    for p in floor.iter().chain(&lamp) {
+        for c in p {
+            bin.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    for i in [0u32, 1, 2, 0, 2, 3] {
+        bin.extend_from_slice(&i.to_le_bytes());
+    }
+    let document = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0, 1, 2]}],
+        "nodes": [
+            {"name": "near", "mesh": 0},
+            {"name": "far", "mesh": 0, "translation": [30.0, 0.0, 0.0]},
+            {"name": "lamp", "mesh": 1}
+        ],
+        "meshes": [
+            {"primitives": [{"attributes": {"POSITION": 0}, "indices": 2, "material": 0}]},
+            {"primitives": [{"attributes": {"POSITION": 1}, "indices": 2, "material": 1}]}
+        ],
+        "materials": [
+            {"name": "floor", "pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.5, 0.5, 1.0]}},
+            {"name": "lamp", "pbrMetallicRoughness": {"baseColorFactor": [0.0, 0.0, 0.0, 1.0]}, "emissiveFactor": [1.0, 1.0, 1.0]}
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": [1.0, 0.0, 1.0]},
+            {"bufferView": 0, "byteOffset": 48, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0.0, 1.0, 0.0], "max": [1.0, 1.0, 1.0]},
+            {"bufferView": 1, "componentType": 5125, "count": 6, "type": "SCALAR"}
+        ],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": 96},
+            {"buffer": 0, "byteOffset": 96, "byteLength": 24}
+        ],
+        "buffers": [{"uri": "floors.bin", "byteLength": bin.len()}]
+    });
+    let json = serde_json::to_vec_pretty(&document).unwrap();
+    support::write_files(
+        "onto_instanced_input",
+        &[("floors.gltf", &json), ("floors.bin", &bin)],
+    )
+    .join("floors.gltf")
+}
+
+/// Each instance of a shared mesh gets its own light (the output copies the mesh for the
+/// second node), the one under the lamp the closed form: L = ρ · Le · F, F = 0.19982 between
+/// parallel unit squares a unit apart (REFERENCE.md), the lamp reflecting nothing.
+#[test]
+fn instances_get_their_own_light_and_the_closed_form() {
+    let input = instanced_floors();
+    let (out, _) = bake_onto("onto_instanced", &input, &OntoOptions::default());
+    let (_, _, _, after) = primitives(&out);
+    let near = after.iter().find(|p| p.node == "near").unwrap();
+    let far = after.iter().find(|p| p.node == "far").unwrap();
+    assert_ne!(
+        near.mesh, far.mesh,
+        "the second instance gets a mesh of its own"
+    );
+    assert_eq!(near.positions, far.positions);
+    let (near_mean, area) = mean_over(near, near.radiance.as_ref().unwrap());
+    assert!((area - 1.0).abs() < 1e-6);
+    let (far_mean, _) = mean_over(far, far.radiance.as_ref().unwrap());
+    let expected = 0.5 * 0.19982;
+    let e = (near_mean.x - expected).abs() / expected;
+    eprintln!(
+        "near floor {near_mean} against {expected}: {:.3}%",
+        100.0 * e
+    );
+    assert!(e < 0.01, "{near_mean} vs {expected}");
+    assert!(far_mean.max_element() < 1e-4 * expected, "{far_mean}");
+}
+
+/// Bilinear lookup of an 8-bit sRGB glTF image at `uv` (v down from the top row), repeating,
+/// decoded to linear.
+fn texel(image: &gltf::image::Data, uv: Vec2) -> Vec3 {
+    let (w, h) = (image.width as usize, image.height as usize);
+    let channels = image.pixels.len() / (w * h);
+    let decode = |c: u8| {
+        let c = f32::from(c) / 255.0;
+        if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    let at = |x: i64, y: i64| {
+        let (x, y) = (
+            x.rem_euclid(w as i64) as usize,
+            y.rem_euclid(h as i64) as usize,
+        );
+        let p = &image.pixels[(y * w + x) * channels..];
+        Vec3::new(decode(p[0]), decode(p[1]), decode(p[2]))
+    };
+    let (x, y) = (uv.x * w as f32 - 0.5, uv.y * h as f32 - 0.5);
+    let (x0, y0) = (x.floor(), y.floor());
+    let (fx, fy) = (x - x0, y - y0);
+    let (x0, y0) = (x0 as i64, y0 as i64);
+    (at(x0, y0) * (1.0 - fx) + at(x0 + 1, y0) * fx) * (1.0 - fy)
+        + (at(x0, y0 + 1) * (1.0 - fx) + at(x0 + 1, y0 + 1) * fx) * fy
+}
+
+/// The textured box as Blender exports it (`tests/data/gltf/textured_box.glb`): on the floor,
+/// whose material reads the checker texture without a transform, what a viewer shows under
+/// KHR_materials_unlit (texture × factor × `COLOR_0`, integrated over the floor from the file
+/// alone) is the floor's mean radiance within 2%; the texture stays, and untextured walls get
+/// radiance on white.
+#[test]
+fn textured_materials_keep_their_texture_and_show_the_radiance() {
+    let input = support::repo().join("tests/data/gltf/textured_box.glb");
+    let options = OntoOptions {
+        exposure: Exposure::Ev(-4.0),
+        colours: Colours::Auto,
+    };
+    let (out, session) = bake_onto("onto_textured", &input, &options);
+    let (document, _, images, after) = primitives(&out);
+    let report = session.report();
+    let floor = after.iter().find(|p| p.node == "floor").unwrap();
+    let material = document.materials().nth(floor.material.unwrap()).unwrap();
+    let pbr = material.pbr_metallic_roughness();
+    let texture = pbr
+        .base_color_texture()
+        .expect("the floor keeps its texture");
+    let image = &images[texture.texture().source().index()];
+    let factor = Vec3::from_slice(&pbr.base_color_factor()[..3]);
+    let colour = floor.colour.as_ref().unwrap();
+    let uvs = floor.uvs.as_ref().unwrap();
+    assert!(
+        colour.iter().all(|c| c.max_element() < 1.0),
+        "COLOR_0 must not clip here"
+    );
+    let (mut sum, mut area) = (DVec3::ZERO, 0.0);
+    const N: usize = 64;
+    for t in floor.indices.chunks_exact(3) {
+        let i = [t[0], t[1], t[2]].map(|i| i as usize);
+        let [a, b, c] = i.map(|i| floor.world[i].as_dvec3());
+        let w = 0.5 * (b - a).cross(c - a).length() / (N * N) as f64;
+        for u in 0..N {
+            for v in 0..N - u {
+                // Centroids of the sub-triangles of a regular split, upright ones only (half
+                // the area, uniformly spread).
+                let (s, r) = (
+                    (u as f32 + 1.0 / 3.0) / N as f32,
+                    (v as f32 + 1.0 / 3.0) / N as f32,
+                );
+                let l = [1.0 - s - r, s, r];
+                let uv = Vec2::from(uvs[i[0]]) * l[0]
+                    + Vec2::from(uvs[i[1]]) * l[1]
+                    + Vec2::from(uvs[i[2]]) * l[2];
+                let light = colour[i[0]] * l[0] + colour[i[1]] * l[1] + colour[i[2]] * l[2];
+                sum += (texel(image, uv) * factor * light).as_dvec3() * w;
+                area += w;
+            }
+        }
+    }
+    let shown = sum / area * 16.0;
+    let ours = report
+        .objects
+        .iter()
+        .find(|o| o.name == "floor")
+        .unwrap()
+        .radiance;
+    let e = relative(shown, ours);
+    eprintln!(
+        "textured floor as shown {shown} vs {ours}: {:.2}%",
+        100.0 * e
+    );
+    assert!(e < 0.02, "{shown} vs {ours}");
+    let wall = after.iter().find(|p| p.node == "left_wall").unwrap();
+    let material = document.materials().nth(wall.material.unwrap()).unwrap();
+    assert!(
+        material
+            .pbr_metallic_roughness()
+            .base_color_texture()
+            .is_none()
+    );
+    assert_eq!(
+        material.pbr_metallic_roughness().base_color_factor()[..3],
+        [1.0, 1.0, 1.0]
+    );
+    assert!(material.unlit());
+}
