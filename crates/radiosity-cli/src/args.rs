@@ -29,9 +29,9 @@ pub struct BakeArgs {
     /// PLY only: ASCII instead of binary little-endian.
     #[arg(long)]
     pub ascii: bool,
-    /// Which mesh carries the light: the solver's elements (any scene; .glb, .ply, .obj), or
-    /// the input's own vertices, keeping its node hierarchy, vertex order, normals, UVs and
-    /// materials (a .gltf or .glb scene, written as .glb).
+    /// Which mesh carries the light: the solver's elements (.glb, .ply, .obj), or the input's
+    /// own vertices, written as .glb (a glTF scene keeps its node hierarchy, vertex order,
+    /// normals, UVs and materials; OBJ and JSON scenes get one node per object).
     #[arg(long, value_enum, default_value_t = Onto::Elements)]
     pub onto: Onto,
     /// With `--onto input`: what COLOR_0 holds. `auto`: light (radiance over reflectance)

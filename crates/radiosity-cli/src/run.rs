@@ -6,7 +6,7 @@ use std::process::ExitCode;
 
 use anyhow::Context as _;
 use radiosity::Session;
-use radiosity::display::{BakeFormat, ImageFormat, OntoObject, RenderOptions};
+use radiosity::display::{BakeFormat, ImageFormat, InputMesh, OntoObject, RenderOptions};
 use radiosity::scene::{GltfAsset, Scene, SourceLocation};
 use radiosity::solve::{StepReport, StopReason};
 
@@ -39,33 +39,35 @@ pub fn bake(args: &BakeArgs) -> Result<ExitCode, Failure> {
     })
 }
 
-/// `radiosity bake --onto input`: the light on the input glTF's own meshes.
+/// `radiosity bake --onto input`: the light on the input's own meshes (a glTF file's as it is
+/// written, an OBJ or JSON scene's polygons with their corners as the files share them).
 fn bake_onto_input(args: &BakeArgs) -> Result<ExitCode, Failure> {
-    let is_gltf = args
-        .scene
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"));
-    if !is_gltf {
-        return Err(bad_input(anyhow::anyhow!(
-            "{}: --onto input bakes onto a glTF scene (.gltf, .glb); for other scenes use --onto elements",
-            args.scene.display()
-        )));
-    }
     if BakeFormat::from_path(&args.output).ok() != Some(BakeFormat::Glb) {
         return Err(bad_input(anyhow::anyhow!(
             "{}: --onto input writes a .glb",
             args.output.display()
         )));
     }
+    let is_gltf = args
+        .scene
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"));
     start_workers(&args.solve)?;
     rayon::scope(|_| {
         let scene = load(&args.scene)?;
-        let asset = GltfAsset::read(&args.scene).map_err(bad_input)?;
+        let input = if is_gltf {
+            Input::Gltf(GltfAsset::read(&args.scene).map_err(bad_input)?)
+        } else {
+            Input::Mesh(InputMesh::from_scene(&scene))
+        };
         let mut session = prepare(scene, &args.scene, &args.solve)?;
         let reason = solve(&mut session, &args.solve)?;
-        let written = session
-            .save_bake_onto_gltf(&args.output, &asset, &args.onto_options())
-            .context("cannot write the bake");
+        let options = args.onto_options();
+        let written = match &input {
+            Input::Gltf(asset) => session.save_bake_onto_gltf(&args.output, asset, &options),
+            Input::Mesh(mesh) => session.save_bake_onto_mesh(&args.output, mesh, &options),
+        }
+        .context("cannot write the bake");
         if let Ok(objects) = &written {
             summarise_onto(objects, args.solve.quiet);
         }
@@ -77,6 +79,12 @@ fn bake_onto_input(args: &BakeArgs) -> Result<ExitCode, Failure> {
             written.map(|_| ()),
         )
     })
+}
+
+/// What `--onto input` bakes onto.
+enum Input {
+    Gltf(GltfAsset),
+    Mesh(InputMesh),
 }
 
 /// Says how well the input's meshes hold the solution, and warns where they miss part of it.

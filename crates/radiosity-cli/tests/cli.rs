@@ -79,6 +79,39 @@ fn a_gltf_scene_is_described_and_baked_to_gltf() {
     let (doc, _, _) = gltf::import(&glb).unwrap();
     let names: Vec<&str> = doc.meshes().filter_map(|m| m.name()).collect();
     assert!(names.contains(&"tall_block"), "{names:?}");
+    // Onto the input: the file's own 8 nodes, 32 triangles, and the report says how the
+    // meshes hold the light.
+    let onto = out_dir("gltf_bake").join("onto.glb");
+    let report = out_dir("gltf_bake").join("onto.json");
+    let o = radiosity(&[
+        "bake",
+        scene,
+        "-o",
+        s(&onto),
+        "--onto",
+        "input",
+        "--elements",
+        "300",
+        "--report",
+        s(&report),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("onto input: 8 objects"),
+        "{}",
+        stderr(&o)
+    );
+    let (doc, _, _) = gltf::import(&onto).unwrap();
+    assert_eq!(doc.nodes().count(), 8);
+    let triangles: usize = doc
+        .meshes()
+        .flat_map(|m| m.primitives())
+        .map(|p| p.indices().unwrap().count() / 3)
+        .sum();
+    assert_eq!(triangles, 32);
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    assert_eq!(report["onto_input"]["objects"].as_array().unwrap().len(), 8);
 }
 
 #[test]
@@ -453,6 +486,39 @@ fn bad_flags_exit_2_naming_the_value() {
         (
             vec!["bake", "scenes/missing.json", "-o", s(&glb)],
             "scenes/missing.json",
+        ),
+        (
+            vec![
+                "bake",
+                "scenes/furnace.json",
+                "-o",
+                "x.ply",
+                "--onto",
+                "input",
+            ],
+            "x.ply: --onto input writes a .glb",
+        ),
+        (
+            vec![
+                "bake",
+                "scenes/furnace.json",
+                "-o",
+                s(&glb),
+                "--colours",
+                "light",
+            ],
+            "--colours applies to --onto input only",
+        ),
+        (
+            vec![
+                "bake",
+                "scenes/furnace.json",
+                "-o",
+                s(&glb),
+                "--onto",
+                "mesh",
+            ],
+            "'mesh'",
         ),
     ] {
         cases.push((args, needle.to_owned()));

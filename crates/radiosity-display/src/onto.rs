@@ -291,8 +291,10 @@ impl Onto {
         let mut sides: [Vec<Sample>; 2] = [Vec::new(), Vec::new()];
         let mut cover = [0.0f64; 2];
         let (lo, hi) = bounds(&t);
-        let mut a = [DVec3::ZERO; 6];
-        let mut b = [DVec3::ZERO; 6];
+        // Room for what noise on near-collinear corners can make of three clips (each at most
+        // doubles the count), not only the n + 1 per clip of exact arithmetic.
+        let mut a = [DVec3::ZERO; 24];
+        let mut b = [DVec3::ZERO; 24];
         for s in self.grid.candidates(lo - tolerance, hi + tolerance) {
             let source = &self.sources[s as usize];
             let cos = source.normal.dot(normal);
@@ -317,7 +319,7 @@ impl Onto {
                 };
                 n = radiosity_geom::clip_convex(
                     &from[..n],
-                    &mut to[..n + 1],
+                    &mut to[..],
                     |x| (x - origin).dot(inward),
                     |d| d >= 0.0,
                 );

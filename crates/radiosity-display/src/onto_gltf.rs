@@ -12,7 +12,8 @@ use serde_json::{Value, json};
 
 use crate::bake::Exposure;
 use crate::error::Result;
-use crate::export::{push_vec3s, write_glb_chunks};
+use crate::export::write_glb_chunks;
+use crate::glb::Packer;
 use crate::onto::{Quantity, relative_rms};
 use crate::solution::Solution;
 
@@ -64,6 +65,14 @@ pub struct GltfBake {
 }
 
 impl GltfBake {
+    pub(crate) fn new(document: Value, bin: Vec<u8>, objects: Vec<OntoObject>) -> GltfBake {
+        GltfBake {
+            document,
+            bin,
+            objects,
+        }
+    }
+
     /// Writes the `.glb`, whole or not at all.
     pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
         write_glb_chunks(path.as_ref(), &self.document, &self.bin)
@@ -72,45 +81,6 @@ impl GltfBake {
     /// The document's JSON.
     pub fn document(&self) -> &Value {
         &self.document
-    }
-}
-
-/// The binary chunk being assembled, and the document's views and accessors.
-struct Packer {
-    bin: Vec<u8>,
-    views: Vec<Value>,
-    accessors: Vec<Value>,
-}
-
-impl Packer {
-    fn align(&mut self) {
-        while !self.bin.len().is_multiple_of(4) {
-            self.bin.push(0);
-        }
-    }
-
-    /// A buffer view of `bytes` (with `target`, if any); its index.
-    fn view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
-        self.align();
-        let mut view =
-            json!({"buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len()});
-        if let Some(target) = target {
-            view["target"] = json!(target);
-        }
-        self.bin.extend_from_slice(bytes);
-        self.views.push(view);
-        self.views.len() - 1
-    }
-
-    /// A float VEC3 vertex attribute; its accessor's index.
-    fn vec3s(&mut self, values: &[glam::Vec3]) -> usize {
-        let mut bytes = Vec::with_capacity(values.len() * 12);
-        push_vec3s(&mut bytes, values.iter().copied());
-        let view = self.view(&bytes, Some(34962));
-        self.accessors.push(
-            json!({"bufferView": view, "componentType": 5126, "count": values.len(), "type": "VEC3"}),
-        );
-        self.accessors.len() - 1
     }
 }
 

@@ -84,7 +84,9 @@ pub fn planar_centroid<V: Vector>(points: &[V], newell: V) -> V {
 
 /// Sutherland–Hodgman clip of the convex polygon `poly` to the vertices whose signed distance
 /// `dist` passes `keep` (`> 0`, or `>= 0` to keep what lies on the plane), written to `out`
-/// (room for `poly.len() + 1`); returns the vertex count, 0 when fewer than 3 are left.
+/// (room for `poly.len() + 1` in exact arithmetic; rounding near collinear corners can make up
+/// to `2 · poly.len()`, a kept corner and a crossing per edge); returns the vertex count, 0 when
+/// fewer than 3 are left.
 #[inline]
 pub fn clip_convex<V: Vector>(
     poly: &[V],

@@ -328,11 +328,37 @@ impl Session {
         asset: &scene::GltfAsset,
         options: &display::OntoOptions,
     ) -> Result<Vec<display::OntoObject>> {
-        let path = path.as_ref();
+        self.save_onto(path.as_ref(), |solution| {
+            solution.bake_onto_gltf(asset, options)
+        })
+    }
+
+    /// Writes the current solution onto `input`, the scene's own polygons as loaded
+    /// ([`display::InputMesh::from_scene`], taken before the session turned or meshed them),
+    /// as a `.glb` at `path` ([`Solution::bake_onto_mesh`]). Returns what
+    /// [`Session::save_bake_onto_gltf`] returns.
+    pub fn save_bake_onto_mesh(
+        &mut self,
+        path: impl AsRef<Path>,
+        input: &display::InputMesh,
+        options: &display::OntoOptions,
+    ) -> Result<Vec<display::OntoObject>> {
+        self.save_onto(path.as_ref(), |solution| {
+            solution.bake_onto_mesh(input, options)
+        })
+    }
+
+    /// A bake onto the input made by `bake` from the current solution, written to the `.glb`
+    /// `path` with the least memory (as [`Session::save_bake`]).
+    fn save_onto(
+        &mut self,
+        path: &Path,
+        bake: impl FnOnce(&Solution<'_>) -> display::Result<display::GltfBake> + Send,
+    ) -> Result<Vec<display::OntoObject>> {
         if BakeFormat::from_path(path)? != BakeFormat::Glb {
             return Err(display::Error::UnknownFormat {
                 path: path.to_owned(),
-                what: "bake onto a glTF file",
+                what: "bake onto the input",
                 expected: &["glb"],
             }
             .into());
@@ -344,7 +370,7 @@ impl Session {
                 Some(values) => Solution::from_values(&this.scene, &this.solver, values)?,
                 None => Solution::new(&this.scene, &this.solver, &this.display)?,
             };
-            let bake = solution.bake_onto_gltf(asset, options)?;
+            let bake = bake(&solution)?;
             bake.save(path)?;
             Ok(bake.objects)
         })?;

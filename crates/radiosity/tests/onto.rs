@@ -437,3 +437,105 @@ fn textured_materials_keep_their_texture_and_show_the_radiance() {
     );
     assert!(material.unlit());
 }
+
+/// An OBJ written here: a unit floor of two triangles sharing `v/vt/vn` corners under a black
+/// unit lamp a unit above it, and far away a cube without normals whose eight positions are
+/// shared by its faces (flat shading splits them: 24 corners).
+const FLOOR_OBJ: &str = "mtllib floor.mtl
+o floor
+usemtl grey
+v 0 0 0
+v 0 0 1
+v 1 0 1
+v 1 0 0
+vt 0.125 0.25
+vt 0.125 0.75
+vt 0.625 0.75
+vt 0.625 0.25
+vn 0 1 0
+f 1/1/1 2/2/1 3/3/1
+f 1/1/1 3/3/1 4/4/1
+o lamp
+usemtl lamp
+v 0 1 0
+v 1 1 0
+v 1 1 1
+v 0 1 1
+f 5 6 7 8
+o cube
+usemtl grey
+v 10 0 0
+v 11 0 0
+v 11 1 0
+v 10 1 0
+v 10 0 1
+v 11 0 1
+v 11 1 1
+v 10 1 1
+f 9 12 11 10
+f 13 14 15 16
+f 9 10 14 13
+f 12 16 15 11
+f 9 13 16 12
+f 10 11 15 14
+";
+
+const FLOOR_MTL: &str = "newmtl grey\nKd 0.5 0.5 0.5\nnewmtl lamp\nKd 0 0 0\nKe 1 1 1\n";
+
+/// An OBJ scene onto its own corners: the floor keeps its four `v/vt/vn` corners (its normals
+/// bit for bit, its texture coordinates with v turned to glTF's convention) and two
+/// triangles, and reads the closed form; the cube's shared positions split at its creases.
+#[test]
+fn obj_onto_input_keeps_its_corners_and_reads_the_closed_form() {
+    let dir = support::write_files(
+        "onto_obj_input",
+        &[
+            ("floor.obj", FLOOR_OBJ.as_bytes()),
+            ("floor.mtl", FLOOR_MTL.as_bytes()),
+        ],
+    );
+    let scene = Scene::load(dir.join("floor.obj")).unwrap();
+    let input = radiosity::display::InputMesh::from_scene(&scene);
+    let mut session = Session::builder(scene).build().unwrap();
+    session.solve().unwrap();
+    let out = dir.join("onto.glb");
+    session
+        .save_bake_onto_mesh(&out, &input, &OntoOptions::default())
+        .unwrap();
+    let (_, _, _, after) = primitives(&out);
+    let floor = after.iter().find(|p| p.node == "floor").unwrap();
+    assert_eq!((floor.positions.len(), floor.indices.len()), (4, 6));
+    assert!(
+        floor
+            .normals
+            .as_ref()
+            .unwrap()
+            .iter()
+            .all(|n| *n == [0.0, 1.0, 0.0])
+    );
+    let uvs: Vec<[f32; 2]> = floor.uvs.clone().unwrap();
+    assert_eq!(
+        uvs,
+        [
+            [0.125, 1.0 - 0.25],
+            [0.125, 1.0 - 0.75],
+            [0.625, 1.0 - 0.75],
+            [0.625, 1.0 - 0.25]
+        ]
+    );
+    let (mean, _) = mean_over(floor, floor.radiance.as_ref().unwrap());
+    let expected = 0.5 * 0.19982;
+    let e = (mean.x - expected).abs() / expected;
+    eprintln!("OBJ floor {mean} against {expected}: {:.3}%", 100.0 * e);
+    assert!(e < 0.01, "{mean} vs {expected}");
+    let cube = after.iter().find(|p| p.node == "cube").unwrap();
+    assert_eq!((cube.positions.len(), cube.indices.len()), (24, 36));
+    assert!(cube.normals.is_none());
+    let lamp = after.iter().find(|p| p.node == "lamp").unwrap();
+    assert_eq!((lamp.positions.len(), lamp.indices.len()), (4, 6));
+    let onto = session.report().onto_input.unwrap();
+    assert_eq!(
+        onto.iter().map(|o| o.name.as_str()).collect::<Vec<_>>(),
+        ["floor", "lamp", "cube"]
+    );
+}
