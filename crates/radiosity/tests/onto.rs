@@ -208,7 +208,7 @@ fn cornell_onto_input_keeps_the_asset_and_its_means() {
 #[test]
 fn a_uniform_solution_lands_exactly_on_any_mesh() {
     let scene = Scene::load(support::scene_path("furnace.json")).unwrap();
-    let mut session = Session::builder(scene).build().unwrap();
+    let mut session = Session::builder(scene).elements(600).build().unwrap();
     session.solve().unwrap();
     let solution = session.solution();
     let expected = {
