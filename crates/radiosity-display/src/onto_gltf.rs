@@ -14,7 +14,7 @@ use crate::bake::Exposure;
 use crate::error::Result;
 use crate::export::write_glb_chunks;
 use crate::glb::Packer;
-use crate::onto::{Quantity, relative_rms};
+use crate::onto::{Quantity, Transfer, relative_rms};
 use crate::solution::Solution;
 
 /// What `COLOR_0` holds in a bake onto the input.
@@ -28,6 +28,68 @@ pub enum Colours {
     Radiance,
     /// Light: the materials keep their base colours and textures.
     Light,
+}
+
+impl Colours {
+    /// What `COLOR_0` holds on a material with or without a base colour texture.
+    pub fn quantity(self, textured: bool) -> Quantity {
+        match self {
+            Colours::Light => Quantity::Light,
+            Colours::Radiance => Quantity::Radiance,
+            Colours::Auto if textured => Quantity::Light,
+            Colours::Auto => Quantity::Radiance,
+        }
+    }
+}
+
+/// One object's sums over its primitives, for its [`OntoObject`].
+#[derive(Default)]
+pub(crate) struct Tally {
+    error: f64,
+    solution: f64,
+    area: f64,
+    covered: f64,
+    vertices: usize,
+    triangles: usize,
+}
+
+impl Tally {
+    /// Adds a primitive of `vertices` and `triangles` and its transfer; returns the transfer's
+    /// `COLOR_0`: values × `exposure`, clamped to [0, 1].
+    pub(crate) fn add(
+        &mut self,
+        transfer: &Transfer,
+        vertices: usize,
+        triangles: usize,
+        exposure: f32,
+    ) -> Vec<glam::Vec3> {
+        self.error += transfer.squared_error;
+        self.solution += transfer.squared_solution;
+        self.area += transfer.area;
+        self.covered += transfer.covered_area;
+        self.vertices += vertices;
+        self.triangles += triangles;
+        transfer
+            .values
+            .iter()
+            .map(|&v| (v * exposure).clamp(glam::Vec3::ZERO, glam::Vec3::ONE))
+            .collect()
+    }
+
+    /// The object's figures.
+    pub(crate) fn finish(self, name: &str) -> OntoObject {
+        OntoObject {
+            name: name.to_owned(),
+            vertices: self.vertices,
+            triangles: self.triangles,
+            relative_rms: relative_rms(self.error, self.solution),
+            coverage: if self.area > 0.0 {
+                self.covered / self.area
+            } else {
+                0.0
+            },
+        }
+    }
 }
 
 /// How to bake onto the input.
@@ -156,27 +218,16 @@ impl Solution<'_> {
             } else {
                 instance.mesh
             };
-            let (mut error, mut solution, mut area, mut covered) = (0.0, 0.0, 0.0, 0.0);
-            let (mut vertices, mut triangles) = (0, 0);
+            let mut tally = Tally::default();
             for primitive in &instance.primitives {
-                let quantity = match options.colours {
-                    Colours::Light => Quantity::Light,
-                    Colours::Radiance => Quantity::Radiance,
-                    Colours::Auto if textured(primitive.material) => Quantity::Light,
-                    Colours::Auto => Quantity::Radiance,
-                };
+                let quantity = options.colours.quantity(textured(primitive.material));
                 let transfer = onto.transfer(&primitive.positions, &primitive.triangles, quantity);
-                error += transfer.squared_error;
-                solution += transfer.squared_solution;
-                area += transfer.area;
-                covered += transfer.covered_area;
-                vertices += primitive.positions.len();
-                triangles += primitive.triangles.len();
-                let colours: Vec<glam::Vec3> = transfer
-                    .values
-                    .iter()
-                    .map(|&v| (v * exposure).clamp(glam::Vec3::ZERO, glam::Vec3::ONE))
-                    .collect();
+                let colours = tally.add(
+                    &transfer,
+                    primitive.positions.len(),
+                    primitive.triangles.len(),
+                    exposure,
+                );
                 let colour = packer.vec3s(&colours);
                 let radiance = packer.vec3s(&transfer.radiance);
                 let target = &mut document["meshes"][mesh]["primitives"][primitive.index];
@@ -186,13 +237,7 @@ impl Solution<'_> {
                     .entry(primitive.material)
                     .or_insert(quantity);
             }
-            objects.push(OntoObject {
-                name: instance.object.clone(),
-                vertices,
-                triangles,
-                relative_rms: relative_rms(error, solution),
-                coverage: if area > 0.0 { covered / area } else { 0.0 },
-            });
+            objects.push(tally.finish(&instance.object));
         }
         unlit_materials(&mut document, &material_quantity);
         packer.align();

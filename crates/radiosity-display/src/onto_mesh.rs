@@ -15,8 +15,8 @@ use serde_json::{Value, json};
 use crate::bake::srgb_u8;
 use crate::error::{Error, Result};
 use crate::glb::Packer;
-use crate::onto::{Quantity, relative_rms};
-use crate::onto_gltf::{Colours, GltfBake, OntoObject, OntoOptions};
+use crate::onto::Quantity;
+use crate::onto_gltf::{GltfBake, OntoOptions, Tally};
 use crate::solution::Solution;
 
 /// A scene's polygons as the user's own mesh, taken before anything (orientation, meshing)
@@ -162,25 +162,15 @@ impl Solution<'_> {
                 continue;
             }
             let onto = self.onto(k);
-            let (mut error, mut solution, mut area, mut covered) = (0.0, 0.0, 0.0, 0.0);
-            let (mut vertices, mut triangles) = (0, 0);
+            let mut tally = Tally::default();
             let mut primitives = Vec::new();
             for p in &object.primitives {
                 let material = scene.material(p.material);
-                let textured = material.reflectance_texture.is_some();
-                let quantity = match options.colours {
-                    Colours::Light => Quantity::Light,
-                    Colours::Radiance => Quantity::Radiance,
-                    Colours::Auto if textured => Quantity::Light,
-                    Colours::Auto => Quantity::Radiance,
-                };
+                let quantity = options
+                    .colours
+                    .quantity(material.reflectance_texture.is_some());
                 let transfer = onto.transfer(&p.positions, &p.triangles, quantity);
-                error += transfer.squared_error;
-                solution += transfer.squared_solution;
-                area += transfer.area;
-                covered += transfer.covered_area;
-                vertices += p.positions.len();
-                triangles += p.triangles.len();
+                let colours = tally.add(&transfer, p.positions.len(), p.triangles.len(), exposure);
                 let position = packer.vec3s(&p.positions);
                 let (lo, hi) = p.positions.iter().fold(
                     (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
@@ -196,11 +186,6 @@ impl Solution<'_> {
                 if let Some(uvs) = &p.uvs {
                     attributes["TEXCOORD_0"] = json!(packer.vec2s(uvs));
                 }
-                let colours: Vec<Vec3> = transfer
-                    .values
-                    .iter()
-                    .map(|&v| (v * exposure).clamp(Vec3::ZERO, Vec3::ONE))
-                    .collect();
                 attributes["COLOR_0"] = json!(packer.vec3s(&colours));
                 attributes["_RADIANCE"] = json!(packer.vec3s(&transfer.radiance));
                 let indices = packer.indices(&p.triangles);
@@ -214,13 +199,7 @@ impl Solution<'_> {
             }
             meshes.push(json!({"name": object.name, "primitives": primitives}));
             nodes.push(json!({"name": object.name, "mesh": meshes.len() - 1}));
-            objects.push(OntoObject {
-                name: object.name.clone(),
-                vertices,
-                triangles,
-                relative_rms: relative_rms(error, solution),
-                coverage: if area > 0.0 { covered / area } else { 0.0 },
-            });
+            objects.push(tally.finish(&object.name));
         }
         packer.align();
         let mut document = json!({
