@@ -38,6 +38,14 @@ pub struct BakeArgs {
     /// on textured materials, which keep their textures, radiance on white elsewhere.
     #[arg(long, value_enum, default_value_t = ColoursArg::Auto)]
     pub colours: ColoursArg,
+    /// Also bake a lightmap: one atlas of SIZE × SIZE texels over the input's own polygons,
+    /// written as OUT's stem + `_lightmap.exr` (linear radiance), with OUT a .glb of the
+    /// polygons that shows it through TEXCOORD_1.
+    #[arg(long, value_name = "SIZE", value_parser = clap::value_parser!(u32).range(8..=16384))]
+    pub lightmap: Option<u32>,
+    /// With --lightmap: also write the atlas tone mapped, as OUT's stem + `_lightmap.png`.
+    #[arg(long, requires = "lightmap")]
+    pub lightmap_png: bool,
     #[command(flatten)]
     pub solve: SolveArgs,
 }

@@ -17,6 +17,9 @@ use crate::{EXIT_INTERRUPTED, Failure, bad_input, failure};
 /// `radiosity bake`.
 pub fn bake(args: &BakeArgs) -> Result<ExitCode, Failure> {
     BakeFormat::from_path(&args.output).map_err(bad_input)?;
+    if let Some(size) = args.lightmap {
+        return bake_lightmap(args, size);
+    }
     if args.onto == Onto::Input {
         return bake_onto_input(args);
     }
@@ -70,6 +73,59 @@ fn bake_onto_input(args: &BakeArgs) -> Result<ExitCode, Failure> {
         .context("cannot write the bake");
         if let Ok(objects) = &written {
             summarise_onto(objects, args.solve.quiet);
+        }
+        finish(
+            &session,
+            &args.solve,
+            reason,
+            &args.output,
+            written.map(|_| ()),
+        )
+    })
+}
+
+/// `radiosity bake --lightmap SIZE`: the atlas beside the output, and the output a .glb of
+/// the input's polygons that reads it.
+fn bake_lightmap(args: &BakeArgs, size: u32) -> Result<ExitCode, Failure> {
+    if BakeFormat::from_path(&args.output).ok() != Some(BakeFormat::Glb) {
+        return Err(bad_input(anyhow::anyhow!(
+            "{}: --lightmap writes a .glb",
+            args.output.display()
+        )));
+    }
+    let stem = args
+        .output
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let exr = args.output.with_file_name(format!("{stem}_lightmap.exr"));
+    let png = args.output.with_file_name(format!("{stem}_lightmap.png"));
+    let mut atlas = vec![exr.as_path()];
+    if args.lightmap_png {
+        atlas.push(png.as_path());
+    }
+    start_workers(&args.solve)?;
+    rayon::scope(|_| {
+        let scene = load(&args.scene)?;
+        let input = InputMesh::from_scene(&scene);
+        let mut session = prepare(scene, &args.scene, &args.solve)?;
+        let reason = solve(&mut session, &args.solve)?;
+        let written = session
+            .save_lightmap(
+                &args.output,
+                &atlas,
+                &input,
+                size,
+                args.onto_options().exposure,
+            )
+            .context("cannot write the lightmap");
+        if let (Ok(lightmap), false) = (&written, args.solve.quiet) {
+            eprintln!(
+                "lightmap: {} charts in {size} x {size} texels, {:.3} texels per unit, in {}",
+                lightmap.n_charts,
+                lightmap.texels_per_unit,
+                exr.display()
+            );
         }
         finish(
             &session,

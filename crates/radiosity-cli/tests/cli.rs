@@ -81,8 +81,8 @@ fn a_gltf_scene_is_described_and_baked_to_gltf() {
     assert!(names.contains(&"tall_block"), "{names:?}");
     // Onto the input: the file's own 8 nodes, 32 triangles, and the report says how the
     // meshes hold the light.
-    let onto = out_dir("gltf_bake").join("onto.glb");
-    let report = out_dir("gltf_bake").join("onto.json");
+    let onto_dir = out_dir("gltf_onto");
+    let (onto, report) = (onto_dir.join("onto.glb"), onto_dir.join("onto.json"));
     let o = radiosity(&[
         "bake",
         scene,
@@ -112,6 +112,32 @@ fn a_gltf_scene_is_described_and_baked_to_gltf() {
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
     assert_eq!(report["onto_input"]["objects"].as_array().unwrap().len(), 8);
+    // A lightmap: the atlas beside the .glb, as EXR and on request PNG.
+    let lit_dir = out_dir("gltf_lightmap");
+    let lit = lit_dir.join("lit.glb");
+    let o = radiosity(&[
+        "bake",
+        scene,
+        "-o",
+        s(&lit),
+        "--lightmap",
+        "256",
+        "--lightmap-png",
+        "--elements",
+        "300",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for name in ["lit_lightmap.exr", "lit_lightmap.png"] {
+        let atlas = image::open(lit_dir.join(name)).unwrap();
+        assert_eq!((atlas.width(), atlas.height()), (256, 256), "{name}");
+    }
+    let (doc, _, _) = gltf::import(&lit).unwrap();
+    assert!(
+        doc.meshes()
+            .flat_map(|m| m.primitives())
+            .all(|p| p.get(&gltf::Semantic::TexCoords(1)).is_some())
+    );
 }
 
 #[test]
@@ -519,6 +545,28 @@ fn bad_flags_exit_2_naming_the_value() {
                 "mesh",
             ],
             "'mesh'",
+        ),
+        (
+            vec![
+                "bake",
+                "scenes/furnace.json",
+                "-o",
+                "x.ply",
+                "--lightmap",
+                "64",
+            ],
+            "x.ply: --lightmap writes a .glb",
+        ),
+        (
+            vec![
+                "bake",
+                "scenes/furnace.json",
+                "-o",
+                s(&glb),
+                "--lightmap",
+                "4",
+            ],
+            "'4'",
         ),
     ] {
         cases.push((args, needle.to_owned()));

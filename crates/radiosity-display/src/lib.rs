@@ -52,6 +52,8 @@ mod error;
 mod export;
 mod glb;
 mod image_io;
+mod lightmap;
+mod lightmap_gltf;
 mod onto;
 mod onto_gltf;
 mod onto_mesh;
@@ -68,6 +70,9 @@ pub use atomic::{remove_unfinished, write_atomically};
 pub use bake::{Bake, BakeFormat, BakeOptions, BakedObject, Exposure, srgb_encode, srgb_u8};
 pub use error::{Error, Result};
 pub use image_io::{Image, ImageFormat, ImageOptions, Tonemap, luminance};
+pub use lightmap::{
+    Lightmap, LightmappedObject, LightmappedPrimitive, PADDING as LIGHTMAP_PADDING,
+};
 pub use onto::{Onto, Quantity, Transfer, relative_rms};
 pub use onto_gltf::{Colours, GltfBake, OntoObject, OntoOptions};
 pub use onto_mesh::{InputMesh, InputObject, InputPrimitive};

@@ -264,13 +264,85 @@ impl Onto {
         }
     }
 
-    /// The quadrature points of user triangle `t` (into `out`, cleared first): the solution's
-    /// display triangles in its plane clipped to it, three edge midpoints per fan triangle of
-    /// each piece, exact for products of two linear functions. Of the display triangles facing
-    /// the user triangle's way and those facing the other (a surface `auto` orientation turned),
-    /// the side covering more of it. Returns the triangle's area.
+    /// The quadrature points of user triangle `t` (into `out`, cleared first): three edge
+    /// midpoints per fan triangle of each of its [`Onto::pieces`], exact for products of two
+    /// linear functions. Returns the triangle's area.
     fn samples(&self, t: [DVec3; 3], out: &mut Vec<Sample>) -> f64 {
         out.clear();
+        let mut pieces = Pieces::default();
+        let area = self.pieces(t, &mut pieces);
+        if area <= 0.0 {
+            return area;
+        }
+        let doubled = (t[1] - t[0]).cross(t[2] - t[0]);
+        let length_squared = doubled.length_squared();
+        let lambda = |x: DVec3| {
+            let a = (t[2] - t[1]).cross(x - t[1]).dot(doubled) / length_squared;
+            let b = (t[0] - t[2]).cross(x - t[2]).dot(doubled) / length_squared;
+            [a, b, 1.0 - a - b]
+        };
+        for (piece, source) in pieces.iter() {
+            for k in 1..piece.len() - 1 {
+                let (p0, p1, p2) = (piece[0], piece[k], piece[k + 1]);
+                let area = 0.5 * (p1 - p0).cross(p2 - p0).length();
+                if area <= 0.0 {
+                    continue;
+                }
+                for m in [(p0 + p1) * 0.5, (p1 + p2) * 0.5, (p2 + p0) * 0.5] {
+                    let (radiance, light) = self.value_at(source, m);
+                    out.push(Sample {
+                        lambda: lambda(m),
+                        radiance,
+                        light,
+                        weight: area / 3.0,
+                    });
+                }
+            }
+        }
+        area
+    }
+
+    /// The solution's outgoing radiance at `x` on this object's surface facing `normal` (the
+    /// display mesh's linear field there), or `None` where no display triangle of the object
+    /// in that plane holds `x`.
+    pub fn radiance_at(&self, x: Vec3, normal: Vec3) -> Option<Vec3> {
+        let (x, normal) = (x.as_dvec3(), normal.as_dvec3().normalize_or_zero());
+        let reach = DVec3::splat(1e-9 + 1e-6 * x.abs().max_element());
+        self.grid
+            .candidates(x - reach, x + reach)
+            .into_iter()
+            .find(|&s| {
+                let source = &self.sources[s as usize];
+                let c = &source.corners;
+                source.normal.dot(normal).abs() >= COPLANAR_COS
+                    && (x - c[0]).dot(source.normal).abs() <= PLANE_TOLERANCE * source.diameter
+                    && (0..3).all(|k| {
+                        (c[(k + 1) % 3] - c[k]).cross(x - c[k]).dot(source.doubled)
+                            >= -1e-9 * source.doubled.length_squared()
+                    })
+            })
+            .map(|s| self.value_at(s, x).0.as_vec3())
+    }
+
+    /// The solution's radiance and light at `x` on display triangle `source` (linear over it).
+    pub(crate) fn value_at(&self, source: u32, x: DVec3) -> (DVec3, DVec3) {
+        let source = &self.sources[source as usize];
+        let c = &source.corners;
+        let d = source.doubled;
+        let l2 = d.length_squared();
+        let u = (c[2] - c[1]).cross(x - c[1]).dot(d) / l2;
+        let v = (c[0] - c[2]).cross(x - c[2]).dot(d) / l2;
+        let at = |values: &[DVec3; 3]| values[0] * u + values[1] * v + values[2] * (1.0 - u - v);
+        (at(&source.radiance), at(&source.light))
+    }
+
+    /// The pieces of user triangle `t` (into `out`, cleared first): the solution's display
+    /// triangles in its plane clipped to it. Of the display triangles facing the user
+    /// triangle's way and those facing the other (a surface `auto` orientation turned), the
+    /// side covering more of it. Returns the triangle's area.
+    pub(crate) fn pieces(&self, t: [DVec3; 3], out: &mut Pieces) -> f64 {
+        out.corners.clear();
+        out.spans.clear();
         let doubled = (t[1] - t[0]).cross(t[2] - t[0]);
         let length_squared = doubled.length_squared();
         if length_squared <= 0.0 || !length_squared.is_finite() {
@@ -281,14 +353,9 @@ impl Onto {
             .length()
             .max((t[2] - t[1]).length())
             .max((t[0] - t[2]).length());
-        let lambda = |x: DVec3| {
-            let a = (t[2] - t[1]).cross(x - t[1]).dot(doubled) / length_squared;
-            let b = (t[0] - t[2]).cross(x - t[2]).dot(doubled) / length_squared;
-            [a, b, 1.0 - a - b]
-        };
         let edges = [0, 1, 2].map(|k| (t[k], doubled.cross(t[(k + 1) % 3] - t[k])));
         let tolerance = PLANE_TOLERANCE * diameter;
-        let mut sides: [Vec<Sample>; 2] = [Vec::new(), Vec::new()];
+        let mut sides: [Pieces; 2] = [Pieces::default(), Pieces::default()];
         let mut cover = [0.0f64; 2];
         let (lo, hi) = bounds(&t);
         // Room for what noise on near-collinear corners can make of three clips (each at most
@@ -333,34 +400,38 @@ impl Onto {
             // Three clips alternate a → b → a → b: the piece is in `b`.
             let piece = &b[..n];
             let side = usize::from(cos < 0.0);
-            let value_at = |x: DVec3, values: &[DVec3; 3]| {
-                let c = &source.corners;
-                let d = source.doubled;
-                let l2 = d.length_squared();
-                let u = (c[2] - c[1]).cross(x - c[1]).dot(d) / l2;
-                let v = (c[0] - c[2]).cross(x - c[2]).dot(d) / l2;
-                values[0] * u + values[1] * v + values[2] * (1.0 - u - v)
-            };
-            for k in 1..n - 1 {
-                let (p0, p1, p2) = (piece[0], piece[k], piece[k + 1]);
-                let area = 0.5 * (p1 - p0).cross(p2 - p0).length();
-                if area <= 0.0 {
-                    continue;
-                }
-                cover[side] += area;
-                for m in [(p0 + p1) * 0.5, (p1 + p2) * 0.5, (p2 + p0) * 0.5] {
-                    sides[side].push(Sample {
-                        lambda: lambda(m),
-                        radiance: value_at(m, &source.radiance),
-                        light: value_at(m, &source.light),
-                        weight: area / 3.0,
-                    });
-                }
+            let area: f64 = radiosity_geom::fan_areas(piece).sum();
+            if area <= 0.0 {
+                continue;
             }
+            cover[side] += area;
+            sides[side].push(piece, s);
         }
         let side = usize::from(cover[1] > cover[0]);
-        out.append(&mut sides[side]);
+        std::mem::swap(out, &mut sides[side]);
         0.5 * length_squared.sqrt()
+    }
+}
+
+/// Clipped polygons, each with the display triangle it came from.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Pieces {
+    corners: Vec<DVec3>,
+    spans: Vec<(u32, u32, u32)>,
+}
+
+impl Pieces {
+    fn push(&mut self, piece: &[DVec3], source: u32) {
+        self.spans
+            .push((self.corners.len() as u32, piece.len() as u32, source));
+        self.corners.extend_from_slice(piece);
+    }
+
+    /// Each piece's corners and its display triangle.
+    pub(crate) fn iter(&self) -> impl Iterator<Item = (&[DVec3], u32)> {
+        self.spans
+            .iter()
+            .map(|&(start, n, s)| (&self.corners[start as usize..(start + n) as usize], s))
     }
 }
 

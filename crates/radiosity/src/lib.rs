@@ -348,6 +348,50 @@ impl Session {
         })
     }
 
+    /// Writes the current solution as a lightmap of `size × size` texels over `input` (the
+    /// scene's own polygons, [`display::InputMesh::from_scene`]): the linear EXR atlas at
+    /// `atlas` (`.exr`, or `.png` tone-mapped with `exposure`), and at `glb` the polygons with
+    /// `TEXCOORD_1` into it and the atlas as their unlit texture. Returns the lightmap.
+    pub fn save_lightmap(
+        &mut self,
+        glb: impl AsRef<Path>,
+        atlas: &[&Path],
+        input: &display::InputMesh,
+        size: u32,
+        exposure: display::Exposure,
+    ) -> Result<display::Lightmap> {
+        let glb = glb.as_ref();
+        if BakeFormat::from_path(glb)? != BakeFormat::Glb {
+            return Err(display::Error::UnknownFormat {
+                path: glb.to_owned(),
+                what: "lightmapped bake",
+                expected: &["glb"],
+            }
+            .into());
+        }
+        for path in atlas {
+            display::ImageFormat::from_path(path)?;
+        }
+        self.solver.release_shooting_buffers()?;
+        let this = &*self;
+        rayon::scope(|_| -> Result<display::Lightmap> {
+            let solution = match this.solution.get() {
+                Some(values) => Solution::from_values(&this.scene, &this.solver, values)?,
+                None => Solution::new(&this.scene, &this.solver, &this.display)?,
+            };
+            let lightmap = solution.lightmap(input, size)?;
+            for path in atlas {
+                let options = display::ImageOptions {
+                    exposure,
+                    ..Default::default()
+                };
+                lightmap.atlas.save_with(path, &options)?;
+            }
+            solution.bake_lightmap(&lightmap, exposure)?.save(glb)?;
+            Ok(lightmap)
+        })
+    }
+
     /// A bake onto the input made by `bake` from the current solution, written to the `.glb`
     /// `path` with the least memory (as [`Session::save_bake`]).
     fn save_onto(

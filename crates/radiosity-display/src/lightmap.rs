@@ -1,0 +1,548 @@
+//! Lightmaps (`bake --lightmap SIZE`): the solution written into one texture atlas over the
+//! scene's own polygons.
+//!
+//! Charts follow creases: triangles of one primitive that share an edge and face within 30°
+//! of each other grow one chart, projected onto its mean plane (a triangle the projection would
+//! fold, or that turns more than 60° from that plane, is a chart of its own). Charts are packed
+//! on shelves, tallest first, with [`PADDING`] texels around each, at the largest scale that
+//! fits the atlas (found by bisection). Vertices on a chart's boundary are split, one copy per
+//! chart. Each texel is the area average of the solution over the part of the surface it
+//! covers: the solution's pieces on each triangle (as [`Onto`] clips them) are clipped again
+//! to the texel's square, and the linear field integrated exactly over each part. Texels no
+//! surface covers are then filled from their neighbours, so that bilinear filtering at a
+//! chart's edge reads the chart's own values.
+
+use std::collections::HashMap;
+
+use glam::{DVec2, DVec3, Vec2, Vec3};
+use radiosity_geom::UnionFind;
+use radiosity_scene::MaterialId;
+
+use crate::error::{Error, Result};
+use crate::image_io::Image;
+use crate::onto::{Onto, Pieces};
+use crate::onto_mesh::InputMesh;
+use crate::solution::Solution;
+
+/// Texels between charts and around the atlas's border, against bilinear bleeding.
+pub const PADDING: u32 = 2;
+
+/// Triangles sharing an edge stay in one chart when their normals are within 30°.
+const CHART_COS: f64 = 0.866;
+
+/// A triangle stays in its chart when its normal is within 60° of the chart's mean normal and
+/// its projection keeps its winding.
+const FOLD_COS: f64 = 0.5;
+
+/// The scene's polygons with a lightmap: the atlas and the meshes that read it.
+#[derive(Clone, Debug)]
+pub struct Lightmap {
+    /// Outgoing radiance L = B/π per texel, linear, the gutters filled.
+    pub atlas: Image,
+    /// One per object of the input mesh, in order.
+    pub objects: Vec<LightmappedObject>,
+    /// How many charts the atlas holds.
+    pub n_charts: usize,
+    /// Texels per scene unit.
+    pub texels_per_unit: f64,
+}
+
+/// One object's primitives with lightmap coordinates.
+#[derive(Clone, Debug)]
+pub struct LightmappedObject {
+    /// The object's name.
+    pub name: String,
+    /// One per primitive of the input object.
+    pub primitives: Vec<LightmappedPrimitive>,
+}
+
+/// A primitive whose vertices are split where charts meet.
+#[derive(Clone, Debug)]
+pub struct LightmappedPrimitive {
+    /// The material.
+    pub material: MaterialId,
+    /// Per vertex, the input primitive's vertex it copies.
+    pub original: Vec<u32>,
+    /// Positions, world space.
+    pub positions: Vec<Vec3>,
+    /// Normals, if the input has them.
+    pub normals: Option<Vec<Vec3>>,
+    /// The input's texture coordinates, if any.
+    pub uvs: Option<Vec<Vec2>>,
+    /// Coordinates in the atlas, glTF's convention (v down from the top row).
+    pub lightmap_uvs: Vec<Vec2>,
+    /// Triangles, in the input's order and winding.
+    pub triangles: Vec<[u32; 3]>,
+}
+
+/// A chart: some triangles of one primitive and their projection.
+struct Chart {
+    object: usize,
+    primitive: usize,
+    triangles: Vec<u32>,
+    /// The projection's axes (world units).
+    u: DVec3,
+    v: DVec3,
+    lo: DVec2,
+    hi: DVec2,
+    /// Where it lands in the atlas: its lower corner, texels.
+    at: DVec2,
+}
+
+impl Solution<'_> {
+    /// The solution in an atlas of `size × size` texels over `input`, this scene's own
+    /// polygons. Refused when `size` cannot hold the charts with their padding.
+    pub fn lightmap(&self, input: &InputMesh, size: u32) -> Result<Lightmap> {
+        if input.objects.len() != self.scene().objects.len() {
+            return Err(Error::Mismatch(format!(
+                "the input mesh has {} objects, the scene {}: it is another scene's",
+                input.objects.len(),
+                self.scene().objects.len()
+            )));
+        }
+        let mut charts = make_charts(input);
+        let scale = pack(&mut charts, size)?;
+        let objects = split_vertices(input, &charts, scale, size);
+        let mut sum = vec![DVec3::ZERO; (size as usize).pow(2)];
+        let mut weight = vec![0.0f64; sum.len()];
+        let mut pieces = Pieces::default();
+        for (k, object) in objects.iter().enumerate() {
+            let onto = self.onto(k);
+            for p in &object.primitives {
+                for t in &p.triangles {
+                    let world = t.map(|i| p.positions[i as usize].as_dvec3());
+                    let texel = t.map(|i| p.lightmap_uvs[i as usize].as_dvec2() * f64::from(size));
+                    if onto.pieces(world, &mut pieces) <= 0.0 {
+                        continue;
+                    }
+                    splat(&onto, &pieces, world, texel, size, &mut sum, &mut weight);
+                }
+            }
+        }
+        let texels = dilate(&sum, &weight, size);
+        Ok(Lightmap {
+            atlas: Image::new(size, size, texels)?,
+            objects,
+            n_charts: charts.len(),
+            texels_per_unit: scale,
+        })
+    }
+}
+
+/// The charts of every primitive, in input order.
+fn make_charts(input: &InputMesh) -> Vec<Chart> {
+    let mut charts = Vec::new();
+    for (o, object) in input.objects.iter().enumerate() {
+        for (p, primitive) in object.primitives.iter().enumerate() {
+            let normals: Vec<(DVec3, f64)> = primitive
+                .triangles
+                .iter()
+                .map(|t| {
+                    let [a, b, c] = t.map(|i| primitive.positions[i as usize].as_dvec3());
+                    let n = (b - a).cross(c - a);
+                    (n.normalize_or_zero(), 0.5 * n.length())
+                })
+                .collect();
+            let mut sets = UnionFind::new(primitive.triangles.len());
+            let mut edges: HashMap<(u32, u32), u32> = HashMap::new();
+            for (k, t) in primitive.triangles.iter().enumerate() {
+                for e in 0..3 {
+                    let (a, b) = (t[e], t[(e + 1) % 3]);
+                    match edges.entry((a.min(b), a.max(b))) {
+                        std::collections::hash_map::Entry::Occupied(other) => {
+                            let j = *other.get() as usize;
+                            if normals[j].0.dot(normals[k].0) > CHART_COS {
+                                sets.union(j as u32, k as u32);
+                            }
+                        }
+                        std::collections::hash_map::Entry::Vacant(slot) => {
+                            slot.insert(k as u32);
+                        }
+                    }
+                }
+            }
+            let mut groups: Vec<Vec<u32>> = Vec::new();
+            let mut group_of: HashMap<u32, usize> = HashMap::new();
+            for k in 0..primitive.triangles.len() as u32 {
+                if normals[k as usize].1 <= 0.0 {
+                    continue;
+                }
+                let root = sets.find(k);
+                let g = *group_of.entry(root).or_insert_with(|| {
+                    groups.push(Vec::new());
+                    groups.len() - 1
+                });
+                groups[g].push(k);
+            }
+            for group in groups {
+                let mean: DVec3 = group
+                    .iter()
+                    .map(|&k| normals[k as usize].0 * normals[k as usize].1)
+                    .sum::<DVec3>()
+                    .normalize_or_zero();
+                let (kept, alone): (Vec<u32>, Vec<u32>) = group
+                    .into_iter()
+                    .partition(|&k| normals[k as usize].0.dot(mean) > FOLD_COS);
+                if !kept.is_empty() {
+                    charts.push(chart(o, p, primitive, kept, mean));
+                }
+                for k in alone {
+                    charts.push(chart(o, p, primitive, vec![k], normals[k as usize].0));
+                }
+            }
+        }
+    }
+    charts
+}
+
+/// A chart of `triangles` projected on the plane of `normal`.
+fn chart(
+    object: usize,
+    primitive: usize,
+    input: &crate::onto_mesh::InputPrimitive,
+    triangles: Vec<u32>,
+    normal: DVec3,
+) -> Chart {
+    // Axes along the edge direction (of the 16 longest edges) whose bounding box is the
+    // smallest, so that rectangles and most polygons lie square in the atlas.
+    let corners: Vec<DVec3> = triangles
+        .iter()
+        .flat_map(|&t| input.triangles[t as usize])
+        .map(|i| input.positions[i as usize].as_dvec3())
+        .collect();
+    let mut edges: Vec<DVec3> = corners
+        .chunks_exact(3)
+        .flat_map(|c| [c[1] - c[0], c[2] - c[1], c[0] - c[2]])
+        .map(|e| e - normal * e.dot(normal))
+        .filter(|e| e.length_squared() > 0.0)
+        .collect();
+    edges.sort_by(|a, b| b.length_squared().total_cmp(&a.length_squared()));
+    let box_area = |u: DVec3, v: DVec3| {
+        let (lo, hi) = corners.iter().fold(
+            (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
+            |(lo, hi), p| {
+                let q = DVec2::new(p.dot(u), p.dot(v));
+                (lo.min(q), hi.max(q))
+            },
+        );
+        (hi - lo).x * (hi - lo).y
+    };
+    let (u, v) = edges
+        .iter()
+        .take(16)
+        .map(|e| {
+            let u = e.normalize();
+            (u, normal.cross(u))
+        })
+        .min_by(|a, b| box_area(a.0, a.1).total_cmp(&box_area(b.0, b.1)))
+        .unwrap_or_else(|| normal.any_orthonormal_pair());
+    let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
+    for &t in &triangles {
+        for i in input.triangles[t as usize] {
+            let p = input.positions[i as usize].as_dvec3();
+            let q = DVec2::new(p.dot(u), p.dot(v));
+            lo = lo.min(q);
+            hi = hi.max(q);
+        }
+    }
+    Chart {
+        object,
+        primitive,
+        triangles,
+        u,
+        v,
+        lo,
+        hi,
+        at: DVec2::ZERO,
+    }
+}
+
+/// A chart's size in texels at `scale`, padding excluded (at least one texel each way).
+fn texel_size(chart: &Chart, scale: f64) -> (u32, u32) {
+    let e = (chart.hi - chart.lo) * scale;
+    (e.x.ceil().max(1.0) as u32, e.y.ceil().max(1.0) as u32)
+}
+
+/// Shelf-packs the charts into a `size`-wide atlas at `scale`; their places, or `None` when
+/// they do not fit in `size` rows.
+fn shelves(charts: &[Chart], order: &[usize], scale: f64, size: u32) -> Option<Vec<DVec2>> {
+    let mut at = vec![DVec2::ZERO; charts.len()];
+    let (mut x, mut y, mut shelf) = (PADDING, PADDING, 0u32);
+    for &c in order {
+        let (w, h) = texel_size(&charts[c], scale);
+        if x + w + PADDING > size {
+            x = PADDING;
+            y += shelf + PADDING;
+            shelf = 0;
+        }
+        if x + w + PADDING > size || y + h + PADDING > size {
+            return None;
+        }
+        at[c] = DVec2::new(f64::from(x), f64::from(y));
+        x += w + PADDING;
+        shelf = shelf.max(h);
+    }
+    Some(at)
+}
+
+/// Places every chart at the largest scale (texels per unit) that fits; returns the scale.
+fn pack(charts: &mut [Chart], size: u32) -> Result<f64> {
+    if charts.is_empty() {
+        return Ok(1.0);
+    }
+    let area: f64 = charts
+        .iter()
+        .map(|c| (c.hi - c.lo).x * (c.hi - c.lo).y)
+        .sum();
+    let mut order: Vec<usize> = (0..charts.len()).collect();
+    let height = |c: &Chart| (c.hi - c.lo).y;
+    order.sort_by(|&a, &b| {
+        height(&charts[b])
+            .total_cmp(&height(&charts[a]))
+            .then(a.cmp(&b))
+    });
+    // No scale beyond the one at which the charts' boxes alone fill the atlas.
+    let (mut lo, mut hi) = (0.0f64, f64::from(size) / area.max(f64::MIN_POSITIVE).sqrt());
+    let mut best = shelves(charts, &order, lo, size).ok_or_else(|| {
+        Error::Mismatch(format!(
+            "a lightmap of {size} × {size} texels cannot hold the {} charts with their padding; give a larger --lightmap",
+            charts.len()
+        ))
+    })?;
+    for _ in 0..40 {
+        let mid = 0.5 * (lo + hi);
+        match shelves(charts, &order, mid, size) {
+            Some(at) => {
+                best = at;
+                lo = mid;
+            }
+            None => hi = mid,
+        }
+    }
+    for (chart, at) in charts.iter_mut().zip(best) {
+        chart.at = at;
+    }
+    Ok(lo)
+}
+
+/// The input's primitives with one vertex per (input vertex, chart) and its atlas coordinates.
+fn split_vertices(
+    input: &InputMesh,
+    charts: &[Chart],
+    scale: f64,
+    size: u32,
+) -> Vec<LightmappedObject> {
+    let mut objects: Vec<LightmappedObject> = input
+        .objects
+        .iter()
+        .map(|o| LightmappedObject {
+            name: o.name.clone(),
+            primitives: o
+                .primitives
+                .iter()
+                .map(|p| LightmappedPrimitive {
+                    material: p.material,
+                    original: Vec::new(),
+                    positions: Vec::new(),
+                    normals: p.normals.as_ref().map(|_| Vec::new()),
+                    uvs: p.uvs.as_ref().map(|_| Vec::new()),
+                    lightmap_uvs: Vec::new(),
+                    triangles: vec![[0; 3]; p.triangles.len()],
+                })
+                .collect(),
+        })
+        .collect();
+    let mut copies: HashMap<(usize, usize, u32, usize), u32> = HashMap::new();
+    for (c, chart) in charts.iter().enumerate() {
+        let source = &input.objects[chart.object].primitives[chart.primitive];
+        let target = &mut objects[chart.object].primitives[chart.primitive];
+        for &t in &chart.triangles {
+            let corners = source.triangles[t as usize].map(|i| {
+                *copies
+                    .entry((chart.object, chart.primitive, i, c))
+                    .or_insert_with(|| {
+                        let p = source.positions[i as usize];
+                        let q = DVec2::new(p.as_dvec3().dot(chart.u), p.as_dvec3().dot(chart.v));
+                        let texel = chart.at + (q - chart.lo) * scale;
+                        target.original.push(i);
+                        target.positions.push(p);
+                        if let (Some(n), Some(from)) = (&mut target.normals, &source.normals) {
+                            n.push(from[i as usize]);
+                        }
+                        if let (Some(uv), Some(from)) = (&mut target.uvs, &source.uvs) {
+                            uv.push(from[i as usize]);
+                        }
+                        target
+                            .lightmap_uvs
+                            .push((texel / f64::from(size)).as_vec2());
+                        (target.positions.len() - 1) as u32
+                    })
+            });
+            target.triangles[t as usize] = corners;
+        }
+    }
+    // Degenerate triangles have no chart: they keep no area and are dropped.
+    for (object, input) in objects.iter_mut().zip(&input.objects) {
+        for (p, source) in object.primitives.iter_mut().zip(&input.primitives) {
+            let keep: Vec<[u32; 3]> = p
+                .triangles
+                .iter()
+                .zip(&source.triangles)
+                .filter(|(_, s)| {
+                    let [a, b, c] = s.map(|i| source.positions[i as usize].as_dvec3());
+                    (b - a).cross(c - a).length() > 0.0
+                })
+                .map(|(t, _)| *t)
+                .collect();
+            p.triangles = keep;
+        }
+    }
+    objects
+}
+
+/// Adds one triangle's pieces into the texels they cover: each piece mapped to texel space
+/// (`texel`, the triangle's corners there), clipped to each texel's square, and the piece's
+/// linear field integrated over each part (its area times the value at its centroid).
+fn splat(
+    onto: &Onto,
+    pieces: &Pieces,
+    world: [DVec3; 3],
+    texel: [DVec2; 3],
+    size: u32,
+    sum: &mut [DVec3],
+    weight: &mut [f64],
+) {
+    let doubled = (world[1] - world[0]).cross(world[2] - world[0]);
+    let l2 = doubled.length_squared();
+    let lambda = |x: DVec3| {
+        let a = (world[2] - world[1]).cross(x - world[1]).dot(doubled) / l2;
+        let b = (world[0] - world[2]).cross(x - world[2]).dot(doubled) / l2;
+        [a, b, 1.0 - a - b]
+    };
+    // From texel space back to the world, through the triangle's barycentric coordinates.
+    let (e1, e2) = (texel[1] - texel[0], texel[2] - texel[0]);
+    let det = e1.perp_dot(e2);
+    if det == 0.0 {
+        return;
+    }
+    let to_world = |q: DVec2| {
+        let d = q - texel[0];
+        let (b, c) = (d.perp_dot(e2) / det, e1.perp_dot(d) / det);
+        world[0] * (1.0 - b - c) + world[1] * b + world[2] * c
+    };
+    let mut square = [DVec3::ZERO; 24];
+    let mut other = [DVec3::ZERO; 24];
+    for (piece, source) in pieces.iter() {
+        let q: Vec<DVec3> = piece
+            .iter()
+            .map(|&x| {
+                let l = lambda(x);
+                let p = texel[0] * l[0] + texel[1] * l[1] + texel[2] * l[2];
+                DVec3::new(p.x, p.y, 0.0)
+            })
+            .collect();
+        let (lo, hi) = q.iter().fold(
+            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+            |(lo, hi), &p| (lo.min(p), hi.max(p)),
+        );
+        let x0 = lo.x.floor().max(0.0) as u32;
+        let y0 = lo.y.floor().max(0.0) as u32;
+        let x1 = (hi.x.ceil().max(0.0) as u32).min(size);
+        let y1 = (hi.y.ceil().max(0.0) as u32).min(size);
+        for y in y0..y1 {
+            for x in x0..x1 {
+                let planes = [
+                    (DVec3::X, f64::from(x)),
+                    (-DVec3::X, -f64::from(x + 1)),
+                    (DVec3::Y, f64::from(y)),
+                    (-DVec3::Y, -f64::from(y + 1)),
+                ];
+                square[..q.len()].copy_from_slice(&q);
+                let mut n = q.len();
+                for (k, (axis, offset)) in planes.into_iter().enumerate() {
+                    let (from, to) = if k % 2 == 0 {
+                        (&square, &mut other)
+                    } else {
+                        (&other, &mut square)
+                    };
+                    if n == 0 || 2 * n > to.len() {
+                        n = 0;
+                        break;
+                    }
+                    n = radiosity_geom::clip_convex(
+                        &from[..n],
+                        &mut to[..],
+                        |p| p.dot(axis) - offset,
+                        |d| d >= 0.0,
+                    );
+                }
+                // Four clips alternate square → other → square → other → square.
+                if n == 0 {
+                    continue;
+                }
+                let part = &square[..n];
+                let area: f64 = radiosity_geom::fan_areas(part).sum();
+                if area <= 0.0 {
+                    continue;
+                }
+                let centre = radiosity_geom::area_centroid(part.iter().copied());
+                let (radiance, _) = onto.value_at(source, to_world(DVec2::new(centre.x, centre.y)));
+                let i = (y * size + x) as usize;
+                sum[i] += radiance * area;
+                weight[i] += area;
+            }
+        }
+    }
+}
+
+/// Texel means, and texels no surface covers filled with the mean of their covered (or already
+/// filled) neighbours, ring by ring, [`PADDING`] + 1 rings deep; the rest stay black.
+fn dilate(sum: &[DVec3], weight: &[f64], size: u32) -> Vec<Vec3> {
+    let n = size as usize;
+    let mut value: Vec<DVec3> = sum
+        .iter()
+        .zip(weight)
+        .map(|(&s, &w)| if w > 0.0 { s / w } else { DVec3::ZERO })
+        .collect();
+    let mut filled: Vec<bool> = weight.iter().map(|&w| w > 0.0).collect();
+    for _ in 0..=PADDING {
+        let mut next = value.clone();
+        let mut next_filled = filled.clone();
+        for y in 0..n {
+            for x in 0..n {
+                let i = y * n + x;
+                if filled[i] {
+                    continue;
+                }
+                let (mut s, mut k) = (DVec3::ZERO, 0u32);
+                for (dx, dy) in [
+                    (-1i64, -1i64),
+                    (0, -1),
+                    (1, -1),
+                    (-1, 0),
+                    (1, 0),
+                    (-1, 1),
+                    (0, 1),
+                    (1, 1),
+                ] {
+                    let (xx, yy) = (x as i64 + dx, y as i64 + dy);
+                    if xx < 0 || yy < 0 || xx >= n as i64 || yy >= n as i64 {
+                        continue;
+                    }
+                    let j = yy as usize * n + xx as usize;
+                    if filled[j] {
+                        s += value[j];
+                        k += 1;
+                    }
+                }
+                if k > 0 {
+                    next[i] = s / f64::from(k);
+                    next_filled[i] = true;
+                }
+            }
+        }
+        value = next;
+        filled = next_filled;
+    }
+    value.iter().map(|v| v.as_vec3()).collect()
+}

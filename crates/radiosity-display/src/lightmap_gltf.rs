@@ -1,0 +1,147 @@
+//! A lightmapped `.glb`: the scene's own polygons (one node per object, one primitive per
+//! material, vertices split where lightmap charts meet), `TEXCOORD_1` into the atlas, and the
+//! atlas as an 8-bit sRGB PNG (radiance × exposure) that every material shows unlit through
+//! `TEXCOORD_1`.
+
+use glam::Vec3;
+use radiosity_scene::MaterialId;
+use serde_json::{Value, json};
+
+use crate::bake::{Exposure, srgb_u8};
+use crate::error::Result;
+use crate::glb::Packer;
+use crate::lightmap::Lightmap;
+use crate::onto_gltf::{GltfBake, OntoObject};
+use crate::solution::Solution;
+
+impl Solution<'_> {
+    /// `lightmap` (made by [`Solution::lightmap`] from this solution) as a glTF document.
+    pub fn bake_lightmap(&self, lightmap: &Lightmap, exposure: Exposure) -> Result<GltfBake> {
+        let scale = exposure.scale(|| self.bake().auto_exposure());
+        let mut packer = Packer {
+            bin: Vec::new(),
+            views: Vec::new(),
+            accessors: Vec::new(),
+        };
+        let atlas = &lightmap.atlas;
+        let bytes: Vec<u8> = atlas
+            .pixels()
+            .iter()
+            .flat_map(|l| {
+                (*l * scale)
+                    .clamp(Vec3::ZERO, Vec3::ONE)
+                    .to_array()
+                    .map(srgb_u8)
+            })
+            .collect();
+        let mut png = Vec::new();
+        ::image::ImageEncoder::write_image(
+            ::image::codecs::png::PngEncoder::new(&mut png),
+            &bytes,
+            atlas.width(),
+            atlas.height(),
+            ::image::ExtendedColorType::Rgb8,
+        )
+        .expect("encoding a PNG in memory does not fail");
+        let image_view = packer.view(&png, None);
+        let mut materials: Vec<(MaterialId, Value)> = Vec::new();
+        let (mut nodes, mut meshes, mut objects) = (Vec::new(), Vec::new(), Vec::new());
+        for object in &lightmap.objects {
+            let mut primitives = Vec::new();
+            let (mut vertices, mut triangles) = (0, 0);
+            for p in object.primitives.iter().filter(|p| !p.triangles.is_empty()) {
+                vertices += p.positions.len();
+                triangles += p.triangles.len();
+                let position = packer.vec3s(&p.positions);
+                let (lo, hi) = p.positions.iter().fold(
+                    (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+                    |(lo, hi), &v| (lo.min(v), hi.max(v)),
+                );
+                packer.accessors[position]["min"] = json!(lo.to_array());
+                packer.accessors[position]["max"] = json!(hi.to_array());
+                let mut attributes = json!({"POSITION": position});
+                if let Some(normals) = &p.normals {
+                    let unit: Vec<Vec3> = normals.iter().map(|n| n.normalize_or(Vec3::Y)).collect();
+                    attributes["NORMAL"] = json!(packer.vec3s(&unit));
+                }
+                let lightmap_uvs = packer.vec2s(&p.lightmap_uvs);
+                // glTF numbers texture coordinate sets from 0: without coordinates of its own,
+                // the input's first set is the lightmap's too.
+                attributes["TEXCOORD_0"] = match &p.uvs {
+                    Some(uvs) => json!(packer.vec2s(uvs)),
+                    None => json!(lightmap_uvs),
+                };
+                attributes["TEXCOORD_1"] = json!(lightmap_uvs);
+                let indices = packer.indices(&p.triangles);
+                let material = match materials.iter().position(|(m, _)| *m == p.material) {
+                    Some(k) => k,
+                    None => {
+                        let m = self.scene().material(p.material);
+                        materials.push((
+                            p.material,
+                            json!({
+                                "name": m.name,
+                                "pbrMetallicRoughness": {
+                                    "baseColorFactor": [1.0, 1.0, 1.0, 1.0],
+                                    "baseColorTexture": {"index": 0, "texCoord": 1},
+                                    "metallicFactor": 0.0,
+                                    "roughnessFactor": 1.0
+                                },
+                                "doubleSided": m.two_sided,
+                                "extensions": {"KHR_materials_unlit": {}}
+                            }),
+                        ));
+                        materials.len() - 1
+                    }
+                };
+                primitives.push(json!({
+                    "attributes": attributes,
+                    "indices": indices,
+                    "material": material,
+                    "mode": 4
+                }));
+            }
+            if primitives.is_empty() {
+                continue;
+            }
+            meshes.push(json!({"name": object.name, "primitives": primitives}));
+            nodes.push(json!({"name": object.name, "mesh": meshes.len() - 1}));
+            objects.push(OntoObject {
+                name: object.name.clone(),
+                vertices,
+                triangles,
+                relative_rms: f64::NAN,
+                coverage: 1.0,
+            });
+        }
+        packer.align();
+        let mut document = json!({
+            "asset": {"version": "2.0", "generator": concat!("radiosity ", env!("CARGO_PKG_VERSION"))},
+            "extensionsUsed": ["KHR_materials_unlit"],
+            "scene": 0,
+            "scenes": [{"name": "bake", "nodes": (0..nodes.len()).collect::<Vec<_>>()}],
+            "images": [{"bufferView": image_view, "mimeType": "image/png", "name": "lightmap"}],
+            "samplers": [{"magFilter": 9729, "minFilter": 9729, "wrapS": 33071, "wrapT": 33071}],
+            "textures": [{"source": 0, "sampler": 0, "name": "lightmap"}],
+            "buffers": [{"byteLength": packer.bin.len()}],
+            "extras": {"radiosity": {
+                "exposure_scale": scale,
+                "lightmap": "TEXCOORD_1 reads the atlas: linear outgoing radiance times exposure_scale, clamped to [0, 1], sRGB encoded",
+                "texels_per_unit": lightmap.texels_per_unit,
+                "charts": lightmap.n_charts
+            }}
+        });
+        for (key, list) in [
+            ("nodes", nodes),
+            ("meshes", meshes),
+            ("materials", materials.into_iter().map(|(_, m)| m).collect()),
+            ("accessors", std::mem::take(&mut packer.accessors)),
+            ("bufferViews", std::mem::take(&mut packer.views)),
+        ] {
+            if !list.is_empty() {
+                document[key] = Value::Array(list);
+            }
+        }
+        Ok(GltfBake::new(document, packer.bin, objects))
+    }
+}

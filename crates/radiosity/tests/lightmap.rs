@@ -1,0 +1,195 @@
+//! Lightmaps (`bake --lightmap SIZE`) read back as a viewer reads them, bilinearly through the
+//! lightmap coordinates: per-object means against the element solution, and across the
+//! Cornell box's block edges (where every face is a chart of its own) no jump the solution
+//! does not have; the files (EXR atlas, glb with `TEXCOORD_1`) as written.
+
+mod support;
+
+use glam::{DVec3, Vec2, Vec3};
+use radiosity::Session;
+use radiosity::display::{Exposure, InputMesh, Lightmap, LightmappedPrimitive};
+use radiosity::scene::Scene;
+
+/// Bilinear lookup in the atlas at `uv` (glTF's convention), texel centres at half-integers,
+/// clamped at the border, as a viewer's linear sampler with clamp-to-edge reads it.
+fn bilinear(lightmap: &Lightmap, uv: Vec2) -> Vec3 {
+    let atlas = &lightmap.atlas;
+    let (w, h) = (atlas.width() as i64, atlas.height() as i64);
+    let (x, y) = (uv.x * w as f32 - 0.5, uv.y * h as f32 - 0.5);
+    let (x0, y0) = (x.floor(), y.floor());
+    let (fx, fy) = (x - x0, y - y0);
+    let at = |i: i64, j: i64| atlas.pixel(i.clamp(0, w - 1) as u32, j.clamp(0, h - 1) as u32);
+    let (i, j) = (x0 as i64, y0 as i64);
+    (at(i, j) * (1.0 - fx) + at(i + 1, j) * fx) * (1.0 - fy)
+        + (at(i, j + 1) * (1.0 - fx) + at(i + 1, j + 1) * fx) * fy
+}
+
+fn cornell() -> (Session, InputMesh) {
+    let scene = Scene::load(support::scene_path("cornell_box.json")).unwrap();
+    let input = InputMesh::from_scene(&scene);
+    let mut session = Session::builder(scene).build().unwrap();
+    session.solve().unwrap();
+    (session, input)
+}
+
+/// The lightmap's mean over a triangle: uniform points (centroids of a regular split's upright
+/// sub-triangles) looked up bilinearly.
+fn triangle_mean(lightmap: &Lightmap, p: &LightmappedPrimitive, t: [u32; 3]) -> (DVec3, f64) {
+    const N: usize = 128;
+    let [a, b, c] = t.map(|i| p.positions[i as usize].as_dvec3());
+    let area = 0.5 * (b - a).cross(c - a).length();
+    let uv = t.map(|i| p.lightmap_uvs[i as usize]);
+    let mut sum = DVec3::ZERO;
+    let mut n = 0;
+    for u in 0..N {
+        for v in 0..N - u {
+            let (s, r) = (
+                (u as f32 + 1.0 / 3.0) / N as f32,
+                (v as f32 + 1.0 / 3.0) / N as f32,
+            );
+            let q = uv[0] * (1.0 - s - r) + uv[1] * s + uv[2] * r;
+            sum += bilinear(lightmap, q).as_dvec3();
+            n += 1;
+        }
+    }
+    (sum / n as f64, area)
+}
+
+/// Per object, the lightmap's area mean (read bilinearly) is the element solution's within 1%;
+/// the EXR holds the atlas; the glb carries `TEXCOORD_1` and the atlas.
+#[test]
+fn lightmap_means_are_the_solutions_and_the_files_hold_them() {
+    let (mut session, input) = cornell();
+    let lightmap = session.solution().lightmap(&input, 512).unwrap();
+    let report = session.report();
+    for object in &lightmap.objects {
+        let (mut sum, mut area) = (DVec3::ZERO, 0.0);
+        for p in &object.primitives {
+            for t in &p.triangles {
+                let (m, a) = triangle_mean(&lightmap, p, *t);
+                sum += m * a;
+                area += a;
+            }
+        }
+        let mean = sum / area;
+        let ours = report
+            .objects
+            .iter()
+            .find(|o| o.name == object.name)
+            .unwrap()
+            .radiance;
+        let e = ((mean - ours).abs() / ours.abs().max(DVec3::splat(1e-12))).max_element();
+        eprintln!(
+            "{}: lightmap {mean} vs {ours}: {:.3}%",
+            object.name,
+            100.0 * e
+        );
+        assert!(e < 0.01, "{}: {mean} vs {ours}", object.name);
+    }
+    let dir = support::write_files("lightmap_files", &[]);
+    let (glb, exr) = (dir.join("cornell.glb"), dir.join("cornell_lightmap.exr"));
+    let written = session
+        .save_lightmap(&glb, &[exr.as_path()], &input, 512, Exposure::Auto)
+        .unwrap();
+    assert_eq!(written.atlas, lightmap.atlas);
+    let read = support::reference::read_exr(&exr);
+    assert_eq!((read.width, read.height), (512, 512));
+    assert!(
+        read.pixels
+            .iter()
+            .zip(lightmap.atlas.pixels())
+            .all(|(a, b)| (*a - *b).abs().max_element() <= 1e-3 * b.max_element().max(1e-3))
+    );
+    let (document, _, images) = gltf::import(&glb).unwrap();
+    assert_eq!((images[0].width, images[0].height), (512, 512));
+    for mesh in document.meshes() {
+        for primitive in mesh.primitives() {
+            assert!(primitive.get(&gltf::Semantic::TexCoords(1)).is_some());
+            let texture = primitive
+                .material()
+                .pbr_metallic_roughness()
+                .base_color_texture()
+                .unwrap();
+            assert_eq!(texture.tex_coord(), 1);
+            assert!(primitive.material().unlit());
+        }
+    }
+}
+
+/// Across every edge where two charts meet on the Cornell box's blocks (each face is its own
+/// chart), the lightmap read a quarter texel to either side jumps by no more than the solution
+/// does at the same two points, beyond what a texel's averaging moves a value (1% of the
+/// brighter side): the gutters hold each chart's own light.
+#[test]
+fn chart_seams_jump_no_more_than_the_solution() {
+    let (session, input) = cornell();
+    let solution = session.solution();
+    let lightmap = solution.lightmap(&input, 512).unwrap();
+    let delta = 0.25 / lightmap.texels_per_unit as f32;
+    let mut seams = 0;
+    let mut worst = 0.0f32;
+    for (k, object) in lightmap.objects.iter().enumerate() {
+        if !object.name.ends_with("block") {
+            continue;
+        }
+        let onto = solution.onto(k);
+        let p = &object.primitives[0];
+        let key = |v: Vec3| v.to_array().map(f32::to_bits);
+        for (a, ta) in p.triangles.iter().enumerate() {
+            for tb in p.triangles.iter().skip(a + 1) {
+                for ea in 0..3 {
+                    let (pa, qa) = (ta[ea], ta[(ea + 1) % 3]);
+                    let shared = (0..3).any(|eb| {
+                        let (pb, qb) = (tb[eb], tb[(eb + 1) % 3]);
+                        key(p.positions[pa as usize]) == key(p.positions[qb as usize])
+                            && key(p.positions[qa as usize]) == key(p.positions[pb as usize])
+                    });
+                    if !shared {
+                        continue;
+                    }
+                    let side = |t: &[u32; 3]| {
+                        let c = t.map(|i| p.positions[i as usize]);
+                        let normal = (c[1] - c[0]).cross(c[2] - c[0]).normalize();
+                        let (e0, e1) = (p.positions[pa as usize], p.positions[qa as usize]);
+                        let mid = (e0 + e1) * 0.5;
+                        let inward = normal.cross(e1 - e0).normalize();
+                        let inward = if inward.dot((c[0] + c[1] + c[2]) / 3.0 - mid) < 0.0 {
+                            -inward
+                        } else {
+                            inward
+                        };
+                        let x = mid + inward * delta;
+                        // Barycentric coordinates of x in t, for its lightmap coordinates.
+                        let d = (c[1] - c[0]).cross(c[2] - c[0]);
+                        let l2 = d.length_squared();
+                        let u = (c[2] - c[1]).cross(x - c[1]).dot(d) / l2;
+                        let v = (c[0] - c[2]).cross(x - c[2]).dot(d) / l2;
+                        let uv = t.map(|i| p.lightmap_uvs[i as usize]);
+                        let q = uv[0] * u + uv[1] * v + uv[2] * (1.0 - u - v);
+                        (
+                            bilinear(&lightmap, q),
+                            onto.radiance_at(x, normal).expect("on the surface"),
+                        )
+                    };
+                    let (map_a, sol_a) = side(ta);
+                    let (map_b, sol_b) = side(tb);
+                    let map_jump = (map_a - map_b).abs().max_element();
+                    let sol_jump = (sol_a - sol_b).abs().max_element();
+                    let level = sol_a.max(sol_b).max_element();
+                    worst = worst.max((map_jump - sol_jump) / level);
+                    assert!(
+                        map_jump <= sol_jump + 0.01 * level,
+                        "{}: lightmap jumps {map_jump} where the solution jumps {sol_jump} ({map_a} | {map_b} vs {sol_a} | {sol_b})",
+                        object.name
+                    );
+                    seams += 1;
+                }
+            }
+        }
+    }
+    eprintln!(
+        "{seams} seam points, worst excess jump {:.3}% of the level",
+        100.0 * worst
+    );
+    assert!(seams >= 16, "{seams}");
+}
