@@ -466,6 +466,17 @@ impl LightKind {
             LightKind::Directional { .. } | LightKind::Sky { .. } => None,
         }
     }
+
+    /// A sky's radiance and distribution, or `None` for any other light.
+    pub fn sky(&self) -> Option<(Rgb, SkyDistribution)> {
+        match *self {
+            LightKind::Sky {
+                radiance,
+                distribution,
+            } => Some((radiance, distribution)),
+            _ => None,
+        }
+    }
 }
 
 /// A point or spot light seen as a point source (see [`LightKind::point_source`]).

@@ -195,6 +195,11 @@ fn the_published_zdm2_is_turned_to_face_its_lights() {
             as_auto_committed += area;
         }
     }
+    eprintln!(
+        "zdm2: {:.4} of the area wound as the hand-reversed copy, {:.4} as that copy after auto",
+        as_committed / total,
+        as_auto_committed / total
+    );
     assert!(as_committed / total > 0.9, "{}", as_committed / total);
     assert!(
         as_auto_committed / total > 0.99,
@@ -288,4 +293,54 @@ fn the_published_zdm2_and_its_reverse_get_the_same_fronts() {
     let mut committed = Scene::load(&path).unwrap();
     committed.mesh.orientation = Orientation::Auto;
     assert_winding_independent(&committed, false, "zdm2");
+}
+
+/// `scenes/sky_room.json` (a closed room lit by a CIE overcast sky and the sun through a
+/// window, wound with its fronts inside) and copies lit by the sky alone and by the sun alone.
+/// The room's outside catches far more of the sky and sun than its inside, but sees nothing of
+/// the scene: `auto` keeps every front inside, turns a copy with every face reversed back to
+/// the shipped winding, and `as-given` warns of light on backs only for that copy.
+#[test]
+fn a_room_lit_through_its_window_keeps_its_fronts_inside() {
+    let shipped = Scene::load(support::scene_path("sky_room.json")).unwrap();
+    let (want, as_given) = bake(shipped.clone(), |b| b.orientation(Orientation::AsGiven));
+    assert!(
+        as_given.back_light.fraction < 0.01,
+        "{:?}",
+        as_given.back_light
+    );
+    let (got, report) = bake(shipped.clone(), |b| b);
+    assert_eq!(report.faces_flipped(), 0, "{report:?}");
+    assert_eq!(got, want, "auto bakes the room as as-given does");
+
+    let lights = shipped.lights.clone();
+    for (what, keep) in [
+        (
+            "sky and sun",
+            &(|_: &Light| true) as &dyn Fn(&Light) -> bool,
+        ),
+        ("sky alone", &|l: &Light| l.name == "sky"),
+        ("sun alone", &|l: &Light| l.name == "sun"),
+    ] {
+        let mut scene = shipped.clone();
+        scene.lights = lights.iter().filter(|l| keep(l)).cloned().collect();
+        let mut auto = scene.clone();
+        let report = orient(&mut auto).unwrap();
+        assert_eq!(report.faces_flipped(), 0, "{what}: {report:?}");
+        let mut given = scene.clone();
+        given.mesh.orientation = Orientation::AsGiven;
+        let report = orient(&mut given).unwrap();
+        assert!(report.back_light.fraction < 0.01, "{what}: {report:?}");
+
+        let inside_out = reversed(scene.clone(), |_| true);
+        let mut given = inside_out.clone();
+        given.mesh.orientation = Orientation::AsGiven;
+        let report = orient(&mut given).unwrap();
+        assert!(report.back_light.is_most(), "{what}: {report:?}");
+        let mut auto = inside_out;
+        let report = orient(&mut auto).unwrap();
+        assert_eq!(report.faces_flipped(), scene.n_polygons(), "{what}");
+        assert_eq!(auto.objects, scene.objects, "{what}: turned back");
+        assert!(report.back_light.fraction < 0.01, "{what}: {report:?}");
+    }
 }

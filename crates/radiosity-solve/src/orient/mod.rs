@@ -11,10 +11,11 @@
 //!    link nothing) form components; a component wound against a neighbour along at least
 //!    half of its boundary joins it, turned. The result is the connected pieces of one-sided
 //!    faces, each turned to agree with the larger part (by area) of its piece.
-//! 2. **Side** (`sides.rs`): each piece keeps its winding or is turned round as a whole, by the
+//! 2. **Side** (`sides/`): each piece keeps its winding or is turned round as a whole, by the
 //!    evidence of rays cast from points on its faces to both sides: the file's vertex normals
-//!    where they agree strongly with one winding; else the point, spot and directional lights
-//!    and emitting surfaces' fronts each side sees; else, for a piece that emits, the side
+//!    where they agree strongly with one winding; else the light from point, spot and
+//!    directional lights, skies and emitting surfaces' fronts each side passes on to the scene
+//!    (weighted by how much of the scene that side sees); else, for a piece that emits, the side
 //!    whose rays meet other geometry rather than escaping, and for one that does not, the side
 //!    whose rays meet the fronts of pieces already decided. A piece no evidence decides
 //!    clearly takes the side its weaker evidence favours, else the side facing the centre of
@@ -28,6 +29,7 @@
 //! object, and how much of the light the surfaces' backs would catch ([`BackLight`]).
 
 mod backs;
+mod outlook;
 mod pieces;
 mod sides;
 
@@ -355,7 +357,7 @@ pub(crate) fn cosine_direction(n: Vec3, u: f32, v: f32) -> Vec3 {
 #[cfg(test)]
 mod tests {
     use glam::{Vec3, vec3};
-    use radiosity_scene::{Light, Material, Orientation, Scene, SceneBuilder};
+    use radiosity_scene::{Light, Material, Orientation, Scene, SceneBuilder, SkyDistribution};
 
     use super::{Faces, orient, pieces::Pieces};
 
@@ -455,5 +457,66 @@ mod tests {
         assert_eq!(report.faces_flipped(), 0);
         let mut scene = shipped.clone();
         assert_eq!(orient(&mut scene).unwrap().faces_flipped(), 0);
+    }
+
+    /// A closed box (the unit cube, fronts outside) under a CIE overcast sky, alone or above a
+    /// ground (fronts up) with the sun beside the sky; every face wound the other way when
+    /// `inside_out`.
+    fn box_outdoors(ground: bool, inside_out: bool) -> Scene {
+        let mut b = SceneBuilder::new("outdoors");
+        let grey = b.material(Material::diffuse("grey", Vec3::splat(0.5)));
+        let mut faces: Vec<(&str, [Vec3; 4])> = cube_faces(Vec3::ZERO, 1.0)
+            .into_iter()
+            .map(|f| ("box", f))
+            .collect();
+        if ground {
+            let (lo, hi) = (-4.0, 5.0);
+            let quad = [
+                vec3(lo, -0.25, lo),
+                vec3(lo, -0.25, hi),
+                vec3(hi, -0.25, hi),
+                vec3(hi, -0.25, lo),
+            ];
+            faces.push(("ground", quad));
+        }
+        for (name, mut face) in faces {
+            if inside_out {
+                face.reverse();
+            }
+            b.polygon(name, &face, grey).unwrap();
+        }
+        b.light(Light::sky("sky", Vec3::ONE, SkyDistribution::CieOvercast))
+            .unwrap();
+        if ground {
+            b.light(Light::directional(
+                "sun",
+                vec3(0.35, -0.6, 0.72),
+                Vec3::splat(2.0),
+            ))
+            .unwrap();
+        }
+        b.build().unwrap()
+    }
+
+    #[test]
+    fn a_box_under_the_sky_keeps_its_fronts_outside_and_its_reverse_is_turned_back() {
+        for ground in [false, true] {
+            let shipped = box_outdoors(ground, false);
+            let mut scene = shipped.clone();
+            let report = orient(&mut scene).unwrap();
+            assert_eq!(report.faces_flipped(), 0, "ground {ground}: {report:?}");
+            assert!(report.back_light.fraction < 1e-3, "{report:?}");
+
+            let mut scene = box_outdoors(ground, true);
+            let report = orient(&mut scene).unwrap();
+            assert_eq!(
+                scene.objects, shipped.objects,
+                "ground {ground}: {report:?}"
+            );
+            let mut scene = box_outdoors(ground, true);
+            scene.mesh.orientation = Orientation::AsGiven;
+            let report = orient(&mut scene).unwrap();
+            assert!(report.back_light.is_most(), "ground {ground}: {report:?}");
+        }
     }
 }

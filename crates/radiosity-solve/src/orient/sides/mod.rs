@@ -4,35 +4,44 @@
 //! Evidence, in order, the first that speaks deciding:
 //! 1. the file's vertex normals, where they cover most of the piece and agree with one
 //!    winding on nearly all of it;
-//! 2. direct light each side receives (luminance-weighted irradiance) from point, spot and
-//!    directional lights and from emitting surfaces' fronts; pieces that emit are decided
-//!    first, without other emitters, so that the others see their final fronts;
+//! 2. direct light each side passes on to the scene: the luminance-weighted irradiance from
+//!    point, spot and directional lights, skies and emitting surfaces' fronts, times the share
+//!    of that side's view the scene fills (see [`super::outlook`]). The outside of a room or
+//!    a level sees nothing, so the sun and sky on it, however strong, do not outvote the light
+//!    through its windows; a lone object in the open sees nothing from either side and is
+//!    left to the later stages. Pieces that emit are decided first, without other emitters,
+//!    so that the others see their final fronts;
 //! 3. for an emitting piece that sees no light: the side whose rays meet other pieces (a hit
 //!    on the piece itself is neither side's: the inside of a closed block sees only itself,
 //!    the outside of a closed level sees nothing); a hit closer than a hundredth of the scene
 //!    counts in proportion to its distance, so that a panel mounted on a ceiling faces away
 //!    from it;
-//! 4. for any other piece that sees no light: the side whose rays meet the fronts of pieces
-//!    already decided, in rounds (a consistently wound scene shows fronts to fronts).
+//! 4. for any other piece that passes no light on: the side whose rays meet the fronts of
+//!    pieces already decided, in rounds (a consistently wound scene shows fronts to fronts;
+//!    the jamb of a window, lit only on its outside, faces the room it sees).
 //!
 //! Normals, light and fronts decide only when one side's evidence is clearly stronger; an
 //! emitting piece's geometry decides whenever its sides differ at all. A piece that none
 //! decides (evidence weak, or exactly the same on both sides) takes, at the end, the side
-//! favoured by the first of these that differs at all: the direct light, the decided fronts
-//! seen, the geometry met rather than escaping, facing the centre of the scene's bounds, and
+//! favoured by the first of these that differs at all: the direct light passed on, the decided
+//! fronts seen, the direct light received (a lone object in the open faces its light), the
+//! geometry met rather than escaping, facing the centre of the scene's bounds, and
 //! last the winding its first face has in canonical order. None of these reads the winding
 //! the piece was given, and every ray is drawn from the faces' canonical order: a copy of the
 //! scene with every face reversed ends with the same fronts.
 
+mod direct;
+
 use glam::Vec3;
 use radiosity_formfactor::Visibility;
-use radiosity_geom::luminance;
-use radiosity_scene::{LightKind, Scene};
+use radiosity_scene::Scene;
 use rayon::prelude::*;
 
+use direct::{EmitterPoint, emitter_pool, is_emitter};
+
+use super::outlook::{Looker, Outlook, Skies};
 use super::pieces::{NONE, Pieces};
 use super::{Faces, cosine_direction, point_in_face, unit_random};
-use crate::lights::spot_falloff;
 
 /// Most sample points on one piece.
 const MAX_SAMPLES: usize = 64;
@@ -46,6 +55,8 @@ const EMITTER_PICKS: usize = 8;
 const EMITTER_POOL: usize = 1024;
 /// Geometry rays per sample point and side.
 const GEOMETRY_RAYS: usize = 4;
+/// Rays per sample point and side that measure its outlook (the scene it sees, the sky).
+const OUTLOOK_RAYS: usize = 4;
 /// One side's light must exceed the other's by this factor to decide.
 const LIGHT_CLEAR: f64 = 4.0;
 /// One side's hits on decided fronts must exceed the other's by this factor to decide.
@@ -67,18 +78,6 @@ pub(crate) struct Sides {
     pub(crate) rays: u64,
 }
 
-/// A point on an emitting surface: position, unit front normal (as the piece stands), the
-/// face it lies on, whether that face is two-sided, and its share of the emitters' luminous
-/// power (radiance × area).
-#[derive(Clone, Copy, Debug)]
-struct EmitterPoint {
-    q: Vec3,
-    n: Vec3,
-    face: u32,
-    two_sided: bool,
-    weight: f32,
-}
-
 /// What every piece's decision reads.
 struct Context<'a> {
     scene: &'a Scene,
@@ -92,6 +91,8 @@ struct Context<'a> {
     /// The centre of the scene's bounds.
     centre: Vec3,
     emitters: Vec<EmitterPoint>,
+    /// Rays that measure the sides' outlooks.
+    looker: Looker<'a>,
     /// Per piece: whether it has an emitting face.
     emits: Vec<bool>,
     epsilon: f32,
@@ -133,6 +134,11 @@ pub(crate) fn choose(
         pieces,
         visibility,
         emitters: Vec::new(),
+        looker: Looker {
+            visibility,
+            skies: Skies::of(scene),
+            reach: 4.0 * diagonal,
+        },
         normals,
         canonical_now,
         centre: (lo + hi) * 0.5,
@@ -144,8 +150,9 @@ pub(crate) fn choose(
     ctx.emitters = emitter_pool(&ctx);
     let n = pieces.len();
     let mut decided: Vec<Option<bool>> = vec![None; n];
-    // Per piece: the direct light on its front and back, from the last stage that measured it.
-    let mut light = vec![[0.0f64; 2]; n];
+    // Per piece: the direct light its front and back pass on to the scene, and receive, from
+    // the last stage that measured them.
+    let mut light = vec![[[0.0f64; 2]; 2]; n];
     let mut rays = 0;
     let stages = [
         (
@@ -204,52 +211,13 @@ pub(crate) fn choose(
     Sides { flip, rays }
 }
 
-/// Whether face `f` emits.
-fn is_emitter(scene: &Scene, faces: &Faces, f: usize) -> bool {
-    let polygon = faces.polygon(scene, f);
-    scene.material(polygon.material).emission.max_element() > 0.0
-}
-
-/// Points over every emitting face, by area times luminance of its emission, stratified.
-fn emitter_pool(ctx: &Context<'_>) -> Vec<EmitterPoint> {
-    let (scene, faces) = (ctx.scene, ctx.faces);
-    let mut cdf = Vec::new();
-    let mut ids = Vec::new();
-    let mut total = 0.0f64;
-    for f in 0..faces.len() {
-        if is_emitter(scene, faces, f) {
-            let l = luminance(scene.material(faces.polygon(scene, f).material).emission);
-            total += f64::from(l) * f64::from(faces.areas[f]);
-            cdf.push(total);
-            ids.push(f);
-        }
-    }
-    if ids.is_empty() || total <= 0.0 {
-        return Vec::new();
-    }
-    let weight = (total / EMITTER_POOL as f64) as f32;
-    (0..EMITTER_POOL)
-        .map(|i| {
-            let u = (i as f64 + f64::from(unit_random(1, i as u64, 0))) / EMITTER_POOL as f64;
-            let k = cdf.partition_point(|&c| c < u * total).min(ids.len() - 1);
-            let f = ids[k];
-            EmitterPoint {
-                q: point_in_face(faces, f, 2, i as u64),
-                n: ctx.normals[f],
-                face: f as u32,
-                two_sided: faces.two_sided[f],
-                weight,
-            }
-        })
-        .collect()
-}
-
 /// A stage's verdict on one piece.
 struct Verdict {
     /// Whether the piece turns, or `None` if the stage's evidence is not clear.
     turn: Option<bool>,
-    /// The direct light on its front and back, at a stage that measures it.
-    light: Option<[f64; 2]>,
+    /// The direct light its front and back pass on to the scene, and receive, at a stage
+    /// that measures them.
+    light: Option<[[f64; 2]; 2]>,
     /// Rays cast.
     rays: u64,
 }
@@ -280,8 +248,15 @@ struct Sample {
 
 impl Context<'_> {
     /// Piece `p`'s verdict at `stage`; `decided` holds the verdicts so far and `light` the
-    /// direct light the piece's front and back received at the last stage that measured it.
-    fn decide(&self, p: usize, stage: Stage, decided: &[Option<bool>], light: [f64; 2]) -> Verdict {
+    /// direct light the piece's front and back passed on and received at the last stage that
+    /// measured them.
+    fn decide(
+        &self,
+        p: usize,
+        stage: Stage,
+        decided: &[Option<bool>],
+        [passed, received]: [[f64; 2]; 2],
+    ) -> Verdict {
         let first = stage
             == Stage::Lights {
                 other_emitters: false,
@@ -295,14 +270,22 @@ impl Context<'_> {
         }
         let samples = self.samples(p);
         let mut rays = 0;
-        // Per side (front, back): direct light, or the decided fronts and the geometry met.
-        let (mut seen, mut fronts, mut open) = ([0.0f64; 2], [0.0f64; 2], [0.0f64; 2]);
+        // Per side (front, back): direct light passed on and received, or the decided fronts
+        // and the geometry met.
+        let (mut on, mut seen) = ([0.0f64; 2], [0.0f64; 2]);
+        let (mut fronts, mut open) = ([0.0f64; 2], [0.0f64; 2]);
         for (i, s) in samples.iter().enumerate() {
             match stage {
                 Stage::Lights { other_emitters } => {
                     let l = self.light(p, s, i as u64, other_emitters, &mut rays);
+                    // Without a sky, a side that no light reaches needs no outlook.
+                    let sky = !self.looker.skies.is_empty();
+                    let need = [sky || l[0] > 0.0, sky || l[1] > 0.0];
+                    let outlook = self.outlooks(p, s, i as u64, need, &mut rays);
                     for side in 0..2 {
-                        seen[side] += l[side] * s.weight;
+                        let e = l[side] + outlook[side].sky;
+                        seen[side] += e * s.weight;
+                        on[side] += e * outlook[side].seen * s.weight;
                     }
                 }
                 Stage::Openness | Stage::Fronts | Stage::Last => {
@@ -315,16 +298,15 @@ impl Context<'_> {
             }
         }
         let turn = match stage {
-            Stage::Lights { .. } => clear(seen, LIGHT_CLEAR),
+            Stage::Lights { .. } => clear(on, LIGHT_CLEAR),
             Stage::Openness => self.tie_break(p, &[open]),
             Stage::Fronts => clear(fronts, GEOMETRY_CLEAR),
-            Stage::Last => {
-                clear(fronts, GEOMETRY_CLEAR).or_else(|| self.tie_break(p, &[light, fronts, open]))
-            }
+            Stage::Last => clear(fronts, GEOMETRY_CLEAR)
+                .or_else(|| self.tie_break(p, &[passed, fronts, received, open])),
         };
         Verdict {
             turn,
-            light: matches!(stage, Stage::Lights { .. }).then_some(seen),
+            light: matches!(stage, Stage::Lights { .. }).then_some([on, seen]),
             rays,
         }
     }
@@ -404,94 +386,34 @@ impl Context<'_> {
             .collect()
     }
 
-    /// Luminance-weighted irradiance on the front and the back of sample `s` on piece `p`.
-    fn light(
+    /// The outlook of each side (front, back) of sample `s` on piece `p` that is `need`ed
+    /// (else nothing), its rays drawn for the face's canonical side, whichever of the two it
+    /// is now.
+    fn outlooks(
         &self,
         p: usize,
         s: &Sample,
         i: u64,
-        other_emitters: bool,
+        need: [bool; 2],
         rays: &mut u64,
-    ) -> [f64; 2] {
+    ) -> [Outlook; 2] {
         let n = self.normals[s.face];
-        let mut sides = [0.0f64; 2];
-        for light in &self.scene.lights {
-            let (from_light, e) = match light.kind {
-                LightKind::Directional {
-                    direction,
-                    irradiance,
-                } => (-direction, luminance(irradiance)),
-                _ => {
-                    let Some(source) = light.kind.point_source() else {
-                        continue;
-                    };
-                    let d = source.position - s.p;
-                    let d2 = d.length_squared();
-                    let mut e = luminance(source.intensity) / d2.max(f32::MIN_POSITIVE);
-                    if let Some((axis, inner, outer)) = source.cone {
-                        let theta = axis.dot(-d / d2.sqrt()).clamp(-1.0, 1.0).acos();
-                        e *= spot_falloff(theta, inner, outer);
-                    }
-                    (d / d2.sqrt(), e)
-                }
-            };
-            let cos = from_light.dot(n);
-            if e <= 0.0 || cos == 0.0 || !from_light.is_finite() {
+        let canonical = self.canonical_now[s.face];
+        let canonical_n = if canonical { n } else { -n };
+        let mut sides = [Outlook::default(); 2];
+        for (k_side, side_n) in [canonical_n, -canonical_n].into_iter().enumerate() {
+            let side = k_side ^ usize::from(!canonical);
+            if !need[side] {
                 continue;
             }
-            let side_n = if cos > 0.0 { n } else { -n };
-            let from = s.p + side_n * self.epsilon;
-            let t_max = match light.kind {
-                LightKind::Directional { .. } => self.reach,
-                _ => light
-                    .kind
-                    .point_source()
-                    .map_or(0.0, |src| (src.position - from).length()),
-            };
-            *rays += 1;
-            if !self.visibility.is_occluded(from, from_light, t_max) {
-                sides[usize::from(cos < 0.0)] += f64::from(e * cos.abs());
-            }
-        }
-        if self.emitters.is_empty() {
-            return sides;
-        }
-        let scale = self.emitters.len() as f32 / EMITTER_PICKS as f32;
-        for k in 0..EMITTER_PICKS {
-            let pick = unit_random(5, (p as u64) << 8 | i, k as u64);
-            let e =
-                &self.emitters[(pick * self.emitters.len() as f32) as usize % self.emitters.len()];
-            if e.face as usize == s.face {
-                continue;
-            }
-            let own = self.pieces.piece_of[e.face as usize] == p as u32;
-            if !own && !other_emitters && !e.two_sided {
-                continue;
-            }
-            let d = e.q - s.p;
-            let d2 = d.length_squared();
-            let (cos_p, cos_q) = (d.dot(n), -d.dot(e.n));
-            if cos_p == 0.0 || cos_q == 0.0 || d2 <= 0.0 {
-                continue;
-            }
-            // The emitter's front must face the point: as it stands, or, in the point's own
-            // piece, as it would stand were the piece turned (the point's back).
-            let faces_point = e.two_sided
-                || if own {
-                    (cos_q > 0.0) == (cos_p > 0.0)
-                } else {
-                    cos_q > 0.0
-                };
-            if !faces_point {
-                continue;
-            }
-            let side_n = if cos_p > 0.0 { n } else { -n };
-            let side_q = if cos_q > 0.0 { e.n } else { -e.n };
-            *rays += 1;
-            if self.visibility.is_visible(s.p, side_n, e.q, side_q) {
-                let g = cos_p.abs() * cos_q.abs() / (d2 * d2);
-                sides[usize::from(cos_p < 0.0)] += f64::from(e.weight * scale * g);
-            }
+            let stream = (30 + k_side * OUTLOOK_RAYS) as u64;
+            sides[side] = self.looker.outlook(
+                s.p + side_n * self.epsilon,
+                side_n,
+                OUTLOOK_RAYS,
+                (stream, (p as u64) << 8 | i),
+                rays,
+            );
         }
         sides
     }
