@@ -43,8 +43,12 @@ pub struct BakeArgs {
     /// polygons that shows it through TEXCOORD_1.
     #[arg(long, value_name = "SIZE", value_parser = clap::value_parser!(u32).range(8..=16384))]
     pub lightmap: Option<u32>,
-    /// With --lightmap: also write the atlas tone mapped, as OUT's stem + `_lightmap.png`.
-    #[arg(long, requires = "lightmap")]
+    /// Or one lightmap per object at L texels per scene unit, each atlas as small as holds
+    /// it: OUT's stem + `_lightmap_` + the object's name + `.exr`.
+    #[arg(long, value_name = "L", value_parser = positive_f64, conflicts_with = "lightmap")]
+    pub lightmap_texel: Option<f64>,
+    /// With --lightmap or --lightmap-texel: also write each atlas tone mapped, as .png.
+    #[arg(long)]
     pub lightmap_png: bool,
     #[command(flatten)]
     pub solve: SolveArgs,

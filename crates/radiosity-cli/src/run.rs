@@ -6,7 +6,9 @@ use std::process::ExitCode;
 
 use anyhow::Context as _;
 use radiosity::Session;
-use radiosity::display::{BakeFormat, ImageFormat, InputMesh, OntoObject, RenderOptions};
+use radiosity::display::{
+    AtlasLayout, BakeFormat, ImageFormat, InputMesh, OntoObject, RenderOptions,
+};
 use radiosity::scene::{GltfAsset, Scene, SourceLocation};
 use radiosity::solve::{StepReport, StopReason};
 
@@ -17,8 +19,18 @@ use crate::{EXIT_INTERRUPTED, Failure, bad_input, failure};
 /// `radiosity bake`.
 pub fn bake(args: &BakeArgs) -> Result<ExitCode, Failure> {
     BakeFormat::from_path(&args.output).map_err(bad_input)?;
-    if let Some(size) = args.lightmap {
-        return bake_lightmap(args, size);
+    let layout = match (args.lightmap, args.lightmap_texel) {
+        (Some(size), _) => Some(AtlasLayout::Shared(size)),
+        (None, Some(density)) => Some(AtlasLayout::PerObject(density)),
+        (None, None) if args.lightmap_png => {
+            return Err(bad_input(anyhow::anyhow!(
+                "--lightmap-png needs --lightmap or --lightmap-texel"
+            )));
+        }
+        (None, None) => None,
+    };
+    if let Some(layout) = layout {
+        return bake_lightmap(args, layout);
     }
     if args.onto == Onto::Input {
         return bake_onto_input(args);
@@ -84,25 +96,14 @@ fn bake_onto_input(args: &BakeArgs) -> Result<ExitCode, Failure> {
     })
 }
 
-/// `radiosity bake --lightmap SIZE`: the atlas beside the output, and the output a .glb of
-/// the input's polygons that reads it.
-fn bake_lightmap(args: &BakeArgs, size: u32) -> Result<ExitCode, Failure> {
+/// `radiosity bake --lightmap SIZE` or `--lightmap-texel L`: the atlases beside the output,
+/// and the output a .glb of the input's polygons that reads them.
+fn bake_lightmap(args: &BakeArgs, layout: AtlasLayout) -> Result<ExitCode, Failure> {
     if BakeFormat::from_path(&args.output).ok() != Some(BakeFormat::Glb) {
         return Err(bad_input(anyhow::anyhow!(
             "{}: --lightmap writes a .glb",
             args.output.display()
         )));
-    }
-    let stem = args
-        .output
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let exr = args.output.with_file_name(format!("{stem}_lightmap.exr"));
-    let png = args.output.with_file_name(format!("{stem}_lightmap.png"));
-    let mut atlas = vec![exr.as_path()];
-    if args.lightmap_png {
-        atlas.push(png.as_path());
     }
     start_workers(&args.solve)?;
     rayon::scope(|_| {
@@ -113,18 +114,26 @@ fn bake_lightmap(args: &BakeArgs, size: u32) -> Result<ExitCode, Failure> {
         let written = session
             .save_lightmap(
                 &args.output,
-                &atlas,
                 &input,
-                size,
+                layout,
                 args.onto_options().exposure,
+                args.lightmap_png,
             )
             .context("cannot write the lightmap");
-        if let (Ok(lightmap), false) = (&written, args.solve.quiet) {
+        if let (Ok((lightmap, files)), false) = (&written, args.solve.quiet) {
+            let charts: usize = lightmap.atlases.iter().map(|a| a.n_charts).sum();
+            let texels: u64 = lightmap
+                .atlases
+                .iter()
+                .map(|a| u64::from(a.image.width()) * u64::from(a.image.height()))
+                .sum();
             eprintln!(
-                "lightmap: {} charts in {size} x {size} texels, {:.3} texels per unit, in {}",
-                lightmap.n_charts,
-                lightmap.texels_per_unit,
-                exr.display()
+                "lightmap: {charts} charts in {} atlas(es) of {texels} texels in all, {:.3} texels per unit (first atlas), in {}",
+                lightmap.atlases.len(),
+                lightmap.atlases.first().map_or(0.0, |a| a.texels_per_unit),
+                files
+                    .first()
+                    .map_or(String::new(), |f| f.display().to_string())
             );
         }
         finish(

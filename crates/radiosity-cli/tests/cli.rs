@@ -132,6 +132,25 @@ fn a_gltf_scene_is_described_and_baked_to_gltf() {
         let atlas = image::open(lit_dir.join(name)).unwrap();
         assert_eq!((atlas.width(), atlas.height()), (256, 256), "{name}");
     }
+    // One atlas per object at a density: the Cornell box's eight objects, eight atlases.
+    let per = lit_dir.join("per.glb");
+    let o = radiosity(&[
+        "bake",
+        scene,
+        "-o",
+        s(&per),
+        "--lightmap-texel",
+        "0.1",
+        "--elements",
+        "300",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for name in ["per_lightmap_floor.exr", "per_lightmap_tall_block.exr"] {
+        assert!(lit_dir.join(name).exists(), "{name}");
+    }
+    let (per_doc, _, per_images) = gltf::import(&per).unwrap();
+    assert_eq!((per_doc.nodes().count(), per_images.len()), (8, 8));
     let (doc, _, _) = gltf::import(&lit).unwrap();
     assert!(
         doc.meshes()
@@ -567,6 +586,27 @@ fn bad_flags_exit_2_naming_the_value() {
                 "4",
             ],
             "'4'",
+        ),
+        (
+            vec![
+                "bake",
+                "scenes/furnace.json",
+                "-o",
+                s(&glb),
+                "--lightmap-png",
+            ],
+            "--lightmap-png needs --lightmap or --lightmap-texel",
+        ),
+        (
+            vec![
+                "bake",
+                "scenes/furnace.json",
+                "-o",
+                s(&glb),
+                "--lightmap-texel",
+                "-2",
+            ],
+            "'-2'",
         ),
     ] {
         cases.push((args, needle.to_owned()));

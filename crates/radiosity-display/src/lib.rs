@@ -71,7 +71,8 @@ pub use bake::{Bake, BakeFormat, BakeOptions, BakedObject, Exposure, srgb_encode
 pub use error::{Error, Result};
 pub use image_io::{Image, ImageFormat, ImageOptions, Tonemap, luminance};
 pub use lightmap::{
-    Lightmap, LightmappedObject, LightmappedPrimitive, PADDING as LIGHTMAP_PADDING,
+    Atlas, AtlasLayout, Lightmap, LightmappedObject, LightmappedPrimitive,
+    PADDING as LIGHTMAP_PADDING,
 };
 pub use onto::{Onto, Quantity, Transfer, relative_rms};
 pub use onto_gltf::{Colours, GltfBake, OntoObject, OntoOptions};

@@ -1,5 +1,5 @@
-//! Lightmaps (`bake --lightmap SIZE`): the solution written into one texture atlas over the
-//! scene's own polygons.
+//! Lightmaps (`bake --lightmap SIZE`, or `--lightmap-texel L` for one atlas per object): the
+//! solution written into texture atlases over the scene's own polygons.
 //!
 //! Charts follow creases: triangles of one primitive that share an edge and face within 30°
 //! of each other grow one chart, projected onto its mean plane (a triangle the projection would
@@ -34,14 +34,31 @@ const CHART_COS: f64 = 0.866;
 /// its projection keeps its winding.
 const FOLD_COS: f64 = 0.5;
 
-/// The scene's polygons with a lightmap: the atlas and the meshes that read it.
+/// How the atlases are sized.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AtlasLayout {
+    /// One atlas of this many texels per side for the whole scene, at the largest density
+    /// that fits.
+    Shared(u32),
+    /// One atlas per object at this many texels per scene unit, each as small as fits.
+    PerObject(f64),
+}
+
+/// The scene's polygons with a lightmap: the atlases and the meshes that read them.
 #[derive(Clone, Debug)]
 pub struct Lightmap {
-    /// Outgoing radiance L = B/π per texel, linear, the gutters filled.
-    pub atlas: Image,
+    /// The atlases: one, or one per object with surfaces.
+    pub atlases: Vec<Atlas>,
     /// One per object of the input mesh, in order.
     pub objects: Vec<LightmappedObject>,
-    /// How many charts the atlas holds.
+}
+
+/// One atlas.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Atlas {
+    /// Outgoing radiance L = B/π per texel, linear, the gutters filled.
+    pub image: Image,
+    /// How many charts it holds.
     pub n_charts: usize,
     /// Texels per scene unit.
     pub texels_per_unit: f64,
@@ -52,6 +69,8 @@ pub struct Lightmap {
 pub struct LightmappedObject {
     /// The object's name.
     pub name: String,
+    /// The atlas its coordinates read (`None` for an object without surfaces).
+    pub atlas: Option<usize>,
     /// One per primitive of the input object.
     pub primitives: Vec<LightmappedPrimitive>,
 }
@@ -90,9 +109,10 @@ struct Chart {
 }
 
 impl Solution<'_> {
-    /// The solution in an atlas of `size × size` texels over `input`, this scene's own
-    /// polygons. Refused when `size` cannot hold the charts with their padding.
-    pub fn lightmap(&self, input: &InputMesh, size: u32) -> Result<Lightmap> {
+    /// The solution in atlases laid out by `layout` over `input`, this scene's own polygons.
+    /// Refused when a shared atlas cannot hold the charts with their padding, or an object's
+    /// would exceed 16,384 texels a side.
+    pub fn lightmap(&self, input: &InputMesh, layout: AtlasLayout) -> Result<Lightmap> {
         if input.objects.len() != self.scene().objects.len() {
             return Err(Error::Mismatch(format!(
                 "the input mesh has {} objects, the scene {}: it is another scene's",
@@ -100,13 +120,50 @@ impl Solution<'_> {
                 self.scene().objects.len()
             )));
         }
-        let mut charts = make_charts(input);
-        let scale = pack(&mut charts, size)?;
-        let objects = split_vertices(input, &charts, scale, size);
-        let mut sum = vec![DVec3::ZERO; (size as usize).pow(2)];
-        let mut weight = vec![0.0f64; sum.len()];
+        let charts = make_charts(input);
+        let mut groups: Vec<Group> = Vec::new();
+        match layout {
+            AtlasLayout::Shared(size) => {
+                let mut group = Group {
+                    charts,
+                    scale: 1.0,
+                    size,
+                };
+                group.scale = pack(&mut group.charts, size)?;
+                groups.push(group);
+            }
+            AtlasLayout::PerObject(density) => {
+                let mut by_object: Vec<Vec<Chart>> = Vec::new();
+                for chart in charts {
+                    match by_object.last_mut() {
+                        Some(last) if last[0].object == chart.object => last.push(chart),
+                        _ => by_object.push(vec![chart]),
+                    }
+                }
+                for mut charts in by_object {
+                    let name = &input.objects[charts[0].object].name;
+                    let size = fit(&mut charts, density, name)?;
+                    groups.push(Group {
+                        charts,
+                        scale: density,
+                        size,
+                    });
+                }
+            }
+        }
+        let objects = split_vertices(input, &groups);
+        let mut buffers: Vec<(Vec<DVec3>, Vec<f64>)> = groups
+            .iter()
+            .map(|g| {
+                let n = (g.size as usize).pow(2);
+                (vec![DVec3::ZERO; n], vec![0.0f64; n])
+            })
+            .collect();
         let mut pieces = Pieces::default();
         for (k, object) in objects.iter().enumerate() {
+            let Some(a) = object.atlas else { continue };
+            let size = groups[a].size;
+            let (sum, weight) = &mut buffers[a];
             let onto = self.onto(k);
             for p in &object.primitives {
                 for t in &p.triangles {
@@ -115,18 +172,73 @@ impl Solution<'_> {
                     if onto.pieces(world, &mut pieces) <= 0.0 {
                         continue;
                     }
-                    splat(&onto, &pieces, world, texel, size, &mut sum, &mut weight);
+                    splat(&onto, &pieces, world, texel, size, sum, weight);
                 }
             }
         }
-        let texels = dilate(&sum, &weight, size);
-        Ok(Lightmap {
-            atlas: Image::new(size, size, texels)?,
-            objects,
-            n_charts: charts.len(),
-            texels_per_unit: scale,
-        })
+        let atlases = groups
+            .iter()
+            .zip(&buffers)
+            .map(|(g, (sum, weight))| {
+                Ok(Atlas {
+                    image: Image::new(g.size, g.size, dilate(sum, weight, g.size))?,
+                    n_charts: g.charts.len(),
+                    texels_per_unit: g.scale,
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(Lightmap { atlases, objects })
     }
+}
+
+/// The charts of one atlas, its density and its size.
+struct Group {
+    charts: Vec<Chart>,
+    scale: f64,
+    size: u32,
+}
+
+/// The largest atlas an object may get.
+const MAX_ATLAS: u32 = 16_384;
+
+/// The smallest square atlas (a multiple of 4 texels) that holds `charts` at `scale`, their
+/// places set; refused beyond [`MAX_ATLAS`].
+fn fit(charts: &mut [Chart], scale: f64, name: &str) -> Result<u32> {
+    let order = shelf_order(charts);
+    let area: f64 = charts
+        .iter()
+        .map(|c| {
+            let (w, h) = texel_size(c, scale);
+            f64::from(w + PADDING) * f64::from(h + PADDING)
+        })
+        .sum();
+    let mut size = ((area.sqrt() * 1.1) as u32).max(8).next_multiple_of(4);
+    loop {
+        if let Some(at) = shelves(charts, &order, scale, size) {
+            for (chart, at) in charts.iter_mut().zip(at) {
+                chart.at = at;
+            }
+            return Ok(size);
+        }
+        if size >= MAX_ATLAS {
+            return Err(Error::Mismatch(format!(
+                "{name}: its lightmap at {scale} texels per unit would exceed {MAX_ATLAS} × {MAX_ATLAS} texels; give a smaller --lightmap-texel"
+            )));
+        }
+        size = (size + size / 4).next_multiple_of(4).min(MAX_ATLAS);
+    }
+}
+
+/// The packing order: tallest first, ties by index.
+fn shelf_order(charts: &[Chart]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..charts.len()).collect();
+    let height = |c: &Chart| (c.hi - c.lo).y;
+    order.sort_by(|&a, &b| {
+        height(&charts[b])
+            .total_cmp(&height(&charts[a]))
+            .then(a.cmp(&b))
+    });
+    order
 }
 
 /// The charts of every primitive, in input order.
@@ -294,13 +406,7 @@ fn pack(charts: &mut [Chart], size: u32) -> Result<f64> {
         .iter()
         .map(|c| (c.hi - c.lo).x * (c.hi - c.lo).y)
         .sum();
-    let mut order: Vec<usize> = (0..charts.len()).collect();
-    let height = |c: &Chart| (c.hi - c.lo).y;
-    order.sort_by(|&a, &b| {
-        height(&charts[b])
-            .total_cmp(&height(&charts[a]))
-            .then(a.cmp(&b))
-    });
+    let order = shelf_order(charts);
     // No scale beyond the one at which the charts' boxes alone fill the atlas.
     let (mut lo, mut hi) = (0.0f64, f64::from(size) / area.max(f64::MIN_POSITIVE).sqrt());
     let mut best = shelves(charts, &order, lo, size).ok_or_else(|| {
@@ -326,17 +432,13 @@ fn pack(charts: &mut [Chart], size: u32) -> Result<f64> {
 }
 
 /// The input's primitives with one vertex per (input vertex, chart) and its atlas coordinates.
-fn split_vertices(
-    input: &InputMesh,
-    charts: &[Chart],
-    scale: f64,
-    size: u32,
-) -> Vec<LightmappedObject> {
+fn split_vertices(input: &InputMesh, groups: &[Group]) -> Vec<LightmappedObject> {
     let mut objects: Vec<LightmappedObject> = input
         .objects
         .iter()
         .map(|o| LightmappedObject {
             name: o.name.clone(),
+            atlas: None,
             primitives: o
                 .primitives
                 .iter()
@@ -352,14 +454,22 @@ fn split_vertices(
                 .collect(),
         })
         .collect();
-    let mut copies: HashMap<(usize, usize, u32, usize), u32> = HashMap::new();
-    for (c, chart) in charts.iter().enumerate() {
+    let mut copies: HashMap<(usize, usize, u32, usize, usize), u32> = HashMap::new();
+    let charts = groups.iter().enumerate().flat_map(|(g, group)| {
+        group
+            .charts
+            .iter()
+            .enumerate()
+            .map(move |(c, chart)| (g, c, chart, group.scale, group.size))
+    });
+    for (g, c, chart, scale, size) in charts {
+        objects[chart.object].atlas = Some(g);
         let source = &input.objects[chart.object].primitives[chart.primitive];
         let target = &mut objects[chart.object].primitives[chart.primitive];
         for &t in &chart.triangles {
             let corners = source.triangles[t as usize].map(|i| {
                 *copies
-                    .entry((chart.object, chart.primitive, i, c))
+                    .entry((chart.object, chart.primitive, i, g, c))
                     .or_insert_with(|| {
                         let p = source.positions[i as usize];
                         let q = DVec2::new(p.as_dvec3().dot(chart.u), p.as_dvec3().dot(chart.v));

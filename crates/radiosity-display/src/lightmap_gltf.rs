@@ -23,30 +23,38 @@ impl Solution<'_> {
             views: Vec::new(),
             accessors: Vec::new(),
         };
-        let atlas = &lightmap.atlas;
-        let bytes: Vec<u8> = atlas
-            .pixels()
-            .iter()
-            .flat_map(|l| {
-                (*l * scale)
-                    .clamp(Vec3::ZERO, Vec3::ONE)
-                    .to_array()
-                    .map(srgb_u8)
-            })
+        let mut images = Vec::new();
+        for (k, atlas) in lightmap.atlases.iter().enumerate() {
+            let image = &atlas.image;
+            let bytes: Vec<u8> = image
+                .pixels()
+                .iter()
+                .flat_map(|l| {
+                    (*l * scale)
+                        .clamp(Vec3::ZERO, Vec3::ONE)
+                        .to_array()
+                        .map(srgb_u8)
+                })
+                .collect();
+            let mut png = Vec::new();
+            ::image::ImageEncoder::write_image(
+                ::image::codecs::png::PngEncoder::new(&mut png),
+                &bytes,
+                image.width(),
+                image.height(),
+                ::image::ExtendedColorType::Rgb8,
+            )
+            .expect("encoding a PNG in memory does not fail");
+            let view = packer.view(&png, None);
+            images.push(json!({"bufferView": view, "mimeType": "image/png", "name": format!("lightmap{k}")}));
+        }
+        let textures: Vec<Value> = (0..images.len())
+            .map(|k| json!({"source": k, "sampler": 0, "name": format!("lightmap{k}")}))
             .collect();
-        let mut png = Vec::new();
-        ::image::ImageEncoder::write_image(
-            ::image::codecs::png::PngEncoder::new(&mut png),
-            &bytes,
-            atlas.width(),
-            atlas.height(),
-            ::image::ExtendedColorType::Rgb8,
-        )
-        .expect("encoding a PNG in memory does not fail");
-        let image_view = packer.view(&png, None);
-        let mut materials: Vec<(MaterialId, Value)> = Vec::new();
+        let mut materials: Vec<((MaterialId, usize), Value)> = Vec::new();
         let (mut nodes, mut meshes, mut objects) = (Vec::new(), Vec::new(), Vec::new());
         for object in &lightmap.objects {
+            let Some(atlas) = object.atlas else { continue };
             let mut primitives = Vec::new();
             let (mut vertices, mut triangles) = (0, 0);
             for p in object.primitives.iter().filter(|p| !p.triangles.is_empty()) {
@@ -73,17 +81,18 @@ impl Solution<'_> {
                 };
                 attributes["TEXCOORD_1"] = json!(lightmap_uvs);
                 let indices = packer.indices(&p.triangles);
-                let material = match materials.iter().position(|(m, _)| *m == p.material) {
+                let key = (p.material, atlas);
+                let material = match materials.iter().position(|(m, _)| *m == key) {
                     Some(k) => k,
                     None => {
                         let m = self.scene().material(p.material);
                         materials.push((
-                            p.material,
+                            key,
                             json!({
                                 "name": m.name,
                                 "pbrMetallicRoughness": {
                                     "baseColorFactor": [1.0, 1.0, 1.0, 1.0],
-                                    "baseColorTexture": {"index": 0, "texCoord": 1},
+                                    "baseColorTexture": {"index": atlas, "texCoord": 1},
                                     "metallicFactor": 0.0,
                                     "roughnessFactor": 1.0
                                 },
@@ -120,21 +129,21 @@ impl Solution<'_> {
             "extensionsUsed": ["KHR_materials_unlit"],
             "scene": 0,
             "scenes": [{"name": "bake", "nodes": (0..nodes.len()).collect::<Vec<_>>()}],
-            "images": [{"bufferView": image_view, "mimeType": "image/png", "name": "lightmap"}],
             "samplers": [{"magFilter": 9729, "minFilter": 9729, "wrapS": 33071, "wrapT": 33071}],
-            "textures": [{"source": 0, "sampler": 0, "name": "lightmap"}],
             "buffers": [{"byteLength": packer.bin.len()}],
             "extras": {"radiosity": {
                 "exposure_scale": scale,
                 "lightmap": "TEXCOORD_1 reads the atlas: linear outgoing radiance times exposure_scale, clamped to [0, 1], sRGB encoded",
-                "texels_per_unit": lightmap.texels_per_unit,
-                "charts": lightmap.n_charts
+                "texels_per_unit": lightmap.atlases.iter().map(|a| a.texels_per_unit).collect::<Vec<_>>(),
+                "charts": lightmap.atlases.iter().map(|a| a.n_charts).collect::<Vec<_>>()
             }}
         });
         for (key, list) in [
             ("nodes", nodes),
             ("meshes", meshes),
             ("materials", materials.into_iter().map(|(_, m)| m).collect()),
+            ("images", images),
+            ("textures", textures),
             ("accessors", std::mem::take(&mut packer.accessors)),
             ("bufferViews", std::mem::take(&mut packer.views)),
         ] {

@@ -348,18 +348,20 @@ impl Session {
         })
     }
 
-    /// Writes the current solution as a lightmap of `size × size` texels over `input` (the
-    /// scene's own polygons, [`display::InputMesh::from_scene`]): the linear EXR atlas at
-    /// `atlas` (`.exr`, or `.png` tone-mapped with `exposure`), and at `glb` the polygons with
-    /// `TEXCOORD_1` into it and the atlas as their unlit texture. Returns the lightmap.
+    /// Writes the current solution as lightmaps laid out by `layout` over `input` (the
+    /// scene's own polygons, [`display::InputMesh::from_scene`]): each atlas as a linear EXR
+    /// beside `glb` (`{stem}_lightmap.exr` for a shared atlas, `{stem}_lightmap_{object}.exr`
+    /// per object; also tone-mapped `.png` with `exposure` if `png`), and at `glb` the
+    /// polygons with `TEXCOORD_1` into them and the atlases as their unlit textures. Returns
+    /// the lightmap and the atlas files written.
     pub fn save_lightmap(
         &mut self,
         glb: impl AsRef<Path>,
-        atlas: &[&Path],
         input: &display::InputMesh,
-        size: u32,
+        layout: display::AtlasLayout,
         exposure: display::Exposure,
-    ) -> Result<display::Lightmap> {
+        png: bool,
+    ) -> Result<(display::Lightmap, Vec<std::path::PathBuf>)> {
         let glb = glb.as_ref();
         if BakeFormat::from_path(glb)? != BakeFormat::Glb {
             return Err(display::Error::UnknownFormat {
@@ -369,27 +371,33 @@ impl Session {
             }
             .into());
         }
-        for path in atlas {
-            display::ImageFormat::from_path(path)?;
-        }
         self.solver.release_shooting_buffers()?;
         let this = &*self;
-        rayon::scope(|_| -> Result<display::Lightmap> {
-            let solution = match this.solution.get() {
-                Some(values) => Solution::from_values(&this.scene, &this.solver, values)?,
-                None => Solution::new(&this.scene, &this.solver, &this.display)?,
-            };
-            let lightmap = solution.lightmap(input, size)?;
-            for path in atlas {
-                let options = display::ImageOptions {
-                    exposure,
-                    ..Default::default()
+        rayon::scope(
+            |_| -> Result<(display::Lightmap, Vec<std::path::PathBuf>)> {
+                let solution = match this.solution.get() {
+                    Some(values) => Solution::from_values(&this.scene, &this.solver, values)?,
+                    None => Solution::new(&this.scene, &this.solver, &this.display)?,
                 };
-                lightmap.atlas.save_with(path, &options)?;
-            }
-            solution.bake_lightmap(&lightmap, exposure)?.save(glb)?;
-            Ok(lightmap)
-        })
+                let lightmap = solution.lightmap(input, layout)?;
+                let names = atlas_names(glb, &lightmap, layout);
+                let mut written = Vec::new();
+                for (atlas, name) in lightmap.atlases.iter().zip(&names) {
+                    let options = display::ImageOptions {
+                        exposure,
+                        ..Default::default()
+                    };
+                    let extensions: &[&str] = if png { &["exr", "png"] } else { &["exr"] };
+                    for extension in extensions {
+                        let path = name.with_extension(extension);
+                        atlas.image.save_with(&path, &options)?;
+                        written.push(path);
+                    }
+                }
+                solution.bake_lightmap(&lightmap, exposure)?.save(glb)?;
+                Ok((lightmap, written))
+            },
+        )
     }
 
     /// A bake onto the input made by `bake` from the current solution, written to the `.glb`
@@ -421,6 +429,52 @@ impl Session {
         self.onto_input = Some(objects.clone());
         Ok(objects)
     }
+}
+
+/// The atlas files' paths without extension, beside `glb`: `{stem}_lightmap`, or per object
+/// `{stem}_lightmap_{object}` (characters other than letters, digits, `-` and `_` as `_`; a
+/// repeated name gets its atlas's index).
+fn atlas_names(
+    glb: &Path,
+    lightmap: &display::Lightmap,
+    layout: display::AtlasLayout,
+) -> Vec<std::path::PathBuf> {
+    let stem = glb
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let mut used = std::collections::HashSet::new();
+    (0..lightmap.atlases.len())
+        .map(|k| {
+            let name = match layout {
+                display::AtlasLayout::Shared(_) => format!("{stem}_lightmap"),
+                display::AtlasLayout::PerObject(_) => {
+                    let object = lightmap
+                        .objects
+                        .iter()
+                        .find(|o| o.atlas == Some(k))
+                        .map_or("", |o| o.name.as_str());
+                    let clean: String = object
+                        .chars()
+                        .map(|c| {
+                            if c.is_alphanumeric() || c == '-' || c == '_' {
+                                c
+                            } else {
+                                '_'
+                            }
+                        })
+                        .collect();
+                    let name = format!("{stem}_lightmap_{clean}");
+                    if used.insert(name.clone()) {
+                        name
+                    } else {
+                        format!("{name}_{k}")
+                    }
+                }
+            };
+            glb.with_file_name(name)
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -7,13 +7,13 @@ mod support;
 
 use glam::{DVec3, Vec2, Vec3};
 use radiosity::Session;
-use radiosity::display::{Exposure, InputMesh, Lightmap, LightmappedPrimitive};
+use radiosity::display::{AtlasLayout, Exposure, InputMesh, Lightmap, LightmappedPrimitive};
 use radiosity::scene::Scene;
 
 /// Bilinear lookup in the atlas at `uv` (glTF's convention), texel centres at half-integers,
 /// clamped at the border, as a viewer's linear sampler with clamp-to-edge reads it.
-fn bilinear(lightmap: &Lightmap, uv: Vec2) -> Vec3 {
-    let atlas = &lightmap.atlas;
+fn bilinear(lightmap: &Lightmap, atlas: usize, uv: Vec2) -> Vec3 {
+    let atlas = &lightmap.atlases[atlas].image;
     let (w, h) = (atlas.width() as i64, atlas.height() as i64);
     let (x, y) = (uv.x * w as f32 - 0.5, uv.y * h as f32 - 0.5);
     let (x0, y0) = (x.floor(), y.floor());
@@ -34,7 +34,12 @@ fn cornell() -> (Session, InputMesh) {
 
 /// The lightmap's mean over a triangle: uniform points (centroids of a regular split's upright
 /// sub-triangles) looked up bilinearly.
-fn triangle_mean(lightmap: &Lightmap, p: &LightmappedPrimitive, t: [u32; 3]) -> (DVec3, f64) {
+fn triangle_mean(
+    lightmap: &Lightmap,
+    atlas: usize,
+    p: &LightmappedPrimitive,
+    t: [u32; 3],
+) -> (DVec3, f64) {
     const N: usize = 128;
     let [a, b, c] = t.map(|i| p.positions[i as usize].as_dvec3());
     let area = 0.5 * (b - a).cross(c - a).length();
@@ -48,70 +53,81 @@ fn triangle_mean(lightmap: &Lightmap, p: &LightmappedPrimitive, t: [u32; 3]) -> 
                 (v as f32 + 1.0 / 3.0) / N as f32,
             );
             let q = uv[0] * (1.0 - s - r) + uv[1] * s + uv[2] * r;
-            sum += bilinear(lightmap, q).as_dvec3();
+            sum += bilinear(lightmap, atlas, q).as_dvec3();
             n += 1;
         }
     }
     (sum / n as f64, area)
 }
 
-/// Per object, the lightmap's area mean (read bilinearly) is the element solution's within 1%;
-/// the EXR holds the atlas; the glb carries `TEXCOORD_1` and the atlas.
+/// Per object, the lightmap's area mean (read bilinearly) is the element solution's within 1%,
+/// in one shared atlas and in one atlas per object; the EXRs hold the atlases; the glb carries
+/// `TEXCOORD_1` and the atlases.
 #[test]
 fn lightmap_means_are_the_solutions_and_the_files_hold_them() {
     let (mut session, input) = cornell();
-    let lightmap = session.solution().lightmap(&input, 512).unwrap();
     let report = session.report();
-    for object in &lightmap.objects {
-        let (mut sum, mut area) = (DVec3::ZERO, 0.0);
-        for p in &object.primitives {
-            for t in &p.triangles {
-                let (m, a) = triangle_mean(&lightmap, p, *t);
-                sum += m * a;
-                area += a;
+    for layout in [AtlasLayout::Shared(512), AtlasLayout::PerObject(0.3)] {
+        let lightmap = session.solution().lightmap(&input, layout).unwrap();
+        let expected_atlases = match layout {
+            AtlasLayout::Shared(_) => 1,
+            AtlasLayout::PerObject(_) => 8,
+        };
+        assert_eq!(lightmap.atlases.len(), expected_atlases);
+        for object in &lightmap.objects {
+            let atlas = object.atlas.unwrap();
+            let (mut sum, mut area) = (DVec3::ZERO, 0.0);
+            for p in &object.primitives {
+                for t in &p.triangles {
+                    let (m, a) = triangle_mean(&lightmap, atlas, p, *t);
+                    sum += m * a;
+                    area += a;
+                }
             }
+            let mean = sum / area;
+            let ours = report
+                .objects
+                .iter()
+                .find(|o| o.name == object.name)
+                .unwrap()
+                .radiance;
+            let e = ((mean - ours).abs() / ours.abs().max(DVec3::splat(1e-12))).max_element();
+            eprintln!(
+                "{layout:?} {}: lightmap {mean} vs {ours}: {:.3}%",
+                object.name,
+                100.0 * e
+            );
+            assert!(e < 0.01, "{}: {mean} vs {ours}", object.name);
         }
-        let mean = sum / area;
-        let ours = report
-            .objects
-            .iter()
-            .find(|o| o.name == object.name)
-            .unwrap()
-            .radiance;
-        let e = ((mean - ours).abs() / ours.abs().max(DVec3::splat(1e-12))).max_element();
-        eprintln!(
-            "{}: lightmap {mean} vs {ours}: {:.3}%",
-            object.name,
-            100.0 * e
-        );
-        assert!(e < 0.01, "{}: {mean} vs {ours}", object.name);
-    }
-    let dir = support::write_files("lightmap_files", &[]);
-    let (glb, exr) = (dir.join("cornell.glb"), dir.join("cornell_lightmap.exr"));
-    let written = session
-        .save_lightmap(&glb, &[exr.as_path()], &input, 512, Exposure::Auto)
-        .unwrap();
-    assert_eq!(written.atlas, lightmap.atlas);
-    let read = support::reference::read_exr(&exr);
-    assert_eq!((read.width, read.height), (512, 512));
-    assert!(
-        read.pixels
-            .iter()
-            .zip(lightmap.atlas.pixels())
-            .all(|(a, b)| (*a - *b).abs().max_element() <= 1e-3 * b.max_element().max(1e-3))
-    );
-    let (document, _, images) = gltf::import(&glb).unwrap();
-    assert_eq!((images[0].width, images[0].height), (512, 512));
-    for mesh in document.meshes() {
-        for primitive in mesh.primitives() {
-            assert!(primitive.get(&gltf::Semantic::TexCoords(1)).is_some());
-            let texture = primitive
-                .material()
-                .pbr_metallic_roughness()
-                .base_color_texture()
-                .unwrap();
-            assert_eq!(texture.tex_coord(), 1);
-            assert!(primitive.material().unlit());
+        let dir = support::write_files("lightmap_files", &[]);
+        let glb = dir.join("cornell.glb");
+        let (written, files) = session
+            .save_lightmap(&glb, &input, layout, Exposure::Auto, false)
+            .unwrap();
+        assert_eq!(files.len(), expected_atlases);
+        for (atlas, file) in written.atlases.iter().zip(&files) {
+            let read = support::reference::read_exr(file);
+            assert_eq!(
+                (read.width, read.height),
+                (atlas.image.width(), atlas.image.height())
+            );
+            assert!(read.pixels.iter().zip(atlas.image.pixels()).all(|(a, b)| {
+                (*a - *b).abs().max_element() <= 1e-3 * b.max_element().max(1e-3)
+            }));
+        }
+        let (document, _, images) = gltf::import(&glb).unwrap();
+        assert_eq!(images.len(), expected_atlases);
+        for mesh in document.meshes() {
+            for primitive in mesh.primitives() {
+                assert!(primitive.get(&gltf::Semantic::TexCoords(1)).is_some());
+                let texture = primitive
+                    .material()
+                    .pbr_metallic_roughness()
+                    .base_color_texture()
+                    .unwrap();
+                assert_eq!(texture.tex_coord(), 1);
+                assert!(primitive.material().unlit());
+            }
         }
     }
 }
@@ -124,8 +140,8 @@ fn lightmap_means_are_the_solutions_and_the_files_hold_them() {
 fn chart_seams_jump_no_more_than_the_solution() {
     let (session, input) = cornell();
     let solution = session.solution();
-    let lightmap = solution.lightmap(&input, 512).unwrap();
-    let delta = 0.25 / lightmap.texels_per_unit as f32;
+    let lightmap = solution.lightmap(&input, AtlasLayout::Shared(512)).unwrap();
+    let delta = 0.25 / lightmap.atlases[0].texels_per_unit as f32;
     let mut seams = 0;
     let mut worst = 0.0f32;
     for (k, object) in lightmap.objects.iter().enumerate() {
@@ -167,7 +183,7 @@ fn chart_seams_jump_no_more_than_the_solution() {
                         let uv = t.map(|i| p.lightmap_uvs[i as usize]);
                         let q = uv[0] * u + uv[1] * v + uv[2] * (1.0 - u - v);
                         (
-                            bilinear(&lightmap, q),
+                            bilinear(&lightmap, 0, q),
                             onto.radiance_at(x, normal).expect("on the surface"),
                         )
                     };

@@ -539,3 +539,62 @@ fn obj_onto_input_keeps_its_corners_and_reads_the_closed_form() {
         ["floor", "lamp", "cube"]
     );
 }
+
+/// The Khronos glTF-Validator finds no error and no warning in what `--onto input` and
+/// `--lightmap` write: a glTF asset with its hierarchy and Blender's extensions, an OBJ scene
+/// with textures embedded, and lightmaps in one atlas and in one per object. It runs where node
+/// and the validator are installed (`.ci/run` installs them); elsewhere it says so and passes.
+#[test]
+fn outputs_pass_the_khronos_gltf_validator() {
+    let tool = support::repo().join("tools/gltf-validate");
+    if !tool.join("node_modules/gltf-validator").exists() {
+        eprintln!("gltf-validator not installed (npm ci --prefix tools/gltf-validate): not run");
+        return;
+    }
+    let dir = support::write_files("onto_validator", &[]);
+    let input = support::repo().join("tests/data/gltf/cornell_box_triangles.glb");
+    let scene = Scene::load(&input).unwrap();
+    let asset = GltfAsset::read(&input).unwrap();
+    let mut session = Session::builder(scene).elements(2000).build().unwrap();
+    session.solve().unwrap();
+    let gltf_out = dir.join("gltf.glb");
+    session
+        .save_bake_onto_gltf(&gltf_out, &asset, &OntoOptions::default())
+        .unwrap();
+    let textured =
+        Scene::load(support::repo().join("tests/data/textured_box/textured_box.json")).unwrap();
+    let mesh = radiosity::display::InputMesh::from_scene(&textured);
+    let mut session = Session::builder(textured).elements(2000).build().unwrap();
+    session.solve().unwrap();
+    let textured_out = dir.join("textured.glb");
+    session
+        .save_bake_onto_mesh(&textured_out, &mesh, &OntoOptions::default())
+        .unwrap();
+    let (shared, per) = (dir.join("shared.glb"), dir.join("per.glb"));
+    for (path, layout) in [
+        (&shared, radiosity::display::AtlasLayout::Shared(256)),
+        (&per, radiosity::display::AtlasLayout::PerObject(32.0)),
+    ] {
+        session
+            .save_lightmap(path, &mesh, layout, Exposure::Auto, false)
+            .unwrap();
+    }
+    let files = [&gltf_out, &textured_out, &shared, &per];
+    let out = match std::process::Command::new("node")
+        .arg(tool.join("validate.mjs"))
+        .args(files)
+        .output()
+    {
+        Ok(out) => out,
+        Err(e) => {
+            eprintln!("node not found ({e}): not run");
+            return;
+        }
+    };
+    let report = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "validator found errors:\n{report}");
+    for file in files {
+        let line = format!("{}: 0 error(s), 0 warning(s)", file.display());
+        assert!(report.contains(&line), "{line} not in\n{report}");
+    }
+}
