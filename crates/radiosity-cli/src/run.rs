@@ -19,6 +19,11 @@ use crate::{EXIT_INTERRUPTED, Failure, bad_input, failure};
 /// `radiosity bake`.
 pub fn bake(args: &BakeArgs) -> Result<ExitCode, Failure> {
     BakeFormat::from_path(&args.output).map_err(bad_input)?;
+    if args.colours != ColoursArg::Auto && args.onto != Onto::Input {
+        return Err(bad_input(anyhow::anyhow!(
+            "--colours applies to --onto input only"
+        )));
+    }
     let layout = match (args.lightmap, args.lightmap_texel) {
         (Some(size), _) => Some(AtlasLayout::Shared(size)),
         (None, Some(density)) => Some(AtlasLayout::PerObject(density)),
@@ -34,11 +39,6 @@ pub fn bake(args: &BakeArgs) -> Result<ExitCode, Failure> {
     }
     if args.onto == Onto::Input {
         return bake_onto_input(args);
-    }
-    if args.colours != ColoursArg::Auto {
-        return Err(bad_input(anyhow::anyhow!(
-            "--colours applies to --onto input only"
-        )));
     }
     start_workers(&args.solve)?;
     // The whole bake on one worker of the pool, so that the export reuses the memory the
@@ -105,6 +105,7 @@ fn bake_lightmap(args: &BakeArgs, layout: AtlasLayout) -> Result<ExitCode, Failu
             args.output.display()
         )));
     }
+    layout.validate().map_err(bad_input)?;
     start_workers(&args.solve)?;
     rayon::scope(|_| {
         let scene = load(&args.scene)?;

@@ -62,6 +62,19 @@ pub enum Error {
         /// The memory limit in force, bytes.
         limit: u64,
     },
+    /// Lightmap atlases would need more memory than allowed; nothing was allocated.
+    #[error(
+        "lightmaps of {texels} texels in all need about {bytes} bytes while they are made, more \
+         than the limit of {limit} bytes; use a smaller --lightmap or --lightmap-texel"
+    )]
+    LightmapTooLarge {
+        /// Texels over every atlas.
+        texels: u128,
+        /// Estimated bytes.
+        bytes: u128,
+        /// The memory limit in force, bytes.
+        limit: u64,
+    },
     /// Values that do not belong together: pixels that do not fill an image's size, a
     /// radiosity per leaf of another mesh, a scene that is not the solver's.
     #[error("{0}")]

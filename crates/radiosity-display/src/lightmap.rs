@@ -16,6 +16,7 @@ use std::collections::HashMap;
 
 use glam::{DVec2, DVec3, Vec2, Vec3};
 use radiosity_geom::UnionFind;
+use radiosity_mesh::Mesher;
 use radiosity_scene::MaterialId;
 
 use crate::error::{Error, Result};
@@ -151,6 +152,7 @@ impl Solution<'_> {
                 }
             }
         }
+        check_memory(&groups, Mesher::default_memory_limit())?;
         let objects = split_vertices(input, &groups);
         let mut buffers: Vec<(Vec<DVec3>, Vec<f64>)> = groups
             .iter()
@@ -189,6 +191,43 @@ impl Solution<'_> {
             .collect::<Result<Vec<_>>>()?;
         Ok(Lightmap { atlases, objects })
     }
+}
+
+/// Bytes per texel while atlases are made: the f64 sums and weights, the f32 values and their
+/// next ring, the coverage flags, and the image.
+const BYTES_PER_TEXEL: u128 = 24 + 8 + 12 + 12 + 2 + 12;
+
+/// Refuses atlases whose making would need more than `limit` bytes, before allocating them.
+fn check_memory(groups: &[Group], limit: u64) -> Result<()> {
+    let texels: u128 = groups.iter().map(|g| u128::from(g.size).pow(2)).sum();
+    check_texels(texels, limit)
+}
+
+impl AtlasLayout {
+    /// Refuses, before anything is solved or allocated, a shared atlas whose making would
+    /// need more memory than the machine has to spare ([`Mesher::default_memory_limit`]).
+    /// Atlases per object are checked when their sizes are known.
+    pub fn validate(&self) -> Result<()> {
+        match *self {
+            AtlasLayout::Shared(size) => {
+                check_texels(u128::from(size).pow(2), Mesher::default_memory_limit())
+            }
+            AtlasLayout::PerObject(_) => Ok(()),
+        }
+    }
+}
+
+/// Refuses `texels` whose making would need more than `limit` bytes.
+fn check_texels(texels: u128, limit: u64) -> Result<()> {
+    let bytes = texels * BYTES_PER_TEXEL;
+    if bytes > u128::from(limit) {
+        return Err(Error::LightmapTooLarge {
+            texels,
+            bytes,
+            limit,
+        });
+    }
+    Ok(())
 }
 
 /// The charts of one atlas, its density and its size.
@@ -609,22 +648,30 @@ fn splat(
 /// filled) neighbours, ring by ring, [`PADDING`] + 1 rings deep; the rest stay black.
 fn dilate(sum: &[DVec3], weight: &[f64], size: u32) -> Vec<Vec3> {
     let n = size as usize;
-    let mut value: Vec<DVec3> = sum
+    let mut value: Vec<Vec3> = sum
         .iter()
         .zip(weight)
-        .map(|(&s, &w)| if w > 0.0 { s / w } else { DVec3::ZERO })
+        .map(|(&s, &w)| {
+            if w > 0.0 {
+                (s / w).as_vec3()
+            } else {
+                Vec3::ZERO
+            }
+        })
         .collect();
     let mut filled: Vec<bool> = weight.iter().map(|&w| w > 0.0).collect();
+    let mut next = value.clone();
+    let mut next_filled = filled.clone();
     for _ in 0..=PADDING {
-        let mut next = value.clone();
-        let mut next_filled = filled.clone();
+        next.copy_from_slice(&value);
+        next_filled.copy_from_slice(&filled);
         for y in 0..n {
             for x in 0..n {
                 let i = y * n + x;
                 if filled[i] {
                     continue;
                 }
-                let (mut s, mut k) = (DVec3::ZERO, 0u32);
+                let (mut s, mut k) = (Vec3::ZERO, 0u32);
                 for (dx, dy) in [
                     (-1i64, -1i64),
                     (0, -1),
@@ -646,13 +693,28 @@ fn dilate(sum: &[DVec3], weight: &[f64], size: u32) -> Vec<Vec3> {
                     }
                 }
                 if k > 0 {
-                    next[i] = s / f64::from(k);
+                    next[i] = s / k as f32;
                     next_filled[i] = true;
                 }
             }
         }
-        value = next;
-        filled = next_filled;
+        std::mem::swap(&mut value, &mut next);
+        std::mem::swap(&mut filled, &mut next_filled);
     }
-    value.iter().map(|v| v.as_vec3()).collect()
+    value
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn atlases_beyond_the_memory_limit_are_refused_before_allocating() {
+        let e = check_texels(1 << 20, 1000).unwrap_err();
+        assert!(
+            matches!(e, Error::LightmapTooLarge { texels, limit: 1000, .. } if texels == 1 << 20)
+        );
+        assert!(e.to_string().contains("use a smaller --lightmap"), "{e}");
+        assert!(check_texels(16, 1 << 20).is_ok());
+    }
 }
