@@ -57,16 +57,8 @@ pub fn bake(args: &BakeArgs) -> Result<ExitCode, Failure> {
 /// `radiosity bake --onto input`: the light on the input's own meshes (a glTF file's as it is
 /// written, an OBJ or JSON scene's polygons with their corners as the files share them).
 fn bake_onto_input(args: &BakeArgs) -> Result<ExitCode, Failure> {
-    if BakeFormat::from_path(&args.output).ok() != Some(BakeFormat::Glb) {
-        return Err(bad_input(anyhow::anyhow!(
-            "{}: --onto input writes a .glb",
-            args.output.display()
-        )));
-    }
-    let is_gltf = args
-        .scene
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"));
+    require_glb(&args.output, "--onto input")?;
+    let is_gltf = is_gltf(&args.scene);
     start_workers(&args.solve)?;
     rayon::scope(|_| {
         let scene = load(&args.scene)?;
@@ -99,27 +91,47 @@ fn bake_onto_input(args: &BakeArgs) -> Result<ExitCode, Failure> {
 /// `radiosity bake --lightmap SIZE` or `--lightmap-texel L`: the atlases beside the output,
 /// and the output a .glb of the input's polygons that reads them.
 fn bake_lightmap(args: &BakeArgs, layout: AtlasLayout) -> Result<ExitCode, Failure> {
-    if BakeFormat::from_path(&args.output).ok() != Some(BakeFormat::Glb) {
-        return Err(bad_input(anyhow::anyhow!(
-            "{}: --lightmap writes a .glb",
-            args.output.display()
-        )));
-    }
+    require_glb(&args.output, "--lightmap")?;
     layout.validate().map_err(bad_input)?;
+    let is_gltf = is_gltf(&args.scene);
     start_workers(&args.solve)?;
     rayon::scope(|_| {
         let scene = load(&args.scene)?;
         let input = InputMesh::from_scene(&scene);
+        // A glTF whose author made lightmap coordinates keeps them, and its whole document.
+        let own_uvs = match (is_gltf, layout) {
+            (true, AtlasLayout::Shared(size)) => {
+                let asset = GltfAsset::read(&args.scene).map_err(bad_input)?;
+                asset.has_lightmap_uvs().then_some((asset, size))
+            }
+            _ => None,
+        };
         let mut session = prepare(scene, &args.scene, &args.solve)?;
         let reason = solve(&mut session, &args.solve)?;
-        let written = session
-            .save_lightmap(
+        let exposure = args.onto_options().exposure;
+        if let Some((asset, size)) = own_uvs {
+            let written = session
+                .save_lightmap_onto_gltf(&args.output, &asset, size, exposure, args.lightmap_png)
+                .context("cannot write the lightmap");
+            if let (Ok((atlas, files)), false) = (&written, args.solve.quiet) {
+                eprintln!(
+                    "lightmap: the file's own TEXCOORD_1, {size} x {size} texels, {:.3} texels per unit, in {}",
+                    atlas.texels_per_unit,
+                    files
+                        .first()
+                        .map_or(String::new(), |f| f.display().to_string())
+                );
+            }
+            return finish(
+                &session,
+                &args.solve,
+                reason,
                 &args.output,
-                &input,
-                layout,
-                args.onto_options().exposure,
-                args.lightmap_png,
-            )
+                written.map(|_| ()),
+            );
+        }
+        let written = session
+            .save_lightmap(&args.output, &input, layout, exposure, args.lightmap_png)
             .context("cannot write the lightmap");
         if let (Ok((lightmap, files)), false) = (&written, args.solve.quiet) {
             let charts: usize = lightmap.atlases.iter().map(|a| a.n_charts).sum();
@@ -145,6 +157,25 @@ fn bake_lightmap(args: &BakeArgs, layout: AtlasLayout) -> Result<ExitCode, Failu
             written.map(|_| ()),
         )
     })
+}
+
+/// Refuses an output that is not a `.glb`, which `flag` writes.
+fn require_glb(output: &Path, flag: &str) -> Result<(), Failure> {
+    if BakeFormat::from_path(output).ok() == Some(BakeFormat::Glb) {
+        Ok(())
+    } else {
+        Err(bad_input(anyhow::anyhow!(
+            "{}: {flag} writes a .glb",
+            output.display()
+        )))
+    }
+}
+
+/// Whether `scene` is a glTF file (`.gltf`, `.glb`).
+fn is_gltf(scene: &Path) -> bool {
+    scene
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"))
 }
 
 /// What `--onto input` bakes onto.

@@ -70,3 +70,38 @@ impl Packer {
         self.accessors.len() - 1
     }
 }
+
+impl Packer {
+    /// `POSITION` (with the bounds glTF requires) and, where given, unit `NORMAL`s: the
+    /// primitive's attributes object so far.
+    pub(crate) fn positions_and_normals(
+        &mut self,
+        positions: &[glam::Vec3],
+        normals: Option<&[glam::Vec3]>,
+    ) -> Value {
+        use glam::Vec3;
+        let position = self.vec3s(positions);
+        let (lo, hi) = positions.iter().fold(
+            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+            |(lo, hi), &v| (lo.min(v), hi.max(v)),
+        );
+        self.accessors[position]["min"] = json!(lo.to_array());
+        self.accessors[position]["max"] = json!(hi.to_array());
+        let mut attributes = json!({"POSITION": position});
+        if let Some(normals) = normals {
+            let unit: Vec<Vec3> = normals.iter().map(|n| n.normalize_or(Vec3::Y)).collect();
+            attributes["NORMAL"] = json!(self.vec3s(&unit));
+        }
+        attributes
+    }
+}
+
+/// A new document of ours: the asset, the unlit extension, and one scene of `nodes` nodes.
+pub(crate) fn our_document(nodes: usize) -> Value {
+    json!({
+        "asset": {"version": "2.0", "generator": concat!("radiosity ", env!("CARGO_PKG_VERSION"))},
+        "extensionsUsed": ["KHR_materials_unlit"],
+        "scene": 0,
+        "scenes": [{"name": "bake", "nodes": (0..nodes).collect::<Vec<_>>()}],
+    })
+}

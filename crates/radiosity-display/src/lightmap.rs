@@ -17,7 +17,7 @@ use std::collections::HashMap;
 use glam::{DVec2, DVec3, Vec2, Vec3};
 use radiosity_geom::UnionFind;
 use radiosity_mesh::Mesher;
-use radiosity_scene::MaterialId;
+use radiosity_scene::{GltfAsset, MaterialId};
 
 use crate::error::{Error, Result};
 use crate::image_io::Image;
@@ -59,7 +59,7 @@ pub struct Lightmap {
 pub struct Atlas {
     /// Outgoing radiance L = B/π per texel, linear, the gutters filled.
     pub image: Image,
-    /// How many charts it holds.
+    /// How many charts it holds (0 for the author's own coordinates).
     pub n_charts: usize,
     /// Texels per scene unit.
     pub texels_per_unit: f64,
@@ -228,6 +228,55 @@ fn check_texels(texels: u128, limit: u64) -> Result<()> {
         });
     }
     Ok(())
+}
+
+impl Solution<'_> {
+    /// The solution in a `size × size` atlas through the author's own lightmap coordinates
+    /// (`TEXCOORD_1`) of `asset`, the glTF file this scene was loaded from; refused unless
+    /// [`GltfAsset::has_lightmap_uvs`]. Its density is the mean over the surface.
+    pub fn lightmap_gltf(&self, asset: &GltfAsset, size: u32) -> Result<Atlas> {
+        if !asset.has_lightmap_uvs() {
+            return Err(Error::Mismatch(format!(
+                "{}: not every triangle primitive has TEXCOORD_1, or a mesh is placed by several nodes",
+                asset.path.display()
+            )));
+        }
+        check_texels(u128::from(size).pow(2), Mesher::default_memory_limit())?;
+        let object_index = self.object_index();
+        let n = (size as usize).pow(2);
+        let (mut sum, mut weight) = (vec![DVec3::ZERO; n], vec![0.0f64; n]);
+        let (mut world_area, mut texel_area) = (0.0, 0.0);
+        let mut pieces = Pieces::default();
+        for instance in &asset.instances {
+            let Some(&k) = object_index.get(instance.object.as_str()) else {
+                continue;
+            };
+            let onto = self.onto(k);
+            for p in &instance.primitives {
+                let Some(uvs) = &p.lightmap_uvs else { continue };
+                for t in &p.triangles {
+                    let world = t.map(|i| p.positions[i as usize].as_dvec3());
+                    let texel = t.map(|i| uvs[i as usize].as_dvec2() * f64::from(size));
+                    let area = onto.pieces(world, &mut pieces);
+                    if area <= 0.0 {
+                        continue;
+                    }
+                    world_area += area;
+                    texel_area += 0.5 * (texel[1] - texel[0]).perp_dot(texel[2] - texel[0]).abs();
+                    splat(&onto, &pieces, world, texel, size, &mut sum, &mut weight);
+                }
+            }
+        }
+        Ok(Atlas {
+            image: Image::new(size, size, dilate(&sum, &weight, size))?,
+            n_charts: 0,
+            texels_per_unit: if world_area > 0.0 {
+                (texel_area / world_area).sqrt()
+            } else {
+                0.0
+            },
+        })
+    }
 }
 
 /// The charts of one atlas, its density and its size.

@@ -10,9 +10,11 @@ use serde_json::{Value, json};
 use crate::bake::{Exposure, srgb_u8};
 use crate::error::Result;
 use crate::glb::Packer;
+use crate::lightmap::Atlas;
 use crate::lightmap::Lightmap;
-use crate::onto_gltf::{GltfBake, OntoObject};
+use crate::onto_gltf::{GltfBake, OntoObject, put_array, repack, unlit_materials};
 use crate::solution::Solution;
+use radiosity_scene::GltfAsset;
 
 impl Solution<'_> {
     /// `lightmap` (made by [`Solution::lightmap`] from this solution) as a glTF document.
@@ -25,26 +27,7 @@ impl Solution<'_> {
         };
         let mut images = Vec::new();
         for (k, atlas) in lightmap.atlases.iter().enumerate() {
-            let image = &atlas.image;
-            let bytes: Vec<u8> = image
-                .pixels()
-                .iter()
-                .flat_map(|l| {
-                    (*l * scale)
-                        .clamp(Vec3::ZERO, Vec3::ONE)
-                        .to_array()
-                        .map(srgb_u8)
-                })
-                .collect();
-            let mut png = Vec::new();
-            ::image::ImageEncoder::write_image(
-                ::image::codecs::png::PngEncoder::new(&mut png),
-                &bytes,
-                image.width(),
-                image.height(),
-                ::image::ExtendedColorType::Rgb8,
-            )
-            .expect("encoding a PNG in memory does not fail");
+            let png = atlas_png(&atlas.image, scale);
             let view = packer.view(&png, None);
             images.push(json!({"bufferView": view, "mimeType": "image/png", "name": format!("lightmap{k}")}));
         }
@@ -60,18 +43,8 @@ impl Solution<'_> {
             for p in object.primitives.iter().filter(|p| !p.triangles.is_empty()) {
                 vertices += p.positions.len();
                 triangles += p.triangles.len();
-                let position = packer.vec3s(&p.positions);
-                let (lo, hi) = p.positions.iter().fold(
-                    (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
-                    |(lo, hi), &v| (lo.min(v), hi.max(v)),
-                );
-                packer.accessors[position]["min"] = json!(lo.to_array());
-                packer.accessors[position]["max"] = json!(hi.to_array());
-                let mut attributes = json!({"POSITION": position});
-                if let Some(normals) = &p.normals {
-                    let unit: Vec<Vec3> = normals.iter().map(|n| n.normalize_or(Vec3::Y)).collect();
-                    attributes["NORMAL"] = json!(packer.vec3s(&unit));
-                }
+                let mut attributes =
+                    packer.positions_and_normals(&p.positions, p.normals.as_deref());
                 let lightmap_uvs = packer.vec2s(&p.lightmap_uvs);
                 // glTF numbers texture coordinate sets from 0: without coordinates of its own,
                 // the input's first set is the lightmap's too.
@@ -124,11 +97,8 @@ impl Solution<'_> {
             });
         }
         packer.align();
-        let mut document = json!({
-            "asset": {"version": "2.0", "generator": concat!("radiosity ", env!("CARGO_PKG_VERSION"))},
-            "extensionsUsed": ["KHR_materials_unlit"],
-            "scene": 0,
-            "scenes": [{"name": "bake", "nodes": (0..nodes.len()).collect::<Vec<_>>()}],
+        let mut document = crate::glb::our_document(nodes.len());
+        let more = json!({
             "samplers": [{"magFilter": 9729, "minFilter": 9729, "wrapS": 33071, "wrapT": 33071}],
             "buffers": [{"byteLength": packer.bin.len()}],
             "extras": {"radiosity": {
@@ -138,6 +108,9 @@ impl Solution<'_> {
                 "charts": lightmap.atlases.iter().map(|a| a.n_charts).collect::<Vec<_>>()
             }}
         });
+        if let (Some(d), Value::Object(more)) = (document.as_object_mut(), more) {
+            d.extend(more);
+        }
         for (key, list) in [
             ("nodes", nodes),
             ("meshes", meshes),
@@ -151,6 +124,132 @@ impl Solution<'_> {
                 document[key] = Value::Array(list);
             }
         }
+        Ok(GltfBake::new(document, packer.bin, objects))
+    }
+}
+
+/// An atlas as an 8-bit sRGB PNG of radiance × `scale`, clamped to [0, 1].
+fn atlas_png(image: &crate::image_io::Image, scale: f32) -> Vec<u8> {
+    let bytes: Vec<u8> = image
+        .pixels()
+        .iter()
+        .flat_map(|l| {
+            (*l * scale)
+                .clamp(Vec3::ZERO, Vec3::ONE)
+                .to_array()
+                .map(srgb_u8)
+        })
+        .collect();
+    let mut png = Vec::new();
+    ::image::ImageEncoder::write_image(
+        ::image::codecs::png::PngEncoder::new(&mut png),
+        &bytes,
+        image.width(),
+        image.height(),
+        ::image::ExtendedColorType::Rgb8,
+    )
+    .expect("encoding a PNG in memory does not fail");
+    png
+}
+
+impl Solution<'_> {
+    /// `atlas` (made by [`Solution::lightmap_gltf`] from this solution) put into `asset`, the
+    /// glTF file the scene was loaded from: the document as written (hierarchy, meshes,
+    /// vertices, attributes), the atlas as one more image, and every baked primitive's
+    /// material unlit, showing the atlas through `TEXCOORD_1` (the base colour texture and the
+    /// lighting extensions it had move to the material's extras).
+    pub fn bake_lightmap_onto_gltf(
+        &self,
+        asset: &GltfAsset,
+        atlas: &Atlas,
+        exposure: Exposure,
+    ) -> Result<GltfBake> {
+        let scale = exposure.scale(|| self.bake().auto_exposure());
+        let (mut document, mut packer) = repack(asset);
+        let png = atlas_png(&atlas.image, scale);
+        let view = packer.view(&png, None);
+        let push = |document: &mut Value, key: &str, value: Value| -> usize {
+            let list = document
+                .as_object_mut()
+                .expect("a glTF document is an object")
+                .entry(key)
+                .or_insert_with(|| json!([]));
+            let list = list.as_array_mut().expect("a glTF list is an array");
+            list.push(value);
+            list.len() - 1
+        };
+        let image = push(
+            &mut document,
+            "images",
+            json!({"bufferView": view, "mimeType": "image/png", "name": "lightmap"}),
+        );
+        let sampler = push(
+            &mut document,
+            "samplers",
+            json!({"magFilter": 9729, "minFilter": 9729, "wrapS": 33071, "wrapT": 33071}),
+        );
+        let texture = push(
+            &mut document,
+            "textures",
+            json!({"source": image, "sampler": sampler, "name": "lightmap"}),
+        );
+        let mut quantity = std::collections::HashMap::new();
+        let mut objects = Vec::new();
+        for instance in &asset.instances {
+            for p in &instance.primitives {
+                quantity.insert(p.material, crate::onto::Quantity::Radiance);
+            }
+            objects.push(OntoObject {
+                name: instance.object.clone(),
+                vertices: instance.primitives.iter().map(|p| p.positions.len()).sum(),
+                triangles: instance.primitives.iter().map(|p| p.triangles.len()).sum(),
+                relative_rms: f64::NAN,
+                coverage: 1.0,
+            });
+        }
+        // Unlit on a white base colour, as a bake of radiance; then the atlas as that base
+        // colour, read through the lightmap coordinates.
+        unlit_materials(&mut document, &quantity);
+        let white = document["materials"].as_array().map_or(0, Vec::len);
+        if quantity.contains_key(&None) {
+            for mesh in document["meshes"].as_array_mut().into_iter().flatten() {
+                for primitive in mesh["primitives"].as_array_mut().into_iter().flatten() {
+                    if primitive.get("material").is_none()
+                        && !primitive["attributes"]["TEXCOORD_1"].is_null()
+                    {
+                        primitive["material"] = json!(white.saturating_sub(1));
+                    }
+                }
+            }
+        }
+        let mut keys: Vec<usize> = quantity.keys().flatten().copied().collect();
+        if quantity.contains_key(&None) {
+            keys.push(white.saturating_sub(1));
+        }
+        keys.sort_unstable();
+        keys.dedup();
+        for m in keys {
+            let material = &mut document["materials"][m];
+            material["pbrMetallicRoughness"]["baseColorTexture"] =
+                json!({"index": texture, "texCoord": 1});
+        }
+        document["extras"]["radiosity"] = json!({
+            "exposure_scale": scale,
+            "lightmap": "TEXCOORD_1 reads the atlas: linear outgoing radiance times exposure_scale, clamped to [0, 1], sRGB encoded",
+            "texels_per_unit": atlas.texels_per_unit
+        });
+        packer.align();
+        put_array(
+            &mut document,
+            "accessors",
+            std::mem::take(&mut packer.accessors),
+        );
+        put_array(
+            &mut document,
+            "bufferViews",
+            std::mem::take(&mut packer.views),
+        );
+        document["buffers"] = json!([{"byteLength": packer.bin.len()}]);
         Ok(GltfBake::new(document, packer.bin, objects))
     }
 }

@@ -147,44 +147,22 @@ impl GltfBake {
 }
 
 impl Solution<'_> {
+    /// Each scene object's index, by name.
+    pub(crate) fn object_index(&self) -> HashMap<&str, usize> {
+        self.scene()
+            .objects
+            .iter()
+            .enumerate()
+            .map(|(k, o)| (o.name.as_str(), k))
+            .collect()
+    }
+
     /// The solution put onto `asset`, the glTF file this scene was loaded from: every mesh
     /// instance of its default scene gets its object's solution at its own vertices
     /// ([`Solution::onto`]). A mesh that several nodes share is copied for each further node,
     /// as each place gets its own light.
     pub fn bake_onto_gltf(&self, asset: &GltfAsset, options: &OntoOptions) -> Result<GltfBake> {
-        let mut document = asset.json.clone();
-        let mut packer = Packer {
-            bin: Vec::new(),
-            views: Vec::new(),
-            accessors: take_array(&mut document, "accessors"),
-        };
-        // The input's buffers, one after the other; their views move with them.
-        let mut base = Vec::with_capacity(asset.buffers.len());
-        for buffer in &asset.buffers {
-            packer.align();
-            base.push(packer.bin.len());
-            packer.bin.extend_from_slice(buffer);
-        }
-        for mut view in take_array(&mut document, "bufferViews") {
-            let buffer = view["buffer"].as_u64().unwrap_or(0) as usize;
-            let offset = view["byteOffset"].as_u64().unwrap_or(0) as usize;
-            view["buffer"] = json!(0);
-            view["byteOffset"] = json!(base.get(buffer).copied().unwrap_or(0) + offset);
-            packer.views.push(view);
-        }
-        // External images go into the binary chunk, so the file stands alone.
-        if let Some(images) = document.get_mut("images").and_then(Value::as_array_mut) {
-            for (image, file) in images.iter_mut().zip(&asset.image_files) {
-                if let Some((bytes, mime)) = file {
-                    let view = packer.view(bytes, None);
-                    if let Some(image) = image.as_object_mut() {
-                        image.remove("uri");
-                        image.insert("bufferView".into(), json!(view));
-                        image.insert("mimeType".into(), json!(mime));
-                    }
-                }
-            }
-        }
+        let (mut document, mut packer) = repack(asset);
         let exposure = options.exposure.scale(|| self.bake().auto_exposure());
         let textured: Vec<bool> = document["materials"]
             .as_array()
@@ -193,13 +171,7 @@ impl Solution<'_> {
             .map(|m| !m["pbrMetallicRoughness"]["baseColorTexture"].is_null())
             .collect();
         let textured = |material: Option<usize>| material.is_some_and(|m| textured[m]);
-        let object_index: HashMap<&str, usize> = self
-            .scene()
-            .objects
-            .iter()
-            .enumerate()
-            .map(|(k, o)| (o.name.as_str(), k))
-            .collect();
+        let object_index = self.object_index();
         let mut mesh_taken = vec![false; document["meshes"].as_array().map_or(0, Vec::len)];
         let mut material_quantity: HashMap<Option<usize>, Quantity> = HashMap::new();
         let mut objects = Vec::new();
@@ -263,7 +235,7 @@ impl Solution<'_> {
 
 /// Every baked material made unlit: base colour white without texture where `COLOR_0` holds
 /// radiance, kept where it holds light; primitives without a material get a white one.
-fn unlit_materials(document: &mut Value, quantity: &HashMap<Option<usize>, Quantity>) {
+pub(crate) fn unlit_materials(document: &mut Value, quantity: &HashMap<Option<usize>, Quantity>) {
     let mut keys: Vec<&Option<usize>> = quantity.keys().collect();
     keys.sort();
     let mut white = None;
@@ -288,8 +260,12 @@ fn unlit_materials(document: &mut Value, quantity: &HashMap<Option<usize>, Quant
                 .as_f64()
                 .unwrap_or(1.0);
             material["pbrMetallicRoughness"]["baseColorFactor"] = json!([1.0, 1.0, 1.0, alpha]);
-            if let Some(pbr) = material["pbrMetallicRoughness"].as_object_mut() {
-                pbr.remove("baseColorTexture");
+            // The texture stays in the file, out of the way, in the material's extras.
+            let texture = material["pbrMetallicRoughness"]
+                .as_object_mut()
+                .and_then(|pbr| pbr.remove("baseColorTexture"));
+            if let Some(texture) = texture {
+                material["extras"]["radiosity_base_color_texture"] = texture;
             }
         }
         // Lighting extensions mean nothing to an unlit material (and the validator warns of
@@ -364,8 +340,47 @@ fn extension_names(value: &Value, names: &mut Vec<String>) {
     }
 }
 
+/// The asset's document and one binary chunk holding all its buffers (their views moved with
+/// them) and its external images, so that the file stands alone.
+pub(crate) fn repack(asset: &GltfAsset) -> (Value, Packer) {
+    let mut document = asset.json.clone();
+    let mut packer = Packer {
+        bin: Vec::new(),
+        views: Vec::new(),
+        accessors: take_array(&mut document, "accessors"),
+    };
+    // The input's buffers, one after the other; their views move with them.
+    let mut base = Vec::with_capacity(asset.buffers.len());
+    for buffer in &asset.buffers {
+        packer.align();
+        base.push(packer.bin.len());
+        packer.bin.extend_from_slice(buffer);
+    }
+    for mut view in take_array(&mut document, "bufferViews") {
+        let buffer = view["buffer"].as_u64().unwrap_or(0) as usize;
+        let offset = view["byteOffset"].as_u64().unwrap_or(0) as usize;
+        view["buffer"] = json!(0);
+        view["byteOffset"] = json!(base.get(buffer).copied().unwrap_or(0) + offset);
+        packer.views.push(view);
+    }
+    // External images go into the binary chunk, so the file stands alone.
+    if let Some(images) = document.get_mut("images").and_then(Value::as_array_mut) {
+        for (image, file) in images.iter_mut().zip(&asset.image_files) {
+            if let Some((bytes, mime)) = file {
+                let view = packer.view(bytes, None);
+                if let Some(image) = image.as_object_mut() {
+                    image.remove("uri");
+                    image.insert("bufferView".into(), json!(view));
+                    image.insert("mimeType".into(), json!(mime));
+                }
+            }
+        }
+    }
+    (document, packer)
+}
+
 /// The document's array `key`, removed (empty if absent).
-fn take_array(document: &mut Value, key: &str) -> Vec<Value> {
+pub(crate) fn take_array(document: &mut Value, key: &str) -> Vec<Value> {
     match document.as_object_mut().and_then(|d| d.remove(key)) {
         Some(Value::Array(list)) => list,
         _ => Vec::new(),
@@ -374,7 +389,7 @@ fn take_array(document: &mut Value, key: &str) -> Vec<Value> {
 
 /// Puts `list` back as the document's `key`, leaving it out when empty (glTF forbids empty
 /// arrays).
-fn put_array(document: &mut Value, key: &str, list: Vec<Value>) {
+pub(crate) fn put_array(document: &mut Value, key: &str, list: Vec<Value>) {
     if !list.is_empty() {
         document[key] = Value::Array(list);
     }

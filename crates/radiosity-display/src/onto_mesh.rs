@@ -171,18 +171,8 @@ impl Solution<'_> {
                     .quantity(material.reflectance_texture.is_some());
                 let transfer = onto.transfer(&p.positions, &p.triangles, quantity);
                 let colours = tally.add(&transfer, p.positions.len(), p.triangles.len(), exposure);
-                let position = packer.vec3s(&p.positions);
-                let (lo, hi) = p.positions.iter().fold(
-                    (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
-                    |(lo, hi), &v| (lo.min(v), hi.max(v)),
-                );
-                packer.accessors[position]["min"] = json!(lo.to_array());
-                packer.accessors[position]["max"] = json!(hi.to_array());
-                let mut attributes = json!({"POSITION": position});
-                if let Some(normals) = &p.normals {
-                    let unit: Vec<Vec3> = normals.iter().map(|n| n.normalize_or(Vec3::Y)).collect();
-                    attributes["NORMAL"] = json!(packer.vec3s(&unit));
-                }
+                let mut attributes =
+                    packer.positions_and_normals(&p.positions, p.normals.as_deref());
                 if let Some(uvs) = &p.uvs {
                     attributes["TEXCOORD_0"] = json!(packer.vec2s(uvs));
                 }
@@ -202,17 +192,17 @@ impl Solution<'_> {
             objects.push(tally.finish(&object.name));
         }
         packer.align();
-        let mut document = json!({
-            "asset": {"version": "2.0", "generator": concat!("radiosity ", env!("CARGO_PKG_VERSION"))},
-            "extensionsUsed": ["KHR_materials_unlit"],
-            "scene": 0,
-            "scenes": [{"name": "bake", "nodes": (0..nodes.len()).collect::<Vec<_>>()}],
+        let mut document = crate::glb::our_document(nodes.len());
+        let more = json!({
             "extras": {"radiosity": {
                 "exposure_scale": exposure,
                 "COLOR_0": "base colour x COLOR_0 is the linear outgoing radiance times exposure_scale (clamped to [0, 1]) under KHR_materials_unlit",
                 "_RADIANCE": "linear outgoing radiance L = B/pi, W sr^-1 m^-2"
             }}
         });
+        if let (Some(d), Value::Object(more)) = (document.as_object_mut(), more) {
+            d.extend(more);
+        }
         for (key, list) in [
             ("nodes", nodes),
             ("meshes", meshes),

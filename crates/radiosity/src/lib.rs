@@ -363,41 +363,65 @@ impl Session {
         png: bool,
     ) -> Result<(display::Lightmap, Vec<std::path::PathBuf>)> {
         let glb = glb.as_ref();
-        if BakeFormat::from_path(glb)? != BakeFormat::Glb {
-            return Err(display::Error::UnknownFormat {
-                path: glb.to_owned(),
-                what: "lightmapped bake",
-                expected: &["glb"],
+        require_glb(glb, "lightmapped bake")?;
+        self.on_pool(|solution| {
+            let lightmap = solution.lightmap(input, layout)?;
+            let mut written = Vec::new();
+            for (atlas, name) in lightmap
+                .atlases
+                .iter()
+                .zip(atlas_names(glb, &lightmap, layout))
+            {
+                write_atlas(&atlas.image, &name, exposure, png, &mut written)?;
             }
-            .into());
-        }
+            solution.bake_lightmap(&lightmap, exposure)?.save(glb)?;
+            Ok((lightmap, written))
+        })
+    }
+
+    /// Writes the current solution as a lightmap of `size × size` texels through the
+    /// author's own lightmap coordinates of `asset` (`TEXCOORD_1`, see
+    /// [`scene::GltfAsset::has_lightmap_uvs`]): the atlas beside `glb` as
+    /// `{stem}_lightmap.exr` (and `.png` if `png`), and at `glb` the user's own document
+    /// ([`Solution::bake_lightmap_onto_gltf`]). Returns the atlas and the files written.
+    pub fn save_lightmap_onto_gltf(
+        &mut self,
+        glb: impl AsRef<Path>,
+        asset: &scene::GltfAsset,
+        size: u32,
+        exposure: display::Exposure,
+        png: bool,
+    ) -> Result<(display::Atlas, Vec<std::path::PathBuf>)> {
+        let glb = glb.as_ref();
+        require_glb(glb, "lightmapped bake")?;
+        self.on_pool(|solution| {
+            let atlas = solution.lightmap_gltf(asset, size)?;
+            let stem = glb
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let mut written = Vec::new();
+            let name = glb.with_file_name(format!("{stem}_lightmap"));
+            write_atlas(&atlas.image, &name, exposure, png, &mut written)?;
+            solution
+                .bake_lightmap_onto_gltf(asset, &atlas, exposure)?
+                .save(glb)?;
+            Ok((atlas, written))
+        })
+    }
+
+    /// `f` of the current solution with the least memory (as [`Session::save_bake`]): the
+    /// shooting buffers freed, on a worker of the rayon pool.
+    fn on_pool<T: Send>(&mut self, f: impl FnOnce(&Solution<'_>) -> Result<T> + Send) -> Result<T> {
         self.solver.release_shooting_buffers()?;
         let this = &*self;
-        rayon::scope(
-            |_| -> Result<(display::Lightmap, Vec<std::path::PathBuf>)> {
-                let solution = match this.solution.get() {
-                    Some(values) => Solution::from_values(&this.scene, &this.solver, values)?,
-                    None => Solution::new(&this.scene, &this.solver, &this.display)?,
-                };
-                let lightmap = solution.lightmap(input, layout)?;
-                let names = atlas_names(glb, &lightmap, layout);
-                let mut written = Vec::new();
-                for (atlas, name) in lightmap.atlases.iter().zip(&names) {
-                    let options = display::ImageOptions {
-                        exposure,
-                        ..Default::default()
-                    };
-                    let extensions: &[&str] = if png { &["exr", "png"] } else { &["exr"] };
-                    for extension in extensions {
-                        let path = name.with_extension(extension);
-                        atlas.image.save_with(&path, &options)?;
-                        written.push(path);
-                    }
-                }
-                solution.bake_lightmap(&lightmap, exposure)?.save(glb)?;
-                Ok((lightmap, written))
-            },
-        )
+        rayon::scope(|_| {
+            let solution = match this.solution.get() {
+                Some(values) => Solution::from_values(&this.scene, &this.solver, values)?,
+                None => Solution::new(&this.scene, &this.solver, &this.display)?,
+            };
+            f(&solution)
+        })
     }
 
     /// A bake onto the input made by `bake` from the current solution, written to the `.glb`
@@ -407,28 +431,50 @@ impl Session {
         path: &Path,
         bake: impl FnOnce(&Solution<'_>) -> display::Result<display::GltfBake> + Send,
     ) -> Result<Vec<display::OntoObject>> {
-        if BakeFormat::from_path(path)? != BakeFormat::Glb {
-            return Err(display::Error::UnknownFormat {
-                path: path.to_owned(),
-                what: "bake onto the input",
-                expected: &["glb"],
-            }
-            .into());
-        }
-        self.solver.release_shooting_buffers()?;
-        let this = &*self;
-        let objects = rayon::scope(|_| -> Result<Vec<display::OntoObject>> {
-            let solution = match this.solution.get() {
-                Some(values) => Solution::from_values(&this.scene, &this.solver, values)?,
-                None => Solution::new(&this.scene, &this.solver, &this.display)?,
-            };
-            let bake = bake(&solution)?;
+        require_glb(path, "bake onto the input")?;
+        let objects = self.on_pool(|solution| {
+            let bake = bake(solution)?;
             bake.save(path)?;
             Ok(bake.objects)
         })?;
         self.onto_input = Some(objects.clone());
         Ok(objects)
     }
+}
+
+/// Refuses `path` unless it names a `.glb`, which `what` writes.
+fn require_glb(path: &Path, what: &'static str) -> Result<()> {
+    if BakeFormat::from_path(path)? != BakeFormat::Glb {
+        return Err(display::Error::UnknownFormat {
+            path: path.to_owned(),
+            what,
+            expected: &["glb"],
+        }
+        .into());
+    }
+    Ok(())
+}
+
+/// Writes an atlas at `name` as `.exr` and, if `png`, as `.png` tone-mapped with `exposure`,
+/// adding the paths to `written`.
+fn write_atlas(
+    image: &Image,
+    name: &Path,
+    exposure: display::Exposure,
+    png: bool,
+    written: &mut Vec<std::path::PathBuf>,
+) -> Result<()> {
+    let extensions: &[&str] = if png { &["exr", "png"] } else { &["exr"] };
+    for extension in extensions {
+        let path = name.with_extension(extension);
+        let options = display::ImageOptions {
+            exposure,
+            ..Default::default()
+        };
+        image.save_with(&path, &options)?;
+        written.push(path);
+    }
+    Ok(())
 }
 
 /// The atlas files' paths without extension, beside `glb`: `{stem}_lightmap`, or per object

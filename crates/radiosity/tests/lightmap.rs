@@ -209,3 +209,139 @@ fn chart_seams_jump_no_more_than_the_solution() {
     );
     assert!(seams >= 16, "{seams}");
 }
+
+/// A glTF written here whose author made lightmap coordinates: a room node holding a unit
+/// floor (`TEXCOORD_1` on the atlas's middle) and a black lamp of radiance 1 a unit above it.
+fn floor_with_lightmap_uvs() -> std::path::PathBuf {
+    let floor = [
+        [0.0f32, 0.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [1.0, 0.0, 1.0],
+        [1.0, 0.0, 0.0],
+    ];
+    let lamp = [
+        [0.0f32, 1.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [1.0, 1.0, 1.0],
+        [0.0, 1.0, 1.0],
+    ];
+    let floor_uv1 = [[0.25f32, 0.25], [0.25, 0.75], [0.75, 0.75], [0.75, 0.25]];
+    let lamp_uv1 = [[0.05f32, 0.05], [0.2, 0.05], [0.2, 0.2], [0.05, 0.2]];
+    let mut bin = Vec::new();
+    for p in floor.iter().chain(&lamp) {
+        bin.extend(p.iter().flat_map(|c| c.to_le_bytes()));
+    }
+    for t in floor_uv1.iter().chain(&lamp_uv1) {
+        bin.extend(t.iter().flat_map(|c| c.to_le_bytes()));
+    }
+    for i in [0u32, 1, 2, 0, 2, 3] {
+        bin.extend_from_slice(&i.to_le_bytes());
+    }
+    let document = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [
+            {"name": "room", "children": [1, 2], "translation": [0.0, 0.0, 0.0]},
+            {"name": "floor", "mesh": 0},
+            {"name": "lamp", "mesh": 1}
+        ],
+        "meshes": [
+            {"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 2, "TEXCOORD_1": 2}, "indices": 4, "material": 0}]},
+            {"primitives": [{"attributes": {"POSITION": 1, "TEXCOORD_0": 3, "TEXCOORD_1": 3}, "indices": 4, "material": 1}]}
+        ],
+        "materials": [
+            {"name": "floor", "pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.5, 0.5, 1.0]}},
+            {"name": "lamp", "pbrMetallicRoughness": {"baseColorFactor": [0.0, 0.0, 0.0, 1.0]}, "emissiveFactor": [1.0, 1.0, 1.0]}
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": [1.0, 0.0, 1.0]},
+            {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0.0, 1.0, 0.0], "max": [1.0, 1.0, 1.0]},
+            {"bufferView": 2, "componentType": 5126, "count": 4, "type": "VEC2"},
+            {"bufferView": 3, "componentType": 5126, "count": 4, "type": "VEC2"},
+            {"bufferView": 4, "componentType": 5125, "count": 6, "type": "SCALAR"}
+        ],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": 48, "target": 34962},
+            {"buffer": 0, "byteOffset": 48, "byteLength": 48, "target": 34962},
+            {"buffer": 0, "byteOffset": 96, "byteLength": 32, "target": 34962},
+            {"buffer": 0, "byteOffset": 128, "byteLength": 32, "target": 34962},
+            {"buffer": 0, "byteOffset": 160, "byteLength": 24, "target": 34963}
+        ],
+        "buffers": [{"uri": "room.bin", "byteLength": bin.len()}]
+    });
+    let json = serde_json::to_vec_pretty(&document).unwrap();
+    support::write_files(
+        "lightmap_own_uvs_input",
+        &[("room.gltf", &json), ("room.bin", &bin)],
+    )
+    .join("room.gltf")
+}
+
+/// The author's own `TEXCOORD_1` holds the light and the document keeps its hierarchy: the
+/// floor's region of the atlas, read bilinearly, is the closed form L = ρ · Le · F (F =
+/// 0.19982 between parallel unit squares a unit apart) within 1%, and the output's nodes are
+/// the input's, its floor's material unlit and reading the atlas through `TEXCOORD_1`.
+#[test]
+fn the_authors_lightmap_coordinates_are_used_and_the_document_kept() {
+    let input = floor_with_lightmap_uvs();
+    let asset = radiosity::scene::GltfAsset::read(&input).unwrap();
+    assert!(asset.has_lightmap_uvs());
+    let mut session = Session::builder(Scene::load(&input).unwrap())
+        .build()
+        .unwrap();
+    session.solve().unwrap();
+    let dir = support::write_files("lightmap_own_uvs", &[]);
+    let glb = dir.join("room.glb");
+    let (atlas, files) = session
+        .save_lightmap_onto_gltf(&glb, &asset, 128, Exposure::Auto, true)
+        .unwrap();
+    assert_eq!(files.len(), 2);
+    let lightmap = Lightmap {
+        atlases: vec![atlas],
+        objects: Vec::new(),
+    };
+    // The floor's square [0.25, 0.75]² of the atlas, a texel inside its edges.
+    let mut sum = Vec3::ZERO;
+    let n = 60;
+    for i in 0..n {
+        for j in 0..n {
+            let (u, v) = ((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32);
+            sum += bilinear(&lightmap, 0, Vec2::new(0.25 + 0.5 * u, 0.25 + 0.5 * v));
+        }
+    }
+    let mean = sum / (n * n) as f32;
+    let expected = 0.5 * 0.19982;
+    let e = (mean.x - expected).abs() / expected;
+    eprintln!(
+        "floor from its own lightmap coordinates {mean} against {expected}: {:.3}%",
+        100.0 * e
+    );
+    assert!(e < 0.01, "{mean} vs {expected}");
+    let (document, _, images) = gltf::import(&glb).unwrap();
+    let names: Vec<_> = document
+        .nodes()
+        .map(|n| n.name().unwrap_or("").to_owned())
+        .collect();
+    assert_eq!(names, ["room", "floor", "lamp"]);
+    assert_eq!(document.nodes().next().unwrap().children().count(), 2);
+    assert_eq!(images.len(), 1);
+    let floor = document
+        .meshes()
+        .next()
+        .unwrap()
+        .primitives()
+        .next()
+        .unwrap();
+    let texture = floor
+        .material()
+        .pbr_metallic_roughness()
+        .base_color_texture()
+        .unwrap();
+    assert_eq!(texture.tex_coord(), 1);
+    assert!(floor.material().unlit());
+    if let Some(report) = support::gltf_validator(&[glb.as_path()]) {
+        let line = format!("{}: 0 error(s), 0 warning(s)", glb.display());
+        assert!(report.contains(&line), "{line} not in\n{report}");
+    }
+}

@@ -546,11 +546,6 @@ fn obj_onto_input_keeps_its_corners_and_reads_the_closed_form() {
 /// and the validator are installed (`.ci/run` installs them); elsewhere it says so and passes.
 #[test]
 fn outputs_pass_the_khronos_gltf_validator() {
-    let tool = support::repo().join("tools/gltf-validate");
-    if !tool.join("node_modules/gltf-validator").exists() {
-        eprintln!("gltf-validator not installed (npm ci --prefix tools/gltf-validate): not run");
-        return;
-    }
     let dir = support::write_files("onto_validator", &[]);
     let input = support::repo().join("tests/data/gltf/cornell_box_triangles.glb");
     let scene = Scene::load(&input).unwrap();
@@ -580,19 +575,9 @@ fn outputs_pass_the_khronos_gltf_validator() {
             .unwrap();
     }
     let files = [&gltf_out, &textured_out, &shared, &per];
-    let out = match std::process::Command::new("node")
-        .arg(tool.join("validate.mjs"))
-        .args(files)
-        .output()
-    {
-        Ok(out) => out,
-        Err(e) => {
-            eprintln!("node not found ({e}): not run");
-            return;
-        }
+    let Some(report) = support::gltf_validator(&files.map(|f| f.as_path())) else {
+        return;
     };
-    let report = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "validator found errors:\n{report}");
     for file in files {
         let line = format!("{}: 0 error(s), 0 warning(s)", file.display());
         assert!(report.contains(&line), "{line} not in\n{report}");

@@ -80,31 +80,7 @@ pub(super) fn read_primitive(
             (ns.len() == n).then_some(ns)
         }
     };
-    let uvs = match primitive.get(&Semantic::TexCoords(0)) {
-        None => None,
-        Some(a) => {
-            let allowed = [
-                (DataType::F32, Dimensions::Vec2),
-                (DataType::U8, Dimensions::Vec2),
-                (DataType::U16, Dimensions::Vec2),
-            ];
-            check(file, &a, "TEXCOORD_0", &allowed)?;
-            if a.data_type() != DataType::F32 && !a.normalized() {
-                return Err(format!(
-                    "accessor {} (TEXCOORD_0) holds integers that are not normalized",
-                    a.index()
-                ));
-            }
-            same_count(&a, "TEXCOORD_0")?;
-            let ts: Vec<Vec2> = reader
-                .read_tex_coords(0)
-                .ok_or_else(|| no_data(&a))?
-                .into_f32()
-                .map(Vec2::from)
-                .collect();
-            (ts.len() == n).then_some(ts)
-        }
-    };
+    let uvs = read_tex_coords(file, primitive, 0, n)?;
     let indices = match primitive.indices() {
         None => (0..n as u32).collect(),
         Some(a) => {
@@ -134,6 +110,47 @@ pub(super) fn read_primitive(
         uvs,
         indices,
     })
+}
+
+/// Texture coordinate set `set` of a primitive of `n` vertices, decoded to floats (`None` if
+/// it has none), or says which accessor is wrong and how.
+pub(super) fn read_tex_coords(
+    file: &GltfFile<'_>,
+    primitive: &gltf::Primitive<'_>,
+    set: u32,
+    n: usize,
+) -> Result<Option<Vec<Vec2>>, String> {
+    let Some(a) = primitive.get(&Semantic::TexCoords(set)) else {
+        return Ok(None);
+    };
+    let semantic = format!("TEXCOORD_{set}");
+    let allowed = [
+        (DataType::F32, Dimensions::Vec2),
+        (DataType::U8, Dimensions::Vec2),
+        (DataType::U16, Dimensions::Vec2),
+    ];
+    check(file, &a, &semantic, &allowed)?;
+    if a.data_type() != DataType::F32 && !a.normalized() {
+        return Err(format!(
+            "accessor {} ({semantic}) holds integers that are not normalized",
+            a.index()
+        ));
+    }
+    if a.count() != n {
+        return Err(format!(
+            "accessor {} ({semantic}) has {} elements; POSITION has {n}",
+            a.index(),
+            a.count()
+        ));
+    }
+    let reader = primitive.reader(|b| file.buffers.get(b.index()).map(|d| d.0.as_slice()));
+    let ts: Vec<Vec2> = reader
+        .read_tex_coords(set)
+        .ok_or_else(|| format!("accessor {} has no data", a.index()))?
+        .into_f32()
+        .map(Vec2::from)
+        .collect();
+    Ok((ts.len() == n).then_some(ts))
 }
 
 /// An accessor's type is one of `allowed`, it has elements, and every element it and its

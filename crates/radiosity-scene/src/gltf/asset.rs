@@ -54,6 +54,9 @@ pub struct GltfPrimitive {
     pub triangles: Vec<[u32; 3]>,
     /// Its material's index, if it names one.
     pub material: Option<usize>,
+    /// Its `TEXCOORD_1` (a lightmap's coordinates, where the author made them), decoded to
+    /// floats.
+    pub lightmap_uvs: Option<Vec<glam::Vec2>>,
 }
 
 impl GltfAsset {
@@ -102,6 +105,21 @@ impl GltfAsset {
             image_files,
             instances: walk.instances,
         })
+    }
+}
+
+impl GltfAsset {
+    /// Whether the author's own lightmap coordinates can hold the light: every triangle
+    /// primitive of the default scene has `TEXCOORD_1`, and no mesh is placed by two nodes
+    /// (whose light its one set of coordinates could not tell apart).
+    pub fn has_lightmap_uvs(&self) -> bool {
+        let mut meshes = std::collections::HashSet::new();
+        !self.instances.is_empty()
+            && self.instances.iter().all(|i| {
+                !i.repeated_node
+                    && meshes.insert(i.mesh)
+                    && i.primitives.iter().all(|p| p.lightmap_uvs.is_some())
+            })
     }
 }
 
@@ -187,7 +205,18 @@ impl InstanceWalk<'_> {
                         primitive.index()
                     ))
                 })?;
+                let lightmap_uvs =
+                    accessors::read_tex_coords(file, &primitive, 1, data.positions.len()).map_err(
+                        |why| {
+                            file.error(format!(
+                                "mesh {}, primitive {}: {why}",
+                                mesh.index(),
+                                primitive.index()
+                            ))
+                        },
+                    )?;
                 primitives.push(GltfPrimitive {
+                    lightmap_uvs,
                     index: primitive.index(),
                     positions: data
                         .positions

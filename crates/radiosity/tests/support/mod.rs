@@ -71,3 +71,27 @@ pub const LIT_GLTF: &str = r#"{"asset": {"version": "2.0"}, "scenes": [{"nodes":
 
 /// The material library [`lit_square_obj`] names.
 pub const LIT_MTL: &str = "newmtl lamp\nKd 0.5 0.5 0.5\nKe 1 1 1\n";
+
+/// The Khronos glTF-Validator's report on `files`, asserting that it found no error; `None`
+/// (and a note) where node or the validator is not installed (`.ci/run` installs them).
+pub fn gltf_validator(files: &[&Path]) -> Option<String> {
+    let tool = repo().join("tools/gltf-validate");
+    if !tool.join("node_modules/gltf-validator").exists() {
+        eprintln!("gltf-validator not installed (npm ci --prefix tools/gltf-validate): not run");
+        return None;
+    }
+    let out = match std::process::Command::new("node")
+        .arg(tool.join("validate.mjs"))
+        .args(files)
+        .output()
+    {
+        Ok(out) => out,
+        Err(e) => {
+            eprintln!("node not found ({e}): not run");
+            return None;
+        }
+    };
+    let report = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(out.status.success(), "validator found errors:\n{report}");
+    Some(report)
+}
