@@ -583,3 +583,260 @@ fn outputs_pass_the_khronos_gltf_validator() {
         assert!(report.contains(&line), "{line} not in\n{report}");
     }
 }
+
+/// A closed unit box written here as glTF, each face a grid of `n × n` quads with texture
+/// coordinates, lit by a small ceiling lamp of radiance 10; the floor reads a smooth colour
+/// gradient texture (`gradient.png` beside the file), the rest is grey.
+fn gridded_box(n: usize) -> PathBuf {
+    // Name, corner, the two edges (their cross product points into the box), material.
+    type Face = (&'static str, [f32; 3], [f32; 3], [f32; 3], usize);
+    let faces: [Face; 7] = [
+        (
+            "floor",
+            [0.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [1.0, 0.0, 0.0],
+            0,
+        ),
+        (
+            "ceiling",
+            [0.0, 1.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0],
+            1,
+        ),
+        ("left", [0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], 1),
+        (
+            "right",
+            [1.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [0.0, 1.0, 0.0],
+            1,
+        ),
+        ("back", [0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], 1),
+        (
+            "front",
+            [0.0, 0.0, 1.0],
+            [0.0, 1.0, 0.0],
+            [1.0, 0.0, 0.0],
+            1,
+        ),
+        (
+            "lamp",
+            [0.4, 0.99, 0.4],
+            [0.2, 0.0, 0.0],
+            [0.0, 0.0, 0.2],
+            2,
+        ),
+    ];
+    let mut bin: Vec<u8> = Vec::new();
+    let (mut views, mut accessors, mut meshes, mut nodes) = (vec![], vec![], vec![], vec![]);
+    let mut push = |bin: &mut Vec<u8>, bytes: Vec<u8>, target: u32, accessor: serde_json::Value| {
+        views.push(serde_json::json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": bytes.len(), "target": target}));
+        bin.extend(bytes);
+        let mut accessor = accessor;
+        accessor["bufferView"] = serde_json::json!(views.len() - 1);
+        accessors.push(accessor);
+        accessors.len() - 1
+    };
+    for (name, o, a, b, material) in faces {
+        let m = if name == "lamp" { 1 } else { n };
+        let (o, a, b) = (Vec3::from(o), Vec3::from(a), Vec3::from(b));
+        let mut positions = Vec::new();
+        let mut uvs = Vec::new();
+        for i in 0..=m {
+            for j in 0..=m {
+                let (s, t) = (i as f32 / m as f32, j as f32 / m as f32);
+                positions.push(o + a * s + b * t);
+                uvs.push([s, t]);
+            }
+        }
+        let at = |i: usize, j: usize| (i * (m + 1) + j) as u32;
+        let mut indices = Vec::new();
+        for i in 0..m {
+            for j in 0..m {
+                indices.extend([
+                    at(i, j),
+                    at(i + 1, j),
+                    at(i + 1, j + 1),
+                    at(i, j),
+                    at(i + 1, j + 1),
+                    at(i, j + 1),
+                ]);
+            }
+        }
+        let (lo, hi) = positions
+            .iter()
+            .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(l, h), &p| {
+                (l.min(p), h.max(p))
+            });
+        let p = push(
+            &mut bin,
+            positions
+                .iter()
+                .flat_map(|p| p.to_array())
+                .flat_map(f32::to_le_bytes)
+                .collect(),
+            34962,
+            serde_json::json!({"componentType": 5126, "count": positions.len(), "type": "VEC3", "min": lo.to_array(), "max": hi.to_array()}),
+        );
+        let t = push(
+            &mut bin,
+            uvs.iter().flatten().flat_map(|c| c.to_le_bytes()).collect(),
+            34962,
+            serde_json::json!({"componentType": 5126, "count": uvs.len(), "type": "VEC2"}),
+        );
+        let k = push(
+            &mut bin,
+            indices.iter().flat_map(|i| i.to_le_bytes()).collect(),
+            34963,
+            serde_json::json!({"componentType": 5125, "count": indices.len(), "type": "SCALAR"}),
+        );
+        meshes.push(serde_json::json!({"primitives": [{"attributes": {"POSITION": p, "TEXCOORD_0": t}, "indices": k, "material": material}]}));
+        nodes.push(serde_json::json!({"name": name, "mesh": meshes.len() - 1}));
+    }
+    let document = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "extensionsUsed": ["KHR_materials_emissive_strength"],
+        "scene": 0,
+        "scenes": [{"nodes": (0..nodes.len()).collect::<Vec<_>>()}],
+        "nodes": nodes,
+        "meshes": meshes,
+        "materials": [
+            {"name": "gradient", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}},
+            {"name": "grey", "pbrMetallicRoughness": {"baseColorFactor": [0.6, 0.6, 0.6, 1.0]}},
+            {"name": "lamp", "pbrMetallicRoughness": {"baseColorFactor": [0.0, 0.0, 0.0, 1.0]},
+             "emissiveFactor": [1.0, 1.0, 1.0], "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": 10.0}}}
+        ],
+        "textures": [{"source": 0}],
+        "images": [{"uri": "gradient.png"}],
+        "accessors": accessors,
+        "bufferViews": views,
+        "buffers": [{"uri": "box.bin", "byteLength": bin.len()}]
+    });
+    // A smooth 8 × 8 gradient: red across, blue down, green constant.
+    let mut png = Vec::new();
+    let pixels: Vec<u8> = (0..8u32)
+        .flat_map(|y| (0..8u32).flat_map(move |x| [60 + 25 * x as u8, 150, 60 + 25 * y as u8]))
+        .collect();
+    image::ImageEncoder::write_image(
+        image::codecs::png::PngEncoder::new(&mut png),
+        &pixels,
+        8,
+        8,
+        image::ExtendedColorType::Rgb8,
+    )
+    .unwrap();
+    let json = serde_json::to_vec_pretty(&document).unwrap();
+    support::write_files(
+        "onto_gridded_box",
+        &[
+            ("box.gltf", &json),
+            ("box.bin", &bin),
+            ("gradient.png", &png),
+        ],
+    )
+    .join("box.gltf")
+}
+
+/// The textured glb rendered by our rasterizer from the file alone (each fragment the base
+/// colour, its texture read bilinearly through `TEXCOORD_0`, times `COLOR_0` interpolated over
+/// the file's triangle) against our own render of the solution from the same camera: relative
+/// RMSE within the 2%, on a box whose faces are 12 × 12 grids, its floor textured.
+#[test]
+fn the_textured_glb_renders_as_the_solution_does() {
+    let input = gridded_box(12);
+    let scene = Scene::load(&input).unwrap();
+    assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
+    let asset = GltfAsset::read(&input).unwrap();
+    let mut session = Session::builder(scene).build().unwrap();
+    session.solve().unwrap();
+    let dir = support::write_files("onto_gridded_box_out", &[]);
+    let out = dir.join("box.glb");
+    let options = OntoOptions {
+        exposure: Exposure::Ev(-4.0),
+        colours: Colours::Auto,
+    };
+    session.save_bake_onto_gltf(&out, &asset, &options).unwrap();
+    let camera = radiosity::scene::Camera {
+        position: Vec3::new(0.5, 0.75, 0.97),
+        target: Vec3::new(0.5, 0.1, 0.3),
+        up: Vec3::Y,
+        fov_y_deg: 70.0,
+        width: 160,
+        height: 120,
+    };
+    let render = radiosity::display::RenderOptions {
+        supersampling: 2,
+        ..radiosity::display::RenderOptions::new(camera)
+    };
+    let ours = session.render(&render).unwrap();
+
+    let (document, _, images, primitives) = primitives(&out);
+    let mut mesh = radiosity::display::RenderMesh {
+        positions: Vec::new(),
+        normals: Vec::new(),
+        vertex_radiance: Vec::new(),
+        triangles: Vec::new(),
+        triangle_radiance: Vec::new(),
+        triangle_element: Vec::new(),
+        triangle_object: Vec::new(),
+        triangle_two_sided: Vec::new(),
+        object_radiance: Vec::new(),
+    };
+    // Per file triangle: its corners, texture coordinates, COLOR_0 and base colour.
+    type Shade = ([Vec3; 3], [Vec2; 3], [Vec3; 3], Vec3, Option<usize>);
+    let mut shading: Vec<Shade> = Vec::new();
+    for (k, p) in primitives.iter().enumerate() {
+        let material = document.materials().nth(p.material.unwrap()).unwrap();
+        let pbr = material.pbr_metallic_roughness();
+        let factor = Vec3::from_slice(&pbr.base_color_factor()[..3]);
+        let texture = pbr
+            .base_color_texture()
+            .map(|t| t.texture().source().index());
+        let base = mesh.positions.len() as u32;
+        mesh.positions.extend(p.world.iter().copied());
+        for t in p.indices.chunks_exact(3) {
+            let c = [t[0], t[1], t[2]].map(|i| p.world[i as usize]);
+            mesh.triangles.push([t[0], t[1], t[2]].map(|i| base + i));
+            mesh.triangle_radiance.push(Vec3::ZERO);
+            mesh.triangle_element
+                .push(mesh.triangle_element.len() as u32);
+            mesh.triangle_object.push(k as u32);
+            mesh.triangle_two_sided.push(false);
+            let uv = [t[0], t[1], t[2]].map(|i| Vec2::from(p.uvs.as_ref().unwrap()[i as usize]));
+            let colour = [t[0], t[1], t[2]].map(|i| p.colour.as_ref().unwrap()[i as usize]);
+            shading.push((c, uv, colour, factor, texture));
+        }
+        mesh.object_radiance.push(Vec3::ZERO);
+    }
+    mesh.vertex_radiance = vec![Vec3::ZERO; mesh.positions.len()];
+    mesh.normals = vec![Vec3::Y; mesh.positions.len()];
+    let file = radiosity::display::render(&mesh, &render, &|f| {
+        let (c, uv, colour, factor, texture) = &shading[f.triangle as usize];
+        let d = (c[1] - c[0]).cross(c[2] - c[0]);
+        let l2 = d.length_squared();
+        let a = (c[2] - c[1]).cross(f.position - c[1]).dot(d) / l2;
+        let b = (c[0] - c[2]).cross(f.position - c[2]).dot(d) / l2;
+        let w = [a, b, 1.0 - a - b];
+        let q = uv[0] * w[0] + uv[1] * w[1] + uv[2] * w[2];
+        let light = (colour[0] * w[0] + colour[1] * w[1] + colour[2] * w[2]) * 16.0;
+        let base = match texture {
+            Some(i) => *factor * texel(&images[*i], q),
+            None => *factor,
+        };
+        base * light
+    })
+    .unwrap();
+    let (mut num, mut den) = (0.0f64, 0.0f64);
+    for (a, b) in file.pixels().iter().zip(ours.pixels()) {
+        num += (*a - *b).as_dvec3().length_squared();
+        den += b.as_dvec3().length_squared();
+    }
+    let rmse = (num / den).sqrt();
+    eprintln!(
+        "the file rendered alone against our render: relative RMSE {:.2}%",
+        100.0 * rmse
+    );
+    assert!(rmse < 0.02, "{rmse}");
+}
