@@ -345,3 +345,84 @@ fn the_authors_lightmap_coordinates_are_used_and_the_document_kept() {
         assert!(report.contains(&line), "{line} not in\n{report}");
     }
 }
+
+/// Blender (Debian's package, headless) imports the lightmapped `.glb` with both UV maps on
+/// every mesh, the atlas as an image, and materials whose image node reads the second UV map.
+/// It runs where `blender` is on the path (`.ci/run` installs it); elsewhere it says so and
+/// passes.
+#[test]
+fn blender_imports_the_lightmap_uvs_and_texture() {
+    let (mut session, input) = cornell();
+    let dir = support::write_files("lightmap_blender", &[]);
+    let glb = dir.join("cornell.glb");
+    session
+        .save_lightmap(
+            &glb,
+            &input,
+            AtlasLayout::Shared(256),
+            Exposure::Auto,
+            false,
+        )
+        .unwrap();
+    let script = support::repo().join("tools/blender/check_gltf_import.py");
+    let mut command = std::process::Command::new("blender");
+    command
+        .args(["-b", "--factory-startup", "--python"])
+        .arg(&script)
+        .arg("--")
+        .arg(&glb);
+    // Blender's own Python may lack numpy: take the one the test's python3 has, if any.
+    if let Ok(out) = std::process::Command::new("python3")
+        .args([
+            "-c",
+            "import numpy, os; print(os.path.dirname(os.path.dirname(numpy.__file__)))",
+        ])
+        .output()
+        && out.status.success()
+    {
+        command.env("NUMPY_SITE", String::from_utf8_lossy(&out.stdout).trim());
+    }
+    let out = match command.output() {
+        Ok(out) => out,
+        Err(e) => {
+            eprintln!("blender not found ({e}): not run");
+            return;
+        }
+    };
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let Some(line) = stdout.lines().find_map(|l| l.strip_prefix("RESULT ")) else {
+        panic!(
+            "blender printed no result:\n{stdout}\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    let result: serde_json::Value = serde_json::from_str(line).unwrap();
+    let objects = result["objects"].as_array().unwrap();
+    assert_eq!(objects.len(), 8, "{line}");
+    assert!(
+        result["images"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|i| i == "lightmap0"),
+        "{line}"
+    );
+    for o in objects {
+        let layers = o["uv_layers"].as_array().unwrap();
+        assert_eq!(layers.len(), 2, "{line}");
+        for m in o["materials"].as_array().unwrap() {
+            assert!(
+                m["images"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .any(|i| i == "lightmap0"),
+                "{line}"
+            );
+            assert!(
+                m["uv_maps"].as_array().unwrap().contains(&layers[1]),
+                "{line}"
+            );
+        }
+    }
+}
