@@ -58,14 +58,12 @@ pub fn bake(args: &BakeArgs) -> Result<ExitCode, Failure> {
 /// written, an OBJ or JSON scene's polygons with their corners as the files share them).
 fn bake_onto_input(args: &BakeArgs) -> Result<ExitCode, Failure> {
     require_glb(&args.output, "--onto input")?;
-    let is_gltf = is_gltf(&args.scene);
     start_workers(&args.solve)?;
     rayon::scope(|_| {
         let scene = load(&args.scene)?;
-        let input = if is_gltf {
-            Input::Gltf(GltfAsset::read(&args.scene).map_err(bad_input)?)
-        } else {
-            Input::Mesh(InputMesh::from_scene(&scene))
+        let input = match gltf_asset(&args.scene)? {
+            Some(asset) => Input::Gltf(asset),
+            None => Input::Mesh(InputMesh::from_scene(&scene)),
         };
         let mut session = prepare(scene, &args.scene, &args.solve)?;
         let reason = solve(&mut session, &args.solve)?;
@@ -93,18 +91,16 @@ fn bake_onto_input(args: &BakeArgs) -> Result<ExitCode, Failure> {
 fn bake_lightmap(args: &BakeArgs, layout: AtlasLayout) -> Result<ExitCode, Failure> {
     require_glb(&args.output, "--lightmap")?;
     layout.validate().map_err(bad_input)?;
-    let is_gltf = is_gltf(&args.scene);
     start_workers(&args.solve)?;
     rayon::scope(|_| {
         let scene = load(&args.scene)?;
         let input = InputMesh::from_scene(&scene);
         // A glTF whose author made lightmap coordinates keeps them, and its whole document.
-        let own_uvs = match (is_gltf, layout) {
-            (true, AtlasLayout::Shared(size)) => {
-                let asset = GltfAsset::read(&args.scene).map_err(bad_input)?;
-                asset.has_lightmap_uvs().then_some((asset, size))
-            }
-            _ => None,
+        let own_uvs = match layout {
+            AtlasLayout::Shared(size) => gltf_asset(&args.scene)?
+                .filter(GltfAsset::has_lightmap_uvs)
+                .map(|asset| (asset, size)),
+            AtlasLayout::PerObject(_) => None,
         };
         let mut session = prepare(scene, &args.scene, &args.solve)?;
         let reason = solve(&mut session, &args.solve)?;
@@ -171,11 +167,15 @@ fn require_glb(output: &Path, flag: &str) -> Result<(), Failure> {
     }
 }
 
-/// Whether `scene` is a glTF file (`.gltf`, `.glb`).
-fn is_gltf(scene: &Path) -> bool {
-    scene
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"))
+/// The user's own glTF document for a scene that is one: a `.gltf`/`.glb` file, or a JSON
+/// scene whose only object is a glTF file (placed as the scene places it).
+fn gltf_asset(scene: &Path) -> Result<Option<GltfAsset>, Failure> {
+    let extension = scene.extension().map(|e| e.to_ascii_lowercase());
+    match extension.as_ref().and_then(|e| e.to_str()) {
+        Some("gltf" | "glb") => Ok(Some(GltfAsset::read(scene).map_err(bad_input)?)),
+        Some("json") => GltfAsset::of_json_scene(scene).map_err(bad_input),
+        _ => Ok(None),
+    }
 }
 
 /// What `--onto input` bakes onto.

@@ -125,6 +125,31 @@ pub(crate) fn load_json_str(text: &str, path: &Path) -> Result<crate::Scene> {
     builder.build()
 }
 
+/// The one glTF file whose geometry a JSON scene is, and where the scene places it: `Some`
+/// when the scene's `objects` are a single `"gltf"` object (lights, camera and material
+/// overrides may be added), `None` otherwise. For baking onto the user's own glTF document.
+pub(crate) fn single_gltf(path: &Path) -> Result<Option<(std::path::PathBuf, Affine3A)>> {
+    let text = crate::obj::read_text(path)?;
+    let file: SceneFile = serde_json::from_str(&text).map_err(|e| Error::Json {
+        path: path.to_owned(),
+        line: e.line(),
+        column: e.column(),
+        message: strip_position(&e.to_string()),
+    })?;
+    let [object] = file.objects.as_slice() else {
+        return Ok(None);
+    };
+    let Some(gltf) = &object.gltf else {
+        return Ok(None);
+    };
+    let check = Checker {
+        at: SourceLocation::new(Arc::from(path), None),
+    };
+    let world_from_file = transform(object.transform.as_ref(), &check, "objects[0]")?;
+    let dir = path.parent().unwrap_or(Path::new(""));
+    Ok(Some((resolve(dir, gltf), world_from_file)))
+}
+
 /// What every step of the conversion needs: the checker (which names the file) and the
 /// folder relative paths start from.
 struct Input {

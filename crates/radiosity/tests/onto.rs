@@ -840,3 +840,65 @@ fn the_textured_glb_renders_as_the_solution_does() {
     );
     assert!(rmse < 0.02, "{rmse}");
 }
+
+/// A JSON scene whose only object is a glTF file, placed by a transform: `--onto input` writes
+/// the glTF document itself (its 8 nodes and their vertices as written, not moved), with every
+/// object covered by the solution in the placed world and its means the element bake's.
+#[test]
+fn a_json_scene_of_one_gltf_bakes_onto_that_document() {
+    let glb =
+        std::fs::read(support::repo().join("tests/data/gltf/cornell_box_triangles.glb")).unwrap();
+    let json = br#"{"objects": [{"gltf": "cornell.glb", "transform": {"scale": 0.002, "translate": [1, 2, 3]}}]}"#;
+    let dir = support::write_files(
+        "onto_json_gltf",
+        &[("cornell.glb", &glb), ("scene.json", json)],
+    );
+    let scene_path = dir.join("scene.json");
+    let asset = GltfAsset::of_json_scene(&scene_path)
+        .unwrap()
+        .expect("one glTF object");
+    assert!(
+        GltfAsset::of_json_scene(support::scene_path("cornell_box.json"))
+            .unwrap()
+            .is_none()
+    );
+    let mut session = Session::builder(Scene::load(&scene_path).unwrap())
+        .build()
+        .unwrap();
+    session.solve().unwrap();
+    let out = dir.join("onto.glb");
+    let objects = session
+        .save_bake_onto_gltf(&out, &asset, &OntoOptions::default())
+        .unwrap();
+    assert_eq!(objects.len(), 8);
+    assert!(
+        objects.iter().all(|o| (o.coverage - 1.0).abs() < 1e-6),
+        "{objects:?}"
+    );
+    let (_, _, _, before) = primitives(&dir.join("cornell.glb"));
+    let (_, _, _, after) = primitives(&out);
+    let elements = session.solution().bake();
+    for (b, a) in before.iter().zip(&after) {
+        assert_eq!(b.positions, a.positions, "{}", a.node);
+        let (mean, _) = mean_over(a, a.radiance.as_ref().unwrap());
+        let element = elements.objects.iter().find(|o| o.name == a.node).unwrap();
+        let (mut s, mut w) = (DVec3::ZERO, 0.0);
+        for t in &element.triangles {
+            let [p, q, r] = t.map(|i| element.positions[i as usize].as_dvec3());
+            let area = 0.5 * (q - p).cross(r - p).length();
+            s += t
+                .iter()
+                .map(|&i| element.radiance[i as usize].as_dvec3())
+                .sum::<DVec3>()
+                / 3.0
+                * area;
+            w += area;
+        }
+        assert!(
+            relative(mean, s / w) < 1e-4,
+            "{}: {mean} vs {}",
+            a.node,
+            s / w
+        );
+    }
+}

@@ -63,6 +63,20 @@ impl GltfAsset {
     /// Reads `path` (`.gltf` with its buffers, or `.glb`), checked as the scene loader checks
     /// it.
     pub fn read(path: impl AsRef<Path>) -> Result<GltfAsset> {
+        Self::read_placed(path, &Affine3A::IDENTITY)
+    }
+
+    /// The glTF file a JSON scene references as its only object, placed as the scene places
+    /// it; `None` for any other scene (see [`GltfAsset::read`] for a glTF scene itself).
+    pub fn of_json_scene(scene: impl AsRef<Path>) -> Result<Option<GltfAsset>> {
+        match crate::json::single_gltf(scene.as_ref())? {
+            Some((path, world_from_file)) => Ok(Some(Self::read_placed(path, &world_from_file)?)),
+            None => Ok(None),
+        }
+    }
+
+    /// Reads `path`, its instances placed by `world_from_file` (a JSON scene's transform).
+    fn read_placed(path: impl AsRef<Path>, world_from_file: &Affine3A) -> Result<GltfAsset> {
         let path = path.as_ref();
         let file = open(path)?;
         let error = |message: String| Error::Gltf {
@@ -96,7 +110,7 @@ impl GltfAsset {
         };
         let mut path_nodes = Vec::new();
         for node in roots(&file.document) {
-            walk.node(&file, &node, &Affine3A::IDENTITY, &mut path_nodes)?;
+            walk.node(&file, &node, world_from_file, &mut path_nodes)?;
         }
         Ok(GltfAsset {
             path: path.to_owned(),
