@@ -47,18 +47,24 @@ impl Bake {
     /// The exposure scale that puts the brightest channel of the brightest non-emitting vertex
     /// at 1 (1 when nothing non-emitting is lit).
     pub fn auto_exposure(&self) -> f32 {
-        let brightest = self
-            .objects
-            .iter()
-            .flat_map(|o| o.radiance.iter().zip(&o.emissive))
-            .filter(|(_, e)| !**e)
-            .map(|(l, _)| l.max_element())
-            .fold(0.0f32, f32::max);
-        if brightest > 0.0 && brightest.is_finite() {
-            1.0 / brightest
-        } else {
-            1.0
-        }
+        exposure_for(
+            self.objects
+                .iter()
+                .flat_map(|o| o.radiance.iter().zip(&o.emissive))
+                .filter(|(_, e)| !**e)
+                .map(|(l, _)| *l),
+        )
+    }
+}
+
+/// The exposure scale that puts the brightest channel of `radiance` (non-emitting vertices') at
+/// 1, or 1 when none is lit.
+pub(crate) fn exposure_for(radiance: impl Iterator<Item = Vec3>) -> f32 {
+    let brightest = radiance.map(|l| l.max_element()).fold(0.0f32, f32::max);
+    if brightest > 0.0 && brightest.is_finite() {
+        1.0 / brightest
+    } else {
+        1.0
     }
 }
 

@@ -19,7 +19,7 @@ use radiosity_scene::GltfAsset;
 impl Solution<'_> {
     /// `lightmap` (made by [`Solution::lightmap`] from this solution) as a glTF document.
     pub fn bake_lightmap(&self, lightmap: &Lightmap, exposure: Exposure) -> Result<GltfBake> {
-        let scale = exposure.scale(|| self.bake().auto_exposure());
+        let scale = exposure.scale(|| self.auto_exposure());
         let mut packer = Packer {
             bin: Vec::new(),
             views: Vec::new(),
@@ -164,7 +164,7 @@ impl Solution<'_> {
         atlas: &Atlas,
         exposure: Exposure,
     ) -> Result<GltfBake> {
-        let scale = exposure.scale(|| self.bake().auto_exposure());
+        let scale = exposure.scale(|| self.auto_exposure());
         let (mut document, mut packer) = repack(asset);
         let png = atlas_png(&atlas.image, scale);
         let view = packer.view(&png, None);

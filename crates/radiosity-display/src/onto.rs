@@ -9,7 +9,8 @@
 //! `--onto elements` shows it). Each user triangle is clipped against the display triangles of
 //! its object that lie in its plane (found through a uniform grid), and the products of linear
 //! functions are integrated exactly by the edge-midpoint rule, as is the squared difference
-//! between the vertex representation and the solution, whose relative RMS tells a user when
+//! between the vertex representation and the solution (from the same samples, in one pass),
+//! whose relative RMS tells a user when
 //! their mesh is too coarse to hold the shadows.
 
 use std::collections::HashMap;
@@ -166,6 +167,11 @@ struct Shares {
     value: [DVec3; 3],
     radiance: [DVec3; 3],
     weight: [f64; 3],
+    /// ∫ λᵢ λⱼ over the covered part: with `radiance` and `solution`, the representation's
+    /// error once the vertex values are known, without clipping again.
+    mass: [[f64; 3]; 3],
+    /// ∫ L² (summed over channels) over the covered part.
+    solution: f64,
     area: f64,
     covered: f64,
 }
@@ -195,11 +201,15 @@ impl Onto {
                         Quantity::Radiance => s.radiance,
                         Quantity::Light => s.light,
                     };
+                    shares.solution += s.weight * s.radiance.length_squared();
                     for k in 0..3 {
                         let w = s.weight * s.lambda[k];
                         shares.value[k] += value * w;
                         shares.radiance[k] += s.radiance * w;
                         shares.weight[k] += w;
+                        for j in 0..3 {
+                            shares.mass[k][j] += w * s.lambda[j];
+                        }
                     }
                 }
                 shares
@@ -227,22 +237,21 @@ impl Onto {
                 .collect()
         };
         let radiance = mean(&radiance);
-        let (squared_error, squared_solution) = triangles
-            .par_iter()
-            .map_init(Vec::new, |samples, t| {
-                self.samples(corners(t), samples);
-                let mut error = 0.0;
-                let mut solution = 0.0;
-                for s in samples.iter() {
-                    let v: DVec3 = (0..3).map(|k| radiance[t[k] as usize] * s.lambda[k]).sum();
-                    error += s.weight * (v - s.radiance).length_squared();
-                    solution += s.weight * s.radiance.length_squared();
+        // ∫ (V − L)² = ∫ V² − 2 ∫ V L + ∫ L², with V = Σ vᵢ λᵢ on each triangle: exact, as the
+        // samples integrate these quadratics exactly (rounding may leave a tiny negative sum).
+        let (mut squared_error, mut squared_solution) = (0.0, 0.0);
+        for (t, s) in triangles.iter().zip(&shares) {
+            let v = t.map(|i| radiance[i as usize]);
+            for k in 0..3 {
+                squared_error -= 2.0 * v[k].dot(s.radiance[k]);
+                for j in 0..3 {
+                    squared_error += s.mass[k][j] * v[k].dot(v[j]);
                 }
-                (error, solution)
-            })
-            .collect::<Vec<_>>()
-            .iter()
-            .fold((0.0, 0.0), |(e, s), (de, ds)| (e + de, s + ds));
+            }
+            squared_error += s.solution;
+            squared_solution += s.solution;
+        }
+        let squared_error = f64::max(squared_error, 0.0);
         let values = match quantity {
             Quantity::Radiance => radiance.clone(),
             Quantity::Light => mean(&value),
@@ -254,13 +263,14 @@ impl Onto {
             squared_solution,
             area,
             covered_area: covered,
-            unreached_vertices: triangles
-                .iter()
-                .flatten()
-                .map(|&i| i as usize)
-                .filter(|&i| weight[i] <= 0.0)
-                .collect::<std::collections::BTreeSet<_>>()
-                .len(),
+            unreached_vertices: {
+                let mut used = vec![false; n];
+                triangles
+                    .iter()
+                    .flatten()
+                    .for_each(|&i| used[i as usize] = true);
+                (0..n).filter(|&i| used[i] && weight[i] <= 0.0).count()
+            },
         }
     }
 

@@ -163,7 +163,7 @@ impl Solution<'_> {
     /// as each place gets its own light.
     pub fn bake_onto_gltf(&self, asset: &GltfAsset, options: &OntoOptions) -> Result<GltfBake> {
         let (mut document, mut packer) = repack(asset);
-        let exposure = options.exposure.scale(|| self.bake().auto_exposure());
+        let exposure = options.exposure.scale(|| self.auto_exposure());
         let textured: Vec<bool> = document["materials"]
             .as_array()
             .into_iter()

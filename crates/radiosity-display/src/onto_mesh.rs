@@ -149,7 +149,7 @@ impl Solution<'_> {
                 scene.objects.len()
             )));
         }
-        let exposure = options.exposure.scale(|| self.bake().auto_exposure());
+        let exposure = options.exposure.scale(|| self.auto_exposure());
         let mut packer = Packer {
             bin: Vec::new(),
             views: Vec::new(),

@@ -3,7 +3,7 @@
 //! [`Bake`], a [`RenderMesh`] and images, per-object means and a [`Report`]).
 
 use glam::{DVec3, Vec3};
-use radiosity_mesh::{DisplayMesh, Mesh};
+use radiosity_mesh::{DisplayMesh, ElementId, Mesh};
 use radiosity_scene::Scene;
 use radiosity_scene::{LightKind, SkyDistribution};
 use radiosity_solve::Solver;
@@ -327,6 +327,30 @@ impl<'a> Solution<'a> {
             object.triangles.push(tri);
         }
         Bake { objects }
+    }
+
+    /// [`Bake::auto_exposure`] of [`Solution::bake`], without making the bake: the brightest
+    /// channel of any vertex of an object that no emitting element of that object touches.
+    pub fn auto_exposure(&self) -> f32 {
+        let (mesh, values) = (self.mesh(), self.values());
+        let display = &values.display;
+        let object = |e: ElementId| mesh.element_object()[e.index()];
+        let emitting: std::collections::HashSet<(u32, u32)> = display
+            .triangles
+            .iter()
+            .zip(&display.triangle_element)
+            .filter(|(_, e)| mesh.element_emission()[e.index()].max_element() > 0.0)
+            .flat_map(|(t, &e)| t.map(|v| (object(e), v.0)))
+            .collect();
+        crate::bake::exposure_for(
+            display
+                .triangles
+                .iter()
+                .zip(&display.triangle_element)
+                .flat_map(|(t, &e)| t.map(|v| (object(e), v)))
+                .filter(|(o, v)| !emitting.contains(&(*o, v.0)))
+                .map(|(_, v)| radiance(values.vertex_radiosity[v.index()])),
+        )
     }
 
     /// Triangles for [`crate::render`]: vertex radiance for Gouraud, element radiance for flat,

@@ -121,6 +121,23 @@ fn bake_onto(test: &str, input: &Path, options: &OntoOptions) -> (PathBuf, Sessi
     (out, session)
 }
 
+/// The area-weighted mean radiance of object `name` in an element bake (its Gouraud field).
+fn element_mean(bake: &radiosity::display::Bake, name: &str) -> DVec3 {
+    let object = bake.objects.iter().find(|o| o.name == name).unwrap();
+    let (mut sum, mut area) = (DVec3::ZERO, 0.0);
+    for t in &object.triangles {
+        let [p, q, r] = t.map(|i| object.positions[i as usize].as_dvec3());
+        let a = 0.5 * (q - p).cross(r - p).length();
+        let mean: DVec3 = t
+            .iter()
+            .map(|&i| object.radiance[i as usize].as_dvec3())
+            .sum();
+        sum += mean / 3.0 * a;
+        area += a;
+    }
+    sum / area
+}
+
 fn relative(a: DVec3, b: DVec3) -> f64 {
     ((a - b).abs() / b.abs().max(DVec3::splat(1e-12))).max_element()
 }
@@ -139,6 +156,8 @@ fn cornell_onto_input_keeps_the_asset_and_its_means() {
     let report = session.report();
     let reference = refs::reference("cornell_box");
     let elements = session.solution().bake();
+    // The exposure the bakes onto the input take without making an element bake.
+    assert_eq!(session.solution().auto_exposure(), elements.auto_exposure());
     for (b, a) in before.iter().zip(&after) {
         assert_eq!(b.node, a.node);
         assert_eq!(b.positions, a.positions, "{}", a.node);
@@ -150,22 +169,7 @@ fn cornell_onto_input_keeps_the_asset_and_its_means() {
         assert_eq!(a.colour.as_ref().expect("COLOR_0").len(), a.positions.len());
         let (mean, _) = mean_over(a, radiance);
         let ours = report.objects.iter().find(|o| o.name == a.node).unwrap();
-        let element = elements.objects.iter().find(|o| o.name == a.node).unwrap();
-        let element_mean = {
-            let (mut s, mut w) = (DVec3::ZERO, 0.0);
-            for t in &element.triangles {
-                let [p, q, r] = t.map(|i| element.positions[i as usize].as_dvec3());
-                let area = 0.5 * (q - p).cross(r - p).length();
-                s += t
-                    .iter()
-                    .map(|&i| element.radiance[i as usize].as_dvec3())
-                    .sum::<DVec3>()
-                    / 3.0
-                    * area;
-                w += area;
-            }
-            s / w
-        };
+        let element_mean = element_mean(&elements, &a.node);
         let e = relative(mean, element_mean);
         assert!(
             e < 1e-4,
@@ -881,24 +885,11 @@ fn a_json_scene_of_one_gltf_bakes_onto_that_document() {
     for (b, a) in before.iter().zip(&after) {
         assert_eq!(b.positions, a.positions, "{}", a.node);
         let (mean, _) = mean_over(a, a.radiance.as_ref().unwrap());
-        let element = elements.objects.iter().find(|o| o.name == a.node).unwrap();
-        let (mut s, mut w) = (DVec3::ZERO, 0.0);
-        for t in &element.triangles {
-            let [p, q, r] = t.map(|i| element.positions[i as usize].as_dvec3());
-            let area = 0.5 * (q - p).cross(r - p).length();
-            s += t
-                .iter()
-                .map(|&i| element.radiance[i as usize].as_dvec3())
-                .sum::<DVec3>()
-                / 3.0
-                * area;
-            w += area;
-        }
+        let expected = element_mean(&elements, &a.node);
         assert!(
-            relative(mean, s / w) < 1e-4,
-            "{}: {mean} vs {}",
-            a.node,
-            s / w
+            relative(mean, expected) < 1e-4,
+            "{}: {mean} vs {expected}",
+            a.node
         );
     }
 }
