@@ -12,7 +12,7 @@ use crate::error::Result;
 use crate::glb::Packer;
 use crate::lightmap::Atlas;
 use crate::lightmap::Lightmap;
-use crate::onto_gltf::{GltfBake, OntoObject, put_array, repack, unlit_materials};
+use crate::onto_gltf::{GltfBake, put_array, repack, unlit_materials};
 use crate::solution::Solution;
 use radiosity_scene::GltfAsset;
 
@@ -35,14 +35,11 @@ impl Solution<'_> {
             .map(|k| json!({"source": k, "sampler": 0, "name": format!("lightmap{k}")}))
             .collect();
         let mut materials: Vec<((MaterialId, usize), Value)> = Vec::new();
-        let (mut nodes, mut meshes, mut objects) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut nodes, mut meshes) = (Vec::new(), Vec::new());
         for object in &lightmap.objects {
             let Some(atlas) = object.atlas else { continue };
             let mut primitives = Vec::new();
-            let (mut vertices, mut triangles) = (0, 0);
             for p in object.primitives.iter().filter(|p| !p.triangles.is_empty()) {
-                vertices += p.positions.len();
-                triangles += p.triangles.len();
                 let mut attributes =
                     packer.positions_and_normals(&p.positions, p.normals.as_deref());
                 let lightmap_uvs = packer.vec2s(&p.lightmap_uvs);
@@ -88,13 +85,6 @@ impl Solution<'_> {
             }
             meshes.push(json!({"name": object.name, "primitives": primitives}));
             nodes.push(json!({"name": object.name, "mesh": meshes.len() - 1}));
-            objects.push(OntoObject {
-                name: object.name.clone(),
-                vertices,
-                triangles,
-                relative_rms: f64::NAN,
-                coverage: 1.0,
-            });
         }
         packer.align();
         let mut document = crate::glb::our_document(nodes.len());
@@ -124,7 +114,9 @@ impl Solution<'_> {
                 document[key] = Value::Array(list);
             }
         }
-        Ok(GltfBake::new(document, packer.bin, objects))
+        // A lightmap's accuracy is the atlas's, not a vertex representation's: no per-object
+        // figures.
+        Ok(GltfBake::new(document, packer.bin, Vec::new()))
     }
 }
 
@@ -194,18 +186,10 @@ impl Solution<'_> {
             json!({"source": image, "sampler": sampler, "name": "lightmap"}),
         );
         let mut quantity = std::collections::HashMap::new();
-        let mut objects = Vec::new();
         for instance in &asset.instances {
             for p in &instance.primitives {
                 quantity.insert(p.material, crate::onto::Quantity::Radiance);
             }
-            objects.push(OntoObject {
-                name: instance.object.clone(),
-                vertices: instance.primitives.iter().map(|p| p.positions.len()).sum(),
-                triangles: instance.primitives.iter().map(|p| p.triangles.len()).sum(),
-                relative_rms: f64::NAN,
-                coverage: 1.0,
-            });
         }
         // Unlit on a white base colour, as a bake of radiance; then the atlas as that base
         // colour, read through the lightmap coordinates.
@@ -250,6 +234,8 @@ impl Solution<'_> {
             std::mem::take(&mut packer.views),
         );
         document["buffers"] = json!([{"byteLength": packer.bin.len()}]);
-        Ok(GltfBake::new(document, packer.bin, objects))
+        // A lightmap's accuracy is the atlas's, not a vertex representation's: no per-object
+        // figures.
+        Ok(GltfBake::new(document, packer.bin, Vec::new()))
     }
 }

@@ -122,7 +122,7 @@ pub struct OntoObject {
 pub struct GltfBake {
     document: Value,
     bin: Vec<u8>,
-    /// Per baked object, how well its mesh holds the solution.
+    /// Per baked object, how well its vertices hold the solution (empty for lightmaps).
     pub objects: Vec<OntoObject>,
 }
 
