@@ -61,7 +61,7 @@ fn bake_onto_input(args: &BakeArgs) -> Result<ExitCode, Failure> {
     start_workers(&args.solve)?;
     rayon::scope(|_| {
         let scene = load(&args.scene)?;
-        let input = match gltf_asset(&args.scene)? {
+        let input = match GltfAsset::of_scene_file(&args.scene).map_err(bad_input)? {
             Some(asset) => Input::Gltf(asset),
             None => Input::Mesh(InputMesh::from_scene(&scene)),
         };
@@ -97,7 +97,8 @@ fn bake_lightmap(args: &BakeArgs, layout: AtlasLayout) -> Result<ExitCode, Failu
         let input = InputMesh::from_scene(&scene);
         // A glTF whose author made lightmap coordinates keeps them, and its whole document.
         let own_uvs = match layout {
-            AtlasLayout::Shared(size) => gltf_asset(&args.scene)?
+            AtlasLayout::Shared(size) => GltfAsset::of_scene_file(&args.scene)
+                .map_err(bad_input)?
                 .filter(GltfAsset::has_lightmap_uvs)
                 .map(|asset| (asset, size)),
             AtlasLayout::PerObject(_) => None,
@@ -164,17 +165,6 @@ fn require_glb(output: &Path, flag: &str) -> Result<(), Failure> {
             "{}: {flag} writes a .glb",
             output.display()
         )))
-    }
-}
-
-/// The user's own glTF document for a scene that is one: a `.gltf`/`.glb` file, or a JSON
-/// scene whose only object is a glTF file (placed as the scene places it).
-fn gltf_asset(scene: &Path) -> Result<Option<GltfAsset>, Failure> {
-    let extension = scene.extension().map(|e| e.to_ascii_lowercase());
-    match extension.as_ref().and_then(|e| e.to_str()) {
-        Some("gltf" | "glb") => Ok(Some(GltfAsset::read(scene).map_err(bad_input)?)),
-        Some("json") => GltfAsset::of_json_scene(scene).map_err(bad_input),
-        _ => Ok(None),
     }
 }
 

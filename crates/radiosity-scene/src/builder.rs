@@ -102,12 +102,31 @@ impl SceneBuilder {
         MaterialId((self.materials.len() - 1) as u32)
     }
 
+    /// The number of materials added so far (the next one's id).
+    pub fn n_materials(&self) -> usize {
+        self.materials.len()
+    }
+
     /// Adds a polygon to the object named `object` (created on first use; objects of one name
     /// merge), its vertices counter-clockwise seen from its front. Refuses fewer than three
     /// vertices, a coordinate that is not finite and a material not added yet; triangulates a
     /// concave or non-planar polygon, and drops one of zero area or one that repeats a polygon
     /// already added, each with a [`Warning`](crate::Warning).
     pub fn polygon(&mut self, object: &str, vertices: &[Vec3], material: MaterialId) -> Result<()> {
+        self.polygon_with(object, vertices, None, None, material)
+    }
+
+    /// [`SceneBuilder::polygon`] with optional per-corner `normals` (shading normals, kept for
+    /// bakes onto the input) and texture coordinates `uvs` (glTF's convention, v down), each
+    /// as many as `vertices`.
+    pub fn polygon_with(
+        &mut self,
+        object: &str,
+        vertices: &[Vec3],
+        normals: Option<&[Vec3]>,
+        uvs: Option<&[Vec2]>,
+        material: MaterialId,
+    ) -> Result<()> {
         let index = self.object(object);
         let face = self.faces[index];
         self.faces[index] += 1;
@@ -128,10 +147,25 @@ impl SceneBuilder {
                 vertices.len(),
             ));
         }
+        for (what, n) in [
+            ("normals", normals.map(<[_]>::len)),
+            ("uvs", uvs.map(<[_]>::len)),
+        ] {
+            if n.is_some_and(|n| n != vertices.len()) {
+                return Err(validate::corner_count_mismatch(
+                    &self.at,
+                    object,
+                    face,
+                    what,
+                    n.unwrap_or(0),
+                    vertices.len(),
+                ));
+            }
+        }
         let raw = RawPolygon {
             vertices,
-            normals: None,
-            uvs: None,
+            normals,
+            uvs,
             material,
             smoothing_group: 0,
             source: self.at.clone(),

@@ -76,6 +76,23 @@ pub(crate) fn too_few_vertices(at: &SourceLocation, object: &str, face: usize, n
     }
 }
 
+/// Refuses per-corner data (`what`: normals or uvs) of another length than the polygon's.
+pub(crate) fn corner_count_mismatch(
+    at: &SourceLocation,
+    object: &str,
+    face: usize,
+    what: &str,
+    n: usize,
+    vertices: usize,
+) -> Error {
+    Error::Invalid {
+        at: at.clone(),
+        message: format!(
+            "object '{object}', face {face} has {vertices} vertices but {n} {what}; give one per vertex"
+        ),
+    }
+}
+
 /// Refuses a coordinate that is not finite; `note` follows the value in the message.
 pub(crate) fn validate_finite(
     vertices: &[Vec3],

@@ -66,6 +66,19 @@ impl GltfAsset {
         Self::read_placed(path, &Affine3A::IDENTITY)
     }
 
+    /// The user's own glTF document behind the scene file at `path`, for bakes onto it: the
+    /// file itself for a `.gltf` or `.glb`, a JSON scene's only glTF object
+    /// ([`GltfAsset::of_json_scene`]), else `None` (an OBJ scene, or one of several objects).
+    pub fn of_scene_file(path: impl AsRef<Path>) -> Result<Option<GltfAsset>> {
+        let path = path.as_ref();
+        let extension = path.extension().map(|e| e.to_ascii_lowercase());
+        match extension.as_ref().and_then(|e| e.to_str()) {
+            Some("gltf" | "glb") => Self::read(path).map(Some),
+            Some("json") => Self::of_json_scene(path),
+            _ => Ok(None),
+        }
+    }
+
     /// The glTF file a JSON scene references as its only object, placed as the scene places
     /// it; `None` for any other scene (see [`GltfAsset::read`] for a glTF scene itself).
     pub fn of_json_scene(scene: impl AsRef<Path>) -> Result<Option<GltfAsset>> {
