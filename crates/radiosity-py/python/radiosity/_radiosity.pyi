@@ -3,16 +3,29 @@
 from __future__ import annotations
 
 import os
-from typing import Callable, Literal, Sequence, TypedDict
+from typing import Callable, Literal, Sequence, TypedDict, final, type_check_only
 
 import numpy as np
 import numpy.typing as npt
 
 __version__: str
 
-Path = str | os.PathLike[str]
-Vec3 = tuple[float, float, float] | Sequence[float] | npt.ArrayLike
-StopReason = Literal["converged", "max-shots", "time-limit", "cancelled", "nothing-to-shoot"]
+__all__ = [
+    "BakedObject",
+    "RadiosityError",
+    "Scene",
+    "SceneBuilder",
+    "SceneError",
+    "Session",
+    "Step",
+    "Transfer",
+    "__version__",
+    "load",
+]
+
+_Path = str | os.PathLike[str]
+_Vec3 = tuple[float, float, float] | Sequence[float] | npt.ArrayLike
+_StopReason = Literal["converged", "max-shots", "time-limit", "cancelled", "nothing-to-shoot"]
 
 class RadiosityError(Exception):
     """A stage of the pipeline failed; the message is the library's (file, line, value)."""
@@ -20,14 +33,15 @@ class RadiosityError(Exception):
 class SceneError(RadiosityError):
     """The scene is bad input: a file that cannot be read or parsed, or a value out of range."""
 
-def load(path: Path) -> Scene:
+def load(path: _Path) -> Scene:
     """Loads a scene: a .json scene, an .obj file (with its .mtl) or a glTF 2.0 file."""
 
+@final
 class Scene:
     """A checked scene, as loaded or built; reusable by any number of sessions."""
 
     @staticmethod
-    def load(path: Path) -> Scene: ...
+    def load(path: _Path) -> Scene: ...
     @property
     def source(self) -> str:
         """The file it was loaded from, or the builder's name."""
@@ -48,24 +62,26 @@ class Scene:
     def camera(self) -> dict[str, object]:
         """position, target, up, fov_y (degrees), width, height."""
 
+@final
 class SceneBuilder:
     """Builds a scene in code, through the same checks as the file loaders."""
 
-    def __init__(self, name: str = "scene") -> None: ...
+    def __new__(cls, name: str = "scene") -> SceneBuilder: ...
     def material(
         self,
         name: str,
-        reflectance: Vec3 = (0.5, 0.5, 0.5),
-        emission: Vec3 = (0.0, 0.0, 0.0),
+        reflectance: _Vec3 | None = None,
+        emission: _Vec3 | None = None,
         two_sided: bool = False,
     ) -> int:
-        """Adds a material; returns its index. Emission is radiance Le, W·sr⁻¹·m⁻²."""
+        """Adds a material; returns its index. Reflectance defaults to 0.5 grey, emission (radiance
+        Le, W·sr⁻¹·m⁻²) to none."""
     def mesh(
         self,
         object: str,
         vertices: npt.ArrayLike,
         faces: npt.ArrayLike | Sequence[Sequence[int]],
-        materials: int | npt.ArrayLike = 0,
+        materials: int | npt.ArrayLike | None = None,
         normals: npt.ArrayLike | None = None,
         uvs: npt.ArrayLike | None = None,
     ) -> None:
@@ -74,33 +90,34 @@ class SceneBuilder:
         for all or one per face (m,); optional per-vertex normals (n, 3) and uvs (n, 2, glTF's
         convention, v down)."""
     def polygon(self, object: str, vertices: npt.ArrayLike, material: int = 0) -> None: ...
-    def point_light(self, name: str, position: Vec3, intensity: Vec3) -> None:
+    def point_light(self, name: str, position: _Vec3, intensity: _Vec3) -> None:
         """Radiant intensity I, W·sr⁻¹ per channel."""
     def spot_light(
         self,
         name: str,
-        position: Vec3,
-        direction: Vec3,
-        intensity: Vec3,
+        position: _Vec3,
+        direction: _Vec3,
+        intensity: _Vec3,
         inner_angle: float,
         outer_angle: float,
     ) -> None:
         """Half-angles in degrees; intensity on the axis, W·sr⁻¹."""
-    def directional_light(self, name: str, direction: Vec3, irradiance: Vec3) -> None:
+    def directional_light(self, name: str, direction: _Vec3, irradiance: _Vec3) -> None:
         """direction of travel; irradiance E on a surface facing it, W·m⁻²."""
-    def sky(self, name: str, radiance: Vec3, distribution: Literal["uniform", "cie-overcast"] = "uniform") -> None: ...
+    def sky(self, name: str, radiance: _Vec3, distribution: Literal["uniform", "cie-overcast"] = "uniform") -> None: ...
     def camera(
         self,
-        position: Vec3,
-        target: Vec3,
-        up: Vec3 = (0.0, 1.0, 0.0),
-        fov_y: float = 40.0,
+        position: _Vec3,
+        target: _Vec3,
+        up: _Vec3 | None = None,
+        fov_y: float = 45.0,
         width: int = 512,
         height: int = 512,
     ) -> None: ...
     def build(self) -> Scene:
         """Checks the whole and returns the scene; the builder is spent."""
 
+@final
 class Step:
     """One shot, as the progress callback sees it."""
 
@@ -109,6 +126,7 @@ class Step:
     elapsed: float
     rays: int
 
+@final
 class BakedObject:
     """One scene object's display mesh with the solution at its vertices (arrays owned by
     numpy, not copied again)."""
@@ -118,9 +136,10 @@ class BakedObject:
     normals: np.ndarray  # (n, 3) float32
     triangles: np.ndarray  # (m, 3) uint32, counter-clockwise from the front
     radiance: np.ndarray  # (n, 3) float32, outgoing radiance L = B/π, linear
-    radiosity: np.ndarray  # (n, 3) float64, B, W·m⁻²
+    radiosity: np.ndarray  # (n, 3) float32, B = π·L, W·m⁻²
 
-class Elements(TypedDict):
+@type_check_only
+class _Elements(TypedDict):
     object: np.ndarray  # (e,) uint32 scene object index
     area: np.ndarray  # (e,) float64
     centroid: np.ndarray  # (e, 3) float32
@@ -129,6 +148,7 @@ class Elements(TypedDict):
     radiosity: np.ndarray  # (e, 3) float64
     radiance: np.ndarray  # (e, 3) float64
 
+@final
 class Transfer:
     """The solution carried onto a mesh of the caller's (see Session.onto)."""
 
@@ -137,14 +157,15 @@ class Transfer:
     relative_rms: float
     coverage: float
 
+@final
 class Session:
     """A scene being solved. Settings default to the scene's own."""
 
-    def __init__(
-        self,
-        scene: Scene | Path,
+    def __new__(
+        cls,
+        scene: Scene | _Path,
         *,
-        method: Literal["hemicube", "ray-cast", "analytic"] | None = None,
+        method: Literal["hemicube", "raycast", "analytic"] | None = None,
         quality: Literal["draft", "default", "high"] | None = None,
         elements: int | None = None,
         patch_size: float | None = None,
@@ -155,12 +176,15 @@ class Session:
         seed: int | None = None,
         orientation: Literal["auto", "as-given", "two-sided"] | None = None,
         threads: int | None = None,
-    ) -> None: ...
-    def solve(self, progress: Callable[[Step], bool | None] | None = None) -> StopReason:
+    ) -> Session: ...
+    def solve(self, progress: Callable[[Step], bool | None] | None = None) -> _StopReason:
         """Shoots until a stop criterion holds, the callable returns False, or Ctrl-C (then
         KeyboardInterrupt is raised; the solution so far stays valid). The GIL is released."""
     def step(self) -> Step | None:
         """One shot; None when there was nothing to shoot or the stop already holds."""
+    @property
+    def scene(self) -> Scene:
+        """The scene as given to the session (before orientation and meshing)."""
     @property
     def shots(self) -> int: ...
     @property
@@ -172,7 +196,7 @@ class Session:
     def report(self) -> dict[str, object]:
         """The CLI's --report JSON, as a dict."""
     def objects(self) -> list[BakedObject]: ...
-    def elements(self) -> Elements: ...
+    def elements(self) -> _Elements: ...
     def onto(
         self,
         object: str | int,
@@ -184,7 +208,7 @@ class Session:
         the area-weighted (hat function) mean over its triangles, as `bake --onto input`."""
     def bake(
         self,
-        path: Path,
+        path: _Path,
         *,
         onto: Literal["elements", "input"] = "elements",
         colours: Literal["auto", "radiance", "light"] = "auto",
@@ -197,19 +221,19 @@ class Session:
         """Writes the bake as `radiosity bake` does; returns the files written."""
     def render(
         self,
-        path: Path | None = None,
+        path: _Path | None = None,
         *,
         width: int | None = None,
         height: int | None = None,
-        camera_position: Vec3 | None = None,
-        camera_target: Vec3 | None = None,
-        camera_up: Vec3 | None = None,
+        camera_position: _Vec3 | None = None,
+        camera_target: _Vec3 | None = None,
+        camera_up: _Vec3 | None = None,
         fov_y: float | None = None,
-        shading: Literal["flat", "gouraud"] = "gouraud",
+        shading: Literal["constant", "flat", "gouraud", "wireframe"] = "gouraud",
         supersampling: int = 4,
         specular: bool = False,
         exposure: float | None = None,
-        tonemap: str = "clamp",
+        tonemap: Literal["clamp", "reinhard", "aces"] = "clamp",
     ) -> np.ndarray:
         """Renders from the scene's camera (as `radiosity render`); writes `path` (.exr or
         .png) if given; returns the linear radiance image (height, width, 3) float32."""

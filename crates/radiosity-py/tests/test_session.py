@@ -1,0 +1,271 @@
+"""The package against the command line (bit for bit), the numpy builder against the OBJ
+loader, closed forms through the builder, errors, progress and cancellation."""
+
+import _thread
+import pathlib
+import json
+import math
+import subprocess
+import threading
+
+import numpy as np
+import pytest
+
+import radiosity
+
+# The report's only field that is not a result: the wall time of the solve.
+TIMED = {"seconds"}
+
+
+def without_timing(report: dict) -> dict:
+    report = json.loads(json.dumps(report))
+    for key in TIMED:
+        report["solver"].pop(key, None)
+    return report
+
+
+def test_the_cornell_box_through_python_is_the_command_lines_to_the_bit(cli, scenes, tmp_path):
+    scene = scenes / "cornell_box.json"
+    subprocess.run(
+        [cli, "bake", scene, "-o", tmp_path / "cli.glb", "--report", tmp_path / "cli.json", "--quiet"],
+        check=True,
+    )
+    subprocess.run(
+        [cli, "render", scene, "-o", tmp_path / "cli.exr", "--quiet", "--width", "96", "--height", "96"],
+        check=True,
+    )
+    session = radiosity.Session(radiosity.load(scene))
+    assert session.solve() == "converged"
+    ours = session.report()
+    theirs = json.loads((tmp_path / "cli.json").read_text())
+    assert without_timing(ours) == without_timing(theirs)
+    # Every float the same bits, not merely equal after rounding: compare the text too.
+    assert json.dumps(without_timing(ours), sort_keys=True) == json.dumps(without_timing(theirs), sort_keys=True)
+    assert session.bake(tmp_path / "py.glb") == [str(tmp_path / "py.glb")]
+    assert (tmp_path / "py.glb").read_bytes() == (tmp_path / "cli.glb").read_bytes()
+    image = session.render(tmp_path / "py.exr", width=96, height=96)
+    assert image.shape == (96, 96, 3) and image.dtype == np.float32
+    assert (tmp_path / "py.exr").read_bytes() == (tmp_path / "cli.exr").read_bytes()
+
+
+def test_a_session_takes_a_path_and_the_command_lines_settings(cli, scenes, tmp_path):
+    scene = scenes / "cornell_box.json"
+    flags = ["--elements", "2000", "--form-factors", "raycast", "--stop", "0.01", "--seed", "7"]
+    subprocess.run(
+        [cli, "bake", scene, "-o", tmp_path / "cli.ply", "--report", tmp_path / "cli.json", "--quiet", *flags],
+        check=True,
+    )
+    session = radiosity.Session(
+        str(scene), elements=2000, method="raycast", stop=0.01, seed=7
+    )
+    session.solve()
+    assert without_timing(session.report()) == without_timing(json.loads((tmp_path / "cli.json").read_text()))
+    session.bake(tmp_path / "py.ply")
+    assert (tmp_path / "py.ply").read_bytes() == (tmp_path / "cli.ply").read_bytes()
+
+
+def read_obj(path):
+    """The Cornell box OBJ's objects, vertices, faces and materials, read here in Python."""
+    objects, positions, current = {}, [], None
+    material = None
+    for line in path.read_text().splitlines():
+        words = line.split("#")[0].split()
+        if not words:
+            continue
+        if words[0] == "o":
+            current = objects.setdefault(words[1], [])
+        elif words[0] == "usemtl":
+            material = words[1]
+        elif words[0] == "v":
+            positions.append([float(w) for w in words[1:4]])
+        elif words[0] == "f":
+            current.append(([int(w.split("/")[0]) - 1 for w in words[1:]], material))
+    materials, name = {}, None
+    for line in path.with_suffix(".mtl").read_text().splitlines():
+        words = line.split("#")[0].split()
+        if not words:
+            continue
+        if words[0] == "newmtl":
+            name = words[1]
+            materials[name] = {"Kd": (0.5, 0.5, 0.5), "Ke": (0.0, 0.0, 0.0)}
+        elif words[0] in ("Kd", "Ke"):
+            materials[name][words[0]] = tuple(float(w) for w in words[1:4])
+    return objects, np.array(positions), materials
+
+
+def test_the_numpy_builder_gives_the_obj_loaders_solution(scenes):
+    objects, positions, materials = read_obj(scenes / "cornell_box.obj")
+    builder = radiosity.SceneBuilder("cornell (numpy)")
+    ids = {
+        name: builder.material(name, reflectance=m["Kd"], emission=m["Ke"])
+        for name, m in materials.items()
+    }
+    for name, faces in objects.items():
+        used = sorted({i for face, _ in faces for i in face})
+        local = {g: k for k, g in enumerate(used)}
+        builder.mesh(
+            name,
+            positions[used].astype(np.float32),
+            [[local[i] for i in face] for face, _ in faces],
+            np.array([ids[m] for _, m in faces]),
+        )
+    built = builder.build()
+    loaded = radiosity.load(scenes / "cornell_box.obj")
+    assert built.object_names == loaded.object_names
+    assert built.n_polygons == loaded.n_polygons == 17
+    results = []
+    for scene in (built, loaded):
+        session = radiosity.Session(scene, elements=3000, stop=0.01)
+        session.solve()
+        results.append(without_timing(session.report()))
+    assert results[0] == results[1]
+
+
+def test_a_point_light_over_a_floor_gives_the_closed_form(tmp_path):
+    # A 4 × 4 floor of reflectance 0.5, a light of intensity I at height h over its centre:
+    # directly below, E = I / h² and L = ρ E / π (Cohen & Wallace eq. 2.18).
+    rho, intensity, h = 0.5, 3.0, 1.5
+    builder = radiosity.SceneBuilder("lamp over a floor")
+    grey = builder.material("grey", reflectance=(rho, rho, rho))
+    builder.mesh(
+        "floor",
+        np.array([[-2, 0, -2], [-2, 0, 2], [2, 0, 2], [2, 0, -2]], dtype=np.float64),
+        np.array([[0, 1, 2, 3]]),
+        grey,
+    )
+    builder.point_light("lamp", (0.0, h, 0.0), (intensity,) * 3)
+    session = radiosity.Session(builder.build(), element_size=0.05, method="analytic")
+    assert session.solve() in ("converged", "nothing-to-shoot")
+    elements = session.elements()
+    centre = np.argmin(np.linalg.norm(elements["centroid"], axis=1))
+    expected = rho * intensity / (math.pi * h * h)
+    assert elements["radiance"][centre] == pytest.approx([expected] * 3, rel=2e-3)
+    # The elements' area-weighted mean is the report's per-object mean.
+    area = elements["area"]
+    mean = (elements["radiance"] * area[:, None]).sum(axis=0) / area.sum()
+    assert mean == pytest.approx(session.report()["objects"][0]["radiance"], rel=1e-9)
+    # The same floor as the caller's own two triangles: the transfer keeps the mean.
+    vertices = np.array([[-2, 0, -2], [-2, 0, 2], [2, 0, 2], [2, 0, -2]], dtype=np.float32)
+    transfer = session.onto("floor", vertices, np.array([[0, 1, 2], [0, 2, 3]]))
+    assert transfer.values.shape == (4, 3) and transfer.coverage == pytest.approx(1.0)
+    # The transfer keeps the mean of the display mesh's linear field, which is the elements'
+    # mean to the vertex averaging's difference.
+    v = transfer.values.astype(np.float64)
+    onto_mean = (2 * v[0] + v[1] + 2 * v[2] + v[3]) / 6  # two equal triangles share corners 0, 2
+    assert onto_mean == pytest.approx(linear_mean(session.objects()[0]), rel=1e-5)
+    assert onto_mean == pytest.approx(mean, rel=1e-3)
+    assert transfer.relative_rms > 0.1  # four corners cannot hold a pool of light
+
+
+def linear_mean(baked) -> np.ndarray:
+    """The area-weighted mean of a baked object's radiance, linear over each triangle."""
+    corners = baked.vertices.astype(np.float64)[baked.triangles]
+    area = 0.5 * np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1)
+    radiance = baked.radiance.astype(np.float64)[baked.triangles].mean(axis=1)
+    return (radiance * area[:, None]).sum(axis=0) / area.sum()
+
+
+def test_results_are_numpy_arrays_of_the_display_mesh(scenes):
+    session = radiosity.Session(scenes / "cornell_box.json", elements=1500, stop=0.05)
+    session.solve()
+    objects = session.objects()
+    assert [o.name for o in objects] == session.scene.object_names
+    for o in objects:
+        n = o.vertices.shape[0]
+        assert o.vertices.shape == o.normals.shape == o.radiance.shape == o.radiosity.shape == (n, 3)
+        assert o.vertices.dtype == np.float32 and o.triangles.dtype == np.uint32
+        assert o.triangles.max() < n
+        assert o.radiosity == pytest.approx(math.pi * o.radiance, rel=1e-6)
+        assert np.allclose(np.linalg.norm(o.normals, axis=1), 1.0, atol=1e-5)
+    e = session.elements()
+    assert e["radiosity"].shape == (session.n_elements, 3)
+    assert set(np.unique(e["object"])) == set(range(len(objects)))
+
+
+def test_bad_input_raises_with_the_librarys_message(tmp_path, scenes):
+    with pytest.raises(radiosity.SceneError, match="nowhere.obj"):
+        radiosity.load(tmp_path / "nowhere.obj")
+    (tmp_path / "bad.mtl").write_text("newmtl m\nKd 0.5 oops 0.5\n")
+    (tmp_path / "bad.obj").write_text("mtllib bad.mtl\nusemtl m\nv 0 0 0\nv 1 0 0\nv 0 0 1\nf 1 3 2\n")
+    with pytest.raises(radiosity.SceneError, match=r"bad\.mtl:2.*oops"):
+        radiosity.load(tmp_path / "bad.obj")
+    assert issubclass(radiosity.SceneError, radiosity.RadiosityError)
+    builder = radiosity.SceneBuilder()
+    m = builder.material("m", reflectance=(0.5, 0.5, 0.5))
+    with pytest.raises(ValueError, match=r"faces\[0\] names vertex 3"):
+        builder.mesh("a", np.zeros((3, 3)), [[0, 1, 3]], m)
+    with pytest.raises(ValueError, match="not finite"):
+        builder.mesh("a", [[0, 0, 0], [1, 0, float("nan")], [0, 0, 1]], [[0, 2, 1]], m)
+    with pytest.raises(ValueError, match="material 4 has not been added"):
+        builder.mesh("a", np.eye(3), [[0, 1, 2]], 4)
+    with pytest.raises(radiosity.SceneError, match="reflectance"):
+        builder.material("too bright", reflectance=(1.5, 0.5, 0.5))
+        builder.mesh("b", np.eye(3), [[0, 2, 1]], 1)
+        builder.point_light("lamp", (0, 1, 0), (1, 1, 1))
+        builder.build()
+    with pytest.raises(ValueError, match="hemicube"):
+        radiosity.Session(scenes / "furnace.json", method="radiance-magic")
+    with pytest.raises(ValueError, match=r"stop must be a number in \(0, 1\)"):
+        radiosity.Session(scenes / "furnace.json", stop=2.0)
+    session = radiosity.Session(scenes / "furnace.json", elements=96, max_shots=1)
+    session.solve()
+    with pytest.raises(radiosity.RadiosityError, match="glb"):
+        session.bake(tmp_path / "out.txt")
+    with pytest.raises(ValueError, match=r"\.glb"):
+        session.bake(tmp_path / "out.ply", onto="input")
+    with pytest.raises(ValueError, match="no object named 'lid'"):
+        session.onto("lid", np.eye(3), [[0, 1, 2]])
+    assert not (tmp_path / "out.txt").exists()
+
+
+def test_progress_sees_every_shot_and_may_stop_the_solve(scenes):
+    session = radiosity.Session(scenes / "cornell_box.json", elements=2000, stop=0.01)
+    seen = []
+
+    def progress(step):
+        seen.append(step)
+        return len(seen) < 5
+
+    assert session.solve(progress=progress) == "cancelled"
+    assert [s.shots for s in seen] == [1, 2, 3, 4, 5] and session.shots == 5
+    assert seen[-1].unshot_fraction == session.unshot_fraction
+    step = session.step()
+    assert step.shots == 6 and session.shots == 6
+    assert session.solve() == "converged" and session.unshot_fraction < 0.01
+    assert session.step() is None
+    with pytest.raises(ZeroDivisionError):
+        radiosity.Session(scenes / "cornell_box.json", elements=500).solve(progress=lambda s: 1 / 0)
+
+
+def test_ctrl_c_stops_the_solve_and_keeps_the_solution(scenes):
+    session = radiosity.Session(scenes / "cornell_box.json", elements=20000, stop=1e-6)
+    timer = threading.Timer(0.3, _thread.interrupt_main)
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            session.solve()
+    finally:
+        timer.cancel()
+    assert 0 < session.shots
+    assert session.unshot_fraction > 1e-6
+    assert session.report()["solver"]["shots"] == session.shots
+
+
+def test_threads_give_the_same_bits(scenes):
+    reports = []
+    for threads in (1, 2):
+        session = radiosity.Session(scenes / "cornell_box.json", elements=1500, stop=0.01, threads=threads)
+        session.solve()
+        reports.append(without_timing(session.report()))
+    assert reports[0] == reports[1]
+
+
+def test_the_readmes_python_example_runs(tmp_path, monkeypatch, capsys):
+    text = (pathlib.Path(__file__).resolve().parents[3] / "README.md").read_text()
+    example = text.split("```python\n", 1)[1].split("```", 1)[0]
+    monkeypatch.chdir(tmp_path)
+    exec(compile(example, "README.md", "exec"), {})
+    assert (tmp_path / "corner.glb").stat().st_size > 0
+    assert (tmp_path / "corner.exr").stat().st_size > 0
+    radiance = json.loads(capsys.readouterr().out.strip().split("\r")[-1].split("\n")[-1])
+    assert len(radiance) == 3 and radiance[0] > radiance[2] > 0  # the red wall bleeds onto the floor
