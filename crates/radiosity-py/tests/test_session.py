@@ -7,6 +7,7 @@ import json
 import math
 import subprocess
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -269,3 +270,67 @@ def test_the_readmes_python_example_runs(tmp_path, monkeypatch, capsys):
     assert (tmp_path / "corner.exr").stat().st_size > 0
     radiance = json.loads(capsys.readouterr().out.strip().split("\r")[-1].split("\n")[-1])
     assert len(radiance) == 3 and radiance[0] > radiance[2] > 0  # the red wall bleeds onto the floor
+
+
+@pytest.mark.parametrize(
+    "scene, flags, keywords, outputs",
+    [
+        # A glTF document baked onto itself, textures kept.
+        ("tests/data/gltf/textured_box.glb", ["--onto", "input"], {"onto": "input"}, ["out.glb"]),
+        # An OBJ scene's own polygons as a glb, light rather than radiance in COLOR_0.
+        ("scenes/cornell_box.json", ["--onto", "input", "--colours", "light"],
+         {"onto": "input", "colours": "light"}, ["out.glb"]),
+        # A shared lightmap atlas: the glb, its EXR and its PNG.
+        ("scenes/cornell_box.json", ["--lightmap", "128", "--lightmap-png"],
+         {"lightmap": 128, "lightmap_png": True},
+         ["out.glb", "out_lightmap.exr", "out_lightmap.png"]),
+        # One atlas per object, as an OBJ with its MTL and ASCII PLY for the elements.
+        ("scenes/cornell_box.json", ["--lightmap-texel", "0.05"], {"lightmap_texel": 0.05}, None),
+        ("scenes/cornell_box.json", [], {}, ["out.obj", "out.mtl"]),
+    ],
+)
+def test_every_kind_of_bake_writes_the_command_lines_bytes(cli, tmp_path, scene, flags, keywords, outputs):
+    root = pathlib.Path(__file__).resolve().parents[3]
+    name = outputs[0] if outputs else "out.glb"
+    (tmp_path / "cli").mkdir()
+    (tmp_path / "py").mkdir()
+    common = ["--elements", "1500", "--stop", "0.02"]
+    subprocess.run([cli, "bake", root / scene, "-o", tmp_path / "cli" / name, "--quiet", *common, *flags], check=True)
+    session = radiosity.Session(root / scene, elements=1500, stop=0.02)
+    session.solve()
+    written = session.bake(tmp_path / "py" / name, **keywords)
+    made = sorted(p.name for p in (tmp_path / "cli").iterdir())
+    assert sorted(pathlib.Path(w).name for w in written) == made
+    if outputs:
+        assert made == sorted(outputs)
+    for file in made:
+        assert (tmp_path / "py" / file).read_bytes() == (tmp_path / "cli" / file).read_bytes(), file
+
+
+def test_the_gil_is_released_while_solving(scenes):
+    # A Python thread counts while a solve runs without a callback; were the GIL held, it
+    # would stand still until the solve returned.
+    session = radiosity.Session(scenes / "cornell_box.json", elements=6000, stop=1e-4, threads=1)
+    counts, done = [0], threading.Event()
+
+    def count():
+        while not done.is_set():
+            counts[0] += 1
+
+    worker = threading.Thread(target=count)
+    worker.start()
+    try:
+        # The thread's own pace first, while this one sleeps (which releases the GIL).
+        time.sleep(0.2)
+        base = counts[0]
+        time.sleep(0.3)
+        pace = (counts[0] - base) / 0.3
+        before, started = counts[0], time.perf_counter()
+        session.solve()
+        seconds = time.perf_counter() - started
+        during = counts[0] - before
+    finally:
+        done.set()
+        worker.join()
+    assert seconds > 0.2, "the solve is too short to tell"
+    assert during > 0.2 * pace * seconds, (during, pace, seconds)
