@@ -87,21 +87,26 @@ fn bake_onto_input(args: &BakeArgs) -> Result<ExitCode, Failure> {
 }
 
 /// `radiosity bake --lightmap SIZE` or `--lightmap-texel L`: the atlases beside the output,
-/// and the output a .glb of the input's polygons that reads them.
+/// and the output a .glb that reads them: a glTF scene's own document, or an OBJ or JSON
+/// scene's polygons.
 fn bake_lightmap(args: &BakeArgs, layout: AtlasLayout) -> Result<ExitCode, Failure> {
     require_glb(&args.output, "--lightmap")?;
     layout.validate().map_err(bad_input)?;
     start_workers(&args.solve)?;
     rayon::scope(|_| {
         let scene = load(&args.scene)?;
-        let input = InputMesh::from_scene(&scene);
-        // A glTF whose author made lightmap coordinates keeps them, and its whole document.
-        let own_uvs = match layout {
-            AtlasLayout::Shared(size) => GltfAsset::of_scene_file(&args.scene)
-                .map_err(bad_input)?
-                .filter(GltfAsset::has_lightmap_uvs)
-                .map(|asset| (asset, size)),
-            AtlasLayout::PerObject(_) => None,
+        // A glTF document is kept, hierarchy and all: through its author's lightmap
+        // coordinates where it has them, else in charts made for its primitives.
+        let asset = GltfAsset::of_scene_file(&args.scene).map_err(bad_input)?;
+        let (own_uvs, asset) = match (layout, asset) {
+            (AtlasLayout::Shared(size), Some(asset)) if asset.has_lightmap_uvs() => {
+                (Some((asset, size)), None)
+            }
+            (_, asset) => (None, asset),
+        };
+        let input = match asset {
+            Some(asset) => Input::Gltf(asset),
+            None => Input::Mesh(InputMesh::from_scene(&scene)),
         };
         let mut session = prepare(scene, &args.scene, &args.solve)?;
         let reason = solve(&mut session, &args.solve)?;
@@ -127,9 +132,19 @@ fn bake_lightmap(args: &BakeArgs, layout: AtlasLayout) -> Result<ExitCode, Failu
                 written.map(|_| ()),
             );
         }
-        let written = session
-            .save_lightmap(&args.output, &input, layout, exposure, args.lightmap_png)
-            .context("cannot write the lightmap");
+        let written = match &input {
+            Input::Gltf(asset) => session.save_lightmap_into_gltf(
+                &args.output,
+                asset,
+                layout,
+                exposure,
+                args.lightmap_png,
+            ),
+            Input::Mesh(mesh) => {
+                session.save_lightmap(&args.output, mesh, layout, exposure, args.lightmap_png)
+            }
+        }
+        .context("cannot write the lightmap");
         if let (Ok((lightmap, files)), false) = (&written, args.solve.quiet) {
             let charts: usize = lightmap.atlases.iter().map(|a| a.n_charts).sum();
             let texels: u64 = lightmap

@@ -12,6 +12,7 @@ use crate::error::Result;
 use crate::glb::Packer;
 use crate::lightmap::Atlas;
 use crate::lightmap::Lightmap;
+use crate::lightmap_document::push;
 use crate::onto_gltf::{GltfBake, put_array, repack, unlit_materials};
 use crate::solution::Solution;
 use radiosity_scene::GltfAsset;
@@ -121,7 +122,7 @@ impl Solution<'_> {
 }
 
 /// An atlas as an 8-bit sRGB PNG of radiance × `scale`, clamped to [0, 1].
-fn atlas_png(image: &crate::image_io::Image, scale: f32) -> Vec<u8> {
+pub(crate) fn atlas_png(image: &crate::image_io::Image, scale: f32) -> Vec<u8> {
     let bytes: Vec<u8> = image
         .pixels()
         .iter()
@@ -160,16 +161,6 @@ impl Solution<'_> {
         let (mut document, mut packer) = repack(asset);
         let png = atlas_png(&atlas.image, scale);
         let view = packer.view(&png, None);
-        let push = |document: &mut Value, key: &str, value: Value| -> usize {
-            let list = document
-                .as_object_mut()
-                .expect("a glTF document is an object")
-                .entry(key)
-                .or_insert_with(|| json!([]));
-            let list = list.as_array_mut().expect("a glTF list is an array");
-            list.push(value);
-            list.len() - 1
-        };
         let image = push(
             &mut document,
             "images",
@@ -217,25 +208,40 @@ impl Solution<'_> {
             material["pbrMetallicRoughness"]["baseColorTexture"] =
                 json!({"index": texture, "texCoord": 1});
         }
-        document["extras"]["radiosity"] = json!({
-            "exposure_scale": scale,
-            "lightmap": "TEXCOORD_1 reads the atlas: linear outgoing radiance times exposure_scale, clamped to [0, 1], sRGB encoded",
-            "texels_per_unit": atlas.texels_per_unit
-        });
-        packer.align();
-        put_array(
-            &mut document,
-            "accessors",
-            std::mem::take(&mut packer.accessors),
-        );
-        put_array(
-            &mut document,
-            "bufferViews",
-            std::mem::take(&mut packer.views),
-        );
-        document["buffers"] = json!([{"byteLength": packer.bin.len()}]);
-        // A lightmap's accuracy is the atlas's, not a vertex representation's: no per-object
-        // figures.
-        Ok(GltfBake::new(document, packer.bin, Vec::new()))
+        let about = json!({"texels_per_unit": atlas.texels_per_unit});
+        Ok(finish_lightmapped(document, packer, scale, about))
     }
+}
+
+/// The user's document with its lightmap, ready to write: `about` (the atlases' figures) and
+/// the exposure in the document's extras, the packed accessors, views and buffer in place.
+pub(crate) fn finish_lightmapped(
+    mut document: Value,
+    mut packer: Packer,
+    scale: f32,
+    about: Value,
+) -> GltfBake {
+    let mut extras = json!({
+        "exposure_scale": scale,
+        "lightmap": "TEXCOORD_1 reads the atlas: linear outgoing radiance times exposure_scale, clamped to [0, 1], sRGB encoded",
+    });
+    if let (Some(extras), Value::Object(about)) = (extras.as_object_mut(), about) {
+        extras.extend(about);
+    }
+    document["extras"]["radiosity"] = extras;
+    packer.align();
+    put_array(
+        &mut document,
+        "accessors",
+        std::mem::take(&mut packer.accessors),
+    );
+    put_array(
+        &mut document,
+        "bufferViews",
+        std::mem::take(&mut packer.views),
+    );
+    document["buffers"] = json!([{"byteLength": packer.bin.len()}]);
+    // A lightmap's accuracy is the atlas's, not a vertex representation's: no per-object
+    // figures.
+    GltfBake::new(document, packer.bin, Vec::new())
 }

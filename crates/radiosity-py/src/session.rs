@@ -631,6 +631,17 @@ impl PySession {
                         )?;
                         files.extend(written);
                     }
+                    Some(layout) if asset()?.is_some() => {
+                        let asset = asset()?.expect("checked just above");
+                        let (_, written) = session.save_lightmap_into_gltf(
+                            &path,
+                            &asset,
+                            layout,
+                            onto_options.exposure,
+                            lightmap_png,
+                        )?;
+                        files.extend(written);
+                    }
                     Some(layout) => {
                         let mesh = InputMesh::from_scene(input);
                         let (_, written) = session.save_lightmap(

@@ -284,7 +284,10 @@ def test_the_readmes_python_example_runs(tmp_path, monkeypatch, capsys):
         ("scenes/cornell_box.json", ["--lightmap", "128", "--lightmap-png"],
          {"lightmap": 128, "lightmap_png": True},
          ["out.glb", "out_lightmap.exr", "out_lightmap.png"]),
-        # One atlas per object, as an OBJ with its MTL and ASCII PLY for the elements.
+        # A glTF document lightmapped in charts made for it, hierarchy kept.
+        ("tests/data/gltf/textured_box.glb", ["--lightmap", "128"], {"lightmap": 128},
+         ["out.glb", "out_lightmap.exr"]),
+        # One atlas per object; the elements as an OBJ with its MTL.
         ("scenes/cornell_box.json", ["--lightmap-texel", "0.05"], {"lightmap_texel": 0.05}, None),
         ("scenes/cornell_box.json", [], {}, ["out.obj", "out.mtl"]),
     ],

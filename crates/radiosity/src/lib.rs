@@ -362,19 +362,52 @@ impl Session {
         exposure: display::Exposure,
         png: bool,
     ) -> Result<(display::Lightmap, Vec<std::path::PathBuf>)> {
-        let glb = glb.as_ref();
+        self.save_lightmapped(
+            glb.as_ref(),
+            (layout, exposure, png),
+            |solution| solution.lightmap(input, layout),
+            |solution, lightmap| solution.bake_lightmap(lightmap, exposure),
+        )
+    }
+
+    /// Writes the current solution as lightmaps laid out by `layout` over `asset`, the glTF
+    /// file the scene was loaded from, in charts made for it: the atlases as
+    /// [`Session::save_lightmap`] writes them, and at `glb` the user's own document with its
+    /// hierarchy, materials and attributes, vertices split where charts meet and
+    /// `TEXCOORD_1` into the atlases ([`Solution::bake_lightmap_into_gltf`]). Returns the
+    /// lightmap and the atlas files written.
+    pub fn save_lightmap_into_gltf(
+        &mut self,
+        glb: impl AsRef<Path>,
+        asset: &scene::GltfAsset,
+        layout: display::AtlasLayout,
+        exposure: display::Exposure,
+        png: bool,
+    ) -> Result<(display::Lightmap, Vec<std::path::PathBuf>)> {
+        self.save_lightmapped(
+            glb.as_ref(),
+            (layout, exposure, png),
+            |solution| solution.lightmap_asset(asset, layout),
+            |solution, lightmap| solution.bake_lightmap_into_gltf(asset, lightmap, exposure),
+        )
+    }
+
+    /// The lightmap `make` lays out, its atlases written beside `glb` (laid out, exposed and
+    /// with PNGs as `how` says) and the `.glb` that `bake` makes of it at `glb`, with the least
+    /// memory (as [`Session::save_bake`]).
+    fn save_lightmapped(
+        &mut self,
+        glb: &Path,
+        (layout, exposure, png): (display::AtlasLayout, display::Exposure, bool),
+        make: impl FnOnce(&Solution<'_>) -> display::Result<display::Lightmap> + Send,
+        bake: impl FnOnce(&Solution<'_>, &display::Lightmap) -> display::Result<display::GltfBake>
+        + Send,
+    ) -> Result<(display::Lightmap, Vec<std::path::PathBuf>)> {
         require_glb(glb, "lightmapped bake")?;
         self.on_pool(|solution| {
-            let lightmap = solution.lightmap(input, layout)?;
-            let mut written = Vec::new();
-            for (atlas, name) in lightmap
-                .atlases
-                .iter()
-                .zip(atlas_names(glb, &lightmap, layout))
-            {
-                write_atlas(&atlas.image, &name, exposure, png, &mut written)?;
-            }
-            solution.bake_lightmap(&lightmap, exposure)?.save(glb)?;
+            let lightmap = make(solution)?;
+            let written = write_atlases(glb, &lightmap, layout, exposure, png)?;
+            bake(solution, &lightmap)?.save(glb)?;
             Ok((lightmap, written))
         })
     }
@@ -475,6 +508,26 @@ fn write_atlas(
         written.push(path);
     }
     Ok(())
+}
+
+/// Writes every atlas of `lightmap` beside `glb` under [`atlas_names`] (see [`write_atlas`]);
+/// the paths written.
+fn write_atlases(
+    glb: &Path,
+    lightmap: &display::Lightmap,
+    layout: display::AtlasLayout,
+    exposure: display::Exposure,
+    png: bool,
+) -> Result<Vec<std::path::PathBuf>> {
+    let mut written = Vec::new();
+    for (atlas, name) in lightmap
+        .atlases
+        .iter()
+        .zip(atlas_names(glb, lightmap, layout))
+    {
+        write_atlas(&atlas.image, &name, exposure, png, &mut written)?;
+    }
+    Ok(written)
 }
 
 /// The atlas files' paths without extension, beside `glb`: `{stem}_lightmap`, or per object

@@ -7,7 +7,9 @@ mod support;
 
 use glam::{DVec3, Vec2, Vec3};
 use radiosity::Session;
-use radiosity::display::{AtlasLayout, Exposure, InputMesh, Lightmap, LightmappedPrimitive};
+use radiosity::display::{
+    AtlasLayout, Exposure, InputMesh, Lightmap, LightmappedObject, LightmappedPrimitive,
+};
 use radiosity::scene::Scene;
 
 /// Bilinear lookup in the atlas at `uv` (glTF's convention), texel centres at half-integers,
@@ -60,6 +62,44 @@ fn triangle_mean(
     (sum / n as f64, area)
 }
 
+/// An object's lightmap mean over its surface, read bilinearly ([`triangle_mean`]).
+fn object_mean(lightmap: &Lightmap, object: &LightmappedObject) -> DVec3 {
+    let atlas = object.atlas.unwrap();
+    let (mut sum, mut area) = (DVec3::ZERO, 0.0);
+    for p in &object.primitives {
+        for t in &p.triangles {
+            let (m, a) = triangle_mean(lightmap, atlas, p, *t);
+            sum += m * a;
+            area += a;
+        }
+    }
+    sum / area
+}
+
+/// Every object's lightmap mean is its element solution's (`report`) within 1% per channel.
+fn assert_means_within_one_percent(
+    lightmap: &Lightmap,
+    report: &radiosity::display::Report,
+    layout: AtlasLayout,
+) {
+    for object in &lightmap.objects {
+        let mean = object_mean(lightmap, object);
+        let ours = report
+            .objects
+            .iter()
+            .find(|o| o.name == object.name)
+            .unwrap()
+            .radiance;
+        let e = ((mean - ours).abs() / ours.abs().max(DVec3::splat(1e-12))).max_element();
+        eprintln!(
+            "{layout:?} {}: lightmap {mean} vs {ours}: {:.3}%",
+            object.name,
+            100.0 * e
+        );
+        assert!(e < 0.01, "{}: {mean} vs {ours}", object.name);
+    }
+}
+
 /// Per object, the lightmap's area mean (read bilinearly) is the element solution's within 1%,
 /// in one shared atlas and in one atlas per object; the EXRs hold the atlases; the glb carries
 /// `TEXCOORD_1` and the atlases.
@@ -74,31 +114,7 @@ fn lightmap_means_are_the_solutions_and_the_files_hold_them() {
             AtlasLayout::PerObject(_) => 8,
         };
         assert_eq!(lightmap.atlases.len(), expected_atlases);
-        for object in &lightmap.objects {
-            let atlas = object.atlas.unwrap();
-            let (mut sum, mut area) = (DVec3::ZERO, 0.0);
-            for p in &object.primitives {
-                for t in &p.triangles {
-                    let (m, a) = triangle_mean(&lightmap, atlas, p, *t);
-                    sum += m * a;
-                    area += a;
-                }
-            }
-            let mean = sum / area;
-            let ours = report
-                .objects
-                .iter()
-                .find(|o| o.name == object.name)
-                .unwrap()
-                .radiance;
-            let e = ((mean - ours).abs() / ours.abs().max(DVec3::splat(1e-12))).max_element();
-            eprintln!(
-                "{layout:?} {}: lightmap {mean} vs {ours}: {:.3}%",
-                object.name,
-                100.0 * e
-            );
-            assert!(e < 0.01, "{}: {mean} vs {ours}", object.name);
-        }
+        assert_means_within_one_percent(&lightmap, &report, layout);
         let dir = support::write_files("lightmap_files", &[]);
         let glb = dir.join("cornell.glb");
         let (written, files) = session
@@ -213,18 +229,8 @@ fn chart_seams_jump_no_more_than_the_solution() {
 /// A glTF written here whose author made lightmap coordinates: a room node holding a unit
 /// floor (`TEXCOORD_1` on the atlas's middle) and a black lamp of radiance 1 a unit above it.
 fn floor_with_lightmap_uvs() -> std::path::PathBuf {
-    let floor = [
-        [0.0f32, 0.0, 0.0],
-        [0.0, 0.0, 1.0],
-        [1.0, 0.0, 1.0],
-        [1.0, 0.0, 0.0],
-    ];
-    let lamp = [
-        [0.0f32, 1.0, 0.0],
-        [1.0, 1.0, 0.0],
-        [1.0, 1.0, 1.0],
-        [0.0, 1.0, 1.0],
-    ];
+    let floor = support::UNIT_FLOOR;
+    let lamp = support::UNIT_LAMP;
     let floor_uv1 = [[0.25f32, 0.25], [0.25, 0.75], [0.75, 0.75], [0.75, 0.25]];
     let lamp_uv1 = [[0.05f32, 0.05], [0.2, 0.05], [0.2, 0.2], [0.05, 0.2]];
     let mut bin = Vec::new();
@@ -267,15 +273,9 @@ fn floor_with_lightmap_uvs() -> std::path::PathBuf {
             {"buffer": 0, "byteOffset": 96, "byteLength": 32, "target": 34962},
             {"buffer": 0, "byteOffset": 128, "byteLength": 32, "target": 34962},
             {"buffer": 0, "byteOffset": 160, "byteLength": 24, "target": 34963}
-        ],
-        "buffers": [{"uri": "room.bin", "byteLength": bin.len()}]
+        ]
     });
-    let json = serde_json::to_vec_pretty(&document).unwrap();
-    support::write_files(
-        "lightmap_own_uvs_input",
-        &[("room.gltf", &json), ("room.bin", &bin)],
-    )
-    .join("room.gltf")
+    support::write_gltf("lightmap_own_uvs_input", "room", document, &bin)
 }
 
 /// The author's own `TEXCOORD_1` holds the light and the document keeps its hierarchy: the
@@ -423,6 +423,209 @@ fn blender_imports_the_lightmap_uvs_and_texture() {
                 m["uv_maps"].as_array().unwrap().contains(&layers[1]),
                 "{line}"
             );
+        }
+    }
+}
+
+/// A glTF written here without lightmap coordinates, in a hierarchy: a room node (moved by 5
+/// along x) holding a unit floor placed twice (near, and far at x + 30, one mesh for both)
+/// and a black lamp of radiance 1 a unit above the near one, drawn without indices. The floor
+/// carries per-vertex colours (normalized u8) and an attribute of the author's own (`_TAG`,
+/// u16 VEC3, strided), which the lightmap must keep for every split vertex.
+fn rooms_without_lightmap_uvs() -> std::path::PathBuf {
+    let floor = support::UNIT_FLOOR;
+    let lamp = [
+        [0.0f32, 1.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [1.0, 1.0, 1.0],
+        [0.0, 1.0, 0.0],
+        [1.0, 1.0, 1.0],
+        [0.0, 1.0, 1.0],
+    ];
+    let mut bin = Vec::new();
+    for p in floor.iter().chain(&lamp) {
+        bin.extend(p.iter().flat_map(|c| c.to_le_bytes()));
+    }
+    // 120 bytes so far. Colours: 4 × 4 bytes.
+    for k in 0..4u8 {
+        bin.extend_from_slice(&[40 * k, 255 - 40 * k, 7, 255]);
+    }
+    // 136: tags, 3 × u16 in 8-byte strides.
+    for k in 0..4u16 {
+        for c in 0..3u16 {
+            bin.extend_from_slice(&(1000 * k + c).to_le_bytes());
+        }
+        bin.extend_from_slice(&[0, 0]);
+    }
+    // 168: indices.
+    for i in [0u32, 1, 2, 0, 2, 3] {
+        bin.extend_from_slice(&i.to_le_bytes());
+    }
+    let document = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [
+            {"name": "room", "children": [1, 2, 3], "translation": [5.0, 0.0, 0.0]},
+            {"name": "near", "mesh": 0},
+            {"name": "far", "mesh": 0, "translation": [30.0, 0.0, 0.0]},
+            {"name": "lamp", "mesh": 1}
+        ],
+        "meshes": [
+            {"name": "floor", "primitives": [{"attributes": {"POSITION": 0, "COLOR_0": 2, "_TAG": 3}, "indices": 4, "material": 0}]},
+            {"name": "lamp", "primitives": [{"attributes": {"POSITION": 1}, "material": 1}]}
+        ],
+        "materials": [
+            {"name": "floor", "pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.5, 0.5, 1.0]}},
+            {"name": "lamp", "pbrMetallicRoughness": {"baseColorFactor": [0.0, 0.0, 0.0, 1.0]}, "emissiveFactor": [1.0, 1.0, 1.0]}
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": [1.0, 0.0, 1.0]},
+            {"bufferView": 0, "byteOffset": 48, "componentType": 5126, "count": 6, "type": "VEC3", "min": [0.0, 1.0, 0.0], "max": [1.0, 1.0, 1.0]},
+            {"bufferView": 1, "componentType": 5121, "normalized": true, "count": 4, "type": "VEC4"},
+            {"bufferView": 2, "componentType": 5123, "count": 4, "type": "VEC3"},
+            {"bufferView": 3, "componentType": 5125, "count": 6, "type": "SCALAR"}
+        ],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": 120, "target": 34962},
+            {"buffer": 0, "byteOffset": 120, "byteLength": 16, "target": 34962},
+            {"buffer": 0, "byteOffset": 136, "byteLength": 32, "byteStride": 8, "target": 34962},
+            {"buffer": 0, "byteOffset": 168, "byteLength": 24, "target": 34963}
+        ]
+    });
+    support::write_gltf("lightmap_charts_input", "rooms", document, &bin)
+}
+
+/// The `_TAG` attribute of `primitive`, read from the glb's own bytes.
+fn tags(primitive: &gltf::Primitive<'_>, blob: &[u8]) -> Vec<[u16; 3]> {
+    let (_, accessor) = primitive
+        .attributes()
+        .find(|(s, _)| *s == gltf::Semantic::Extras("TAG".into()))
+        .expect("the author's attribute is kept");
+    let view = accessor.view().unwrap();
+    let stride = view.stride().unwrap_or(6);
+    (0..accessor.count())
+        .map(|k| {
+            let at = view.offset() + accessor.offset() + k * stride;
+            [0, 1, 2].map(|c| u16::from_le_bytes([blob[at + 2 * c], blob[at + 2 * c + 1]]))
+        })
+        .collect()
+}
+
+/// Charts made for a glTF without lightmap coordinates go into the author's own document:
+/// the nodes, names, hierarchy and transforms are the input's (the second floor gets a copy of
+/// the shared mesh), every split vertex carries the file's own position, colour and `_TAG` of
+/// the vertex it copies, the near floor's light read through the lightmap is the closed form
+/// L = ρ · Le · F (F = 0.19982) within 1%, and the file passes the Khronos validator.
+#[test]
+fn generated_charts_go_into_the_authors_document() {
+    let input = rooms_without_lightmap_uvs();
+    let asset = radiosity::scene::GltfAsset::read(&input).unwrap();
+    assert!(!asset.has_lightmap_uvs());
+    let mut session = Session::builder(Scene::load(&input).unwrap())
+        .build()
+        .unwrap();
+    session.solve().unwrap();
+    let dir = support::write_files("lightmap_charts", &[]);
+    let glb = dir.join("rooms.glb");
+    let (lightmap, files) = session
+        .save_lightmap_into_gltf(
+            &glb,
+            &asset,
+            AtlasLayout::Shared(128),
+            Exposure::Auto,
+            false,
+        )
+        .unwrap();
+    assert_eq!(files.len(), 1);
+    let (before, _, _) = gltf::import(&input).unwrap();
+    let (after, buffers, images) = gltf::import(&glb).unwrap();
+    assert_eq!(images.len(), 1);
+    let nodes = |d: &gltf::Document| -> Vec<_> {
+        d.nodes()
+            .map(|n| {
+                let children: Vec<usize> = n.children().map(|c| c.index()).collect();
+                (
+                    n.name().map(str::to_owned),
+                    children,
+                    n.transform().matrix(),
+                )
+            })
+            .collect()
+    };
+    assert_eq!(nodes(&before), nodes(&after));
+    let mesh_of = |name: &str| {
+        after
+            .nodes()
+            .find(|n| n.name() == Some(name))
+            .and_then(|n| n.mesh())
+            .unwrap()
+    };
+    assert_ne!(mesh_of("near").index(), mesh_of("far").index());
+    let input_positions = support::UNIT_FLOOR;
+    for name in ["near", "far"] {
+        let object = lightmap.objects.iter().find(|o| o.name == name).unwrap();
+        let split = &object.primitives[0];
+        let primitive = mesh_of(name).primitives().next().unwrap();
+        let reader = primitive.reader(|b| Some(&buffers[b.index()]));
+        let positions: Vec<[f32; 3]> = reader.read_positions().unwrap().collect();
+        let colours: Vec<[u8; 4]> = reader.read_colors(0).unwrap().into_rgba_u8().collect();
+        let uv1: Vec<[f32; 2]> = reader.read_tex_coords(1).unwrap().into_f32().collect();
+        let indices: Vec<u32> = reader.read_indices().unwrap().into_u32().collect();
+        assert_eq!(positions.len(), split.original.len());
+        assert_eq!(indices.len(), 6);
+        let tags = tags(&primitive, &buffers[0]);
+        for (k, &i) in split.original.iter().enumerate() {
+            let i = i as usize;
+            assert_eq!(positions[k], input_positions[i]);
+            assert_eq!(colours[k], [40 * i as u8, 255 - 40 * i as u8, 7, 255]);
+            assert_eq!(tags[k], [0, 1, 2].map(|c| 1000 * i as u16 + c));
+            assert_eq!(uv1[k], split.lightmap_uvs[k].to_array());
+        }
+        let material = primitive.material();
+        assert!(material.unlit());
+        let texture = material
+            .pbr_metallic_roughness()
+            .base_color_texture()
+            .unwrap();
+        assert_eq!(texture.tex_coord(), 1);
+    }
+    let near = lightmap.objects.iter().find(|o| o.name == "near").unwrap();
+    let mean = object_mean(&lightmap, near);
+    let expected = 0.5 * 0.19982;
+    let e = (mean.x - expected).abs() / expected;
+    eprintln!(
+        "near floor through generated charts {mean} against {expected}: {:.3}%",
+        100.0 * e
+    );
+    assert!(e < 0.01, "{mean} vs {expected}");
+    if let Some(report) = support::gltf_validator(&[glb.as_path()]) {
+        let line = format!("{}: 0 error(s), 0 warning(s)", glb.display());
+        assert!(report.contains(&line), "{line} not in\n{report}");
+    }
+}
+
+/// The Cornell box as a glTF file, lightmapped in charts made for its own primitives: every
+/// object's lightmap mean is the element solution's within 1%, shared and per object.
+#[test]
+fn a_gltf_cornell_box_lightmapped_in_its_own_document_keeps_its_means() {
+    let input = support::repo().join("tests/data/gltf/cornell_box_triangles.glb");
+    let asset = radiosity::scene::GltfAsset::read(&input).unwrap();
+    let mut session = Session::builder(Scene::load(&input).unwrap())
+        .build()
+        .unwrap();
+    session.solve().unwrap();
+    let report = session.report();
+    for layout in [AtlasLayout::Shared(512), AtlasLayout::PerObject(0.3)] {
+        let lightmap = session.solution().lightmap_asset(&asset, layout).unwrap();
+        assert_means_within_one_percent(&lightmap, &report, layout);
+        let glb = support::write_files("lightmap_cornell_gltf", &[]).join("cornell.glb");
+        session
+            .save_lightmap_into_gltf(&glb, &asset, layout, Exposure::Auto, false)
+            .unwrap();
+        if let Some(report) = support::gltf_validator(&[glb.as_path()]) {
+            let line = format!("{}: 0 error(s), 0 warning(s)", glb.display());
+            assert!(report.contains(&line), "{line} not in\n{report}");
         }
     }
 }

@@ -247,18 +247,8 @@ fn a_uniform_solution_lands_exactly_on_any_mesh() {
 /// A glTF written here: one floor mesh instanced by two nodes, one under a black lamp of
 /// radiance 1 (the lamp a unit square 1 above the unit floor, facing it), one far away.
 fn instanced_floors() -> PathBuf {
-    let floor = [
-        [0.0f32, 0.0, 0.0],
-        [0.0, 0.0, 1.0],
-        [1.0, 0.0, 1.0],
-        [1.0, 0.0, 0.0],
-    ];
-    let lamp = [
-        [0.0f32, 1.0, 0.0],
-        [1.0, 1.0, 0.0],
-        [1.0, 1.0, 1.0],
-        [0.0, 1.0, 1.0],
-    ];
+    let floor = support::UNIT_FLOOR;
+    let lamp = support::UNIT_LAMP;
     let mut bin = Vec::new();
     for p in floor.iter().chain(&lamp) {
         for c in p {
@@ -293,15 +283,9 @@ fn instanced_floors() -> PathBuf {
         "bufferViews": [
             {"buffer": 0, "byteOffset": 0, "byteLength": 96},
             {"buffer": 0, "byteOffset": 96, "byteLength": 24}
-        ],
-        "buffers": [{"uri": "floors.bin", "byteLength": bin.len()}]
+        ]
     });
-    let json = serde_json::to_vec_pretty(&document).unwrap();
-    support::write_files(
-        "onto_instanced_input",
-        &[("floors.gltf", &json), ("floors.bin", &bin)],
-    )
-    .join("floors.gltf")
+    support::write_gltf("onto_instanced_input", "floors", document, &bin)
 }
 
 /// Each instance of a shared mesh gets its own light (the output copies the mesh for the

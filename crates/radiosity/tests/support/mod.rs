@@ -7,6 +7,32 @@ use std::path::{Path, PathBuf};
 pub mod reference;
 
 /// The repository root.
+/// A unit square floor at y = 0, counter-clockwise seen from above.
+pub const UNIT_FLOOR: [[f32; 3]; 4] = [
+    [0.0, 0.0, 0.0],
+    [0.0, 0.0, 1.0],
+    [1.0, 0.0, 1.0],
+    [1.0, 0.0, 0.0],
+];
+
+/// A unit square lamp a unit above [`UNIT_FLOOR`], facing down.
+pub const UNIT_LAMP: [[f32; 3]; 4] = [
+    [0.0, 1.0, 0.0],
+    [1.0, 1.0, 0.0],
+    [1.0, 1.0, 1.0],
+    [0.0, 1.0, 1.0],
+];
+
+/// Writes `document` as `{name}.gltf` with `bin` as its one buffer `{name}.bin` in the test's
+/// directory (see [`write_files`]); the `.gltf`'s path.
+pub fn write_gltf(test: &str, name: &str, mut document: serde_json::Value, bin: &[u8]) -> PathBuf {
+    let buffer = format!("{name}.bin");
+    document["buffers"] = serde_json::json!([{"uri": buffer, "byteLength": bin.len()}]);
+    let json = serde_json::to_vec_pretty(&document).unwrap();
+    let gltf = format!("{name}.gltf");
+    write_files(test, &[(&gltf, &json), (&buffer, bin)]).join(gltf)
+}
+
 pub fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
