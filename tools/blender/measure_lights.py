@@ -14,13 +14,23 @@ view factor from the patch). A ratio of 1 means the conversion is Cycles' own.
 import json
 import math
 import os
-import sys
 import tempfile
 
 import bpy
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from radiosity_bake import convert  # noqa: E402
+
+def _convert():
+    """The add-on's convert.py, loaded alone (the add-on's package needs numpy and bpy's UI)."""
+    import importlib.util
+
+    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "radiosity_bake", "convert.py")
+    spec = importlib.util.spec_from_file_location("radiosity_bake_convert", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+convert = _convert()
 
 RHO = 0.8
 SAMPLES = int(os.environ.get("MEASURE_SAMPLES", "256"))

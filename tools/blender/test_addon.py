@@ -1,0 +1,247 @@
+"""Headless test of the Blender add-on, inside Blender:
+
+    blender -b --factory-startup --python-exit-code 1 --python tools/blender/test_addon.py -- \
+        --zip radiosity_bake.zip [--elements 4000] [--stop 0.001]
+
+1. Builds the Cornell box in Blender (scenes/cornell_box.obj turned to z up, cornell_box.mtl's
+   Kd as Principled Base Color, the lamp's Ke as Emission colour × Emission Strength), installs
+   and enables the add-on from the zip, runs `bpy.ops.radiosity.bake()`, and checks that each
+   ORIGINAL mesh has the FLOAT_COLOR corner attribute with one value per loop and that its
+   area-weighted mean (the linear field's mean over the mesh's triangles) is within 1% per
+   channel of the package's own solution of scenes/cornell_box.json (same elements and stop).
+2. Lights a white floor by a point light and, separately, a tilted sun, and checks the baked
+   radiance at the floor's centre against the closed form ρ·E/π (E = I·cosθ/d², I = P/4π; E =
+   S·cosθ) within 1%.
+Prints "PASS ..." or "FAIL ..." per check and exits non-zero on any failure. NUMPY_SITE names a
+site-packages folder to take numpy from if Blender's Python lacks it.
+"""
+
+import argparse
+import math
+import os
+import sys
+
+if os.environ.get("NUMPY_SITE"):
+    sys.path.append(os.environ["NUMPY_SITE"])
+import bpy  # noqa: E402
+import numpy as np  # noqa: E402
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+FAILURES = []
+
+
+def check(ok, message):
+    print(("PASS " if ok else "FAIL ") + message, flush=True)
+    if not ok:
+        FAILURES.append(message)
+
+
+def read_obj(path):
+    """{object: (vertices, faces, material)} from the OBJ (one material per object)."""
+    vertices, objects, current = [], {}, None
+    with open(path) as f:
+        for line in f:
+            parts = line.split()
+            if not parts or parts[0].startswith("#"):
+                continue
+            if parts[0] == "o":
+                current = objects.setdefault(parts[1], {"faces": [], "material": None})
+            elif parts[0] == "usemtl":
+                current["material"] = parts[1]
+            elif parts[0] == "v":
+                vertices.append(tuple(float(c) for c in parts[1:4]))
+            elif parts[0] == "f":
+                current["faces"].append([int(p.split("/")[0]) - 1 for p in parts[1:]])
+    out = {}
+    for name, o in objects.items():
+        used = sorted({i for face in o["faces"] for i in face})
+        index = {v: k for k, v in enumerate(used)}
+        out[name] = ([vertices[i] for i in used], [[index[i] for i in face] for face in o["faces"]], o["material"])
+    return out
+
+
+def read_mtl(path):
+    """{material: {"Kd": rgb, "Ke": rgb}}."""
+    materials, current = {}, None
+    with open(path) as f:
+        for line in f:
+            parts = line.split()
+            if not parts or parts[0].startswith("#"):
+                continue
+            if parts[0] == "newmtl":
+                current = materials.setdefault(parts[1], {"Kd": (0.8, 0.8, 0.8), "Ke": (0.0, 0.0, 0.0)})
+            elif parts[0] in ("Kd", "Ke"):
+                current[parts[0]] = tuple(float(c) for c in parts[1:4])
+    return materials
+
+
+def reset():
+    """An empty scene; factory settings disable add-ons, so the installed one is enabled again."""
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.preferences.addon_enable(module="radiosity_bake")
+
+
+def principled(name, base, emission=(0.0, 0.0, 0.0)):
+    mat = bpy.data.materials.new(name)
+    mat.use_nodes = True
+    bsdf = mat.node_tree.nodes["Principled BSDF"]
+    bsdf.inputs["Base Color"].default_value = (*base, 1.0)
+    strength = max(emission)
+    if strength > 0:
+        bsdf.inputs["Emission"].default_value = (*(c / strength for c in emission), 1.0)
+        bsdf.inputs["Emission Strength"].default_value = strength
+    return mat
+
+
+def mesh_object(name, vertices, faces, material):
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata(vertices, [], faces)
+    mesh.materials.append(material)
+    obj = bpy.data.objects.new(name, mesh)
+    bpy.context.scene.collection.objects.link(obj)
+    return obj
+
+
+def z_up(v):
+    """Our y-up (x, y, z) in Blender's z-up frame: (x, −z, y)."""
+    return (v[0], -v[2], v[1])
+
+
+def attribute_values(obj, name):
+    """(loops (l, 3) of the attribute, or None with a failed check)."""
+    mesh = obj.data
+    attr = mesh.color_attributes.get(name)
+    check(attr is not None, f"{obj.name}: colour attribute '{name}' on the original mesh '{mesh.name}'")
+    if attr is None:
+        return None
+    check(attr.data_type == "FLOAT_COLOR" and attr.domain == "CORNER",
+          f"{obj.name}: attribute is FLOAT_COLOR on CORNER ({attr.data_type}, {attr.domain})")
+    check(len(attr.data) == len(mesh.loops), f"{obj.name}: one value per loop ({len(attr.data)} for {len(mesh.loops)})")
+    rgba = np.empty(4 * len(attr.data), dtype=np.float32)
+    attr.data.foreach_get("color", rgba)
+    return rgba.reshape(-1, 4)[:, :3].astype(np.float64)
+
+
+def area_mean(obj, loops):
+    """Mean of the linear field over the mesh's triangles: per triangle the mean of its corner
+    values, weighted by its area."""
+    mesh = obj.data
+    mesh.calc_loop_triangles()
+    tri = np.empty(3 * len(mesh.loop_triangles), dtype=np.int64)
+    mesh.loop_triangles.foreach_get("loops", tri)
+    tri = tri.reshape(-1, 3)
+    loop_vertex = np.empty(len(mesh.loops), dtype=np.int64)
+    mesh.loops.foreach_get("vertex_index", loop_vertex)
+    co = np.empty(3 * len(mesh.vertices), dtype=np.float32)
+    mesh.vertices.foreach_get("co", co)
+    p = co.reshape(-1, 3).astype(np.float64)[loop_vertex[tri]]
+    area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+    return (area[:, None] * loops[tri].mean(axis=1)).sum(axis=0) / area.sum()
+
+
+def cornell(radiosity, args):
+    reset()
+    mtl = read_mtl(os.path.join(ROOT, "scenes", "cornell_box.mtl"))
+    materials = {name: principled(name, m["Kd"], m["Ke"]) for name, m in mtl.items()}
+    objects = {}
+    for name, (vertices, faces, material) in read_obj(os.path.join(ROOT, "scenes", "cornell_box.obj")).items():
+        objects[name] = mesh_object(name, [z_up(v) for v in vertices], faces, materials[material])
+    result = bpy.ops.radiosity.bake(elements=args.elements, stop=args.stop, method="hemicube", attribute="radiosity")
+    check(result == {"FINISHED"}, f"cornell: bake returned {result}")
+
+    session = radiosity.Session(radiosity.load(os.path.join(ROOT, "scenes", "cornell_box.json")),
+                                elements=args.elements, stop=args.stop, method="hemicube")
+    session.solve()
+    reference = {o["name"]: np.array(o["radiance"], dtype=np.float64) for o in session.report()["objects"]}
+    for name, obj in objects.items():
+        loops = attribute_values(obj, "radiosity")
+        if loops is None:
+            continue
+        mean = area_mean(obj, loops)
+        ref = reference.get(name)
+        if ref is None:
+            check(False, f"{name}: not in the package's solution of cornell_box.json")
+            continue
+        error = np.abs(mean - ref) / ref
+        check(bool(np.all(error <= 0.01)),
+              f"cornell {name}: area mean {np.round(mean, 5).tolist()} vs package {np.round(ref, 5).tolist()} "
+              f"(relative {np.round(error, 5).tolist()}, bound 0.01)")
+
+
+def floor_grid(rho, n=20, size=1.0):
+    """A size × size floor at z = 0 facing +z, n × n quads, with a vertex at its centre."""
+    h = size / 2
+    vertices = [(-h + size * i / n, -h + size * j / n, 0.0) for j in range(n + 1) for i in range(n + 1)]
+    faces = [[j * (n + 1) + i, j * (n + 1) + i + 1, (j + 1) * (n + 1) + i + 1, (j + 1) * (n + 1) + i]
+             for j in range(n) for i in range(n)]
+    obj = mesh_object("floor", vertices, faces, principled("grey", (rho, rho, rho)))
+    centre = (n // 2) * (n + 1) + n // 2
+    return obj, centre
+
+
+def centre_value(obj, centre, loops):
+    loop_vertex = np.empty(len(obj.data.loops), dtype=np.int64)
+    obj.data.loops.foreach_get("vertex_index", loop_vertex)
+    return loops[loop_vertex == centre].mean(axis=0)
+
+
+def lamp(kind, location, rotation, **attrs):
+    data = bpy.data.lights.new(kind.lower(), kind)
+    for k, v in attrs.items():
+        setattr(data, k, v)
+    obj = bpy.data.objects.new(kind.lower(), data)
+    obj.location = location
+    obj.rotation_euler = rotation
+    bpy.context.scene.collection.objects.link(obj)
+
+
+def lamp_over_floor(kind, expected_e, args, **attrs):
+    rho = 0.5
+    reset()
+    floor, centre = floor_grid(rho)
+    location = attrs.pop("location")
+    rotation = attrs.pop("rotation", (0.0, 0.0, 0.0))
+    lamp(kind, location, rotation, **attrs)
+    result = bpy.ops.radiosity.bake(elements=args.floor_elements, stop=args.stop)
+    check(result == {"FINISHED"}, f"{kind.lower()}: bake returned {result}")
+    loops = attribute_values(floor, "radiosity")
+    if loops is None:
+        return
+    value = centre_value(floor, centre, loops)
+    expected = rho * expected_e / math.pi
+    error = float(np.max(np.abs(value - expected)) / expected)
+    check(error <= 0.01, f"{kind.lower()} over a floor: centre radiance {np.round(value, 6).tolist()} vs "
+                         f"ρE/π = {expected:.6f} (relative {error:.5f}, bound 0.01)")
+
+
+def main():
+    argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
+    parser = argparse.ArgumentParser(prog="test_addon.py")
+    parser.add_argument("--zip", required=True, help="the add-on zip from build_addon.py")
+    parser.add_argument("--elements", type=int, default=4000)
+    parser.add_argument("--floor-elements", type=int, default=2000)
+    parser.add_argument("--stop", type=float, default=0.001)
+    args = parser.parse_args(argv)
+
+    bpy.ops.preferences.addon_install(filepath=os.path.abspath(args.zip), overwrite=True)
+    bpy.ops.preferences.addon_enable(module="radiosity_bake")
+    import radiosity_bake.loader
+
+    radiosity = radiosity_bake.loader.import_radiosity()
+    print(f"radiosity {radiosity.__version__} from {os.path.dirname(radiosity.__file__)}", flush=True)
+
+    cornell(radiosity, args)
+    # 100 W point light 1 m over the centre: I = 100/4π W/sr, E = I/d².
+    lamp_over_floor("POINT", 100.0 / (4 * math.pi), args, location=(0.0, 0.0, 1.0), energy=100.0,
+                    shadow_soft_size=0.0)
+    # Sun of strength 3 tilted 30 degrees: E = 3·cos 30°.
+    lamp_over_floor("SUN", 3.0 * math.cos(math.radians(30)), args, location=(0.0, 0.0, 1.0),
+                    rotation=(math.radians(30), 0.0, 0.0), energy=3.0)
+
+    if FAILURES:
+        print(f"FAILED {len(FAILURES)} checks", flush=True)
+        sys.exit(1)
+    print("ALL PASSED", flush=True)
+
+
+main()
