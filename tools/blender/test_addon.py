@@ -168,6 +168,10 @@ def cornell(radiosity, args):
               f"(relative {np.round(error, 5).tolist()}, bound 0.01)")
 
 
+CUBE = [(x, y, z) for x in (-0.3, 0.3) for y in (-0.3, 0.3) for z in (-0.3, 0.3)]
+CUBE_FACES = [[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6], [0, 2, 6, 4], [1, 5, 7, 3]]
+
+
 def floor_grid(rho, n=20, size=1.0):
     """A size × size floor at z = 0 facing +z, n × n quads, with a vertex at its centre."""
     h = size / 2
@@ -202,8 +206,15 @@ def lamp_over_floor(kind, expected_e, args, **attrs):
     location = attrs.pop("location")
     rotation = attrs.pop("rotation", (0.0, 0.0, 0.0))
     lamp(kind, location, rotation, **attrs)
+    # Below the floor, behind its one-sided front: a cube whose modifier changes its topology
+    # gets light but no attribute.
+    cube = mesh_object("subdivided", CUBE, CUBE_FACES, principled("cube", (rho, rho, rho)))
+    cube.location = (0.0, 0.0, -2.0)
+    cube.modifiers.new("subdivision", "SUBSURF")
     result = bpy.ops.radiosity.bake(elements=args.floor_elements, stop=args.stop)
     check(result == {"FINISHED"}, f"{kind.lower()}: bake returned {result}")
+    check("radiosity" not in cube.data.color_attributes,
+          f"{kind.lower()}: nothing written on the object whose modifier changes its topology")
     loops = attribute_values(floor, "radiosity")
     if loops is None:
         return

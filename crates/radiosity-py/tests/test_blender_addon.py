@@ -54,5 +54,6 @@ def test_addon_bakes_in_blender_as_the_package_solves(tmp_path):
     elapsed = time.perf_counter() - start
     log = run.stdout + run.stderr
     assert run.returncode == 0 and "ALL PASSED" in run.stdout, log
+    assert "object 'subdivided': its modifiers change the topology" in log, "no warning for the subdivided cube:\n" + log
     assert "radiosity_bake/vendor" in run.stdout, "the add-on did not use its vendored package:\n" + log
     assert elapsed < 60, f"the Blender test took {elapsed:.0f} s (budget 60 s)"
