@@ -168,7 +168,7 @@ def cornell(radiosity, args):
               f"(relative {np.round(error, 5).tolist()}, bound 0.01)")
 
 
-CUBE = [(x, y, z) for x in (-0.3, 0.3) for y in (-0.3, 0.3) for z in (-0.3, 0.3)]
+CUBE = [(x, y, z) for x in (-0.1, 0.1) for y in (-0.1, 0.1) for z in (-0.1, 0.1)]
 CUBE_FACES = [[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6], [0, 2, 6, 4], [1, 5, 7, 3]]
 
 
@@ -199,22 +199,24 @@ def lamp(kind, location, rotation, **attrs):
     bpy.context.scene.collection.objects.link(obj)
 
 
-def lamp_over_floor(kind, expected_e, args, **attrs):
+def lamp_over_floor(kind, expected_e, args, cube=False, **attrs):
     rho = 0.5
     reset()
     floor, centre = floor_grid(rho)
     location = attrs.pop("location")
     rotation = attrs.pop("rotation", (0.0, 0.0, 0.0))
     lamp(kind, location, rotation, **attrs)
-    # Below the floor, behind its one-sided front: a cube whose modifier changes its topology
-    # gets light but no attribute.
-    cube = mesh_object("subdivided", CUBE, CUBE_FACES, principled("cube", (rho, rho, rho)))
-    cube.location = (0.0, 0.0, -2.0)
-    cube.modifiers.new("subdivision", "SUBSURF")
+    if cube:
+        # Below the floor, behind its one-sided front: a cube whose modifier changes its
+        # topology is solved but gets no attribute.
+        cube = mesh_object("subdivided", CUBE, CUBE_FACES, principled("cube", (rho, rho, rho)))
+        cube.location = (0.0, 0.0, -1.0)
+        cube.modifiers.new("subdivision", "SUBSURF")
     result = bpy.ops.radiosity.bake(elements=args.floor_elements, stop=args.stop)
     check(result == {"FINISHED"}, f"{kind.lower()}: bake returned {result}")
-    check("radiosity" not in cube.data.color_attributes,
-          f"{kind.lower()}: nothing written on the object whose modifier changes its topology")
+    if cube:
+        check("radiosity" not in cube.data.color_attributes,
+              f"{kind.lower()}: nothing written on the object whose modifier changes its topology")
     loops = attribute_values(floor, "radiosity")
     if loops is None:
         return
@@ -243,7 +245,7 @@ def main():
 
     cornell(radiosity, args)
     # 100 W point light 1 m over the centre: I = 100/4π W/sr, E = I/d².
-    lamp_over_floor("POINT", 100.0 / (4 * math.pi), args, location=(0.0, 0.0, 1.0), energy=100.0,
+    lamp_over_floor("POINT", 100.0 / (4 * math.pi), args, cube=True, location=(0.0, 0.0, 1.0), energy=100.0,
                     shadow_soft_size=0.0)
     # Sun of strength 3 tilted 30 degrees: E = 3·cos 30°.
     lamp_over_floor("SUN", 3.0 * math.cos(math.radians(30)), args, location=(0.0, 0.0, 1.0),

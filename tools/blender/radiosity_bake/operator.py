@@ -21,6 +21,12 @@ METHODS = [
     ("ray-cast", "Ray cast", "Form factors by casting rays from each shooter"),
     ("analytic", "Analytic", "Point-to-polygon form factors with ray-cast visibility"),
 ]
+ORIENTATIONS = [
+    ("auto", "Auto", "Fronts chosen per connected piece by what each side sees (faces wound against "
+                     "their neighbours are turned)"),
+    ("as-given", "As given", "Fronts as Blender's normals say"),
+    ("two-sided", "Two-sided", "Both sides of every face reflect and receive light"),
+]
 #: Seconds of shooting per timer tick of the modal operator.
 TICK_BUDGET = 0.08
 MAX_REPORTED_WARNINGS = 8
@@ -34,6 +40,7 @@ def _settings_props():
                               description="Stop shooting when the unshot power falls to this fraction of the emitted"),
         "quality": EnumProperty(name="Quality", items=QUALITIES, default="default"),
         "method": EnumProperty(name="Form factors", items=METHODS, default="hemicube"),
+        "orientation": EnumProperty(name="Orientation", items=ORIENTATIONS, default="auto"),
         "attribute": StringProperty(name="Attribute", default="radiosity",
                                     description="Colour attribute written on each mesh (linear radiance)"),
     }
@@ -75,7 +82,8 @@ class RADIOSITY_OT_bake(bpy.types.Operator):
             self.warnings += list(scene.warnings)
             o = self.bake_options
             self.session = self.radiosity.Session(
-                scene, elements=o["elements"] or None, stop=o["stop"], quality=o["quality"], method=o["method"])
+                scene, elements=o["elements"] or None, stop=o["stop"], quality=o["quality"], method=o["method"],
+                orientation=o["orientation"])
         except (self.radiosity.RadiosityError, ValueError, TypeError) as e:
             self.report({"ERROR"}, f"radiosity: {e}")
             return False
@@ -190,7 +198,7 @@ class RADIOSITY_PT_bake(bpy.types.Panel):
         settings = context.scene.radiosity_bake
         layout = self.layout
         layout.use_property_split = True
-        for name in ("elements", "stop", "quality", "method", "attribute"):
+        for name in ("elements", "stop", "quality", "method", "orientation", "attribute"):
             layout.prop(settings, name)
         layout.operator(RADIOSITY_OT_bake.bl_idname, icon="LIGHT")
         if settings.last_result:
