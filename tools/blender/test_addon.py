@@ -9,9 +9,10 @@
    ORIGINAL mesh has the FLOAT_COLOR corner attribute with one value per loop and that its
    area-weighted mean (the linear field's mean over the mesh's triangles) is within 1% per
    channel of the package's own solution of scenes/cornell_box.json (same elements and stop).
-2. Lights a white floor by a point light and, separately, a tilted sun, and checks the baked
-   radiance at the floor's centre against the closed form ρ·E/π (E = I·cosθ/d², I = P/4π; E =
-   S·cosθ) within 1%.
+2. Lights a white floor by a point light, a tilted sun, a spot and a square area light, one at
+   a time, and checks the baked radiance at the floor's centre against the closed form ρ·E/π
+   (E = I·cosθ/d² with I = P/4π for the point and, on its axis, the spot; E = S·cosθ for the
+   sun; E = Le·π·F with Le = P/(4·A) and F the square's view factor) within 1%.
 Prints "PASS ..." or "FAIL ..." per check and exits non-zero on any failure. NUMPY_SITE names a
 site-packages folder to take numpy from if Blender's Python lacks it.
 """
@@ -199,7 +200,7 @@ def lamp(kind, location, rotation, **attrs):
     bpy.context.scene.collection.objects.link(obj)
 
 
-def lamp_over_floor(kind, expected_e, args, cube=False, **attrs):
+def lamp_over_floor(kind, expected_e, args, cube=False, method="hemicube", **attrs):
     rho = 0.5
     reset()
     floor, centre = floor_grid(rho)
@@ -212,7 +213,7 @@ def lamp_over_floor(kind, expected_e, args, cube=False, **attrs):
         cube = mesh_object("subdivided", CUBE, CUBE_FACES, principled("cube", (rho, rho, rho)))
         cube.location = (0.0, 0.0, -1.0)
         cube.modifiers.new("subdivision", "SUBSURF")
-    result = bpy.ops.radiosity.bake(elements=args.floor_elements, stop=args.stop)
+    result = bpy.ops.radiosity.bake(elements=args.floor_elements, stop=args.stop, method=method)
     check(result == {"FINISHED"}, f"{kind.lower()}: bake returned {result}")
     if cube:
         check("radiosity" not in cube.data.color_attributes,
@@ -250,6 +251,17 @@ def main():
     # Sun of strength 3 tilted 30 degrees: E = 3·cos 30°.
     lamp_over_floor("SUN", 3.0 * math.cos(math.radians(30)), args, location=(0.0, 0.0, 1.0),
                     rotation=(math.radians(30), 0.0, 0.0), energy=3.0)
+
+    # Spot of 100 W pointing down from 1 m: on its axis as bright as the point light.
+    lamp_over_floor("SPOT", 100.0 / (4 * math.pi), args, location=(0.0, 0.0, 1.0), energy=100.0,
+                    shadow_soft_size=0.0, spot_size=math.radians(60), spot_blend=0.3)
+    # Square area light of 100 W, 0.5 m wide, 1 m over the centre facing down: Le = P/(4A),
+    # E = Le·π·F with F the view factor of the square from the centre.
+    side, height = 0.5, 1.0
+    x = side / 2 / height
+    f = 4 * (2 * x / math.sqrt(1 + x * x) * math.atan(x / math.sqrt(1 + x * x))) / (2 * math.pi)
+    lamp_over_floor("AREA", 100.0 / (4 * side * side) * math.pi * f, args, method="analytic",
+                    location=(0.0, 0.0, height), energy=100.0, shape="SQUARE", size=side)
 
     if FAILURES:
         print(f"FAILED {len(FAILURES)} checks", flush=True)
