@@ -1,9 +1,10 @@
 """The "Bake radiosity" operator: reads the scene, solves it with the radiosity package and
-writes the light on each mesh as a colour attribute. Interactive runs are modal (a timer
-shoots for a short time per tick, with progress and Esc to stop, keeping the solution so far);
-`execute` (scripts, `blender -b`) solves at once."""
+writes the light on each mesh as a colour attribute. Interactive runs are modal (the session
+shoots on a thread while a timer shows its progress; Esc stops it, keeping the solution so
+far); `execute` (scripts, `blender -b`) solves at once."""
 
 import math
+import threading
 import time
 
 import bpy
@@ -27,8 +28,8 @@ ORIENTATIONS = [
     ("as-given", "As given", "Fronts as Blender's normals say"),
     ("two-sided", "Two-sided", "Both sides of every face reflect and receive light"),
 ]
-#: Seconds of shooting per timer tick of the modal operator.
-TICK_BUDGET = 0.08
+#: Seconds between the modal operator's progress updates.
+TIMER_INTERVAL = 0.1
 MAX_REPORTED_WARNINGS = 8
 
 
@@ -144,46 +145,58 @@ class RADIOSITY_OT_bake(bpy.types.Operator):
             return self.execute(context)
         if not self._start(context):
             return {"CANCELLED"}
+        # The session shoots on a thread of its own (the package releases the GIL while
+        # solving); the timer only shows its progress, so Blender stays responsive.
+        self.progress = {"shots": 0, "unshot": 1.0}
+        self.cancel = threading.Event()
+        self.failure = None
+        self.thread = threading.Thread(target=self._solve_in_background, daemon=True)
+        self.thread.start()
         wm = context.window_manager
-        self.timer = wm.event_timer_add(0.1, window=context.window)
+        self.timer = wm.event_timer_add(TIMER_INTERVAL, window=context.window)
         wm.progress_begin(0, 1000)
         wm.modal_handler_add(self)
         self._status(context)
         return {"RUNNING_MODAL"}
 
+    def _solve_in_background(self):
+        def progress(step):
+            self.progress = {"shots": step.shots, "unshot": step.unshot_fraction}
+            return not self.cancel.is_set()
+
+        try:
+            self.session.solve(progress=progress)
+        except Exception as e:  # reported by the modal handler on Blender's thread
+            self.failure = e
+
     def _status(self, context):
-        s = self.session
         stop = max(self.bake_options["stop"], 1e-12)
-        unshot = max(s.unshot_fraction, 1e-300)
+        shots, unshot = self.progress["shots"], max(self.progress["unshot"], 1e-300)
         done = 0.0 if unshot >= 1.0 else min(1.0, math.log(unshot) / math.log(stop)) if stop < 1 else 1.0
         context.window_manager.progress_update(int(1000 * done))
         context.workspace.status_text_set(
-            f"Radiosity: {s.shots} shots, unshot {unshot:.2e} (stop {stop:g}) — Esc or right-click stops")
+            f"Radiosity: {shots} shots, unshot {unshot:.2e} (stop {stop:g}) — Esc or right-click stops")
 
     def _end_modal(self, context):
+        self.thread.join()
         wm = context.window_manager
         wm.event_timer_remove(self.timer)
         wm.progress_end()
         context.workspace.status_text_set(None)
 
     def modal(self, context, event):
-        if event.type in {"ESC", "RIGHTMOUSE"}:
-            self._end_modal(context)
-            return self._finish(context, True)
-        if event.type != "TIMER":
+        if event.type in {"ESC", "RIGHTMOUSE"} and event.value == "PRESS":
+            self.cancel.set()
+        elif event.type != "TIMER":
             return {"PASS_THROUGH"}
-        deadline = time.perf_counter() + TICK_BUDGET
-        try:
-            while time.perf_counter() < deadline:
-                if self.session.step() is None:
-                    self._end_modal(context)
-                    return self._finish(context, False)
-        except self.radiosity.RadiosityError as e:
-            self._end_modal(context)
-            self.report({"ERROR"}, f"radiosity: {e}")
+        if self.thread.is_alive() and not self.cancel.is_set():
+            self._status(context)
+            return {"RUNNING_MODAL"}
+        self._end_modal(context)
+        if self.failure is not None:
+            self.report({"ERROR"}, f"radiosity: {self.failure}")
             return {"CANCELLED"}
-        self._status(context)
-        return {"RUNNING_MODAL"}
+        return self._finish(context, self.cancel.is_set())
 
 
 class RADIOSITY_PT_bake(bpy.types.Panel):
