@@ -13,6 +13,7 @@
    a time, and checks the baked radiance at the floor's centre against the closed form ρ·E/π
    (E = I·cosθ/d² with I = P/4π for the point and, on its axis, the spot; E = S·cosθ for the
    sun; E = Le·π·F with Le = P/(4·A) and F the square's view factor) within 1%.
+3. Bakes a scene where nothing emits: the package's error must reach Blender's report.
 Prints "PASS ..." or "FAIL ..." per check and exits non-zero on any failure. NUMPY_SITE names a
 site-packages folder to take numpy from if Blender's Python lacks it.
 """
@@ -262,6 +263,23 @@ def main():
     f = 4 * (2 * x / math.sqrt(1 + x * x) * math.atan(x / math.sqrt(1 + x * x))) / (2 * math.pi)
     lamp_over_floor("AREA", 100.0 / (4 * side * side) * math.pi * f, args, method="analytic",
                     location=(0.0, 0.0, height), energy=100.0, shape="SQUARE", size=side)
+
+    # A scene with nothing that emits: the package's error in Blender's report, no traceback.
+    reset()
+    floor_grid(0.5)
+    try:
+        result = bpy.ops.radiosity.bake()
+        check(False, f"nothing emits: bake returned {result} without an error")
+    except RuntimeError as e:
+        message = str(e)
+        check(message.startswith("Error: radiosity: ") and "Traceback" not in message,
+              f"nothing emits: the package's error reported ({message.strip()})")
+
+    registered = hasattr(bpy.types, "RADIOSITY_OT_bake") and "radiosity_bake" in bpy.types.Scene.bl_rna.properties
+    bpy.ops.preferences.addon_disable(module="radiosity_bake")
+    check(registered and not hasattr(bpy.types, "RADIOSITY_OT_bake")
+          and "radiosity_bake" not in bpy.types.Scene.bl_rna.properties,
+          "disabling the add-on unregisters the operator and the scene's settings")
 
     if FAILURES:
         print(f"FAILED {len(FAILURES)} checks", flush=True)
