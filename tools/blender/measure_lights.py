@@ -14,6 +14,7 @@ view factor from the patch). A ratio of 1 means the conversion is Cycles' own.
 import json
 import math
 import os
+import sys
 import tempfile
 
 import bpy
@@ -31,6 +32,8 @@ def _convert():
 
 
 convert = _convert()
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from scene_helpers import lamp  # noqa: E402
 
 RHO = 0.8
 SAMPLES = int(os.environ.get("MEASURE_SAMPLES", "256"))
@@ -90,17 +93,6 @@ def camera(scene, height, width, looking_up=False):
         obj.rotation_euler = (math.pi, 0, 0)
     scene.collection.objects.link(obj)
     scene.camera = obj
-
-
-def lamp(scene, kind, location, rotation=(0, 0, 0), **attrs):
-    data = bpy.data.lights.new(kind.lower(), kind)
-    for k, v in attrs.items():
-        setattr(data, k, v)
-    obj = bpy.data.objects.new(kind.lower(), data)
-    obj.location = location
-    obj.rotation_euler = rotation
-    scene.collection.objects.link(obj)
-    return obj
 
 
 def emissive_square(scene, size, height, shader):
@@ -195,7 +187,7 @@ def main():
     d = 2.0
     scene = reset()
     floor(scene)
-    lamp(scene, "POINT", (0, 0, d), energy=100.0, shadow_soft_size=0.0)
+    lamp("POINT", (0, 0, d), energy=100.0, shadow_soft_size=0.0)
     intensity = convert.point_intensity(100.0)
     record("point", render(scene), intensity / d**2)
 
@@ -203,19 +195,19 @@ def main():
     scene = reset()
     floor(scene)
     x = d * math.tan(math.radians(30))
-    lamp(scene, "POINT", (x, 0, d), energy=100.0, shadow_soft_size=0.0)
+    lamp("POINT", (x, 0, d), energy=100.0, shadow_soft_size=0.0)
     r2 = x * x + d * d
     record("point_30deg", render(scene), intensity * (d / math.sqrt(r2)) / r2)
 
     scene = reset()
     floor(scene)
-    lamp(scene, "SPOT", (0, 0, d), energy=100.0, shadow_soft_size=0.0,
+    lamp("SPOT", (0, 0, d), energy=100.0, shadow_soft_size=0.0,
          spot_size=math.radians(60), spot_blend=0.0)
     record("spot_axis", render(scene), convert.spot_intensity(100.0) / d**2)
 
     scene = reset()
     floor(scene)
-    lamp(scene, "SPOT", (0, 0, d), energy=100.0, shadow_soft_size=0.0,
+    lamp("SPOT", (0, 0, d), energy=100.0, shadow_soft_size=0.0,
          spot_size=math.radians(60), spot_blend=0.5)
     record("spot_axis_blend", render(scene), convert.spot_intensity(100.0) / d**2)
 
@@ -224,7 +216,7 @@ def main():
         scene = reset()
         floor(scene)
         x = d * math.tan(math.radians(theta))
-        lamp(scene, "SPOT", (x, 0, d), energy=100.0, shadow_soft_size=0.0,
+        lamp("SPOT", (x, 0, d), energy=100.0, shadow_soft_size=0.0,
              spot_size=math.radians(60), spot_blend=blend)
         r2 = x * x + d * d
         inner, outer = convert.spot_angles(math.radians(60), blend)
@@ -238,13 +230,13 @@ def main():
 
     scene = reset()
     floor(scene)
-    lamp(scene, "SUN", (0, 0, d), rotation=(math.radians(30), 0, 0), energy=3.0, angle=0.0)
+    lamp("SUN", (0, 0, d), rotation=(math.radians(30), 0, 0), energy=3.0, angle=0.0)
     record("sun_30deg", render(scene), convert.sun_irradiance(3.0) * math.cos(math.radians(30)))
 
     for shape, sx, sy in (("SQUARE", 0.5, 0.5), ("RECTANGLE", 0.8, 0.3), ("DISK", 0.5, 0.5), ("ELLIPSE", 0.8, 0.3)):
         scene = reset()
         floor(scene)
-        lamp(scene, "AREA", (0, 0, 1.0), energy=100.0, shape=shape, size=sx, size_y=sy)
+        lamp("AREA", (0, 0, 1.0), energy=100.0, shape=shape, size=sx, size_y=sy)
         radiance = convert.area_radiance(100.0, convert.area_light_area(shape, sx, sy))
         if shape in ("SQUARE", "RECTANGLE"):
             f = rect_view_factor(sx, sy if shape == "RECTANGLE" else sx, 1.0)

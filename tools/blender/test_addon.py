@@ -28,6 +28,21 @@ if os.environ.get("NUMPY_SITE"):
 import bpy  # noqa: E402
 import numpy as np  # noqa: E402
 
+
+
+def _sibling(name):
+    """A script beside this one, loaded by path: putting this folder on sys.path would make
+    `import radiosity_bake` find the add-on's source here instead of the installed zip."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(name, os.path.join(os.path.dirname(os.path.abspath(__file__)), name + ".py"))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+lamp = _sibling("scene_helpers").lamp
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 FAILURES = []
 
@@ -38,22 +53,27 @@ def check(ok, message):
         FAILURES.append(message)
 
 
-def read_obj(path):
-    """{object: (vertices, faces, material)} from the OBJ (one material per object)."""
-    vertices, objects, current = [], {}, None
+def records(path):
+    """The lines of an OBJ or MTL file split into words, without blanks and comments."""
     with open(path) as f:
         for line in f:
             parts = line.split()
-            if not parts or parts[0].startswith("#"):
-                continue
-            if parts[0] == "o":
-                current = objects.setdefault(parts[1], {"faces": [], "material": None})
-            elif parts[0] == "usemtl":
-                current["material"] = parts[1]
-            elif parts[0] == "v":
-                vertices.append(tuple(float(c) for c in parts[1:4]))
-            elif parts[0] == "f":
-                current["faces"].append([int(p.split("/")[0]) - 1 for p in parts[1:]])
+            if parts and not parts[0].startswith("#"):
+                yield parts
+
+
+def read_obj(path):
+    """{object: (vertices, faces, material)} from the OBJ (one material per object)."""
+    vertices, objects, current = [], {}, None
+    for parts in records(path):
+        if parts[0] == "o":
+            current = objects.setdefault(parts[1], {"faces": [], "material": None})
+        elif parts[0] == "usemtl":
+            current["material"] = parts[1]
+        elif parts[0] == "v":
+            vertices.append(tuple(float(c) for c in parts[1:4]))
+        elif parts[0] == "f":
+            current["faces"].append([int(p.split("/")[0]) - 1 for p in parts[1:]])
     out = {}
     for name, o in objects.items():
         used = sorted({i for face in o["faces"] for i in face})
@@ -65,15 +85,11 @@ def read_obj(path):
 def read_mtl(path):
     """{material: {"Kd": rgb, "Ke": rgb}}."""
     materials, current = {}, None
-    with open(path) as f:
-        for line in f:
-            parts = line.split()
-            if not parts or parts[0].startswith("#"):
-                continue
-            if parts[0] == "newmtl":
-                current = materials.setdefault(parts[1], {"Kd": (0.8, 0.8, 0.8), "Ke": (0.0, 0.0, 0.0)})
-            elif parts[0] in ("Kd", "Ke"):
-                current[parts[0]] = tuple(float(c) for c in parts[1:4])
+    for parts in records(path):
+        if parts[0] == "newmtl":
+            current = materials.setdefault(parts[1], {"Kd": (0.8, 0.8, 0.8), "Ke": (0.0, 0.0, 0.0)})
+        elif parts[0] in ("Kd", "Ke"):
+            current[parts[0]] = tuple(float(c) for c in parts[1:4])
     return materials
 
 
@@ -189,16 +205,6 @@ def centre_value(obj, centre, loops):
     loop_vertex = np.empty(len(obj.data.loops), dtype=np.int64)
     obj.data.loops.foreach_get("vertex_index", loop_vertex)
     return loops[loop_vertex == centre].mean(axis=0)
-
-
-def lamp(kind, location, rotation, **attrs):
-    data = bpy.data.lights.new(kind.lower(), kind)
-    for k, v in attrs.items():
-        setattr(data, k, v)
-    obj = bpy.data.objects.new(kind.lower(), data)
-    obj.location = location
-    obj.rotation_euler = rotation
-    bpy.context.scene.collection.objects.link(obj)
 
 
 def lamp_over_floor(kind, expected_e, args, cube=False, method="hemicube", **attrs):
