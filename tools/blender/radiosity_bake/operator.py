@@ -78,8 +78,13 @@ class RADIOSITY_OT_bake(bpy.types.Operator):
         if not self.bake_options["attribute"]:
             self.report({"ERROR"}, "the attribute name is empty")
             return False
+        if context.mode != "OBJECT":
+            self.report({"ERROR"}, "bake in Object Mode: an edited mesh would drop the attribute")
+            return False
         try:
-            scene, self.meshes, self.warnings = extract.read_scene(self.radiosity, context)
+            scene, meshes, self.warnings = extract.read_scene(self.radiosity, context)
+            # Names, not objects: the user may delete one while the modal bake runs.
+            self.meshes = [obj.name for obj in meshes]
             self.warnings += list(scene.warnings)
             o = self.bake_options
             self.session = self.radiosity.Session(
@@ -95,14 +100,21 @@ class RADIOSITY_OT_bake(bpy.types.Operator):
         """Writes the attributes and reports; the return value of execute/modal."""
         depsgraph = context.evaluated_depsgraph_get()
         written, worst = 0, (0.0, None)
+        objects = []
+        for name in self.meshes:
+            obj = bpy.data.objects.get(name)
+            if obj is None or obj.type != "MESH":
+                self.warnings.append(f"object '{name}' was removed while solving: nothing written")
+            else:
+                objects.append(obj)
         owners = {}
-        for obj in self.meshes:
+        for obj in objects:
             owners.setdefault(obj.data.name, []).append(obj.name)
         for mesh_name, names in owners.items():
             if len(names) > 1:
                 self.warnings.append(f"mesh '{mesh_name}' is shared by objects {', '.join(names)}: "
                                      f"its attribute holds the light of '{names[-1]}'")
-        for obj in self.meshes:
+        for obj in objects:
             try:
                 result = onto.write_object(self.session, obj, depsgraph, self.bake_options["attribute"])
             except (self.radiosity.RadiosityError, ValueError) as e:
