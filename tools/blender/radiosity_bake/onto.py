@@ -52,18 +52,28 @@ def write_attribute(mesh, name, loop_values):
     mesh.update()
 
 
-def write_object(session, obj, depsgraph, name):
-    """Carries the solution onto `obj`'s own mesh; returns (relative_rms, coverage), or a
-    warning string when the evaluated mesh's loops do not match the original's."""
+def prepare_object(obj, depsgraph):
+    """The corners of `obj`'s evaluated mesh, as solved: (positions, triangles, loop corners),
+    or a warning string when its loops do not match the original's (modifiers that change the
+    topology)."""
     evaluated = obj.evaluated_get(depsgraph)
     mesh = evaluated.to_mesh()
     try:
         if len(mesh.loops) != len(obj.data.loops):
             return (f"object '{obj.name}': its modifiers change the topology ({len(obj.data.loops)} "
                     f"loops, {len(mesh.loops)} evaluated): nothing written")
-        positions, triangles, loop_corner = corner_mesh(mesh, evaluated.matrix_world)
+        return corner_mesh(mesh, evaluated.matrix_world)
     finally:
         evaluated.to_mesh_clear()
+
+
+def write_object(session, obj, prepared, name):
+    """Carries the solution onto `obj`'s own mesh through the corners `prepare_object` made
+    when the scene was read; returns (relative_rms, coverage), or a warning string when the
+    mesh no longer has those loops."""
+    positions, triangles, loop_corner = prepared
+    if len(obj.data.loops) != len(loop_corner):
+        return f"object '{obj.name}': its mesh changed while solving: nothing written"
     transfer = session.onto(obj.name, positions, triangles)
     values = np.asarray(transfer.values, dtype=np.float32)
     write_attribute(obj.data, name, values[loop_corner])

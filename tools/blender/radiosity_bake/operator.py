@@ -83,8 +83,17 @@ class RADIOSITY_OT_bake(bpy.types.Operator):
             return False
         try:
             scene, meshes, self.warnings = extract.read_scene(self.radiosity, context)
-            # Names, not objects: the user may delete one while the modal bake runs.
-            self.meshes = [obj.name for obj in meshes]
+            # The corners as solved, by object name (the user may edit or delete an object
+            # while the modal bake runs).
+            depsgraph = context.evaluated_depsgraph_get()
+            self.meshes = {}
+            for obj in meshes:
+                prepared = onto.prepare_object(obj, depsgraph)
+                if isinstance(prepared, str):
+                    self.warnings.append(prepared)
+                else:
+                    self.meshes[obj.name] = prepared
+            self.n_meshes = len(meshes)
             self.warnings += list(scene.warnings)
             o = self.bake_options
             self.session = self.radiosity.Session(
@@ -98,7 +107,6 @@ class RADIOSITY_OT_bake(bpy.types.Operator):
 
     def _finish(self, context, cancelled):
         """Writes the attributes and reports; the return value of execute/modal."""
-        depsgraph = context.evaluated_depsgraph_get()
         written, worst = 0, (0.0, None)
         objects = []
         for name in self.meshes:
@@ -116,7 +124,7 @@ class RADIOSITY_OT_bake(bpy.types.Operator):
                                      f"its attribute holds the light of '{names[-1]}'")
         for obj in objects:
             try:
-                result = onto.write_object(self.session, obj, depsgraph, self.bake_options["attribute"])
+                result = onto.write_object(self.session, obj, self.meshes[obj.name], self.bake_options["attribute"])
             except (self.radiosity.RadiosityError, ValueError) as e:
                 self.warnings.append(f"object '{obj.name}': {e}")
                 continue
@@ -131,7 +139,7 @@ class RADIOSITY_OT_bake(bpy.types.Operator):
         if len(self.warnings) > MAX_REPORTED_WARNINGS:
             self.report({"WARNING"}, f"and {len(self.warnings) - MAX_REPORTED_WARNINGS} more warnings")
         s = self.session
-        summary = (f"{'stopped' if cancelled else 'baked'} {written} of {len(self.meshes)} objects: "
+        summary = (f"{'stopped' if cancelled else 'baked'} {written} of {self.n_meshes} objects: "
                    f"{s.shots} shots, unshot {s.unshot_fraction:.2e}, {s.n_elements} elements, "
                    f"{time.perf_counter() - self.started:.1f} s")
         if worst[1] is not None:
