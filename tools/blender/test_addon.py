@@ -12,7 +12,8 @@
 2. Lights a white floor by a point light, a tilted sun, a spot and a square area light, one at
    a time, and checks the baked radiance at the floor's centre against the closed form ρ·E/π
    (E = I·cosθ/d² with I = P/4π for the point and, on its axis, the spot; E = S·cosθ for the
-   sun; E = Le·π·F with Le = P/(4·A) and F the square's view factor) within 1%.
+   sun; E = Le·π·F with Le = P/(4·A) and F the square's view factor; the same square as a
+   mesh with an Emission shader of strength s, Le = s) within 1%.
 3. Bakes a scene where nothing emits: the package's error must reach Blender's report.
 Prints "PASS ..." or "FAIL ..." per check and exits non-zero on any failure. NUMPY_SITE names a
 site-packages folder to take numpy from if Blender's Python lacks it.
@@ -207,13 +208,35 @@ def centre_value(obj, centre, loops):
     return loops[loop_vertex == centre].mean(axis=0)
 
 
+def emission_panel(location, size, strength):
+    """A size × size square facing down at `location` whose material is an Emission shader
+    (white × strength), not a Principled BSDF."""
+    h = size / 2
+    # Clockwise seen from above: its normal, by the right-hand rule, points down.
+    vertices = [(-h, -h, 0.0), (-h, h, 0.0), (h, h, 0.0), (h, -h, 0.0)]
+    mat = bpy.data.materials.new("emission")
+    mat.use_nodes = True
+    nodes = mat.node_tree.nodes
+    nodes.clear()
+    node = nodes.new("ShaderNodeEmission")
+    node.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+    node.inputs["Strength"].default_value = strength
+    out = nodes.new("ShaderNodeOutputMaterial")
+    mat.node_tree.links.new(node.outputs[0], out.inputs["Surface"])
+    obj = mesh_object("panel", vertices, [[0, 1, 2, 3]], mat)
+    obj.location = location
+
+
 def lamp_over_floor(kind, expected_e, args, cube=False, method="hemicube", **attrs):
     rho = 0.5
     reset()
     floor, centre = floor_grid(rho)
     location = attrs.pop("location")
     rotation = attrs.pop("rotation", (0.0, 0.0, 0.0))
-    lamp(kind, location, rotation, **attrs)
+    if kind == "EMISSION":
+        emission_panel(location, **attrs)
+    else:
+        lamp(kind, location, rotation, **attrs)
     if cube:
         # Below the floor, behind its one-sided front: a cube whose modifier changes its
         # topology is solved but gets no attribute.
@@ -286,6 +309,10 @@ def main():
     check(registered and not hasattr(bpy.types, "RADIOSITY_OT_bake")
           and "radiosity_bake" not in bpy.types.Scene.bl_rna.properties,
           "disabling the add-on unregisters the operator and the scene's settings")
+
+    # The same square as an emissive mesh (Emission shader, strength 2): Le = 2, E = Le·π·F.
+    lamp_over_floor("EMISSION", 2.0 * math.pi * f, args, method="analytic", location=(0.0, 0.0, height),
+                    size=side, strength=2.0)
 
     if FAILURES:
         print(f"FAILED {len(FAILURES)} checks", flush=True)
