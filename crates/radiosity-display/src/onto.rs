@@ -3,7 +3,7 @@
 //! vertex's hat function (1 at the vertex, falling linearly to 0 at the far edges of the
 //! triangles around it), which is the L² projection with a lumped mass matrix. Point samples
 //! would alias where the user's triangles are larger than the solution's shadows; this
-//! average keeps every object's mean exact instead.
+//! average keeps the mean of the displayed (Gouraud) solution over every object instead.
 //!
 //! The solution is the display mesh's Gouraud field (linear on each display triangle, as
 //! `--onto elements` shows it). Each user triangle is clipped against the display triangles of

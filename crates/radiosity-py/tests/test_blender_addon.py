@@ -38,13 +38,19 @@ def numpy_only_site(tmp_path):
     return site
 
 
-def test_addon_bakes_in_blender_as_the_package_solves(tmp_path):
+def addon_zip_and_env(tmp_path):
+    """The add-on's zip (vendoring the wheel) and Blender's environment for it."""
     sys.path.insert(0, str(ROOT / "tools" / "blender"))
     import build_addon
 
     addon = tmp_path / "radiosity_bake.zip"
     build_addon.build(WHEEL, str(addon))
     env = dict(os.environ, BLENDER_USER_SCRIPTS=str(tmp_path / "scripts"), NUMPY_SITE=str(numpy_only_site(tmp_path)))
+    return addon, env
+
+
+def test_addon_bakes_in_blender_as_the_package_solves(tmp_path):
+    addon, env = addon_zip_and_env(tmp_path)
     start = time.perf_counter()
     run = subprocess.run(
         [BLENDER, "-b", "--factory-startup", "--python-exit-code", "1",
@@ -57,3 +63,15 @@ def test_addon_bakes_in_blender_as_the_package_solves(tmp_path):
     assert "object 'subdivided': its modifiers change the topology" in log, "no warning for the subdivided cube:\n" + log
     assert "radiosity_bake/vendor" in run.stdout, "the add-on did not use its vendored package:\n" + log
     assert elapsed < 60, f"the Blender test took {elapsed:.0f} s (budget 60 s)"
+
+
+@pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="xvfb-run is not on PATH (apt-get install xvfb)")
+def test_the_interactive_bake_shows_progress_and_stops_on_escape(tmp_path):
+    addon, env = addon_zip_and_env(tmp_path)
+    run = subprocess.run(
+        ["xvfb-run", "-a", BLENDER, "--factory-startup", "--enable-event-simulate", "--python-exit-code", "1",
+         "--python", str(ROOT / "tools" / "blender" / "test_modal.py"), "--", "--zip", str(addon)],
+        cwd=ROOT, env=env, capture_output=True, text=True, timeout=240,
+    )
+    log = run.stdout + run.stderr
+    assert run.returncode == 0 and "FAIL" not in run.stdout and "PASS" in run.stdout, log
