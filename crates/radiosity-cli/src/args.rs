@@ -10,7 +10,8 @@ use clap::{Args, ValueEnum};
 use glam::Vec3;
 use radiosity::SessionBuilder;
 use radiosity::display::{
-    BakeOptions, Colours, Exposure, ImageOptions, OntoOptions, Shading, Tonemap,
+    BakeOptions, Colours, Exposure, ImageOptions, LightmapMaterials, LightmapOptions, OntoOptions,
+    Shading, Tonemap,
 };
 use radiosity::scene::Orientation;
 use radiosity::scene::{Camera, FormFactorMethod, Quality};
@@ -50,6 +51,12 @@ pub struct BakeArgs {
     /// With --lightmap or --lightmap-texel: also write each atlas tone mapped, as .png.
     #[arg(long)]
     pub lightmap_png: bool,
+    /// With a lightmap of a glTF scene: what its materials show. `unlit`: the atlas of
+    /// radiance on unlit materials (every viewer shows the light as computed). `moz`: the
+    /// author's own materials kept, lit, and an atlas of irradiance through MOZ_lightmap
+    /// (three.js and Hubs multiply it by the base colour).
+    #[arg(long, value_enum, default_value_t = LightmapMaterialArg::Unlit)]
+    pub lightmap_material: LightmapMaterialArg,
     #[command(flatten)]
     pub solve: SolveArgs,
 }
@@ -61,6 +68,15 @@ pub enum Onto {
     Elements,
     /// The input's own mesh.
     Input,
+}
+
+/// `bake --lightmap-material`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum LightmapMaterialArg {
+    /// Unlit materials showing the radiance.
+    Unlit,
+    /// The author's materials, with the irradiance through MOZ_lightmap.
+    Moz,
 }
 
 /// `bake --colours`.
@@ -264,6 +280,18 @@ impl BakeArgs {
         BakeOptions {
             exposure: exposure(self.exposure),
             ascii: self.ascii,
+        }
+    }
+
+    /// How lightmaps are written: `--exposure`, `--lightmap-png`, `--lightmap-material`.
+    pub fn lightmap_options(&self) -> LightmapOptions {
+        LightmapOptions {
+            exposure: exposure(self.exposure),
+            png: self.lightmap_png,
+            materials: match self.lightmap_material {
+                LightmapMaterialArg::Unlit => LightmapMaterials::Unlit,
+                LightmapMaterialArg::Moz => LightmapMaterials::MozLightmap,
+            },
         }
     }
 

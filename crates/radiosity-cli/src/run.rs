@@ -12,7 +12,7 @@ use radiosity::display::{
 use radiosity::scene::{GltfAsset, Scene, SourceLocation};
 use radiosity::solve::{StepReport, StopReason};
 
-use crate::args::{BakeArgs, ColoursArg, Onto, RenderArgs, SolveArgs};
+use crate::args::{BakeArgs, ColoursArg, LightmapMaterialArg, Onto, RenderArgs, SolveArgs};
 use crate::progress::{Progress, interrupted};
 use crate::{EXIT_INTERRUPTED, Failure, bad_input, failure};
 
@@ -27,9 +27,11 @@ pub fn bake(args: &BakeArgs) -> Result<ExitCode, Failure> {
     let layout = match (args.lightmap, args.lightmap_texel) {
         (Some(size), _) => Some(AtlasLayout::Shared(size)),
         (None, Some(density)) => Some(AtlasLayout::PerObject(density)),
-        (None, None) if args.lightmap_png => {
+        (None, None)
+            if args.lightmap_png || args.lightmap_material != LightmapMaterialArg::Unlit =>
+        {
             return Err(bad_input(anyhow::anyhow!(
-                "--lightmap-png needs --lightmap or --lightmap-texel"
+                "--lightmap-png and --lightmap-material need --lightmap or --lightmap-texel"
             )));
         }
         (None, None) => None,
@@ -106,14 +108,20 @@ fn bake_lightmap(args: &BakeArgs, layout: AtlasLayout) -> Result<ExitCode, Failu
         };
         let input = match asset {
             Some(asset) => Input::Gltf(asset),
+            None if own_uvs.is_none() && args.lightmap_material == LightmapMaterialArg::Moz => {
+                return Err(bad_input(anyhow::anyhow!(
+                    "{}: --lightmap-material moz keeps the author's glTF materials; this scene has none (use unlit)",
+                    args.scene.display()
+                )));
+            }
             None => Input::Mesh(InputMesh::from_scene(&scene)),
         };
         let mut session = prepare(scene, &args.scene, &args.solve)?;
         let reason = solve(&mut session, &args.solve)?;
-        let exposure = args.onto_options().exposure;
+        let options = args.lightmap_options();
         if let Some((asset, size)) = own_uvs {
             let written = session
-                .save_lightmap_onto_gltf(&args.output, &asset, size, exposure, args.lightmap_png)
+                .save_lightmap_onto_gltf(&args.output, &asset, size, &options)
                 .context("cannot write the lightmap");
             if let (Ok((atlas, files)), false) = (&written, args.solve.quiet) {
                 eprintln!(
@@ -133,16 +141,10 @@ fn bake_lightmap(args: &BakeArgs, layout: AtlasLayout) -> Result<ExitCode, Failu
             );
         }
         let written = match &input {
-            Input::Gltf(asset) => session.save_lightmap_into_gltf(
-                &args.output,
-                asset,
-                layout,
-                exposure,
-                args.lightmap_png,
-            ),
-            Input::Mesh(mesh) => {
-                session.save_lightmap(&args.output, mesh, layout, exposure, args.lightmap_png)
+            Input::Gltf(asset) => {
+                session.save_lightmap_into_gltf(&args.output, asset, layout, &options)
             }
+            Input::Mesh(mesh) => session.save_lightmap(&args.output, mesh, layout, &options),
         }
         .context("cannot write the lightmap");
         if let (Ok((lightmap, files)), false) = (&written, args.solve.quiet) {

@@ -595,7 +595,20 @@ fn bad_flags_exit_2_naming_the_value() {
                 s(&glb),
                 "--lightmap-png",
             ],
-            "--lightmap-png needs --lightmap or --lightmap-texel",
+            "--lightmap-png and --lightmap-material need --lightmap or --lightmap-texel",
+        ),
+        (
+            vec![
+                "bake",
+                "scenes/furnace.json",
+                "-o",
+                s(&glb),
+                "--lightmap",
+                "64",
+                "--lightmap-material",
+                "moz",
+            ],
+            "scenes/furnace.json: --lightmap-material moz keeps the author's glTF materials",
         ),
         (
             vec![

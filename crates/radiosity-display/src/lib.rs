@@ -56,6 +56,7 @@ mod image_io;
 mod lightmap;
 mod lightmap_document;
 mod lightmap_gltf;
+mod lightmap_texels;
 mod onto;
 mod onto_gltf;
 mod onto_mesh;
@@ -76,6 +77,7 @@ pub use lightmap::{
     Atlas, AtlasLayout, Lightmap, LightmappedObject, LightmappedPrimitive,
     PADDING as LIGHTMAP_PADDING,
 };
+pub use lightmap_document::{LightmapMaterials, LightmapOptions};
 pub use onto::{Onto, Quantity, Transfer, relative_rms};
 pub use onto_gltf::{Colours, GltfBake, OntoObject, OntoOptions};
 pub use onto_mesh::{InputMesh, InputObject, InputPrimitive};

@@ -17,11 +17,10 @@ use std::collections::HashMap;
 use glam::{DVec2, DVec3, Vec2, Vec3};
 use radiosity_geom::UnionFind;
 use radiosity_mesh::Mesher;
-use radiosity_scene::{GltfAsset, MaterialId};
+use radiosity_scene::MaterialId;
 
 use crate::error::{Error, Result};
 use crate::image_io::Image;
-use crate::onto::{Onto, Pieces};
 use crate::onto_mesh::InputMesh;
 use crate::solution::Solution;
 
@@ -154,41 +153,17 @@ impl Solution<'_> {
         }
         check_memory(&groups, Mesher::default_memory_limit())?;
         let objects = split_vertices(input, &groups);
-        let mut buffers: Vec<(Vec<DVec3>, Vec<f64>)> = groups
-            .iter()
-            .map(|g| {
-                let n = (g.size as usize).pow(2);
-                (vec![DVec3::ZERO; n], vec![0.0f64; n])
-            })
-            .collect();
-        let mut pieces = Pieces::default();
-        for (k, object) in objects.iter().enumerate() {
-            let Some(a) = object.atlas else { continue };
-            let size = groups[a].size;
-            let (sum, weight) = &mut buffers[a];
-            let onto = self.onto(k);
-            for p in &object.primitives {
-                for t in &p.triangles {
-                    let world = t.map(|i| p.positions[i as usize].as_dvec3());
-                    let texel = t.map(|i| p.lightmap_uvs[i as usize].as_dvec2() * f64::from(size));
-                    if onto.pieces(world, &mut pieces) <= 0.0 {
-                        continue;
-                    }
-                    splat(&onto, &pieces, world, texel, size, sum, weight);
-                }
-            }
-        }
+        let sizes: Vec<u32> = groups.iter().map(|g| g.size).collect();
+        let images = self.fill(&objects, &sizes, |k| self.onto(k))?;
         let atlases = groups
             .iter()
-            .zip(&buffers)
-            .map(|(g, (sum, weight))| {
-                Ok(Atlas {
-                    image: Image::new(g.size, g.size, dilate(sum, weight, g.size))?,
-                    n_charts: g.charts.len(),
-                    texels_per_unit: g.scale,
-                })
+            .zip(images)
+            .map(|(g, image)| Atlas {
+                image,
+                n_charts: g.charts.len(),
+                texels_per_unit: g.scale,
             })
-            .collect::<Result<Vec<_>>>()?;
+            .collect();
         Ok(Lightmap { atlases, objects })
     }
 }
@@ -218,7 +193,7 @@ impl AtlasLayout {
 }
 
 /// Refuses `texels` whose making would need more than `limit` bytes.
-fn check_texels(texels: u128, limit: u64) -> Result<()> {
+pub(crate) fn check_texels(texels: u128, limit: u64) -> Result<()> {
     let bytes = texels * BYTES_PER_TEXEL;
     if bytes > u128::from(limit) {
         return Err(Error::LightmapTooLarge {
@@ -228,55 +203,6 @@ fn check_texels(texels: u128, limit: u64) -> Result<()> {
         });
     }
     Ok(())
-}
-
-impl Solution<'_> {
-    /// The solution in a `size × size` atlas through the author's own lightmap coordinates
-    /// (`TEXCOORD_1`) of `asset`, the glTF file this scene was loaded from; refused unless
-    /// [`GltfAsset::has_lightmap_uvs`]. Its density is the mean over the surface.
-    pub fn lightmap_gltf(&self, asset: &GltfAsset, size: u32) -> Result<Atlas> {
-        if !asset.has_lightmap_uvs() {
-            return Err(Error::Mismatch(format!(
-                "{}: not every triangle primitive has TEXCOORD_1, or a mesh is placed by several nodes",
-                asset.path.display()
-            )));
-        }
-        check_texels(u128::from(size).pow(2), Mesher::default_memory_limit())?;
-        let object_index = self.object_index();
-        let n = (size as usize).pow(2);
-        let (mut sum, mut weight) = (vec![DVec3::ZERO; n], vec![0.0f64; n]);
-        let (mut world_area, mut texel_area) = (0.0, 0.0);
-        let mut pieces = Pieces::default();
-        for instance in &asset.instances {
-            let Some(&k) = object_index.get(instance.object.as_str()) else {
-                continue;
-            };
-            let onto = self.onto(k);
-            for p in &instance.primitives {
-                let Some(uvs) = &p.lightmap_uvs else { continue };
-                for t in &p.triangles {
-                    let world = t.map(|i| p.positions[i as usize].as_dvec3());
-                    let texel = t.map(|i| uvs[i as usize].as_dvec2() * f64::from(size));
-                    let area = onto.pieces(world, &mut pieces);
-                    if area <= 0.0 {
-                        continue;
-                    }
-                    world_area += area;
-                    texel_area += 0.5 * (texel[1] - texel[0]).perp_dot(texel[2] - texel[0]).abs();
-                    splat(&onto, &pieces, world, texel, size, &mut sum, &mut weight);
-                }
-            }
-        }
-        Ok(Atlas {
-            image: Image::new(size, size, dilate(&sum, &weight, size))?,
-            n_charts: 0,
-            texels_per_unit: if world_area > 0.0 {
-                (texel_area / world_area).sqrt()
-            } else {
-                0.0
-            },
-        })
-    }
 }
 
 /// The charts of one atlas, its density and its size.
@@ -596,161 +522,6 @@ fn split_vertices(input: &InputMesh, groups: &[Group]) -> Vec<LightmappedObject>
         }
     }
     objects
-}
-
-/// Adds one triangle's pieces into the texels they cover: each piece mapped to texel space
-/// (`texel`, the triangle's corners there), clipped to each texel's square, and the piece's
-/// linear field integrated over each part (its area times the value at its centroid).
-fn splat(
-    onto: &Onto,
-    pieces: &Pieces,
-    world: [DVec3; 3],
-    texel: [DVec2; 3],
-    size: u32,
-    sum: &mut [DVec3],
-    weight: &mut [f64],
-) {
-    let doubled = (world[1] - world[0]).cross(world[2] - world[0]);
-    let l2 = doubled.length_squared();
-    let lambda = |x: DVec3| {
-        let a = (world[2] - world[1]).cross(x - world[1]).dot(doubled) / l2;
-        let b = (world[0] - world[2]).cross(x - world[2]).dot(doubled) / l2;
-        [a, b, 1.0 - a - b]
-    };
-    // From texel space back to the world, through the triangle's barycentric coordinates.
-    let (e1, e2) = (texel[1] - texel[0], texel[2] - texel[0]);
-    let det = e1.perp_dot(e2);
-    if det == 0.0 {
-        return;
-    }
-    let to_world = |q: DVec2| {
-        let d = q - texel[0];
-        let (b, c) = (d.perp_dot(e2) / det, e1.perp_dot(d) / det);
-        world[0] * (1.0 - b - c) + world[1] * b + world[2] * c
-    };
-    let mut square = [DVec3::ZERO; 24];
-    let mut other = [DVec3::ZERO; 24];
-    for (piece, source) in pieces.iter() {
-        let q: Vec<DVec3> = piece
-            .iter()
-            .map(|&x| {
-                let l = lambda(x);
-                let p = texel[0] * l[0] + texel[1] * l[1] + texel[2] * l[2];
-                DVec3::new(p.x, p.y, 0.0)
-            })
-            .collect();
-        let (lo, hi) = q.iter().fold(
-            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-            |(lo, hi), &p| (lo.min(p), hi.max(p)),
-        );
-        let x0 = lo.x.floor().max(0.0) as u32;
-        let y0 = lo.y.floor().max(0.0) as u32;
-        let x1 = (hi.x.ceil().max(0.0) as u32).min(size);
-        let y1 = (hi.y.ceil().max(0.0) as u32).min(size);
-        for y in y0..y1 {
-            for x in x0..x1 {
-                let planes = [
-                    (DVec3::X, f64::from(x)),
-                    (-DVec3::X, -f64::from(x + 1)),
-                    (DVec3::Y, f64::from(y)),
-                    (-DVec3::Y, -f64::from(y + 1)),
-                ];
-                square[..q.len()].copy_from_slice(&q);
-                let mut n = q.len();
-                for (k, (axis, offset)) in planes.into_iter().enumerate() {
-                    let (from, to) = if k % 2 == 0 {
-                        (&square, &mut other)
-                    } else {
-                        (&other, &mut square)
-                    };
-                    if n == 0 || 2 * n > to.len() {
-                        n = 0;
-                        break;
-                    }
-                    n = radiosity_geom::clip_convex(
-                        &from[..n],
-                        &mut to[..],
-                        |p| p.dot(axis) - offset,
-                        |d| d >= 0.0,
-                    );
-                }
-                // Four clips alternate square → other → square → other → square.
-                if n == 0 {
-                    continue;
-                }
-                let part = &square[..n];
-                let area: f64 = radiosity_geom::fan_areas(part).sum();
-                if area <= 0.0 {
-                    continue;
-                }
-                let centre = radiosity_geom::area_centroid(part.iter().copied());
-                let (radiance, _) = onto.value_at(source, to_world(DVec2::new(centre.x, centre.y)));
-                let i = (y * size + x) as usize;
-                sum[i] += radiance * area;
-                weight[i] += area;
-            }
-        }
-    }
-}
-
-/// Texel means, and texels no surface covers filled with the mean of their covered (or already
-/// filled) neighbours, ring by ring, [`PADDING`] + 1 rings deep; the rest stay black.
-fn dilate(sum: &[DVec3], weight: &[f64], size: u32) -> Vec<Vec3> {
-    let n = size as usize;
-    let mut value: Vec<Vec3> = sum
-        .iter()
-        .zip(weight)
-        .map(|(&s, &w)| {
-            if w > 0.0 {
-                (s / w).as_vec3()
-            } else {
-                Vec3::ZERO
-            }
-        })
-        .collect();
-    let mut filled: Vec<bool> = weight.iter().map(|&w| w > 0.0).collect();
-    let mut next = value.clone();
-    let mut next_filled = filled.clone();
-    for _ in 0..=PADDING {
-        next.copy_from_slice(&value);
-        next_filled.copy_from_slice(&filled);
-        for y in 0..n {
-            for x in 0..n {
-                let i = y * n + x;
-                if filled[i] {
-                    continue;
-                }
-                let (mut s, mut k) = (Vec3::ZERO, 0u32);
-                for (dx, dy) in [
-                    (-1i64, -1i64),
-                    (0, -1),
-                    (1, -1),
-                    (-1, 0),
-                    (1, 0),
-                    (-1, 1),
-                    (0, 1),
-                    (1, 1),
-                ] {
-                    let (xx, yy) = (x as i64 + dx, y as i64 + dy);
-                    if xx < 0 || yy < 0 || xx >= n as i64 || yy >= n as i64 {
-                        continue;
-                    }
-                    let j = yy as usize * n + xx as usize;
-                    if filled[j] {
-                        s += value[j];
-                        k += 1;
-                    }
-                }
-                if k > 0 {
-                    next[i] = s / k as f32;
-                    next_filled[i] = true;
-                }
-            }
-        }
-        std::mem::swap(&mut value, &mut next);
-        std::mem::swap(&mut filled, &mut next_filled);
-    }
-    value
 }
 
 #[cfg(test)]

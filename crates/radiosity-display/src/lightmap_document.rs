@@ -1,7 +1,8 @@
-//! Lightmaps of generated charts put into the user's own glTF document: the node hierarchy,
-//! meshes, materials and every vertex attribute kept, each baked primitive's vertices split
-//! where charts meet (every attribute and morph target copied to the split vertices), a
-//! `TEXCOORD_1` into the atlas, and its material unlit, showing the atlas.
+//! Lightmaps put into the user's own glTF document, the node hierarchy, meshes, materials and
+//! every vertex attribute kept: through the author's own `TEXCOORD_1`, or in charts made for
+//! it (each baked primitive's vertices split where charts meet, every attribute and morph
+//! target copied to the split vertices, `TEXCOORD_1` added). Each baked material shows its
+//! atlas unlit, or keeps its own shading and reads the irradiance through `MOZ_lightmap`.
 
 use std::collections::HashMap;
 
@@ -10,10 +11,12 @@ use serde_json::{Value, json};
 
 use crate::bake::Exposure;
 use crate::error::Result;
-use crate::lightmap::{AtlasLayout, Lightmap};
-use crate::lightmap_gltf::{atlas_png, finish_lightmapped};
+use crate::glb::Packer;
+use crate::image_io::Image;
+use crate::lightmap::{Atlas, AtlasLayout, Lightmap};
+use crate::lightmap_gltf::atlas_png;
 use crate::onto::Quantity;
-use crate::onto_gltf::{GltfBake, repack, unlit_materials};
+use crate::onto_gltf::{GltfBake, declare_extension, put_array, repack, unlit_materials};
 use crate::onto_mesh::{InputMesh, InputObject, InputPrimitive};
 use crate::solution::Solution;
 
@@ -38,34 +41,12 @@ impl Solution<'_> {
         asset: &GltfAsset,
         lightmap: &Lightmap,
         exposure: Exposure,
+        materials: LightmapMaterials,
     ) -> Result<GltfBake> {
-        let scale = exposure.scale(|| self.auto_exposure());
         let (mut document, mut packer) = repack(asset);
-        let sampler = push(
-            &mut document,
-            "samplers",
-            json!({"magFilter": 9729, "minFilter": 9729, "wrapS": 33071, "wrapT": 33071}),
-        );
-        let mut textures = Vec::new();
-        for (k, atlas) in lightmap.atlases.iter().enumerate() {
-            let view = packer.view(&atlas_png(&atlas.image, scale), None);
-            let name = format!("lightmap{k}");
-            let image = push(
-                &mut document,
-                "images",
-                json!({"bufferView": view, "mimeType": "image/png", "name": name}),
-            );
-            textures.push(push(
-                &mut document,
-                "textures",
-                json!({"source": image, "sampler": sampler, "name": name}),
-            ));
-        }
         let object_index = self.object_index();
         let mut mesh_taken = vec![false; document["meshes"].as_array().map_or(0, Vec::len)];
-        // Per (the primitive's material, atlas): the material that shows that atlas.
-        let mut shows: HashMap<(Option<usize>, usize), usize> = HashMap::new();
-        let mut material_used = vec![false; document["materials"].as_array().map_or(0, Vec::len)];
+        let mut shows = Shows::new(&document);
         for instance in asset.instances.iter().filter(|i| !i.repeated_node) {
             let Some(&object) = object_index.get(instance.object.as_str()) else {
                 continue;
@@ -116,37 +97,239 @@ impl Solution<'_> {
                 }
                 target["indices"] = json!(packer.indices(&split.triangles));
                 target["mode"] = json!(4);
-                let material = *shows.entry((primitive.material, atlas)).or_insert_with(|| {
-                    match primitive.material {
-                        Some(m) if !std::mem::replace(&mut material_used[m], true) => m,
-                        Some(m) => {
-                            let copy = document["materials"][m].clone();
-                            push(&mut document, "materials", copy)
-                        }
-                        None => push(&mut document, "materials", json!({"name": "lightmap"})),
-                    }
-                });
-                target["material"] = json!(material);
+                target["material"] =
+                    json!(shows.material(&mut document, primitive.material, atlas));
                 document["meshes"][mesh]["primitives"][primitive.index] = target;
             }
         }
-        // Unlit on a white base colour, as a bake of radiance; then the atlas as that base
-        // colour, read through the lightmap coordinates.
-        let quantity: HashMap<Option<usize>, Quantity> = shows
-            .values()
-            .map(|&m| (Some(m), Quantity::Radiance))
-            .collect();
-        unlit_materials(&mut document, &quantity);
-        for (&(_, atlas), &m) in &shows {
-            document["materials"][m]["pbrMetallicRoughness"]["baseColorTexture"] =
-                json!({"index": textures[atlas], "texCoord": 1});
-        }
+        let radiance: Vec<&Image> = lightmap.atlases.iter().map(|a| &a.image).collect();
+        let irradiance = match materials {
+            LightmapMaterials::Unlit => None,
+            LightmapMaterials::MozLightmap => Some(self.irradiance_atlases(lightmap)?),
+        };
         let about = json!({
             "texels_per_unit": lightmap.atlases.iter().map(|a| a.texels_per_unit).collect::<Vec<_>>(),
             "charts": lightmap.atlases.iter().map(|a| a.n_charts).collect::<Vec<_>>()
         });
-        Ok(finish_lightmapped(document, packer, scale, about))
+        let scale = exposure.scale(|| self.auto_exposure());
+        let atlases = Atlases {
+            radiance: &radiance,
+            irradiance: irradiance.as_deref(),
+            scale,
+        };
+        Ok(finish(document, packer, &shows, &atlases, about))
     }
+
+    /// `atlas` (made by [`Solution::lightmap_gltf`] from this solution) put into `asset`, the
+    /// glTF file the scene was loaded from: the document as written (hierarchy, meshes,
+    /// vertices, attributes), the atlas as one more image, and every baked primitive's
+    /// material showing it through `TEXCOORD_1` as `materials` says (unlit, its base colour
+    /// texture and lighting extensions moved to its extras; or lit, with `MOZ_lightmap`).
+    pub fn bake_lightmap_onto_gltf(
+        &self,
+        asset: &GltfAsset,
+        atlas: &Atlas,
+        exposure: Exposure,
+        materials: LightmapMaterials,
+    ) -> Result<GltfBake> {
+        let (mut document, packer) = repack(asset);
+        let mut shows = Shows::new(&document);
+        for instance in &asset.instances {
+            for p in instance
+                .primitives
+                .iter()
+                .filter(|p| p.lightmap_uvs.is_some())
+            {
+                let material = shows.material(&mut document, p.material, 0);
+                document["meshes"][instance.mesh]["primitives"][p.index]["material"] =
+                    json!(material);
+            }
+        }
+        let irradiance = match materials {
+            LightmapMaterials::Unlit => None,
+            LightmapMaterials::MozLightmap => {
+                Some(vec![self.irradiance_gltf(asset, atlas.image.width())?])
+            }
+        };
+        let scale = exposure.scale(|| self.auto_exposure());
+        let atlases = Atlases {
+            radiance: &[&atlas.image],
+            irradiance: irradiance.as_deref(),
+            scale,
+        };
+        let about = json!({"texels_per_unit": atlas.texels_per_unit});
+        Ok(finish(document, packer, &shows, &atlases, about))
+    }
+}
+
+/// What a lightmapped glTF document's materials show.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum LightmapMaterials {
+    /// Unlit on a white base colour, the atlas of radiance as that base colour: every viewer
+    /// shows the light as computed, and nothing else.
+    #[default]
+    Unlit,
+    /// The author's own lit materials, kept, with the atlas of irradiance through the
+    /// `MOZ_lightmap` extension (three.js's `lightMap`, as Mozilla Hubs reads it): a viewer
+    /// that knows it lights each material's base colour from the atlas; one that does not
+    /// shows the materials as written.
+    MozLightmap,
+}
+
+/// How lightmaps are written: the exposure of the radiance atlas in a `.glb` (unlit), whether
+/// tone-mapped PNGs go beside the linear EXRs, and what a glTF document's materials show.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LightmapOptions {
+    /// From radiance to the 8-bit atlas an unlit `.glb` and the PNGs hold.
+    pub exposure: Exposure,
+    /// Also write each atlas tone mapped, as `.png`, beside its `.exr`.
+    pub png: bool,
+    /// What the materials of a glTF scene's own document show.
+    pub materials: LightmapMaterials,
+}
+
+/// The atlases a document shows: radiance (× `scale` in the unlit PNGs), and irradiance for
+/// `MOZ_lightmap`.
+struct Atlases<'a> {
+    radiance: &'a [&'a Image],
+    irradiance: Option<&'a [Image]>,
+    scale: f32,
+}
+
+/// Which material shows which atlas: per (the primitive's material, atlas), the document's
+/// material for it (the primitive's own on its first atlas, a copy for each further one, a new
+/// one for a primitive without material).
+struct Shows {
+    map: HashMap<(Option<usize>, usize), usize>,
+    used: Vec<bool>,
+}
+
+impl Shows {
+    fn new(document: &Value) -> Shows {
+        Shows {
+            map: HashMap::new(),
+            used: vec![false; document["materials"].as_array().map_or(0, Vec::len)],
+        }
+    }
+
+    /// The material a primitive of `material` shows `atlas` with.
+    fn material(&mut self, document: &mut Value, material: Option<usize>, atlas: usize) -> usize {
+        let used = &mut self.used;
+        *self
+            .map
+            .entry((material, atlas))
+            .or_insert_with(|| match material {
+                Some(m) if !std::mem::replace(&mut used[m], true) => m,
+                Some(m) => {
+                    let copy = document["materials"][m].clone();
+                    push(document, "materials", copy)
+                }
+                None => push(
+                    document,
+                    "materials",
+                    json!({"name": "lightmap", "pbrMetallicRoughness": {"metallicFactor": 0.0}}),
+                ),
+            })
+    }
+}
+
+/// The document with its atlases as images and textures and every material of `shows` showing
+/// its atlas, unlit or through `MOZ_lightmap`; `about` (the atlases' figures) and how to read
+/// them in the document's extras; ready to write.
+fn finish(
+    mut document: Value,
+    mut packer: Packer,
+    shows: &Shows,
+    atlases: &Atlases<'_>,
+    about: Value,
+) -> GltfBake {
+    let sampler = push(
+        &mut document,
+        "samplers",
+        json!({"magFilter": 9729, "minFilter": 9729, "wrapS": 33071, "wrapT": 33071}),
+    );
+    // Per atlas: its texture, and the factor from a texel's value to the quantity it holds.
+    let mut textures = Vec::new();
+    for (k, radiance) in atlases.radiance.iter().enumerate() {
+        let (png, intensity) = match atlases.irradiance {
+            Some(irradiance) => {
+                let image = &irradiance[k];
+                let top = image
+                    .pixels()
+                    .iter()
+                    .map(|e| e.max_element())
+                    .fold(0.0f32, f32::max);
+                let scale = if top > 0.0 { 1.0 / top } else { 1.0 };
+                (atlas_png(image, scale), 1.0 / scale)
+            }
+            None => (atlas_png(radiance, atlases.scale), 1.0 / atlases.scale),
+        };
+        let view = packer.view(&png, None);
+        let name = format!("lightmap{k}");
+        let image = push(
+            &mut document,
+            "images",
+            json!({"bufferView": view, "mimeType": "image/png", "name": name}),
+        );
+        let texture = push(
+            &mut document,
+            "textures",
+            json!({"source": image, "sampler": sampler, "name": name}),
+        );
+        textures.push((texture, intensity));
+    }
+    let mut shown: Vec<(usize, usize)> = shows.map.iter().map(|(&(_, a), &m)| (m, a)).collect();
+    shown.sort_unstable();
+    let how = match atlases.irradiance {
+        None => {
+            // Unlit on a white base colour, as a bake of radiance; then the atlas as that base
+            // colour, read through the lightmap coordinates.
+            let quantity: HashMap<Option<usize>, Quantity> = shown
+                .iter()
+                .map(|&(m, _)| (Some(m), Quantity::Radiance))
+                .collect();
+            unlit_materials(&mut document, &quantity);
+            for &(m, atlas) in &shown {
+                document["materials"][m]["pbrMetallicRoughness"]["baseColorTexture"] =
+                    json!({"index": textures[atlas].0, "texCoord": 1});
+            }
+            json!({
+                "exposure_scale": atlases.scale,
+                "lightmap": "TEXCOORD_1 reads the atlas: linear outgoing radiance times exposure_scale, clamped to [0, 1], sRGB encoded",
+            })
+        }
+        Some(_) => {
+            for &(m, atlas) in &shown {
+                let (texture, intensity) = textures[atlas];
+                document["materials"][m]["extensions"]["MOZ_lightmap"] =
+                    json!({"index": texture, "texCoord": 1, "intensity": intensity});
+            }
+            declare_extension(&mut document, "MOZ_lightmap");
+            json!({
+                "lightmap": "MOZ_lightmap reads the atlas through TEXCOORD_1: irradiance E (W m^-2) = the texel's linear value (sRGB decoded) times intensity; the outgoing radiance is base colour x E / pi",
+            })
+        }
+    };
+    let mut extras = how;
+    if let (Some(extras), Value::Object(about)) = (extras.as_object_mut(), about) {
+        extras.extend(about);
+    }
+    document["extras"]["radiosity"] = extras;
+    packer.align();
+    put_array(
+        &mut document,
+        "accessors",
+        std::mem::take(&mut packer.accessors),
+    );
+    put_array(
+        &mut document,
+        "bufferViews",
+        std::mem::take(&mut packer.views),
+    );
+    document["buffers"] = json!([{"byteLength": packer.bin.len()}]);
+    // A lightmap's accuracy is the atlas's, not a vertex representation's: no per-object
+    // figures.
+    GltfBake::new(document, packer.bin, Vec::new())
 }
 
 /// The asset's triangle primitives as the scene's input mesh, in the scene's object order:

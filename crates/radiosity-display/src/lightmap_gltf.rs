@@ -1,7 +1,7 @@
-//! A lightmapped `.glb`: the scene's own polygons (one node per object, one primitive per
-//! material, vertices split where lightmap charts meet), `TEXCOORD_1` into the atlas, and the
-//! atlas as an 8-bit sRGB PNG (radiance × exposure) that every material shows unlit through
-//! `TEXCOORD_1`.
+//! A lightmapped `.glb` of an OBJ or JSON scene: its own polygons (one node per object, one
+//! primitive per material, vertices split where lightmap charts meet), `TEXCOORD_1` into the
+//! atlas, and the atlas as an 8-bit sRGB PNG (radiance × exposure) that every material shows
+//! unlit through `TEXCOORD_1`.
 
 use glam::Vec3;
 use radiosity_scene::MaterialId;
@@ -10,12 +10,9 @@ use serde_json::{Value, json};
 use crate::bake::{Exposure, srgb_u8};
 use crate::error::Result;
 use crate::glb::Packer;
-use crate::lightmap::Atlas;
 use crate::lightmap::Lightmap;
-use crate::lightmap_document::push;
-use crate::onto_gltf::{GltfBake, put_array, repack, unlit_materials};
+use crate::onto_gltf::GltfBake;
 use crate::solution::Solution;
-use radiosity_scene::GltfAsset;
 
 impl Solution<'_> {
     /// `lightmap` (made by [`Solution::lightmap`] from this solution) as a glTF document.
@@ -143,105 +140,4 @@ pub(crate) fn atlas_png(image: &crate::image_io::Image, scale: f32) -> Vec<u8> {
     )
     .expect("encoding a PNG in memory does not fail");
     png
-}
-
-impl Solution<'_> {
-    /// `atlas` (made by [`Solution::lightmap_gltf`] from this solution) put into `asset`, the
-    /// glTF file the scene was loaded from: the document as written (hierarchy, meshes,
-    /// vertices, attributes), the atlas as one more image, and every baked primitive's
-    /// material unlit, showing the atlas through `TEXCOORD_1` (the base colour texture and the
-    /// lighting extensions it had move to the material's extras).
-    pub fn bake_lightmap_onto_gltf(
-        &self,
-        asset: &GltfAsset,
-        atlas: &Atlas,
-        exposure: Exposure,
-    ) -> Result<GltfBake> {
-        let scale = exposure.scale(|| self.auto_exposure());
-        let (mut document, mut packer) = repack(asset);
-        let png = atlas_png(&atlas.image, scale);
-        let view = packer.view(&png, None);
-        let image = push(
-            &mut document,
-            "images",
-            json!({"bufferView": view, "mimeType": "image/png", "name": "lightmap"}),
-        );
-        let sampler = push(
-            &mut document,
-            "samplers",
-            json!({"magFilter": 9729, "minFilter": 9729, "wrapS": 33071, "wrapT": 33071}),
-        );
-        let texture = push(
-            &mut document,
-            "textures",
-            json!({"source": image, "sampler": sampler, "name": "lightmap"}),
-        );
-        let mut quantity = std::collections::HashMap::new();
-        for instance in &asset.instances {
-            for p in &instance.primitives {
-                quantity.insert(p.material, crate::onto::Quantity::Radiance);
-            }
-        }
-        // Unlit on a white base colour, as a bake of radiance; then the atlas as that base
-        // colour, read through the lightmap coordinates.
-        unlit_materials(&mut document, &quantity);
-        let white = document["materials"].as_array().map_or(0, Vec::len);
-        if quantity.contains_key(&None) {
-            for mesh in document["meshes"].as_array_mut().into_iter().flatten() {
-                for primitive in mesh["primitives"].as_array_mut().into_iter().flatten() {
-                    if primitive.get("material").is_none()
-                        && !primitive["attributes"]["TEXCOORD_1"].is_null()
-                    {
-                        primitive["material"] = json!(white.saturating_sub(1));
-                    }
-                }
-            }
-        }
-        let mut keys: Vec<usize> = quantity.keys().flatten().copied().collect();
-        if quantity.contains_key(&None) {
-            keys.push(white.saturating_sub(1));
-        }
-        keys.sort_unstable();
-        keys.dedup();
-        for m in keys {
-            let material = &mut document["materials"][m];
-            material["pbrMetallicRoughness"]["baseColorTexture"] =
-                json!({"index": texture, "texCoord": 1});
-        }
-        let about = json!({"texels_per_unit": atlas.texels_per_unit});
-        Ok(finish_lightmapped(document, packer, scale, about))
-    }
-}
-
-/// The user's document with its lightmap, ready to write: `about` (the atlases' figures) and
-/// the exposure in the document's extras, the packed accessors, views and buffer in place.
-pub(crate) fn finish_lightmapped(
-    mut document: Value,
-    mut packer: Packer,
-    scale: f32,
-    about: Value,
-) -> GltfBake {
-    let mut extras = json!({
-        "exposure_scale": scale,
-        "lightmap": "TEXCOORD_1 reads the atlas: linear outgoing radiance times exposure_scale, clamped to [0, 1], sRGB encoded",
-    });
-    if let (Some(extras), Value::Object(about)) = (extras.as_object_mut(), about) {
-        extras.extend(about);
-    }
-    document["extras"]["radiosity"] = extras;
-    packer.align();
-    put_array(
-        &mut document,
-        "accessors",
-        std::mem::take(&mut packer.accessors),
-    );
-    put_array(
-        &mut document,
-        "bufferViews",
-        std::mem::take(&mut packer.views),
-    );
-    document["buffers"] = json!([{"byteLength": packer.bin.len()}]);
-    // A lightmap's accuracy is the atlas's, not a vertex representation's: no per-object
-    // figures.
-    GltfBake::new(document, packer.bin, Vec::new())
 }

@@ -102,11 +102,21 @@ impl Solution<'_> {
     /// Scene object `object`'s solution (its display triangles, indexed for lookup), for
     /// [`Onto::transfer`].
     pub fn onto(&self, object: usize) -> Onto {
+        let values = self.values();
+        self.onto_field(
+            object,
+            values.vertex_radiosity(),
+            1.0 / std::f64::consts::PI,
+        )
+    }
+
+    /// [`Solution::onto`] with `field × scale` (per mesh vertex) as the linear field in place
+    /// of the radiance: the irradiance, for lightmaps that hold it.
+    pub(crate) fn onto_field(&self, object: usize, field: &[DVec3], scale: f64) -> Onto {
         let mesh = self.mesh();
         let values = self.values();
         let leaf = leaf_index(mesh);
         let display = values.display_mesh();
-        let vertex_radiosity = values.vertex_radiosity();
         let leaf_radiosity = values.leaf_radiosity();
         let sources: Vec<Source> = display
             .triangles
@@ -121,7 +131,7 @@ impl Solution<'_> {
                     return None;
                 }
                 let rho = mesh.element_reflectance()[e.index()].as_dvec3();
-                let radiance = t.map(|v| vertex_radiosity[v.index()] / std::f64::consts::PI);
+                let radiance = t.map(|v| field[v.index()] * scale);
                 // Light from the leaf's own radiance: vertex values average neighbours of
                 // other reflectances (a texture's dark and bright texels), which a division by
                 // this leaf's reflectance would turn into a bias.

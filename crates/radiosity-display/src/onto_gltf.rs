@@ -305,16 +305,21 @@ pub(crate) fn unlit_materials(document: &mut Value, quantity: &HashMap<Option<us
                 names.iter().any(|n| e == n) || required.as_array().is_some_and(|r| r.contains(e))
             });
         }
-        let used = document
-            .as_object_mut()
-            .expect("a glTF document is an object")
-            .entry("extensionsUsed")
-            .or_insert_with(|| json!([]));
-        if let Some(list) = used.as_array_mut()
-            && !list.iter().any(|e| e == "KHR_materials_unlit")
-        {
-            list.push(json!("KHR_materials_unlit"));
-        }
+        declare_extension(document, "KHR_materials_unlit");
+    }
+}
+
+/// Adds `name` to the document's `extensionsUsed` (made if absent) unless it is there.
+pub(crate) fn declare_extension(document: &mut Value, name: &str) {
+    let used = document
+        .as_object_mut()
+        .expect("a glTF document is an object")
+        .entry("extensionsUsed")
+        .or_insert_with(|| json!([]));
+    if let Some(list) = used.as_array_mut()
+        && !list.iter().any(|e| e == name)
+    {
+        list.push(json!(name));
     }
 }
 

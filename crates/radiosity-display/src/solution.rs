@@ -218,6 +218,37 @@ impl<'a> Solution<'a> {
         }
     }
 
+    /// Irradiance E at each mesh vertex, W·m⁻² per channel (what a surface receives, before
+    /// its reflectance and without its emission): each leaf's (B − π·Le)/ρ (0 in a channel it
+    /// does not reflect), made a vertex field as the radiosity is (the default boundary
+    /// rule). Vertices are never shared across a material boundary, and the irradiance does
+    /// not depend on a texel's reflectance, so the average has no texture's bias.
+    pub fn vertex_irradiance(&self) -> Vec<DVec3> {
+        let mesh = self.mesh();
+        let reflectance = mesh.element_reflectance();
+        let emission = mesh.element_emission();
+        let irradiance: Vec<DVec3> = mesh
+            .leaves()
+            .iter()
+            .zip(self.element_radiosity())
+            .map(|(e, b)| {
+                let rho = reflectance[e.index()].as_dvec3();
+                let reflected = *b - emission[e.index()].as_dvec3() * std::f64::consts::PI;
+                DVec3::select(
+                    rho.cmpgt(DVec3::ZERO),
+                    (reflected / rho.max(DVec3::splat(f64::MIN_POSITIVE))).max(DVec3::ZERO),
+                    DVec3::ZERO,
+                )
+            })
+            .collect();
+        crate::vertex::vertex_radiosity(
+            mesh,
+            self.values().display_mesh(),
+            &irradiance,
+            Boundary::default(),
+        )
+    }
+
     /// Radiosity B of each leaf element, W·m⁻², in [`Mesh::leaves`] order.
     pub fn element_radiosity(&self) -> &[DVec3] {
         &self.values().leaf_radiosity

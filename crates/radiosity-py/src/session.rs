@@ -13,7 +13,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use radiosity::display::{
     AtlasLayout, BakeFormat, BakeOptions, Colours, Exposure, ImageFormat, ImageOptions, InputMesh,
-    OntoOptions, Quantity, RenderOptions, Shading, Tonemap,
+    LightmapMaterials, LightmapOptions, OntoOptions, Quantity, RenderOptions, Shading, Tonemap,
 };
 use radiosity::glam::{DVec3, Vec3};
 use radiosity::scene::{FormFactorMethod, GltfAsset, Orientation, Quality, Scene};
@@ -544,7 +544,7 @@ impl PySession {
     /// files written.
     #[pyo3(signature = (
         path, *, onto = "elements", colours = "auto", exposure = None, ascii = false,
-        lightmap = None, lightmap_texel = None, lightmap_png = false
+        lightmap = None, lightmap_texel = None, lightmap_png = false, lightmap_material = "unlit"
     ))]
     #[allow(clippy::too_many_arguments)]
     fn bake(
@@ -558,6 +558,7 @@ impl PySession {
         lightmap: Option<u32>,
         lightmap_texel: Option<f64>,
         lightmap_png: bool,
+        lightmap_material: &str,
     ) -> PyResult<Vec<String>> {
         let format = BakeFormat::from_path(&path).map_err(|e| to_py(e.into()))?;
         let input_onto = match onto {
@@ -566,6 +567,15 @@ impl PySession {
             other => {
                 return Err(value_error(format!(
                     "onto must be 'elements' or 'input', not '{other}'"
+                )));
+            }
+        };
+        let materials = match lightmap_material {
+            "unlit" => LightmapMaterials::Unlit,
+            "moz" => LightmapMaterials::MozLightmap,
+            other => {
+                return Err(value_error(format!(
+                    "lightmap_material must be 'unlit' or 'moz', not '{other}'"
                 )));
             }
         };
@@ -588,8 +598,10 @@ impl PySession {
             }
             (Some(size), None) => Some(AtlasLayout::Shared(size)),
             (None, Some(density)) => Some(AtlasLayout::PerObject(density)),
-            (None, None) if lightmap_png => {
-                return Err(value_error("lightmap_png needs lightmap or lightmap_texel"));
+            (None, None) if lightmap_png || materials != LightmapMaterials::Unlit => {
+                return Err(value_error(
+                    "lightmap_png and lightmap_material need lightmap or lightmap_texel",
+                ));
             }
             (None, None) => None,
         };
@@ -606,63 +618,54 @@ impl PySession {
         let loaded_from = self.loaded_from.as_deref();
         let written: radiosity::Result<Vec<PathBuf>> = py.detach(|| {
             on(pool, || {
-                let asset = || -> radiosity::Result<Option<GltfAsset>> {
-                    Ok(match loaded_from {
-                        Some(file) => GltfAsset::of_scene_file(file)?,
-                        None => None,
-                    })
+                // The user's own glTF document, read once, where the bake goes onto it.
+                let asset = match loaded_from {
+                    Some(file) if layout.is_some() || input_onto => GltfAsset::of_scene_file(file)?,
+                    _ => None,
                 };
                 let onto_options = OntoOptions {
                     exposure: self::exposure(exposure),
                     colours,
                 };
+                let lightmap_options = LightmapOptions {
+                    exposure: self::exposure(exposure),
+                    png: lightmap_png,
+                    materials,
+                };
                 let mut files = vec![path.clone()];
-                match layout {
-                    Some(AtlasLayout::Shared(size))
-                        if asset()?.is_some_and(|a| a.has_lightmap_uvs()) =>
-                    {
-                        let asset = asset()?.expect("checked just above");
+                match (layout, asset) {
+                    (Some(AtlasLayout::Shared(size)), Some(asset)) if asset.has_lightmap_uvs() => {
                         let (_, written) = session.save_lightmap_onto_gltf(
                             &path,
                             &asset,
                             size,
-                            onto_options.exposure,
-                            lightmap_png,
+                            &lightmap_options,
                         )?;
                         files.extend(written);
                     }
-                    Some(layout) if asset()?.is_some() => {
-                        let asset = asset()?.expect("checked just above");
+                    (Some(layout), Some(asset)) => {
                         let (_, written) = session.save_lightmap_into_gltf(
                             &path,
                             &asset,
                             layout,
-                            onto_options.exposure,
-                            lightmap_png,
+                            &lightmap_options,
                         )?;
                         files.extend(written);
                     }
-                    Some(layout) => {
+                    (Some(layout), None) => {
                         let mesh = InputMesh::from_scene(input);
-                        let (_, written) = session.save_lightmap(
-                            &path,
-                            &mesh,
-                            layout,
-                            onto_options.exposure,
-                            lightmap_png,
-                        )?;
+                        let (_, written) =
+                            session.save_lightmap(&path, &mesh, layout, &lightmap_options)?;
                         files.extend(written);
                     }
-                    None if input_onto => match asset()? {
-                        Some(asset) => {
-                            session.save_bake_onto_gltf(&path, &asset, &onto_options)?;
-                        }
-                        None => {
-                            let mesh = InputMesh::from_scene(input);
-                            session.save_bake_onto_mesh(&path, &mesh, &onto_options)?;
-                        }
-                    },
-                    None => {
+                    (None, Some(asset)) => {
+                        session.save_bake_onto_gltf(&path, &asset, &onto_options)?;
+                    }
+                    (None, None) if input_onto => {
+                        let mesh = InputMesh::from_scene(input);
+                        session.save_bake_onto_mesh(&path, &mesh, &onto_options)?;
+                    }
+                    (None, None) => {
                         let options = BakeOptions {
                             exposure: self::exposure(exposure),
                             ascii,

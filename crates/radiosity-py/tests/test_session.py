@@ -287,6 +287,9 @@ def test_the_readmes_python_example_runs(tmp_path, monkeypatch, capsys):
         # A glTF document lightmapped in charts made for it, hierarchy kept.
         ("tests/data/gltf/textured_box.glb", ["--lightmap", "128"], {"lightmap": 128},
          ["out.glb", "out_lightmap.exr"]),
+        # The author's lit materials kept, the irradiance through MOZ_lightmap.
+        ("tests/data/gltf/textured_box.glb", ["--lightmap-texel", "40", "--lightmap-material", "moz"],
+         {"lightmap_texel": 40.0, "lightmap_material": "moz"}, None),
         # One atlas per object; the elements as an OBJ with its MTL.
         ("scenes/cornell_box.json", ["--lightmap-texel", "0.05"], {"lightmap_texel": 0.05}, None),
         ("scenes/cornell_box.json", [], {}, ["out.obj", "out.mtl"]),

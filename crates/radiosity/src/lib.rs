@@ -351,22 +351,28 @@ impl Session {
     /// Writes the current solution as lightmaps laid out by `layout` over `input` (the
     /// scene's own polygons, [`display::InputMesh::from_scene`]): each atlas as a linear EXR
     /// beside `glb` (`{stem}_lightmap.exr` for a shared atlas, `{stem}_lightmap_{object}.exr`
-    /// per object; also tone-mapped `.png` with `exposure` if `png`), and at `glb` the
-    /// polygons with `TEXCOORD_1` into them and the atlases as their unlit textures. Returns
-    /// the lightmap and the atlas files written.
+    /// per object; also tone-mapped `.png` with the exposure if `options.png`), and at `glb`
+    /// the polygons with `TEXCOORD_1` into them and the atlases as their unlit textures
+    /// (`MOZ_lightmap` needs the author's glTF materials: refused). Returns the lightmap and
+    /// the atlas files written.
     pub fn save_lightmap(
         &mut self,
         glb: impl AsRef<Path>,
         input: &display::InputMesh,
         layout: display::AtlasLayout,
-        exposure: display::Exposure,
-        png: bool,
+        options: &display::LightmapOptions,
     ) -> Result<(display::Lightmap, Vec<std::path::PathBuf>)> {
+        if options.materials != display::LightmapMaterials::Unlit {
+            return Err(display::Error::Mismatch(
+                "MOZ_lightmap keeps the author's own materials: it needs a glTF scene".into(),
+            )
+            .into());
+        }
         self.save_lightmapped(
             glb.as_ref(),
-            (layout, exposure, png),
+            (layout, options),
             |solution| solution.lightmap(input, layout),
-            |solution, lightmap| solution.bake_lightmap(lightmap, exposure),
+            |solution, lightmap| solution.bake_lightmap(lightmap, options.exposure),
         )
     }
 
@@ -374,31 +380,38 @@ impl Session {
     /// file the scene was loaded from, in charts made for it: the atlases as
     /// [`Session::save_lightmap`] writes them, and at `glb` the user's own document with its
     /// hierarchy, materials and attributes, vertices split where charts meet and
-    /// `TEXCOORD_1` into the atlases ([`Solution::bake_lightmap_into_gltf`]). Returns the
-    /// lightmap and the atlas files written.
+    /// `TEXCOORD_1` into the atlases, its materials showing them as `options.materials` says
+    /// ([`Solution::bake_lightmap_into_gltf`]). Returns the lightmap and the atlas files
+    /// written.
     pub fn save_lightmap_into_gltf(
         &mut self,
         glb: impl AsRef<Path>,
         asset: &scene::GltfAsset,
         layout: display::AtlasLayout,
-        exposure: display::Exposure,
-        png: bool,
+        options: &display::LightmapOptions,
     ) -> Result<(display::Lightmap, Vec<std::path::PathBuf>)> {
         self.save_lightmapped(
             glb.as_ref(),
-            (layout, exposure, png),
+            (layout, options),
             |solution| solution.lightmap_asset(asset, layout),
-            |solution, lightmap| solution.bake_lightmap_into_gltf(asset, lightmap, exposure),
+            |solution, lightmap| {
+                solution.bake_lightmap_into_gltf(
+                    asset,
+                    lightmap,
+                    options.exposure,
+                    options.materials,
+                )
+            },
         )
     }
 
-    /// The lightmap `make` lays out, its atlases written beside `glb` (laid out, exposed and
-    /// with PNGs as `how` says) and the `.glb` that `bake` makes of it at `glb`, with the least
-    /// memory (as [`Session::save_bake`]).
+    /// The lightmap `make` lays out, its atlases written beside `glb` (laid out and written as
+    /// the pair says) and the `.glb` that `bake` makes of it at `glb`, with the least memory
+    /// (as [`Session::save_bake`]).
     fn save_lightmapped(
         &mut self,
         glb: &Path,
-        (layout, exposure, png): (display::AtlasLayout, display::Exposure, bool),
+        (layout, options): (display::AtlasLayout, &display::LightmapOptions),
         make: impl FnOnce(&Solution<'_>) -> display::Result<display::Lightmap> + Send,
         bake: impl FnOnce(&Solution<'_>, &display::Lightmap) -> display::Result<display::GltfBake>
         + Send,
@@ -406,7 +419,7 @@ impl Session {
         require_glb(glb, "lightmapped bake")?;
         self.on_pool(|solution| {
             let lightmap = make(solution)?;
-            let written = write_atlases(glb, &lightmap, layout, exposure, png)?;
+            let written = write_atlases(glb, &lightmap, layout, options.exposure, options.png)?;
             bake(solution, &lightmap)?.save(glb)?;
             Ok((lightmap, written))
         })
@@ -415,15 +428,15 @@ impl Session {
     /// Writes the current solution as a lightmap of `size × size` texels through the
     /// author's own lightmap coordinates of `asset` (`TEXCOORD_1`, see
     /// [`scene::GltfAsset::has_lightmap_uvs`]): the atlas beside `glb` as
-    /// `{stem}_lightmap.exr` (and `.png` if `png`), and at `glb` the user's own document
-    /// ([`Solution::bake_lightmap_onto_gltf`]). Returns the atlas and the files written.
+    /// `{stem}_lightmap.exr` (and `.png` if `options.png`), and at `glb` the user's own
+    /// document ([`Solution::bake_lightmap_onto_gltf`]). Returns the atlas and the files
+    /// written.
     pub fn save_lightmap_onto_gltf(
         &mut self,
         glb: impl AsRef<Path>,
         asset: &scene::GltfAsset,
         size: u32,
-        exposure: display::Exposure,
-        png: bool,
+        options: &display::LightmapOptions,
     ) -> Result<(display::Atlas, Vec<std::path::PathBuf>)> {
         let glb = glb.as_ref();
         require_glb(glb, "lightmapped bake")?;
@@ -435,9 +448,15 @@ impl Session {
                 .unwrap_or_default();
             let mut written = Vec::new();
             let name = glb.with_file_name(format!("{stem}_lightmap"));
-            write_atlas(&atlas.image, &name, exposure, png, &mut written)?;
+            write_atlas(
+                &atlas.image,
+                &name,
+                options.exposure,
+                options.png,
+                &mut written,
+            )?;
             solution
-                .bake_lightmap_onto_gltf(asset, &atlas, exposure)?
+                .bake_lightmap_onto_gltf(asset, &atlas, options.exposure, options.materials)?
                 .save(glb)?;
             Ok((atlas, written))
         })

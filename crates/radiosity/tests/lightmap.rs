@@ -8,7 +8,7 @@ mod support;
 use glam::{DVec3, Vec2, Vec3};
 use radiosity::Session;
 use radiosity::display::{
-    AtlasLayout, Exposure, InputMesh, Lightmap, LightmappedObject, LightmappedPrimitive,
+    AtlasLayout, InputMesh, Lightmap, LightmapOptions, LightmappedObject, LightmappedPrimitive,
 };
 use radiosity::scene::Scene;
 
@@ -84,20 +84,32 @@ fn assert_means_within_one_percent(
 ) {
     for object in &lightmap.objects {
         let mean = object_mean(lightmap, object);
-        let ours = report
-            .objects
-            .iter()
-            .find(|o| o.name == object.name)
-            .unwrap()
-            .radiance;
-        let e = ((mean - ours).abs() / ours.abs().max(DVec3::splat(1e-12))).max_element();
-        eprintln!(
-            "{layout:?} {}: lightmap {mean} vs {ours}: {:.3}%",
-            object.name,
-            100.0 * e
+        let what = format!("{layout:?} lightmap");
+        assert_within_one_percent(
+            &object.name,
+            &what,
+            mean,
+            report_radiance(report, &object.name),
         );
-        assert!(e < 0.01, "{}: {mean} vs {ours}", object.name);
     }
+}
+
+/// The report's mean radiance of object `name`.
+fn report_radiance(report: &radiosity::display::Report, name: &str) -> DVec3 {
+    report
+        .objects
+        .iter()
+        .find(|o| o.name == name)
+        .unwrap()
+        .radiance
+}
+
+/// `ours` (what `what` reads for object `name`) within 1% per channel of the solution's
+/// `expected`.
+fn assert_within_one_percent(name: &str, what: &str, ours: DVec3, expected: DVec3) {
+    let e = ((ours - expected).abs() / expected.abs().max(DVec3::splat(1e-12))).max_element();
+    eprintln!("{name}: {what} {ours} vs {expected}: {:.3}%", 100.0 * e);
+    assert!(e < 0.01, "{name}: {what} {ours} vs {expected}");
 }
 
 /// Per object, the lightmap's area mean (read bilinearly) is the element solution's within 1%,
@@ -118,7 +130,7 @@ fn lightmap_means_are_the_solutions_and_the_files_hold_them() {
         let dir = support::write_files("lightmap_files", &[]);
         let glb = dir.join("cornell.glb");
         let (written, files) = session
-            .save_lightmap(&glb, &input, layout, Exposure::Auto, false)
+            .save_lightmap(&glb, &input, layout, &LightmapOptions::default())
             .unwrap();
         assert_eq!(files.len(), expected_atlases);
         for (atlas, file) in written.atlases.iter().zip(&files) {
@@ -278,6 +290,24 @@ fn floor_with_lightmap_uvs() -> std::path::PathBuf {
     support::write_gltf("lightmap_own_uvs_input", "room", document, &bin)
 }
 
+/// The mean of `atlas` over the floor's square [0.25, 0.75]² of [`floor_with_lightmap_uvs`],
+/// read bilinearly at a regular grid of points.
+fn floor_square_mean(atlas: radiosity::display::Atlas) -> Vec3 {
+    let lightmap = Lightmap {
+        atlases: vec![atlas],
+        objects: Vec::new(),
+    };
+    let mut sum = Vec3::ZERO;
+    let n = 60;
+    for i in 0..n {
+        for j in 0..n {
+            let (u, v) = ((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32);
+            sum += bilinear(&lightmap, 0, Vec2::new(0.25 + 0.5 * u, 0.25 + 0.5 * v));
+        }
+    }
+    sum / (n * n) as f32
+}
+
 /// The author's own `TEXCOORD_1` holds the light and the document keeps its hierarchy: the
 /// floor's region of the atlas, read bilinearly, is the closed form L = ρ · Le · F (F =
 /// 0.19982 between parallel unit squares a unit apart) within 1%, and the output's nodes are
@@ -294,23 +324,18 @@ fn the_authors_lightmap_coordinates_are_used_and_the_document_kept() {
     let dir = support::write_files("lightmap_own_uvs", &[]);
     let glb = dir.join("room.glb");
     let (atlas, files) = session
-        .save_lightmap_onto_gltf(&glb, &asset, 128, Exposure::Auto, true)
+        .save_lightmap_onto_gltf(
+            &glb,
+            &asset,
+            128,
+            &LightmapOptions {
+                png: true,
+                ..Default::default()
+            },
+        )
         .unwrap();
     assert_eq!(files.len(), 2);
-    let lightmap = Lightmap {
-        atlases: vec![atlas],
-        objects: Vec::new(),
-    };
-    // The floor's square [0.25, 0.75]² of the atlas, a texel inside its edges.
-    let mut sum = Vec3::ZERO;
-    let n = 60;
-    for i in 0..n {
-        for j in 0..n {
-            let (u, v) = ((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32);
-            sum += bilinear(&lightmap, 0, Vec2::new(0.25 + 0.5 * u, 0.25 + 0.5 * v));
-        }
-    }
-    let mean = sum / (n * n) as f32;
+    let mean = floor_square_mean(atlas);
     let expected = 0.5 * 0.19982;
     let e = (mean.x - expected).abs() / expected;
     eprintln!(
@@ -360,8 +385,7 @@ fn blender_imports_the_lightmap_uvs_and_texture() {
             &glb,
             &input,
             AtlasLayout::Shared(256),
-            Exposure::Auto,
-            false,
+            &LightmapOptions::default(),
         )
         .unwrap();
     let script = support::repo().join("tools/blender/check_gltf_import.py");
@@ -533,8 +557,7 @@ fn generated_charts_go_into_the_authors_document() {
             &glb,
             &asset,
             AtlasLayout::Shared(128),
-            Exposure::Auto,
-            false,
+            &LightmapOptions::default(),
         )
         .unwrap();
     assert_eq!(files.len(), 1);
@@ -621,11 +644,167 @@ fn a_gltf_cornell_box_lightmapped_in_its_own_document_keeps_its_means() {
         assert_means_within_one_percent(&lightmap, &report, layout);
         let glb = support::write_files("lightmap_cornell_gltf", &[]).join("cornell.glb");
         session
-            .save_lightmap_into_gltf(&glb, &asset, layout, Exposure::Auto, false)
+            .save_lightmap_into_gltf(&glb, &asset, layout, &LightmapOptions::default())
             .unwrap();
         if let Some(report) = support::gltf_validator(&[glb.as_path()]) {
             let line = format!("{}: 0 error(s), 0 warning(s)", glb.display());
             assert!(report.contains(&line), "{line} not in\n{report}");
         }
+    }
+}
+
+/// An 8-bit sRGB glTF image decoded to linear values × `intensity`, as an atlas.
+fn decoded_atlas(image: &gltf::image::Data, intensity: f32) -> radiosity::display::Atlas {
+    let channels = image.pixels.len() / (image.width * image.height) as usize;
+    let decode = support::srgb_decode;
+    let pixels = image
+        .pixels
+        .chunks(channels)
+        .map(|p| Vec3::new(decode(p[0]), decode(p[1]), decode(p[2])) * intensity)
+        .collect();
+    radiosity::display::Atlas {
+        image: radiosity::display::Image::new(image.width, image.height, pixels).unwrap(),
+        n_charts: 0,
+        texels_per_unit: 0.0,
+    }
+}
+
+/// With `--lightmap-material moz` the author's lit materials stay and read the irradiance
+/// through `MOZ_lightmap`: read back from the file alone (the PNG decoded, times the
+/// extension's intensity, bilinearly through `TEXCOORD_1`), the near floor's ρ·E/π is the
+/// closed form ρ · Le · F within 1%; through the author's own `TEXCOORD_1` too; both files pass
+/// the Khronos validator with 0 errors and 0 warnings. On the Cornell box as glTF, every
+/// object that does not emit has ρ·E/π from the irradiance atlas within 1% of its mean
+/// radiance.
+#[test]
+fn moz_lightmaps_keep_the_materials_and_hold_the_irradiance() {
+    let options = LightmapOptions {
+        materials: radiosity::display::LightmapMaterials::MozLightmap,
+        ..Default::default()
+    };
+    let expected = 0.5 * 0.19982;
+    // Generated charts.
+    let input = rooms_without_lightmap_uvs();
+    let asset = radiosity::scene::GltfAsset::read(&input).unwrap();
+    let mut session = Session::builder(Scene::load(&input).unwrap())
+        .build()
+        .unwrap();
+    session.solve().unwrap();
+    let dir = support::write_files("lightmap_moz", &[]);
+    let glb = dir.join("rooms.glb");
+    let (lightmap, _) = session
+        .save_lightmap_into_gltf(&glb, &asset, AtlasLayout::Shared(128), &options)
+        .unwrap();
+    // The document as written (the gltf crate drops extensions it does not know).
+    let read = |glb: &std::path::Path| {
+        let (document, _, images) = gltf::import(glb).unwrap();
+        let bytes = std::fs::read(glb).unwrap();
+        let length = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+        let json: serde_json::Value = serde_json::from_slice(&bytes[20..20 + length]).unwrap();
+        (document, images, json)
+    };
+    let (document, images, json) = read(&glb);
+    let floor = json["materials"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["name"] == "floor")
+        .unwrap()
+        .clone();
+    assert!(
+        floor["extensions"]["KHR_materials_unlit"].is_null(),
+        "{floor}"
+    );
+    assert_eq!(floor["pbrMetallicRoughness"]["baseColorFactor"][0], 0.5);
+    let moz = &floor["extensions"]["MOZ_lightmap"];
+    assert_eq!(moz["texCoord"], 1, "{floor}");
+    let texture = document
+        .textures()
+        .nth(moz["index"].as_u64().unwrap() as usize)
+        .unwrap();
+    let image = &images[texture.source().index()];
+    let atlas = decoded_atlas(image, moz["intensity"].as_f64().unwrap() as f32);
+    let read_back = Lightmap {
+        atlases: vec![atlas],
+        objects: Vec::new(),
+    };
+    let near = lightmap.objects.iter().find(|o| o.name == "near").unwrap();
+    let e = object_mean(&read_back, near);
+    let l = 0.5 * e.x / std::f64::consts::PI;
+    let error = (l - expected).abs() / expected;
+    eprintln!(
+        "near floor from MOZ_lightmap: E {e}, rho E / pi {l} against {expected}: {:.3}%",
+        100.0 * error
+    );
+    assert!(error < 0.01, "{l} vs {expected}");
+    // The author's own coordinates.
+    let own = floor_with_lightmap_uvs();
+    let own_asset = radiosity::scene::GltfAsset::read(&own).unwrap();
+    let mut own_session = Session::builder(Scene::load(&own).unwrap())
+        .build()
+        .unwrap();
+    own_session.solve().unwrap();
+    let own_glb = dir.join("room.glb");
+    own_session
+        .save_lightmap_onto_gltf(&own_glb, &own_asset, 128, &options)
+        .unwrap();
+    let (own_document, own_images, own_json) = read(&own_glb);
+    let own_floor = &own_json["materials"][0];
+    let moz = &own_floor["extensions"]["MOZ_lightmap"];
+    assert_eq!(moz["texCoord"], 1, "{own_floor}");
+    let texture = own_document
+        .textures()
+        .nth(moz["index"].as_u64().unwrap() as usize)
+        .unwrap();
+    let atlas = decoded_atlas(
+        &own_images[texture.source().index()],
+        moz["intensity"].as_f64().unwrap() as f32,
+    );
+    let l = 0.5 * f64::from(floor_square_mean(atlas).x) / std::f64::consts::PI;
+    let error = (l - expected).abs() / expected;
+    eprintln!(
+        "floor from its own TEXCOORD_1 through MOZ_lightmap: {l} against {expected}: {:.3}%",
+        100.0 * error
+    );
+    assert!(error < 0.01, "{l} vs {expected}");
+    if let Some(report) = support::gltf_validator(&[glb.as_path(), own_glb.as_path()]) {
+        for file in [&glb, &own_glb] {
+            let line = format!("{}: 0 error(s), 0 warning(s)", file.display());
+            assert!(report.contains(&line), "{line} not in\n{report}");
+        }
+    }
+    // The Cornell box: ρ·E/π per object against its mean radiance.
+    let cornell = support::repo().join("tests/data/gltf/cornell_box_triangles.glb");
+    let cornell_asset = radiosity::scene::GltfAsset::read(&cornell).unwrap();
+    let mut session = Session::builder(Scene::load(&cornell).unwrap())
+        .build()
+        .unwrap();
+    session.solve().unwrap();
+    let report = session.report();
+    let solution = session.solution();
+    let mut lightmap = solution
+        .lightmap_asset(&cornell_asset, AtlasLayout::Shared(512))
+        .unwrap();
+    let irradiance = solution.irradiance_atlases(&lightmap).unwrap();
+    lightmap.atlases[0].image = irradiance.into_iter().next().unwrap();
+    let scene = session.scene();
+    for object in &lightmap.objects {
+        let o = scene
+            .objects
+            .iter()
+            .find(|o| o.name == object.name)
+            .unwrap();
+        let material = scene.material(o.polygons[0].material);
+        if material.emission.max_element() > 0.0 {
+            continue;
+        }
+        let e = object_mean(&lightmap, object);
+        let l = material.reflectance.as_dvec3() * e / std::f64::consts::PI;
+        assert_within_one_percent(
+            &object.name,
+            "rho E / pi",
+            l,
+            report_radiance(&report, &object.name),
+        );
     }
 }

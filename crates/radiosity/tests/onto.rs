@@ -321,14 +321,7 @@ fn instances_get_their_own_light_and_the_closed_form() {
 fn texel(image: &gltf::image::Data, uv: Vec2) -> Vec3 {
     let (w, h) = (image.width as usize, image.height as usize);
     let channels = image.pixels.len() / (w * h);
-    let decode = |c: u8| {
-        let c = f32::from(c) / 255.0;
-        if c <= 0.04045 {
-            c / 12.92
-        } else {
-            ((c + 0.055) / 1.055).powf(2.4)
-        }
-    };
+    let decode = support::srgb_decode;
     let at = |x: i64, y: i64| {
         let (x, y) = (
             x.rem_euclid(w as i64) as usize,
@@ -559,7 +552,12 @@ fn outputs_pass_the_khronos_gltf_validator() {
         (&per, radiosity::display::AtlasLayout::PerObject(32.0)),
     ] {
         session
-            .save_lightmap(path, &mesh, layout, Exposure::Auto, false)
+            .save_lightmap(
+                path,
+                &mesh,
+                layout,
+                &radiosity::display::LightmapOptions::default(),
+            )
             .unwrap();
     }
     let files = [&gltf_out, &textured_out, &shared, &per];

@@ -217,8 +217,10 @@ class Session:
         lightmap: int | None = None,
         lightmap_texel: float | None = None,
         lightmap_png: bool = False,
+        lightmap_material: Literal["unlit", "moz"] = "unlit",
     ) -> list[str]:
-        """Writes the bake as `radiosity bake` does; returns the files written."""
+        """Writes the bake as `radiosity bake` does (the keywords are its flags); returns the
+        files written."""
     def render(
         self,
         path: _Path | None = None,

@@ -33,6 +33,16 @@ pub fn write_gltf(test: &str, name: &str, mut document: serde_json::Value, bin: 
     write_files(test, &[(&gltf, &json), (&buffer, bin)]).join(gltf)
 }
 
+/// An 8-bit sRGB value decoded to linear.
+pub fn srgb_decode(c: u8) -> f32 {
+    let c = f32::from(c) / 255.0;
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
 pub fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
