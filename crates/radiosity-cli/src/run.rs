@@ -137,9 +137,11 @@ fn bake_lightmap(args: &BakeArgs, layout: AtlasLayout) -> Result<ExitCode, Failu
                 .iter()
                 .map(|a| u64::from(a.image.width()) * u64::from(a.image.height()))
                 .sum();
+            let covered: u64 = lightmap.atlases.iter().map(|a| a.covered_texels).sum();
             eprintln!(
-                "lightmap: {charts} charts in {} atlas(es) of {texels} texels in all, {:.3} texels per unit (first atlas), in {}",
+                "lightmap: {charts} charts in {} atlas(es) of {texels} texels in all, {:.1}% of them covered, {:.3} texels per unit (first atlas), in {}",
                 lightmap.atlases.len(),
+                100.0 * covered as f64 / texels.max(1) as f64,
                 lightmap.atlases.first().map_or(0.0, |a| a.texels_per_unit),
                 files
                     .first()

@@ -63,6 +63,9 @@ pub struct Atlas {
     pub n_charts: usize,
     /// Texels per scene unit.
     pub texels_per_unit: f64,
+    /// How many texels the surface covers (with positive area), the rest being gutter or
+    /// unused: over the image's texel count, the atlas's utilization.
+    pub covered_texels: u64,
 }
 
 /// One object's primitives with lightmap coordinates.
@@ -186,6 +189,7 @@ impl Solution<'_> {
                     image: Image::new(g.size, g.size, dilate(sum, weight, g.size))?,
                     n_charts: g.charts.len(),
                     texels_per_unit: g.scale,
+                    covered_texels: covered(weight),
                 })
             })
             .collect::<Result<Vec<_>>>()?;
@@ -270,6 +274,7 @@ impl Solution<'_> {
         Ok(Atlas {
             image: Image::new(size, size, dilate(&sum, &weight, size))?,
             n_charts: 0,
+            covered_texels: covered(&weight),
             texels_per_unit: if world_area > 0.0 {
                 (texel_area / world_area).sqrt()
             } else {
@@ -691,6 +696,11 @@ fn splat(
             }
         }
     }
+}
+
+/// The texels some surface covers: those with weight.
+fn covered(weight: &[f64]) -> u64 {
+    weight.iter().filter(|&&w| w > 0.0).count() as u64
 }
 
 /// Texel means, and texels no surface covers filled with the mean of their covered (or already

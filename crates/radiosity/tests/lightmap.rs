@@ -426,3 +426,36 @@ fn blender_imports_the_lightmap_uvs_and_texture() {
         }
     }
 }
+
+/// A one-quad atlas's covered texels are the quad's area at the density: a unit square at 16
+/// texels per unit lands on 16 × 16 whole texels, at 10.5 on 11 × 11 (the last row and
+/// column partly), and in a shared atlas on ⌈d⌉² at the density d the packer found.
+#[test]
+fn a_quads_covered_texels_are_its_area_at_the_density() {
+    let dir = support::write_files(
+        "lightmap_covered_texels",
+        &[
+            ("square.obj", support::lit_square_obj("").as_bytes()),
+            ("lit.mtl", support::LIT_MTL.as_bytes()),
+        ],
+    );
+    let scene = Scene::load(dir.join("square.obj")).unwrap();
+    let input = InputMesh::from_scene(&scene);
+    let mut session = Session::builder(scene).build().unwrap();
+    session.solve().unwrap();
+    for (layout, expected) in [
+        (AtlasLayout::PerObject(16.0), Some(256)),
+        (AtlasLayout::PerObject(10.5), Some(121)),
+        (AtlasLayout::Shared(64), None),
+    ] {
+        let lightmap = session.solution().lightmap(&input, layout).unwrap();
+        let atlas = &lightmap.atlases[0];
+        assert_eq!(atlas.n_charts, 1);
+        let side = atlas.texels_per_unit.ceil() as u64;
+        assert_eq!(
+            atlas.covered_texels,
+            expected.unwrap_or(side * side),
+            "{layout:?}"
+        );
+    }
+}
