@@ -62,6 +62,9 @@ pub struct Atlas {
     pub n_charts: usize,
     /// Texels per scene unit.
     pub texels_per_unit: f64,
+    /// How many texels the surface covers (with positive area), the rest being gutter or
+    /// unused: over the image's texel count, the atlas's utilization.
+    pub covered_texels: u64,
 }
 
 /// One object's primitives with lightmap coordinates.
@@ -158,10 +161,11 @@ impl Solution<'_> {
         let atlases = groups
             .iter()
             .zip(images)
-            .map(|(g, image)| Atlas {
+            .map(|(g, (image, covered_texels))| Atlas {
                 image,
                 n_charts: g.charts.len(),
                 texels_per_unit: g.scale,
+                covered_texels,
             })
             .collect();
         Ok(Lightmap { atlases, objects })

@@ -20,19 +20,21 @@ impl Solution<'_> {
     pub fn irradiance_atlases(&self, lightmap: &Lightmap) -> Result<Vec<Image>> {
         let irradiance = self.vertex_irradiance();
         let sizes: Vec<u32> = lightmap.atlases.iter().map(|a| a.image.width()).collect();
-        self.fill(&lightmap.objects, &sizes, |k| {
+        let images = self.fill(&lightmap.objects, &sizes, |k| {
             self.onto_field(k, &irradiance, 1.0)
-        })
+        })?;
+        Ok(images.into_iter().map(|(image, _)| image).collect())
     }
 
     /// The atlases of `sizes` texels a side that `objects` map into, each texel the exact mean
-    /// over the surface it covers of the linear field `onto(object)` gives, gutters filled.
+    /// over the surface it covers of the linear field `onto(object)` gives, gutters filled;
+    /// with each atlas's count of covered texels.
     pub(crate) fn fill(
         &self,
         objects: &[LightmappedObject],
         sizes: &[u32],
         onto: impl Fn(usize) -> Onto,
-    ) -> Result<Vec<Image>> {
+    ) -> Result<Vec<(Image, u64)>> {
         let mut buffers: Vec<(Vec<DVec3>, Vec<f64>)> = sizes
             .iter()
             .map(|&size| {
@@ -60,7 +62,12 @@ impl Solution<'_> {
         sizes
             .iter()
             .zip(&buffers)
-            .map(|(&size, (sum, weight))| Image::new(size, size, dilate(sum, weight, size)))
+            .map(|(&size, (sum, weight))| {
+                Ok((
+                    Image::new(size, size, dilate(sum, weight, size))?,
+                    covered(weight),
+                ))
+            })
             .collect()
     }
 }
@@ -77,11 +84,13 @@ impl Solution<'_> {
             )));
         }
         check_texels(u128::from(size).pow(2), Mesher::default_memory_limit())?;
-        let (image, texels_per_unit) = self.fill_own(asset, size, |k| self.onto(k))?;
+        let (image, texels_per_unit, covered_texels) =
+            self.fill_own(asset, size, |k| self.onto(k))?;
         Ok(Atlas {
             image,
             n_charts: 0,
             texels_per_unit,
+            covered_texels,
         })
     }
 
@@ -90,19 +99,19 @@ impl Solution<'_> {
     /// lays out the radiance.
     pub fn irradiance_gltf(&self, asset: &GltfAsset, size: u32) -> Result<Image> {
         let irradiance = self.vertex_irradiance();
-        let (image, _) = self.fill_own(asset, size, |k| self.onto_field(k, &irradiance, 1.0))?;
+        let (image, _, _) = self.fill_own(asset, size, |k| self.onto_field(k, &irradiance, 1.0))?;
         Ok(image)
     }
 
     /// The atlas of `size` texels a side through `asset`'s own `TEXCOORD_1`, each texel the
     /// exact mean of the field `onto(object)` gives over the surface it covers, with its mean
-    /// density (texels per unit).
+    /// density (texels per unit) and its count of covered texels.
     fn fill_own(
         &self,
         asset: &GltfAsset,
         size: u32,
         onto: impl Fn(usize) -> Onto,
-    ) -> Result<(Image, f64)> {
+    ) -> Result<(Image, f64, u64)> {
         let object_index = self.object_index();
         let n = (size as usize).pow(2);
         let (mut sum, mut weight) = (vec![DVec3::ZERO; n], vec![0.0f64; n]);
@@ -136,6 +145,7 @@ impl Solution<'_> {
         Ok((
             Image::new(size, size, dilate(&sum, &weight, size))?,
             density,
+            covered(&weight),
         ))
     }
 }
@@ -233,6 +243,11 @@ fn splat(
             }
         }
     }
+}
+
+/// The texels some surface covers: those with weight.
+fn covered(weight: &[f64]) -> u64 {
+    weight.iter().filter(|&&w| w > 0.0).count() as u64
 }
 
 /// Texel means, and texels no surface covers filled with the mean of their covered (or already
