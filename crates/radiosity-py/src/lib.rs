@@ -6,6 +6,8 @@
 #![deny(missing_docs)]
 
 mod arrays;
+mod outputs;
+mod results;
 mod scene;
 mod session;
 
@@ -62,7 +64,7 @@ fn _radiosity(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<scene::PySceneBuilder>()?;
     m.add_class::<session::PySession>()?;
     m.add_class::<session::PyStep>()?;
-    m.add_class::<session::PyBakedObject>()?;
-    m.add_class::<session::PyTransfer>()?;
+    m.add_class::<results::PyBakedObject>()?;
+    m.add_class::<results::PyTransfer>()?;
     Ok(())
 }
