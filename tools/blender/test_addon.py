@@ -279,7 +279,7 @@ def main():
     lamp_over_floor("POINT", 100.0 / (4 * math.pi), args, cube=True, location=(0.0, 0.0, 1.0), energy=100.0,
                     shadow_soft_size=0.0)
     # Sun of strength 3 tilted 30 degrees: E = 3·cos 30°.
-    lamp_over_floor("SUN", 3.0 * math.cos(math.radians(30)), args, location=(0.0, 0.0, 1.0),
+    lamp_over_floor("SUN", 3.0 * math.cos(math.radians(30)), args, method="raycast", location=(0.0, 0.0, 1.0),
                     rotation=(math.radians(30), 0.0, 0.0), energy=3.0)
 
     # Spot of 100 W pointing down from 1 m: on its axis as bright as the point light.

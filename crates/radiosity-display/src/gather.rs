@@ -3,6 +3,8 @@
 //! repacked binary chunk (strides and sparse substitutions applied) and written tightly,
 //! 4-byte aligned as glTF requires of vertex attributes.
 
+use std::collections::HashMap;
+
 use serde_json::{Value, json};
 
 use crate::error::{Error, Result};
@@ -31,12 +33,6 @@ fn components(kind: &str) -> Option<usize> {
     }
 }
 
-/// Where an accessor's elements are: the first one's byte, and the bytes from one to the next.
-struct Layout {
-    stride: usize,
-    offset: usize,
-}
-
 impl Packer {
     /// A new accessor holding accessor `index`'s elements at `order` (each new element the old
     /// one it names), with the same component type, type and normalization; `POSITION`s get
@@ -58,7 +54,7 @@ impl Packer {
         }
         let count = accessor["count"].as_u64().unwrap_or(0) as usize;
         let element = size * n;
-        let dense = self.dense(index, &accessor, element, count)?;
+        let source = self.source(index, &accessor, element, count)?;
         let padded = element.next_multiple_of(4);
         let mut bytes = vec![0u8; padded * order.len()];
         for (k, &i) in order.iter().enumerate() {
@@ -69,8 +65,14 @@ impl Packer {
                     "has fewer elements than its primitive's vertices",
                 ));
             }
-            bytes[k * padded..k * padded + element]
-                .copy_from_slice(&dense[i * element..(i + 1) * element]);
+            let from = match source.sparse.get(&i) {
+                Some(&at) => Some(at),
+                None => source.offset.map(|offset| offset + i * source.stride),
+            };
+            if let Some(from) = from {
+                bytes[k * padded..k * padded + element]
+                    .copy_from_slice(&self.bin[from..from + element]);
+            }
         }
         let view = self.view(&bytes, Some(34962));
         if padded != element {
@@ -102,44 +104,68 @@ impl Packer {
         Ok(self.accessors.len() - 1)
     }
 
-    /// Accessor `index`'s `count` elements of `element` bytes, tightly packed, its sparse
-    /// substitutions applied (zeros where it has no buffer view).
-    fn dense(
+    /// Where accessor `index`'s `count` elements of `element` bytes are in the chunk: its
+    /// buffer view's range (none: zeros) and its sparse substitutions, every range checked
+    /// against the chunk before anything is read.
+    fn source(
         &self,
         index: usize,
         accessor: &Value,
         element: usize,
         count: usize,
-    ) -> Result<Vec<u8>> {
-        let mut dense = vec![0u8; element * count];
+    ) -> Result<Source> {
+        let past = || invalid(index, "reaches past its buffer");
+        let mut source = Source {
+            offset: None,
+            stride: element,
+            sparse: HashMap::new(),
+        };
         if let Some(view) = accessor["bufferView"].as_u64() {
-            let layout = self.layout(view as usize, accessor, element)?;
-            let end = layout.offset + layout.stride * count.saturating_sub(1) + element;
-            if count > 0 && end > self.bin.len() {
-                return Err(invalid(index, "reaches past its buffer"));
+            let v = self
+                .views
+                .get(view as usize)
+                .ok_or_else(|| invalid(index, "names a buffer view that does not exist"))?;
+            let stride = v["byteStride"].as_u64().map_or(element, |s| s as usize);
+            let offset = (v["byteOffset"].as_u64().unwrap_or(0) as usize)
+                .checked_add(accessor["byteOffset"].as_u64().unwrap_or(0) as usize)
+                .ok_or_else(past)?;
+            if count > 0 {
+                let end = stride
+                    .checked_mul(count - 1)
+                    .and_then(|e| e.checked_add(offset))
+                    .and_then(|e| e.checked_add(element))
+                    .ok_or_else(past)?;
+                if end > self.bin.len() {
+                    return Err(past());
+                }
             }
-            for i in 0..count {
-                let from = layout.offset + i * layout.stride;
-                dense[i * element..(i + 1) * element]
-                    .copy_from_slice(&self.bin[from..from + element]);
-            }
+            source.offset = Some(offset);
+            source.stride = stride;
         }
         let sparse = &accessor["sparse"];
         if !sparse.is_null() {
             let n = sparse["count"].as_u64().unwrap_or(0) as usize;
             let indices = &sparse["indices"];
-            let index_size = component_size(indices["componentType"].as_u64().unwrap_or(0))
-                .filter(|s| *s != 1 || indices["componentType"].as_u64() == Some(5121))
-                .ok_or_else(|| invalid(index, "has sparse indices of an unknown type"))?;
+            let index_size = match indices["componentType"].as_u64() {
+                Some(5121) => 1,
+                Some(5123) => 2,
+                Some(5125) => 4,
+                _ => return Err(invalid(index, "has sparse indices of an unknown type")),
+            };
             let at = |part: &Value, size: usize| -> Result<usize> {
                 let view = part["bufferView"].as_u64().unwrap_or(u64::MAX) as usize;
                 let view = self
                     .views
                     .get(view)
                     .ok_or_else(|| invalid(index, "has a sparse part without a buffer view"))?;
-                let start = view["byteOffset"].as_u64().unwrap_or(0) as usize
-                    + part["byteOffset"].as_u64().unwrap_or(0) as usize;
-                if start + size * n > self.bin.len() {
+                let start = (view["byteOffset"].as_u64().unwrap_or(0) as usize)
+                    .checked_add(part["byteOffset"].as_u64().unwrap_or(0) as usize)
+                    .ok_or_else(past)?;
+                let end = size
+                    .checked_mul(n)
+                    .and_then(|e| e.checked_add(start))
+                    .ok_or_else(past)?;
+                if end > self.bin.len() {
                     return Err(invalid(index, "has a sparse part past its buffer"));
                 }
                 Ok(start)
@@ -156,26 +182,19 @@ impl Packer {
                 if i >= count {
                     return Err(invalid(index, "has a sparse index past its count"));
                 }
-                let from = values_at + s * element;
-                dense[i * element..(i + 1) * element]
-                    .copy_from_slice(&self.bin[from..from + element]);
+                source.sparse.insert(i, values_at + s * element);
             }
         }
-        Ok(dense)
+        Ok(source)
     }
+}
 
-    /// Where an accessor's elements start in the chunk, and their stride.
-    fn layout(&self, view: usize, accessor: &Value, element: usize) -> Result<Layout> {
-        let v = self
-            .views
-            .get(view)
-            .ok_or_else(|| Error::Mismatch(format!("buffer view {view} does not exist")))?;
-        Ok(Layout {
-            stride: v["byteStride"].as_u64().map_or(element, |s| s as usize),
-            offset: v["byteOffset"].as_u64().unwrap_or(0) as usize
-                + accessor["byteOffset"].as_u64().unwrap_or(0) as usize,
-        })
-    }
+/// Where an accessor's elements are read from: the first one's byte in its view (none: all
+/// zeros), the bytes from one to the next, and the elements its sparse part replaces.
+struct Source {
+    offset: Option<usize>,
+    stride: usize,
+    sparse: HashMap<usize, usize>,
 }
 
 /// The error for accessor `index`.

@@ -183,13 +183,23 @@ fn check_memory(groups: &[Group], limit: u64) -> Result<()> {
 }
 
 impl AtlasLayout {
-    /// Refuses, before anything is solved or allocated, a shared atlas whose making would
-    /// need more memory than the machine has to spare ([`Mesher::default_memory_limit`]).
-    /// Atlases per object are checked when their sizes are known.
+    /// Refuses, before anything is solved or allocated, a shared atlas of fewer than 8 or
+    /// more than 16,384 texels a side or whose making would need more memory than the machine
+    /// has to spare ([`Mesher::default_memory_limit`]), and a density per object that is not
+    /// a positive finite number. Atlases per object are checked for memory when their sizes
+    /// are known.
     pub fn validate(&self) -> Result<()> {
         match *self {
+            AtlasLayout::Shared(size) if !(8..=MAX_ATLAS).contains(&size) => Err(Error::Mismatch(
+                format!("a lightmap of {size} texels a side: give 8 to {MAX_ATLAS}"),
+            )),
             AtlasLayout::Shared(size) => {
                 check_texels(u128::from(size).pow(2), Mesher::default_memory_limit())
+            }
+            AtlasLayout::PerObject(density) if !(density.is_finite() && density > 0.0) => {
+                Err(Error::Mismatch(format!(
+                    "a lightmap density of {density} texels per unit: give a positive number"
+                )))
             }
             AtlasLayout::PerObject(_) => Ok(()),
         }

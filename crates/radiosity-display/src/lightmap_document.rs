@@ -4,9 +4,9 @@
 //! target copied to the split vertices, `TEXCOORD_1` added). Each baked material shows its
 //! atlas unlit, or keeps its own shading and reads the irradiance through `MOZ_lightmap`.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
-use radiosity_scene::{GltfAsset, MaterialId};
+use radiosity_scene::{GltfAsset, GltfInstance, MaterialId};
 use serde_json::{Value, json};
 
 use crate::bake::Exposure;
@@ -45,16 +45,32 @@ impl Solution<'_> {
     ) -> Result<GltfBake> {
         let (mut document, mut packer) = repack(asset);
         let object_index = self.object_index();
+        // Per instance held by a node of its own, its object's lightmap, if it has an atlas.
+        let baked_of = |instance: &GltfInstance| {
+            let object = *object_index.get(instance.object.as_str())?;
+            let baked = &lightmap.objects[object];
+            Some((baked, baked.atlas?)).filter(|_| !instance.repeated_node)
+        };
+        let mut baked = HashSet::new();
+        for instance in &asset.instances {
+            if let Some((lightmapped, _)) = baked_of(instance) {
+                for (p, split) in instance.primitives.iter().zip(&lightmapped.primitives) {
+                    if !split.triangles.is_empty() {
+                        baked.insert((instance.mesh, p.index));
+                    }
+                }
+            }
+        }
+        let mut shows = Shows::new(&document, &baked);
+        // Copies of a shared mesh are made from the mesh as written, before any is rewritten.
+        let written = document["meshes"].clone();
         let mut mesh_taken = vec![false; document["meshes"].as_array().map_or(0, Vec::len)];
-        let mut shows = Shows::new(&document);
-        for instance in asset.instances.iter().filter(|i| !i.repeated_node) {
-            let Some(&object) = object_index.get(instance.object.as_str()) else {
+        for instance in &asset.instances {
+            let Some((baked, atlas)) = baked_of(instance) else {
                 continue;
             };
-            let baked = &lightmap.objects[object];
-            let Some(atlas) = baked.atlas else { continue };
             let mesh = if std::mem::replace(&mut mesh_taken[instance.mesh], true) {
-                let copy = document["meshes"][instance.mesh].clone();
+                let copy = written[instance.mesh].clone();
                 let copied = push(&mut document, "meshes", copy);
                 document["nodes"][instance.node]["mesh"] = json!(copied);
                 copied
@@ -133,7 +149,17 @@ impl Solution<'_> {
         materials: LightmapMaterials,
     ) -> Result<GltfBake> {
         let (mut document, packer) = repack(asset);
-        let mut shows = Shows::new(&document);
+        let baked: HashSet<(usize, usize)> = asset
+            .instances
+            .iter()
+            .flat_map(|i| {
+                i.primitives
+                    .iter()
+                    .filter(|p| p.lightmap_uvs.is_some())
+                    .map(|p| (i.mesh, p.index))
+            })
+            .collect();
+        let mut shows = Shows::new(&document, &baked);
         for instance in &asset.instances {
             for p in instance
                 .primitives
@@ -205,10 +231,34 @@ struct Shows {
 }
 
 impl Shows {
-    fn new(document: &Value) -> Shows {
+    /// No material shown yet; those of primitives outside `baked` (mesh, primitive: points,
+    /// lines, primitives without area or whose object has no atlas) count as used, so that a
+    /// baked primitive sharing one gets a copy and they keep theirs as written.
+    fn new(document: &Value, baked: &HashSet<(usize, usize)>) -> Shows {
+        let mut used = vec![false; document["materials"].as_array().map_or(0, Vec::len)];
+        for (m, mesh) in document["meshes"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .enumerate()
+        {
+            for (k, p) in mesh["primitives"]
+                .as_array()
+                .into_iter()
+                .flatten()
+                .enumerate()
+            {
+                if let Some(material) = p["material"].as_u64()
+                    && !baked.contains(&(m, k))
+                    && let Some(flag) = used.get_mut(material as usize)
+                {
+                    *flag = true;
+                }
+            }
+        }
         Shows {
             map: HashMap::new(),
-            used: vec![false; document["materials"].as_array().map_or(0, Vec::len)],
+            used,
         }
     }
 
@@ -219,12 +269,12 @@ impl Shows {
             .map
             .entry((material, atlas))
             .or_insert_with(|| match material {
-                Some(m) if !std::mem::replace(&mut used[m], true) => m,
-                Some(m) => {
+                Some(m) if m < used.len() && !std::mem::replace(&mut used[m], true) => m,
+                Some(m) if m < used.len() => {
                     let copy = document["materials"][m].clone();
                     push(document, "materials", copy)
                 }
-                None => push(
+                _ => push(
                     document,
                     "materials",
                     json!({"name": "lightmap", "pbrMetallicRoughness": {"metallicFactor": 0.0}}),

@@ -33,6 +33,7 @@ pub(crate) fn bake(
     lightmap_material: &str,
 ) -> PyResult<Vec<String>> {
     let format = BakeFormat::from_path(&path).map_err(|e| to_py(e.into()))?;
+    finite_exposure(exposure)?;
     let input_onto = match onto {
         "elements" => false,
         "input" => true,
@@ -175,6 +176,7 @@ pub(crate) fn render<'py>(
     if let Some(path) = &path {
         ImageFormat::from_path(path).map_err(|e| to_py(e.into()))?;
     }
+    finite_exposure(exposure)?;
     let mut camera = this.session.scene().camera;
     if let Some(p) = camera_position {
         camera.position = arrays::vec3(p, "camera_position")?;
@@ -227,4 +229,14 @@ pub(crate) fn render<'py>(
     let array =
         Array3::from_shape_vec((h, w, 3), flat).expect("an image holds width × height pixels");
     Ok(PyArray3::from_owned_array(py, array))
+}
+
+/// Refuses an exposure (EV) that is not a finite number, as the command line does.
+fn finite_exposure(ev: Option<f32>) -> PyResult<()> {
+    match ev {
+        Some(ev) if !ev.is_finite() => Err(value_error(format!(
+            "exposure must be a finite number of EV, not {ev}"
+        ))),
+        _ => Ok(()),
+    }
 }

@@ -10,7 +10,8 @@ use pyo3::types::PyDict;
 use radiosity::Scene;
 use radiosity::glam::Vec3;
 use radiosity::scene::{
-    Camera, Light, LightKind, Material, MaterialId, SceneBuilder, SkyDistribution,
+    Camera, Light, LightKind, MAX_REFLECTANCE, Material, MaterialId, SceneBuilder, SkyDistribution,
+    Texture,
 };
 
 use crate::arrays;
@@ -33,9 +34,12 @@ pub fn load(py: Python<'_>, path: PathBuf) -> PyResult<PyScene> {
     let scene = py
         .detach(|| Scene::load(&path))
         .map_err(|e| to_py(e.into()))?;
+    // Bakes onto the file read it again: by its full path, whatever the working directory is
+    // by then.
+    let loaded_from = std::fs::canonicalize(&path).unwrap_or(path);
     Ok(PyScene {
         scene: Arc::new(scene),
-        loaded_from: Some(path),
+        loaded_from: Some(loaded_from),
     })
 }
 
@@ -253,17 +257,26 @@ impl PySceneBuilder {
         }
     }
 
-    /// Adds a material; returns its index. Emission is radiance Le, W·sr⁻¹·m⁻².
-    #[pyo3(signature = (name, reflectance = None, emission = None, two_sided = false))]
+    /// Adds a material; returns its index. Emission is radiance Le, W·sr⁻¹·m⁻². A texture
+    /// (an image file's path, or an (h, w, 3 or 4) array: uint8 sRGB-encoded, float linear;
+    /// row 0 at the top) multiplies the factor, read through the mesh's uvs.
+    #[pyo3(signature = (
+        name, reflectance = None, emission = None, two_sided = false,
+        reflectance_texture = None, emission_texture = None
+    ))]
     fn material(
         &mut self,
         name: &str,
         reflectance: Option<&Bound<'_, PyAny>>,
         emission: Option<&Bound<'_, PyAny>>,
         two_sided: bool,
+        reflectance_texture: Option<&Bound<'_, PyAny>>,
+        emission_texture: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<u32> {
         let reflectance = match reflectance {
             Some(r) => arrays::vec3(r, "reflectance")?,
+            // A texture's own texels, as a glTF or MTL factor of 1 reads.
+            None if reflectance_texture.is_some() => Vec3::splat(MAX_REFLECTANCE),
             None => Vec3::splat(0.5),
         };
         let mut material = Material::diffuse(name, reflectance);
@@ -271,6 +284,12 @@ impl PySceneBuilder {
             material.emission = arrays::vec3(e, "emission")?;
         }
         material.two_sided = two_sided;
+        material.reflectance_texture = reflectance_texture
+            .map(|t| texture(t, &format!("{name} reflectance")))
+            .transpose()?;
+        material.emission_texture = emission_texture
+            .map(|t| texture(t, &format!("{name} emission")))
+            .transpose()?;
         Ok(self.builder()?.material(material).0)
     }
 
@@ -466,6 +485,55 @@ impl PySceneBuilder {
             loaded_from: None,
         })
     }
+}
+
+/// A texture from a path (read by the library) or an (h, w, 3 or 4) array: uint8 as
+/// sRGB-encoded, floats as linear; `name` names it in messages.
+fn texture(value: &Bound<'_, PyAny>, name: &str) -> PyResult<Arc<Texture>> {
+    if let Ok(path) = value.extract::<PathBuf>() {
+        return Texture::read(&path)
+            .map(Arc::new)
+            .map_err(|e| to_py(e.into()));
+    }
+    let bad = || {
+        PyValueError::new_err(format!(
+            "the {name} texture must be an image file's path or an (h, w, 3 or 4) array"
+        ))
+    };
+    let shape = |a: &[usize]| -> PyResult<(u32, u32, usize)> {
+        match *a {
+            [h, w, c] if (3..=4).contains(&c) && h > 0 && w > 0 => Ok((
+                u32::try_from(w).map_err(|_| bad())?,
+                u32::try_from(h).map_err(|_| bad())?,
+                c,
+            )),
+            _ => Err(bad()),
+        }
+    };
+    let made = if let Ok(bytes) = value.extract::<numpy::PyReadonlyArray3<'_, u8>>() {
+        let (w, h, c) = shape(bytes.as_array().shape())?;
+        let data: Vec<u8> = bytes.as_array().iter().copied().collect();
+        Texture::from_srgb8(name, w, h, c, &data)
+    } else {
+        let array: numpy::PyArrayLike3<'_, f32, numpy::AllowTypeChange> =
+            value.extract().map_err(|_| bad())?;
+        let view = array.as_array();
+        let (w, h, _) = shape(view.shape())?;
+        let texels = view
+            .outer_iter()
+            .flat_map(|row| {
+                row.outer_iter()
+                    .map(|t| Vec3::new(t[0], t[1], t[2]))
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        Texture::from_linear(name, w, h, texels)
+    };
+    made.map(Arc::new).ok_or_else(|| {
+        PyValueError::new_err(format!(
+            "the {name} texture's texels must be finite and not negative"
+        ))
+    })
 }
 
 /// A library enum by its name, or a `ValueError` listing the names.

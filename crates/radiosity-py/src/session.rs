@@ -4,6 +4,8 @@
 use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{self, RecvTimeoutError};
 use std::time::Duration;
 
 use numpy::PyArray3;
@@ -181,34 +183,73 @@ impl PySession {
         callback: Option<&Py<PyAny>>,
         once: bool,
     ) -> PyResult<(StopReason, Option<PyStep>)> {
+        let Self { session, pool, .. } = self;
+        let pool = pool.as_ref();
+        // The solve runs on a thread of its own (a worker of `pool`, if given); this thread,
+        // which Python delivers signals to, calls the progress callback at each shot and looks
+        // for Ctrl-C meanwhile, so both work whatever thread does the shooting.
+        let (to_caller, from_solver) = mpsc::channel::<Message>();
+        let (to_solver, from_caller) = mpsc::channel::<bool>();
+        let stop = AtomicBool::new(false);
         let mut failure: Option<PyErr> = None;
         let mut last: Option<PyStep> = None;
-        let Self { session, pool, .. } = self;
-        let result = py.detach(|| {
-            on(pool.as_ref(), || {
-                session.solve_with(|step| {
-                    let seen = PyStep::from(step);
-                    let flow = Python::attach(|py| -> PyResult<bool> {
-                        py.check_signals()?;
-                        match callback {
-                            Some(callback) => {
-                                let answer = callback.call1(py, (seen.clone(),))?;
-                                let answer = answer.bind(py);
-                                Ok(answer.is_none() || answer.is_truthy()?)
+        let (stop, failure_at, last_at) = (&stop, &mut failure, &mut last);
+        let result = py.detach(move || {
+            std::thread::scope(move |scope| {
+                let solver = scope.spawn(move || {
+                    on(pool, move || {
+                        let result = session.solve_with(|step| {
+                            let go_on = !stop.load(Ordering::Relaxed)
+                                && to_caller.send(Message::Step(PyStep::from(step))).is_ok()
+                                && from_caller.recv().unwrap_or(false);
+                            if go_on && !once {
+                                ControlFlow::Continue(())
+                            } else {
+                                ControlFlow::Break(())
                             }
-                            None => Ok(true),
+                        });
+                        // The caller waits for this message; if it has gone, nobody listens.
+                        let _ = to_caller.send(Message::Done);
+                        result
+                    })
+                });
+                loop {
+                    match from_solver.recv_timeout(SIGNAL_POLL) {
+                        Ok(Message::Step(step)) => {
+                            let answer = Python::attach(|py| -> PyResult<bool> {
+                                py.check_signals()?;
+                                match callback {
+                                    Some(callback) => {
+                                        let answer = callback.call1(py, (step.clone(),))?;
+                                        let answer = answer.bind(py);
+                                        Ok(answer.is_none() || answer.is_truthy()?)
+                                    }
+                                    None => Ok(true),
+                                }
+                            });
+                            *last_at = Some(step);
+                            let go_on = match answer {
+                                Ok(go_on) => go_on,
+                                Err(e) => {
+                                    *failure_at = Some(e);
+                                    false
+                                }
+                            };
+                            // The solver waits for the answer; it has stopped if it is gone.
+                            let _ = to_solver.send(go_on);
                         }
-                    });
-                    last = Some(seen);
-                    match flow {
-                        Ok(true) if !once => ControlFlow::Continue(()),
-                        Ok(_) => ControlFlow::Break(()),
-                        Err(e) => {
-                            failure = Some(e);
-                            ControlFlow::Break(())
+                        Ok(Message::Done) | Err(RecvTimeoutError::Disconnected) => break,
+                        Err(RecvTimeoutError::Timeout) => {
+                            if let Err(e) = Python::attach(|py| py.check_signals()) {
+                                *failure_at = Some(e);
+                                stop.store(true, Ordering::Relaxed);
+                            }
                         }
                     }
-                })
+                }
+                solver
+                    .join()
+                    .expect("the solve does not panic: it returns errors")
             })
         });
         if let Some(e) = failure {
@@ -218,6 +259,17 @@ impl PySession {
         Ok((reason, last))
     }
 }
+
+/// What the solving thread tells the caller's.
+enum Message {
+    /// A shot was made; the solver waits for whether to go on.
+    Step(PyStep),
+    /// The solve has returned.
+    Done,
+}
+
+/// How often the caller's thread looks for Ctrl-C while a shot takes long.
+const SIGNAL_POLL: Duration = Duration::from_millis(50);
 
 #[pymethods]
 impl PySession {

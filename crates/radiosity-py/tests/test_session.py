@@ -238,9 +238,13 @@ def test_progress_sees_every_shot_and_may_stop_the_solve(scenes):
         radiosity.Session(scenes / "cornell_box.json", elements=500).solve(progress=lambda s: 1 / 0)
 
 
-def test_ctrl_c_stops_the_solve_and_keeps_the_solution(scenes):
-    session = radiosity.Session(scenes / "cornell_box.json", elements=20000, stop=1e-6)
+@pytest.mark.parametrize("threads", [None, 1])
+def test_ctrl_c_stops_the_solve_and_keeps_the_solution(scenes, threads):
+    # With `threads` the shooting runs on a worker of the session's own pool, and Python
+    # delivers signals to this thread only: it must still stop at once.
+    session = radiosity.Session(scenes / "cornell_box.json", elements=20000, stop=1e-6, threads=threads)
     timer = threading.Timer(0.3, _thread.interrupt_main)
+    started = time.perf_counter()
     timer.start()
     try:
         with pytest.raises(KeyboardInterrupt):
@@ -249,6 +253,7 @@ def test_ctrl_c_stops_the_solve_and_keeps_the_solution(scenes):
         timer.cancel()
     assert 0 < session.shots
     assert session.unshot_fraction > 1e-6
+    assert time.perf_counter() - started < 5.0, "Ctrl-C did not stop the solve"
     assert session.report()["solver"]["shots"] == session.shots
 
 
@@ -340,3 +345,69 @@ def test_the_gil_is_released_while_solving(scenes):
         worker.join()
     assert seconds > 0.2, "the solve is too short to tell"
     assert during > 0.2 * pace * seconds, (during, pace, seconds)
+
+
+def srgb_decode(c):
+    c = c / 255.0
+    return c / 12.92 if c <= 0.04045 else ((c + 0.055) / 1.055) ** 2.4
+
+
+@pytest.mark.parametrize("as_file", [False, True])
+def test_a_textured_floor_reflects_its_texels(tmp_path, as_file):
+    # A 4 × 4 floor whose texture is a red texel on its left and a green one on its right,
+    # under a lamp of intensity I at height h over its centre: an element at (x, 0, z) reads
+    # L = ρ · I · h / (π d³), d² = x² + z² + h², ρ the texture's decoded sRGB value there.
+    root = pathlib.Path(__file__).resolve().parents[3]
+    texels = np.array([[[200, 30, 30], [30, 160, 40]]], dtype=np.uint8)
+    intensity, h = 3.0, 1.5
+    builder = radiosity.SceneBuilder("textured floor")
+    if as_file:
+        texture = root / "tests/data/textured_box/checker.png"
+    else:
+        texture = texels
+    floor = builder.material("floor", reflectance_texture=texture)
+    corners = np.array([[-2, 0, -2], [-2, 0, 2], [2, 0, 2], [2, 0, -2]], dtype=np.float64)
+    uvs = np.array([[0, 0], [0, 1], [1, 1], [1, 0]], dtype=np.float64)  # u along x
+    builder.mesh("floor", corners, [[0, 1, 2, 3]], floor, uvs=uvs)
+    builder.point_light("lamp", (0.0, h, 0.0), (intensity,) * 3)
+    session = radiosity.Session(builder.build(), element_size=0.05, method="analytic")
+    session.solve()
+    if as_file:
+        # The checker file is read: the elements' reflectance takes its two tones (a checker
+        # of dark and light squares), below 1.
+        reflectance = session.elements()["reflectance"][:, 0]
+        assert reflectance.max() < 1.0
+        assert reflectance.max() > 3 * reflectance.min(), (reflectance.min(), reflectance.max())
+        return
+    elements = session.elements()
+    decoded = np.array([[srgb_decode(c) for c in texel] for texel in texels[0]])
+    for x in (-1.0, 1.0):
+        k = np.argmin(np.linalg.norm(elements["centroid"] - np.array([x, 0.0, 0.0]), axis=1))
+        cx, _, cz = elements["centroid"][k].astype(np.float64)
+        # The texture read bilinearly (texel centres at u = 1/4 and 3/4, repeating), linear
+        # over the element, and times the factor just below 1.
+        u = (cx + 2.0) / 4.0
+        t = (u - 0.25) / 0.5 % 2.0
+        left = 1.0 - t if t <= 1.0 else t - 1.0
+        rho = 0.999 * (left * decoded[0] + (1.0 - left) * decoded[1])
+        d2 = cx * cx + h * h + cz * cz
+        expected = rho * intensity * h / (math.pi * d2**1.5)
+        assert elements["reflectance"][k] == pytest.approx(rho, rel=1e-4), (cx, elements["reflectance"][k], rho)
+        assert elements["radiance"][k] == pytest.approx(expected, rel=2e-3), (cx, elements["radiance"][k], expected)
+
+
+def test_bake_arguments_the_command_line_refuses_are_refused(scenes, tmp_path):
+    session = radiosity.Session(scenes / "furnace.json", elements=96, max_shots=1)
+    session.solve()
+    for keywords, message in [
+        ({"lightmap_texel": float("nan")}, "density"),
+        ({"lightmap_texel": -1.0}, "density"),
+        ({"lightmap": 4}, "8 to 16384"),
+        ({"exposure": float("inf")}, "finite"),
+    ]:
+        out = tmp_path / "out.glb"
+        with pytest.raises((ValueError, radiosity.RadiosityError), match=message):
+            session.bake(out, **keywords)
+        assert not out.exists()
+    with pytest.raises(ValueError, match="finite"):
+        session.render(exposure=float("nan"))

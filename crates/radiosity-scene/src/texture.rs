@@ -113,6 +113,18 @@ impl TextureCache {
 }
 
 /// Decodes an image file into linear RGB (see [`to_texture`]).
+impl Texture {
+    /// Reads the image file at `path` (PNG, JPEG, EXR, … by its signature) as a repeating
+    /// texture: 8- and 16-bit images as sRGB-encoded, float images as linear; alpha ignored.
+    pub fn read(path: impl AsRef<Path>) -> crate::Result<Texture> {
+        let path = path.as_ref();
+        decode_file(path).map_err(|e| crate::Error::Invalid {
+            at: SourceLocation::named(path),
+            message: format!("cannot read the texture: {e}"),
+        })
+    }
+}
+
 fn decode_file(path: &Path) -> std::result::Result<Texture, String> {
     let image = image::ImageReader::open(path)
         .map_err(|e| e.to_string())?

@@ -842,3 +842,144 @@ fn a_quads_covered_texels_are_its_area_at_the_density() {
         );
     }
 }
+
+/// A unit cube of 8 shared corners (its charts split every corner three ways), placed by two
+/// nodes, with a LINES primitive along one edge sharing the cube's material; a lamp above.
+fn two_cubes_and_a_line() -> std::path::PathBuf {
+    let corners: Vec<[f32; 3]> = (0..8)
+        .map(|k| [(k & 1) as f32, ((k >> 1) & 1) as f32, ((k >> 2) & 1) as f32])
+        .collect();
+    // Outward, counter-clockwise: -x, +x, -y, +y, -z, +z.
+    let quads = [
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+    ];
+    let mut bin = Vec::new();
+    for p in corners
+        .iter()
+        .chain(&support::UNIT_LAMP.map(|p| [p[0] - 2.0, p[1] + 2.0, p[2] - 2.0]))
+    {
+        bin.extend(p.iter().flat_map(|c| c.to_le_bytes()));
+    }
+    // 144 bytes: the cube's 36 indices, then the lamp's 6, then the line's 2.
+    for q in quads {
+        for i in [q[0], q[1], q[2], q[0], q[2], q[3]] {
+            bin.extend_from_slice(&(i as u32).to_le_bytes());
+        }
+    }
+    for i in [0u32, 1, 2, 0, 2, 3, 0, 1] {
+        bin.extend_from_slice(&i.to_le_bytes());
+    }
+    let lamp_min = [-2.0f32, 3.0, -2.0];
+    let document = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0, 1, 2]}],
+        "nodes": [
+            {"name": "a", "mesh": 0},
+            {"name": "b", "mesh": 0, "translation": [3.0, 0.0, 0.0]},
+            {"name": "lamp", "mesh": 1}
+        ],
+        "meshes": [
+            {"primitives": [
+                {"attributes": {"POSITION": 0}, "indices": 2, "material": 0},
+                {"attributes": {"POSITION": 0}, "indices": 4, "material": 0, "mode": 1}
+            ]},
+            {"primitives": [{"attributes": {"POSITION": 1}, "indices": 3, "material": 1}]}
+        ],
+        "materials": [
+            {"name": "cube", "pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.5, 0.5, 1.0]}},
+            {"name": "lamp", "pbrMetallicRoughness": {"baseColorFactor": [0.0, 0.0, 0.0, 1.0]}, "emissiveFactor": [1.0, 1.0, 1.0]}
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 8, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 1.0]},
+            {"bufferView": 0, "byteOffset": 96, "componentType": 5126, "count": 4, "type": "VEC3", "min": lamp_min, "max": [-1.0, 3.0, -1.0]},
+            {"bufferView": 1, "componentType": 5125, "count": 36, "type": "SCALAR"},
+            {"bufferView": 1, "byteOffset": 144, "componentType": 5125, "count": 6, "type": "SCALAR"},
+            {"bufferView": 1, "byteOffset": 168, "componentType": 5125, "count": 2, "type": "SCALAR"}
+        ],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": 144, "target": 34962},
+            {"buffer": 0, "byteOffset": 144, "byteLength": 176, "target": 34963}
+        ]
+    });
+    support::write_gltf("lightmap_two_cubes_input", "cubes", document, &bin)
+}
+
+/// Both placements of a shared mesh whose charts split its corners keep the input's geometry
+/// (each triangle the input's triangle, by position: the second copy is made from the mesh as
+/// written), and a LINES primitive sharing the cube's material keeps that material as written
+/// while the cubes get copies showing the atlas; the file passes the validator.
+#[test]
+fn shared_meshes_and_unbaked_primitives_keep_what_they_were() {
+    let input = two_cubes_and_a_line();
+    let asset = radiosity::scene::GltfAsset::read(&input).unwrap();
+    let mut session = Session::builder(Scene::load(&input).unwrap())
+        .elements(468)
+        .build()
+        .unwrap();
+    session.solve().unwrap();
+    let glb = support::write_files("lightmap_two_cubes", &[]).join("cubes.glb");
+    session
+        .save_lightmap_into_gltf(
+            &glb,
+            &asset,
+            AtlasLayout::Shared(256),
+            &LightmapOptions::default(),
+        )
+        .unwrap();
+    let (document, buffers, _) = gltf::import(&glb).unwrap();
+    let (before, before_buffers, _) = gltf::import(&input).unwrap();
+    let triangles = |p: &gltf::Primitive<'_>, buffers: &[gltf::buffer::Data]| {
+        let reader = p.reader(|b| Some(&buffers[b.index()]));
+        let positions: Vec<[f32; 3]> = reader.read_positions().unwrap().collect();
+        let indices: Vec<u32> = reader.read_indices().unwrap().into_u32().collect();
+        let mut list: Vec<[[u32; 3]; 3]> = indices
+            .chunks(3)
+            .map(|t| {
+                t.iter()
+                    .map(|&i| positions[i as usize].map(f32::to_bits))
+                    .collect::<Vec<_>>()
+                    .try_into()
+                    .unwrap()
+            })
+            .collect();
+        list.sort();
+        list
+    };
+    let cube = before.meshes().next().unwrap().primitives().next().unwrap();
+    let expected = triangles(&cube, &before_buffers);
+    assert_eq!(expected.len(), 12);
+    for name in ["a", "b"] {
+        let mesh = document
+            .nodes()
+            .find(|n| n.name() == Some(name))
+            .unwrap()
+            .mesh()
+            .unwrap();
+        let primitives: Vec<_> = mesh.primitives().collect();
+        assert_eq!(triangles(&primitives[0], &buffers), expected, "{name}");
+        assert!(primitives[0].material().unlit(), "{name}");
+        let line = &primitives[1];
+        assert_eq!(line.mode(), gltf::mesh::Mode::Lines);
+        assert!(
+            !line.material().unlit(),
+            "{name}: the line keeps its material"
+        );
+        assert!(
+            line.material()
+                .pbr_metallic_roughness()
+                .base_color_texture()
+                .is_none()
+        );
+        assert_ne!(line.material().index(), primitives[0].material().index());
+    }
+    if let Some(report) = support::gltf_validator(&[glb.as_path()]) {
+        let line = format!("{}: 0 error(s), 0 warning(s)", glb.display());
+        assert!(report.contains(&line), "{line} not in\n{report}");
+    }
+}

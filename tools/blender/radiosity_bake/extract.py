@@ -90,7 +90,9 @@ def material_values(material, warnings):
     kind = node.bl_idname if node is not None else None
     if kind == "ShaderNodeBsdfPrincipled":
         base = _colour(node, "Base Color", warnings, material, "Base Color")
-        emission = _colour(node, "Emission", warnings, material, "Emission")
+        # Blender 4 renamed the input "Emission Color".
+        name = "Emission Color" if node.inputs.get("Emission Color") is not None else "Emission"
+        emission = _colour(node, name, warnings, material, "Emission")
         strength = _value(node, "Emission Strength", warnings, material, "Emission Strength")
         return base, tuple(c * strength for c in emission)
     if kind == "ShaderNodeEmission":

@@ -19,7 +19,7 @@ QUALITIES = [
 ]
 METHODS = [
     ("hemicube", "Hemicube", "Form factors by rasterising a hemicube per shot"),
-    ("ray-cast", "Ray cast", "Form factors by casting rays from each shooter"),
+    ("raycast", "Ray cast", "Form factors by casting rays from each shooter"),
     ("analytic", "Analytic", "Point-to-polygon form factors with ray-cast visibility"),
 ]
 ORIENTATIONS = [
@@ -37,7 +37,7 @@ def _settings_props():
     return {
         "elements": IntProperty(name="Elements", default=10000, min=0,
                                 description="Target element count of the solver's mesh (0: the library's default)"),
-        "stop": FloatProperty(name="Stop", default=0.001, min=0.0, max=1.0, precision=4, step=0.01,
+        "stop": FloatProperty(name="Stop", default=0.001, min=1e-9, max=0.999, precision=4, step=0.01,
                               description="Stop shooting when the unshot power falls to this fraction of the emitted"),
         "quality": EnumProperty(name="Quality", items=QUALITIES, default="default"),
         "method": EnumProperty(name="Form factors", items=METHODS, default="hemicube"),

@@ -73,9 +73,13 @@ class SceneBuilder:
         reflectance: _Vec3 | None = None,
         emission: _Vec3 | None = None,
         two_sided: bool = False,
+        reflectance_texture: _Path | npt.ArrayLike | None = None,
+        emission_texture: _Path | npt.ArrayLike | None = None,
     ) -> int:
-        """Adds a material; returns its index. Reflectance defaults to 0.5 grey, emission (radiance
-        Le, W·sr⁻¹·m⁻²) to none."""
+        """Adds a material; returns its index. Reflectance defaults to 0.5 grey (to just below
+        1 with a texture), emission (radiance Le, W·sr⁻¹·m⁻²) to none. A texture (an image
+        file's path, or an (h, w, 3 or 4) array: uint8 sRGB-encoded, float linear; row 0 at the
+        top) multiplies its factor, read through the mesh's uvs."""
     def mesh(
         self,
         object: str,
@@ -179,9 +183,12 @@ class Session:
     ) -> Session: ...
     def solve(self, progress: Callable[[Step], bool | None] | None = None) -> _StopReason:
         """Shoots until a stop criterion holds, the callable returns False, or Ctrl-C (then
-        KeyboardInterrupt is raised; the solution so far stays valid). The GIL is released."""
+        KeyboardInterrupt is raised; the solution so far stays valid). The GIL is released
+        while shooting; the callable runs on the calling thread, once per shot, and cannot use
+        the session (it is busy). `max_shots` and `time_limit` count each call afresh."""
     def step(self) -> Step | None:
-        """One shot; None when there was nothing to shoot or the stop already holds."""
+        """One shot; None when the unshot fraction is already below `stop` or nothing is left
+        to shoot (`max_shots` and `time_limit` bound `solve` calls, not steps)."""
     @property
     def scene(self) -> Scene:
         """The scene as given to the session (before orientation and meshing)."""
