@@ -258,6 +258,46 @@ def lamp_over_floor(kind, expected_e, args, cube=False, method="hemicube", **att
                          f"ρE/π = {expected:.6f} (relative {error:.5f}, bound 0.01)")
 
 
+def textured_floor(args):
+    """A floor whose Principled Base Color reads an Image Texture (64 × 1 texels, sRGB: red on
+    the left half, green on the right) through its UV map, under a sun of strength 2 straight
+    down (E = 2): a corner a quarter of the way in from each side reads 0.999·ρ·E/π, ρ the
+    texel decoded (the factor just below 1 is the library's), within 1%."""
+    reset()
+    n = 20
+    obj, _ = floor_grid(0.5, n=n)
+    mesh = obj.data
+    uv = mesh.uv_layers.new(name="UVMap")
+    for loop in mesh.loops:
+        co = mesh.vertices[loop.vertex_index].co
+        uv.data[loop.index].uv = (co.x + 0.5, co.y + 0.5)
+    image = bpy.data.images.new("halves", 64, 1)
+    red, green = (200, 30, 30), (30, 160, 40)
+    pixels = [c / 255.0 for i in range(64) for c in (*(red if i < 32 else green), 255)]
+    image.pixels = pixels
+    mat = mesh.materials[0]
+    tree = mat.node_tree
+    texture = tree.nodes.new("ShaderNodeTexImage")
+    texture.image = image
+    tree.links.new(texture.outputs["Color"], tree.nodes["Principled BSDF"].inputs["Base Color"])
+    lamp("SUN", (0.0, 0.0, 1.0), (0.0, 0.0, 0.0), energy=2.0)
+    result = bpy.ops.radiosity.bake(elements=args.floor_elements, stop=args.stop, method="hemicube")
+    check(result == {"FINISHED"}, f"textured floor: bake returned {result}")
+    loops = attribute_values(obj, "radiosity")
+    if loops is None:
+        return
+    loop_vertex = np.empty(len(mesh.loops), dtype=np.int64)
+    mesh.loops.foreach_get("vertex_index", loop_vertex)
+    decode = lambda c: c / 12.92 if c <= 0.04045 else ((c + 0.055) / 1.055) ** 2.4
+    for i, texel in ((n // 4, red), (3 * n // 4, green)):
+        vertex = (n // 2) * (n + 1) + i
+        value = loops[loop_vertex == vertex].mean(axis=0)
+        expected = np.array([0.999 * decode(c / 255.0) * 2.0 / math.pi for c in texel])
+        error = float(np.max(np.abs(value - expected) / expected))
+        check(error <= 0.01, f"textured floor at x = {i / n - 0.5:+.2f}: {np.round(value, 5).tolist()} vs "
+                             f"0.999·ρE/π = {np.round(expected, 5).tolist()} (relative {error:.4f}, bound 0.01)")
+
+
 def main():
     argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
     parser = argparse.ArgumentParser(prog="test_addon.py")
@@ -292,6 +332,8 @@ def main():
     f = 4 * (2 * x / math.sqrt(1 + x * x) * math.atan(x / math.sqrt(1 + x * x))) / (2 * math.pi)
     lamp_over_floor("AREA", 100.0 / (4 * side * side) * math.pi * f, args, method="analytic",
                     location=(0.0, 0.0, height), energy=100.0, shape="SQUARE", size=side)
+
+    textured_floor(args)
 
     # A scene with nothing that emits: the package's error in Blender's report, no traceback.
     reset()

@@ -80,6 +80,42 @@ def _value(node, name, warnings, material, what):
     return float(socket.default_value)
 
 
+def _srgb_decode(c):
+    """sRGB-encoded values in [0, 1] to linear (IEC 61966-2-1)."""
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+
+
+def base_colour_texture(material, warnings):
+    """The image a Principled BSDF's Base Color reads directly through an Image Texture node
+    (its UV map the mesh's active render one), as an (h, w, 3) float32 array of linear
+    values, row 0 at the top; None if there is none or it cannot be read (with a warning)."""
+    node = _surface_shader(material) if material is not None else None
+    if node is None or node.bl_idname != "ShaderNodeBsdfPrincipled":
+        return None
+    socket = node.inputs.get("Base Color")
+    if socket is None or not socket.is_linked:
+        return None
+    source = socket.links[0].from_node
+    if source.bl_idname != "ShaderNodeTexImage" or source.image is None:
+        return None
+    if source.inputs["Vector"].is_linked:
+        warnings.append(f"material '{material.name}': its image's coordinates come from a node; "
+                        "the active UV map is used")
+    image = source.image
+    width, height = image.size
+    if width == 0 or height == 0 or image.channels < 3:
+        warnings.append(f"material '{material.name}': image '{image.name}' has no colour pixels; "
+                        "its Base Color's default value is used")
+        return None
+    pixels = np.empty(width * height * image.channels, dtype=np.float32)
+    image.pixels.foreach_get(pixels)
+    rgb = pixels.reshape(height, width, image.channels)[::-1, :, :3]
+    # 8-bit images hold their colour space's encoded values; float ones are linear.
+    if not image.is_float and image.colorspace_settings.name == "sRGB":
+        rgb = _srgb_decode(rgb.astype(np.float64))
+    return np.ascontiguousarray(np.clip(rgb, 0.0, None), dtype=np.float32)
+
+
 def material_values(material, warnings):
     """(reflectance, emission radiance) of a Blender material: a Principled BSDF's Base Color
     and Emission × Emission Strength, an Emission shader's Color × Strength (reflecting
@@ -89,7 +125,11 @@ def material_values(material, warnings):
     node = _surface_shader(material)
     kind = node.bl_idname if node is not None else None
     if kind == "ShaderNodeBsdfPrincipled":
-        base = _colour(node, "Base Color", warnings, material, "Base Color")
+        socket = node.inputs.get("Base Color")
+        textured = socket is not None and socket.is_linked and \
+            socket.links[0].from_node.bl_idname == "ShaderNodeTexImage"
+        # A Base Color read from an image (SceneReader.material takes it) reflects its texels.
+        base = (1.0, 1.0, 1.0) if textured else _colour(node, "Base Color", warnings, material, "Base Color")
         # Blender 4 renamed the input "Emission Color".
         name = "Emission Color" if node.inputs.get("Emission Color") is not None else "Emission"
         emission = _colour(node, name, warnings, material, "Emission")
@@ -115,6 +155,7 @@ class SceneReader:
         self.builder = radiosity.SceneBuilder(name)
         self.warnings = []
         self.materials = {}
+        self.textured = set()
         self.objects = []
 
     def material(self, material):
@@ -127,7 +168,11 @@ class SceneReader:
                                      f"to {clamped} (ours must be in [0, 1))")
             emission = tuple(max(0.0, c) for c in emission)
             name = material.name if material is not None else "default grey"
-            self.materials[key] = self.builder.material(name, clamped, emission, False)
+            texture = base_colour_texture(material, self.warnings)
+            self.materials[key] = self.builder.material(name, clamped, emission, False,
+                                                        reflectance_texture=texture)
+            if texture is not None:
+                self.textured.add(self.materials[key])
         return self.materials[key]
 
     def mesh_object(self, obj, depsgraph):
@@ -152,6 +197,24 @@ class SceneReader:
             mirrored = is_mirrored(evaluated.matrix_world)
             slot_ids = [self.material(s.material) for s in evaluated.material_slots] or [self.material(None)]
             ids = np.array(slot_ids, dtype=np.int64)[np.clip(slots, 0, len(slot_ids) - 1)]
+            uv_layer = mesh.uv_layers.active
+            for layer in mesh.uv_layers:
+                if layer.active_render:
+                    uv_layer = layer
+            if uv_layer is not None and self.textured.intersection(ids.tolist()):
+                # A texture reads the active render UV map, which lives on face corners: one
+                # vertex per corner (the scene keeps each polygon's own corners anyway), v
+                # turned to glTF's convention (down from the image's top row).
+                uv = np.empty(2 * n_loops, dtype=np.float32)
+                uv_layer.data.foreach_get("uv", uv)
+                uv = uv.reshape(-1, 2).astype(np.float64)
+                uv[:, 1] = 1.0 - uv[:, 1]
+                faces = [list(range(s, s + t)) for s, t in zip(starts, totals)]
+                if mirrored:
+                    faces = [f[::-1] for f in faces]
+                self.builder.mesh(obj.name, vertices[loop_vertex].astype(np.float32), faces, ids, uvs=uv)
+                self.objects.append(obj.name)
+                return n_polys
             if np.all(totals == totals[0]):
                 faces = loop_vertex.reshape(n_polys, int(totals[0]))
                 if mirrored:
