@@ -23,6 +23,12 @@ create_exception!(
 );
 create_exception!(
     _radiosity,
+    RadiosityWarning,
+    pyo3::exceptions::PyUserWarning,
+    "Odd but valid input the library accepted (a texture it could not read, faces of zero area, ...)."
+);
+create_exception!(
+    _radiosity,
     SceneError,
     RadiosityError,
     "The scene is bad input: a file that cannot be read or parsed, or a value out of range."
@@ -36,6 +42,18 @@ pub(crate) fn to_py(error: radiosity::Error) -> PyErr {
         radiosity::Error::Scene(_) => SceneError::new_err(message),
         _ => RadiosityError::new_err(message),
     }
+}
+
+/// Issues each of `scene`'s warnings as a Python [`RadiosityWarning`] (shown once per message
+/// by Python's default filter, and catchable with the `warnings` module).
+pub(crate) fn warn_scene(py: Python<'_>, scene: &radiosity::Scene) -> PyResult<()> {
+    let category = py.get_type::<RadiosityWarning>();
+    for warning in &scene.warnings {
+        let message = std::ffi::CString::new(warning.to_string().replace('\0', " "))
+            .expect("no NUL is left in the message");
+        PyErr::warn(py, &category, &message, 1)?;
+    }
+    Ok(())
 }
 
 /// `error` and its sources, joined by `: ` (as the command line prints them), each cause once.
@@ -59,6 +77,7 @@ fn _radiosity(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("RadiosityError", py.get_type::<RadiosityError>())?;
     m.add("SceneError", py.get_type::<SceneError>())?;
+    m.add("RadiosityWarning", py.get_type::<RadiosityWarning>())?;
     m.add_function(wrap_pyfunction!(scene::load, m)?)?;
     m.add_class::<scene::PyScene>()?;
     m.add_class::<scene::PySceneBuilder>()?;

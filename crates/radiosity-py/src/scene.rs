@@ -36,6 +36,7 @@ pub fn load(py: Python<'_>, path: PathBuf) -> PyResult<PyScene> {
         .map_err(|e| to_py(e.into()))?;
     // Bakes onto the file read it again: by its full path, whatever the working directory is
     // by then.
+    crate::warn_scene(py, &scene)?;
     let loaded_from = std::fs::canonicalize(&path).unwrap_or(path);
     Ok(PyScene {
         scene: Arc::new(scene),
@@ -480,6 +481,7 @@ impl PySceneBuilder {
             .take()
             .ok_or_else(|| PyRuntimeError::new_err("this SceneBuilder has been built already"))?;
         let scene = py.detach(|| builder.build()).map_err(|e| to_py(e.into()))?;
+        crate::warn_scene(py, &scene)?;
         Ok(PyScene {
             scene: Arc::new(scene),
             loaded_from: None,

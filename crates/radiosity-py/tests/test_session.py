@@ -411,3 +411,15 @@ def test_bake_arguments_the_command_line_refuses_are_refused(scenes, tmp_path):
         assert not out.exists()
     with pytest.raises(ValueError, match="finite"):
         session.render(exposure=float("nan"))
+
+
+def test_odd_input_warns_through_pythons_warnings(tmp_path):
+    (tmp_path / "odd.mtl").write_text("newmtl m\nKd 0.5 0.5 0.5\nmap_Kd missing.png\nnewmtl lamp\nKe 1 1 1\n")
+    (tmp_path / "odd.obj").write_text(
+        "mtllib odd.mtl\nusemtl m\nv 0 0 0\nv 0 0 1\nv 1 0 1\nv 1 0 0\nf 1 2 3 4\n"
+        "usemtl lamp\nv 0 1 0\nv 1 1 0\nv 1 1 1\nv 0 1 1\nf 5 6 7 8\n"
+    )
+    with pytest.warns(radiosity.RadiosityWarning, match="missing.png"):
+        scene = radiosity.load(tmp_path / "odd.obj")
+    assert any("missing.png" in w for w in scene.warnings)
+    assert issubclass(radiosity.RadiosityWarning, UserWarning)

@@ -11,6 +11,7 @@ radiosity B (W·m⁻²), linear RGB. Right-handed, y up; fronts wind counter-clo
 from ._radiosity import (
     BakedObject,
     RadiosityError,
+    RadiosityWarning,
     Scene,
     SceneBuilder,
     SceneError,
@@ -24,6 +25,7 @@ from ._radiosity import (
 __all__ = [
     "BakedObject",
     "RadiosityError",
+    "RadiosityWarning",
     "Scene",
     "SceneBuilder",
     "SceneError",

@@ -13,6 +13,7 @@ __version__: str
 __all__ = [
     "BakedObject",
     "RadiosityError",
+    "RadiosityWarning",
     "Scene",
     "SceneBuilder",
     "SceneError",
@@ -29,6 +30,10 @@ _StopReason = Literal["converged", "max-shots", "time-limit", "cancelled", "noth
 
 class RadiosityError(Exception):
     """A stage of the pipeline failed; the message is the library's (file, line, value)."""
+
+class RadiosityWarning(UserWarning):
+    """Odd but valid input the library accepted (a texture it could not read, faces of zero
+    area, ...): issued by `load` and `SceneBuilder.build`, once per message."""
 
 class SceneError(RadiosityError):
     """The scene is bad input: a file that cannot be read or parsed, or a value out of range."""
