@@ -56,6 +56,7 @@ mod image_io;
 mod lightmap;
 mod lightmap_document;
 mod lightmap_gltf;
+mod lightmap_pack;
 mod lightmap_texels;
 mod onto;
 mod onto_gltf;

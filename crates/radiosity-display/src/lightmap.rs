@@ -4,8 +4,8 @@
 //! Charts follow creases: triangles of one primitive that share an edge and face within 30°
 //! of each other grow one chart, projected onto its mean plane (a triangle the projection would
 //! fold, or that turns more than 60° from that plane, is a chart of its own). Charts are packed
-//! on shelves, tallest first, with [`PADDING`] texels around each, at the largest scale that
-//! fits the atlas (found by bisection). Vertices on a chart's boundary are split, one copy per
+//! by their outlines (`lightmap_pack`), with [`PADDING`] texels around each, at the largest
+//! scale that fits the atlas (found by bisection). Vertices on a chart's boundary are split, one copy per
 //! chart. Each texel is the area average of the solution over the part of the surface it
 //! covers: the solution's pieces on each triangle (as [`Onto`] clips them) are clipped again
 //! to the texel's square, and the linear field integrated exactly over each part. Texels no
@@ -21,6 +21,7 @@ use radiosity_scene::MaterialId;
 
 use crate::error::{Error, Result};
 use crate::image_io::Image;
+use crate::lightmap_pack::{fit, pack};
 use crate::onto_mesh::InputMesh;
 use crate::solution::Solution;
 
@@ -98,17 +99,20 @@ pub struct LightmappedPrimitive {
 }
 
 /// A chart: some triangles of one primitive and their projection.
-struct Chart {
+pub(crate) struct Chart {
     object: usize,
     primitive: usize,
     triangles: Vec<u32>,
     /// The projection's axes (world units).
-    u: DVec3,
-    v: DVec3,
-    lo: DVec2,
-    hi: DVec2,
+    pub(crate) u: DVec3,
+    pub(crate) v: DVec3,
+    /// The projection's bounds on those axes.
+    pub(crate) lo: DVec2,
+    pub(crate) hi: DVec2,
+    /// The triangles' corners projected, three per triangle.
+    pub(crate) points: Vec<DVec2>,
     /// Where it lands in the atlas: its lower corner, texels.
-    at: DVec2,
+    pub(crate) at: DVec2,
 }
 
 impl Solution<'_> {
@@ -214,49 +218,6 @@ struct Group {
     charts: Vec<Chart>,
     scale: f64,
     size: u32,
-}
-
-/// The largest atlas an object may get.
-const MAX_ATLAS: u32 = 16_384;
-
-/// The smallest square atlas (a multiple of 4 texels) that holds `charts` at `scale`, their
-/// places set; refused beyond [`MAX_ATLAS`].
-fn fit(charts: &mut [Chart], scale: f64, name: &str) -> Result<u32> {
-    let order = shelf_order(charts);
-    let area: f64 = charts
-        .iter()
-        .map(|c| {
-            let (w, h) = texel_size(c, scale);
-            f64::from(w + PADDING) * f64::from(h + PADDING)
-        })
-        .sum();
-    let mut size = ((area.sqrt() * 1.1) as u32).max(8).next_multiple_of(4);
-    loop {
-        if let Some(at) = shelves(charts, &order, scale, size) {
-            for (chart, at) in charts.iter_mut().zip(at) {
-                chart.at = at;
-            }
-            return Ok(size);
-        }
-        if size >= MAX_ATLAS {
-            return Err(Error::Mismatch(format!(
-                "{name}: its lightmap at {scale} texels per unit would exceed {MAX_ATLAS} × {MAX_ATLAS} texels; give a smaller --lightmap-texel"
-            )));
-        }
-        size = (size + size / 4).next_multiple_of(4).min(MAX_ATLAS);
-    }
-}
-
-/// The packing order: tallest first, ties by index.
-fn shelf_order(charts: &[Chart]) -> Vec<usize> {
-    let mut order: Vec<usize> = (0..charts.len()).collect();
-    let height = |c: &Chart| (c.hi - c.lo).y;
-    order.sort_by(|&a, &b| {
-        height(&charts[b])
-            .total_cmp(&height(&charts[a]))
-            .then(a.cmp(&b))
-    });
-    order
 }
 
 /// The charts of every primitive, in input order.
@@ -367,12 +328,14 @@ fn chart(
         .min_by(|a, b| box_area(a.0, a.1).total_cmp(&box_area(b.0, b.1)))
         .unwrap_or_else(|| normal.any_orthonormal_pair());
     let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
+    let mut points = Vec::with_capacity(3 * triangles.len());
     for &t in &triangles {
         for i in input.triangles[t as usize] {
             let p = input.positions[i as usize].as_dvec3();
             let q = DVec2::new(p.dot(u), p.dot(v));
             lo = lo.min(q);
             hi = hi.max(q);
+            points.push(q);
         }
     }
     Chart {
@@ -383,70 +346,9 @@ fn chart(
         v,
         lo,
         hi,
+        points,
         at: DVec2::ZERO,
     }
-}
-
-/// A chart's size in texels at `scale`, padding excluded (at least one texel each way).
-fn texel_size(chart: &Chart, scale: f64) -> (u32, u32) {
-    let e = (chart.hi - chart.lo) * scale;
-    (e.x.ceil().max(1.0) as u32, e.y.ceil().max(1.0) as u32)
-}
-
-/// Shelf-packs the charts into a `size`-wide atlas at `scale`; their places, or `None` when
-/// they do not fit in `size` rows.
-fn shelves(charts: &[Chart], order: &[usize], scale: f64, size: u32) -> Option<Vec<DVec2>> {
-    let mut at = vec![DVec2::ZERO; charts.len()];
-    let (mut x, mut y, mut shelf) = (PADDING, PADDING, 0u32);
-    for &c in order {
-        let (w, h) = texel_size(&charts[c], scale);
-        if x + w + PADDING > size {
-            x = PADDING;
-            y += shelf + PADDING;
-            shelf = 0;
-        }
-        if x + w + PADDING > size || y + h + PADDING > size {
-            return None;
-        }
-        at[c] = DVec2::new(f64::from(x), f64::from(y));
-        x += w + PADDING;
-        shelf = shelf.max(h);
-    }
-    Some(at)
-}
-
-/// Places every chart at the largest scale (texels per unit) that fits; returns the scale.
-fn pack(charts: &mut [Chart], size: u32) -> Result<f64> {
-    if charts.is_empty() {
-        return Ok(1.0);
-    }
-    let area: f64 = charts
-        .iter()
-        .map(|c| (c.hi - c.lo).x * (c.hi - c.lo).y)
-        .sum();
-    let order = shelf_order(charts);
-    // No scale beyond the one at which the charts' boxes alone fill the atlas.
-    let (mut lo, mut hi) = (0.0f64, f64::from(size) / area.max(f64::MIN_POSITIVE).sqrt());
-    let mut best = shelves(charts, &order, lo, size).ok_or_else(|| {
-        Error::Mismatch(format!(
-            "a lightmap of {size} × {size} texels cannot hold the {} charts with their padding; give a larger --lightmap",
-            charts.len()
-        ))
-    })?;
-    for _ in 0..40 {
-        let mid = 0.5 * (lo + hi);
-        match shelves(charts, &order, mid, size) {
-            Some(at) => {
-                best = at;
-                lo = mid;
-            }
-            None => hi = mid,
-        }
-    }
-    for (chart, at) in charts.iter_mut().zip(best) {
-        chart.at = at;
-    }
-    Ok(lo)
 }
 
 /// The input's primitives with one vertex per (input vertex, chart) and its atlas coordinates.
