@@ -143,18 +143,15 @@ fn assert_charts_apart(what: &str, lightmap: &Lightmap) -> usize {
     charts.len()
 }
 
-#[test]
-fn cornell_box_charts_keep_their_padding() {
-    let scene = Scene::load(support::scene_path("cornell_box.json")).unwrap();
+/// Lays out `scene`'s lightmap in each of `layouts` and asserts its charts apart, every one
+/// of the `charts` the atlases count seen.
+fn assert_layouts_keep_padding(scene: Scene, layouts: [AtlasLayout; 3], charts: usize) {
     let input = InputMesh::from_scene(&scene);
     let session = Session::builder(scene).build().unwrap();
-    for layout in [
-        AtlasLayout::Shared(64),
-        AtlasLayout::Shared(256),
-        AtlasLayout::PerObject(0.37),
-    ] {
+    for layout in layouts {
         let lightmap = session.solution().lightmap(&input, layout).unwrap();
-        let charts: usize = lightmap.atlases.iter().map(|a| a.n_charts).sum();
+        let counted: usize = lightmap.atlases.iter().map(|a| a.n_charts).sum();
+        assert_eq!(counted, charts, "{layout:?}");
         assert_eq!(
             assert_charts_apart(&format!("{layout:?}"), &lightmap),
             charts,
@@ -163,8 +160,19 @@ fn cornell_box_charts_keep_their_padding() {
     }
 }
 
+#[test]
+fn cornell_box_charts_keep_their_padding() {
+    let scene = Scene::load(support::scene_path("cornell_box.json")).unwrap();
+    let layouts = [
+        AtlasLayout::Shared(64),
+        AtlasLayout::Shared(256),
+        AtlasLayout::PerObject(0.37),
+    ];
+    assert_layouts_keep_padding(scene, layouts, 17);
+}
+
 /// Many small separate quads, triangles and L shapes (two quads sharing an edge, one chart)
-/// of sizes from a twentieth to one unit, turned in their plane at various angles.
+/// with sides from 0.025 to 2 units, turned in their plane at various angles.
 fn many_small_charts() -> String {
     let mut obj = String::from("mtllib lit.mtl\no pieces\nusemtl lamp\n");
     let mut rng = support::Rng(22);
@@ -217,20 +225,10 @@ fn many_small_charts_keep_their_padding() {
         ],
     );
     let scene = Scene::load(dir.join("pieces.obj")).unwrap();
-    let input = InputMesh::from_scene(&scene);
-    let session = Session::builder(scene).build().unwrap();
-    for layout in [
+    let layouts = [
         AtlasLayout::Shared(128),
         AtlasLayout::Shared(512),
         AtlasLayout::PerObject(9.7),
-    ] {
-        let lightmap = session.solution().lightmap(&input, layout).unwrap();
-        let charts: usize = lightmap.atlases.iter().map(|a| a.n_charts).sum();
-        assert_eq!(charts, 300, "{layout:?}");
-        assert_eq!(
-            assert_charts_apart(&format!("{layout:?}"), &lightmap),
-            charts,
-            "{layout:?}"
-        );
-    }
+    ];
+    assert_layouts_keep_padding(scene, layouts, 300);
 }
