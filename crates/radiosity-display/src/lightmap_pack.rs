@@ -356,13 +356,13 @@ impl Coverage {
     }
 }
 
-/// The packing order: the largest bounding box first, ties by index.
+/// The packing order: the largest bounding box (by its half perimeter) first, ties by index.
 fn order(charts: &[Chart]) -> Vec<usize> {
-    let area = |c: &Chart| (c.hi - c.lo).x * (c.hi - c.lo).y;
+    let size = |c: &Chart| (c.hi - c.lo).x + (c.hi - c.lo).y;
     let mut order: Vec<usize> = (0..charts.len()).collect();
     order.sort_by(|&a, &b| {
-        area(&charts[b])
-            .total_cmp(&area(&charts[a]))
+        size(&charts[b])
+            .total_cmp(&size(&charts[a]))
             .then(a.cmp(&b))
     });
     order
