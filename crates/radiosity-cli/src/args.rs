@@ -15,7 +15,6 @@ use radiosity::display::{
 };
 use radiosity::scene::Orientation;
 use radiosity::scene::{Camera, FormFactorMethod, Quality};
-use radiosity::solve::Stop;
 
 #[derive(Debug, Args)]
 pub struct BakeArgs {
@@ -261,16 +260,11 @@ impl SolveArgs {
         let session = given(session, self.quality, SessionBuilder::quality);
         let session = given(session, self.seed, SessionBuilder::seed);
         let session = given(session, self.orientation, SessionBuilder::orientation);
-        let scene = session.current_stop();
-        let stop = Stop {
-            unshot_fraction: self.stop.unwrap_or(scene.unshot_fraction),
-            max_shots: self.max_shots.or(scene.max_shots),
-            time_limit: self
-                .time_limit
-                .map(Duration::from_secs_f64)
-                .or(scene.time_limit),
-        };
-        session.stop(stop)
+        session.amend_stop(
+            self.stop,
+            self.max_shots,
+            self.time_limit.map(Duration::from_secs_f64),
+        )
     }
 }
 

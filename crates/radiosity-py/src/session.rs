@@ -14,7 +14,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use radiosity::display::Exposure;
 use radiosity::scene::{FormFactorMethod, Orientation, Quality, Scene};
-use radiosity::solve::{StepReport, Stop, StopReason};
+use radiosity::solve::{StepReport, StopReason};
 use radiosity::{Session, SessionBuilder};
 
 use crate::results::{PyBakedObject, PyTransfer};
@@ -160,16 +160,11 @@ impl Settings {
                 "time_limit must be a positive number of seconds, not {t}"
             )));
         }
-        let scene = builder.current_stop();
-        let stop = Stop {
-            unshot_fraction: self.stop.unwrap_or(scene.unshot_fraction),
-            max_shots: self.max_shots.or(scene.max_shots),
-            time_limit: self
-                .time_limit
-                .map(Duration::from_secs_f64)
-                .or(scene.time_limit),
-        };
-        Ok(builder.stop(stop))
+        Ok(builder.amend_stop(
+            self.stop,
+            self.max_shots,
+            self.time_limit.map(Duration::from_secs_f64),
+        ))
     }
 }
 

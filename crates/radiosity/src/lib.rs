@@ -151,6 +151,23 @@ impl SessionBuilder {
         orientation(mode: Orientation) |b| b.scene.mesh.orientation = mode;
     }
 
+    /// The stop the session will use with each criterion given replacing that one alone
+    /// (the others stay the scene's, or what [`stop`](Self::stop) set): how the command line's
+    /// `--stop`, `--max-shots` and `--time-limit` amend a scene file's settings.
+    pub fn amend_stop(
+        self,
+        unshot_fraction: Option<f64>,
+        max_shots: Option<u64>,
+        time_limit: Option<std::time::Duration>,
+    ) -> Self {
+        let current = self.current_stop();
+        self.stop(Stop {
+            unshot_fraction: unshot_fraction.unwrap_or(current.unshot_fraction),
+            max_shots: max_shots.or(current.max_shots),
+            time_limit: time_limit.or(current.time_limit),
+        })
+    }
+
     /// The stop the session will use: the one set here, else the scene's.
     pub fn current_stop(&self) -> Stop {
         self.stop
