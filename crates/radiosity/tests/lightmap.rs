@@ -983,3 +983,62 @@ fn shared_meshes_and_unbaked_primitives_keep_what_they_were() {
         assert!(report.contains(&line), "{line} not in\n{report}");
     }
 }
+
+/// A glTF the loader accepts whose author attribute claims far more elements than its buffer
+/// holds (a MAT4 accessor of 2³⁴ elements on a 96-byte view): the lightmap into its document is
+/// refused with the accessor named, before anything of that size is allocated.
+#[test]
+fn an_accessor_past_its_buffer_is_refused_not_allocated() {
+    let mut bin = Vec::new();
+    for p in support::UNIT_FLOOR.iter().chain(&support::UNIT_LAMP) {
+        bin.extend(p.iter().flat_map(|c| c.to_le_bytes()));
+    }
+    for i in [0u32, 1, 2, 0, 2, 3] {
+        bin.extend_from_slice(&i.to_le_bytes());
+    }
+    let document = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0, 1]}],
+        "nodes": [{"name": "floor", "mesh": 0}, {"name": "lamp", "mesh": 1}],
+        "meshes": [
+            {"primitives": [{"attributes": {"POSITION": 0, "_HUGE": 3}, "indices": 2, "material": 0}]},
+            {"primitives": [{"attributes": {"POSITION": 1}, "indices": 2, "material": 1}]}
+        ],
+        "materials": [
+            {"name": "floor", "pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.5, 0.5, 1.0]}},
+            {"name": "lamp", "pbrMetallicRoughness": {"baseColorFactor": [0.0, 0.0, 0.0, 1.0]}, "emissiveFactor": [1.0, 1.0, 1.0]}
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": [1.0, 0.0, 1.0]},
+            {"bufferView": 0, "byteOffset": 48, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0.0, 1.0, 0.0], "max": [1.0, 1.0, 1.0]},
+            {"bufferView": 1, "componentType": 5125, "count": 6, "type": "SCALAR"},
+            {"bufferView": 0, "componentType": 5126, "count": 17_179_869_184u64, "type": "MAT4"}
+        ],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": 96},
+            {"buffer": 0, "byteOffset": 96, "byteLength": 24}
+        ]
+    });
+    let input = support::write_gltf("lightmap_huge_accessor_input", "huge", document, &bin);
+    let asset = radiosity::scene::GltfAsset::read(&input).unwrap();
+    let mut session = Session::builder(Scene::load(&input).unwrap())
+        .build()
+        .unwrap();
+    session.solve().unwrap();
+    let glb = support::write_files("lightmap_huge_accessor", &[]).join("huge.glb");
+    let e = session
+        .save_lightmap_into_gltf(
+            &glb,
+            &asset,
+            AtlasLayout::Shared(64),
+            &LightmapOptions::default(),
+        )
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("accessor 3") && e.contains("past its buffer"),
+        "{e}"
+    );
+    assert!(!glb.exists());
+}
