@@ -103,16 +103,12 @@ impl Solution<'_> {
     /// [`Onto::transfer`].
     pub fn onto(&self, object: usize) -> Onto {
         let values = self.values();
-        self.onto_field(
-            object,
-            values.vertex_radiosity(),
-            1.0 / std::f64::consts::PI,
-        )
+        self.onto_field(object, values.vertex_radiosity(), std::f64::consts::PI)
     }
 
-    /// [`Solution::onto`] with `field × scale` (per mesh vertex) as the linear field in place
-    /// of the radiance: the irradiance, for lightmaps that hold it.
-    pub(crate) fn onto_field(&self, object: usize, field: &[DVec3], scale: f64) -> Onto {
+    /// [`Solution::onto`] with `field / divisor` (per mesh vertex) as the linear field in
+    /// place of the radiance (B / π): the irradiance (divisor 1), for lightmaps that hold it.
+    pub(crate) fn onto_field(&self, object: usize, field: &[DVec3], divisor: f64) -> Onto {
         let mesh = self.mesh();
         let values = self.values();
         let leaf = leaf_index(mesh);
@@ -131,7 +127,7 @@ impl Solution<'_> {
                     return None;
                 }
                 let rho = mesh.element_reflectance()[e.index()].as_dvec3();
-                let radiance = t.map(|v| field[v.index()] * scale);
+                let radiance = t.map(|v| field[v.index()] / divisor);
                 // Light from the leaf's own radiance: vertex values average neighbours of
                 // other reflectances (a texture's dark and bright texels), which a division by
                 // this leaf's reflectance would turn into a bias.
