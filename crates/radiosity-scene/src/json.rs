@@ -452,6 +452,7 @@ fn solver_settings(s: &SolverSpec, check: &Checker) -> Result<SolverSettings> {
             .map(|t| check.positive_f64("solver.refine_threshold", t))
             .transpose()?,
         refine_passes: s.refine_passes.unwrap_or(defaults.refine_passes),
+        groups: check.named("solver.groups", s.groups.as_deref(), defaults.groups)?,
     })
 }
 
@@ -508,6 +509,9 @@ fn apply(
                 None => old.exponent,
             },
         });
+    }
+    if let Some(g) = group_name(check, &format!("{what}.group"), spec.group.as_deref())? {
+        m.group = Some(g);
     }
     apply_textures(m, spec, check, dir, textures);
     Ok(())
@@ -575,17 +579,17 @@ fn light(spec: &LightSpec, check: &Checker, what: &str, k: usize) -> Result<Ligh
     macro_rules! lights {
         ($($variant:ident => $new:ident($($field:ident: $check:ident),*),)*) => {
             match spec {
-                $(LightSpec::$variant { name: n, $($field),* } => Light::$new(
+                $(LightSpec::$variant { name: n, group, $($field),* } => (Light::$new(
                     name(n),
                     $(check.$check(&format!("{what}.{}", stringify!($field)), *$field)?),*
-                ),)*
-                LightSpec::Sky { name: n, radiance, distribution } => {
-                    sky(check, what, name(n), *radiance, distribution.as_deref())?
+                ), group),)*
+                LightSpec::Sky { name: n, group, radiance, distribution } => {
+                    (sky(check, what, name(n), *radiance, distribution.as_deref())?, group)
                 }
             }
         };
     }
-    Ok(lights! {
+    let (mut light, group) = lights! {
         Point => point(position: vec3, intensity: vec3),
         Spot => spot(
             position: vec3,
@@ -595,7 +599,17 @@ fn light(spec: &LightSpec, check: &Checker, what: &str, k: usize) -> Result<Ligh
             intensity: vec3
         ),
         Directional => directional(direction: vec3, irradiance: vec3),
-    })
+    };
+    light.group = group_name(check, &format!("{what}.group"), group.as_deref())?;
+    Ok(light)
+}
+
+/// A light group's name as the file gives it: absent, or not empty.
+fn group_name(check: &Checker, what: &str, name: Option<&str>) -> Result<Option<String>> {
+    match name {
+        Some(n) if n.trim().is_empty() => Err(check.invalid(what, "\"\"", "must not be empty")),
+        n => Ok(n.map(str::to_owned)),
+    }
 }
 
 /// A sky light: its radiance and its distribution's name (uniform if absent).

@@ -36,6 +36,7 @@ pub(crate) struct MaterialSpec {
     pub(crate) shininess: Option<f64>,
     pub(crate) texture: Option<String>,
     pub(crate) emission_texture: Option<String>,
+    pub(crate) group: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -71,11 +72,13 @@ pub(crate) enum ScaleSpec {
 pub(crate) enum LightSpec {
     Point {
         name: Option<String>,
+        group: Option<String>,
         position: Vec3Spec,
         intensity: Vec3Spec,
     },
     Spot {
         name: Option<String>,
+        group: Option<String>,
         position: Vec3Spec,
         direction: Vec3Spec,
         #[serde(default)]
@@ -85,11 +88,13 @@ pub(crate) enum LightSpec {
     },
     Directional {
         name: Option<String>,
+        group: Option<String>,
         direction: Vec3Spec,
         irradiance: Vec3Spec,
     },
     Sky {
         name: Option<String>,
+        group: Option<String>,
         radiance: Vec3Spec,
         distribution: Option<String>,
     },
@@ -129,4 +134,5 @@ pub(crate) struct SolverSpec {
     pub(crate) clusters: Option<bool>,
     pub(crate) refine_threshold: Option<f64>,
     pub(crate) refine_passes: Option<u32>,
+    pub(crate) groups: Option<String>,
 }

@@ -56,6 +56,7 @@ pub use scene::{
     PointSource, Polygon, Quality, Rgb, Scene, SolverSettings, SourceLocation, Specular, Texture,
     Wrap,
 };
+pub use scene::{EMISSIVE_GROUP, Grouping};
 pub use warning::Warning;
 
 impl Scene {

@@ -302,6 +302,7 @@ fn convert_material(
         two_sided: false,
         reflectance_texture: texture(maps.and_then(|x| x.reflectance.as_ref())),
         emission_texture: texture(maps.and_then(|x| x.emission.as_ref())),
+        group: None,
         source: at.clone(),
     }
 }

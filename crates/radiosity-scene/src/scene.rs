@@ -82,6 +82,9 @@ pub struct Material {
     /// The emission's texture: an element's emitted radiance is `emission` times the texture's
     /// mean over the element.
     pub emission_texture: Option<Arc<Texture>>,
+    /// The light group its emission belongs to ([`Scene::group_names`]); `None` for the
+    /// default, the group [`EMISSIVE_GROUP`] of every such surface.
+    pub group: Option<String>,
     /// Where the material was defined.
     pub source: SourceLocation,
 }
@@ -99,6 +102,7 @@ impl Material {
             two_sided: false,
             reflectance_texture: None,
             emission_texture: None,
+            group: None,
             source: SourceLocation::named(""),
         }
     }
@@ -286,6 +290,9 @@ pub struct Light {
     pub name: String,
     /// What kind of light, with its parameters.
     pub kind: LightKind,
+    /// The light group it belongs to, whose light is kept as a layer of its own
+    /// ([`Scene::group_names`]); `None` for the default, a group of its own under its name.
+    pub group: Option<String>,
 }
 
 impl Light {
@@ -293,6 +300,7 @@ impl Light {
     pub fn point(name: impl Into<String>, position: Vec3, intensity: Rgb) -> Self {
         Self {
             name: name.into(),
+            group: None,
             kind: LightKind::Point {
                 position,
                 intensity,
@@ -313,6 +321,7 @@ impl Light {
     ) -> Self {
         Self {
             name: name.into(),
+            group: None,
             kind: LightKind::Spot {
                 position,
                 direction: direction.normalize_or_zero(),
@@ -328,6 +337,7 @@ impl Light {
     pub fn directional(name: impl Into<String>, direction: Vec3, irradiance: Rgb) -> Self {
         Self {
             name: name.into(),
+            group: None,
             kind: LightKind::Directional {
                 direction: direction.normalize_or_zero(),
                 irradiance,
@@ -340,6 +350,7 @@ impl Light {
     pub fn sky(name: impl Into<String>, radiance: Rgb, distribution: SkyDistribution) -> Self {
         Self {
             name: name.into(),
+            group: None,
             kind: LightKind::Sky {
                 radiance,
                 distribution,
@@ -567,6 +578,37 @@ impl MeshSettings {
     pub const DEFAULT_SMOOTH_ANGLE_DEG: f32 = 30.0;
 }
 
+/// The group of the emissive surfaces whose material names none.
+pub const EMISSIVE_GROUP: &str = "emissive";
+
+/// How a scene's emitters form light groups: radiosity is linear in the emitters, so one solve
+/// keeps each group's share of the light as a layer that can be scaled afterwards.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Grouping {
+    /// Each light and each emissive material in the group it names; a light that names none is
+    /// a group of its own (under its name), and emissive surfaces that name none share
+    /// [`EMISSIVE_GROUP`].
+    #[default]
+    Lights,
+    /// Every emitter in one group: no layers.
+    All,
+}
+
+impl Grouping {
+    /// Every mode, in documentation order.
+    pub const ALL: [Grouping; 2] = [Self::Lights, Self::All];
+
+    /// The name used in scene files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Lights => "lights",
+            Self::All => "all",
+        }
+    }
+}
+
+crate::impl_names!(Grouping, "light grouping");
+
 /// Which side of each surface is its front, for files whose exporters wind faces either way.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub enum Orientation {
@@ -679,6 +721,9 @@ pub struct SolverSettings {
     pub refine_threshold: Option<f64>,
     /// Refinement passes when refinement is on. Default: 2.
     pub refine_passes: u32,
+    /// How emitters form light groups, each kept as a layer of the solution. Default:
+    /// [`Grouping::Lights`].
+    pub groups: Grouping,
 }
 
 impl SolverSettings {
@@ -701,6 +746,7 @@ impl Default for SolverSettings {
             clusters: true,
             refine_threshold: None,
             refine_passes: Self::DEFAULT_REFINE_PASSES,
+            groups: Grouping::default(),
         }
     }
 }
@@ -764,5 +810,49 @@ impl Scene {
                 m.emission.as_dvec3() * std::f64::consts::PI * f64::from(p.area()) * sides
             })
             .sum()
+    }
+
+    /// The light group of `light` under the scene's [`Grouping`]: the one it names, else its
+    /// own name.
+    pub fn light_group<'a>(&self, light: &'a Light) -> &'a str {
+        light.group.as_deref().unwrap_or(&light.name)
+    }
+
+    /// The light group of material `id`'s emission: the one it names, else
+    /// [`EMISSIVE_GROUP`].
+    pub fn material_group(&self, id: MaterialId) -> &str {
+        self.material(id).group.as_deref().unwrap_or(EMISSIVE_GROUP)
+    }
+
+    /// The light groups the solution keeps as layers, in layer order: those of the lights in
+    /// scene order, then those of the emissive materials some polygon uses, in material order,
+    /// each name once. Empty under [`Grouping::All`] and when the emitters form fewer than two
+    /// groups (one layer would only repeat the whole).
+    pub fn group_names(&self) -> Vec<String> {
+        if self.solver.groups == Grouping::All {
+            return Vec::new();
+        }
+        let mut used = vec![false; self.materials.len()];
+        for p in self.polygons() {
+            if let Some(u) = used.get_mut(p.material.index()) {
+                *u = true;
+            }
+        }
+        let emissive = (0..self.materials.len()).filter(|&m| {
+            let material = &self.materials[m];
+            used[m] && material.emission.max_element() > 0.0
+        });
+        let mut names: Vec<String> = Vec::new();
+        let lights = self.lights.iter().map(|l| self.light_group(l));
+        let materials = emissive.map(|m| self.material_group(MaterialId(m as u32)));
+        for name in lights.chain(materials) {
+            if !names.iter().any(|n| n == name) {
+                names.push(name.to_owned());
+            }
+        }
+        if names.len() < 2 {
+            names.clear();
+        }
+        names
     }
 }

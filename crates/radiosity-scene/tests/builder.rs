@@ -251,6 +251,7 @@ fn validate_refuses_broken_scenes_instead_of_panicking_later() {
             direction: v(0., -2., 0.),
             irradiance: Vec3::ONE,
         },
+        group: None,
     });
     let e = s.validate().unwrap_err();
     assert!(e.to_string().contains("lights[0].direction"), "{e}");

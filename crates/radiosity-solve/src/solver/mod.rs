@@ -14,6 +14,7 @@ use crate::lights;
 
 mod burial;
 mod clusters;
+mod layers;
 mod near;
 mod options;
 pub mod refine;
@@ -21,6 +22,7 @@ mod report;
 mod shoot;
 mod shooting;
 
+use layers::Layers;
 use options::Tiers;
 pub use options::{SolverOptions, Stop};
 pub use report::{Energy, Shot, StepReport, StopReason};
@@ -62,6 +64,8 @@ pub struct Solver {
     /// the fraction the scene keeps, which sizes the ambient term.
     capture: Capture,
     refine_passes_done: u32,
+    /// Each light group's share of the solution, when the scene has two or more groups.
+    layers: Option<Layers>,
 }
 
 /// Power shot by surfaces (patches and clusters, positive shots only) and the part of it that
@@ -185,6 +189,7 @@ impl Solver {
             shot_totals,
             capture: Capture::default(),
             refine_passes_done: 0,
+            layers: None,
         })
     }
 
@@ -270,6 +275,47 @@ impl Solver {
     /// Power bookkeeping after the last step.
     pub fn energy(&self) -> Energy {
         self.energy
+    }
+
+    /// Names of the light groups kept as layers, in layer order ([`Scene::group_names`]);
+    /// empty when the scene's emitters form fewer than two groups.
+    pub fn group_names(&self) -> &[String] {
+        self.layers.as_ref().map_or(&[], |l| &l.names)
+    }
+
+    /// Radiosity B of each leaf for group `g` (in [`Solver::leaves`] order), W·m⁻²: the
+    /// groups' values sum to [`Solver::radiosity`]. Panics if `g` is not a group.
+    pub fn group_radiosity(&self, g: usize) -> Vec<DVec3> {
+        self.layers().radiosity_of(g)
+    }
+
+    /// Group `g`'s share of [`Solver::ambient`]: the groups' shares sum to it.
+    pub fn group_ambient(&self, g: usize) -> DVec3 {
+        self.layers().ambient_shares(self.ambient(), &self.solution)[g]
+    }
+
+    /// [`Solver::group_radiosity`] plus ρ times [`Solver::group_ambient`]: the groups' values
+    /// sum to [`Solver::radiosity_with_ambient`].
+    pub fn group_radiosity_with_ambient(&self, g: usize) -> Vec<DVec3> {
+        let ambient = self.group_ambient(g);
+        let mut values = self.group_radiosity(g);
+        for (b, r) in values.iter_mut().zip(&self.solution.reflectance) {
+            *b += r.as_dvec3() * ambient;
+        }
+        values
+    }
+
+    /// Group `g`'s power books: emitted = absorbed + escaped + unshot for each group, and the
+    /// groups' books sum to [`Solver::energy`].
+    pub fn group_energy(&self, g: usize) -> Energy {
+        self.layers().energy[g]
+    }
+
+    /// The layers; panics without any, as the group accessors document.
+    fn layers(&self) -> &Layers {
+        self.layers
+            .as_ref()
+            .expect("a group index, and the scene has no light groups")
     }
 
     /// Unshot power / emitted power, summed over channels, counting overshoot (negative
