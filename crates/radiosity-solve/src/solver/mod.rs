@@ -169,6 +169,11 @@ impl Solver {
         // directional light's power is counted when it reaches the scene).
         let unshot =
             solution.update_patch_power(&shooting, None) + lights::pending_power(&scene.lights);
+        let mut layers = Layers::new(scene, &mesh, &solution.leaf_ids);
+        if let Some(layers) = &mut layers {
+            layers.update_patch_power(&shooting, None, &scene.lights, 0);
+            layers.set_emitted();
+        }
         let energy = Energy {
             emitted: unshot,
             unshot,
@@ -189,7 +194,7 @@ impl Solver {
             shot_totals,
             capture: Capture::default(),
             refine_passes_done: 0,
-            layers: None,
+            layers,
         })
     }
 
@@ -291,7 +296,8 @@ impl Solver {
 
     /// Group `g`'s share of [`Solver::ambient`]: the groups' shares sum to it.
     pub fn group_ambient(&self, g: usize) -> DVec3 {
-        self.layers().ambient_shares(self.ambient(), &self.solution)[g]
+        self.layers()
+            .ambient_shares(self.ambient(), &self.solution, self.capture.kept())[g]
     }
 
     /// [`Solver::group_radiosity`] plus ρ times [`Solver::group_ambient`]: the groups' values
@@ -335,12 +341,15 @@ impl Solver {
             .filter_map(|l| lights::emitted_power(&l.kind))
             .map(|p| p.element_sum())
             .sum();
-        let magnitude: f64 = self
-            .solution
-            .patch_unshot_power
-            .iter()
-            .map(|p| p.abs().element_sum())
-            .sum();
+        let magnitude: f64 = match &self.layers {
+            None => self
+                .solution
+                .patch_unshot_power
+                .iter()
+                .map(|p| p.abs().element_sum())
+                .sum(),
+            Some(layers) => layers.unshot_magnitude(),
+        };
         (magnitude + pending) / emitted
     }
 
@@ -456,12 +465,21 @@ impl Solver {
     fn brightest_patch(&self) -> Option<usize> {
         let mut best: Option<(usize, f64)> = None;
         for (p, power) in self.solution.patch_unshot_power.iter().enumerate() {
-            let w = power.element_sum().abs();
+            let w = self.patch_weight(p, power);
             if w > 0.0 && best.is_none_or(|(_, b)| w > b) {
                 best = Some((p, w));
             }
         }
         best.map(|(p, _)| p)
+    }
+
+    /// How much patch `p` (of unshot power `power`) has to shoot: the magnitude of its
+    /// channel sum, or with light groups [`Layers::patch_strength`].
+    fn patch_weight(&self, p: usize, power: &DVec3) -> f64 {
+        match &self.layers {
+            None => power.element_sum().abs(),
+            Some(layers) => layers.patch_strength(p),
+        }
     }
 
     /// What shoots next: the patch or weak cluster with the most unshot power (as
@@ -488,14 +506,17 @@ impl Solver {
             {
                 continue;
             }
-            let w = power.element_sum().abs();
+            let w = self.patch_weight(p, power);
             if w > 0.0 && best.is_none_or(|(_, b)| w > b) {
                 best = Some((Unit::Patch(p), w));
             }
         }
         if of_patch.is_some() {
             for (c, power) in solution.cluster_unshot_power.iter().enumerate() {
-                let w = power.element_sum().abs();
+                let w = match &self.layers {
+                    None => power.element_sum().abs(),
+                    Some(layers) => layers.cluster_strength(c),
+                };
                 if w > 0.0 && is_weak(c) && best.is_none_or(|(_, b)| w > b) {
                     best = Some((Unit::Cluster(c), w));
                 }

@@ -64,6 +64,10 @@ pub(super) struct NearField {
     spread: Option<Spread>,
     /// The factor on the far receivers' values ([`NearField::settle`]).
     far_scale: DVec3,
+    /// With light groups (see [`super::layers`]): their number and, per receiver and group
+    /// (receiver-major), each group's share of `shot`, where `shot` is set.
+    groups: usize,
+    group_shot: Vec<DVec3>,
 }
 
 /// One open leaf of the shooter: its polygon and its shot radiosity.
@@ -74,6 +78,8 @@ struct Source {
     centre: Vec3,
     area: f64,
     shot: DVec3,
+    /// Where the groups' shots start in [`Spread::group_shots`].
+    first: usize,
 }
 
 impl NearField {
@@ -87,30 +93,42 @@ impl NearField {
             touched: Vec::new(),
             spread: None,
             far_scale: DVec3::ONE,
+            groups: 0,
+            group_shot: Vec::new(),
         }
     }
 
-    /// The radiosity receiver `k` (centre `c`, normal `n`) takes from the current shot
-    /// before the far receivers' scaling: `uniform` unless the shooter's leaves differ, else
-    /// its exact weighting near the shooter and the first-order one beyond.
-    fn unscaled(&self, k: usize, c: Vec3, n: Vec3, uniform: DVec3) -> DVec3 {
+    /// The radiosity a receiver (centre `c`, normal `n`, not one of the near receivers that
+    /// [`NearField::prepare`] weighed exactly) takes from the current shot before the far
+    /// receivers' scaling: `uniform` unless the shooter's leaves differ, else the first-order
+    /// weighting, or the exact one where that fails close by.
+    /// With light groups, `out` takes each group's share, the groups' shots of the uniform
+    /// case being `uniform_groups`; both are empty without groups.
+    fn unscaled(
+        &self,
+        c: Vec3,
+        n: Vec3,
+        uniform: DVec3,
+        uniform_groups: &[DVec3],
+        out: &mut [DVec3],
+    ) -> DVec3 {
         let Some(spread) = &self.spread else {
+            out.copy_from_slice(uniform_groups);
             return uniform;
         };
-        if self.set[k] {
-            return self.shot[k];
-        }
-        if let Some(v) = spread.first_order(c, n) {
+        if let Some(v) = spread.first_order(c, n, out) {
             return v;
         }
         // Where the expansion fails (the shooter's centre behind the receiver's plane, or a
         // steep kernel), weigh exactly if the shooter is close enough for it to matter.
         let far = UNTRUSTED_RADII * spread.radius;
-        if c.distance_squared(spread.centroid) < far * far {
-            spread.weighted(c, n).unwrap_or(uniform)
-        } else {
-            uniform
+        if c.distance_squared(spread.centroid) < far * far
+            && let Some(v) = spread.weighted(c, n, out)
+        {
+            return v;
         }
+        out.copy_from_slice(uniform_groups);
+        uniform
     }
 
     /// The radiosity receiver `k` takes from the current shot, once [`NearField::settle`]
@@ -123,34 +141,63 @@ impl NearField {
         }
     }
 
+    /// Group `g`'s share of [`NearField::shot_for`], `uniform` being the group's shot where
+    /// the shooter's leaves agree.
+    pub(super) fn group_shot_for(&self, k: usize, g: usize, uniform: DVec3) -> DVec3 {
+        let value = || self.group_shot[k * self.groups + g];
+        match (&self.spread, self.set[k]) {
+            (None, _) => uniform,
+            (Some(_), true) => value(),
+            (Some(_), false) => value() * self.far_scale,
+        }
+    }
+
     /// Fills in every receiving leaf's value (`factors` nonzero) and the factor on the far
     /// receivers' values that makes the shot deliver the power the uniform shot `uniform`
     /// would over the same form factors: the near field moves a patch's light between its
     /// receivers, it does not make or lose any (in a closed scene every leaf of a patch sends
     /// all its light somewhere, whatever its neighbours). Does nothing where the leaves agree.
-    pub(super) fn settle(&mut self, factors: &[f32], leaves: &LeafGeometry, uniform: DVec3) {
+    /// With light groups, each group's share of every receiving leaf's value is filled in too,
+    /// `uniform_groups` being the groups' uniform shots.
+    pub(super) fn settle(
+        &mut self,
+        factors: &[f32],
+        leaves: &LeafGeometry,
+        uniform: DVec3,
+        uniform_groups: &[DVec3],
+    ) {
         self.far_scale = DVec3::ONE;
         if self.spread.is_none() {
             return;
         }
         let mut values = std::mem::take(&mut self.shot);
         let this = &*self;
-        let (flat, near, far) = values
+        let groups = uniform_groups.len();
+        let parts: Vec<_> = values
             .par_chunks_mut(CHUNK)
             .zip(factors.par_chunks(CHUNK))
             .enumerate()
             .map(|(c, (values, chunk))| {
                 let (mut flat, mut near, mut far) = (0.0f64, DVec3::ZERO, DVec3::ZERO);
+                let mut shares = vec![DVec3::ZERO; values.len() * groups];
                 for (i, (value, &f)) in values.iter_mut().zip(chunk).enumerate() {
                     if f != 0.0 {
                         let k = c * CHUNK + i;
                         let fa = f64::from(f) * f64::from(leaves.areas[k]);
                         flat += fa;
                         let exact = this.set[k];
+                        let out = &mut shares[i * groups..(i + 1) * groups];
                         let v = if exact {
+                            out.copy_from_slice(&this.group_shot[k * groups..(k + 1) * groups]);
                             *value
                         } else {
-                            this.unscaled(k, leaves.centres[k], leaves.normals[k], uniform)
+                            this.unscaled(
+                                leaves.centres[k],
+                                leaves.normals[k],
+                                uniform,
+                                uniform_groups,
+                                out,
+                            )
                         };
                         *value = v;
                         if exact {
@@ -160,13 +207,18 @@ impl NearField {
                         }
                     }
                 }
-                (flat, near, far)
+                ((flat, near, far), shares)
             })
-            .collect::<Vec<_>>()
-            .into_iter()
-            .fold((0.0, DVec3::ZERO, DVec3::ZERO), |(a, b, c), (d, e, f)| {
-                (a + d, b + e, c + f)
-            });
+            .collect();
+        let mut sums = (0.0, DVec3::ZERO, DVec3::ZERO);
+        for (c, ((flat, near, far), shares)) in parts.into_iter().enumerate() {
+            sums = (sums.0 + flat, sums.1 + near, sums.2 + far);
+            if groups > 0 {
+                let start = c * CHUNK * groups;
+                self.group_shot[start..start + shares.len()].copy_from_slice(&shares);
+            }
+        }
+        let (flat, near, far) = sums;
         self.shot = values;
         let target = uniform * flat - near;
         for c in 0..3 {
@@ -191,16 +243,20 @@ impl NearField {
     pub(super) fn prepare(
         &mut self,
         mesh: &Mesh,
-        leaf_ids: &[ElementId],
         geometry: &Geometry,
         p: usize,
         shot_of: impl Fn(usize) -> DVec3,
+        groups: Option<(&[DVec3], &[DVec3])>,
         factors: &[f32],
     ) {
         self.clear();
-        let Some(spread) = Spread::of(mesh, leaf_ids, geometry, p, shot_of) else {
+        let leaf_ids = mesh.leaves();
+        let Some(spread) = Spread::of(mesh, leaf_ids, geometry, p, shot_of, groups) else {
             return;
         };
+        self.groups = spread.groups;
+        self.group_shot
+            .resize(self.shot.len() * self.groups, DVec3::ZERO);
         let centroid = mesh.patch_centres()[p];
         let reach = NEAR_FIELD_RADII * self.radii[p];
         for q in 0..mesh.n_patches() {
@@ -216,16 +272,23 @@ impl NearField {
             }
         }
         let leaves = &geometry.leaves;
-        let values: Vec<Option<DVec3>> = self
+        let n = self.groups;
+        let values: Vec<(Option<DVec3>, Vec<DVec3>)> = self
             .touched
             .par_iter()
             .with_min_len(64)
-            .map(|&k| spread.weighted(leaves.centres[k as usize], leaves.normals[k as usize]))
+            .map(|&k| {
+                let mut shares = vec![DVec3::ZERO; n];
+                let (c, normal) = (leaves.centres[k as usize], leaves.normals[k as usize]);
+                (spread.weighted(c, normal, &mut shares), shares)
+            })
             .collect();
-        for (&k, v) in self.touched.iter().zip(values) {
+        for (&k, (v, shares)) in self.touched.iter().zip(values) {
             if let Some(v) = v {
-                self.shot[k as usize] = v;
-                self.set[k as usize] = true;
+                let k = k as usize;
+                self.shot[k] = v;
+                self.set[k] = true;
+                self.group_shot[k * n..(k + 1) * n].copy_from_slice(&shares);
             }
         }
         self.spread = Some(spread);
@@ -246,6 +309,12 @@ struct Spread {
     dipole: [Vec3; 3],
     lo: DVec3,
     hi: DVec3,
+    /// With light groups: their number, and per source and group (source-major) the group's
+    /// share of the source's shot, per group its mean and dipole.
+    groups: usize,
+    group_shots: Vec<DVec3>,
+    group_mean: Vec<DVec3>,
+    group_dipole: Vec<[Vec3; 3]>,
 }
 
 impl Spread {
@@ -256,6 +325,7 @@ impl Spread {
         geometry: &Geometry,
         p: usize,
         shot_of: impl Fn(usize) -> DVec3,
+        groups: Option<(&[DVec3], &[DVec3])>,
     ) -> Option<Self> {
         let sources = sources(mesh, leaf_ids, geometry, p, shot_of);
         let area: f64 = sources.iter().map(|s| s.area).sum();
@@ -283,6 +353,42 @@ impl Spread {
         if scale == 0.0 || (hi - lo).max_element() <= UNIFORM * scale {
             return None;
         }
+        let (n, group_shots, group_mean, group_dipole) = match groups {
+            None => (0, Vec::new(), Vec::new(), Vec::new()),
+            Some((unshot, overshoot)) => {
+                let n = overshoot.len();
+                let rows = geometry.rows.of(p).iter();
+                let open = rows.filter(|&&k| !geometry.burial.buried[k as usize]);
+                let shots: Vec<DVec3> = open
+                    .flat_map(|&k| (0..n).map(move |g| unshot[k as usize * n + g] + overshoot[g]))
+                    .collect();
+                let mut means = vec![DVec3::ZERO; n];
+                for (s, source) in sources.iter().enumerate() {
+                    for g in 0..n {
+                        means[g] += shots[s * n + g] * source.area;
+                    }
+                }
+                let means: Vec<DVec3> = means.into_iter().map(|m| m / area).collect();
+                let mut dipoles = vec![[glam::DVec3::ZERO; 3]; n];
+                for (s, source) in sources.iter().enumerate() {
+                    let offset = (source.centre - centroid).as_dvec3() * source.area / area;
+                    for g in 0..n {
+                        for (c, d) in dipoles[g].iter_mut().enumerate() {
+                            *d += offset * (shots[s * n + g][c] - means[g][c]);
+                        }
+                    }
+                }
+                let dipoles = dipoles
+                    .into_iter()
+                    .map(|d| d.map(|d| d.as_vec3()))
+                    .collect();
+                (n, shots, means, dipoles)
+            }
+        };
+        let mut sources = sources;
+        for (s, source) in sources.iter_mut().enumerate() {
+            source.first = s * n;
+        }
         Some(Self {
             sources,
             normal: mesh.patch_normals()[p],
@@ -292,13 +398,19 @@ impl Spread {
             dipole: dipole.map(|d| d.as_vec3()),
             lo,
             hi,
+            groups: n,
+            group_shots,
+            group_mean,
+            group_dipole,
         })
     }
 
     /// The receiver's weighted mean to first order in the shooter's size: the mean plus the
     /// dipole along the gradient of the log of the point-to-point kernel over the shooter;
     /// `None` where that term is too large to trust.
-    fn first_order(&self, c: Vec3, n: Vec3) -> Option<DVec3> {
+    /// With light groups, `out` takes each group's mean plus its own first-order term, scaled
+    /// per channel as the clamp scaled the total's.
+    fn first_order(&self, c: Vec3, n: Vec3, out: &mut [DVec3]) -> Option<DVec3> {
         let r = self.centroid - c;
         let facing = n.dot(r);
         if facing <= 0.0 {
@@ -306,22 +418,39 @@ impl Spread {
         }
         let g = n / facing - 4.0 * r / r.length_squared();
         let g = g - self.normal * self.normal.dot(g);
-        let correction = DVec3::new(
-            f64::from(self.dipole[0].dot(g)),
-            f64::from(self.dipole[1].dot(g)),
-            f64::from(self.dipole[2].dot(g)),
-        );
+        let along = |dipole: &[Vec3; 3]| {
+            DVec3::new(
+                f64::from(dipole[0].dot(g)),
+                f64::from(dipole[1].dot(g)),
+                f64::from(dipole[2].dot(g)),
+            )
+        };
+        let correction = along(&self.dipole);
         let scale = self.mean.abs().max_element();
         if correction.abs().max_element() > TRUST * scale {
             return None;
         }
-        Some((self.mean + correction).clamp(self.lo, self.hi))
+        let value = (self.mean + correction).clamp(self.lo, self.hi);
+        if !out.is_empty() {
+            let kept = DVec3::select(
+                correction.cmpeq(DVec3::ZERO),
+                DVec3::ZERO,
+                (value - self.mean) / correction,
+            );
+            for ((o, mean), dipole) in out.iter_mut().zip(&self.group_mean).zip(&self.group_dipole)
+            {
+                *o = *mean + along(dipole) * kept;
+            }
+        }
+        Some(value)
     }
 
     /// The sources' radiosity weighted by the exact unoccluded form factor from a receiver at
     /// `c` with normal `n` to each; `None` if it sees none of them.
-    fn weighted(&self, c: Vec3, n: Vec3) -> Option<DVec3> {
+    /// With light groups, `out` takes each group's share weighted alike.
+    fn weighted(&self, c: Vec3, n: Vec3, out: &mut [DVec3]) -> Option<DVec3> {
         let (mut sum, mut total) = (DVec3::ZERO, 0.0f64);
+        out.fill(DVec3::ZERO);
         for s in &self.sources {
             let to = s.centre - c;
             let d2 = to.length_squared();
@@ -335,6 +464,15 @@ impl Spread {
             };
             sum += s.shot * f;
             total += f;
+            let shares = &self.group_shots[s.first..s.first + self.groups];
+            for (o, &share) in out.iter_mut().zip(shares) {
+                *o += share * f;
+            }
+        }
+        if total > 0.0 {
+            for o in out.iter_mut() {
+                *o /= total;
+            }
         }
         (total > 0.0).then(|| sum / total)
     }
@@ -375,6 +513,7 @@ fn sources(
                 centre: geometry.leaves.centres[k as usize],
                 area: f64::from(geometry.leaves.areas[k as usize]),
                 shot: shot_of(k as usize),
+                first: 0,
             }
         })
         .collect()

@@ -14,6 +14,7 @@ use radiosity_formfactor::{FormFactors, Method, MethodKind, Receivers, Shooter};
 use radiosity_geom::luminance;
 use radiosity_mesh::{ElementId, PatchId};
 
+use super::layers;
 use super::shooting::ShootingState;
 use super::{Shot, Solver};
 use crate::error::Result;
@@ -176,6 +177,7 @@ impl Solver {
             u_of[e.index()] = solution.unshot[k];
             r_of[e.index()] = solution.received[k];
         }
+        let old_leaves = solution.leaf_ids.clone();
         let refinement = self.mesh.refine(elements)?;
         let mut report = RefineReport {
             split: refinement.split.len(),
@@ -206,8 +208,10 @@ impl Solver {
             .map(|e| mesh.element_areas()[e.index()])
             .collect();
         let mut received = vec![DVec3::ZERO; children.len()];
+        let n_groups = self.layers.as_ref().map_or(0, |l| l.n());
+        let mut group_received = vec![DVec3::ZERO; children.len() * n_groups];
         let (vis, ray_length) = (&geometry.visibility, geometry.ray_length);
-        for light in &self.lights[..self.next_light] {
+        for (i, light) in self.lights[..self.next_light].iter().enumerate() {
             let (e, rays) = light_on_elements(
                 &light.kind,
                 mesh,
@@ -216,6 +220,12 @@ impl Solver {
                 ray_length,
                 self.options.seed,
             );
+            if let Some(layers) = &self.layers {
+                let g = layers.light_group[i];
+                for (c, e) in e.iter().enumerate() {
+                    group_received[c * n_groups + g] += e.as_dvec3();
+                }
+            }
             for (r, e) in received.iter_mut().zip(e) {
                 *r += e.as_dvec3();
             }
@@ -237,6 +247,12 @@ impl Solver {
                 // A patch does not light its own elements.
                 if f != 0.0 && mesh.element_patch()[c.index()].0 != patch {
                     received[k] += shot * f64::from(f);
+                    if let Some(layers) = &self.layers {
+                        let shots = &layers.shot_totals[patch as usize * n_groups..];
+                        for g in 0..n_groups {
+                            group_received[k * n_groups + g] += shots[g] * f64::from(f);
+                        }
+                    }
                 }
             }
             report.gathered_from += 1;
@@ -284,6 +300,18 @@ impl Solver {
         self.energy.escaped -= delta_incident;
         self.energy.unshot = solution.update_patch_power(shooting, None)
             + lights::pending_power(&self.lights[self.next_light..]);
+        if let Some(layers) = &mut self.layers {
+            let areas = &geometry.leaves.areas;
+            let new = layers::Refined {
+                old_leaves: &old_leaves,
+                children,
+                received: &group_received,
+                reflectance: &solution.reflectance,
+                areas,
+            };
+            layers.refine(mesh, &solution.leaf_ids, &new);
+            layers.update_patch_power(shooting, None, &self.lights, self.next_light);
+        }
         Ok(report)
     }
 }

@@ -7,6 +7,7 @@ use radiosity_mesh::{Mesh, PatchId};
 use rayon::prelude::*;
 
 use super::burial::Burial;
+use super::layers::Layers;
 use super::options::Tier;
 use super::shooting::{Geometry, ShootingState};
 use super::{CHUNK, Shot, Solution, Solver};
@@ -61,28 +62,36 @@ impl Solver {
         // overshoot) and none can leave from it.
         let open = shooting.geometry.burial.open_area[p];
         let power = self.solution.patch_unshot_power[p] + overshoot * open;
+        // A partly buried patch's light leaves from its open part, with that part's
+        // radiosity: the hemicube shoots it over the polygon's exact form factors less the
+        // buried part's, the point methods over the sample points their rays find open.
+        let divisor = if shooting.geometry.burial.open_centroid[p].is_some() {
+            open
+        } else {
+            f64::from(self.mesh.patch_areas()[p])
+        };
+        let shot = power / divisor;
+        if let Some(layers) = &mut self.layers {
+            layers.begin_patch_shot(p, overshoot, open, divisor, &self.solution);
+        }
         let grouped = self.set_tier(power)?;
         let shooting = ShootingState::ensure(&mut self.shooting, &self.mesh, self.tiers.full)?;
         let geometry = &shooting.geometry;
         let hemicube = matches!(self.options.method, Method::Hemicube(_));
         let shooter = shooter(&self.mesh, &geometry.burial, p, hemicube)?;
-        // A partly buried patch's light leaves from its open part, with that part's
-        // radiosity: the hemicube shoots it over the polygon's exact form factors less the
-        // buried part's, the point methods over the sample points their rays find open.
-        let shot = if geometry.burial.open_centroid[p].is_some() {
-            power / open
-        } else {
-            power / f64::from(self.mesh.patch_areas()[p])
-        };
         let (form_factors, factors) = (&mut shooting.form_factors, &mut shooting.factors);
         let rays = form_factors_of(form_factors, geometry, &shooter, grouped, factors)?;
         let unshot = &self.solution.unshot;
+        let groups = self
+            .layers
+            .as_ref()
+            .map(|l| (&l.unshot[..], &l.overshoot[..]));
         shooting.near.prepare(
             &self.mesh,
-            &self.solution.leaf_ids,
             geometry,
             p,
             |k| unshot[k] + overshoot,
+            groups,
             &shooting.factors,
         );
         exclude_shooter(
@@ -91,9 +100,13 @@ impl Solver {
             overshoot,
             &mut shooting.factors,
             &mut self.solution.unshot,
+            self.layers.as_mut(),
         );
         self.book(power, shot, &[p as u32])?;
         self.shot_totals.add(p, shot);
+        if let Some(layers) = &mut self.layers {
+            layers.add_shot_totals(p, None);
+        }
         Ok((shot, rays))
     }
 
@@ -103,6 +116,13 @@ impl Solver {
         // No overshoot: a cluster shoots only positive power, so it never takes light back
         // from receivers its members lit on their own.
         let power = self.solution.cluster_unshot_power[c];
+        let shooting = ShootingState::ensure(&mut self.shooting, &self.mesh, self.tiers.full)?;
+        // Named after the patches, past the last: its own seeds.
+        let id = (self.mesh.n_patches() + c) as u32;
+        let area = Shooter::new(id, &shooting.geometry.clusters.proxies[c], false)?.area();
+        if let Some(layers) = &mut self.layers {
+            layers.begin_cluster_shot(c, f64::from(area));
+        }
         let grouped = self.set_tier(power)?;
         let shooting = ShootingState::ensure(&mut self.shooting, &self.mesh, self.tiers.full)?;
         let geometry = &shooting.geometry;
@@ -116,11 +136,15 @@ impl Solver {
                 self.solution.patch_unshot_power[p] / f64::from(self.mesh.patch_areas()[p])
             })
             .collect();
-        // Named after the patches, past the last: its own seeds.
-        let id = (self.mesh.n_patches() + c) as u32;
         let shooter = Shooter::new(id, &geometry.clusters.proxies[c], false)?;
         // The proxy's radiosity, over its own area, carries the members' power.
         let shot = power / f64::from(shooter.area());
+        if let Some(layers) = &mut self.layers {
+            for &p in &members {
+                let area = f64::from(self.mesh.patch_areas()[p as usize]);
+                layers.add_shot_totals(p as usize, Some(area));
+            }
+        }
         let (form_factors, factors) = (&mut shooting.form_factors, &mut shooting.factors);
         let rays = form_factors_of(form_factors, geometry, &shooter, grouped, factors)?;
         for &p in &members {
@@ -131,6 +155,7 @@ impl Solver {
                 DVec3::ZERO,
                 &mut shooting.factors,
                 unshot,
+                self.layers.as_mut(),
             );
         }
         self.book(power, shot, &members)?;
@@ -149,10 +174,16 @@ impl Solver {
 
     /// Sets the estimator to the tier a shot of `power` calls for, the strongest so far
     /// included; returns whether its receivers go in groups (the weakest hemicube shots).
+    /// With light groups the tier is the finest any group's part calls for against that
+    /// group's strongest shot ([`Layers::tier`]), the tier the group's light would take in a
+    /// solve of its own.
     fn set_tier(&mut self, power: DVec3) -> Result<bool> {
         let strength = power.element_sum().abs();
         self.max_shot_power = self.max_shot_power.max(strength);
-        let tier = Tier::of(strength, self.max_shot_power);
+        let tier = match &mut self.layers {
+            None => Tier::of(strength, self.max_shot_power),
+            Some(layers) => layers.tier(),
+        };
         let method = self.tiers.method(tier);
         let shooting = ShootingState::ensure(&mut self.shooting, &self.mesh, self.tiers.full)?;
         if *shooting.form_factors.method() != method {
@@ -167,19 +198,41 @@ impl Solver {
     fn book(&mut self, power: DVec3, shot: DVec3, shooters: &[u32]) -> Result<()> {
         let shooting = ShootingState::ensure(&mut self.shooting, &self.mesh, self.tiers.full)?;
         let leaves = &shooting.geometry.leaves;
-        shooting.near.settle(&shooting.factors, leaves, shot);
+        let groups = self.layers.as_ref().map_or(&[][..], |l| &l.shot[..]);
+        shooting
+            .near
+            .settle(&shooting.factors, leaves, shot, groups);
         let near = &shooting.near;
-        let incident = self.solution.receive(
-            &shooting.factors,
-            &leaves.areas,
-            &mut self.energy.absorbed,
-            |k, f| near.shot_for(k, shot) * f64::from(f),
-        );
+        let irradiance = |k, f| near.shot_for(k, shot) * f64::from(f);
+        let incident = match &mut self.layers {
+            None => self.solution.receive(
+                &shooting.factors,
+                &leaves.areas,
+                &mut self.energy.absorbed,
+                irradiance,
+            ),
+            Some(layers) => {
+                let shots = layers.shot.clone();
+                let (incident, groups) = self.solution.receive_layered(
+                    layers,
+                    &shooting.factors,
+                    &leaves.areas,
+                    &mut self.energy.absorbed,
+                    irradiance,
+                    |k, f, g| near.group_shot_for(k, g, shots[g]) * f64::from(f),
+                );
+                layers.book_shot(&groups);
+                incident
+            }
+        };
         shooting.near.clear();
         self.capture.add(power, incident);
         self.energy.escaped += power - incident;
         self.energy.unshot = self.solution.update_patch_power(shooting, Some(shooters))
             + lights::pending_power(&self.lights[self.next_light..]);
+        if let Some(layers) = &mut self.layers {
+            layers.update_patch_power(shooting, Some(shooters), &self.lights, self.next_light);
+        }
         Ok(())
     }
 
@@ -226,12 +279,34 @@ impl Solver {
         for (f, e) in shooting.factors.iter_mut().zip(&irradiance) {
             *f = if e.max_element() > 0.0 { 1.0 } else { 0.0 };
         }
-        let incident = self.solution.receive(
-            &shooting.factors,
-            &geometry.leaves.areas,
-            &mut self.energy.absorbed,
-            |k, _| irradiance[k].as_dvec3(),
-        );
+        let light_irradiance = |k: usize, _| irradiance[k].as_dvec3();
+        let incident = match &mut self.layers {
+            None => self.solution.receive(
+                &shooting.factors,
+                &geometry.leaves.areas,
+                &mut self.energy.absorbed,
+                light_irradiance,
+            ),
+            Some(layers) => {
+                let own = layers.light_group[index];
+                let (incident, groups) = self.solution.receive_layered(
+                    layers,
+                    &shooting.factors,
+                    &geometry.leaves.areas,
+                    &mut self.energy.absorbed,
+                    light_irradiance,
+                    |k, f, g| {
+                        if g == own {
+                            light_irradiance(k, f)
+                        } else {
+                            DVec3::ZERO
+                        }
+                    },
+                );
+                layers.book_light(index, &self.lights[index], &groups);
+                incident
+            }
+        };
         match lights::emitted_power(&kind) {
             Some(p) => self.energy.escaped += p - incident,
             // A directional light's or a sky's power is what reaches the scene.
@@ -239,6 +314,9 @@ impl Solver {
         }
         self.energy.unshot = self.solution.update_patch_power(shooting, None)
             + lights::pending_power(&self.lights[self.next_light..]);
+        if let Some(layers) = &mut self.layers {
+            layers.update_patch_power(shooting, None, &self.lights, self.next_light);
+        }
         Ok(rays)
     }
 }
@@ -321,15 +399,16 @@ fn exclude_shooter(
     overshoot: DVec3,
     factors: &mut [f32],
     unshot: &mut [DVec3],
+    mut layers: Option<&mut Layers>,
 ) {
     for &k in geometry.rows.of(p) {
         let k = k as usize;
         factors[k] = 0.0;
-        unshot[k] = if geometry.burial.buried[k] {
-            DVec3::ZERO
-        } else {
-            -overshoot
-        };
+        let buried = geometry.burial.buried[k];
+        unshot[k] = if buried { DVec3::ZERO } else { -overshoot };
+        if let Some(layers) = layers.as_deref_mut() {
+            layers.exclude(k, buried);
+        }
     }
 }
 
@@ -360,21 +439,8 @@ impl Solution {
                     if f == 0.0 {
                         continue;
                     }
-                    let mut e = irradiance(k, f);
                     let rho = reflectance[k].as_dvec3();
-                    let mut reflected = rho * e;
-                    // A negative shot returns overshoot, through form factors estimated
-                    // afresh, so it may take back a little more than the overshoot gave:
-                    // it never takes a receiver below zero, and what it did not take back
-                    // is booked as escaped, like every other form-factor error.
-                    if reflected.min_element() < 0.0 {
-                        for c in 0..3 {
-                            if rho[c] > 0.0 && b[i][c] + reflected[c] < 0.0 {
-                                reflected[c] = -b[i][c];
-                                e[c] = reflected[c] / rho[c];
-                            }
-                        }
-                    }
+                    let (e, reflected) = taken(irradiance(k, f), rho, b[i]);
                     b[i] += reflected;
                     u[i] += reflected;
                     r[i] += e;
@@ -392,4 +458,22 @@ impl Solution {
         }
         incident
     }
+}
+
+/// What a receiver of reflectance `rho` and radiosity `b` takes of irradiance `e`: the
+/// irradiance and the radiosity it reflects. A negative shot returns overshoot, through form
+/// factors estimated afresh, so it may take back a little more than the overshoot gave: it
+/// never takes a receiver below zero, and what it did not take back is booked as escaped, like
+/// every other form-factor error.
+pub(super) fn taken(mut e: DVec3, rho: DVec3, b: DVec3) -> (DVec3, DVec3) {
+    let mut reflected = rho * e;
+    if reflected.min_element() < 0.0 {
+        for c in 0..3 {
+            if rho[c] > 0.0 && b[c] + reflected[c] < 0.0 {
+                reflected[c] = -b[c];
+                e[c] = reflected[c] / rho[c];
+            }
+        }
+    }
+    (e, reflected)
 }

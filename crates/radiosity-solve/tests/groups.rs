@@ -1,0 +1,186 @@
+//! Light groups as layers: radiosity is linear in the emitters, so each group's layer is the
+//! solution for that group's emitters alone. Checked against the total (the layers sum to it
+//! and each balances its own books) and against fresh solves of the relit scene (a layer
+//! scaled by k is the solve with that group's emitters scaled by k; a layer left out is the
+//! solve without them).
+
+use std::ops::ControlFlow;
+use std::path::Path;
+
+use glam::DVec3;
+use radiosity_scene::{Grouping, Scene};
+use radiosity_solve::{Solver, StopReason};
+
+fn repo(path: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(path)
+}
+
+fn solve(scene: &Scene) -> Solver {
+    let mut solver = Solver::from_scene(scene).unwrap();
+    let reason = solver.run(|_| ControlFlow::Continue(())).unwrap();
+    assert_eq!(reason, StopReason::Converged);
+    solver
+}
+
+/// Every group's layer summed, per leaf, with its share of the ambient term if `ambient`.
+fn layer_sum(solver: &Solver, scales: &[f64], ambient: bool) -> Vec<DVec3> {
+    let mut sum = vec![DVec3::ZERO; solver.leaves().len()];
+    for (g, &s) in scales.iter().enumerate() {
+        let layer = if ambient {
+            solver.group_radiosity_with_ambient(g)
+        } else {
+            solver.group_radiosity(g)
+        };
+        for (t, b) in sum.iter_mut().zip(layer) {
+            *t += b * s;
+        }
+    }
+    sum
+}
+
+/// The layers sum to the total within rounding, leaf by leaf, and every group's books
+/// balance and sum to the total's.
+fn check_layers(solver: &Solver) {
+    let n = solver.group_names().len();
+    assert!(n >= 2, "groups {:?}", solver.group_names());
+    let sum = layer_sum(solver, &vec![1.0; n], false);
+    let scale = solver
+        .radiosity()
+        .iter()
+        .map(|b| b.max_element())
+        .fold(0.0, f64::max);
+    for (k, (s, b)) in sum.iter().zip(solver.radiosity()).enumerate() {
+        let d = (*s - *b).abs().max_element();
+        assert!(
+            d <= 1e-9 * scale,
+            "leaf {k}: layers {s} against the total {b}"
+        );
+    }
+    let total = solver.energy();
+    let mut books = [DVec3::ZERO; 4];
+    for g in 0..n {
+        let e = solver.group_energy(g);
+        assert!(
+            e.imbalance() <= 1e-6,
+            "group {} books off by {}",
+            solver.group_names()[g],
+            e.imbalance()
+        );
+        for (b, v) in books
+            .iter_mut()
+            .zip([e.emitted, e.absorbed, e.escaped, e.unshot])
+        {
+            *b += v;
+        }
+    }
+    for (b, v) in books
+        .iter()
+        .zip([total.emitted, total.absorbed, total.escaped, total.unshot])
+    {
+        assert!((*b - v).abs().max_element() <= 1e-9 * total.emitted.max_element());
+    }
+    let ambient: DVec3 = (0..n).map(|g| solver.group_ambient(g)).sum();
+    assert!(
+        (ambient - solver.ambient()).abs().max_element()
+            <= 1e-12 + 1e-9 * solver.ambient().max_element()
+    );
+}
+
+#[test]
+fn each_light_of_the_lamp_room_is_a_layer_and_the_layers_sum_to_the_total() {
+    let scene = Scene::load(repo("scenes/lamp_room.json")).unwrap();
+    assert_eq!(scene.group_names(), ["lamp", "reading_spot"]);
+    let solver = solve(&scene);
+    check_layers(&solver);
+    // Grouping "all" carries no layers.
+    let mut all = scene.clone();
+    all.solver.groups = Grouping::All;
+    assert!(all.group_names().is_empty());
+    assert!(solve(&all).group_names().is_empty());
+}
+
+#[test]
+fn layers_follow_refinement() {
+    // Two lights, adaptive refinement on: children gather each group's light on their own.
+    let scene = Scene::load(repo("scenes/spot_gallery.json")).unwrap();
+    let solver = solve(&scene);
+    assert!(solver.mesh().n_leaves() > solver.mesh().n_patches());
+    check_layers(&solver);
+}
+
+/// Area-weighted mean radiosity per object.
+fn object_means(solver: &Solver, values: &[DVec3], n_objects: usize) -> Vec<DVec3> {
+    let mesh = solver.mesh();
+    let mut sums = vec![(0.0, DVec3::ZERO); n_objects];
+    for (e, b) in solver.leaves().iter().zip(values) {
+        let a = f64::from(mesh.element_areas()[e.index()]);
+        let s = &mut sums[mesh.element_object()[e.index()] as usize];
+        s.0 += a;
+        s.1 += *b * a;
+    }
+    sums.into_iter().map(|(a, b)| b / a).collect()
+}
+
+/// Relit against fresh: every object's mean within 0.2% per channel.
+fn compare(relit: &[DVec3], fresh: &Solver, n_objects: usize, what: &str) {
+    let fresh_values = &fresh.radiosity_with_ambient();
+    assert_eq!(relit.len(), fresh_values.len(), "{what}: same mesh");
+    let ours = object_means(fresh, relit, n_objects);
+    let theirs = object_means(fresh, fresh_values, n_objects);
+    for (o, (a, b)) in ours.iter().zip(&theirs).enumerate() {
+        for c in 0..3 {
+            if b[c] > 1e-9 {
+                let e = (a[c] - b[c]).abs() / b[c];
+                assert!(
+                    e <= 2e-3,
+                    "{what}: object {o} channel {c}: {a} against {b} ({e:.2e})"
+                );
+            }
+        }
+    }
+}
+
+/// The Cornell box with a point light beside its ceiling lamp: two groups.
+fn cornell_with_a_point_light(intensity: f32, lamp: bool) -> Scene {
+    let mut scene = Scene::load(repo("scenes/cornell_box.json")).unwrap();
+    scene.lights.push(radiosity_scene::Light::point(
+        "bulb",
+        glam::Vec3::new(150.0, 400.0, 200.0),
+        glam::Vec3::new(5e4, 4e4, 3e4) * intensity,
+    ));
+    if !lamp {
+        for m in &mut scene.materials {
+            m.emission *= 1e-12;
+        }
+    }
+    scene
+}
+
+#[test]
+fn a_layer_scaled_is_the_solve_of_its_emitters_scaled() {
+    let scene = cornell_with_a_point_light(1.0, true);
+    assert_eq!(scene.group_names(), ["bulb", "emissive"]);
+    let n_objects = scene.objects.len();
+    let solver = solve(&scene);
+    check_layers(&solver);
+
+    let k = 3.0;
+    let fresh = solve(&cornell_with_a_point_light(k as f32, true));
+    compare(
+        &layer_sum(&solver, &[k, 1.0], true),
+        &fresh,
+        n_objects,
+        "bulb × 3",
+    );
+
+    // The lamp switched off: its emission scaled to nearly nothing keeps the mesh the same.
+    let fresh = solve(&cornell_with_a_point_light(1.0, false));
+    compare(
+        &layer_sum(&solver, &[1.0, 1e-12], true),
+        &fresh,
+        n_objects,
+        "lamp off",
+    );
+}
