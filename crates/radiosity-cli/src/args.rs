@@ -13,8 +13,8 @@ use radiosity::display::{
     BakeOptions, Colours, Exposure, ImageOptions, LightmapMaterials, LightmapOptions, OntoOptions,
     Shading, Tonemap,
 };
-use radiosity::scene::Orientation;
 use radiosity::scene::{Camera, FormFactorMethod, Quality};
+use radiosity::scene::{Grouping, Orientation};
 
 #[derive(Debug, Args)]
 pub struct BakeArgs {
@@ -178,6 +178,15 @@ pub struct SolveArgs {
     /// Which side of each surface is its front (default: the scene's, else auto).
     #[arg(long, value_parser = orientation_names())]
     pub orientation: Option<Orientation>,
+    /// Light groups kept as layers: one per light and one for the emissive surfaces, or as
+    /// the scene names them (`lights`); or none (`all`). Default: the scene's, else lights.
+    #[arg(long, value_parser = grouping_names())]
+    pub groups: Option<Grouping>,
+}
+
+/// The parser of `--groups`: lights or all.
+pub fn grouping_names() -> impl TypedValueParser<Value = Grouping> {
+    names::<Grouping>(Grouping::ALL.map(Grouping::name))
 }
 
 /// The parser of `--orientation` (`bake`, `render` and `info`): auto, as-given or two-sided.
@@ -260,6 +269,7 @@ impl SolveArgs {
         let session = given(session, self.quality, SessionBuilder::quality);
         let session = given(session, self.seed, SessionBuilder::seed);
         let session = given(session, self.orientation, SessionBuilder::orientation);
+        let session = given(session, self.groups, SessionBuilder::groups);
         session.amend_stop(
             self.stop,
             self.max_shots,

@@ -168,6 +168,17 @@ fn lights(s: &mut String, scene: &Scene) {
         "  emissive surfaces emit ({:.6e}, {:.6e}, {:.6e}) W (with the scene in metres)",
         emitted.x, emitted.y, emitted.z
     );
+    let groups = scene.group_names();
+    if groups.is_empty() {
+        let _ = writeln!(s, "  light groups: one (no layers)");
+    } else {
+        let _ = writeln!(
+            s,
+            "  light groups: {} kept as layers ({})",
+            groups.len(),
+            groups.join(", ")
+        );
+    }
 }
 
 /// A light's line: where it is, which way it shines and how strongly.

@@ -57,7 +57,7 @@ pub use radiosity_solve as solve;
 pub use display::Solution;
 use display::{Bake, BakeFormat, BakeOptions, DisplayOptions, Image, RenderOptions, Report};
 use formfactor::Method;
-use scene::{FormFactorMethod, Orientation, Quality};
+use scene::{FormFactorMethod, Grouping, Orientation, Quality};
 use solve::{OrientationReport, Solver, SolverOptions, StepReport, Stop, StopReason};
 
 /// Why a session step failed: the stage's own error, with its context.
@@ -149,6 +149,10 @@ impl SessionBuilder {
         /// faces wound against their neighbours and pieces wound inside out
         /// ([`solve::orient`]).
         orientation(mode: Orientation) |b| b.scene.mesh.orientation = mode;
+
+        /// How emitters form light groups, each kept as a layer of the solution (instead of
+        /// the scene's): [`Grouping::All`] for one, with no layers.
+        groups(grouping: Grouping) |b| b.scene.solver.groups = grouping;
     }
 
     /// The stop the session will use with each criterion given replacing that one alone

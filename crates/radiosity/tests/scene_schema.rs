@@ -175,7 +175,7 @@ const EVERY_KEY: &str = r#"{
     "$schema": "scene.schema.json",
     "materials": {"m": {"reflectance": [0.5, 0.5, 0.5], "emission": [1, 1, 1], "two_sided": true,
                         "specular": [0.2, 0.2, 0.2], "shininess": 10, "texture": "wood.png",
-                        "emission_texture": "glow.png"}},
+                        "emission_texture": "glow.png", "group": "panels"}},
     "objects": [
         {"obj": "lit.obj", "transform": {"translate": [1, 0, 0], "rotate_deg": [0, 10, 0], "scale": [1, 2, 1]},
          "materials": {"lamp": {"emission": [2, 2, 2]}}},
@@ -183,15 +183,15 @@ const EVERY_KEY: &str = r#"{
         {"gltf": "lit.gltf", "transform": {"translate": [0, 0, 1]}, "materials": {"lamp": {"emission": [2, 2, 2]}}}
     ],
     "lights": [
-        {"type": "point", "name": "p", "position": [0, 0, 1], "intensity": [1, 1, 1]},
-        {"type": "spot", "name": "s", "position": [0, 0, 1], "direction": [0, 0, -1], "inner_angle_deg": 10, "outer_angle_deg": 20, "intensity": [1, 1, 1]},
-        {"type": "directional", "name": "d", "direction": [0, -1, 0], "irradiance": [1, 1, 1]},
-        {"type": "sky", "name": "k", "radiance": [1, 1, 1], "distribution": "cie-overcast"}
+        {"type": "point", "name": "p", "group": "panels", "position": [0, 0, 1], "intensity": [1, 1, 1]},
+        {"type": "spot", "name": "s", "group": "spots", "position": [0, 0, 1], "direction": [0, 0, -1], "inner_angle_deg": 10, "outer_angle_deg": 20, "intensity": [1, 1, 1]},
+        {"type": "directional", "name": "d", "group": "day", "direction": [0, -1, 0], "irradiance": [1, 1, 1]},
+        {"type": "sky", "name": "k", "group": "day", "radiance": [1, 1, 1], "distribution": "cie-overcast"}
     ],
     "camera": {"position": [0, 0, 5], "target": [0, 0, 0], "up": [0, 1, 0], "fov_y_deg": 40, "width": 64, "height": 48},
     "mesh": {"patch_size": 0.5, "element_size": 0.1, "elements": 1000, "smooth_angle_deg": 30,
              "orientation": "auto"},
-    "solver": {"form_factors": "raycast", "quality": "draft", "stop": 0.01, "max_shots": 10, "time_limit_s": 5, "seed": 1, "overshoot": false, "refine_threshold": 0.5, "refine_passes": 3}
+    "solver": {"form_factors": "raycast", "quality": "draft", "stop": 0.01, "max_shots": 10, "time_limit_s": 5, "seed": 1, "overshoot": false, "refine_threshold": 0.5, "refine_passes": 3, "groups": "lights"}
 }"#;
 
 #[test]
