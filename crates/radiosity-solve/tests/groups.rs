@@ -1,8 +1,7 @@
 //! Light groups as layers: radiosity is linear in the emitters, so each group's layer is the
-//! solution for that group's emitters alone. Checked against the total (the layers sum to it
-//! and each balances its own books) and against fresh solves of the relit scene (a layer
-//! scaled by k is the solve with that group's emitters scaled by k; a layer left out is the
-//! solve without them).
+//! solution for that group's emitters alone. Checked against the total: the layers sum to it
+//! and each balances its own books, with and without refinement. (Against fresh solves of the
+//! relit scene: `crates/radiosity/tests/groups.rs`.)
 
 use std::ops::ControlFlow;
 use std::path::Path;
@@ -108,79 +107,4 @@ fn layers_follow_refinement() {
     let solver = solve(&scene);
     assert!(solver.mesh().n_leaves() > solver.mesh().n_patches());
     check_layers(&solver);
-}
-
-/// Area-weighted mean radiosity per object.
-fn object_means(solver: &Solver, values: &[DVec3], n_objects: usize) -> Vec<DVec3> {
-    let mesh = solver.mesh();
-    let mut sums = vec![(0.0, DVec3::ZERO); n_objects];
-    for (e, b) in solver.leaves().iter().zip(values) {
-        let a = f64::from(mesh.element_areas()[e.index()]);
-        let s = &mut sums[mesh.element_object()[e.index()] as usize];
-        s.0 += a;
-        s.1 += *b * a;
-    }
-    sums.into_iter().map(|(a, b)| b / a).collect()
-}
-
-/// Relit against fresh: every object's mean within 0.2% per channel.
-fn compare(relit: &[DVec3], fresh: &Solver, n_objects: usize, what: &str) {
-    let fresh_values = &fresh.radiosity_with_ambient();
-    assert_eq!(relit.len(), fresh_values.len(), "{what}: same mesh");
-    let ours = object_means(fresh, relit, n_objects);
-    let theirs = object_means(fresh, fresh_values, n_objects);
-    for (o, (a, b)) in ours.iter().zip(&theirs).enumerate() {
-        for c in 0..3 {
-            if b[c] > 1e-9 {
-                let e = (a[c] - b[c]).abs() / b[c];
-                assert!(
-                    e <= 2e-3,
-                    "{what}: object {o} channel {c}: {a} against {b} ({e:.2e})"
-                );
-            }
-        }
-    }
-}
-
-/// The Cornell box with a point light beside its ceiling lamp: two groups.
-fn cornell_with_a_point_light(intensity: f32, lamp: bool) -> Scene {
-    let mut scene = Scene::load(repo("scenes/cornell_box.json")).unwrap();
-    scene.lights.push(radiosity_scene::Light::point(
-        "bulb",
-        glam::Vec3::new(150.0, 400.0, 200.0),
-        glam::Vec3::new(5e4, 4e4, 3e4) * intensity,
-    ));
-    if !lamp {
-        for m in &mut scene.materials {
-            m.emission *= 1e-12;
-        }
-    }
-    scene
-}
-
-#[test]
-fn a_layer_scaled_is_the_solve_of_its_emitters_scaled() {
-    let scene = cornell_with_a_point_light(1.0, true);
-    assert_eq!(scene.group_names(), ["bulb", "emissive"]);
-    let n_objects = scene.objects.len();
-    let solver = solve(&scene);
-    check_layers(&solver);
-
-    let k = 3.0;
-    let fresh = solve(&cornell_with_a_point_light(k as f32, true));
-    compare(
-        &layer_sum(&solver, &[k, 1.0], true),
-        &fresh,
-        n_objects,
-        "bulb × 3",
-    );
-
-    // The lamp switched off: its emission scaled to nearly nothing keeps the mesh the same.
-    let fresh = solve(&cornell_with_a_point_light(1.0, false));
-    compare(
-        &layer_sum(&solver, &[1.0, 1e-12], true),
-        &fresh,
-        n_objects,
-        "lamp off",
-    );
 }

@@ -20,6 +20,7 @@ use rayon::prelude::*;
 
 use super::options::Tier;
 use super::report::Energy;
+use super::shoot::Pass;
 use super::shooting::ShootingState;
 use super::{CHUNK, Solution};
 use crate::lights;
@@ -118,18 +119,37 @@ impl Layers {
         powers.iter().map(|p| p.element_sum().abs()).sum()
     }
 
-    /// The estimator tier of the current shot: the finest that any group's part calls for
-    /// against the strongest shot of that group so far (this one included).
-    pub(super) fn tier(&mut self) -> Tier {
-        let mut tier = Tier::Quarter;
-        for (power, strongest) in self.power.iter().zip(&mut self.strongest) {
-            let strength = power.element_sum().abs();
-            *strongest = strongest.max(strength);
-            if strength > 0.0 {
-                tier = tier.finer(Tier::of(strength, *strongest));
-            }
+    /// The form-factor passes of the current shot: per tier, the groups whose part calls for
+    /// it against the strongest part of that group so far (this one included), finest first.
+    pub(super) fn passes(&mut self) -> Vec<Pass> {
+        let tiers: Vec<Option<Tier>> = self
+            .power
+            .iter()
+            .zip(&mut self.strongest)
+            .map(|(power, strongest)| {
+                let strength = power.element_sum().abs();
+                *strongest = strongest.max(strength);
+                (*power != DVec3::ZERO).then(|| Tier::of(strength, *strongest))
+            })
+            .collect();
+        let passes: Vec<Pass> = [Tier::Full, Tier::Half, Tier::Quarter]
+            .into_iter()
+            .filter_map(|tier| {
+                let groups: Vec<bool> = tiers.iter().map(|t| *t == Some(tier)).collect();
+                groups.contains(&true).then_some(Pass {
+                    tier,
+                    groups: Some(groups),
+                })
+            })
+            .collect();
+        if passes.is_empty() {
+            // Nothing in any group: one pass that delivers nothing.
+            return vec![Pass {
+                tier: Tier::Quarter,
+                groups: Some(vec![false; self.n()]),
+            }];
         }
-        tier
+        passes
     }
 
     /// [`Layers::strength`] of patch `p`'s unshot power.
@@ -407,6 +427,9 @@ impl Layers {
     }
 }
 
+/// Groups up to this many keep a receiver's parts on the stack.
+const MAX_INLINE: usize = 16;
+
 /// Scales `parts` per channel so that they sum to `total`; where they sum to zero, `total` is
 /// shared equally.
 fn split(total: DVec3, parts: &mut [DVec3]) {
@@ -424,16 +447,17 @@ fn split(total: DVec3, parts: &mut [DVec3]) {
 }
 
 impl Solution {
-    /// [`Solution::receive`] for the total and every group of `layers`: group g takes
-    /// `group_irradiance(k, f, g)` at receiver k, scaled per channel as the total's clamp
-    /// scaled the total's. Returns the total's and each group's incident power.
+    /// [`Solution::receive`] for the groups `mask` of `layers`: group g takes
+    /// `group_irradiance(k, f, g)` at receiver k, the total their sum, and each group is
+    /// scaled per channel as the total's clamp scaled the total. Returns the total's and each
+    /// group's incident power.
     pub(super) fn receive_layered(
         &mut self,
         layers: &mut Layers,
         factors: &[f32],
         areas: &[f32],
         absorbed: &mut DVec3,
-        irradiance: impl Fn(usize, f32) -> DVec3 + Sync,
+        mask: &[bool],
         group_irradiance: impl Fn(usize, f32, usize) -> DVec3 + Sync,
     ) -> (DVec3, Vec<DVec3>) {
         let n = layers.n();
@@ -458,7 +482,21 @@ impl Solution {
                     if f == 0.0 {
                         continue;
                     }
-                    let asked = irradiance(k, f);
+                    let mut parts = [DVec3::ZERO; MAX_INLINE];
+                    let mut heap = Vec::new();
+                    let parts = if n <= MAX_INLINE {
+                        &mut parts[..n]
+                    } else {
+                        heap.resize(n, DVec3::ZERO);
+                        &mut heap[..]
+                    };
+                    let mut asked = DVec3::ZERO;
+                    for (g, part) in parts.iter_mut().enumerate() {
+                        if mask[g] {
+                            *part = group_irradiance(k, f, g);
+                            asked += *part;
+                        }
+                    }
                     let rho = reflectance[k].as_dvec3();
                     let (e, reflected) = super::shoot::taken(asked, rho, b[i]);
                     b[i] += reflected;
@@ -468,8 +506,11 @@ impl Solution {
                     incident += e * a;
                     absorbed += (e - reflected) * a;
                     let clamp = DVec3::select(asked.cmpeq(e), DVec3::ONE, e / asked);
-                    for g in 0..n {
-                        let e = group_irradiance(k, f, g) * clamp;
+                    for (g, &part) in parts.iter().enumerate() {
+                        if !mask[g] {
+                            continue;
+                        }
+                        let e = part * clamp;
                         let reflected = rho * e;
                         let j = i * n + g;
                         lb[j] += reflected;

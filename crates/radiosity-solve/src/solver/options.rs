@@ -146,20 +146,6 @@ impl Tier {
             Self::Quarter
         }
     }
-
-    /// The finer of two tiers.
-    pub(super) fn finer(self, other: Self) -> Self {
-        let rank = |t: Self| match t {
-            Self::Full => 0,
-            Self::Half => 1,
-            Self::Quarter => 2,
-        };
-        if rank(other) < rank(self) {
-            other
-        } else {
-            self
-        }
-    }
 }
 
 /// The method at each [`Tier`].

@@ -74,35 +74,43 @@ impl Solver {
         if let Some(layers) = &mut self.layers {
             layers.begin_patch_shot(p, overshoot, open, divisor, &self.solution);
         }
-        let grouped = self.set_tier(power)?;
-        let shooting = ShootingState::ensure(&mut self.shooting, &self.mesh, self.tiers.full)?;
-        let geometry = &shooting.geometry;
         let hemicube = matches!(self.options.method, Method::Hemicube(_));
-        let shooter = shooter(&self.mesh, &geometry.burial, p, hemicube)?;
-        let (form_factors, factors) = (&mut shooting.form_factors, &mut shooting.factors);
-        let rays = form_factors_of(form_factors, geometry, &shooter, grouped, factors)?;
-        let unshot = &self.solution.unshot;
-        let groups = self
-            .layers
-            .as_ref()
-            .map(|l| (&l.unshot[..], &l.overshoot[..]));
-        shooting.near.prepare(
-            &self.mesh,
-            geometry,
-            p,
-            |k| unshot[k] + overshoot,
-            groups,
-            &shooting.factors,
-        );
+        let mut rays = 0;
+        let mut incident = Incident::default();
+        let passes = self.passes(power);
+        incident.passes = passes.len();
+        for pass in passes {
+            let grouped = self.use_tier(pass.tier)?;
+            let shooting = ShootingState::ensure(&mut self.shooting, &self.mesh, self.tiers.full)?;
+            let geometry = &shooting.geometry;
+            let shooter = shooter(&self.mesh, &geometry.burial, p, hemicube)?;
+            let (form_factors, factors) = (&mut shooting.form_factors, &mut shooting.factors);
+            rays += form_factors_of(form_factors, geometry, &shooter, grouped, factors)?;
+            let unshot = &self.solution.unshot;
+            let groups = self
+                .layers
+                .as_ref()
+                .map(|l| (&l.unshot[..], &l.overshoot[..]));
+            shooting.near.prepare(
+                &self.mesh,
+                geometry,
+                p,
+                |k| unshot[k] + overshoot,
+                groups,
+                &shooting.factors,
+            );
+            exclude_from_factors(geometry, p, &mut shooting.factors);
+            self.deliver(shot, pass.groups.as_deref(), &mut incident)?;
+        }
+        let shooting = ShootingState::ensure(&mut self.shooting, &self.mesh, self.tiers.full)?;
         exclude_shooter(
-            geometry,
+            &shooting.geometry,
             p,
             overshoot,
-            &mut shooting.factors,
             &mut self.solution.unshot,
             self.layers.as_mut(),
         );
-        self.book(power, shot, &[p as u32])?;
+        self.finish(power, &incident, &[p as u32])?;
         self.shot_totals.add(p, shot);
         if let Some(layers) = &mut self.layers {
             layers.add_shot_totals(p, None);
@@ -123,8 +131,6 @@ impl Solver {
         if let Some(layers) = &mut self.layers {
             layers.begin_cluster_shot(c, f64::from(area));
         }
-        let grouped = self.set_tier(power)?;
-        let shooting = ShootingState::ensure(&mut self.shooting, &self.mesh, self.tiers.full)?;
         let geometry = &shooting.geometry;
         let members = geometry.clusters.members(c).to_vec();
         // What each member would have shot on its own, for refinement's gathers: its power
@@ -136,29 +142,41 @@ impl Solver {
                 self.solution.patch_unshot_power[p] / f64::from(self.mesh.patch_areas()[p])
             })
             .collect();
-        let shooter = Shooter::new(id, &geometry.clusters.proxies[c], false)?;
         // The proxy's radiosity, over its own area, carries the members' power.
-        let shot = power / f64::from(shooter.area());
+        let shot = power / f64::from(area);
         if let Some(layers) = &mut self.layers {
             for &p in &members {
                 let area = f64::from(self.mesh.patch_areas()[p as usize]);
                 layers.add_shot_totals(p as usize, Some(area));
             }
         }
-        let (form_factors, factors) = (&mut shooting.form_factors, &mut shooting.factors);
-        let rays = form_factors_of(form_factors, geometry, &shooter, grouped, factors)?;
+        let mut rays = 0;
+        let mut incident = Incident::default();
+        let passes = self.passes(power);
+        incident.passes = passes.len();
+        for pass in passes {
+            let grouped = self.use_tier(pass.tier)?;
+            let shooting = ShootingState::ensure(&mut self.shooting, &self.mesh, self.tiers.full)?;
+            let geometry = &shooting.geometry;
+            let shooter = Shooter::new(id, &geometry.clusters.proxies[c], false)?;
+            let (form_factors, factors) = (&mut shooting.form_factors, &mut shooting.factors);
+            rays += form_factors_of(form_factors, geometry, &shooter, grouped, factors)?;
+            for &p in &members {
+                exclude_from_factors(geometry, p as usize, &mut shooting.factors);
+            }
+            self.deliver(shot, pass.groups.as_deref(), &mut incident)?;
+        }
+        let shooting = ShootingState::ensure(&mut self.shooting, &self.mesh, self.tiers.full)?;
         for &p in &members {
-            let unshot = &mut self.solution.unshot;
             exclude_shooter(
-                geometry,
+                &shooting.geometry,
                 p as usize,
                 DVec3::ZERO,
-                &mut shooting.factors,
-                unshot,
+                &mut self.solution.unshot,
                 self.layers.as_mut(),
             );
         }
-        self.book(power, shot, &members)?;
+        self.finish(power, &incident, &members)?;
         for (&p, &own) in members.iter().zip(&own) {
             self.shot_totals.add(p as usize, own);
         }
@@ -172,18 +190,25 @@ impl Solver {
         ))
     }
 
-    /// Sets the estimator to the tier a shot of `power` calls for, the strongest so far
-    /// included; returns whether its receivers go in groups (the weakest hemicube shots).
-    /// With light groups the tier is the finest any group's part calls for against that
-    /// group's strongest shot ([`Layers::tier`]), the tier the group's light would take in a
-    /// solve of its own.
-    fn set_tier(&mut self, power: DVec3) -> Result<bool> {
+    /// The form-factor passes a shot of `power` takes, the strongest so far included: one, at
+    /// the tier its strength calls for; with light groups, one per tier the groups' parts call
+    /// for against each group's strongest shot ([`Layers::passes`]), so that each group's
+    /// light is shot as it would be in a solve of its own.
+    fn passes(&mut self, power: DVec3) -> Vec<Pass> {
         let strength = power.element_sum().abs();
         self.max_shot_power = self.max_shot_power.max(strength);
-        let tier = match &mut self.layers {
-            None => Tier::of(strength, self.max_shot_power),
-            Some(layers) => layers.tier(),
-        };
+        match &mut self.layers {
+            None => vec![Pass {
+                tier: Tier::of(strength, self.max_shot_power),
+                groups: None,
+            }],
+            Some(layers) => layers.passes(),
+        }
+    }
+
+    /// Sets the estimator to `tier`'s; returns whether its receivers go in groups (the
+    /// weakest hemicube shots).
+    fn use_tier(&mut self, tier: Tier) -> Result<bool> {
         let method = self.tiers.method(tier);
         let shooting = ShootingState::ensure(&mut self.shooting, &self.mesh, self.tiers.full)?;
         if *shooting.form_factors.method() != method {
@@ -192,46 +217,65 @@ impl Solver {
         Ok(tier == Tier::Quarter && matches!(method, Method::Hemicube(_)))
     }
 
-    /// Delivers a shot of radiosity `shot` (power `power`) from the patches `shooters`
-    /// (ascending) over the form factors the estimator left: the receivers' radiosity, the
-    /// energy books and the patches' unshot power.
-    fn book(&mut self, power: DVec3, shot: DVec3, shooters: &[u32]) -> Result<()> {
+    /// Delivers one pass of a shot of radiosity `shot` over the form factors the estimator
+    /// left, to the groups `groups` (all without layers), adding what the receivers took to
+    /// `incident`.
+    fn deliver(
+        &mut self,
+        shot: DVec3,
+        groups: Option<&[bool]>,
+        incident: &mut Incident,
+    ) -> Result<()> {
         let shooting = ShootingState::ensure(&mut self.shooting, &self.mesh, self.tiers.full)?;
         let leaves = &shooting.geometry.leaves;
-        let groups = self.layers.as_ref().map_or(&[][..], |l| &l.shot[..]);
+        let uniform = self.layers.as_ref().map_or(&[][..], |l| &l.shot[..]);
         shooting
             .near
-            .settle(&shooting.factors, leaves, shot, groups);
+            .settle(&shooting.factors, leaves, shot, uniform);
         let near = &shooting.near;
-        let irradiance = |k, f| near.shot_for(k, shot) * f64::from(f);
-        let incident = match &mut self.layers {
-            None => self.solution.receive(
-                &shooting.factors,
-                &leaves.areas,
-                &mut self.energy.absorbed,
-                irradiance,
-            ),
-            Some(layers) => {
+        match (&mut self.layers, groups) {
+            (Some(layers), Some(mask)) => {
                 let shots = layers.shot.clone();
-                let (incident, groups) = self.solution.receive_layered(
+                let (total, groups) = self.solution.receive_layered(
                     layers,
                     &shooting.factors,
                     &leaves.areas,
                     &mut self.energy.absorbed,
-                    irradiance,
+                    mask,
                     |k, f, g| near.group_shot_for(k, g, shots[g]) * f64::from(f),
                 );
-                layers.book_shot(&groups);
-                incident
+                incident.total += total;
+                incident.groups.resize(groups.len(), DVec3::ZERO);
+                for (sum, g) in incident.groups.iter_mut().zip(groups) {
+                    *sum += g;
+                }
             }
-        };
+            _ => {
+                incident.total += self.solution.receive(
+                    &shooting.factors,
+                    &leaves.areas,
+                    &mut self.energy.absorbed,
+                    |k, f| near.shot_for(k, shot) * f64::from(f),
+                );
+            }
+        }
         shooting.near.clear();
-        self.capture.add(power, incident);
-        self.energy.escaped += power - incident;
-        self.energy.unshot = self.solution.update_patch_power(shooting, Some(shooters))
+        Ok(())
+    }
+
+    /// Books a shot of `power` from the patches `shooters` (ascending) whose passes' receivers
+    /// took `incident`: the energy books and the patches' unshot power (every patch's after
+    /// several passes, the factors holding only the last pass's receivers).
+    fn finish(&mut self, power: DVec3, incident: &Incident, shooters: &[u32]) -> Result<()> {
+        let shooting = ShootingState::ensure(&mut self.shooting, &self.mesh, self.tiers.full)?;
+        let shooters = (incident.passes <= 1).then_some(shooters);
+        self.capture.add(power, incident.total);
+        self.energy.escaped += power - incident.total;
+        self.energy.unshot = self.solution.update_patch_power(shooting, shooters)
             + lights::pending_power(&self.lights[self.next_light..]);
         if let Some(layers) = &mut self.layers {
-            layers.update_patch_power(shooting, Some(shooters), &self.lights, self.next_light);
+            layers.book_shot(&incident.groups);
+            layers.update_patch_power(shooting, shooters, &self.lights, self.next_light);
         }
         Ok(())
     }
@@ -289,19 +333,14 @@ impl Solver {
             ),
             Some(layers) => {
                 let own = layers.light_group[index];
+                let mask: Vec<bool> = (0..layers.n()).map(|g| g == own).collect();
                 let (incident, groups) = self.solution.receive_layered(
                     layers,
                     &shooting.factors,
                     &geometry.leaves.areas,
                     &mut self.energy.absorbed,
-                    light_irradiance,
-                    |k, f, g| {
-                        if g == own {
-                            light_irradiance(k, f)
-                        } else {
-                            DVec3::ZERO
-                        }
-                    },
+                    &mask,
+                    |k, f, _| light_irradiance(k, f),
                 );
                 layers.book_light(index, &self.lights[index], &groups);
                 incident
@@ -391,25 +430,47 @@ fn form_factors_of(
     Ok(report.n_rays)
 }
 
-/// The shooter's own leaves receive nothing from it (a planar patch does not see itself) and
-/// keep only the `overshoot` they have shot ahead, as negative unshot (none where buried).
+/// The shooter's own leaves receive nothing from it (a planar patch does not see itself).
+fn exclude_from_factors(geometry: &Geometry, p: usize, factors: &mut [f32]) {
+    for &k in geometry.rows.of(p) {
+        factors[k as usize] = 0.0;
+    }
+}
+
+/// Once shot, patch `p`'s leaves keep only the `overshoot` they have shot ahead, as negative
+/// unshot (none where buried), and so does each group's part.
 fn exclude_shooter(
     geometry: &Geometry,
     p: usize,
     overshoot: DVec3,
-    factors: &mut [f32],
     unshot: &mut [DVec3],
     mut layers: Option<&mut Layers>,
 ) {
     for &k in geometry.rows.of(p) {
         let k = k as usize;
-        factors[k] = 0.0;
         let buried = geometry.burial.buried[k];
         unshot[k] = if buried { DVec3::ZERO } else { -overshoot };
         if let Some(layers) = layers.as_deref_mut() {
             layers.exclude(k, buried);
         }
     }
+}
+
+/// What one shot's passes delivered: the power the receivers took, in total and per group.
+#[derive(Debug, Default)]
+struct Incident {
+    total: DVec3,
+    groups: Vec<DVec3>,
+    /// The shot's form-factor passes.
+    passes: usize,
+}
+
+/// One form-factor pass of a shot: its estimator tier and, with light groups, which groups'
+/// parts it delivers.
+#[derive(Debug)]
+pub(super) struct Pass {
+    pub(super) tier: Tier,
+    pub(super) groups: Option<Vec<bool>>,
 }
 
 impl Solution {
