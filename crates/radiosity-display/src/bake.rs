@@ -7,6 +7,7 @@ use glam::Vec3;
 
 use crate::error::{Error, Result};
 use crate::export::{write_glb, write_obj, write_ply};
+use crate::solution::ObjectSummary;
 
 /// One scene object's display mesh: welded within smooth surfaces, duplicated across creases
 /// and material boundaries.
@@ -24,6 +25,9 @@ pub struct BakedObject {
     pub emissive: Vec<bool>,
     /// Triangles, counter-clockwise seen from the front, indexing this object's vertices.
     pub triangles: Vec<[u32; 3]>,
+    /// Per light group of [`Bake::groups`] (in its order), the group's outgoing radiance at
+    /// each vertex, W·sr⁻¹·m⁻²; they sum to `radiance`. Empty without layers.
+    pub layers: Vec<Vec<Vec3>>,
 }
 
 /// A whole baked scene.
@@ -31,6 +35,12 @@ pub struct BakedObject {
 pub struct Bake {
     /// The objects, in scene order.
     pub objects: Vec<BakedObject>,
+    /// The names of the light groups each object carries as layers, in layer order (empty
+    /// with fewer than two groups); their keys are [`group_keys`](crate::group_keys).
+    pub groups: Vec<String>,
+    /// With layers, the per-object means that [`Report`](crate::Report) writes, kept in the
+    /// files' extras so that relighting can give exact per-object means.
+    pub summaries: Vec<ObjectSummary>,
 }
 
 impl Bake {
@@ -201,6 +211,7 @@ mod tests {
                 emissive: vec![false, true],
                 ..BakedObject::default()
             }],
+            ..Bake::default()
         };
         assert_eq!(bake.auto_exposure(), 0.5);
         assert_eq!(Exposure::Ev(-1.0).scale(|| bake.auto_exposure()), 0.5);

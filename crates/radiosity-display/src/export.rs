@@ -10,6 +10,32 @@ use serde_json::json;
 use crate::atomic::write_atomically;
 use crate::bake::{Bake, srgb_u8};
 use crate::error::{Error, Result};
+use crate::groups::{group_keys, groups_json};
+use crate::report::objects_json;
+
+/// Refuses a bake whose objects do not carry one layer per group, each a value per vertex.
+fn check_layers(path: &Path, bake: &Bake) -> Result<()> {
+    for o in &bake.objects {
+        if o.layers.len() != bake.groups.len()
+            || o.layers.iter().any(|l| l.len() != o.positions.len())
+        {
+            return Err(Error::Mismatch(format!(
+                "{}: object {:?} has {} layers for {} groups (each needs one value per vertex)",
+                path.display(),
+                o.name,
+                o.layers.len(),
+                bake.groups.len()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The document a PLY header's `comment radiosity layers` carries: the groups and the
+/// per-object means.
+fn layers_json(bake: &Bake) -> serde_json::Value {
+    json!({"groups": groups_json(&bake.groups), "objects": objects_json(&bake.summaries)})
+}
 
 fn display_colour(radiance: Vec3, scale: f32) -> Vec3 {
     (radiance * scale).clamp(Vec3::ZERO, Vec3::ONE)
@@ -27,6 +53,8 @@ pub(crate) fn push_vec3s(bin: &mut Vec<u8>, values: impl Iterator<Item = Vec3>) 
 /// × exposure, clamped to [0, 1]), `_RADIANCE` (linear radiance), u32 indices, and an unlit
 /// white material so viewers show the baked light as it is.
 pub(crate) fn write_glb(path: &Path, bake: &Bake, exposure_scale: f32) -> Result<()> {
+    check_layers(path, bake)?;
+    let keys = group_keys(&bake.groups);
     let mut bin: Vec<u8> = Vec::new();
     let mut views = Vec::new();
     let mut accessors = Vec::new();
@@ -80,6 +108,14 @@ pub(crate) fn write_glb(path: &Path, bake: &Bake, exposure_scale: f32) -> Result
             false,
         );
         let radiance = attribute(&mut bin, &mut object.radiance.iter().copied(), false);
+        let layers: Vec<(String, usize)> = keys
+            .iter()
+            .zip(&object.layers)
+            .map(|(key, layer)| {
+                let accessor = attribute(&mut bin, &mut layer.iter().copied(), false);
+                (format!("_RADIANCE_{key}"), accessor)
+            })
+            .collect();
         let mut index_bytes = Vec::with_capacity(object.triangles.len() * 12);
         for t in &object.triangles {
             for i in t {
@@ -89,10 +125,14 @@ pub(crate) fn write_glb(path: &Path, bake: &Bake, exposure_scale: f32) -> Result
         let v = view(&mut bin, index_bytes, 34963);
         accessors.push(json!({"bufferView": v, "componentType": 5125, "count": object.triangles.len() * 3, "type": "SCALAR"}));
         let indices = accessors.len() - 1;
+        let mut attributes = json!({"POSITION": position, "NORMAL": normal, "COLOR_0": colour, "_RADIANCE": radiance});
+        for (name, accessor) in layers {
+            attributes[name] = json!(accessor);
+        }
         meshes.push(json!({
             "name": object.name,
             "primitives": [{
-                "attributes": {"POSITION": position, "NORMAL": normal, "COLOR_0": colour, "_RADIANCE": radiance},
+                "attributes": attributes,
                 "indices": indices,
                 "material": 0,
                 "mode": 4
@@ -122,6 +162,10 @@ pub(crate) fn write_glb(path: &Path, bake: &Bake, exposure_scale: f32) -> Result
             "_RADIANCE": "linear outgoing radiance L = B/pi, W sr^-1 m^-2"
         }}
     });
+    if !bake.groups.is_empty() {
+        document["extras"]["radiosity"]["groups"] = groups_json(&bake.groups);
+        document["extras"]["radiosity"]["objects"] = objects_json(&bake.summaries);
+    }
     if bake.objects.iter().all(|o| o.triangles.is_empty()) {
         // glTF forbids empty arrays: a bake with no triangles is a scene with no nodes.
         for key in ["nodes", "meshes", "accessors", "bufferViews", "buffers"] {
@@ -169,6 +213,7 @@ pub(crate) fn write_glb_chunks(
 /// sRGB), `float radiance_r radiance_g radiance_b` (linear L = B/π); faces as
 /// `list uchar int vertex_indices`. All objects in one file.
 pub(crate) fn write_ply(path: &Path, bake: &Bake, exposure_scale: f32, ascii: bool) -> Result<()> {
+    check_layers(path, bake)?;
     let n_vertices = bake.n_vertices();
     if i32::try_from(n_vertices).is_err() {
         return Err(Error::TooLarge {
@@ -181,14 +226,31 @@ pub(crate) fn write_ply(path: &Path, bake: &Bake, exposure_scale: f32, ascii: bo
     } else {
         "binary_little_endian"
     };
+    let (mut layer_comments, mut layer_properties) = (String::new(), String::new());
+    if !bake.groups.is_empty() {
+        layer_comments = format!(
+            "comment radiance_<group>_r _g _b: each light group's share of the radiance\n\
+             comment radiosity exposure_scale {exposure_scale}\n\
+             comment radiosity layers {}\n",
+            layers_json(bake)
+        );
+        for key in group_keys(&bake.groups) {
+            let key = key.to_lowercase();
+            for c in ["r", "g", "b"] {
+                layer_properties.push_str(&format!("property float radiance_{key}_{c}\n"));
+            }
+        }
+    }
     let header = format!(
         "ply\nformat {format} 1.0\ncomment generated by radiosity {}\n\
          comment red green blue: display colour (radiance x {exposure_scale}, sRGB)\n\
          comment radiance_r radiance_g radiance_b: linear outgoing radiance L = B/pi, W sr^-1 m^-2\n\
+         {layer_comments}\
          element vertex {n_vertices}\nproperty float x\nproperty float y\nproperty float z\n\
          property float nx\nproperty float ny\nproperty float nz\n\
          property uchar red\nproperty uchar green\nproperty uchar blue\n\
          property float radiance_r\nproperty float radiance_g\nproperty float radiance_b\n\
+         {layer_properties}\
          element face {}\nproperty list uchar int vertex_indices\nend_header\n",
         env!("CARGO_PKG_VERSION"),
         bake.n_triangles()
@@ -201,11 +263,16 @@ pub(crate) fn write_ply(path: &Path, bake: &Bake, exposure_scale: f32, ascii: bo
                 let c = display_colour(l, exposure_scale);
                 let rgb = [srgb_u8(c.x), srgb_u8(c.y), srgb_u8(c.z)];
                 if ascii {
-                    writeln!(
+                    write!(
                         w,
                         "{} {} {} {} {} {} {} {} {} {} {} {}",
                         p.x, p.y, p.z, n.x, n.y, n.z, rgb[0], rgb[1], rgb[2], l.x, l.y, l.z
                     )?;
+                    for layer in &o.layers {
+                        let l = layer[i];
+                        write!(w, " {} {} {}", l.x, l.y, l.z)?;
+                    }
+                    writeln!(w)?;
                 } else {
                     for f in [p.x, p.y, p.z, n.x, n.y, n.z] {
                         w.write_all(&f.to_le_bytes())?;
@@ -213,6 +280,11 @@ pub(crate) fn write_ply(path: &Path, bake: &Bake, exposure_scale: f32, ascii: bo
                     w.write_all(&rgb)?;
                     for f in [l.x, l.y, l.z] {
                         w.write_all(&f.to_le_bytes())?;
+                    }
+                    for layer in &o.layers {
+                        for f in layer[i].to_array() {
+                            w.write_all(&f.to_le_bytes())?;
+                        }
                     }
                 }
             }

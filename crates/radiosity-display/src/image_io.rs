@@ -15,6 +15,8 @@ pub struct Image {
     width: u32,
     height: u32,
     pixels: Vec<Vec3>,
+    /// Named layers beside the pixels (the light groups'), each as many pixels.
+    layers: Vec<(String, Vec<Vec3>)>,
 }
 
 impl Image {
@@ -31,7 +33,37 @@ impl Image {
             width,
             height,
             pixels,
+            layers: Vec::new(),
         })
+    }
+
+    /// The image with named `layers` beside its pixels (each light group's radiance, whose
+    /// sum the pixels hold), written to OpenEXR as channels `<name>.R`, `.G`, `.B` and left
+    /// out of PNG. Refuses a layer of another pixel count, an empty name, or a name given
+    /// twice.
+    pub fn with_layers(mut self, layers: Vec<(String, Vec<Vec3>)>) -> Result<Self> {
+        for (k, (name, pixels)) in layers.iter().enumerate() {
+            if pixels.len() != self.pixels.len() {
+                return Err(Error::Mismatch(format!(
+                    "layer {name:?} has {} pixels, the image {}",
+                    pixels.len(),
+                    self.pixels.len()
+                )));
+            }
+            if name.is_empty() || layers[..k].iter().any(|(other, _)| other == name) {
+                return Err(Error::Mismatch(format!(
+                    "layer name {name:?} is empty or given twice"
+                )));
+            }
+        }
+        self.layers = layers;
+        Ok(self)
+    }
+
+    /// The named layers beside the pixels, in order (empty unless
+    /// [`Image::with_layers`] gave some).
+    pub fn layers(&self) -> &[(String, Vec<Vec3>)] {
+        &self.layers
     }
 
     /// Width in pixels.
@@ -177,8 +209,12 @@ pub fn luminance(c: Vec3) -> f32 {
     radiosity_geom::luminance(c)
 }
 
-/// Writes linear radiance as a 32-bit float RGB OpenEXR file.
+/// Writes linear radiance as a 32-bit float RGB OpenEXR file, with the layers as further
+/// channels `<name>.R`, `.G`, `.B`.
 fn write_exr(path: &Path, image: &Image) -> Result<()> {
+    if !image.layers.is_empty() {
+        return write_layered_exr(path, image);
+    }
     let data: Vec<f32> = image.pixels.iter().flat_map(|p| p.to_array()).collect();
     let buffer = ::image::Rgb32FImage::from_raw(image.width, image.height, data);
     encode(
@@ -186,6 +222,44 @@ fn write_exr(path: &Path, image: &Image) -> Result<()> {
         buffer.map(::image::DynamicImage::ImageRgb32F),
         ::image::ImageFormat::OpenExr,
     )
+}
+
+/// [`write_exr`] of an image with layers, through the `exr` crate: one EXR layer whose
+/// channels are R, G, B (the total) and each layer's `<name>.R`, `.G`, `.B`, 32-bit float,
+/// lossless (ZIP) compression.
+fn write_layered_exr(path: &Path, image: &Image) -> Result<()> {
+    use exr::prelude::{
+        AnyChannel, AnyChannels, Encoding, FlatSamples, Layer, LayerAttributes, SmallVec,
+        WritableImage,
+    };
+    let channel = |name: String, pixels: &[Vec3], c: usize| {
+        AnyChannel::new(
+            name.as_str(),
+            FlatSamples::F32(pixels.iter().map(|p| p[c]).collect()),
+        )
+    };
+    let mut channels = Vec::with_capacity(3 * (1 + image.layers.len()));
+    for (c, suffix) in ["R", "G", "B"].iter().enumerate() {
+        channels.push(channel((*suffix).to_owned(), &image.pixels, c));
+        for (name, pixels) in &image.layers {
+            channels.push(channel(format!("{name}.{suffix}"), pixels, c));
+        }
+    }
+    let layer = Layer::new(
+        (image.width as usize, image.height as usize),
+        LayerAttributes::default(),
+        Encoding::SMALL_LOSSLESS,
+        AnyChannels::sort(SmallVec::from_vec(channels)),
+    );
+    let mut bytes = Cursor::new(Vec::new());
+    exr::prelude::Image::from_layer(layer)
+        .write()
+        .to_buffered(&mut bytes)
+        .map_err(|e| Error::Encode {
+            path: path.to_owned(),
+            message: e.to_string(),
+        })?;
+    write_atomically(path, |w| w.write_all(bytes.get_ref()))
 }
 
 /// Writes an 8-bit sRGB PNG: radiance × `exposure_scale`, then `tonemap`, then the sRGB

@@ -36,7 +36,9 @@
 //!         radiance: vec![Vec3::splat(0.5); 3],
 //!         emissive: vec![false; 3],
 //!         triangles: vec![[0, 2, 1]],
+//!         layers: Vec::new(),
 //!     }],
+//!     ..Bake::default()
 //! };
 //! let path = std::path::Path::new("../../target/radiosity-doc-floor.ply");
 //! # std::fs::create_dir_all("../../target").ok();
@@ -52,6 +54,7 @@ mod error;
 mod export;
 mod gather;
 mod glb;
+mod groups;
 mod image_io;
 mod lightmap;
 mod lightmap_document;
@@ -60,6 +63,7 @@ mod lightmap_pack;
 mod lightmap_texels;
 mod onto;
 mod onto_gltf;
+mod onto_grid;
 mod onto_mesh;
 mod progress;
 mod raster;
@@ -68,11 +72,13 @@ mod report;
 mod shade;
 mod solution;
 mod specular;
+mod values;
 mod vertex;
 
 pub use atomic::{remove_unfinished, write_atomically};
 pub use bake::{Bake, BakeFormat, BakeOptions, BakedObject, Exposure, srgb_encode, srgb_u8};
 pub use error::{Error, Result};
+pub use groups::{GroupBooks, GroupMean, group_keys};
 pub use image_io::{Image, ImageFormat, ImageOptions, Tonemap, luminance};
 pub use lightmap::{
     Atlas, AtlasLayout, Lightmap, LightmappedObject, LightmappedPrimitive,
@@ -85,6 +91,7 @@ pub use onto_mesh::{InputMesh, InputObject, InputPrimitive};
 pub use progress::{shots_per_second, step_json_line};
 pub use render::{Fragment, RenderMesh, RenderOptions, Shading, render};
 pub use report::{Report, SolverSummary};
-pub use solution::{DisplayOptions, ObjectSummary, Solution, SolutionValues};
+pub use solution::{ObjectSummary, Solution};
 pub use specular::Highlights;
+pub use values::{DisplayOptions, SolutionValues};
 pub use vertex::{Boundary, vertex_radiosity};

@@ -13,11 +13,10 @@
 //! whose relative RMS tells a user when
 //! their mesh is too coarse to hold the shadows.
 
-use std::collections::HashMap;
-
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 
+use crate::onto_grid::{Grid, bounds};
 use crate::solution::Solution;
 use crate::vertex::leaf_index;
 
@@ -45,12 +44,21 @@ pub enum Quantity {
 pub struct Onto {
     sources: Vec<Source>,
     grid: Grid,
+    /// The number of light-group layers (0 without).
+    layers: usize,
+    /// Per source and layer (`source × layers + g`), the layer's radiance at its corners.
+    layer_radiance: Vec<[DVec3; 3]>,
+    /// Per source and layer, the layer's light (constant over the source).
+    layer_light: Vec<DVec3>,
 }
 
 /// A display triangle of the object, with its values at its corners.
 #[derive(Clone, Copy, Debug)]
 struct Source {
     corners: [DVec3; 3],
+    /// The leaf element and the mesh vertices at its corners, for the layers.
+    element: u32,
+    vertices: [u32; 3],
     /// Unit normal, and the twice-area normal for barycentric coordinates.
     normal: DVec3,
     doubled: DVec3,
@@ -79,6 +87,12 @@ pub struct Transfer {
     pub covered_area: f64,
     /// Vertices no covered triangle reaches (they get zero).
     pub unreached_vertices: usize,
+    /// Per light-group layer, each vertex's outgoing radiance from that group (the same
+    /// transfer as `radiance`; they sum to it). Empty without layers.
+    pub layer_radiance: Vec<Vec<Vec3>>,
+    /// Per layer, each vertex's light (for [`Quantity::Light`]; empty otherwise): the layers
+    /// of `values`.
+    pub layer_light: Vec<Vec<Vec3>>,
 }
 
 impl Transfer {
@@ -103,7 +117,32 @@ impl Solution<'_> {
     /// [`Onto::transfer`].
     pub fn onto(&self, object: usize) -> Onto {
         let values = self.values();
-        self.onto_field(object, values.vertex_radiosity(), std::f64::consts::PI)
+        let mut onto = self.onto_field(object, values.vertex_radiosity(), std::f64::consts::PI);
+        let layers = values.group_names().len();
+        if layers == 0 {
+            return onto;
+        }
+        let mesh = self.mesh();
+        let leaf = leaf_index(mesh);
+        onto.layers = layers;
+        onto.layer_radiance.reserve(onto.sources.len() * layers);
+        onto.layer_light.reserve(onto.sources.len() * layers);
+        for source in &onto.sources {
+            let e = source.element as usize;
+            let rho = mesh.element_reflectance()[e].as_dvec3();
+            for g in 0..layers {
+                let vertex = values.group_vertex_radiosity(g);
+                onto.layer_radiance.push(
+                    source
+                        .vertices
+                        .map(|v| vertex[v as usize] / std::f64::consts::PI),
+                );
+                let leaf_radiance =
+                    values.group_leaf_radiosity(g)[leaf[e] as usize] / std::f64::consts::PI;
+                onto.layer_light.push(light_of(leaf_radiance, rho));
+            }
+        }
+        onto
     }
 
     /// [`Solution::onto`] with `field / divisor` (per mesh vertex) as the linear field in
@@ -132,18 +171,15 @@ impl Solution<'_> {
                 // other reflectances (a texture's dark and bright texels), which a division by
                 // this leaf's reflectance would turn into a bias.
                 let leaf_radiance = leaf_radiosity[leaf[e.index()] as usize] / std::f64::consts::PI;
-                let light = DVec3::select(
-                    rho.cmpgt(DVec3::ZERO),
-                    leaf_radiance / rho.max(DVec3::splat(f64::MIN_POSITIVE)),
-                    DVec3::ZERO,
-                );
-                let light = [light; 3];
+                let light = [light_of(leaf_radiance, rho); 3];
                 let diameter = (corners[1] - corners[0])
                     .length()
                     .max((corners[2] - corners[1]).length())
                     .max((corners[0] - corners[2]).length());
                 Some(Source {
                     corners,
+                    element: e.0,
+                    vertices: t.map(|v| v.0),
                     normal: doubled / length,
                     doubled,
                     diameter,
@@ -152,9 +188,24 @@ impl Solution<'_> {
                 })
             })
             .collect();
-        let grid = Grid::new(&sources);
-        Onto { sources, grid }
+        let grid = Grid::new(&sources, |s| s.corners);
+        Onto {
+            sources,
+            grid,
+            layers: 0,
+            layer_radiance: Vec::new(),
+            layer_light: Vec::new(),
+        }
     }
+}
+
+/// Radiance over reflectance per channel, 0 in a channel that reflects nothing.
+fn light_of(radiance: DVec3, rho: DVec3) -> DVec3 {
+    DVec3::select(
+        rho.cmpgt(DVec3::ZERO),
+        radiance / rho.max(DVec3::splat(f64::MIN_POSITIVE)),
+        DVec3::ZERO,
+    )
 }
 
 /// One quadrature point of a user triangle: its barycentric coordinates there, the solution's
@@ -165,10 +216,13 @@ struct Sample {
     radiance: DVec3,
     light: DVec3,
     weight: f64,
+    /// The display triangle it lies on and its barycentric coordinates there, for the layers.
+    source: u32,
+    at: [f64; 3],
 }
 
 /// What one user triangle gives its three vertices.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Debug, Default)]
 struct Shares {
     value: [DVec3; 3],
     radiance: [DVec3; 3],
@@ -180,6 +234,9 @@ struct Shares {
     solution: f64,
     area: f64,
     covered: f64,
+    /// Per layer, as `radiance` and `value` (the latter for [`Quantity::Light`] only).
+    layer_radiance: Vec<[DVec3; 3]>,
+    layer_light: Vec<[DVec3; 3]>,
 }
 
 impl Onto {
@@ -201,6 +258,13 @@ impl Onto {
                     area,
                     ..Shares::default()
                 };
+                let light_layers = if quantity == Quantity::Light {
+                    self.layers
+                } else {
+                    0
+                };
+                shares.layer_radiance = vec![[DVec3::ZERO; 3]; self.layers];
+                shares.layer_light = vec![[DVec3::ZERO; 3]; light_layers];
                 for s in samples.iter() {
                     shares.covered += s.weight;
                     let value = match quantity {
@@ -215,6 +279,19 @@ impl Onto {
                         shares.weight[k] += w;
                         for j in 0..3 {
                             shares.mass[k][j] += w * s.lambda[j];
+                        }
+                    }
+                    let base = s.source as usize * self.layers;
+                    for g in 0..self.layers {
+                        let radiance = at(&self.layer_radiance[base + g], s.at);
+                        for k in 0..3 {
+                            shares.layer_radiance[g][k] += radiance * (s.weight * s.lambda[k]);
+                        }
+                    }
+                    for g in 0..light_layers {
+                        let light = self.layer_light[base + g];
+                        for k in 0..3 {
+                            shares.layer_light[g][k] += light * (s.weight * s.lambda[k]);
                         }
                     }
                 }
@@ -243,6 +320,24 @@ impl Onto {
                 .collect()
         };
         let radiance = mean(&radiance);
+        let layer_mean = |layers: usize, of: fn(&Shares) -> &[[DVec3; 3]]| -> Vec<Vec<Vec3>> {
+            (0..layers)
+                .map(|g| {
+                    let mut sum = vec![DVec3::ZERO; n];
+                    for (t, s) in triangles.iter().zip(&shares) {
+                        for (k, &i) in t.iter().enumerate() {
+                            sum[i as usize] += of(s)[g][k];
+                        }
+                    }
+                    mean(&sum).iter().map(|v| v.as_vec3()).collect()
+                })
+                .collect()
+        };
+        let layer_radiance = layer_mean(self.layers, |s| &s.layer_radiance);
+        let layer_light = match quantity {
+            Quantity::Light => layer_mean(self.layers, |s| &s.layer_light),
+            Quantity::Radiance => Vec::new(),
+        };
         // ∫ (V − L)² = ∫ V² − 2 ∫ V L + ∫ L², with V = Σ vᵢ λᵢ on each triangle: exact, as the
         // samples integrate these quadratics exactly (rounding may leave a tiny negative sum).
         let (mut squared_error, mut squared_solution) = (0.0, 0.0);
@@ -277,6 +372,8 @@ impl Onto {
                     .for_each(|&i| used[i as usize] = true);
                 (0..n).filter(|&i| used[i] && weight[i] <= 0.0).count()
             },
+            layer_radiance,
+            layer_light,
         }
     }
 
@@ -305,12 +402,15 @@ impl Onto {
                     continue;
                 }
                 for m in [(p0 + p1) * 0.5, (p1 + p2) * 0.5, (p2 + p0) * 0.5] {
-                    let (radiance, light) = self.value_at(source, m);
+                    let at = self.barycentric(source, m);
+                    let (radiance, light) = self.value_from(source, at);
                     out.push(Sample {
                         lambda: lambda(m),
                         radiance,
                         light,
                         weight: area / 3.0,
+                        source,
+                        at,
                     });
                 }
             }
@@ -342,14 +442,24 @@ impl Onto {
 
     /// The solution's radiance and light at `x` on display triangle `source` (linear over it).
     pub(crate) fn value_at(&self, source: u32, x: DVec3) -> (DVec3, DVec3) {
+        self.value_from(source, self.barycentric(source, x))
+    }
+
+    /// The barycentric coordinates of `x` in display triangle `source`.
+    fn barycentric(&self, source: u32, x: DVec3) -> [f64; 3] {
         let source = &self.sources[source as usize];
         let c = &source.corners;
         let d = source.doubled;
         let l2 = d.length_squared();
         let u = (c[2] - c[1]).cross(x - c[1]).dot(d) / l2;
         let v = (c[0] - c[2]).cross(x - c[2]).dot(d) / l2;
-        let at = |values: &[DVec3; 3]| values[0] * u + values[1] * v + values[2] * (1.0 - u - v);
-        (at(&source.radiance), at(&source.light))
+        [u, v, 1.0 - u - v]
+    }
+
+    /// The radiance and light at barycentric coordinates `at` of display triangle `source`.
+    fn value_from(&self, source: u32, at: [f64; 3]) -> (DVec3, DVec3) {
+        let source = &self.sources[source as usize];
+        (self::at(&source.radiance, at), self::at(&source.light, at))
     }
 
     /// The pieces of user triangle `t` (into `out`, cleared first): the solution's display
@@ -429,6 +539,11 @@ impl Onto {
     }
 }
 
+/// The linear function of corner values `values` at barycentric coordinates `at`.
+fn at(values: &[DVec3; 3], at: [f64; 3]) -> DVec3 {
+    values[0] * at[0] + values[1] * at[1] + values[2] * at[2]
+}
+
 /// Clipped polygons, each with the display triangle it came from.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Pieces {
@@ -448,94 +563,5 @@ impl Pieces {
         self.spans
             .iter()
             .map(|&(start, n, s)| (&self.corners[start as usize..(start + n) as usize], s))
-    }
-}
-
-/// Smallest and largest corner coordinates.
-fn bounds(points: &[DVec3]) -> (DVec3, DVec3) {
-    points.iter().fold(
-        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-        |(lo, hi), &p| (lo.min(p), hi.max(p)),
-    )
-}
-
-/// A uniform grid over the display triangles' bounding boxes: each cell lists the triangles
-/// whose box meets it.
-#[derive(Debug, Default)]
-struct Grid {
-    origin: DVec3,
-    cell: f64,
-    cells: HashMap<[i64; 3], Vec<u32>>,
-}
-
-impl Grid {
-    /// Cells about twice a typical triangle's size, so that most triangles sit in a few cells.
-    fn new(sources: &[Source]) -> Grid {
-        if sources.is_empty() {
-            return Grid::default();
-        }
-        let area: f64 = sources.iter().map(|s| 0.5 * s.doubled.length()).sum();
-        let (lo, hi) = sources.iter().map(|s| bounds(&s.corners)).fold(
-            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-            |(a, b), (l, h)| (a.min(l), b.max(h)),
-        );
-        let extent = (hi - lo).max_element().max(f64::MIN_POSITIVE);
-        // No coarser than 1/4096 of the extent per cell and no finer than the typical triangle.
-        let cell = (2.0 * (area / sources.len() as f64).sqrt()).max(extent / 4096.0);
-        let mut grid = Grid {
-            origin: lo,
-            cell,
-            cells: HashMap::new(),
-        };
-        for (k, s) in sources.iter().enumerate() {
-            let (l, h) = bounds(&s.corners);
-            let (l, h) = (grid.key(l), grid.key(h));
-            for x in l[0]..=h[0] {
-                for y in l[1]..=h[1] {
-                    for z in l[2]..=h[2] {
-                        grid.cells.entry([x, y, z]).or_default().push(k as u32);
-                    }
-                }
-            }
-        }
-        grid
-    }
-
-    fn key(&self, p: DVec3) -> [i64; 3] {
-        ((p - self.origin) / self.cell)
-            .floor()
-            .as_i64vec3()
-            .to_array()
-    }
-
-    /// The triangles whose boxes may meet the box `lo..hi`, each once, in ascending order.
-    fn candidates(&self, lo: DVec3, hi: DVec3) -> Vec<u32> {
-        if self.cells.is_empty() {
-            return Vec::new();
-        }
-        let (l, h) = (self.key(lo), self.key(hi));
-        let span = (0..3).map(|k| (h[k] - l[k] + 1) as u128).product::<u128>();
-        let mut out: Vec<u32> = if span > self.cells.len() as u128 {
-            self.cells
-                .iter()
-                .filter(|(key, _)| (0..3).all(|k| (l[k]..=h[k]).contains(&key[k])))
-                .flat_map(|(_, v)| v.iter().copied())
-                .collect()
-        } else {
-            let mut out = Vec::new();
-            for x in l[0]..=h[0] {
-                for y in l[1]..=h[1] {
-                    for z in l[2]..=h[2] {
-                        if let Some(v) = self.cells.get(&[x, y, z]) {
-                            out.extend_from_slice(v);
-                        }
-                    }
-                }
-            }
-            out
-        };
-        out.sort_unstable();
-        out.dedup();
-        out
     }
 }

@@ -14,7 +14,9 @@ use crate::bake::Exposure;
 use crate::error::Result;
 use crate::export::write_glb_chunks;
 use crate::glb::Packer;
+use crate::groups::{group_keys, groups_json};
 use crate::onto::{Quantity, Transfer, relative_rms};
+use crate::report::objects_json;
 use crate::solution::Solution;
 
 /// What `COLOR_0` holds in a bake onto the input.
@@ -172,6 +174,7 @@ impl Solution<'_> {
             .collect();
         let textured = |material: Option<usize>| material.is_some_and(|m| textured[m]);
         let object_index = self.object_index();
+        let keys = group_keys(self.values().group_names());
         let mut mesh_taken = vec![false; document["meshes"].as_array().map_or(0, Vec::len)];
         let mut material_quantity: HashMap<Option<usize>, Quantity> = HashMap::new();
         let mut objects = Vec::new();
@@ -205,6 +208,7 @@ impl Solution<'_> {
                 let target = &mut document["meshes"][mesh]["primitives"][primitive.index];
                 target["attributes"]["COLOR_0"] = json!(colour);
                 target["attributes"]["_RADIANCE"] = json!(radiance);
+                put_layers(target, &mut packer, &transfer, &keys);
                 material_quantity
                     .entry(primitive.material)
                     .or_insert(quantity);
@@ -225,12 +229,48 @@ impl Solution<'_> {
             "COLOR_0": "base colour x COLOR_0 is the linear outgoing radiance times exposure_scale (clamped to [0, 1]) under KHR_materials_unlit",
             "_RADIANCE": "linear outgoing radiance L = B/pi, W sr^-1 m^-2"
         });
+        self.put_groups(&mut document);
         Ok(GltfBake {
             document,
             bin: packer.bin,
             objects,
         })
     }
+}
+
+impl Solution<'_> {
+    /// With layers, the document's `extras.radiosity` gains the `groups` and the report's
+    /// `objects`.
+    pub(crate) fn put_groups(&self, document: &mut Value) {
+        let groups = self.values().group_names();
+        if !groups.is_empty() {
+            document["extras"]["radiosity"]["groups"] = groups_json(groups);
+            document["extras"]["radiosity"]["objects"] = objects_json(&self.object_summaries());
+        }
+    }
+}
+
+/// A primitive's layers: `_RADIANCE_<KEY>` per group and, where `COLOR_0` holds light,
+/// `_LIGHT_<KEY>` and `"extras": {"radiosity": {"colour": "light"}}`.
+pub(crate) fn put_layers(
+    primitive: &mut Value,
+    packer: &mut Packer,
+    transfer: &Transfer,
+    keys: &[String],
+) {
+    for (key, layer) in keys.iter().zip(&transfer.layer_radiance) {
+        primitive["attributes"][format!("_RADIANCE_{key}")] = json!(packer.vec3s(layer));
+    }
+    if keys.is_empty() || transfer.layer_light.is_empty() {
+        return;
+    }
+    for (key, layer) in keys.iter().zip(&transfer.layer_light) {
+        primitive["attributes"][format!("_LIGHT_{key}")] = json!(packer.vec3s(layer));
+    }
+    if !primitive["extras"].is_object() {
+        primitive["extras"] = json!({});
+    }
+    primitive["extras"]["radiosity"] = json!({"colour": "light"});
 }
 
 /// Every baked material made unlit: base colour white without texture where `COLOR_0` holds

@@ -15,8 +15,9 @@ use serde_json::{Value, json};
 use crate::bake::srgb_u8;
 use crate::error::{Error, Result};
 use crate::glb::Packer;
+use crate::groups::group_keys;
 use crate::onto::Quantity;
-use crate::onto_gltf::{GltfBake, OntoOptions, Tally};
+use crate::onto_gltf::{GltfBake, OntoOptions, Tally, put_layers};
 use crate::solution::Solution;
 
 /// A scene's polygons as the user's own mesh, taken before anything (orientation, meshing)
@@ -156,6 +157,7 @@ impl Solution<'_> {
             accessors: Vec::new(),
         };
         let mut materials = Materials::default();
+        let keys = group_keys(self.values().group_names());
         let (mut nodes, mut meshes, mut objects) = (Vec::new(), Vec::new(), Vec::new());
         for (k, object) in input.objects.iter().enumerate() {
             if object.primitives.is_empty() {
@@ -180,12 +182,14 @@ impl Solution<'_> {
                 attributes["_RADIANCE"] = json!(packer.vec3s(&transfer.radiance));
                 let indices = packer.indices(&p.triangles);
                 let material = materials.index(scene, p.material, quantity, &mut packer);
-                primitives.push(json!({
+                let mut primitive = json!({
                     "attributes": attributes,
                     "indices": indices,
                     "material": material,
                     "mode": 4
-                }));
+                });
+                put_layers(&mut primitive, &mut packer, &transfer, &keys);
+                primitives.push(primitive);
             }
             meshes.push(json!({"name": object.name, "primitives": primitives}));
             nodes.push(json!({"name": object.name, "mesh": meshes.len() - 1}));
@@ -203,6 +207,7 @@ impl Solution<'_> {
         if let (Some(d), Value::Object(more)) = (document.as_object_mut(), more) {
             d.extend(more);
         }
+        self.put_groups(&mut document);
         for (key, list) in [
             ("nodes", nodes),
             ("meshes", meshes),

@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use crate::error::{Error, Result};
 use crate::image_io::Image;
 use crate::raster::{Item, project, rasterize};
-use crate::shade::shade;
+use crate::shade::{Radiance, RenderLayer, shade};
 
 /// How surfaces are coloured.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -193,6 +193,18 @@ pub(crate) fn render_over(
     extra: &(dyn Fn(&Fragment) -> Vec3 + Sync),
     background: Option<Background<'_>>,
 ) -> Result<Image> {
+    render_layers(mesh, &[], options, extra, background)
+}
+
+/// [`render_over`], with each of `layers` shaded from the same item buffer into an image
+/// layer of its name (without the extra term and the background, which stay in the total).
+pub(crate) fn render_layers(
+    mesh: &RenderMesh,
+    layers: &[RenderLayer],
+    options: &RenderOptions,
+    extra: &(dyn Fn(&Fragment) -> Vec3 + Sync),
+    background: Option<Background<'_>>,
+) -> Result<Image> {
     options.validate()?;
     let camera = &options.camera;
     let s = options.supersampling.max(1);
@@ -200,13 +212,40 @@ pub(crate) fn render_over(
     let view = View::new(camera);
     let projected = project(mesh, &view, w, h);
     let items = rasterize(&projected, w, h);
-    let mut samples = shade(mesh, &view, &items, w, h, options.shading, extra);
+    let shade_with = |radiance, extra| {
+        shade(
+            mesh,
+            radiance,
+            &view,
+            &items,
+            (w, h),
+            options.shading,
+            extra,
+        )
+    };
+    let mut samples = shade_with(Radiance::of(mesh), extra);
     if let Some(background) = background {
         fill_background(&mut samples, &items, &view, w, h, background);
     }
-    // Box filter s×s samples into each pixel.
+    let image = Image::new(camera.width, camera.height, box_filter(&samples, camera, s))?;
+    if layers.is_empty() {
+        return Ok(image);
+    }
+    let layers = layers
+        .iter()
+        .map(|layer| {
+            let samples = shade_with(Radiance::of_layer(layer), &|_| Vec3::ZERO);
+            (layer.name.clone(), box_filter(&samples, camera, s))
+        })
+        .collect();
+    image.with_layers(layers)
+}
+
+/// The `s × s` samples of each pixel of `camera`'s image averaged (a box filter).
+fn box_filter(samples: &[Vec3], camera: &Camera, s: u32) -> Vec<Vec3> {
+    let w = camera.width * s;
     let inv = 1.0 / (s * s) as f32;
-    let pixels: Vec<Vec3> = (0..camera.width * camera.height)
+    (0..camera.width * camera.height)
         .into_par_iter()
         .map(|p| {
             let (px, py) = (p % camera.width, p / camera.width);
@@ -219,8 +258,7 @@ pub(crate) fn render_over(
             }
             sum * inv
         })
-        .collect();
-    Image::new(camera.width, camera.height, pixels)
+        .collect()
 }
 
 /// Sets every sample of the `w` × `h` grid whose item is no triangle to `background` along
@@ -338,7 +376,15 @@ mod tests {
         };
         let projected = project(&mesh, &view, 40, 30);
         let items = rasterize(&projected, 40, 30);
-        let samples = shade(&mesh, &view, &items, 40, 30, opts.shading, &|_| Vec3::ZERO);
+        let samples = shade(
+            &mesh,
+            Radiance::of(&mesh),
+            &view,
+            &items,
+            (40, 30),
+            opts.shading,
+            &|_| Vec3::ZERO,
+        );
         let mut checked = 0;
         for (i, item) in items.iter().enumerate() {
             if item.triangle == u32::MAX {

@@ -11,6 +11,7 @@ use crate::onto_gltf::OntoObject;
 
 use crate::atomic::write_atomically;
 use crate::error::{Error, Result};
+use crate::groups::{GroupBooks, books_json, means_json};
 use crate::solution::ObjectSummary;
 
 /// The solver's side of a [`Report`].
@@ -43,6 +44,8 @@ pub struct SolverSummary {
     /// reflectance; [`Solver::ambient`]), or `None` where they leave it out (a report made
     /// from a solver alone).
     pub ambient: Option<DVec3>,
+    /// Each light group's energy books, in layer order (empty without layers).
+    pub groups: Vec<GroupBooks>,
 }
 
 impl SolverSummary {
@@ -62,8 +65,28 @@ impl SolverSummary {
             escaped_power: energy.escaped.to_array(),
             kept_fraction: solver.kept_fraction().to_array(),
             ambient: None,
+            groups: group_books(solver),
         }
     }
+}
+
+/// Each light group's energy books, in layer order.
+fn group_books(solver: &Solver) -> Vec<GroupBooks> {
+    solver
+        .group_names()
+        .iter()
+        .enumerate()
+        .map(|(g, name)| {
+            let energy = solver.group_energy(g);
+            GroupBooks {
+                name: name.clone(),
+                emitted_power: energy.emitted.to_array(),
+                absorbed_power: energy.absorbed.to_array(),
+                escaped_power: energy.escaped.to_array(),
+                unshot_power: energy.unshot.to_array(),
+            }
+        })
+        .collect()
 }
 
 /// Per-object means and the solver's numbers, as `radiosity --report` writes them.
@@ -88,14 +111,7 @@ impl Report {
     pub fn to_json(&self) -> serde_json::Value {
         let s = &self.solver;
         let mut report = json!({
-            "objects": self.objects.iter().map(|o| json!({
-                "name": o.name,
-                "material": o.materials.join(", "),
-                "area": o.area,
-                "n_elements": o.n_elements,
-                "radiosity": o.radiosity.to_array(),
-                "radiance": o.radiance.to_array(),
-            })).collect::<Vec<_>>(),
+            "objects": objects_json(&self.objects),
             "solver": {
                 "form_factors": s.form_factors,
                 "shots": s.shots,
@@ -111,6 +127,9 @@ impl Report {
                 "ambient": s.ambient.map(|a| a.to_array()),
             }
         });
+        if !s.groups.is_empty() {
+            report["solver"]["groups"] = books_json(&s.groups);
+        }
         if let Some(o) = &self.orientation {
             report["orientation"] = orientation_json(o);
         }
@@ -140,6 +159,31 @@ impl Report {
         bytes.push(b'\n');
         write_atomically(path, |w| w.write_all(&bytes))
     }
+}
+
+/// The report's `objects`: per object `{"name", "material", "area", "n_elements",
+/// "radiosity", "radiance"}` and, with layers, `"groups"`; also the `objects` a bake's extras
+/// carry for relighting.
+pub(crate) fn objects_json(objects: &[ObjectSummary]) -> serde_json::Value {
+    serde_json::Value::Array(
+        objects
+            .iter()
+            .map(|o| {
+                let mut object = json!({
+                    "name": o.name,
+                    "material": o.materials.join(", "),
+                    "area": o.area,
+                    "n_elements": o.n_elements,
+                    "radiosity": o.radiosity.to_array(),
+                    "radiance": o.radiance.to_array(),
+                });
+                if !o.groups.is_empty() {
+                    object["groups"] = means_json(&o.groups);
+                }
+                object
+            })
+            .collect(),
+    )
 }
 
 /// The orientation pass's numbers: `{"mode", "pieces", "faces_flipped", "rays", "seconds",

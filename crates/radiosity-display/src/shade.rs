@@ -7,13 +7,52 @@ use rayon::prelude::*;
 use crate::raster::Item;
 use crate::render::{Fragment, RenderMesh, Shading, View};
 
-/// Colours every sample from its item.
+/// One light group's radiance for the shading models, beside a [`RenderMesh`]'s total: per
+/// vertex (Gouraud), per triangle (flat) and per object (constant).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct RenderLayer {
+    pub(crate) name: String,
+    pub(crate) vertex_radiance: Vec<Vec3>,
+    pub(crate) triangle_radiance: Vec<Vec3>,
+    pub(crate) object_radiance: Vec<Vec3>,
+}
+
+/// The radiance a shading model reads: a mesh's total or one of its layers.
+#[derive(Clone, Copy)]
+pub(crate) struct Radiance<'a> {
+    pub(crate) vertex: &'a [Vec3],
+    pub(crate) triangle: &'a [Vec3],
+    pub(crate) object: &'a [Vec3],
+}
+
+impl<'a> Radiance<'a> {
+    /// The mesh's own (total) radiance.
+    pub(crate) fn of(mesh: &'a RenderMesh) -> Self {
+        Self {
+            vertex: &mesh.vertex_radiance,
+            triangle: &mesh.triangle_radiance,
+            object: &mesh.object_radiance,
+        }
+    }
+
+    /// A layer's.
+    pub(crate) fn of_layer(layer: &'a RenderLayer) -> Self {
+        Self {
+            vertex: &layer.vertex_radiance,
+            triangle: &layer.triangle_radiance,
+            object: &layer.object_radiance,
+        }
+    }
+}
+
+/// Colours every sample of the `w × h` grid from its item, with `radiance` for the mesh's
+/// values.
 pub(crate) fn shade(
     mesh: &RenderMesh,
+    radiance: Radiance<'_>,
     view: &View,
     items: &[Item],
-    w: u32,
-    h: u32,
+    (w, h): (u32, u32),
     shading: Shading,
     extra: &(dyn Fn(&Fragment) -> Vec3 + Sync),
 ) -> Vec<Vec3> {
@@ -47,12 +86,12 @@ pub(crate) fn shade(
                 return Vec3::ZERO;
             }
             let base = match shading {
-                Shading::Constant => mesh.object_radiance[mesh.triangle_object[t] as usize],
-                Shading::Flat => mesh.triangle_radiance[t],
+                Shading::Constant => radiance.object[mesh.triangle_object[t] as usize],
+                Shading::Flat => radiance.triangle[t],
                 _ => {
-                    mesh.vertex_radiance[i0] * weights.x
-                        + mesh.vertex_radiance[i1] * weights.y
-                        + mesh.vertex_radiance[i2] * weights.z
+                    radiance.vertex[i0] * weights.x
+                        + radiance.vertex[i1] * weights.y
+                        + radiance.vertex[i2] * weights.z
                 }
             };
             let n = (mesh.normals[i0] * weights.x

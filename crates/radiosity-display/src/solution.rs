@@ -3,7 +3,7 @@
 //! [`Bake`], a [`RenderMesh`] and images, per-object means and a [`Report`]).
 
 use glam::{DVec3, Vec3};
-use radiosity_mesh::{DisplayMesh, ElementId, Mesh};
+use radiosity_mesh::{ElementId, Mesh};
 use radiosity_scene::Scene;
 use radiosity_scene::{LightKind, SkyDistribution};
 use radiosity_solve::Solver;
@@ -12,113 +12,14 @@ use std::path::Path;
 
 use crate::bake::{Bake, BakeFormat, BakedObject};
 use crate::error::{Error, Result};
+use crate::groups::GroupMean;
 use crate::image_io::{Image, ImageFormat};
-use crate::render::{Background, RenderMesh, RenderOptions, render_over};
+use crate::render::{Background, RenderMesh, RenderOptions, render_layers};
 use crate::report::{Report, SolverSummary};
+use crate::shade::RenderLayer;
 use crate::specular::Highlights;
-use crate::vertex::{Boundary, leaf_index, vertex_radiosity};
-
-/// What to display of a solver's state.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct DisplayOptions {
-    /// The boundary rule for vertex radiosity.
-    pub boundary: Boundary,
-    /// Add the ambient term of Cohen et al. 1988 (ρ × the unshot power spread over the
-    /// scene), so that an unfinished solution looks like the converged one. Zero once
-    /// converged.
-    pub ambient: bool,
-}
-
-impl Default for DisplayOptions {
-    fn default() -> Self {
-        Self {
-            boundary: Boundary::Extrapolate,
-            ambient: true,
-        }
-    }
-}
-
-/// Radiosity per leaf and per vertex over a mesh's display triangulation, W·m⁻²: what a
-/// [`Solution`] computes from a solver, apart from it so that it can be kept (a session caches
-/// it until the next shot) and tested on its own.
-#[derive(Clone, Debug)]
-pub struct SolutionValues {
-    leaf_radiosity: Vec<DVec3>,
-    vertex_radiosity: Vec<DVec3>,
-    display: DisplayMesh,
-    /// The solver's shot count when made from a solver, to refuse a stale use.
-    shots: Option<u64>,
-    /// The ambient radiosity added (before each leaf's reflectance), when it was.
-    ambient: Option<DVec3>,
-}
-
-impl SolutionValues {
-    /// The solver's current solution (with the ambient term if `options.ambient`).
-    pub fn new(solver: &Solver, options: &DisplayOptions) -> Self {
-        let (leaf_radiosity, ambient) = if options.ambient {
-            (solver.radiosity_with_ambient(), Some(solver.ambient()))
-        } else {
-            (solver.radiosity().to_vec(), None)
-        };
-        let mesh = solver.mesh();
-        let display = mesh.display();
-        let vertex_radiosity = vertex_radiosity(mesh, &display, &leaf_radiosity, options.boundary);
-        Self {
-            leaf_radiosity,
-            vertex_radiosity,
-            display,
-            shots: Some(solver.shots()),
-            ambient,
-        }
-    }
-
-    /// Vertex radiosity for `leaf_radiosity` (in [`Mesh::leaves`] order) on `mesh`; refuses a
-    /// length other than the mesh's leaf count.
-    pub fn from_leaf_radiosity(
-        mesh: &Mesh,
-        leaf_radiosity: Vec<DVec3>,
-        boundary: Boundary,
-    ) -> Result<Self> {
-        if leaf_radiosity.len() != mesh.n_leaves() {
-            return Err(Error::Mismatch(format!(
-                "{} radiosity values for a mesh of {} leaf elements",
-                leaf_radiosity.len(),
-                mesh.n_leaves()
-            )));
-        }
-        let display = mesh.display();
-        let vertex_radiosity = vertex_radiosity(mesh, &display, &leaf_radiosity, boundary);
-        Ok(Self {
-            leaf_radiosity,
-            vertex_radiosity,
-            display,
-            shots: None,
-            ambient: None,
-        })
-    }
-
-    /// The ambient radiosity these values include (W·m⁻², before each leaf's reflectance;
-    /// see [`Solver::ambient`]), or `None` if they leave it out.
-    pub fn ambient(&self) -> Option<DVec3> {
-        self.ambient
-    }
-
-    /// Radiosity B of each leaf element, W·m⁻², in [`Mesh::leaves`] order.
-    pub fn leaf_radiosity(&self) -> &[DVec3] {
-        &self.leaf_radiosity
-    }
-
-    /// Radiosity at each mesh vertex, W·m⁻², indexed by [`radiosity_mesh::VertexId`]
-    /// (vertices no leaf touches get zero).
-    pub fn vertex_radiosity(&self) -> &[DVec3] {
-        &self.vertex_radiosity
-    }
-
-    /// The conforming triangulation of the leaves that the vertex values shade.
-    pub fn display_mesh(&self) -> &DisplayMesh {
-        &self.display
-    }
-}
+use crate::values::{DisplayOptions, SolutionValues};
+use crate::vertex::{Boundary, leaf_index};
 
 /// Area-weighted means over one scene object.
 #[derive(Clone, Debug, PartialEq)]
@@ -135,6 +36,8 @@ pub struct ObjectSummary {
     pub radiosity: DVec3,
     /// Area-weighted mean outgoing radiance L = B/π, W·sr⁻¹·m⁻².
     pub radiance: DVec3,
+    /// The same means of each light group's layer, in layer order (empty without layers).
+    pub groups: Vec<GroupMean>,
 }
 
 /// Values owned by a solution, or borrowed from a cache.
@@ -267,13 +170,19 @@ impl<'a> Solution<'a> {
         let mut area = vec![0.0f64; n];
         let mut count = vec![0usize; n];
         let mut sum = vec![DVec3::ZERO; n];
+        let layers = values.layers.len();
+        let mut group_sum = vec![DVec3::ZERO; n * layers];
         for (k, e) in mesh.leaves().iter().enumerate() {
             let o = mesh.element_object()[e.index()] as usize;
             let a = f64::from(mesh.element_areas()[e.index()]);
             area[o] += a;
             count[o] += 1;
             sum[o] += values.leaf_radiosity[k] * a;
+            for (g, layer) in values.layers.iter().enumerate() {
+                group_sum[o * layers + g] += layer.leaf_radiosity[k] * a;
+            }
         }
+        let mean = |sum: DVec3, area: f64| if area > 0.0 { sum / area } else { DVec3::ZERO };
         scene
             .objects
             .iter()
@@ -286,11 +195,20 @@ impl<'a> Solution<'a> {
                         materials.push(name.clone());
                     }
                 }
-                let radiosity = if area[o] > 0.0 {
-                    sum[o] / area[o]
-                } else {
-                    DVec3::ZERO
-                };
+                let radiosity = mean(sum[o], area[o]);
+                let groups = values
+                    .groups
+                    .iter()
+                    .enumerate()
+                    .map(|(g, name)| {
+                        let radiosity = mean(group_sum[o * layers + g], area[o]);
+                        GroupMean {
+                            name: name.clone(),
+                            radiosity,
+                            radiance: radiosity / std::f64::consts::PI,
+                        }
+                    })
+                    .collect();
                 ObjectSummary {
                     name: object.name.clone(),
                     materials,
@@ -298,6 +216,7 @@ impl<'a> Solution<'a> {
                     n_elements: count[o],
                     radiosity,
                     radiance: radiosity / std::f64::consts::PI,
+                    groups,
                 }
             })
             .collect()
@@ -326,6 +245,7 @@ impl<'a> Solution<'a> {
             .iter()
             .map(|o| BakedObject {
                 name: o.name.clone(),
+                layers: vec![Vec::new(); values.layers.len()],
                 ..BakedObject::default()
             })
             .collect();
@@ -349,6 +269,9 @@ impl<'a> Solution<'a> {
                     object.positions.push(mesh.positions()[i]);
                     object.normals.push(mesh.vertex_normals()[i]);
                     object.radiance.push(radiance(values.vertex_radiosity[i]));
+                    for (layer, values) in object.layers.iter_mut().zip(&values.layers) {
+                        layer.push(radiance(values.vertex_radiosity[i]));
+                    }
                     object.emissive.push(false);
                 }
                 let l = local[i];
@@ -357,7 +280,16 @@ impl<'a> Solution<'a> {
             });
             object.triangles.push(tri);
         }
-        Bake { objects }
+        let (groups, summaries) = if values.groups.is_empty() {
+            (Vec::new(), Vec::new())
+        } else {
+            (values.groups.clone(), self.object_summaries())
+        };
+        Bake {
+            objects,
+            groups,
+            summaries,
+        }
     }
 
     /// [`Bake::auto_exposure`] of [`Solution::bake`], without making the bake: the brightest
@@ -426,6 +358,36 @@ impl<'a> Solution<'a> {
         }
     }
 
+    /// Each light group's radiance for [`Solution::render`], as [`Solution::render_mesh`]
+    /// has the total's (none without layers).
+    fn render_layers(&self) -> Vec<RenderLayer> {
+        let values = self.values();
+        if values.groups.is_empty() {
+            return Vec::new();
+        }
+        let leaf_index = leaf_index(self.mesh());
+        let summaries = self.object_summaries();
+        let elements = &values.display.triangle_element;
+        (values.groups.iter().zip(&values.layers).enumerate())
+            .map(|(g, (name, layer))| RenderLayer {
+                name: name.clone(),
+                vertex_radiance: layer
+                    .vertex_radiosity
+                    .iter()
+                    .map(|&b| radiance(b))
+                    .collect(),
+                triangle_radiance: elements
+                    .iter()
+                    .map(|e| radiance(layer.leaf_radiosity[leaf_index[e.index()] as usize]))
+                    .collect(),
+                object_radiance: summaries
+                    .iter()
+                    .map(|s| s.groups[g].radiance.as_vec3())
+                    .collect(),
+            })
+            .collect()
+    }
+
     /// Renders the solution with `options`, with Phong highlights from the lights and
     /// emitters if `options.specular`, and the scene's sky where no surface is. Refuses what [`RenderOptions::validate`] refuses, before
     /// building anything.
@@ -446,11 +408,12 @@ impl<'a> Solution<'a> {
             .collect();
         let sky = |d: Vec3| skies.iter().map(|(l, s)| s.radiance(*l, d)).sum::<Vec3>();
         let background = (!skies.is_empty()).then_some(&sky as Background<'_>);
+        let layers = self.render_layers();
         if options.specular {
             let highlights = Highlights::new(self);
-            render_over(&mesh, options, &|f| highlights.at(f), background)
+            render_layers(&mesh, &layers, options, &|f| highlights.at(f), background)
         } else {
-            render_over(&mesh, options, &|_| Vec3::ZERO, background)
+            render_layers(&mesh, &layers, options, &|_| Vec3::ZERO, background)
         }
     }
 

@@ -36,6 +36,7 @@ fn sample_bake() -> Bake {
                 ],
                 emissive: vec![false; 4],
                 triangles: vec![[0, 1, 2], [0, 2, 3]],
+                layers: Vec::new(),
             },
             BakedObject {
                 name: "lamp shade".into(),
@@ -48,8 +49,10 @@ fn sample_bake() -> Bake {
                 radiance: vec![Vec3::new(17.0, 12.0, 4.0); 3],
                 emissive: vec![true; 3],
                 triangles: vec![[0, 1, 2]],
+                layers: Vec::new(),
             },
         ],
+        ..Bake::default()
     }
 }
 
