@@ -6,7 +6,7 @@ use radiosity_mesh::{DisplayMesh, Mesh};
 use radiosity_solve::Solver;
 
 use crate::error::{Error, Result};
-use crate::vertex::{Boundary, vertex_radiosity};
+use crate::vertex::{Boundary, vertex_layers, vertex_radiosity};
 
 /// What to display of a solver's state.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -63,23 +63,17 @@ impl SolutionValues {
         };
         let mesh = solver.mesh();
         let display = mesh.display();
-        let vertex_radiosity = vertex_radiosity(mesh, &display, &leaf_radiosity, options.boundary);
         let groups = solver_group_names(solver);
-        let layers = (0..groups.len())
-            .map(|g| {
-                let leaf_radiosity = solver_group_radiosity(solver, g, options.ambient);
-                let vertex_radiosity = crate::vertex::vertex_radiosity(
-                    mesh,
-                    &display,
-                    &leaf_radiosity,
-                    options.boundary,
-                );
-                Layer {
-                    leaf_radiosity,
-                    vertex_radiosity,
-                }
-            })
+        let layer_leaves: Vec<Vec<DVec3>> = (0..groups.len())
+            .map(|g| solver_group_radiosity(solver, g, options.ambient))
             .collect();
+        let (vertex_radiosity, layers) = layered(
+            mesh,
+            &display,
+            &leaf_radiosity,
+            layer_leaves,
+            options.boundary,
+        );
         Self {
             leaf_radiosity,
             vertex_radiosity,
@@ -149,15 +143,17 @@ impl SolutionValues {
             }
         }
         let mut values = Self::from_leaf_radiosity(mesh, leaf_radiosity, boundary)?;
-        for (name, leaf_radiosity) in layers {
-            let vertex_radiosity =
-                vertex_radiosity(mesh, &values.display, &leaf_radiosity, boundary);
-            values.groups.push(name);
-            values.layers.push(Layer {
-                leaf_radiosity,
-                vertex_radiosity,
-            });
-        }
+        let (names, leaves): (Vec<String>, Vec<Vec<DVec3>>) = layers.into_iter().unzip();
+        let (vertex_radiosity, layers) = layered(
+            mesh,
+            &values.display,
+            &values.leaf_radiosity,
+            leaves,
+            boundary,
+        );
+        values.vertex_radiosity = vertex_radiosity;
+        values.groups = names;
+        values.layers = layers;
         Ok(values)
     }
 
@@ -174,7 +170,9 @@ impl SolutionValues {
         &self.layers[g].leaf_radiosity
     }
 
-    /// Group `g`'s radiosity at each mesh vertex, W·m⁻², as [`SolutionValues::vertex_radiosity`].
+    /// Group `g`'s radiosity at each mesh vertex, W·m⁻², as [`SolutionValues::vertex_radiosity`]
+    /// (at a surface's boundary, each element's extrapolation of the groups is clamped at 0
+    /// and rescaled to the total's, so the groups' vertex values sum to the total's).
     /// Panics unless `g < group_names().len()`.
     pub fn group_vertex_radiosity(&self, g: usize) -> &[DVec3] {
         &self.layers[g].vertex_radiosity
@@ -201,6 +199,28 @@ impl SolutionValues {
     pub fn display_mesh(&self) -> &DisplayMesh {
         &self.display
     }
+}
+
+/// The total's vertex radiosity and each layer of `layer_leaves` (leaf radiosity) with its
+/// vertex radiosity, in one pass ([`vertex_layers`]).
+fn layered(
+    mesh: &Mesh,
+    display: &DisplayMesh,
+    leaf_radiosity: &[DVec3],
+    layer_leaves: Vec<Vec<DVec3>>,
+    boundary: Boundary,
+) -> (Vec<DVec3>, Vec<Layer>) {
+    let (vertex_radiosity, layer_vertices) =
+        vertex_layers(mesh, display, leaf_radiosity, &layer_leaves, boundary);
+    let layers = layer_leaves
+        .into_iter()
+        .zip(layer_vertices)
+        .map(|(leaf_radiosity, vertex_radiosity)| Layer {
+            leaf_radiosity,
+            vertex_radiosity,
+        })
+        .collect();
+    (vertex_radiosity, layers)
 }
 
 /// The light groups `solver` carries as layers.

@@ -37,6 +37,21 @@ pub fn vertex_radiosity(
     leaf_radiosity: &[DVec3],
     boundary: Boundary,
 ) -> Vec<DVec3> {
+    vertex_layers(mesh, display, leaf_radiosity, &[], boundary).0
+}
+
+/// [`vertex_radiosity`] of the total `leaf_radiosity` and, in the same pass, of each of
+/// `layers` (leaf fields summing to the total, such as light groups'): the mean inside is
+/// linear, and at the boundary each element's extrapolation of the layers is clamped at 0 and
+/// rescaled to sum to the total's (clamped) extrapolation, so that the layers' vertex values
+/// are never negative and sum to the total's.
+pub(crate) fn vertex_layers(
+    mesh: &Mesh,
+    display: &DisplayMesh,
+    leaf_radiosity: &[DVec3],
+    layers: &[Vec<DVec3>],
+    boundary: Boundary,
+) -> (Vec<DVec3>, Vec<Vec<DVec3>>) {
     let n = mesh.n_vertices();
     let rings = element_rings(mesh, display);
     let leaf_index = leaf_index(mesh);
@@ -45,20 +60,27 @@ pub fn vertex_radiosity(
     // returned in (and the boundary's values are written over it below), as each such array
     // counts in a bake's peak memory (docs/performance.md#design-notes-radiosity-display).
     let mut mean = vec![DVec3::ZERO; n];
+    let mut layer_mean = vec![vec![DVec3::ZERO; n]; layers.len()];
     let mut weight = vec![0.0f64; n];
     for (e, ring) in rings.iter() {
         let a = f64::from(areas[e.index()]);
-        let b = leaf_radiosity[leaf_index[e.index()] as usize];
+        let leaf = leaf_index[e.index()] as usize;
+        let b = leaf_radiosity[leaf];
         for v in ring {
             mean[v.index()] += b * a;
             weight[v.index()] += a;
+            for (m, layer) in layer_mean.iter_mut().zip(layers) {
+                m[v.index()] += layer[leaf] * a;
+            }
         }
     }
-    for (s, &w) in mean.iter_mut().zip(&weight) {
-        *s = if w > 0.0 { *s / w } else { DVec3::ZERO };
+    for field in std::iter::once(&mut mean).chain(layer_mean.iter_mut()) {
+        for (s, &w) in field.iter_mut().zip(&weight) {
+            *s = if w > 0.0 { *s / w } else { DVec3::ZERO };
+        }
     }
     if boundary == Boundary::Mean {
-        return mean;
+        return (mean, layer_mean);
     }
     let on_boundary = boundary_vertices(n, display);
     // Elements around each vertex, to find an element's neighbours (those sharing a vertex).
@@ -72,6 +94,9 @@ pub fn vertex_radiosity(
     let centres = mesh.element_centres();
     let normals = mesh.element_normals();
     let mut sum = vec![DVec3::ZERO; n];
+    let mut layer_sum = vec![vec![DVec3::ZERO; n]; layers.len()];
+    let (mut layer_b, mut layer_rhs) = (vec![DVec3::ZERO; layers.len()], Vec::new());
+    let mut layer_value = vec![DVec3::ZERO; layers.len()];
     weight.fill(0.0);
     let mut neighbours: Vec<u32> = Vec::new();
     for (r, (e, ring)) in rings.iter().enumerate() {
@@ -86,6 +111,11 @@ pub fn vertex_radiosity(
         neighbours.dedup();
         let c = centres[e.index()].as_dvec3();
         let b = leaf_radiosity[leaf_index[e.index()] as usize];
+        for (lb, layer) in layer_b.iter_mut().zip(layers) {
+            *lb = layer[leaf_index[e.index()] as usize];
+        }
+        layer_rhs.clear();
+        layer_rhs.resize(layers.len(), [DVec3::ZERO; 2]);
         let (t1, t2) = normals[e.index()].as_dvec3().any_orthonormal_pair();
         // Weighted least squares for the gradient g in the element's plane:
         // min Σ A_k (B_k − B_e − g·d_k)², d_k the tangent offset of neighbour k's centre.
@@ -95,12 +125,16 @@ pub fn vertex_radiosity(
             let d = centres[ek.index()].as_dvec3() - c;
             let d = [d.dot(t1), d.dot(t2)];
             let w = f64::from(areas[ek.index()]);
-            let db = leaf_radiosity[leaf_index[ek.index()] as usize] - b;
+            let k_leaf = leaf_index[ek.index()] as usize;
+            let db = leaf_radiosity[k_leaf] - b;
             for i in 0..2 {
                 for j in 0..2 {
                     m[i][j] += w * d[i] * d[j];
                 }
                 rhs[i] += db * (w * d[i]);
+                for ((r, layer), lb) in layer_rhs.iter_mut().zip(layers).zip(&layer_b) {
+                    r[i] += (layer[k_leaf] - *lb) * (w * d[i]);
+                }
             }
         }
         // A small ridge keeps one-element-wide strips (collinear centres) solvable: the
@@ -109,24 +143,47 @@ pub fn vertex_radiosity(
         m[0][0] += ridge;
         m[1][1] += ridge;
         let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
-        let g = [
-            (rhs[0] * m[1][1] - rhs[1] * m[0][1]) / det,
-            (rhs[1] * m[0][0] - rhs[0] * m[1][0]) / det,
-        ];
+        let gradient = |rhs: &[DVec3; 2]| {
+            [
+                (rhs[0] * m[1][1] - rhs[1] * m[0][1]) / det,
+                (rhs[1] * m[0][0] - rhs[0] * m[1][0]) / det,
+            ]
+        };
+        let g = gradient(&rhs);
+        let layer_g: Vec<[DVec3; 2]> = layer_rhs.iter().map(gradient).collect();
         let a = f64::from(areas[e.index()]);
         for v in ring.iter().filter(|v| on_boundary[v.index()]) {
             let d = mesh.positions()[v.index()].as_dvec3() - c;
             let extrapolated = (b + g[0] * d.dot(t1) + g[1] * d.dot(t2)).max(DVec3::ZERO);
             sum[v.index()] += extrapolated * a;
             weight[v.index()] += a;
+            if layers.is_empty() {
+                continue;
+            }
+            let mut positive = DVec3::ZERO;
+            for ((value, lb), lg) in layer_value.iter_mut().zip(&layer_b).zip(&layer_g) {
+                *value = (*lb + lg[0] * d.dot(t1) + lg[1] * d.dot(t2)).max(DVec3::ZERO);
+                positive += *value;
+            }
+            let scale = DVec3::select(
+                positive.cmpgt(DVec3::ZERO),
+                extrapolated / positive.max(DVec3::splat(f64::MIN_POSITIVE)),
+                DVec3::ZERO,
+            );
+            for (s, value) in layer_sum.iter_mut().zip(&layer_value) {
+                s[v.index()] += *value * scale * a;
+            }
         }
     }
     for v in 0..n {
         if on_boundary[v] && weight[v] > 0.0 {
             mean[v] = sum[v] / weight[v];
+            for (m, s) in layer_mean.iter_mut().zip(&layer_sum) {
+                m[v] = s[v] / weight[v];
+            }
         }
     }
-    mean
+    (mean, layer_mean)
 }
 
 /// Position of every leaf in [`Mesh::leaves`], by element id (`u32::MAX` for split parents).

@@ -435,3 +435,79 @@ fn onto_input_bakes_carry_each_layer() {
         }
     }
 }
+
+/// The Cornell box lit by its ceiling lamp and two point lights, through a JSON scene: three
+/// groups (the lights by name, the lamp's material as "emissive"), whose layers the solver
+/// carries into every output, summing to the total.
+#[test]
+fn a_scene_of_two_lights_bakes_and_renders_its_groups_through_a_session() {
+    let obj = support::scene_path("cornell_box.obj");
+    let json = serde_json::json!({
+        "objects": [{"obj": obj}],
+        "lights": [
+            {"type": "point", "name": "left lamp", "position": [150, 400, 250], "intensity": [3e4, 2e4, 1e4]},
+            {"type": "point", "name": "right lamp", "position": [420, 300, 300], "intensity": [1e4, 2e4, 4e4]}
+        ],
+        "camera": {"position": [278, 273, -800], "target": [278, 273, 0], "fov_y_deg": 39.3,
+                   "width": 40, "height": 40},
+    });
+    let dir = support::write_files(
+        "layers_session",
+        &[("two_lights.json", json.to_string().as_bytes())],
+    );
+    let mut session = Session::builder(Scene::load(dir.join("two_lights.json")).unwrap())
+        .elements(600)
+        .build()
+        .unwrap();
+    session.solve().unwrap();
+    let names = ["left lamp", "right lamp", "emissive"];
+    assert_eq!(session.solver().group_names(), names);
+    let bake = session.bake();
+    assert_eq!(bake.groups, names);
+    let mut lit = [false; 3];
+    for object in &bake.objects {
+        assert_eq!(object.layers.len(), 3);
+        for (v, total) in object.radiance.iter().enumerate() {
+            let sum: Vec3 = object.layers.iter().map(|l| l[v]).sum();
+            assert!(close(sum, *total, 1e-6), "{sum} against {total}");
+            for (g, layer) in object.layers.iter().enumerate() {
+                assert!(
+                    layer[v].min_element() >= 0.0,
+                    "a negative layer {}",
+                    layer[v]
+                );
+                lit[g] |= layer[v].max_element() > 0.0;
+            }
+        }
+    }
+    assert_eq!(lit, [true; 3], "every group lights something");
+    let report = session.report().to_json();
+    assert_eq!(report["solver"]["groups"].as_array().unwrap().len(), 3);
+    assert_eq!(report["solver"]["groups"][1]["name"], "right lamp");
+    for object in report["objects"].as_array().unwrap() {
+        let total = object["radiosity"].as_array().unwrap();
+        for c in 0..3 {
+            let sum: f64 = names
+                .iter()
+                .map(|n| object["groups"][n]["radiosity"][c].as_f64().unwrap())
+                .sum();
+            let total = total[c].as_f64().unwrap();
+            assert!(
+                (sum - total).abs() <= 1e-9 * total.abs(),
+                "{sum} against {total}"
+            );
+        }
+    }
+    let glb = dir.join("bake.glb");
+    session.save_bake(&glb, &BakeOptions::default()).unwrap();
+    let (document, _, _) = gltf::import(&glb).unwrap();
+    assert_eq!(extras(&document)["groups"][0]["key"], "LEFT_LAMP");
+    let image = session
+        .render(&RenderOptions::new(session.scene().camera))
+        .unwrap();
+    assert_eq!(image.layers().len(), 3);
+    for (p, total) in image.pixels().iter().enumerate() {
+        let sum: Vec3 = image.layers().iter().map(|(_, l)| l[p]).sum();
+        assert!(close(sum, *total, 1e-5), "{sum} against {total}");
+    }
+}
