@@ -38,6 +38,13 @@ fn layers_of(session: &Session) -> SolutionValues {
     SolutionValues::from_leaf_layers(mesh, total, layers, Boundary::default()).unwrap()
 }
 
+/// The Cornell box solved, and its three layers.
+fn cornell() -> (Session, SolutionValues) {
+    let session = solved(Scene::load(support::scene_path("cornell_box.json")).unwrap());
+    let values = layers_of(&session);
+    (session, values)
+}
+
 /// Each layer's expected fraction of the total on object `object`.
 fn fractions(object: usize) -> [f32; 3] {
     if object == 0 {
@@ -57,31 +64,6 @@ fn solved(scene: Scene) -> Session {
     let mut session = Session::builder(scene).elements(400).build().unwrap();
     session.solve().unwrap();
     session
-}
-
-/// The float VEC3 attribute `name` of a glTF primitive, if it has it.
-fn attribute(
-    primitive: &gltf::Primitive<'_>,
-    buffers: &[gltf::buffer::Data],
-    name: &str,
-) -> Option<Vec<Vec3>> {
-    let (_, accessor) = primitive
-        .attributes()
-        .find(|(s, _)| s.to_string() == name)?;
-    let view = accessor.view()?;
-    let data = &buffers[view.buffer().index()];
-    let start = view.offset() + accessor.offset();
-    Some(
-        (0..accessor.count())
-            .map(|i| {
-                let f = |k: usize| {
-                    let at = start + i * 12 + 4 * k;
-                    f32::from_le_bytes(data[at..at + 4].try_into().unwrap())
-                };
-                Vec3::new(f(0), f(1), f(2))
-            })
-            .collect(),
-    )
 }
 
 /// The document's `extras.radiosity`.
@@ -119,12 +101,15 @@ fn check_glb(path: &Path, object_of: &dyn Fn(&str) -> usize, exposure: f32) -> u
         let Some(mesh) = node.mesh() else { continue };
         let fraction = fractions(object_of(node.name().unwrap()));
         for primitive in mesh.primitives() {
-            let Some(total) = attribute(&primitive, &buffers, "_RADIANCE") else {
+            let Some(total) = support::vec3_attribute(&primitive, &buffers, "_RADIANCE") else {
                 continue;
             };
             let layers: Vec<Vec<Vec3>> = keys
                 .iter()
-                .map(|k| attribute(&primitive, &buffers, &format!("_RADIANCE_{k}")).unwrap())
+                .map(|k| {
+                    support::vec3_attribute(&primitive, &buffers, &format!("_RADIANCE_{k}"))
+                        .unwrap()
+                })
                 .collect();
             for (v, l) in total.iter().enumerate() {
                 let sum: Vec3 = layers.iter().map(|layer| layer[v]).sum();
@@ -139,7 +124,7 @@ fn check_glb(path: &Path, object_of: &dyn Fn(&str) -> usize, exposure: f32) -> u
             }
             let light: Vec<Option<Vec<Vec3>>> = keys
                 .iter()
-                .map(|k| attribute(&primitive, &buffers, &format!("_LIGHT_{k}")))
+                .map(|k| support::vec3_attribute(&primitive, &buffers, &format!("_LIGHT_{k}")))
                 .collect();
             let colour_light = primitive
                 .extras()
@@ -148,7 +133,7 @@ fn check_glb(path: &Path, object_of: &dyn Fn(&str) -> usize, exposure: f32) -> u
             assert_eq!(light.iter().all(Option::is_some), colour_light);
             if colour_light {
                 with_light += 1;
-                let colour = attribute(&primitive, &buffers, "COLOR_0").unwrap();
+                let colour = support::vec3_attribute(&primitive, &buffers, "COLOR_0").unwrap();
                 for (v, c) in colour.iter().enumerate() {
                     let sum: Vec3 = light.iter().map(|l| l.as_ref().unwrap()[v]).sum();
                     assert!(
@@ -164,8 +149,7 @@ fn check_glb(path: &Path, object_of: &dyn Fn(&str) -> usize, exposure: f32) -> u
 
 #[test]
 fn element_bakes_carry_each_layer_in_glb_and_ply() {
-    let session = solved(Scene::load(support::scene_path("cornell_box.json")).unwrap());
-    let values = layers_of(&session);
+    let (session, values) = cornell();
     let solution = Solution::from_values(session.scene(), session.solver(), &values).unwrap();
     let bake = solution.bake();
     assert_eq!(bake.groups, ["Lamp A", "lamp-a", "rest"]);
@@ -211,11 +195,7 @@ fn element_bakes_carry_each_layer_in_glb_and_ply() {
 /// A PLY file's vertex rows as floats (the colour bytes as their values), its header, and
 /// the property names in order.
 fn check_ply(bytes: &[u8], bake: &Bake) {
-    let end = bytes
-        .windows(11)
-        .position(|w| w == b"end_header\n")
-        .unwrap()
-        + 11;
+    let end = String::from_utf8_lossy(bytes).find("end_header\n").unwrap() + 11;
     let header = std::str::from_utf8(&bytes[..end]).unwrap();
     let properties: Vec<(&str, &str)> = header
         .lines()
@@ -302,8 +282,7 @@ fn check_ply(bytes: &[u8], bake: &Bake) {
 
 #[test]
 fn the_report_gives_each_group_its_means() {
-    let session = solved(Scene::load(support::scene_path("cornell_box.json")).unwrap());
-    let values = layers_of(&session);
+    let (session, values) = cornell();
     let solution = Solution::from_values(session.scene(), session.solver(), &values).unwrap();
     let report = solution.report();
     let json = report.to_json();
@@ -334,8 +313,7 @@ fn the_report_gives_each_group_its_means() {
 
 #[test]
 fn exr_renders_carry_each_layer_beside_the_total() {
-    let session = solved(Scene::load(support::scene_path("cornell_box.json")).unwrap());
-    let values = layers_of(&session);
+    let (session, values) = cornell();
     let solution = Solution::from_values(session.scene(), session.solver(), &values).unwrap();
     let mut camera = session.scene().camera;
     camera.width = 48;

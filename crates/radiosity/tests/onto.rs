@@ -51,25 +51,7 @@ fn primitives(
             let reader = primitive.reader(|b| Some(&buffers[b.index()]));
             let positions: Vec<[f32; 3]> = reader.read_positions().unwrap().collect();
             let custom = |name: &str| -> Option<Vec<Vec3>> {
-                let (_, accessor) = primitive
-                    .attributes()
-                    .find(|(s, _)| s.to_string() == name)?;
-                let view = accessor.view()?;
-                let data = &buffers[view.buffer().index()];
-                let start = view.offset() + accessor.offset();
-                Some(
-                    (0..accessor.count())
-                        .map(|i| {
-                            let at = start + i * 12;
-                            let f = |k: usize| {
-                                f32::from_le_bytes(
-                                    data[at + 4 * k..at + 4 * k + 4].try_into().unwrap(),
-                                )
-                            };
-                            Vec3::new(f(0), f(1), f(2))
-                        })
-                        .collect(),
-                )
+                support::vec3_attribute(&primitive, &buffers, name)
             };
             out.push(Primitive {
                 node: node.name().unwrap_or_default().to_owned(),

@@ -131,3 +131,28 @@ pub fn gltf_validator(files: &[&Path]) -> Option<String> {
     assert!(out.status.success(), "validator found errors:\n{report}");
     Some(report)
 }
+
+/// The float VEC3 attribute `name` of a glTF primitive, if it has it.
+pub fn vec3_attribute(
+    primitive: &gltf::Primitive<'_>,
+    buffers: &[gltf::buffer::Data],
+    name: &str,
+) -> Option<Vec<glam::Vec3>> {
+    let (_, accessor) = primitive
+        .attributes()
+        .find(|(s, _)| s.to_string() == name)?;
+    let view = accessor.view()?;
+    let data = &buffers[view.buffer().index()];
+    let start = view.offset() + accessor.offset();
+    Some(
+        (0..accessor.count())
+            .map(|i| {
+                let f = |k: usize| {
+                    let at = start + i * 12 + 4 * k;
+                    f32::from_le_bytes(data[at..at + 4].try_into().unwrap())
+                };
+                glam::Vec3::new(f(0), f(1), f(2))
+            })
+            .collect(),
+    )
+}
