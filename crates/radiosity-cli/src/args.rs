@@ -179,12 +179,13 @@ pub struct SolveArgs {
     #[arg(long, value_parser = orientation_names())]
     pub orientation: Option<Orientation>,
     /// Light groups kept as layers: one per light and one for the emissive surfaces, or as
-    /// the scene names them (`lights`); or none (`all`). Default: the scene's, else lights.
+    /// the scene names them (`lights`); none (`all`); or `lights` if the scene names any
+    /// group (`auto`). Default: the scene's, else auto.
     #[arg(long, value_parser = grouping_names())]
     pub groups: Option<Grouping>,
 }
 
-/// The parser of `--groups`: lights or all.
+/// The parser of `--groups`: auto, lights or all.
 pub fn grouping_names() -> impl TypedValueParser<Value = Grouping> {
     names::<Grouping>(Grouping::ALL.map(Grouping::name))
 }

@@ -98,7 +98,13 @@ impl PyScene {
         self.scene.n_polygons()
     }
 
-    /// Per material: name, reflectance, emission (radiance, W·sr⁻¹·m⁻²), two_sided.
+    /// The light groups a solve keeps as layers, in layer order (empty for fewer than two).
+    #[getter]
+    fn groups(&self) -> Vec<String> {
+        self.scene.group_names()
+    }
+
+    /// Per material: name, reflectance, emission (radiance, W·sr⁻¹·m⁻²), two_sided, group.
     #[getter]
     fn materials<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
         self.scene
@@ -115,13 +121,15 @@ impl PyScene {
                             "two_sided",
                             m.two_sided.into_pyobject(py)?.to_owned().into_any(),
                         ),
+                        ("group", m.group.clone().into_pyobject(py)?.into_any()),
                     ],
                 )
             })
             .collect()
     }
 
-    /// Per light: name, kind ("point", "spot", "directional", "sky") and its parameters.
+    /// Per light: name, kind ("point", "spot", "directional", "sky"), its parameters and
+    /// group (None: its own, under its name).
     #[getter]
     fn lights<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
         self.scene
@@ -134,7 +142,7 @@ impl PyScene {
                 };
                 let number =
                     |v: f32| -> PyResult<Bound<'py, PyAny>> { Ok(v.into_pyobject(py)?.into_any()) };
-                let items = match l.kind {
+                let mut items = match l.kind {
                     LightKind::Point {
                         position,
                         intensity,
@@ -181,6 +189,8 @@ impl PyScene {
                         ),
                     ],
                 };
+                let group = l.group.clone().into_pyobject(py)?.into_any();
+                items.push(("group", group));
                 dict(py, items)
             })
             .collect()
@@ -243,7 +253,8 @@ impl PySceneBuilder {
             })
     }
 
-    fn add_light(&mut self, light: Light) -> PyResult<()> {
+    fn add_light(&mut self, mut light: Light, group: Option<&str>) -> PyResult<()> {
+        light.group = group_name(group)?;
         self.builder()?.light(light).map_err(|e| to_py(e.into()))
     }
 }
@@ -263,7 +274,7 @@ impl PySceneBuilder {
     /// row 0 at the top) multiplies the factor, read through the mesh's uvs.
     #[pyo3(signature = (
         name, reflectance = None, emission = None, two_sided = false,
-        reflectance_texture = None, emission_texture = None
+        reflectance_texture = None, emission_texture = None, group = None
     ))]
     fn material(
         &mut self,
@@ -273,6 +284,7 @@ impl PySceneBuilder {
         two_sided: bool,
         reflectance_texture: Option<&Bound<'_, PyAny>>,
         emission_texture: Option<&Bound<'_, PyAny>>,
+        group: Option<&str>,
     ) -> PyResult<u32> {
         let reflectance = match reflectance {
             Some(r) => arrays::vec3(r, "reflectance")?,
@@ -285,6 +297,7 @@ impl PySceneBuilder {
             material.emission = arrays::vec3(e, "emission")?;
         }
         material.two_sided = two_sided;
+        material.group = group_name(group)?;
         material.reflectance_texture = reflectance_texture
             .map(|t| texture(t, &format!("{name} reflectance")))
             .transpose()?;
@@ -390,21 +403,24 @@ impl PySceneBuilder {
     }
 
     /// A point light of radiant intensity I, W·sr⁻¹ per channel.
+    #[pyo3(signature = (name, position, intensity, group = None))]
     fn point_light(
         &mut self,
         name: &str,
         position: &Bound<'_, PyAny>,
         intensity: &Bound<'_, PyAny>,
+        group: Option<&str>,
     ) -> PyResult<()> {
         let light = Light::point(
             name,
             arrays::vec3(position, "position")?,
             arrays::vec3(intensity, "intensity")?,
         );
-        self.add_light(light)
+        self.add_light(light, group)
     }
 
     /// A spot light: half-angles in degrees, intensity on the axis in W·sr⁻¹.
+    #[pyo3(signature = (name, position, direction, intensity, inner_angle, outer_angle, group = None))]
     fn spot_light(
         &mut self,
         name: &str,
@@ -413,6 +429,7 @@ impl PySceneBuilder {
         intensity: &Bound<'_, PyAny>,
         inner_angle: f32,
         outer_angle: f32,
+        group: Option<&str>,
     ) -> PyResult<()> {
         let light = Light::spot(
             name,
@@ -422,30 +439,38 @@ impl PySceneBuilder {
             outer_angle,
             arrays::vec3(intensity, "intensity")?,
         );
-        self.add_light(light)
+        self.add_light(light, group)
     }
 
     /// Parallel light along `direction` (of travel), irradiance E in W·m⁻² facing it.
+    #[pyo3(signature = (name, direction, irradiance, group = None))]
     fn directional_light(
         &mut self,
         name: &str,
         direction: &Bound<'_, PyAny>,
         irradiance: &Bound<'_, PyAny>,
+        group: Option<&str>,
     ) -> PyResult<()> {
         let light = Light::directional(
             name,
             arrays::vec3(direction, "direction")?,
             arrays::vec3(irradiance, "irradiance")?,
         );
-        self.add_light(light)
+        self.add_light(light, group)
     }
 
     /// A sky of `radiance` (W·sr⁻¹·m⁻²; the zenith's for "cie-overcast").
-    #[pyo3(signature = (name, radiance, distribution = "uniform"))]
-    fn sky(&mut self, name: &str, radiance: &Bound<'_, PyAny>, distribution: &str) -> PyResult<()> {
+    #[pyo3(signature = (name, radiance, distribution = "uniform", group = None))]
+    fn sky(
+        &mut self,
+        name: &str,
+        radiance: &Bound<'_, PyAny>,
+        distribution: &str,
+        group: Option<&str>,
+    ) -> PyResult<()> {
         let distribution = parse::<SkyDistribution>(distribution)?;
         let light = Light::sky(name, arrays::vec3(radiance, "radiance")?, distribution);
-        self.add_light(light)
+        self.add_light(light, group)
     }
 
     /// The camera (default: one framing the scene).
@@ -546,4 +571,14 @@ where
 {
     name.parse::<T>()
         .map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+/// A light group's name as given: none, or not blank.
+fn group_name(group: Option<&str>) -> PyResult<Option<String>> {
+    match group {
+        Some(g) if g.trim().is_empty() => Err(pyo3::exceptions::PyValueError::new_err(
+            "group: a light group's name must not be empty",
+        )),
+        g => Ok(g.map(str::to_owned)),
+    }
 }

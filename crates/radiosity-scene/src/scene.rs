@@ -585,10 +585,13 @@ pub const EMISSIVE_GROUP: &str = "emissive";
 /// keeps each group's share of the light as a layer that can be scaled afterwards.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub enum Grouping {
+    /// [`Grouping::Lights`] if any light or material names a group, else [`Grouping::All`]: a
+    /// scene that asks for no groups is solved as it was without them, at the same cost.
+    #[default]
+    Auto,
     /// Each light and each emissive material in the group it names; a light that names none is
     /// a group of its own (under its name), and emissive surfaces that name none share
-    /// [`EMISSIVE_GROUP`].
-    #[default]
+    /// [`EMISSIVE_GROUP`] (a glTF material: a group under its own name).
     Lights,
     /// Every emitter in one group: no layers.
     All,
@@ -596,11 +599,12 @@ pub enum Grouping {
 
 impl Grouping {
     /// Every mode, in documentation order.
-    pub const ALL: [Grouping; 2] = [Self::Lights, Self::All];
+    pub const ALL: [Grouping; 3] = [Self::Auto, Self::Lights, Self::All];
 
     /// The name used in scene files and on the command line.
     pub fn name(self) -> &'static str {
         match self {
+            Self::Auto => "auto",
             Self::Lights => "lights",
             Self::All => "all",
         }
@@ -722,7 +726,7 @@ pub struct SolverSettings {
     /// Refinement passes when refinement is on. Default: 2.
     pub refine_passes: u32,
     /// How emitters form light groups, each kept as a layer of the solution. Default:
-    /// [`Grouping::Lights`].
+    /// [`Grouping::Auto`].
     pub groups: Grouping,
 }
 
@@ -818,19 +822,34 @@ impl Scene {
         light.group.as_deref().unwrap_or(&light.name)
     }
 
-    /// The light group of material `id`'s emission: the one it names, else
-    /// [`EMISSIVE_GROUP`].
+    /// The light group of material `id`'s emission: the one it names, else (a glTF file
+    /// naming its materials) its own name, else [`EMISSIVE_GROUP`].
     pub fn material_group(&self, id: MaterialId) -> &str {
-        self.material(id).group.as_deref().unwrap_or(EMISSIVE_GROUP)
+        let m = self.material(id);
+        let gltf = m
+            .source
+            .file
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"));
+        match &m.group {
+            Some(g) => g,
+            None if gltf => &m.name,
+            None => EMISSIVE_GROUP,
+        }
     }
 
     /// The light groups the solution keeps as layers, in layer order: those of the lights in
     /// scene order, then those of the emissive materials some polygon uses, in material order,
-    /// each name once. Empty under [`Grouping::All`] and when the emitters form fewer than two
-    /// groups (one layer would only repeat the whole).
+    /// each name once. Empty under [`Grouping::All`], under [`Grouping::Auto`] when no light or
+    /// material names a group, and when the emitters form fewer than two groups (one layer
+    /// would only repeat the whole).
     pub fn group_names(&self) -> Vec<String> {
-        if self.solver.groups == Grouping::All {
-            return Vec::new();
+        let named = self.lights.iter().any(|l| l.group.is_some())
+            || self.materials.iter().any(|m| m.group.is_some());
+        match self.solver.groups {
+            Grouping::All => return Vec::new(),
+            Grouping::Auto if !named => return Vec::new(),
+            _ => {}
         }
         let mut used = vec![false; self.materials.len()];
         for p in self.polygons() {

@@ -28,9 +28,12 @@ const TWO_LIGHTS: &str = r#"{"type": "point", "name": "bulb", "position": [0.5, 
     {"type": "directional", "name": "sun", "direction": [0, -1, 0], "irradiance": [1, 1, 1]}"#;
 
 #[test]
-fn by_default_each_light_is_a_group_and_the_emissive_surfaces_share_one() {
+fn a_scene_naming_no_group_keeps_no_layers_unless_asked() {
     let s = scene(LAMPS, TWO_LIGHTS, "").unwrap();
-    assert_eq!(s.solver.groups, Grouping::Lights);
+    assert_eq!(s.solver.groups, Grouping::Auto);
+    assert!(s.group_names().is_empty());
+    // Asked for: each light is a group and the emissive surfaces share one.
+    let s = scene(LAMPS, TWO_LIGHTS, r#""groups": "lights""#).unwrap();
     assert_eq!(s.group_names(), ["bulb", "sun", EMISSIVE_GROUP]);
     assert_eq!(s.light_group(&s.lights[1]), "sun");
 }
@@ -75,7 +78,7 @@ fn one_group_or_grouping_all_keeps_no_layers() {
 fn a_material_nothing_uses_makes_no_group() {
     let materials = r#""lamp": {"emission": [1, 1, 1]}, "strip": {"emission": [1, 1, 1]},
                        "spare": {"emission": [5, 5, 5], "group": "never seen"}"#;
-    let s = scene(materials, TWO_LIGHTS, "").unwrap();
+    let s = scene(materials, TWO_LIGHTS, r#""groups": "lights""#).unwrap();
     assert_eq!(s.group_names(), ["bulb", "sun", EMISSIVE_GROUP]);
 }
 
@@ -95,7 +98,7 @@ fn empty_group_names_and_unknown_groupings_are_refused_by_path() {
         .unwrap_err()
         .to_string();
     assert!(
-        e.contains("solver.groups") && e.contains("\"lights\", \"all\""),
+        e.contains("solver.groups") && e.contains("\"auto\", \"lights\", \"all\""),
         "{e}"
     );
 }

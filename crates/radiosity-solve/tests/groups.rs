@@ -89,7 +89,10 @@ fn check_layers(solver: &Solver) {
 
 #[test]
 fn each_light_of_the_lamp_room_is_a_layer_and_the_layers_sum_to_the_total() {
-    let scene = Scene::load(repo("scenes/lamp_room.json")).unwrap();
+    let mut scene = Scene::load(repo("scenes/lamp_room.json")).unwrap();
+    // The file names no groups: none are kept unless asked for.
+    assert!(scene.group_names().is_empty());
+    scene.solver.groups = Grouping::Lights;
     assert_eq!(scene.group_names(), ["lamp", "reading_spot"]);
     let solver = solve(&scene);
     check_layers(&solver);
@@ -103,7 +106,8 @@ fn each_light_of_the_lamp_room_is_a_layer_and_the_layers_sum_to_the_total() {
 #[test]
 fn layers_follow_refinement() {
     // Two lights, adaptive refinement on: children gather each group's light on their own.
-    let scene = Scene::load(repo("scenes/spot_gallery.json")).unwrap();
+    let mut scene = Scene::load(repo("scenes/spot_gallery.json")).unwrap();
+    scene.solver.groups = Grouping::Lights;
     let solver = solve(&scene);
     assert!(solver.mesh().n_leaves() > solver.mesh().n_patches());
     check_layers(&solver);

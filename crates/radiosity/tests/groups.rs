@@ -9,7 +9,7 @@ use std::ops::ControlFlow;
 
 use glam::{DVec3, Vec3};
 use radiosity::display::{Boundary, SolutionValues};
-use radiosity::scene::{Light, Scene};
+use radiosity::scene::{Grouping, Light, Scene};
 use radiosity::solve::{Solver, StopReason};
 
 mod support;
@@ -32,6 +32,7 @@ fn cornell(bulb: Option<f32>, lamp: f32) -> Scene {
             Vec3::new(5e4, 4e4, 3e4) * k,
         ));
     }
+    scene.solver.groups = Grouping::Lights;
     for m in &mut scene.materials {
         m.emission *= lamp;
     }

@@ -428,6 +428,7 @@ fn a_scene_of_two_lights_bakes_and_renders_its_groups_through_a_session() {
         ],
         "camera": {"position": [278, 273, -800], "target": [278, 273, 0], "fov_y_deg": 39.3,
                    "width": 40, "height": 40},
+        "solver": {"groups": "lights"},
     });
     let dir = support::write_files(
         "layers_session",

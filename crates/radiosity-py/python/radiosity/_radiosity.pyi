@@ -59,10 +59,14 @@ class Scene:
     def n_polygons(self) -> int: ...
     @property
     def materials(self) -> list[dict[str, object]]:
-        """Per material: name, reflectance, emission (radiance, W·sr⁻¹·m⁻²), two_sided."""
+        """Per material: name, reflectance, emission (radiance, W·sr⁻¹·m⁻²), two_sided, group."""
+    @property
+    def groups(self) -> list[str]:
+        """The light groups a solve keeps as layers, in layer order (empty for fewer than two)."""
     @property
     def lights(self) -> list[dict[str, object]]:
-        """Per light: name, kind ("point", "spot", "directional", "sky") and its parameters."""
+        """Per light: name, kind ("point", "spot", "directional", "sky"), its parameters and
+        group (None: its own, under its name)."""
     @property
     def camera(self) -> dict[str, object]:
         """position, target, up, fov_y (degrees), width, height."""
@@ -80,6 +84,7 @@ class SceneBuilder:
         two_sided: bool = False,
         reflectance_texture: _Path | npt.ArrayLike | None = None,
         emission_texture: _Path | npt.ArrayLike | None = None,
+        group: str | None = None,
     ) -> int:
         """Adds a material; returns its index. Reflectance defaults to 0.5 grey (to just below
         1 with a texture), emission (radiance Le, W·sr⁻¹·m⁻²) to none. A texture (an image
@@ -99,7 +104,7 @@ class SceneBuilder:
         for all or one per face (m,); optional per-vertex normals (n, 3) and uvs (n, 2, glTF's
         convention, v down)."""
     def polygon(self, object: str, vertices: npt.ArrayLike, material: int = 0) -> None: ...
-    def point_light(self, name: str, position: _Vec3, intensity: _Vec3) -> None:
+    def point_light(self, name: str, position: _Vec3, intensity: _Vec3, group: str | None = None) -> None:
         """Radiant intensity I, W·sr⁻¹ per channel."""
     def spot_light(
         self,
@@ -109,11 +114,18 @@ class SceneBuilder:
         intensity: _Vec3,
         inner_angle: float,
         outer_angle: float,
+        group: str | None = None,
     ) -> None:
         """Half-angles in degrees; intensity on the axis, W·sr⁻¹."""
-    def directional_light(self, name: str, direction: _Vec3, irradiance: _Vec3) -> None:
+    def directional_light(self, name: str, direction: _Vec3, irradiance: _Vec3, group: str | None = None) -> None:
         """direction of travel; irradiance E on a surface facing it, W·m⁻²."""
-    def sky(self, name: str, radiance: _Vec3, distribution: Literal["uniform", "cie-overcast"] = "uniform") -> None: ...
+    def sky(
+        self,
+        name: str,
+        radiance: _Vec3,
+        distribution: Literal["uniform", "cie-overcast"] = "uniform",
+        group: str | None = None,
+    ) -> None: ...
     def camera(
         self,
         position: _Vec3,

@@ -100,8 +100,6 @@ impl Materials {
             two_sided: material.double_sided(),
             reflectance_texture,
             emission_texture,
-            // glTF names its emissive materials: each is a light group of its own.
-            group: Some(name.clone()),
             source: file.at.clone(),
             ..Material::diffuse(name, Vec3::ZERO)
         }
