@@ -79,6 +79,52 @@ pub enum Error {
     /// radiosity per leaf of another mesh, a scene that is not the solver's.
     #[error("{0}")]
     Mismatch(String),
+    /// Reading an input file failed.
+    #[error("cannot read {}: {source}", path.display())]
+    Read {
+        /// The input file.
+        path: PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// A file to relight is not a `.glb` or `.ply` written by `bake`, or not one it can read.
+    #[error("{}: not a bake radiosity can relight ({reason})", path.display())]
+    NotABake {
+        /// The input file.
+        path: PathBuf,
+        /// What is missing or wrong.
+        reason: String,
+    },
+    /// A bake to relight has no light groups (layers exist only with two groups or more).
+    #[error(
+        "{}: the bake has no light groups to relight (layers are baked when the scene has two \
+         or more groups: lights or emissive materials with different names or \"group\"s)",
+        path.display()
+    )]
+    NoLayers {
+        /// The input file.
+        path: PathBuf,
+    },
+    /// A scale names a group the bake does not have.
+    #[error("{}: no light group {group:?} in the bake (its groups: {})", path.display(), quoted(known))]
+    UnknownGroup {
+        /// The input file.
+        path: PathBuf,
+        /// The name asked for.
+        group: String,
+        /// The bake's groups, in layer order.
+        known: Vec<String>,
+    },
+    /// A relight scale that is not a finite number ≥ 0 (or three of them).
+    #[error("bad scale {value:?} in {origin}: {reason}")]
+    BadScale {
+        /// Where it came from: `--set` or the scales file.
+        origin: String,
+        /// The value as given.
+        value: String,
+        /// What is wrong with it.
+        reason: &'static str,
+    },
     /// The camera cannot form an image.
     #[error(transparent)]
     Scene(#[from] radiosity_scene::Error),
@@ -89,6 +135,15 @@ fn dotted(extensions: &[&str]) -> String {
     extensions
         .iter()
         .map(|e| format!(".{e}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// `["a", "b"]` as `"a", "b"`.
+fn quoted(names: &[String]) -> String {
+    names
+        .iter()
+        .map(|n| format!("{n:?}"))
         .collect::<Vec<_>>()
         .join(", ")
 }

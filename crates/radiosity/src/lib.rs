@@ -56,6 +56,7 @@ pub use radiosity_solve as solve;
 
 pub use display::Solution;
 use display::{Bake, BakeFormat, BakeOptions, DisplayOptions, Image, RenderOptions, Report};
+pub use display::{RelightOptions, RelightReport, Scales, relight};
 use formfactor::Method;
 use scene::{FormFactorMethod, Orientation, Quality};
 use solve::{OrientationReport, Solver, SolverOptions, StepReport, Stop, StopReason};
