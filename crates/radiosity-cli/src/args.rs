@@ -340,3 +340,46 @@ fn given<T>(
 fn exposure(ev: Option<f32>) -> Exposure {
     ev.map_or(Exposure::Auto, Exposure::Ev)
 }
+
+/// `radiosity relight`: recombine a layered bake's light groups without solving again.
+#[derive(Debug, Args)]
+pub struct RelightArgs {
+    /// A .glb or .ply written by `bake` from a scene with two or more light groups.
+    pub baked: PathBuf,
+    /// Output file, in the format of BAKED (it may be BAKED itself).
+    #[arg(short, long, value_name = "OUT")]
+    pub output: PathBuf,
+    /// A group's scale: one factor, or one per channel (0 switches the group off). Repeat
+    /// for more groups; groups not set keep scale 1. Applied after --scales.
+    #[arg(
+        long = "set",
+        value_name = "GROUP=S|GROUP=R,G,B",
+        allow_negative_numbers = true
+    )]
+    pub set: Vec<String>,
+    /// Scales from a JSON object: {"group": S, "other": [R, G, B]}.
+    #[arg(long, value_name = "FILE.json")]
+    pub scales: Option<PathBuf>,
+    /// Also write the relit per-object means (as `bake --report` writes them) as JSON.
+    #[arg(long, value_name = "FILE.json")]
+    pub report: Option<PathBuf>,
+    /// Display colours: `baked` keeps the bake's exposure (a light scaled by 2 looks twice
+    /// as bright), `auto` puts the brightest relit surface at 1, a number is an EV
+    /// (radiance × 2^EV).
+    #[arg(long, value_name = "EV|auto|baked", value_parser = relight_exposure, allow_negative_numbers = true)]
+    pub exposure: Option<RelightExposure>,
+}
+
+/// `relight --exposure`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RelightExposure(pub Option<Exposure>);
+
+fn relight_exposure(s: &str) -> Result<RelightExposure, String> {
+    match s {
+        "baked" => Ok(RelightExposure(None)),
+        "auto" => Ok(RelightExposure(Some(Exposure::Auto))),
+        _ => finite_f32(s)
+            .map(|ev| RelightExposure(Some(Exposure::Ev(ev))))
+            .map_err(|e| format!("{e} (expected an EV, auto or baked)")),
+    }
+}

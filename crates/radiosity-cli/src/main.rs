@@ -8,6 +8,7 @@
 mod args;
 mod info;
 mod progress;
+mod relight;
 mod run;
 
 use std::path::PathBuf;
@@ -16,7 +17,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use radiosity::scene::{self, Scene};
 
-use crate::args::{BakeArgs, RenderArgs};
+use crate::args::{BakeArgs, RelightArgs, RenderArgs};
 
 const EXIT_CODES: &str = "Exit codes: 0 success, 1 failure while running, 2 bad input or \
 usage, 130 interrupted (Ctrl-C; the solution so far is written).";
@@ -46,6 +47,9 @@ enum Command {
         #[arg(long, value_parser = args::orientation_names())]
         orientation: Option<radiosity::scene::Orientation>,
     },
+    /// Scale the light groups of a layered bake (.glb or .ply) without solving again.
+    #[command(after_help = EXIT_CODES)]
+    Relight(RelightArgs),
     /// Print the JSON Schema of the scene format (for editors: "$schema" in a scene file).
     Schema,
 }
@@ -92,6 +96,7 @@ fn main() -> ExitCode {
             Ok(scene) => info::run(scene, orientation),
             Err(e) => Err(bad_input(e)),
         },
+        Command::Relight(args) => relight::run(&args),
         Command::Schema => {
             print!("{}", scene::JSON_SCHEMA);
             Ok(ExitCode::SUCCESS)
