@@ -7,6 +7,7 @@
 
 mod arrays;
 mod outputs;
+mod relight;
 mod results;
 mod scene;
 mod session;
@@ -79,6 +80,7 @@ fn _radiosity(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SceneError", py.get_type::<SceneError>())?;
     m.add("RadiosityWarning", py.get_type::<RadiosityWarning>())?;
     m.add_function(wrap_pyfunction!(scene::load, m)?)?;
+    m.add_function(wrap_pyfunction!(relight::relight, m)?)?;
     m.add_class::<scene::PyScene>()?;
     m.add_class::<scene::PySceneBuilder>()?;
     m.add_class::<session::PySession>()?;

@@ -168,6 +168,14 @@ impl Settings {
     }
 }
 
+/// `scene` with its emitters grouped as `groups` says (`"lights"` or `"all"`), if given.
+fn grouped(mut scene: radiosity::Scene, groups: Option<String>) -> PyResult<radiosity::Scene> {
+    if let Some(g) = groups {
+        scene.solver.groups = parse::<radiosity::scene::Grouping>(&g)?;
+    }
+    Ok(scene)
+}
+
 impl PySession {
     /// Shoots until a stop criterion holds or `progress` breaks, with the GIL released; each
     /// shot re-takes it to look for Ctrl-C and to call `callback`. A Python error (Ctrl-C's
@@ -272,7 +280,7 @@ impl PySession {
     #[pyo3(signature = (
         scene, *, method = None, quality = None, elements = None, patch_size = None,
         element_size = None, stop = None, max_shots = None, time_limit = None, seed = None,
-        orientation = None, threads = None
+        orientation = None, threads = None, groups = None
     ))]
     fn new(
         py: Python<'_>,
@@ -288,6 +296,7 @@ impl PySession {
         seed: Option<u64>,
         orientation: Option<String>,
         threads: Option<usize>,
+        groups: Option<String>,
     ) -> PyResult<Self> {
         let (input, loaded_from) = match scene.cast::<PyScene>() {
             Ok(s) => {
@@ -314,7 +323,7 @@ impl PySession {
             seed,
             orientation,
         };
-        let builder = settings.configure(Session::builder((*input).clone()))?;
+        let builder = settings.configure(Session::builder(grouped((*input).clone(), groups)?))?;
         let pool = match threads {
             Some(0) => return Err(value_error("threads must be at least 1")),
             Some(n) => Some(

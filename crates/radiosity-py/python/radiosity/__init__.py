@@ -20,6 +20,7 @@ from ._radiosity import (
     Transfer,
     __version__,
     load,
+    relight,
 )
 
 __all__ = [
@@ -34,4 +35,5 @@ __all__ = [
     "Transfer",
     "__version__",
     "load",
+    "relight",
 ]

@@ -22,6 +22,7 @@ __all__ = [
     "Transfer",
     "__version__",
     "load",
+    "relight",
 ]
 
 _Path = str | os.PathLike[str]
@@ -40,6 +41,17 @@ class SceneError(RadiosityError):
 
 def load(path: _Path) -> Scene:
     """Loads a scene: a .json scene, an .obj file (with its .mtl) or a glTF 2.0 file."""
+
+def relight(
+    baked: _Path,
+    out: _Path,
+    scales: dict[str, float | tuple[float, float, float]],
+    report: _Path | None = None,
+    exposure: float | Literal["auto", "baked"] | None = None,
+) -> dict[str, object]:
+    """Relights a layered bake (.glb or .ply written by `bake` with two or more light groups)
+    into `out` without solving again, as `radiosity relight` does: each group's layer times its
+    scale (groups not named keep 1); returns the report, `{"objects": [...], "relight": {...}}`."""
 
 @final
 class Scene:
@@ -185,7 +197,11 @@ class Session:
         seed: int | None = None,
         orientation: Literal["auto", "as-given", "two-sided"] | None = None,
         threads: int | None = None,
-    ) -> Session: ...
+        groups: Literal["lights", "all"] | None = None,
+    ) -> Session:
+        """`groups`: how emitters form light groups, kept as layers when two or more:
+        "lights" (each light its own or its "group", the emissive materials one) or "all"
+        (one group, no layers); default the scene's."""
     def solve(self, progress: Callable[[Step], bool | None] | None = None) -> _StopReason:
         """Shoots until a stop criterion holds, the callable returns False, or Ctrl-C (then
         KeyboardInterrupt is raised; the solution so far stays valid). The GIL is released
