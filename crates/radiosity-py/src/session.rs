@@ -111,6 +111,7 @@ struct Settings {
     time_limit: Option<f64>,
     seed: Option<u64>,
     orientation: Option<String>,
+    groups: Option<String>,
 }
 
 impl Settings {
@@ -150,6 +151,9 @@ impl Settings {
         if let Some(o) = &self.orientation {
             builder = builder.orientation(parse::<Orientation>(o)?);
         }
+        if let Some(g) = &self.groups {
+            builder = builder.groups(parse::<radiosity::scene::Grouping>(g)?);
+        }
         if let Some(f) = self.stop.filter(|f| !(*f > 0.0 && *f < 1.0)) {
             return Err(value_error(format!(
                 "stop must be a number in (0, 1), not {f}"
@@ -166,14 +170,6 @@ impl Settings {
             self.time_limit.map(Duration::from_secs_f64),
         ))
     }
-}
-
-/// `scene` with its emitters grouped as `groups` says (`"lights"` or `"all"`), if given.
-fn grouped(mut scene: radiosity::Scene, groups: Option<String>) -> PyResult<radiosity::Scene> {
-    if let Some(g) = groups {
-        scene.solver.groups = parse::<radiosity::scene::Grouping>(&g)?;
-    }
-    Ok(scene)
 }
 
 impl PySession {
@@ -322,8 +318,9 @@ impl PySession {
             time_limit,
             seed,
             orientation,
+            groups,
         };
-        let builder = settings.configure(Session::builder(grouped((*input).clone(), groups)?))?;
+        let builder = settings.configure(Session::builder((*input).clone()))?;
         let pool = match threads {
             Some(0) => return Err(value_error("threads must be at least 1")),
             Some(n) => Some(
