@@ -581,9 +581,19 @@ fn a_relit_glb_passes_the_khronos_gltf_validator() {
         &RelightOptions::default(),
     )
     .unwrap();
+    let (written, relit) = (dir.join("written.glb"), dir.join("relit.glb"));
+    written_bake(64).save(&written).unwrap();
+    relight(
+        &written,
+        &relit,
+        &scales(&["sky=0.5"]),
+        &RelightOptions::default(),
+    )
+    .unwrap();
     let Ok(out) = std::process::Command::new("node")
         .arg(tool.join("validate.mjs"))
         .arg(&output)
+        .arg(&relit)
         .output()
     else {
         eprintln!("node not found: not run");
@@ -596,5 +606,123 @@ fn a_relit_glb_passes_the_khronos_gltf_validator() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(report.contains("out.glb: 0 error(s)"), "{report}");
+    assert!(
+        report.contains("relit.glb: 0 error(s), 0 warning(s)"),
+        "{report}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A bake with two groups written by this crate's own writer ([`Bake::save_with`]).
+fn written_bake(n: usize) -> radiosity_display::Bake {
+    use radiosity_display::{Bake, BakedObject};
+    let layers: Vec<Vec<Vec3>> = (0..2)
+        .map(|g| (0..n).map(|i| layer(0, g, i)).collect())
+        .collect();
+    Bake {
+        objects: vec![BakedObject {
+            name: "floor".into(),
+            positions: (0..n)
+                .map(|i| Vec3::new((i % 8) as f32, 0.0, (i / 8) as f32))
+                .collect(),
+            normals: vec![Vec3::Y; n],
+            radiance: (0..n).map(|i| layers[0][i] + layers[1][i]).collect(),
+            emissive: vec![false; n],
+            triangles: (0..n as u32 - 9)
+                .filter(|i| i % 8 != 7)
+                .map(|i| [i, i + 8, i + 1])
+                .collect(),
+            layers,
+        }],
+        groups: GROUPS.map(String::from).to_vec(),
+        summaries: Vec::new(),
+    }
+}
+
+#[test]
+fn bakes_from_the_crates_own_writer_relight_in_every_format() {
+    use radiosity_display::BakeOptions;
+    let dir = out_dir("writer");
+    let bake = written_bake(64);
+    let s = [Vec3::new(0.5, 2.0, 0.0), Vec3::splat(3.0)];
+    let expected: Vec<Vec3> = (0..64)
+        .map(|i| layer(0, 0, i) * s[0] + layer(0, 1, i) * s[1])
+        .collect();
+    for (name, ascii) in [
+        ("bake.glb", false),
+        ("bake.ply", false),
+        ("ascii.ply", true),
+    ] {
+        let (input, output) = (dir.join(name), dir.join(format!("relit-{name}")));
+        let options = BakeOptions {
+            exposure: Exposure::Ev(-1.0),
+            ascii,
+        };
+        bake.save_with(&input, &options).unwrap();
+        let report = relight(
+            &input,
+            &output,
+            &scales(&["Lamp A=0.5,2,0", "sky=3"]),
+            &RelightOptions::default(),
+        )
+        .unwrap();
+        assert_eq!(
+            (report.vertices, report.exposure_scale),
+            (64, 0.5),
+            "{name}"
+        );
+        let relit: Vec<(Vec3, Vec3)> = if name.ends_with(".glb") {
+            let (_, a) = read_glb(&output, 0);
+            a["_RADIANCE"]
+                .iter()
+                .copied()
+                .zip(a["COLOR_0"].iter().copied())
+                .collect()
+        } else {
+            let text = std::fs::read(&output).unwrap();
+            let end = text.windows(11).position(|w| w == b"end_header\n").unwrap() + 11;
+            let header = std::str::from_utf8(&text[..end]).unwrap();
+            let record = 24 + 3 + 36;
+            (0..64)
+                .map(|i| {
+                    let (l, rgb) = if ascii {
+                        let body = std::str::from_utf8(&text[end..]).unwrap();
+                        let w: Vec<f32> = body
+                            .lines()
+                            .nth(i)
+                            .unwrap()
+                            .split(' ')
+                            .map(|t| t.parse().unwrap())
+                            .collect();
+                        (Vec3::new(w[9], w[10], w[11]), [w[6], w[7], w[8]])
+                    } else {
+                        let r = &text[end + i * record..end + (i + 1) * record];
+                        let f = |k: usize| {
+                            f32::from_le_bytes(r[27 + 4 * k..31 + 4 * k].try_into().unwrap())
+                        };
+                        (
+                            Vec3::new(f(0), f(1), f(2)),
+                            [r[24], r[25], r[26]].map(f32::from),
+                        )
+                    };
+                    let c = colour(l, 0.5).to_array().map(srgb_u8).map(f32::from);
+                    assert_eq!(rgb, c, "{name} vertex {i}");
+                    assert!(header.contains("comment radiosity relight"));
+                    (l, colour(l, 0.5))
+                })
+                .collect()
+        };
+        for (i, (l, c)) in relit.iter().enumerate() {
+            let e = expected[i];
+            assert!(
+                (*l - e).abs().max_element() <= 1e-6 * e.max_element(),
+                "{name} {i}: {l} {e}"
+            );
+            assert!(
+                (*c - colour(e, 0.5)).abs().max_element() <= 1e-6,
+                "{name} {i}"
+            );
+        }
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
