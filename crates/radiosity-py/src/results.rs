@@ -26,6 +26,9 @@ pub struct PyBakedObject {
     radiance: Py<PyArray2<f32>>,
     /// (n, 3) float32 radiosity B = π·L, W·m⁻².
     radiosity: Py<PyArray2<f32>>,
+    /// Per light group (when the scene has two or more), its share of `radiance`: (n, 3)
+    /// float32 arrays that sum to it, by group name in layer order.
+    radiance_groups: Py<PyDict>,
 }
 
 #[pymethods]
@@ -59,25 +62,30 @@ pub struct PyTransfer {
 pub(crate) fn objects(this: &PySession, py: Python<'_>) -> PyResult<Vec<PyBakedObject>> {
     let session = &this.session;
     let bake = py.detach(|| on(this.pool.as_ref(), || session.bake()));
-    Ok(bake
-        .objects
+    let groups = bake.groups;
+    bake.objects
         .into_iter()
         .map(|o| {
+            let radiance_groups = PyDict::new(py);
+            for (name, layer) in groups.iter().zip(&o.layers) {
+                radiance_groups.set_item(name, arrays::vec3s(py, layer))?;
+            }
             let radiosity: Vec<Vec3> = o
                 .radiance
                 .iter()
                 .map(|l| *l * std::f32::consts::PI)
                 .collect();
-            PyBakedObject {
+            Ok(PyBakedObject {
                 vertices: arrays::vec3s(py, &o.positions).unbind(),
                 normals: arrays::vec3s(py, &o.normals).unbind(),
                 triangles: arrays::triangles(py, &o.triangles).unbind(),
                 radiance: arrays::vec3s(py, &o.radiance).unbind(),
                 radiosity: arrays::vec3s(py, &radiosity).unbind(),
+                radiance_groups: radiance_groups.unbind(),
                 name: o.name,
-            }
+            })
         })
-        .collect())
+        .collect()
 }
 
 /// Per leaf element: object index, area, centroid, normal, reflectance, radiosity and

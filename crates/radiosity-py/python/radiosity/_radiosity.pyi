@@ -158,6 +158,7 @@ class BakedObject:
     triangles: np.ndarray  # (m, 3) uint32, counter-clockwise from the front
     radiance: np.ndarray  # (n, 3) float32, outgoing radiance L = B/π, linear
     radiosity: np.ndarray  # (n, 3) float32, B = π·L, W·m⁻²
+    radiance_groups: dict[str, np.ndarray]  # group → (n, 3) float32 share of radiance
 
 @type_check_only
 class _Elements(TypedDict):
