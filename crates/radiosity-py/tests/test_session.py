@@ -474,22 +474,13 @@ def test_groups_keyword_takes_the_scene_settings_names(scenes):
         radiosity.Session(scenes / "lamp_room.json", groups="bogus")
 
 
-def test_objects_carry_each_light_groups_radiance(scenes):
+def test_objects_carry_each_light_groups_radiance_summing_to_the_total(scenes):
     session = radiosity.Session(scenes / "lamp_room.json", elements=300, max_shots=30)
     session.solve()
     for o in session.objects():
         assert list(o.radiance_groups) == ["lamp", "reading_spot"]
         assert all(a.shape == o.radiance.shape and a.dtype == np.float32 for a in o.radiance_groups.values())
-        assert (sum(o.radiance_groups.values()) >= o.radiance - 1e-6).all()
+        np.testing.assert_allclose(sum(o.radiance_groups.values()), o.radiance, rtol=1e-5, atol=1e-7)
     alone = radiosity.Session(scenes / "lamp_room.json", elements=300, max_shots=30, groups="all")
     alone.solve()
     assert all(o.radiance_groups == {} for o in alone.objects())
-
-
-@pytest.mark.xfail(strict=True, reason="boundary vertices extrapolate each layer and clamp it at 0 "
-                   "on its own, so there the layers sum to more than the clamped total")
-def test_the_groups_radiance_sums_to_the_total_at_every_vertex(scenes):
-    session = radiosity.Session(scenes / "lamp_room.json", elements=300, max_shots=30)
-    session.solve()
-    for o in session.objects():
-        np.testing.assert_allclose(sum(o.radiance_groups.values()), o.radiance, rtol=1e-5, atol=1e-7)
