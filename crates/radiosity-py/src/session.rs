@@ -111,6 +111,7 @@ struct Settings {
     time_limit: Option<f64>,
     seed: Option<u64>,
     orientation: Option<String>,
+    groups: Option<String>,
 }
 
 impl Settings {
@@ -149,6 +150,9 @@ impl Settings {
         }
         if let Some(o) = &self.orientation {
             builder = builder.orientation(parse::<Orientation>(o)?);
+        }
+        if let Some(g) = &self.groups {
+            builder = builder.groups(parse::<radiosity::scene::Grouping>(g)?);
         }
         if let Some(f) = self.stop.filter(|f| !(*f > 0.0 && *f < 1.0)) {
             return Err(value_error(format!(
@@ -272,7 +276,7 @@ impl PySession {
     #[pyo3(signature = (
         scene, *, method = None, quality = None, elements = None, patch_size = None,
         element_size = None, stop = None, max_shots = None, time_limit = None, seed = None,
-        orientation = None, threads = None
+        orientation = None, threads = None, groups = None
     ))]
     fn new(
         py: Python<'_>,
@@ -288,6 +292,7 @@ impl PySession {
         seed: Option<u64>,
         orientation: Option<String>,
         threads: Option<usize>,
+        groups: Option<String>,
     ) -> PyResult<Self> {
         let (input, loaded_from) = match scene.cast::<PyScene>() {
             Ok(s) => {
@@ -313,6 +318,7 @@ impl PySession {
             time_limit,
             seed,
             orientation,
+            groups,
         };
         let builder = settings.configure(Session::builder((*input).clone()))?;
         let pool = match threads {
