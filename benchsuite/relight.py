@@ -88,7 +88,7 @@ def main() -> None:
         else:
             subprocess.run([args.cli, "bake", ROOT / "scenes/lamp_room.json", "-o", baked,
                             "--elements", str(args.elements), "--max-shots", str(args.max_shots),
-                            "--threads", str(args.threads), "--quiet"], check=True)
+                            "--threads", str(args.threads), "--groups", "lights", "--quiet"], check=True)
         print(f"made {baked} in {time.perf_counter() - started:.1f} s")
     document = read_document(baked)
     groups = [g["name"] for g in document["extras"]["radiosity"].get("groups", [])]

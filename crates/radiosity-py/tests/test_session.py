@@ -475,7 +475,8 @@ def test_groups_keyword_takes_the_scene_settings_names(scenes):
 
 
 def test_objects_carry_each_light_groups_radiance_summing_to_the_total(scenes):
-    session = radiosity.Session(scenes / "lamp_room.json", elements=300, max_shots=30)
+    # The lamp room names no groups: "lights" keeps one per light.
+    session = radiosity.Session(scenes / "lamp_room.json", elements=300, max_shots=30, groups="lights")
     session.solve()
     for o in session.objects():
         assert list(o.radiance_groups) == ["lamp", "reading_spot"]

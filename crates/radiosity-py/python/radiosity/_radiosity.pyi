@@ -210,11 +210,12 @@ class Session:
         seed: int | None = None,
         orientation: Literal["auto", "as-given", "two-sided"] | None = None,
         threads: int | None = None,
-        groups: Literal["lights", "all"] | None = None,
+        groups: Literal["auto", "lights", "all"] | None = None,
     ) -> Session:
         """`groups`: how emitters form light groups, kept as layers when two or more:
-        "lights" (each light its own or its "group", the emissive materials one) or "all"
-        (one group, no layers); default the scene's."""
+        "lights" (each light its own or its "group", the emissive materials one), "all"
+        (one group, no layers) or "auto" ("lights" if any light or material names a group,
+        else "all"); default the scene's."""
     def solve(self, progress: Callable[[Step], bool | None] | None = None) -> _StopReason:
         """Shoots until a stop criterion holds, the callable returns False, or Ctrl-C (then
         KeyboardInterrupt is raised; the solution so far stays valid). The GIL is released
