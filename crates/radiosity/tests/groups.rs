@@ -70,15 +70,18 @@ fn compare(relit: Vec<DVec3>, fresh: &Solver, n_objects: usize, what: &str) {
     let ours_objects = object_means(fresh, &relit, n_objects);
     let theirs = fresh.radiosity().to_vec();
     let theirs_objects = object_means(fresh, &theirs, n_objects);
+    let mut worst: f64 = 0.0;
     for (o, (a, b)) in ours_objects.iter().zip(&theirs_objects).enumerate() {
         for c in 0..3 {
             let e = (a[c] - b[c]).abs() / b[c];
+            worst = worst.max(e);
             assert!(
                 e <= 2e-3,
                 "{what}: object {o} channel {c}: {a} against {b} ({e:.2e})"
             );
         }
     }
+    eprintln!("{what}: worst object {worst:.2e}");
     let mesh = fresh.mesh();
     let ours = SolutionValues::from_leaf_radiosity(mesh, relit, Boundary::Extrapolate).unwrap();
     let theirs = SolutionValues::from_leaf_radiosity(mesh, theirs, Boundary::Extrapolate).unwrap();

@@ -22,8 +22,52 @@ use super::options::Tier;
 use super::report::Energy;
 use super::shoot::Pass;
 use super::shooting::ShootingState;
-use super::{CHUNK, Solution};
+use super::{CHUNK, Solution, Solver};
 use crate::lights;
+
+impl Solver {
+    /// Names of the light groups kept as layers, in layer order ([`Scene::group_names`]);
+    /// empty when the scene's emitters form fewer than two groups.
+    pub fn group_names(&self) -> &[String] {
+        self.layers.as_ref().map_or(&[], |l| &l.names)
+    }
+
+    /// Radiosity B of each leaf for group `g` (in [`Solver::leaves`] order), W·m⁻²: the
+    /// groups' values sum to [`Solver::radiosity`]. Panics if `g` is not a group.
+    pub fn group_radiosity(&self, g: usize) -> Vec<DVec3> {
+        self.layers().radiosity_of(g)
+    }
+
+    /// Group `g`'s share of [`Solver::ambient`]: the groups' shares sum to it.
+    pub fn group_ambient(&self, g: usize) -> DVec3 {
+        self.layers()
+            .ambient_shares(self.ambient(), &self.solution, self.capture.kept())[g]
+    }
+
+    /// [`Solver::group_radiosity`] plus ρ times [`Solver::group_ambient`]: the groups' values
+    /// sum to [`Solver::radiosity_with_ambient`].
+    pub fn group_radiosity_with_ambient(&self, g: usize) -> Vec<DVec3> {
+        let ambient = self.group_ambient(g);
+        let mut values = self.group_radiosity(g);
+        for (b, r) in values.iter_mut().zip(&self.solution.reflectance) {
+            *b += r.as_dvec3() * ambient;
+        }
+        values
+    }
+
+    /// Group `g`'s power books: emitted = absorbed + escaped + unshot for each group, and the
+    /// groups' books sum to [`Solver::energy`].
+    pub fn group_energy(&self, g: usize) -> Energy {
+        self.layers().energy[g]
+    }
+
+    /// The layers; panics without any, as the group accessors document.
+    fn layers(&self) -> &Layers {
+        self.layers
+            .as_ref()
+            .expect("a group index, and the scene has no light groups")
+    }
+}
 
 /// Per light group: its share of the solution.
 #[derive(Debug)]
@@ -293,9 +337,7 @@ impl Layers {
             .with_min_len(16)
             .for_each(|(p, power)| {
                 let leaves = rows.of(p);
-                if shooters.is_some_and(|s| s.binary_search(&(p as u32)).is_err())
-                    && leaves.iter().all(|&k| factors[k as usize] == 0.0)
-                {
+                if super::unchanged(p, leaves, shooters, factors) {
                     return;
                 }
                 for (g, power) in power.iter_mut().enumerate() {
@@ -498,13 +540,11 @@ impl Solution {
                         }
                     }
                     let rho = reflectance[k].as_dvec3();
-                    let (e, reflected) = super::shoot::taken(asked, rho, b[i]);
-                    b[i] += reflected;
-                    u[i] += reflected;
-                    r[i] += e;
                     let a = f64::from(areas[k]);
-                    incident += e * a;
-                    absorbed += (e - reflected) * a;
+                    let taken = super::shoot::take(&mut b[i], &mut u[i], &mut r[i], asked, rho, a);
+                    incident += taken.incident;
+                    absorbed += taken.absorbed;
+                    let e = taken.irradiance;
                     let clamp = DVec3::select(asked.cmpeq(e), DVec3::ONE, e / asked);
                     for (g, &part) in parts.iter().enumerate() {
                         if !mask[g] {

@@ -282,48 +282,6 @@ impl Solver {
         self.energy
     }
 
-    /// Names of the light groups kept as layers, in layer order ([`Scene::group_names`]);
-    /// empty when the scene's emitters form fewer than two groups.
-    pub fn group_names(&self) -> &[String] {
-        self.layers.as_ref().map_or(&[], |l| &l.names)
-    }
-
-    /// Radiosity B of each leaf for group `g` (in [`Solver::leaves`] order), W·m⁻²: the
-    /// groups' values sum to [`Solver::radiosity`]. Panics if `g` is not a group.
-    pub fn group_radiosity(&self, g: usize) -> Vec<DVec3> {
-        self.layers().radiosity_of(g)
-    }
-
-    /// Group `g`'s share of [`Solver::ambient`]: the groups' shares sum to it.
-    pub fn group_ambient(&self, g: usize) -> DVec3 {
-        self.layers()
-            .ambient_shares(self.ambient(), &self.solution, self.capture.kept())[g]
-    }
-
-    /// [`Solver::group_radiosity`] plus ρ times [`Solver::group_ambient`]: the groups' values
-    /// sum to [`Solver::radiosity_with_ambient`].
-    pub fn group_radiosity_with_ambient(&self, g: usize) -> Vec<DVec3> {
-        let ambient = self.group_ambient(g);
-        let mut values = self.group_radiosity(g);
-        for (b, r) in values.iter_mut().zip(&self.solution.reflectance) {
-            *b += r.as_dvec3() * ambient;
-        }
-        values
-    }
-
-    /// Group `g`'s power books: emitted = absorbed + escaped + unshot for each group, and the
-    /// groups' books sum to [`Solver::energy`].
-    pub fn group_energy(&self, g: usize) -> Energy {
-        self.layers().energy[g]
-    }
-
-    /// The layers; panics without any, as the group accessors document.
-    fn layers(&self) -> &Layers {
-        self.layers
-            .as_ref()
-            .expect("a group index, and the scene has no light groups")
-    }
-
     /// Unshot power / emitted power, summed over channels, counting overshoot (negative
     /// unshot) by its magnitude. 1 while nothing has been emitted yet but lights are still to
     /// shoot (a directional light or a sky counts its power only when it reaches the scene).
@@ -589,9 +547,7 @@ impl Solution {
             .with_min_len(16)
             .for_each(|(p, power)| {
                 let leaves = rows.of(p);
-                if shooters.is_some_and(|s| s.binary_search(&(p as u32)).is_err())
-                    && leaves.iter().all(|&k| factors[k as usize] == 0.0)
-                {
+                if unchanged(p, leaves, shooters, factors) {
                     return;
                 }
                 let sum: DVec3 = leaves
@@ -617,6 +573,14 @@ impl Solution {
             });
         self.patch_unshot_power.iter().copied().sum::<DVec3>()
     }
+}
+
+/// Whether patch `p` (of receivers `leaves`) keeps its unshot power after a shot from the
+/// patches `shooters` (ascending; `None`: every patch may have changed): it did not shoot and
+/// none of its leaves received (a zero factor in `factors`).
+fn unchanged(p: usize, leaves: &[u32], shooters: Option<&[u32]>, factors: &[f32]) -> bool {
+    shooters.is_some_and(|s| s.binary_search(&(p as u32)).is_err())
+        && leaves.iter().all(|&k| factors[k as usize] == 0.0)
 }
 
 /// Σ values·areas over fixed chunks, reduced in chunk order: the same bits on any thread count.

@@ -501,13 +501,10 @@ impl Solution {
                         continue;
                     }
                     let rho = reflectance[k].as_dvec3();
-                    let (e, reflected) = taken(irradiance(k, f), rho, b[i]);
-                    b[i] += reflected;
-                    u[i] += reflected;
-                    r[i] += e;
                     let a = f64::from(areas[k]);
-                    incident += e * a;
-                    absorbed += (e - reflected) * a;
+                    let taken = take(&mut b[i], &mut u[i], &mut r[i], irradiance(k, f), rho, a);
+                    incident += taken.incident;
+                    absorbed += taken.absorbed;
                 }
                 (incident, absorbed)
             })
@@ -518,6 +515,36 @@ impl Solution {
             *absorbed += a;
         }
         incident
+    }
+}
+
+/// What a receiver took of a shot: the irradiance E (after the clamp of [`taken`]) and its
+/// incident and absorbed power over the receiver's area.
+pub(super) struct Taken {
+    pub(super) irradiance: DVec3,
+    pub(super) incident: DVec3,
+    pub(super) absorbed: DVec3,
+}
+
+/// A receiver of reflectance `rho`, area `a` and radiosity `b`, unshot radiosity `u` and
+/// received irradiance `r` takes irradiance `asked` ([`taken`]): B and ΔB grow by ρ·E, the
+/// received by E.
+pub(super) fn take(
+    b: &mut DVec3,
+    u: &mut DVec3,
+    r: &mut DVec3,
+    asked: DVec3,
+    rho: DVec3,
+    a: f64,
+) -> Taken {
+    let (e, reflected) = taken(asked, rho, *b);
+    *b += reflected;
+    *u += reflected;
+    *r += e;
+    Taken {
+        irradiance: e,
+        incident: e * a,
+        absorbed: (e - reflected) * a,
     }
 }
 
