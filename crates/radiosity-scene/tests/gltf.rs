@@ -628,6 +628,39 @@ fn lights_and_camera_come_from_their_nodes_in_radiometric_units() {
 }
 
 #[test]
+fn lights_and_emissive_materials_are_light_groups_under_their_names() {
+    let d = dir("groups");
+    let mut bin = Bin::default();
+    let (p, i) = square(&mut bin);
+    let path = bin.write(
+        &d,
+        "groups",
+        json!({
+            "extensionsUsed": ["KHR_lights_punctual"],
+            "extensions": {"KHR_lights_punctual": {"lights": [
+                {"type": "point", "name": "bulb", "intensity": 683}
+            ]}},
+            "scenes": [{"nodes": [0, 1, 2]}],
+            "nodes": [
+                {"name": "panel", "mesh": 0},
+                {"name": "strip", "mesh": 1, "translation": [0, 0, 1]},
+                {"translation": [0.5, 0.5, 2], "extensions": {"KHR_lights_punctual": {"light": 0}}}
+            ],
+            "materials": [lamp(), {"name": "glow", "emissiveFactor": [0.5, 0.5, 0.5]}],
+            "meshes": [
+                {"primitives": [{"attributes": {"POSITION": p}, "indices": i, "material": 0}]},
+                {"primitives": [{"attributes": {"POSITION": p}, "indices": i, "material": 1}]}
+            ],
+        }),
+    );
+    let mut scene = Scene::load(&path).unwrap();
+    // The file names no group: none are kept unless asked for.
+    assert!(scene.group_names().is_empty());
+    scene.solver.groups = radiosity_scene::Grouping::Lights;
+    assert_eq!(scene.group_names(), ["bulb", "lamp", "glow"]);
+}
+
+#[test]
 fn required_extensions_we_do_not_read_are_refused_by_name() {
     let d = dir("extensions");
     for extension in [
