@@ -112,3 +112,25 @@ fn layers_follow_refinement() {
     assert!(solver.mesh().n_leaves() > solver.mesh().n_patches());
     check_layers(&solver);
 }
+
+#[test]
+fn layers_are_the_same_bits_on_one_and_two_threads() {
+    let mut scene = Scene::load(repo("scenes/lamp_room.json")).unwrap();
+    scene.solver.groups = Grouping::Lights;
+    scene.mesh.elements = Some(1500);
+    scene.solver.stop = 1e-2;
+    let run = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                let solver = solve(&scene);
+                let layers: Vec<Vec<DVec3>> = (0..solver.group_names().len())
+                    .map(|g| solver.group_radiosity(g))
+                    .collect();
+                (solver.radiosity().to_vec(), layers, solver.shots())
+            })
+    };
+    assert_eq!(run(1), run(2));
+}
