@@ -177,7 +177,11 @@ impl Solver {
             u_of[e.index()] = solution.unshot[k];
             r_of[e.index()] = solution.received[k];
         }
-        let old_leaves = solution.leaf_ids.clone();
+        // The layers re-lay their per-leaf values from the old leaf order.
+        let old_leaves = match self.layers {
+            Some(_) => solution.leaf_ids.clone(),
+            None => Vec::new(),
+        };
         let refinement = self.mesh.refine(elements)?;
         let mut report = RefineReport {
             split: refinement.split.len(),

@@ -76,16 +76,12 @@ impl Solver {
         }
         let hemicube = matches!(self.options.method, Method::Hemicube(_));
         let mut rays = 0;
-        let mut incident = Incident::default();
         let passes = self.passes(power);
-        incident.passes = passes.len();
+        let mut incident = Incident::of(&passes);
         for pass in passes {
-            let grouped = self.use_tier(pass.tier)?;
+            rays += self.estimate(pass.tier, Source::Patch { p, hemicube })?;
             let shooting = ShootingState::ensure(&mut self.shooting, &self.mesh, self.tiers.full)?;
             let geometry = &shooting.geometry;
-            let shooter = shooter(&self.mesh, &geometry.burial, p, hemicube)?;
-            let (form_factors, factors) = (&mut shooting.form_factors, &mut shooting.factors);
-            rays += form_factors_of(form_factors, geometry, &shooter, grouped, factors)?;
             let unshot = &self.solution.unshot;
             let groups = self
                 .layers
@@ -151,18 +147,13 @@ impl Solver {
             }
         }
         let mut rays = 0;
-        let mut incident = Incident::default();
         let passes = self.passes(power);
-        incident.passes = passes.len();
+        let mut incident = Incident::of(&passes);
         for pass in passes {
-            let grouped = self.use_tier(pass.tier)?;
+            rays += self.estimate(pass.tier, Source::Cluster { id, c })?;
             let shooting = ShootingState::ensure(&mut self.shooting, &self.mesh, self.tiers.full)?;
-            let geometry = &shooting.geometry;
-            let shooter = Shooter::new(id, &geometry.clusters.proxies[c], false)?;
-            let (form_factors, factors) = (&mut shooting.form_factors, &mut shooting.factors);
-            rays += form_factors_of(form_factors, geometry, &shooter, grouped, factors)?;
             for &p in &members {
-                exclude_from_factors(geometry, p as usize, &mut shooting.factors);
+                exclude_from_factors(&shooting.geometry, p as usize, &mut shooting.factors);
             }
             self.deliver(shot, pass.groups.as_deref(), &mut incident)?;
         }
@@ -204,6 +195,20 @@ impl Solver {
             }],
             Some(layers) => layers.passes(),
         }
+    }
+
+    /// One estimator pass at `tier`: every receiver's form factor to `source` into the
+    /// shooting state's factors. Returns the rays traced.
+    fn estimate(&mut self, tier: Tier, source: Source) -> Result<u64> {
+        let grouped = self.use_tier(tier)?;
+        let shooting = ShootingState::ensure(&mut self.shooting, &self.mesh, self.tiers.full)?;
+        let geometry = &shooting.geometry;
+        let shooter = match source {
+            Source::Patch { p, hemicube } => shooter(&self.mesh, &geometry.burial, p, hemicube)?,
+            Source::Cluster { id, c } => Shooter::new(id, &geometry.clusters.proxies[c], false)?,
+        };
+        let (form_factors, factors) = (&mut shooting.form_factors, &mut shooting.factors);
+        form_factors_of(form_factors, geometry, &shooter, grouped, factors)
     }
 
     /// Sets the estimator to `tier`'s; returns whether its receivers go in groups (the
@@ -463,6 +468,24 @@ struct Incident {
     groups: Vec<DVec3>,
     /// The shot's form-factor passes.
     passes: usize,
+}
+
+impl Incident {
+    /// Nothing delivered yet by a shot of `passes`.
+    fn of(passes: &[Pass]) -> Self {
+        Self {
+            passes: passes.len(),
+            ..Self::default()
+        }
+    }
+}
+
+/// What a shot's estimator passes shoot from: patch `p` (its eye where the hemicube needs
+/// one), or cluster `c`'s proxy under its own seed `id`.
+#[derive(Clone, Copy, Debug)]
+enum Source {
+    Patch { p: usize, hemicube: bool },
+    Cluster { id: u32, c: usize },
 }
 
 /// One form-factor pass of a shot: its estimator tier and, with light groups, which groups'
