@@ -208,7 +208,18 @@ def main():
             "- Coarser than the default mesh the Cornell box drifts: at 5,000 elements its ceiling",
             "  reads 2.4% high with the analytic method (the hemicube within 0.42%), at 2,000 the",
             "  short block 2.4% low with the hemicube: the light's patch is wider there than the",
-            "  blocks' penumbrae it casts (`examples/validation` with `hemicube:5000`, say).", ""]
+            "  blocks' penumbrae it casts (`examples/validation` with `hemicube:5000`, say).",
+            "- Faces of the Cornell box's blocks that the lamp does not reach read up to 2.5% off at the",
+            "  default mesh (the short block's side facing −z), while the lamp's direct light on every face",
+            "  is within 0.35% of the path tracer stopped after one bounce (`reference.py --max-depth 2`,",
+            "  `tests/data/reference/cornell_faces_direct`, the test `every_face_takes_the_lamps_direct_",
+            "  light_as_the_path_tracer_does`): the error is in the bounces. It shrinks with the patches,",
+            "  not the elements (worst face with 6 mm elements on the default patches 2.0%; patches of",
+            "  50, 35 and 25 mm with 13 mm elements 1.46%, 1.31% and 1.52%), so smaller patches alone do",
+            "  not reach issue 20's 1%. Two candidates measured and ruled out: weighting the near field's",
+            "  leaves by whether the receiver sees each (worst face 2.40% against 2.49%), and shooting",
+            "  every patch with the full-tier estimator (3.0%: the coarse tiers' reciprocity values are",
+            "  closer).", ""]
     with open(os.path.join(DOCS, "validation.md"), "w") as f:
         f.write("\n".join(out))
     print("wrote docs/validation.md")

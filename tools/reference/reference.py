@@ -594,6 +594,9 @@ def main():
     ap.add_argument("--seed", type=int, default=1, help="base seed")
     ap.add_argument("--skip", default="", help="comma list of parts to skip: objects,points,image")
     ap.add_argument("--furnace", action="store_true", help="self-check: B = pi Le/(1-rho) everywhere")
+    ap.add_argument("--max-depth", type=int, default=-1,
+                    help="path segments from the probed point's ray on (-1: unbounded; 2: emission "
+                         "and direct light only, to check one shot of the lights)")
     args = ap.parse_args()
 
     import mitsuba as mi
@@ -610,9 +613,10 @@ def main():
     start = time.time()
     with tempfile.TemporaryDirectory() as tmp:
         mscene = build_mitsuba(scene, tmp, width, height)
-        integrator = mi.load_dict({"type": "path", "max_depth": -1})
+        integrator = mi.load_dict({"type": "path", "max_depth": args.max_depth})
+        depth = "-1 (unbounded)" if args.max_depth < 0 else str(args.max_depth)
         meta = {"mitsuba": mi.__version__, "drjit": dr.__version__, "variant": args.variant,
-                "integrator": "path, max_depth = -1 (unbounded), rr_depth = 5 (default)",
+                "integrator": f"path, max_depth = {depth}, rr_depth = 5 (default)",
                 "scene": os.path.relpath(args.scene), "seed": args.seed,
                 "command": "python3 " + " ".join([os.path.relpath(sys.argv[0])] + sys.argv[1:])}
         if args.furnace:

@@ -165,3 +165,80 @@ fn an_open_scene_stopped_early_adds_only_the_light_it_keeps() {
         top.radiosity
     );
 }
+
+/// The lamp's direct light alone, face by face, against the path tracer stopped after one
+/// bounce (`tools/reference/reference.py --max-depth 2`, `tests/data/reference/
+/// cornell_faces_direct`): the shots of the light's patches, without the overshoot, which
+/// would add the ambient estimate to them. It separates the lamp's shots from the
+/// interreflection: the faces' errors above come from the bounces, not from the light. The
+/// bound is the default mesh's own error along the blocks' shadow edges (0.46% at most when
+/// this was written) with three of the reference's standard errors to spare; faces the lamp
+/// does not reach must get exactly nothing.
+#[test]
+fn every_face_takes_the_lamps_direct_light_as_the_path_tracer_does() {
+    let reference = refs::reference("cornell_faces_direct");
+    let mut scene = refs::scene(
+        "tests/data/cornell_faces/cornell_faces.json",
+        FormFactorMethod::Hemicube,
+        None,
+    );
+    scene.solver.overshoot = false;
+    let mut solver = refs::solver(&scene);
+    let mesh = solver.mesh();
+    let lamp_patches = mesh
+        .patch_emission()
+        .iter()
+        .filter(|e| e.max_element() > 0.0)
+        .count();
+    assert!(lamp_patches > 0);
+    // The lamp's patches are the strongest shooters by far, so they shoot first.
+    for _ in 0..lamp_patches {
+        let step = solver.step().unwrap().expect("a shot");
+        match step.shot {
+            radiosity::solve::Shot::Patch { patch, .. } => assert!(
+                solver.mesh().patch_emission()[patch.0 as usize].max_element() > 0.0,
+                "shot {} came from a patch that does not emit",
+                step.shots
+            ),
+            other => panic!("shot {} was {other:?}, not the lamp's", step.shots),
+        }
+    }
+    let means = refs::object_means(&scene, &solver, solver.radiosity());
+    let (mut worst, mut table) = ((0.0f64, String::new()), String::new());
+    for r in &reference.objects {
+        let ours = means[refs::object_index(&scene, &r.name) as usize];
+        if r.radiosity.max_element() == 0.0 {
+            assert_eq!(
+                ours.max_element(),
+                0.0,
+                "{} is unlit but reads {ours}",
+                r.name
+            );
+            continue;
+        }
+        let err = ours / r.radiosity - glam::DVec3::ONE;
+        let se = (r.standard_error / r.radiosity).max_element();
+        table += &format!(
+            "{:18} err {:+.3}% (reference ±{:.3}%)\n",
+            r.name,
+            err.x * 100.0,
+            se * 100.0
+        );
+        let bound = 0.005 + 3.0 * se;
+        assert!(
+            err.abs().max_element() <= bound,
+            "{} off by {:.3}%, more than {:.3}%:\n{table}",
+            r.name,
+            err.abs().max_element() * 100.0,
+            bound * 100.0
+        );
+        if err.abs().max_element() > worst.0 {
+            worst = (err.abs().max_element(), r.name.clone());
+        }
+    }
+    eprintln!(
+        "direct light, worst face {} at {:.3}%:\n{table}",
+        worst.1,
+        worst.0 * 100.0
+    );
+}
