@@ -219,7 +219,13 @@ def main():
             "  not reach issue 20's 1%. Two candidates measured and ruled out: weighting the near field's",
             "  leaves by whether the receiver sees each (worst face 2.40% against 2.49%), and shooting",
             "  every patch with the full-tier estimator (3.0%: the coarse tiers' reciprocity values are",
-            "  closer).", ""]
+            "  closer).",
+            "- A furnace of the Cornell box (`tests/data/cornell_furnace`: closed, every surface emitting",
+            "  Le = 1 and reflecting 0.5, so B = 2π on every surface a ray reaches) holds its closed form",
+            "  with the blocks standing in it: every face within 0.22% at the default mesh (0.39% at 2,000",
+            "  elements, the test), the floor under the blocks at its emission alone. So the transport",
+            "  at the contact lines conserves light; the lit box's per-face errors come from how the bounce",
+            "  light varies over the patches, which a furnace, uniform everywhere, does not exercise.", ""]
     with open(os.path.join(DOCS, "validation.md"), "w") as f:
         f.write("\n".join(out))
     print("wrote docs/validation.md")

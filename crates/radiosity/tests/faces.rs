@@ -10,7 +10,8 @@
 //! below are what the solver achieves with the hemicube at each scene's default mesh and
 //! quality, with at least three of the reference's standard errors to spare; the issue's
 //! targets (1% on the Cornell box, 2% in the room) are not met yet (see
-//! docs/validation.md). Together about 6 s in release on two cores.
+//! docs/validation.md), and two furnaces of the Cornell box against their closed form.
+//! Together about 20 s in release on two cores.
 
 mod support;
 
@@ -240,5 +241,139 @@ fn every_face_takes_the_lamps_direct_light_as_the_path_tracer_does() {
         "direct light, worst face {} at {:.3}%:\n{table}",
         worst.1,
         worst.0 * 100.0
+    );
+}
+
+/// `tests/data/cornell_furnace/<file>` solved at 2,000 elements with the hemicube: the scene,
+/// the solver and the per-object means.
+fn furnace(file: &str) -> (radiosity::Scene, radiosity::solve::Solver, Vec<glam::DVec3>) {
+    let scene = refs::scene(
+        &format!("tests/data/cornell_furnace/{file}"),
+        FormFactorMethod::Hemicube,
+        Some(2000),
+    );
+    let mut solver = refs::solver(&scene);
+    refs::run(&mut solver);
+    let means = refs::object_means(&scene, &solver, solver.radiosity());
+    (scene, solver, means)
+}
+
+/// The furnace (Cohen & Wallace 1993): a closed room whose every surface emits Le = 1 and
+/// reflects 0.5 has B = π·Le/(1 − ρ) = 2π on every surface, whatever its shape, so any
+/// face off it shows transport that makes or loses light. The Cornell box's walls closed by
+/// a front wall (`tests/data/cornell_furnace`, with the published red wall's 0.8 mm warp and
+/// the walls' uneven corners) at 2,000 elements: within 0.25% (the stop leaves 1e-3 of the
+/// power unshot, which the interreflection doubles).
+#[test]
+fn the_cornell_walls_closed_into_a_furnace_read_two_pi_everywhere() {
+    let (scene, solver, means) = furnace("cornell_furnace_empty.json");
+    let exact = 2.0 * std::f64::consts::PI;
+    assert_eq!(means.len(), 6);
+    for (object, b) in scene.objects.iter().zip(&means) {
+        let err = (*b / exact - glam::DVec3::ONE).abs().max_element();
+        assert!(
+            err <= 2.5e-3,
+            "{} reads {b}, {:.3}% from 2π",
+            object.name,
+            err * 100.0
+        );
+    }
+    let energy = solver.energy();
+    let escaped = energy.escaped.max_element() / energy.emitted.max_element();
+    assert!(
+        escaped.abs() < 1e-4,
+        "{escaped} of the light escaped a closed room"
+    );
+}
+
+/// The furnace with the blocks standing on the floor (`tests/data/cornell_furnace/
+/// cornell_furnace.json`): every face a ray reaches reads 2π, the blocks' sides beside their
+/// contact lines included; the floor under the blocks, enclosed by their back faces, keeps its
+/// emission π·Le and sends none of it out. Before that emission was kept from the shots, the
+/// patches straddling the blocks' footprints shot it from their open part and every face read
+/// up to 4.7% bright. Bound 0.5%: measured 0.39% at these 2,000 elements (0.22% at the default
+/// mesh), the stop's 0.25% and the mesh's own error at the contact lines.
+#[test]
+fn the_cornell_furnace_with_its_blocks_reads_two_pi_on_every_face_a_ray_reaches() {
+    let (scene, solver, means) = furnace("cornell_furnace.json");
+    let pi = std::f64::consts::PI;
+    let floor = refs::object_index(&scene, "floor") as usize;
+    for (o, (object, b)) in scene.objects.iter().zip(&means).enumerate() {
+        let err = (*b / (2.0 * pi) - glam::DVec3::ONE).abs().max_element();
+        assert!(
+            o == floor || err <= 5e-3,
+            "{} reads {b}, {:.3}% from 2π",
+            object.name,
+            err * 100.0
+        );
+    }
+    // The floor: 2π beside the blocks; under them (elements wholly within their footprints,
+    // the tops' corners seen from above) only its own emission, π·Le. Elements across a
+    // footprint's edge are part of both.
+    let footprints = [
+        [(130.0, 65.0), (82.0, 225.0), (240.0, 272.0), (290.0, 114.0)],
+        [
+            (423.0, 247.0),
+            (265.0, 296.0),
+            (314.0, 456.0),
+            (472.0, 406.0),
+        ],
+    ];
+    let inside = |x: f64, z: f64, q: &[(f64, f64); 4]| {
+        (0..4).all(|i| {
+            let (a, b) = (q[i], q[(i + 1) % 4]);
+            (b.0 - a.0) * (z - a.1) - (b.1 - a.1) * (x - a.0) <= 0.0
+        }) || (0..4).all(|i| {
+            let (a, b) = (q[i], q[(i + 1) % 4]);
+            (b.0 - a.0) * (z - a.1) - (b.1 - a.1) * (x - a.0) >= 0.0
+        })
+    };
+    let mesh = solver.mesh();
+    let positions = mesh.positions();
+    let (mut under, mut under_sum, mut open, mut open_sum) =
+        (0.0f64, glam::DVec3::ZERO, 0.0f64, glam::DVec3::ZERO);
+    for (b, e) in solver.radiosity().iter().zip(solver.leaves()) {
+        if mesh.element_object()[e.index()] as usize != floor {
+            continue;
+        }
+        let a = f64::from(mesh.element_areas()[e.index()]);
+        let corners: Vec<glam::DVec3> = mesh
+            .element_vertices(*e)
+            .iter()
+            .map(|v| positions[v.index()].as_dvec3())
+            .collect();
+        let within = |c: &glam::DVec3| footprints.iter().any(|q| inside(c.x, c.z, q));
+        if corners.iter().all(within) {
+            under += a;
+            under_sum += *b * a;
+        } else if !corners.iter().any(within) {
+            open += a;
+            open_sum += *b * a;
+        }
+    }
+    let (under_mean, open_mean) = (under_sum / under, open_sum / open);
+    eprintln!(
+        "floor under the blocks {under:.0} mm² at {under_mean}, beside {open:.0} mm² at {open_mean}"
+    );
+    assert!(
+        (open_mean / (2.0 * pi) - glam::DVec3::ONE)
+            .abs()
+            .max_element()
+            <= 5e-3,
+        "the floor beside the blocks reads {open_mean}"
+    );
+    assert!(
+        (under_mean / pi - glam::DVec3::ONE).abs().max_element() <= 1e-6,
+        "the floor under the blocks reads {under_mean}"
+    );
+    // What the floor under the blocks emits is what escapes: nothing else leaves a closed
+    // room. The footprints as the blocks' tops measure them (27,633 and 27,627 mm²).
+    let energy = solver.energy();
+    let escaped = energy.escaped.max_element();
+    let tolerance = 1e-3 * energy.emitted.max_element();
+    assert!(
+        escaped >= pi * under - tolerance && escaped <= pi * (27_633.0 + 27_627.0) + tolerance,
+        "{escaped} escaped, the floor under the blocks emitting {}",
+        pi * under
     );
 }

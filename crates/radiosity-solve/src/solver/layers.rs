@@ -398,11 +398,30 @@ impl Layers {
     }
 
     /// Sets each group's emitted power from the books before any shot: its surfaces' unshot
-    /// power and its lights' power.
-    pub(super) fn set_emitted(&mut self) {
-        for e in &mut self.energy {
-            e.emitted = e.unshot;
+    /// power and its lights' power, plus `enclosed` ([`Layers::enclose_buried`]), which is
+    /// booked as escaped.
+    pub(super) fn set_emitted(&mut self, enclosed: &[DVec3]) {
+        for (e, &enclosed) in self.energy.iter_mut().zip(enclosed) {
+            e.emitted = e.unshot + enclosed;
+            e.escaped += enclosed;
         }
+    }
+
+    /// As [`super::Solution`]'s: takes each group's emission of the `buried` leaves (of
+    /// `areas`) out of its unshot radiosity, and returns the power per group.
+    pub(super) fn enclose_buried(&mut self, buried: &[bool], areas: &[f32]) -> Vec<DVec3> {
+        let n = self.n();
+        let mut enclosed = vec![DVec3::ZERO; n];
+        for (k, (&buried, &area)) in buried.iter().zip(areas).enumerate() {
+            if buried {
+                for (g, enclosed) in enclosed.iter_mut().enumerate() {
+                    let u = &mut self.unshot[k * n + g];
+                    *enclosed += *u * f64::from(area);
+                    *u = DVec3::ZERO;
+                }
+            }
+        }
+        enclosed
     }
 }
 

@@ -165,17 +165,26 @@ impl Solver {
         let shooting = ShootingState::build(&mesh, form_factors)?;
         let mut solution = Solution::new(&mesh, &shooting.geometry.leaves.areas);
         let shot_totals = ShotTotals::new(mesh.n_patches());
-        // Everything is unshot at first: the surfaces' emission and the lights' power (a
+        // Emission enclosed by back faces (a lamp's part under a box standing on it) never
+        // leaves: it is booked as escaped, as light landing on backs is, and never shot.
+        let (buried, areas) = (
+            &shooting.geometry.burial.buried[..],
+            &shooting.geometry.leaves.areas[..],
+        );
+        let enclosed = solution.enclose_buried(buried, areas);
+        // Everything else is unshot at first: the surfaces' emission and the lights' power (a
         // directional light's power is counted when it reaches the scene).
         let unshot =
             solution.update_patch_power(&shooting, None) + lights::pending_power(&scene.lights);
         let mut layers = Layers::new(scene, &mesh, &solution.leaf_ids);
         if let Some(layers) = &mut layers {
+            let enclosed = layers.enclose_buried(buried, areas);
             layers.update_patch_power(&shooting, None, &scene.lights, 0);
-            layers.set_emitted();
+            layers.set_emitted(&enclosed);
         }
         let energy = Energy {
-            emitted: unshot,
+            emitted: unshot + enclosed,
+            escaped: enclosed,
             unshot,
             ..Energy::default()
         };
@@ -510,6 +519,20 @@ impl Solution {
         solution.received = vec![DVec3::ZERO; emission.len()];
         solution.unshot = emission;
         solution
+    }
+
+    /// Takes the emission of the `buried` leaves (of `areas`) out of their unshot radiosity,
+    /// and returns its power: no light leaves a leaf enclosed by back faces. Their radiosity
+    /// keeps it, as a path tracer sees the floor under a box glow.
+    fn enclose_buried(&mut self, buried: &[bool], areas: &[f32]) -> DVec3 {
+        let mut enclosed = DVec3::ZERO;
+        for ((u, &buried), &area) in self.unshot.iter_mut().zip(buried).zip(areas) {
+            if buried && *u != DVec3::ZERO {
+                enclosed += *u * f64::from(area);
+                *u = DVec3::ZERO;
+            }
+        }
+        enclosed
     }
 
     /// Takes `mesh`'s leaves (of `areas`) as the receivers: their ids and reflectance, the
