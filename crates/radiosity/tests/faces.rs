@@ -319,13 +319,12 @@ fn the_cornell_furnace_with_its_blocks_reads_two_pi_on_every_face_a_ray_reaches(
             (472.0, 406.0),
         ],
     ];
+    // The tops wind counter-clockwise seen from +y: a point is inside if it lies left of
+    // every edge.
     let inside = |x: f64, z: f64, q: &[(f64, f64); 4]| {
         (0..4).all(|i| {
             let (a, b) = (q[i], q[(i + 1) % 4]);
             (b.0 - a.0) * (z - a.1) - (b.1 - a.1) * (x - a.0) <= 0.0
-        }) || (0..4).all(|i| {
-            let (a, b) = (q[i], q[(i + 1) % 4]);
-            (b.0 - a.0) * (z - a.1) - (b.1 - a.1) * (x - a.0) >= 0.0
         })
     };
     let mesh = solver.mesh();
