@@ -225,7 +225,30 @@ def main():
             "  with the blocks standing in it: every face within 0.22% at the default mesh (0.39% at 2,000",
             "  elements, the test), the floor under the blocks at its emission alone. So the transport",
             "  at the contact lines conserves light; the lit box's per-face errors come from how the bounce",
-            "  light varies over the patches, which a furnace, uniform everywhere, does not exercise.", ""]
+            "  light varies over the patches, which a furnace, uniform everywhere, does not exercise.",
+            "- The Cornell box lit by its floor alone (`tests/data/cornell_floor_glow`: the floor emits",
+            "  Le = 1 and reflects nothing, the blocks reflect 0.5, all else is black) isolates the light",
+            "  the blocks take from the floor they stand on. The short block's side facing +x and the tall",
+            "  block's facing −z, which take much of theirs from floor patches the other block stands on,",
+            "  read 2.0% and 2.9% dark with the hemicube (analytic: 0.25% and 0.20%). Such a partly buried",
+            "  patch drew its hemicube from one point beside the box and could not be cut into several",
+            "  eyes; cut into parts that each look from their own open part, with its near field's rays",
+            "  2.5 times as deep, every face is within 0.49% (the test `the_floor_alone_lights_every_",
+            "  block_face_as_the_path_tracer_does`; the shipped Cornell box moves by at most 0.02% per",
+            "  object). On the lit box those two faces move from −1.05% and −1.25% to −1.15% and −1.42%:",
+            "  what remains of their error there comes from elsewhere.",
+            "- Bounce light off a shadowed floor, alone (the lit box with only the floor reflecting, 0.5,",
+            "  and the blocks 0.001): the short block's side facing −z reads +3.3% with the hemicube and",
+            "  +4.3% analytic, but integrating our own floor solution exactly over that face gives +1.0%",
+            "  (the floor's shadow as the mesh resolves it). So 2.3% is the shot's: weighting every",
+            "  receiver within 8 patch radii by the floor leaves' exact form factors (the near field's",
+            "  weighting, 2 radii by default) reproduces the exact integral to 1e-4, and without the far",
+            "  receivers' power rescale (`near.rs`, `far_scale`) the default near field reads +0.6%. On",
+            "  the lit box, 4 radii cut the worst face from 2.49% to 1.90% for about 30% more solve time",
+            "  (no rescale: 2.01%), but both turn the open scene's ground under its table from −5.2% to",
+            "  −10.3% and its table top's underside from +2.2% to −5.8%: the rescale hides a deficit there",
+            "  that exact weighting without visibility leaves, so neither is landed.",
+            ""]
     with open(os.path.join(DOCS, "validation.md"), "w") as f:
         f.write("\n".join(out))
     print("wrote docs/validation.md")

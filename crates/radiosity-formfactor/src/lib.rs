@@ -41,6 +41,12 @@
 //! the floor of a room with two boxes, one eye puts 2.4% too much light on the floor and the
 //! default's 3 × 3 eyes 0.03% (`methods_agree_on_the_rows_of_a_cornell_room`).
 //!
+//! A shooter with dark parts ([`Shooter::with_dark_parts`]: a floor patch a box stands on) is
+//! cut into eyes the same way, each part looking from the centroid of its own open part, and
+//! its near field reaches 2.5 times as far: its light leaves from beside the box, and one eye
+//! there read the faces that see it past another box up to 2.9% dark on the Cornell box lit
+//! by its floor (`tests/data/cornell_floor_glow`; 0.42% now).
+//!
 //! # Receivers: centres or vertices
 //! Both are supported. As quadrature points for a surface's mean form factor, element centres
 //! are the midpoint rule and vertices the trapezoidal rule; on the parallel unit squares at

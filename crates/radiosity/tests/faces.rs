@@ -10,8 +10,9 @@
 //! below are what the solver achieves with the hemicube at each scene's default mesh and
 //! quality, with at least three of the reference's standard errors to spare; the issue's
 //! targets (1% on the Cornell box, 2% in the room) are not met yet (see
-//! docs/validation.md), and two furnaces of the Cornell box against their closed form.
-//! Together about 20 s in release on two cores.
+//! docs/validation.md), and two furnaces of the Cornell box against their closed form, and
+//! the box lit by its floor alone (`tests/data/cornell_floor_glow`). Together about 25 s in
+//! release on two cores.
 
 mod support;
 
@@ -167,6 +168,55 @@ fn an_open_scene_stopped_early_adds_only_the_light_it_keeps() {
     );
 }
 
+/// Every face of `solver`'s solution against `reference`: within 0.5% plus three of the
+/// reference's standard errors per channel, and exactly 0 where the reference is 0; prints
+/// the faces under `what`.
+fn within_half_a_percent(
+    what: &str,
+    scene: &radiosity::Scene,
+    solver: &radiosity::solve::Solver,
+    reference: &refs::Reference,
+) {
+    let means = refs::object_means(scene, solver, solver.radiosity());
+    let (mut worst, mut table) = ((0.0f64, String::new()), String::new());
+    for r in &reference.objects {
+        let ours = means[refs::object_index(scene, &r.name) as usize];
+        if r.radiosity.max_element() == 0.0 {
+            assert_eq!(
+                ours.max_element(),
+                0.0,
+                "{} is unlit but reads {ours}",
+                r.name
+            );
+            continue;
+        }
+        let err = ours / r.radiosity - glam::DVec3::ONE;
+        let se = (r.standard_error / r.radiosity).max_element();
+        table += &format!(
+            "{:18} err {:+.3}% (reference ±{:.3}%)\n",
+            r.name,
+            err.x * 100.0,
+            se * 100.0
+        );
+        let bound = 0.005 + 3.0 * se;
+        assert!(
+            err.abs().max_element() <= bound,
+            "{what}: {} off by {:.3}%, more than {:.3}%:\n{table}",
+            r.name,
+            err.abs().max_element() * 100.0,
+            bound * 100.0
+        );
+        if err.abs().max_element() > worst.0 {
+            worst = (err.abs().max_element(), r.name.clone());
+        }
+    }
+    eprintln!(
+        "{what}, worst face {} at {:.3}%:\n{table}",
+        worst.1,
+        worst.0 * 100.0
+    );
+}
+
 /// The lamp's direct light alone, face by face, against the path tracer stopped after one
 /// bounce (`tools/reference/reference.py --max-depth 2`, `tests/data/reference/
 /// cornell_faces_direct`): the shots of the light's patches, without the overshoot, which
@@ -204,44 +254,28 @@ fn every_face_takes_the_lamps_direct_light_as_the_path_tracer_does() {
             other => panic!("shot {} was {other:?}, not the lamp's", step.shots),
         }
     }
-    let means = refs::object_means(&scene, &solver, solver.radiosity());
-    let (mut worst, mut table) = ((0.0f64, String::new()), String::new());
-    for r in &reference.objects {
-        let ours = means[refs::object_index(&scene, &r.name) as usize];
-        if r.radiosity.max_element() == 0.0 {
-            assert_eq!(
-                ours.max_element(),
-                0.0,
-                "{} is unlit but reads {ours}",
-                r.name
-            );
-            continue;
-        }
-        let err = ours / r.radiosity - glam::DVec3::ONE;
-        let se = (r.standard_error / r.radiosity).max_element();
-        table += &format!(
-            "{:18} err {:+.3}% (reference ±{:.3}%)\n",
-            r.name,
-            err.x * 100.0,
-            se * 100.0
-        );
-        let bound = 0.005 + 3.0 * se;
-        assert!(
-            err.abs().max_element() <= bound,
-            "{} off by {:.3}%, more than {:.3}%:\n{table}",
-            r.name,
-            err.abs().max_element() * 100.0,
-            bound * 100.0
-        );
-        if err.abs().max_element() > worst.0 {
-            worst = (err.abs().max_element(), r.name.clone());
-        }
-    }
-    eprintln!(
-        "direct light, worst face {} at {:.3}%:\n{table}",
-        worst.1,
-        worst.0 * 100.0
+    within_half_a_percent("direct light", &scene, &solver, &reference);
+}
+
+/// The Cornell box lit by its floor alone (`tests/data/cornell_floor_glow`: the floor emits
+/// Le = 1 and reflects nothing, the blocks reflect 0.5, all else is black), solved in full and
+/// set against Mitsuba's full paths. Every block face takes its light from the floor it stands
+/// on and from the other block; two of them take much of theirs from the floor patches the
+/// other block stands on, which shoot from beside that box. Before such patches were cut into
+/// parts that each look from their own open part, with rays 2.5 times as deep, the short
+/// block's side facing +x read 2.0% dark and the tall block's facing −z 2.9%. Every face must
+/// be within 0.5% plus three standard errors, and what no light reaches must read 0.
+#[test]
+fn the_floor_alone_lights_every_block_face_as_the_path_tracer_does() {
+    let reference = refs::reference("cornell_floor_glow");
+    let scene = refs::scene(
+        "tests/data/cornell_floor_glow/cornell_floor_glow.json",
+        FormFactorMethod::Hemicube,
+        None,
     );
+    let mut solver = refs::solver(&scene);
+    refs::run(&mut solver);
+    within_half_a_percent("floor alone", &scene, &solver, &reference);
 }
 
 /// `tests/data/cornell_furnace/<file>` solved at 2,000 elements with the hemicube: the scene,

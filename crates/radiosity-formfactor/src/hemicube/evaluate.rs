@@ -1,6 +1,7 @@
 //! The hemicube's per-receiver values after a pass: the exact point-to-polygon form factor times
 //! the fraction of the receiver's element(s) the pass saw, rays where the z-buffer cannot tell.
 
+use glam::Vec3;
 use rayon::prelude::*;
 
 use super::Hemicube;
@@ -8,7 +9,7 @@ use super::lookup::{Lookup, ZBuffer, eye_behind, look_up_reach, receiver_area};
 use super::params::RECIPROCITY_FAR_RADII;
 use crate::analytic::{self, AnalyticParams, near_field_density, point_to_polygon};
 use crate::kernel::{FacingReceiver, PointShot, Shot, each_facing_receiver};
-use crate::{NO_ELEMENT, ReceiverLinks, Result};
+use crate::{NO_ELEMENT, ReceiverLinks, Result, Shooter};
 
 impl Hemicube {
     /// The shot's values from the pass [`Hemicube::render`] just drew. Receivers within
@@ -55,19 +56,14 @@ impl Hemicube {
         let far_squared = (RECIPROCITY_FAR_RADII * shooter.radius()).powi(2);
         // A pixel's width at unit distance, on the top face's finest part.
         let pixel_angle = 2.0 / p.resolution as f32;
-        let rays = each_facing_receiver(shooter, receivers, out, 256, |at| {
+        // Beyond the near field: the exact unoccluded value times what the z-buffer saw.
+        let zbuffer_value = |at: FacingReceiver| -> (f32, u64) {
             let FacingReceiver {
                 j,
                 p: pt,
                 n: nrm,
                 n_i,
             } = at;
-            // Near the shooter, and with the eye behind the receiver's plane, visibility
-            // comes from rays.
-            if pt.distance_squared(centroid) < reach_squared || eye_behind(centre, pt, nrm) {
-                let density = near_field_density(receiver_area(receivers, j), a_i);
-                return analytic::receiver(&near_field, &point, at, density);
-            }
             let (s, c) = match links {
                 // (Grouped receivers took `shoot_grouped` above.)
                 ReceiverLinks::Centres | ReceiverLinks::Groups(_) => (seen[j], covered[j]),
@@ -129,13 +125,30 @@ impl Hemicube {
                     (if visible { f } else { 0.0 }, 1)
                 }
             }
+        };
+        let dark = shooter.dark_parts();
+        let rays = each_facing_receiver(shooter, receivers, out, 256, |at| {
+            let FacingReceiver { p: pt, n: nrm, .. } = at;
+            // Near the shooter, and with the eye behind the receiver's plane, visibility
+            // comes from rays, which find the dark parts dark.
+            if pt.distance_squared(centroid) < reach_squared || eye_behind(centre, pt, nrm) {
+                let density = near_field_density(receiver_area(receivers, at.j), a_i);
+                return analytic::receiver(&near_field, &point, at, density);
+            }
+            let (f, rays) = zbuffer_value(at);
+            // The z-buffer's values count the whole polygon: the dark parts' share goes.
+            if f > 0.0 && !dark.is_empty() {
+                return (f * open_share(pt, nrm, shooter), rays);
+            }
+            (f, rays)
         });
-        self.remove_dark_parts(shot, out);
         Ok(rays)
     }
 
-    /// Parts of the shooter that emit nothing: their share out of the values beyond the near
-    /// field, which count the whole polygon (the near field's rays already found them dark).
+    /// Parts of the shooter that emit nothing: their share out of grouped receivers' values
+    /// beyond the near field, which count the whole polygon (the near field's rays already
+    /// found them dark). Receivers one by one take it in [`Hemicube::receiver_values`], where
+    /// it is known which took rays.
     pub(super) fn remove_dark_parts(&self, shot: Shot<'_>, out: &mut [f32]) {
         let Shot {
             shooter, receivers, ..
@@ -152,12 +165,23 @@ impl Hemicube {
             .with_min_len(1024)
             .for_each(|(f, (&pt, &nrm))| {
                 if *f > 0.0 && pt.distance_squared(centroid) >= reach_squared {
-                    let whole = analytic::point_to_shooter(pt, nrm, shooter);
-                    if whole > 0.0 {
-                        let dark: f32 = dark.iter().map(|d| point_to_polygon(pt, nrm, d)).sum();
-                        *f *= (1.0 - dark / whole).max(0.0);
-                    }
+                    *f *= open_share(pt, nrm, shooter);
                 }
             });
     }
+}
+
+/// The share of a shooter's exact form factor to a receiver at `pt` (normal `nrm`) that its
+/// parts that emit light hold: 1 less its dark parts' share.
+fn open_share(pt: Vec3, nrm: Vec3, shooter: &Shooter<'_>) -> f32 {
+    let whole = analytic::point_to_shooter(pt, nrm, shooter);
+    if whole <= 0.0 {
+        return 1.0;
+    }
+    let dark: f32 = shooter
+        .dark_parts()
+        .iter()
+        .map(|d| point_to_polygon(pt, nrm, d))
+        .sum();
+    (1.0 - dark / whole).max(0.0)
 }

@@ -18,6 +18,7 @@ use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
 pub use face::{side_delta_form_factors, top_delta_form_factors};
+use params::DARK_NEAR_FIELD;
 pub use params::{AUTO_EYE_ANGLE, AUTO_MAX_EYES, DEFAULT_NEAR_FIELD_RADII, HemicubeParams};
 
 use crate::error::check_length;
@@ -307,13 +308,19 @@ impl Hemicube {
         }
         // Three ways to shoot: several eyes, one per part of the shooter (asked for, or chosen
         // after a first look from the centre); or one eye, for shooters that cannot be cut
-        // into parts (grouped receivers, dark parts, an eye of their own, too many vertices)
-        // and those whose first look says one is enough.
+        // into parts (grouped receivers, an eye of their own, too many vertices) and those
+        // whose first look says one is enough.
+        // A partly buried shooter (dark parts, its eye in the open part) is cut like any other:
+        // its open part may wrap round the box standing on it, and one eye would see all of
+        // that part's light leave from one side of the box; each part looks from its own
+        // open part.
+        let dark = shooter.dark_parts();
+        let fits = |poly: &[Vec3]| poly.len() + 4 <= MAX_SHOOTER_VERTICES;
         let can_split = groups.is_none()
-            && shooter.dark_parts().is_empty()
-            && shooter.eye() == shooter.centroid()
-            && shooter.vertices().len() + 4 <= MAX_SHOOTER_VERTICES;
-        let near_field = self.params.near_field_radii * shooter.radius();
+            && (!dark.is_empty() || shooter.eye() == shooter.centroid())
+            && fits(shooter.vertices())
+            && dark.iter().all(|d| fits(d));
+        let near_field = self.near_field(shooter);
         match self.params.eyes {
             k if k > 1 && can_split => self.shoot_parts(shot, out, k),
             0 if can_split => {
@@ -332,6 +339,18 @@ impl Hemicube {
                 self.render(shot, 0)?;
                 self.receiver_values(shot, out, near_field)
             }
+        }
+    }
+
+    /// How far from its centroid a shooter's receivers take rays
+    /// ([`HemicubeParams::near_field_radii`]), in scene units: [`DARK_NEAR_FIELD`] times as far
+    /// for a partly buried one.
+    fn near_field(&self, shooter: &Shooter<'_>) -> f32 {
+        let reach = self.params.near_field_radii * shooter.radius();
+        if shooter.dark_parts().is_empty() {
+            reach
+        } else {
+            DARK_NEAR_FIELD * reach
         }
     }
 
@@ -354,7 +373,7 @@ impl Hemicube {
             hi = hi.max(q);
         }
         let step = (hi - lo) / k as f32;
-        let near_field = self.params.near_field_radii * shooter.radius();
+        let near_field = self.near_field(shooter);
         let mut part_out = std::mem::take(&mut self.part_out);
         part_out.resize(out.len(), 0.0);
         out.fill(0.0);
@@ -384,6 +403,20 @@ impl Hemicube {
             else {
                 continue;
             };
+            // The dark parts within the cell; its eye where the cell's light leaves from.
+            let cell_dark: Vec<Vec<Vec3>> = shooter
+                .dark_parts()
+                .iter()
+                .filter_map(|d| clip_to_cell(d, o, &sides))
+                .collect();
+            let sub = if cell_dark.is_empty() {
+                sub
+            } else {
+                match open_eye(&sub, &cell_dark) {
+                    Some(eye) => sub.with_eye(eye).with_dark_parts(&cell_dark),
+                    None => continue, // the whole cell is dark
+                }
+            };
             // The whole shooter's near field, not the part's.
             let part = Shot {
                 shooter: &sub,
@@ -405,5 +438,119 @@ impl Hemicube {
         }
         self.part_out = part_out;
         result.map(|()| rays)
+    }
+}
+
+/// The convex polygon `poly` (at most [`MAX_SHOOTER_VERTICES`] − 4 vertices) clipped to a
+/// cell given as half-spaces of the shooter's plane (axis, offset from `o`), or `None` if
+/// nothing of it is left.
+fn clip_to_cell(poly: &[Vec3], o: Vec3, sides: &[(Vec3, f32); 4]) -> Option<Vec<Vec3>> {
+    let mut part = [Vec3::ZERO; MAX_SHOOTER_VERTICES + 1];
+    let mut clipped = [Vec3::ZERO; MAX_SHOOTER_VERTICES + 1];
+    part[..poly.len()].copy_from_slice(poly);
+    let mut count = poly.len();
+    for &(axis, at) in sides {
+        count = clip_to_half_space(&part[..count], o + axis * at, axis, &mut clipped);
+        if count < 3 {
+            return None;
+        }
+        part[..count].copy_from_slice(&clipped[..count]);
+    }
+    Some(part[..count].to_vec())
+}
+
+/// Where a part of a shooter whose `dark` parts emit nothing should look from: the centroid
+/// of the rest, or, if that falls in a dark part (the rest wraps round it), the nearest of a
+/// few points of the part that does not. `None` if (nearly) all of the part is dark.
+fn open_eye(part: &Shooter<'_>, dark: &[Vec<Vec3>]) -> Option<Vec3> {
+    let area = f64::from(part.area());
+    let (mut open, mut moment) = (area, part.centroid().as_dvec3() * area);
+    for d in dark {
+        let newell = radiosity_geom::newell(d.iter().copied());
+        let a = 0.5 * f64::from(newell.length());
+        if a > 0.0 {
+            open -= a;
+            moment -= radiosity_geom::planar_centroid(d, newell).as_dvec3() * a;
+        }
+    }
+    if open <= 1e-3 * area {
+        return None;
+    }
+    let centroid = (moment / open).as_vec3();
+    let n = part.normal();
+    let inside = |p: Vec3| dark.iter().any(|d| inside_convex(d, p, n));
+    if !inside(centroid) {
+        return Some(centroid);
+    }
+    // Points between the part's centroid and each corner, a third and two thirds of the way.
+    let c = part.centroid();
+    part.vertices()
+        .iter()
+        .flat_map(|&v| [c + (v - c) / 3.0, c + (v - c) * (2.0 / 3.0), c])
+        .filter(|&p| !inside(p))
+        .min_by(|a, b| {
+            a.distance_squared(centroid)
+                .total_cmp(&b.distance_squared(centroid))
+        })
+        .or(Some(centroid))
+}
+
+/// Whether `p` (in the plane) lies inside the convex polygon `poly` wound about `n`.
+fn inside_convex(poly: &[Vec3], p: Vec3, n: Vec3) -> bool {
+    let k = poly.len();
+    k >= 3
+        && (0..k).all(|i| {
+            let (a, b) = (poly[i], poly[(i + 1) % k]);
+            (b - a).cross(p - a).dot(n) > 0.0
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::vec3;
+
+    #[test]
+    fn a_part_looks_from_where_its_light_leaves() {
+        let square = [
+            vec3(0.0, 0.0, 0.0),
+            vec3(1.0, 0.0, 0.0),
+            vec3(1.0, 1.0, 0.0),
+            vec3(0.0, 1.0, 0.0),
+        ];
+        let part = Shooter::new(0, &square, false).unwrap();
+        // A box on a corner of it: the open part is an L whose centroid, (0.68, 0.68), lies
+        // under the box; the eye moves to a point of the L.
+        let under = vec![vec![
+            vec3(0.0, 0.0, 0.0),
+            vec3(0.8, 0.0, 0.0),
+            vec3(0.8, 0.8, 0.0),
+            vec3(0.0, 0.8, 0.0),
+        ]];
+        let eye = open_eye(&part, &under).unwrap();
+        assert!(!inside_convex(&under[0], eye, Vec3::Z), "{eye}");
+        assert!(inside_convex(&square, eye, Vec3::Z), "{eye}");
+        // A box on one half: the open half's centroid.
+        let half = vec![vec![
+            vec3(0.0, 0.0, 0.0),
+            vec3(0.5, 0.0, 0.0),
+            vec3(0.5, 1.0, 0.0),
+            vec3(0.0, 1.0, 0.0),
+        ]];
+        let eye = open_eye(&part, &half).unwrap();
+        assert!(eye.distance(vec3(0.75, 0.5, 0.0)) < 1e-5, "{eye}");
+        // Wholly under a box: no eye, the part sends nothing.
+        assert!(open_eye(&part, &[square.to_vec()]).is_none());
+        // The cell's share of a dark part: its clip to the cell.
+        let sides = [
+            (Vec3::X, 0.5),
+            (-Vec3::X, -1.0),
+            (Vec3::Y, 0.0),
+            (-Vec3::Y, -1.0),
+        ];
+        let clipped = clip_to_cell(&under[0], Vec3::ZERO, &sides).unwrap();
+        let area = 0.5 * radiosity_geom::newell(clipped.iter().copied()).length();
+        assert!((area - 0.3 * 0.8).abs() < 1e-5, "{area}");
+        assert!(clip_to_cell(&half[0], vec3(0.5, 0.0, 0.0), &sides).is_none());
     }
 }

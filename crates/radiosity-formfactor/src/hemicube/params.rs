@@ -116,6 +116,16 @@ pub const AUTO_MAX_EYES: u32 = 4;
 /// areas), so the rays cost little next to the rendering.
 pub const DEFAULT_NEAR_FIELD_RADII: f32 = 2.0;
 
+/// How many times deeper the near field of a partly buried shooter is ([`crate::Shooter::with_dark_parts`]:
+/// a floor patch with a box standing on part of it). Its light leaves from beside the box,
+/// and its z-buffer, drawn from a point there, reads receivers a few radii away 0.6–0.8% too
+/// dark even split into 64 eyes; rays to the whole polygon read them right. Such shooters are
+/// few (those along a box's footprint), so the rays cost little: on the Cornell box lit by its
+/// floor alone (`tests/data/cornell_floor_glow`), the block faces that see the floor past the
+/// other block go from −0.8% to −0.2% against Mitsuba, for about 15% more solve time there
+/// and none measurable on the default bakes (docs/performance.md).
+pub(super) const DARK_NEAR_FIELD: f32 = 2.5;
+
 /// With [`HemicubeParams::reciprocity`], receivers nearer the shooter's centre than this many
 /// shooter radii take the exact value instead: the classic hemicube sees from the centre only,
 /// which misjudges the form factor from the whole shooter to a receiver close by.
