@@ -1045,3 +1045,165 @@ fn relight_scales_the_groups_and_refuses_bad_input_with_exit_2() {
     );
     assert!(temporaries(&dir).is_empty());
 }
+
+/// Per object, the largest relative difference between two reports' radiosities, objects in
+/// the same order.
+fn report_difference(a: &serde_json::Value, b: &serde_json::Value) -> f64 {
+    let (a, b) = (
+        a["objects"].as_array().unwrap(),
+        b["objects"].as_array().unwrap(),
+    );
+    assert_eq!(a.len(), b.len());
+    let mut worst = 0.0f64;
+    for (x, y) in a.iter().zip(b) {
+        assert_eq!(x["name"], y["name"]);
+        for c in 0..3 {
+            let (p, q) = (
+                x["radiosity"][c].as_f64().unwrap(),
+                y["radiosity"][c].as_f64().unwrap(),
+            );
+            if p > 0.0 {
+                worst = worst.max((q / p - 1.0).abs());
+            }
+        }
+    }
+    worst
+}
+
+/// The Cornell box with every face wound the other way, as some exporters write it, on disk:
+/// `auto` (the default) turns all 17 faces back, and `info`, the bake's log and its report say
+/// so, object by object; the bake then matches the box as published within 1e-3 per object.
+/// `as-given` keeps them, measures all the direct light landing on backs and warns, naming
+/// the way out; `two-sided` lights both sides on `render`.
+#[test]
+fn orientation_is_found_reported_and_chosen_on_every_command() {
+    let dir = out_dir("orientation");
+    let published = std::fs::read_to_string(repo().join("scenes/cornell_box.obj")).unwrap();
+    let reversed: Vec<String> = published
+        .lines()
+        .map(|l| match l.strip_prefix("f ") {
+            Some(corners) => {
+                let corners: Vec<&str> = corners.split_whitespace().rev().collect();
+                format!("f {}", corners.join(" "))
+            }
+            None => l.to_owned(),
+        })
+        .collect();
+    let obj = dir.join("reversed.obj");
+    std::fs::write(&obj, reversed.join("\n")).unwrap();
+    std::fs::copy(
+        repo().join("scenes/cornell_box.mtl"),
+        dir.join("cornell_box.mtl"),
+    )
+    .unwrap();
+
+    let o = radiosity(&["info", s(&obj)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    for needle in [
+        "orientation auto",
+        "orientation auto: 4 piece(s), 17 face(s) turned, 0.0% of the direct light on backs",
+        "tall_block                5 of 5 face(s) turned, 1 piece(s) turned round",
+        "red_wall                  2 of 2 face(s) turned",
+    ] {
+        assert!(out.contains(needle), "missing {needle:?} in\n{out}");
+    }
+    let o = radiosity(&["info", s(&obj), "--orientation", "as-given"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let all = stdout(&o) + &stderr(&o);
+    for needle in [
+        "orientation as-given: 0 piece(s), 0 face(s) turned, 100.0% of the direct light on backs",
+        "try --orientation auto or two-sided",
+    ] {
+        assert!(all.contains(needle), "missing {needle:?} in\n{all}");
+    }
+
+    // The bake turns the faces back, logs which and reports them.
+    let (report, original) = (dir.join("auto.json"), dir.join("published.json"));
+    let o = radiosity(&[
+        "bake",
+        s(&obj),
+        "-o",
+        s(&dir.join("auto.ply")),
+        "--report",
+        s(&report),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let log = stderr(&o);
+    assert!(
+        log.contains("orientation: short_block: 5 of 5 face(s) turned"),
+        "{log}"
+    );
+    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    let orientation = &r["orientation"];
+    assert_eq!(orientation["mode"], "auto");
+    assert_eq!(orientation["faces_flipped"], 17);
+    assert_eq!(orientation["back_light_fraction"].as_f64(), Some(0.0));
+    let objects = orientation["objects"].as_array().unwrap();
+    assert_eq!(objects.len(), 8);
+    for object in objects {
+        assert_eq!(object["faces_flipped"], object["faces"], "{object}");
+    }
+    let o = radiosity(&[
+        "bake",
+        "scenes/cornell_box.obj",
+        "-o",
+        s(&dir.join("published.ply")),
+        "--report",
+        s(&original),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let p: serde_json::Value = serde_json::from_slice(&std::fs::read(&original).unwrap()).unwrap();
+    // Nothing turned and no light on backs: the report has nothing to say of orientation.
+    assert!(p["orientation"].is_null(), "{}", p["orientation"]);
+    let difference = report_difference(&p, &r);
+    assert!(
+        difference < 1e-3,
+        "reversed and published differ by {difference:e}"
+    );
+
+    // As given, the bake warns; two-sided, the render lights the floor from its (reversed)
+    // back too.
+    let o = radiosity(&[
+        "bake",
+        s(&obj),
+        "-o",
+        s(&dir.join("as_given.ply")),
+        "--orientation",
+        "as-given",
+        "--elements",
+        "1000",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("100% of the direct light lands on the backs"),
+        "{}",
+        stderr(&o)
+    );
+    let rendered = dir.join("two_sided.json");
+    let o = radiosity(&[
+        "render",
+        s(&obj),
+        "-o",
+        s(&dir.join("two_sided.png")),
+        "--orientation",
+        "two-sided",
+        "--elements",
+        "1000",
+        "--width",
+        "32",
+        "--height",
+        "32",
+        "--report",
+        s(&rendered),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(dir.join("two_sided.png").exists());
+    let t: serde_json::Value = serde_json::from_slice(&std::fs::read(&rendered).unwrap()).unwrap();
+    let floor = &t["objects"][0];
+    assert_eq!(floor["name"], "floor");
+    assert!(floor["radiosity"][0].as_f64().unwrap() > 0.1, "{floor}");
+}
