@@ -171,7 +171,7 @@ fn an_open_scene_stopped_early_adds_only_the_light_it_keeps() {
 /// Every face of `solver`'s solution against `reference`: within 0.5% plus three of the
 /// reference's standard errors per channel, and exactly 0 where the reference is 0; prints
 /// the faces under `what`.
-fn within_half_a_percent_plus_noise(
+fn within_half_a_percent(
     what: &str,
     scene: &radiosity::Scene,
     solver: &radiosity::solve::Solver,
@@ -254,7 +254,7 @@ fn every_face_takes_the_lamps_direct_light_as_the_path_tracer_does() {
             other => panic!("shot {} was {other:?}, not the lamp's", step.shots),
         }
     }
-    within_half_a_percent_plus_noise("direct light", &scene, &solver, &reference);
+    within_half_a_percent("direct light", &scene, &solver, &reference);
 }
 
 /// The Cornell box lit by its floor alone (`tests/data/cornell_floor_glow`: the floor emits
@@ -275,7 +275,7 @@ fn the_floor_alone_lights_every_block_face_as_the_path_tracer_does() {
     );
     let mut solver = refs::solver(&scene);
     refs::run(&mut solver);
-    within_half_a_percent_plus_noise("floor alone", &scene, &solver, &reference);
+    within_half_a_percent("floor alone", &scene, &solver, &reference);
 }
 
 /// `tests/data/cornell_furnace/<file>` solved at 2,000 elements with the hemicube: the scene,

@@ -146,9 +146,9 @@ impl Hemicube {
     }
 
     /// Parts of the shooter that emit nothing: their share out of grouped receivers' values
-    /// that did not come from rays (beyond the near field, the eye in front of them), which
-    /// count the whole polygon; rays already found those parts dark. Receivers one by one take
-    /// it in [`Hemicube::receiver_values`].
+    /// beyond the near field, which count the whole polygon (the near field's rays already
+    /// found them dark). Receivers one by one take it in [`Hemicube::receiver_values`], where
+    /// it is known which took rays.
     pub(super) fn remove_dark_parts(&self, shot: Shot<'_>, out: &mut [f32]) {
         let Shot {
             shooter, receivers, ..
@@ -164,10 +164,7 @@ impl Hemicube {
             .zip(receivers.points.par_iter().zip(receivers.normals))
             .with_min_len(1024)
             .for_each(|(f, (&pt, &nrm))| {
-                // Receivers whose plane puts the eye behind them took rays, as near ones did.
-                let rays = pt.distance_squared(centroid) < reach_squared
-                    || eye_behind(shooter.eye(), pt, nrm);
-                if *f > 0.0 && !rays {
+                if *f > 0.0 && pt.distance_squared(centroid) >= reach_squared {
                     *f *= open_share(pt, nrm, shooter);
                 }
             });
