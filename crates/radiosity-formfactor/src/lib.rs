@@ -43,7 +43,8 @@
 //!
 //! A shooter with dark parts ([`Shooter::with_dark_parts`]: a floor patch a box stands on) is
 //! cut into eyes the same way, each part looking from the centroid of its own open part, and
-//! its near field reaches 2.5 times as far: its light leaves from beside the box, and one eye
+//! its near field reaches 2.5 times as far (for receivers one by one; grouped receivers keep
+//! the setting): its light leaves from beside the box, and one eye
 //! there read the faces that see it past another box up to 2.9% dark on the Cornell box lit
 //! by its floor (`tests/data/cornell_floor_glow`; 0.42% now).
 //!

@@ -34,16 +34,18 @@ pub struct HemicubeParams {
     pub reciprocity: bool,
     /// Hemicubes per side of the shooter. With `k` above 1 the shooter is cut into `k × k`
     /// parts along its first edge and the edge across it; each part renders its own hemicube
-    /// from its centre, and a receiver's form factor is the sum of the parts' (the exact
-    /// values add up over a partition). One eye sees shadows as a point light at the centre
-    /// casts them, so a shooter large against its distance to what it lights needs more (see
-    /// the crate documentation). Each eye costs a rendering.
+    /// from its centre (a part of a shooter with dark parts, [`crate::Shooter::with_dark_parts`],
+    /// from the centre of its own open part; a part wholly dark is left out), and a receiver's
+    /// form factor is the sum of the parts' (the exact values add up over a partition). One
+    /// eye sees shadows as a point light at the centre casts them, so a shooter large against
+    /// its distance to what it lights needs more (see the crate documentation). Each eye
+    /// costs a rendering.
     /// 0 (the default) chooses: one hemicube from the centre, then, if the shooter's radius
     /// times the mean inverse distance of what it lights exceeds [`AUTO_EYE_ANGLE`], as many
-    /// eyes as bring each part within it (at most [`AUTO_MAX_EYES`] per side). Shooters with a
-    /// dark parts ([`crate::Shooter::with_dark_parts`]) or an eye of their own
-    /// ([`crate::Shooter::with_eye`]),
-    /// of more than 28 vertices, or shooting to receivers in groups use one eye. At most 8.
+    /// eyes as bring each part within it (at most [`AUTO_MAX_EYES`] per side). Shooters with
+    /// an eye of their own and no dark parts ([`crate::Shooter::with_eye`]), of more than 28
+    /// vertices (or dark parts of more than 28), or shooting to receivers in groups use one
+    /// eye. At most 8.
     pub eyes: u32,
 }
 
@@ -116,14 +118,17 @@ pub const AUTO_MAX_EYES: u32 = 4;
 /// areas), so the rays cost little next to the rendering.
 pub const DEFAULT_NEAR_FIELD_RADII: f32 = 2.0;
 
-/// How many times deeper the near field of a partly buried shooter is ([`crate::Shooter::with_dark_parts`]:
-/// a floor patch with a box standing on part of it). Its light leaves from beside the box,
-/// and its z-buffer, drawn from a point there, reads receivers a few radii away 0.6–0.8% too
-/// dark even split into 64 eyes; rays to the whole polygon read them right. Such shooters are
-/// few (those along a box's footprint), so the rays cost little: on the Cornell box lit by its
-/// floor alone (`tests/data/cornell_floor_glow`), the block faces that see the floor past the
-/// other block go from −0.8% to −0.2% against Mitsuba, for about 15% more solve time there
-/// and none measurable on the default bakes (docs/performance.md).
+/// How many times deeper the near field of a partly buried shooter is
+/// ([`crate::Shooter::with_dark_parts`]: a floor patch with a box standing on part of it),
+/// when its receivers are taken one by one (grouped receivers keep
+/// [`HemicubeParams::near_field_radii`]). Its light leaves from beside the box, and its
+/// z-buffer, drawn from points there, reads receivers a few radii away 0.6–0.8% too dark even
+/// split into 64 eyes; rays to the whole polygon read them right. Such shooters are few (those
+/// along a box's footprint), so the rays cost little. On the Cornell box lit by its floor alone
+/// (`tests/data/cornell_floor_glow`), the two block faces that take their light from the floor
+/// round the other block read −0.79% and −0.63% against Mitsuba with several eyes alone,
+/// −0.42% and −0.23% with these rays too, for about 15% more solve time there and none
+/// measurable on the default bakes (docs/performance.md).
 pub(super) const DARK_NEAR_FIELD: f32 = 2.5;
 
 /// With [`HemicubeParams::reciprocity`], receivers nearer the shooter's centre than this many
