@@ -245,8 +245,8 @@ def main():
             "  weighting, 2 radii by default) reproduces the exact integral to 1e-4, and without the far",
             "  receivers' power rescale (`near.rs`, `far_scale`) the default near field reads +0.6%. On",
             "  the lit box, 4 radii cut the worst face from 2.49% to 1.90% for about 30% more solve time",
-            "  (no rescale: 2.01%), but both turn the open scene's ground under its table from −5.2% to",
-            "  −10.3% and its table top's underside from +2.2% to −5.8%: the rescale hides a deficit there",
+            "  (no rescale: 2.01%), but they turn the open scene's ground under its table from −5.2% to",
+            "  −10.3% and −10.8%, its table top's underside from +2.2% to −5.3% and −5.8%: the rescale hides a deficit there",
             "  that exact weighting without visibility leaves, so neither is landed.",
             ""]
     with open(os.path.join(DOCS, "validation.md"), "w") as f:
