@@ -240,6 +240,10 @@ impl Face {
                 let y = (a[k].y * inv_w + y_offset) * y_scale;
                 screen[k] = (Vec2::new(x, y), inv_w);
             }
+            let n = drop_near_duplicates(&mut screen[..n]);
+            if n < 3 {
+                continue;
+            }
             let covered = match n {
                 3 => self.raster_convex::<3>(&screen, tag, df),
                 4 => self.raster_convex::<4>(&screen, tag, df),
@@ -388,6 +392,31 @@ fn floor_small(v: f32) -> f32 {
     if t > v { t - 1.0 } else { t }
 }
 
+/// Screen vertices closer to the previous one kept than this many pixels are dropped before
+/// rasterising: far above f32 rounding at a face's size (about 1e-5 px), far below what moves
+/// a pixel centre in or out.
+const DUPLICATE_PX: f32 = 1e-3;
+
+/// Drops the vertices of the screen polygon `pts` that lie within [`DUPLICATE_PX`] of the
+/// previous one kept (and, last, of the first), moving the rest to the front; returns how many
+/// are left. Clipping at the near plane and then at the horizon can leave a vertex on the
+/// horizon and its crossing a rounding apart; the edge between them then points any way,
+/// backwards as often as not, and an edge function that runs backwards rejects every pixel
+/// (a patch of a wall touching the shooter's plane vanished from its hemicube).
+fn drop_near_duplicates(pts: &mut [(Vec2, f32)]) -> usize {
+    let mut n = 0;
+    for k in 0..pts.len() {
+        if n == 0 || pts[k].0.distance_squared(pts[n - 1].0) > DUPLICATE_PX * DUPLICATE_PX {
+            pts[n] = pts[k];
+            n += 1;
+        }
+    }
+    while n > 1 && pts[n - 1].0.distance_squared(pts[0].0) <= DUPLICATE_PX * DUPLICATE_PX {
+        n -= 1;
+    }
+    n
+}
+
 /// The part of the convex `poly` where `dist(p) ≥ 0` ([`clip_convex`]); returns its vertex count.
 #[inline]
 fn clip(poly: &[Vec3], out: &mut [Vec3; MAX_CLIPPED], dist: impl Fn(Vec3) -> f32) -> usize {
@@ -423,6 +452,38 @@ mod tests {
             assert_eq!(floor_small(v), v.floor(), "{v}");
         }
         assert_eq!(floor_small(f32::NEG_INFINITY), f32::NEG_INFINITY);
+    }
+
+    #[test]
+    fn a_polygon_with_a_vertex_doubled_by_rounding_is_still_drawn() {
+        // The screen polygon of a wall patch touching the shooter's plane, as the near-plane
+        // and horizon clips left it: two vertices on the horizon 2e-6 px apart, their edge
+        // running against the polygon's. Before the duplicate was dropped, no pixel passed.
+        let mut face = Face::new(FaceKind::NegY, 64);
+        let df = side_delta_form_factors(64);
+        let corners = [
+            (27.370228, 20.172848),
+            (42.643826, 15.6465645),
+            (42.643826, 0.0),
+            (27.370224, 0.0),
+            (27.370226, 0.0),
+        ];
+        let mut screen = [(Vec2::ZERO, 0.0f32); MAX_CLIPPED];
+        for (s, &(x, y)) in screen.iter_mut().zip(&corners) {
+            *s = (Vec2::new(x, y), 0.003);
+        }
+        assert_eq!(
+            face.raster_convex::<5>(&screen, 7, &df),
+            0.0,
+            "the old failure"
+        );
+        let n = drop_near_duplicates(&mut screen[..5]);
+        assert_eq!(n, 4);
+        let covered = face.raster_convex::<4>(&screen, 7, &df);
+        assert!(covered > 0.0);
+        // About 15 × 18 pixels of the face's lowest rows.
+        let pixels = face.items.iter().filter(|&&t| t == 7).count();
+        assert!((230..=300).contains(&pixels), "{pixels}");
     }
 
     #[test]
