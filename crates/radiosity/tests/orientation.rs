@@ -285,6 +285,30 @@ fn auto_gives_the_same_fronts_whichever_way_a_scene_is_wound() {
     assert_eq!(turned, 0, "the shipped Cornell box keeps its winding");
 }
 
+/// Where the file gives vertex normals, they decide a piece no light decides: the plate lit
+/// edge-on, wound either way, ends facing its normals, +z or −z (without them, both windings
+/// end the same, so one of the four cases would fail).
+#[test]
+fn vertex_normals_decide_a_plate_no_light_decides() {
+    for normal in [Vec3::Z, -Vec3::Z] {
+        for reverse in [false, true] {
+            let mut scene = reversed(symmetric_plate(), |_| reverse);
+            scene.objects[0].polygons[0].normals = Some(vec![normal; 4]);
+            let report = orient(&mut scene).unwrap();
+            let v = &scene.objects[0].polygons[0].vertices;
+            let front = (v[1] - v[0]).cross(v[2] - v[0]).normalize();
+            let what = format!("normals {normal}, reversed {reverse}");
+            assert!(front.dot(normal) > 0.99, "{what}: front {front}");
+            // Turned exactly when the given winding faced away from the normals.
+            assert_eq!(
+                report.faces_flipped(),
+                usize::from(reverse != (normal == -Vec3::Z)),
+                "{what}"
+            );
+        }
+    }
+}
+
 /// zdm2 as published and the hand-reversed copy, every face reversed from it: `auto` leaves
 /// both with the same fronts, its thousands of small pieces without clear evidence included.
 #[test]
