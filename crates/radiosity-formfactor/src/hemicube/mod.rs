@@ -52,6 +52,8 @@ pub(crate) struct Hemicube {
     group: GroupCache,
     /// With [`crate::HemicubeParams::eyes`]: the parts' values, summed into the shot's.
     part_out: Vec<f32>,
+    /// With eyes on a shooter with dark parts: those parts clipped to the current part.
+    part_dark: Vec<Vec<Vec3>>,
     /// World-from-hemicube axes (tangent, bitangent, normal) of the last pass rendered.
     frame: [Vec3; 3],
     /// Faces and delta form factors of other resolutions used before, kept for when the
@@ -114,6 +116,7 @@ impl Hemicube {
             covered: Vec::new(),
             group: GroupCache::default(),
             part_out: Vec::new(),
+            part_dark: Vec::new(),
             frame: [Vec3::X, Vec3::Y, Vec3::Z],
         }
     }
@@ -376,6 +379,7 @@ impl Hemicube {
         let near_field = self.near_field(shooter);
         let mut part_out = std::mem::take(&mut self.part_out);
         part_out.resize(out.len(), 0.0);
+        let mut part_dark = std::mem::take(&mut self.part_dark);
         out.fill(0.0);
         let mut rays = 0;
         let mut result = Ok(());
@@ -404,16 +408,21 @@ impl Hemicube {
                 continue;
             };
             // The dark parts within the cell; its eye where the cell's light leaves from.
-            let cell_dark: Vec<Vec<Vec3>> = shooter
-                .dark_parts()
-                .iter()
-                .filter_map(|d| clip_to_cell(d, o, &sides))
-                .collect();
+            let mut n_dark = 0;
+            for d in shooter.dark_parts() {
+                if n_dark == part_dark.len() {
+                    part_dark.push(Vec::new());
+                }
+                if clip_to_cell(d, o, &sides, &mut part_dark[n_dark]) {
+                    n_dark += 1;
+                }
+            }
+            let cell_dark = &part_dark[..n_dark];
             let sub = if cell_dark.is_empty() {
                 sub
             } else {
-                match open_eye(&sub, &cell_dark) {
-                    Some(eye) => sub.with_eye(eye).with_dark_parts(&cell_dark),
+                match open_eye(&sub, cell_dark) {
+                    Some(eye) => sub.with_eye(eye).with_dark_parts(cell_dark),
                     None => continue, // the whole cell is dark
                 }
             };
@@ -437,14 +446,15 @@ impl Hemicube {
             }
         }
         self.part_out = part_out;
+        self.part_dark = part_dark;
         result.map(|()| rays)
     }
 }
 
 /// The convex polygon `poly` (at most [`MAX_SHOOTER_VERTICES`] − 4 vertices) clipped to a
-/// cell given as half-spaces of the shooter's plane (axis, offset from `o`), or `None` if
-/// nothing of it is left.
-fn clip_to_cell(poly: &[Vec3], o: Vec3, sides: &[(Vec3, f32); 4]) -> Option<Vec<Vec3>> {
+/// cell given as half-spaces of the shooter's plane (axis, offset from `o`), into `out`;
+/// false if nothing of it is left.
+fn clip_to_cell(poly: &[Vec3], o: Vec3, sides: &[(Vec3, f32); 4], out: &mut Vec<Vec3>) -> bool {
     let mut part = [Vec3::ZERO; MAX_SHOOTER_VERTICES + 1];
     let mut clipped = [Vec3::ZERO; MAX_SHOOTER_VERTICES + 1];
     part[..poly.len()].copy_from_slice(poly);
@@ -452,47 +462,84 @@ fn clip_to_cell(poly: &[Vec3], o: Vec3, sides: &[(Vec3, f32); 4]) -> Option<Vec<
     for &(axis, at) in sides {
         count = clip_to_half_space(&part[..count], o + axis * at, axis, &mut clipped);
         if count < 3 {
-            return None;
+            return false;
         }
         part[..count].copy_from_slice(&clipped[..count]);
     }
-    Some(part[..count].to_vec())
+    out.clear();
+    out.extend_from_slice(&part[..count]);
+    true
 }
 
 /// Where a part of a shooter whose `dark` parts emit nothing should look from: the centroid
-/// of the rest, or, if that falls in a dark part (the rest wraps round it), the nearest of a
-/// few points of the part that does not. `None` if (nearly) all of the part is dark.
+/// of the rest, or, if that falls in a dark part (the rest wraps round it), the centroid of
+/// the largest convex piece of the rest. `None` if (nearly) all of the part is dark.
+/// (Dark parts are whole buried leaves, so the eye may still stand a little under a box that
+/// cuts through a leaf counted open.)
 fn open_eye(part: &Shooter<'_>, dark: &[Vec<Vec3>]) -> Option<Vec3> {
+    // About the part's centroid, so that a small open part keeps its precision.
+    let c = part.centroid();
     let area = f64::from(part.area());
-    let (mut open, mut moment) = (area, part.centroid().as_dvec3() * area);
+    let (mut open, mut moment) = (area, glam::DVec3::ZERO);
     for d in dark {
         let newell = radiosity_geom::newell(d.iter().copied());
         let a = 0.5 * f64::from(newell.length());
         if a > 0.0 {
             open -= a;
-            moment -= radiosity_geom::planar_centroid(d, newell).as_dvec3() * a;
+            moment -= (radiosity_geom::planar_centroid(d, newell) - c).as_dvec3() * a;
         }
     }
     if open <= 1e-3 * area {
         return None;
     }
-    let centroid = (moment / open).as_vec3();
+    let centroid = c + (moment / open).as_vec3();
     let n = part.normal();
-    let inside = |p: Vec3| dark.iter().any(|d| inside_convex(d, p, n));
-    if !inside(centroid) {
+    if !dark.iter().any(|d| inside_convex(d, centroid, n)) {
         return Some(centroid);
     }
-    // Points between the part's centroid and each corner, a third and two thirds of the way.
-    let c = part.centroid();
-    part.vertices()
-        .iter()
-        .flat_map(|&v| [c + (v - c) / 3.0, c + (v - c) * (2.0 / 3.0), c])
-        .filter(|&p| !inside(p))
-        .min_by(|a, b| {
-            a.distance_squared(centroid)
-                .total_cmp(&b.distance_squared(centroid))
-        })
-        .or(Some(centroid))
+    largest_open_piece(part.vertices(), dark, n).or(Some(centroid))
+}
+
+/// The centroid of the largest convex piece of the polygon `part` that lies outside every
+/// convex polygon of `dark` (wound about `n`): the pieces outside one edge of a dark part and
+/// inside the edges before it tile the part outside that dark part.
+fn largest_open_piece(part: &[Vec3], dark: &[Vec<Vec3>], n: Vec3) -> Option<Vec3> {
+    // A part and a dark part have at most MAX_SHOOTER_VERTICES and MAX_SHOOTER_VERTICES − 4
+    // vertices, and every clip adds at most one.
+    const CAP: usize = 2 * MAX_SHOOTER_VERTICES;
+    let mut best: Option<(f32, Vec3)> = None;
+    let (mut piece, mut next) = ([Vec3::ZERO; CAP], [Vec3::ZERO; CAP]);
+    for (di, d) in dark.iter().enumerate() {
+        let k = d.len();
+        let outward = |j: usize| (d[(j + 1) % k] - d[j]).cross(n);
+        for i in 0..k {
+            piece[..part.len()].copy_from_slice(part);
+            let mut count = part.len();
+            let planes =
+                std::iter::once((d[i], outward(i))).chain((0..i).map(|j| (d[j], -outward(j))));
+            for (point, axis) in planes {
+                count = clip_to_half_space(&piece[..count], point, axis, &mut next);
+                if count < 3 {
+                    break;
+                }
+                piece[..count].copy_from_slice(&next[..count]);
+            }
+            if count < 3 {
+                continue;
+            }
+            let newell = radiosity_geom::newell(piece[..count].iter().copied());
+            let area = 0.5 * newell.length();
+            let centre = radiosity_geom::planar_centroid(&piece[..count], newell);
+            let elsewhere = dark
+                .iter()
+                .enumerate()
+                .any(|(e, other)| e != di && inside_convex(other, centre, n));
+            if area > 0.0 && !elsewhere && best.is_none_or(|(a, _)| area > a) {
+                best = Some((area, centre));
+            }
+        }
+    }
+    best.map(|(_, centre)| centre)
 }
 
 /// Whether `p` (in the plane) lies inside the convex polygon `poly` wound about `n`.
@@ -528,7 +575,16 @@ mod tests {
             vec3(0.0, 0.8, 0.0),
         ]];
         let eye = open_eye(&part, &under).unwrap();
-        assert!(!inside_convex(&under[0], eye, Vec3::Z), "{eye}");
+        assert!(eye.distance(vec3(0.9, 0.5, 0.0)) < 1e-5, "{eye}"); // the L's wider arm
+        // A box over all but a thin L: no point between the centre and a corner is open.
+        let most = vec![vec![
+            vec3(0.0, 0.0, 0.0),
+            vec3(0.9, 0.0, 0.0),
+            vec3(0.9, 0.9, 0.0),
+            vec3(0.0, 0.9, 0.0),
+        ]];
+        let eye = open_eye(&part, &most).unwrap();
+        assert!(!inside_convex(&most[0], eye, Vec3::Z), "{eye}");
         assert!(inside_convex(&square, eye, Vec3::Z), "{eye}");
         // A box on one half: the open half's centroid.
         let half = vec![vec![
@@ -548,9 +604,11 @@ mod tests {
             (Vec3::Y, 0.0),
             (-Vec3::Y, -1.0),
         ];
-        let clipped = clip_to_cell(&under[0], Vec3::ZERO, &sides).unwrap();
+        let mut clipped = Vec::new();
+        assert!(clip_to_cell(&under[0], Vec3::ZERO, &sides, &mut clipped));
         let area = 0.5 * radiosity_geom::newell(clipped.iter().copied()).length();
         assert!((area - 0.3 * 0.8).abs() < 1e-5, "{area}");
-        assert!(clip_to_cell(&half[0], vec3(0.5, 0.0, 0.0), &sides).is_none());
+        // A dark part that only touches the cell along its edge leaves nothing in it.
+        assert!(!clip_to_cell(&half[0], Vec3::ZERO, &sides, &mut clipped));
     }
 }
