@@ -380,10 +380,11 @@ impl Hemicube {
         let mut part_out = std::mem::take(&mut self.part_out);
         part_out.resize(out.len(), 0.0);
         let mut part_dark = std::mem::take(&mut self.part_dark);
+        let mut cell_part = Vec::with_capacity(MAX_SHOOTER_VERTICES + 4);
         out.fill(0.0);
         let mut rays = 0;
         let mut result = Ok(());
-        'cells: for cell in 0..k * k {
+        for cell in 0..k * k {
             let (a, c) = ((cell % k) as f32, (cell / k) as f32);
             // The cell's four sides as half-spaces of the shooter's plane.
             let sides = [
@@ -392,18 +393,10 @@ impl Hemicube {
                 (b, lo.y + c * step.y),
                 (-b, -(lo.y + (c + 1.0) * step.y)),
             ];
-            let mut part = [Vec3::ZERO; MAX_SHOOTER_VERTICES + 1];
-            let mut clipped = [Vec3::ZERO; MAX_SHOOTER_VERTICES + 1];
-            part[..poly.len()].copy_from_slice(poly);
-            let mut count = poly.len();
-            for (axis, at) in sides {
-                count = clip_to_half_space(&part[..count], o + axis * at, axis, &mut clipped);
-                if count == 0 {
-                    continue 'cells;
-                }
-                part[..count].copy_from_slice(&clipped[..count]);
+            if !clip_to_cell(poly, o, &sides, &mut cell_part) {
+                continue;
             }
-            let Ok(sub) = Shooter::new(shooter.patch_idx(), &part[..count], shooter.is_two_sided())
+            let Ok(sub) = Shooter::new(shooter.patch_idx(), &cell_part, shooter.is_two_sided())
             else {
                 continue;
             };
@@ -451,12 +444,14 @@ impl Hemicube {
     }
 }
 
-/// The convex polygon `poly` (at most [`MAX_SHOOTER_VERTICES`] − 4 vertices) clipped to a
-/// cell given as half-spaces of the shooter's plane (axis, offset from `o`), into `out`;
-/// false if nothing of it is left.
+/// The convex polygon `poly` (a part of a shooter or a dark part of one) clipped to a cell
+/// given as half-spaces of the shooter's plane (axis, offset from `o`), into `out`; false if
+/// less than a polygon is left. `poly` has at most [`MAX_SHOOTER_VERTICES`] vertices, and
+/// each side adds at most one.
 fn clip_to_cell(poly: &[Vec3], o: Vec3, sides: &[(Vec3, f32); 4], out: &mut Vec<Vec3>) -> bool {
-    let mut part = [Vec3::ZERO; MAX_SHOOTER_VERTICES + 1];
-    let mut clipped = [Vec3::ZERO; MAX_SHOOTER_VERTICES + 1];
+    const CAP: usize = MAX_SHOOTER_VERTICES + 4;
+    let mut part = [Vec3::ZERO; CAP];
+    let mut clipped = [Vec3::ZERO; CAP];
     part[..poly.len()].copy_from_slice(poly);
     let mut count = poly.len();
     for &(axis, at) in sides {
