@@ -6,6 +6,7 @@ import pathlib
 import json
 import math
 import subprocess
+import signal
 import threading
 import time
 
@@ -243,6 +244,10 @@ def test_ctrl_c_stops_the_solve_and_keeps_the_solution(scenes, threads):
     # With `threads` the shooting runs on a worker of the session's own pool, and Python
     # delivers signals to this thread only: it must still stop at once.
     session = radiosity.Session(scenes / "cornell_box.json", elements=20000, stop=1e-6, threads=threads)
+    # Python's own Ctrl-C handler, as at a terminal: a process started in the background by a
+    # shell without job control begins with SIGINT ignored, and then `interrupt_main` does
+    # nothing.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(0.3, _thread.interrupt_main)
     started = time.perf_counter()
     timer.start()
@@ -251,6 +256,7 @@ def test_ctrl_c_stops_the_solve_and_keeps_the_solution(scenes, threads):
             session.solve()
     finally:
         timer.cancel()
+        signal.signal(signal.SIGINT, previous)
     assert 0 < session.shots
     assert session.unshot_fraction > 1e-6
     assert time.perf_counter() - started < 5.0, "Ctrl-C did not stop the solve"
