@@ -29,10 +29,8 @@ pub enum ReceiverLinks<'a> {
 /// few hundred patches instead of ten thousand elements make a shot several times cheaper.
 /// Visibility is then decided per group (a group wholly shown or wholly hidden stands for
 /// its elements), and per element only in a group partly hidden (a z-buffer lookup at the
-/// element's centre). With [`crate::HemicubeParams::reciprocity`], a group lying wholly far
-/// from the shooter shares its classic value `F_ij · A_i` among its visible elements in
-/// proportion to the point kernel cosθi·cosθj/r² from the shooter's centre times their area.
-/// The point methods ignore the grouping.
+/// element's centre). Each visible element takes its exact value: the pixels say only what is
+/// shown, as for receivers one by one. The point methods ignore the grouping.
 #[derive(Clone, Copy, Debug)]
 pub struct GroupLinks<'a> {
     /// Per receiver (element): its group, below `areas.len()`.
@@ -51,10 +49,10 @@ pub struct GroupLinks<'a> {
     /// Per triangle: whether another triangle lies back to back with it (see
     /// [`crate::VisibilityBuilder::back_to_back`]).
     pub back_to_back: &'a [bool],
-    /// Per group: the area its pixels stand for, over which reciprocity spreads what they
-    /// saw evenly when none of its elements' centres is visible. Elements that this area
-    /// leaves out (a solver's buried elements) may still take a share, and the caller clears
-    /// them. An area of 0 gives the group's receivers the exact value instead.
+    /// Per group: its area (a solver's patch: the part not buried), which sets the number of
+    /// groups. Shots do not read the values since every visible element takes its exact value
+    /// (session 21); elements of a group buried in part may still take light, and the caller
+    /// clears them.
     pub areas: &'a [f32],
 }
 

@@ -173,10 +173,11 @@ fn reciprocity_conserves_each_shot_and_averages_to_the_exact_values() {
 }
 
 /// Grouped receivers (patches drawn instead of elements, as the solver's weakest shots do):
-/// each shot still hands on the shooter's whole power (Σ_j A_j F_ji = A_i within 1%); over
-/// random rotations each far patch's value averages to the mean of its elements' exact values,
-/// spread over its elements as the exact values fall off; and a patch hidden from the
-/// shooter's centre gets nothing while one in plain view keeps its exact value.
+/// each shot still hands on the shooter's whole power (Σ_j A_j F_ji = A_i within 1%); in
+/// every single shot, whatever the rotation, each patch in plain view takes its elements'
+/// exact values (the pixels decide only what is shown, so no rotation's aliasing is carried
+/// from shot to shot); and a patch hidden from the shooter's centre gets nothing while one in
+/// plain view keeps its exact value.
 #[test]
 fn grouped_receivers_conserve_each_shot_and_average_to_the_exact_values() {
     let (scene, polys) = patched_cube(4, 5);
@@ -197,37 +198,52 @@ fn grouped_receivers_conserve_each_shot_and_average_to_the_exact_values() {
         .shoot(&vis, &shooter, &scene.receivers(), &mut exact)
         .unwrap();
     let mean = conserving_shots_mean(&vis, &shooter, &receivers, &scene.areas, 64);
-    // The ceiling's patches (1 away, beyond 2 shooter radii of 0.18): each patch's mean over
-    // the rotations is its elements' exact mean within 3% (a patch covers about 40 pixels at
-    // 64 across), and its elements follow the exact values' fall-off across it (the point
-    // kernel from the shooter's centre): 0.24% RMS, where one value per patch errs by 9.6%.
-    let (mut worst, mut squares, mut squares_flat, mut n) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    // The ceiling's patches (1 away, beyond 2 shooter radii of 0.18), in each of 16 single
+    // shots: every patch's elements read their exact values within 0.1%, and so does their
+    // mean over the 64 rotations. (Spreading each patch's sum of delta form factors over its
+    // elements instead, as this estimator did until session 21, put them up to 4.3% off in
+    // single shots and 1.4% off on average: a patch covers about 40 pixels at 64 across.)
+    let mut out = vec![0.0f32; receivers.len()];
+    let mut worst_shot = 0.0f64;
+    for seed in 0..16 {
+        let params = HemicubeParams {
+            resolution: 64,
+            reciprocity: true,
+            seed,
+            ..HemicubeParams::default()
+        };
+        FormFactors::new(Method::Hemicube(params))
+            .unwrap()
+            .shoot(&vis, &shooter, &receivers, &mut out)
+            .unwrap();
+        for j in scene.surfaces[16].start..scene.surfaces[31].end {
+            worst_shot = worst_shot.max((f64::from(out[j]) / f64::from(exact[j]) - 1.0).abs());
+        }
+    }
+    let (mut worst, mut squares, mut n) = (0.0f64, 0.0f64, 0.0f64);
     for k in 16..32 {
         let range = scene.surfaces[k].clone();
-        let (mut got, mut want, mut area) = (0.0f64, 0.0f64, 0.0f64);
+        let (mut got, mut want) = (0.0f64, 0.0f64);
         for j in range.clone() {
             let a = f64::from(scene.areas[j]);
             got += mean[j] * a;
             want += f64::from(exact[j]) * a;
-            area += a;
         }
         worst = worst.max((got / want - 1.0).abs());
         for j in range {
-            let e = f64::from(exact[j]) * got / want; // the patch's mean error taken out
-            squares += (mean[j] / e - 1.0).powi(2);
-            squares_flat += (got / area / e - 1.0).powi(2);
+            squares += (mean[j] / f64::from(exact[j]) - 1.0).powi(2);
             n += 1.0;
         }
     }
-    let (rms, rms_flat) = ((squares / n).sqrt(), (squares_flat / n).sqrt());
+    let rms = (squares / n).sqrt();
     eprintln!(
-        "grouped: ceiling patches within {:.2}%, elements {:.2}% RMS (one value per patch: {:.2}%)",
+        "grouped: ceiling elements within {:.3}% in every shot; patches' means within {:.3}%, elements' {:.3}% RMS",
+        worst_shot * 100.0,
         worst * 100.0,
-        rms * 100.0,
-        rms_flat * 100.0
+        rms * 100.0
     );
-    assert!(worst < 0.03, "{worst}");
-    assert!(rms < 0.01 && rms_flat > 3.0 * rms, "{rms} {rms_flat}");
+    assert!(worst_shot < 1e-3, "{worst_shot}");
+    assert!(worst < 1e-3 && rms < 1e-3, "{worst} {rms}");
 
     // A plate at half height hides the ceiling patch right above the shooter (x, y in [0.25,
     // 0.5]) from the shooter's centre (0.375, 0.375, 0): that patch gets nothing, a ceiling

@@ -59,12 +59,17 @@ impl GroupCache {
 
 impl Hemicube {
     /// A shot to receivers in groups, after [`Hemicube::render`] drew the groups: a group
-    /// hidden from the shooter's centre gets nothing; one in plain view gives its elements the
-    /// classic value by reciprocity if it lies wholly beyond [`GROUP_FAR_RADII`] (with
-    /// [`crate::HemicubeParams::reciprocity`]), else their exact values; in a group partly hidden,
-    /// each element looks its centre up in the z-buffer (shadow-map style, against its own
-    /// plane), so that shadows stay as sharp as the elements, and the visible elements share
-    /// the group's classic value, or take their exact values. Within the near field, rays.
+    /// hidden from the shooter's centre gets nothing; one in plain view gives its elements
+    /// their exact values, and in a group partly hidden each element looks its centre up in
+    /// the z-buffer (shadow-map style, against its own plane), so that shadows stay as sharp
+    /// as the elements. Only the fraction of a group's pixels shown is read from the pixels,
+    /// never their delta form factors' sum: at the weak shots' resolution that sum errs by
+    /// several per cent per patch in a pattern fixed by the shooter's rotation, which the
+    /// solve then carries in amounts that depend on its order of shots (the relit bake's
+    /// layers against fresh solves, `docs/performance.md#design-notes-radiosity-formfactor`).
+    /// With [`crate::HemicubeParams::reciprocity`], a group lying wholly beyond
+    /// [`GROUP_FAR_RADII`] that covers no pixel centre gets nothing, as in the classic
+    /// hemicube, instead of a ray per element. Within the near field, rays.
     pub(super) fn shoot_grouped(
         &mut self,
         shot: Shot<'_>,
@@ -117,7 +122,6 @@ impl Hemicube {
             receivers,
             far: &self.group.far,
             shown: &self.group.shown,
-            areas: g.areas,
             zbuf: ZBuffer {
                 faces: &self.faces,
                 frame: self.frame,
@@ -137,16 +141,13 @@ impl Hemicube {
             pixel_angle: 2.0 / p.resolution as f32,
             reciprocity: p.reciprocity,
         };
-        let (seen, group_far, reciprocity) = (&self.seen, shot.far, shot.reciprocity);
+        let (group_far, reciprocity) = (shot.far, shot.reciprocity);
         let shown = |k: usize| shot.shown[k];
         // Group by group: a far group hidden or not drawn at all (behind the shooter, say)
         // gets nothing, decided before its receivers' data is read (at 100k elements, two
         // thirds of a weak shot's receivers); the others' values go to `member_values`, in
-        // the order of `members`. A far group taking the classic value then shares F_ig·A_i
-        // among its elements in proportion to weight × area (evenly by area, if no element's
-        // centre is visible).
+        // the order of `members`.
         let (offsets, members) = (g.member_offsets, g.members);
-        let areas = receivers.element_areas;
         let row = |k: usize| {
             let (a, b) = (offsets[k] as usize, offsets[k + 1] as usize);
             a..b
@@ -179,19 +180,6 @@ impl Hemicube {
                         rays += r;
                     }
                 }
-                if shot.classic(k) {
-                    let sum: f32 = values
-                        .iter()
-                        .zip(ids)
-                        .map(|(&w, &j)| w.max(0.0) * areas.get(j as usize).copied().unwrap_or(0.0))
-                        .sum();
-                    if sum > 0.0 {
-                        let factor = seen[k] * a_i / sum;
-                        values.iter_mut().for_each(|v| *v *= factor);
-                    } else {
-                        values.fill(seen[k] * a_i / g.areas[k]);
-                    }
-                }
                 rays
             })
             .sum();
@@ -218,8 +206,6 @@ struct GroupedShot<'a> {
     far: &'a [bool],
     /// Per group: the fraction of its pixels shown (-1: it covers none).
     shown: &'a [f32],
-    /// Per group: the area its pixels stand for ([`GroupLinks::areas`]).
-    areas: &'a [f32],
     zbuf: ZBuffer<'a>,
     near_field: AnalyticParams,
     /// The occluders, the shooter and its sampler, for the near field's rays and the rest.
@@ -237,17 +223,14 @@ struct GroupedShot<'a> {
 }
 
 impl GroupedShot<'_> {
-    /// Whether group `k` takes the classic value: far, with an area, and shown at least in
+    /// Whether group `k` stands for its elements' visibility: far, and shown wholly or in
     /// part.
-    fn classic(&self, k: usize) -> bool {
-        self.reciprocity && self.far[k] && self.areas[k] > 0.0 && self.shown[k] > 0.0
+    fn trusted(&self, k: usize) -> bool {
+        self.reciprocity && self.far[k] && self.shown[k] > 0.0
     }
 
-    /// The value of receiver `at` (in group `k`) and the rays it traced: for a far group
-    /// taking the classic value, its weight, the point kernel cosθi·cosθj/r² from the eye (0
-    /// for an element whose centre is hidden), so that the group's share spreads over its
-    /// elements the way the light falls off across it; else its exact value, times what it
-    /// sees of the shooter.
+    /// The value of receiver `at` (in group `k`) and the rays it traced: its exact value,
+    /// times what it sees of the shooter (for a far group shown whole, all of it).
     fn value(&self, at: FacingReceiver, k: usize) -> (f32, u64) {
         let partly = |f: f32| f > 0.0 && f < 1.0 - 1e-5;
         let far = self.far[k];
@@ -281,17 +264,8 @@ impl GroupedShot<'_> {
         {
             return (0.0, 0);
         }
-        let classic = self.classic(k);
-        let exact = if classic {
-            // (n_i·d/r²)·(−n_j·d/r²) = cosθi·cosθj/r², with no root and in range at
-            // any scene scale.
-            let d = pt - self.centre;
-            let inv = 1.0 / d.length_squared();
-            (n_i.dot(d) * inv * -nrm.dot(d) * inv).max(0.0)
-        } else {
-            point_to_polygon(pt, nrm, self.point.shooter.vertices())
-        };
-        if classic && !partly(fraction) {
+        let exact = point_to_polygon(pt, nrm, self.point.shooter.vertices());
+        if self.trusted(k) && !partly(fraction) {
             return (exact, 0);
         }
         // Partly hidden or not drawn: this element's own visibility.

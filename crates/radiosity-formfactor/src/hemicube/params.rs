@@ -30,7 +30,10 @@ pub struct HemicubeParams {
     /// exact value instead mixes two estimates and costs a ray each for no gain in accuracy
     /// (`docs/performance.md#design-notes-radiosity-formfactor`).
     /// The solver uses it for weak shots, whose noise averages out over many. Needs receivers
-    /// at element centres (others take the exact value).
+    /// at element centres (others take the exact value). Receivers in groups
+    /// ([`crate::GroupLinks`]) take their exact values still, whether or not it is set; with it,
+    /// a far group no pixel shows gets nothing instead of a ray per element, and a far group
+    /// shown whole needs no look-up per element.
     pub reciprocity: bool,
     /// Hemicubes per side of the shooter. With `k` above 1 the shooter is cut into `k × k`
     /// parts along its first edge and the edge across it; each part renders its own hemicube
@@ -136,12 +139,11 @@ pub(super) const DARK_NEAR_FIELD: f32 = 2.5;
 /// which misjudges the form factor from the whole shooter to a receiver close by.
 pub(super) const RECIPROCITY_FAR_RADII: f32 = 5.0;
 
-/// The same for grouped receivers ([`crate::GroupLinks`]), whose shots are the weakest of a
-/// solve: a group lying wholly beyond this many shooter radii takes the classic value. It is
-/// nearer than [`RECIPROCITY_FAR_RADII`] because exact values out to 5 radii would cost as much
-/// as the rest of the shot, and it cannot move much either way: the classic values run low near
-/// the shooter and high beyond, and sum right only together
-/// (`docs/performance.md#design-notes-radiosity-formfactor`).
+/// For grouped receivers ([`crate::GroupLinks`]), whose shots are the weakest of a solve: with
+/// [`HemicubeParams::reciprocity`], a group lying wholly beyond this many shooter radii is
+/// trusted with its elements' visibility (shown whole, all of them see the shooter; no pixel
+/// centre in it, none does). Nearer groups look each element up, or cast rays within the near
+/// field (`docs/performance.md#design-notes-radiosity-formfactor`).
 pub(super) const GROUP_FAR_RADII: f32 = 2.0;
 
 #[cfg(test)]

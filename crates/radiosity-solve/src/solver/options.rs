@@ -129,8 +129,8 @@ pub(super) enum Tier {
     Full,
     /// Down to a hundredth: half the resolution or samples.
     Half,
-    /// Weaker still: a quarter, and for the hemicube the classic values over patches drawn
-    /// in groups (see `Solver::shoot_patch`).
+    /// Weaker still: a quarter, and for the hemicube the patches drawn in groups, far ones
+    /// trusted with their elements' visibility (see `Solver::shoot_patch`).
     Quarter,
 }
 
@@ -181,7 +181,7 @@ impl Tiers {
 }
 
 /// `method` with its resolution or sample counts divided by 2^`level` (down to the smallest
-/// that still works), and for the hemicube at level 2 the classic reciprocity values: the
+/// that still works), and for the hemicube at level 2 reciprocity's far bounds: the
 /// estimator for weak shots.
 fn coarsened(method: Method, level: u32) -> Method {
     let f = 1u32 << level;
@@ -189,9 +189,8 @@ fn coarsened(method: Method, level: u32) -> Method {
         Method::Hemicube(mut p) => {
             p.near_field_rays = (p.near_field_rays / f).max(4);
             // The weakest shots, most of a solve's, draw patches, which a quarter of the
-            // resolution shows well enough, and take the classic values for far receivers,
-            // whose aliasing averages out over the many shots (see
-            // docs/performance.md#design-notes-radiosity-solve).
+            // resolution shows well enough, and trust far patches with their elements'
+            // visibility (see docs/performance.md#design-notes-radiosity-solve).
             p.reciprocity = level >= 2;
             p.resolution = (p.resolution / f).max(32) & !1;
             // Weaker shots see from one eye.

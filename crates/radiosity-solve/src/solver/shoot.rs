@@ -385,8 +385,7 @@ fn shooter<'a>(
 
 /// The receivers at the leaves' centres; `grouped`, also in their patches, for the weakest
 /// hemicube shots, which draw the patches instead of the elements (visibility per patch, and
-/// per element only in patches partly hidden) and spread a patch's classic value over its
-/// elements by the point kernel from the shooter's centre.
+/// per element only in patches partly hidden), each visible element taking its exact value.
 fn receivers(geometry: &Geometry, grouped: bool) -> Receivers<'_> {
     let leaves = &geometry.leaves;
     if grouped {
