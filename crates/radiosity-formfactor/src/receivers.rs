@@ -33,11 +33,13 @@ pub enum ReceiverLinks<'a> {
 /// shown, as for receivers one by one. The point methods ignore the grouping.
 #[derive(Clone, Copy, Debug)]
 pub struct GroupLinks<'a> {
-    /// Per receiver (element): its group, below `areas.len()`.
+    /// Per receiver (element): its group, below the number of groups
+    /// (`member_offsets.len() - 1`).
     pub element_groups: &'a [u32],
     /// The receivers of each group in compressed rows: group `k`'s are
-    /// `members[member_offsets[k]..member_offsets[k + 1]]` (`areas.len() + 1` offsets, rising
-    /// from 0 to `members.len()`), each receiver in the row of its group in `element_groups`.
+    /// `members[member_offsets[k]..member_offsets[k + 1]]` (one offset more than there are
+    /// groups, rising from 0 to `members.len()`), each receiver in the row of its group in
+    /// `element_groups`.
     /// A grouped hemicube shot goes row by row: a receiver in no row gets nothing.
     pub member_offsets: &'a [u32],
     /// Receiver indices, group after group.
@@ -49,14 +51,19 @@ pub struct GroupLinks<'a> {
     /// Per triangle: whether another triangle lies back to back with it (see
     /// [`crate::VisibilityBuilder::back_to_back`]).
     pub back_to_back: &'a [bool],
-    /// Per group: its area (a solver's patch: the part not buried), which sets the number of
-    /// groups. Shots do not read the values since every visible element takes its exact value
-    /// (session 21); elements of a group buried in part may still take light, and the caller
-    /// clears them.
-    pub areas: &'a [f32],
 }
 
 impl GroupLinks<'_> {
+    /// The number of groups: one fewer than the member offsets (0 for none).
+    pub fn len(&self) -> usize {
+        self.member_offsets.len().saturating_sub(1)
+    }
+
+    /// Whether there are no groups.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
     /// Lengths and group ids for `n` receivers: what a shot needs to index safely.
     pub(crate) fn check_shape(&self, n: usize) -> Result<()> {
         check_length("receiver groups", n, self.element_groups.len())?;
@@ -68,10 +75,9 @@ impl GroupLinks<'_> {
                 actual: self.triangle_groups.len().min(self.back_to_back.len()),
             });
         }
-        let n_groups = self.areas.len();
+        let n_groups = self.len();
         let offsets = self.member_offsets;
-        if offsets.len() != n_groups + 1
-            || offsets.first() != Some(&0)
+        if offsets.first() != Some(&0)
             || offsets.windows(2).any(|w| w[0] > w[1])
             || offsets
                 .last()
@@ -250,28 +256,17 @@ fn check_vertex_links(
 }
 
 impl GroupLinks<'_> {
-    /// Everything of [`GroupLinks::check_shape`], plus the groups' areas, each group's members
-    /// being its receivers, every receiver in one row, and finite triangles.
+    /// Everything of [`GroupLinks::check_shape`], plus each group's members being its
+    /// receivers, every receiver in one row, and finite triangles.
     fn validate(&self, n: usize) -> Result<()> {
         self.check_shape(n)?;
-        if let Some((e, &a)) = self
-            .areas
-            .iter()
-            .enumerate()
-            .find(|(_, a)| !(**a >= 0.0 && a.is_finite()))
-        {
-            return Err(Error::BadElementArea {
-                element: e,
-                area: a,
-            });
-        }
         // (`check_shape` checked the offsets.)
         if self.members.len() != n {
             return Err(Error::BadLinks {
                 reason: "every receiver must be a member of one group",
             });
         }
-        for k in 0..self.areas.len() {
+        for k in 0..self.len() {
             let row = self.member_offsets[k] as usize..self.member_offsets[k + 1] as usize;
             if self.members[row]
                 .iter()
@@ -314,7 +309,6 @@ mod tests {
                 triangles: &tri,
                 triangle_groups: &[0],
                 back_to_back: &[false],
-                areas: &[2.0, 1.0],
             };
         let ok = links(&[0, 0, 1], &[0, 2, 3], &[0, 1, 2]);
         Receivers::at_element_centres_in_groups(&p, &n, &a, ok)

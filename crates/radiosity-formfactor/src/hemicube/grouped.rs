@@ -94,7 +94,7 @@ impl Hemicube {
             .powi(2)
             .max(reach_squared);
         self.group.far.clear();
-        self.group.far.resize(g.areas.len(), true);
+        self.group.far.resize(g.len(), true);
         // Run by run: a run whose box is far leaves its groups as they are.
         let chunks = &self.group.chunks;
         for c in 0..chunks.len() {
@@ -154,9 +154,9 @@ impl Hemicube {
         };
         self.group.member_values.clear();
         self.group.member_values.resize(members.len(), 0.0);
-        let mut rows: Vec<(usize, &mut [f32])> = Vec::with_capacity(g.areas.len());
+        let mut rows: Vec<(usize, &mut [f32])> = Vec::with_capacity(g.len());
         let mut rest = &mut self.group.member_values[..];
-        for k in 0..g.areas.len() {
+        for k in 0..g.len() {
             let (head, tail) = rest.split_at_mut(row(k).len());
             rows.push((k, head));
             rest = tail;
@@ -184,7 +184,7 @@ impl Hemicube {
             })
             .sum();
         out.fill(0.0);
-        for k in (0..g.areas.len()).filter(|&k| !skipped(k)) {
+        for k in (0..g.len()).filter(|&k| !skipped(k)) {
             for (&j, &v) in members[row(k)]
                 .iter()
                 .zip(&self.group.member_values[row(k)])

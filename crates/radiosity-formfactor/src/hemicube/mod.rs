@@ -142,7 +142,7 @@ impl Hemicube {
                 &self.group.positions[..],
                 &self.group.indices[..],
                 g.triangle_groups,
-                g.areas.len(),
+                g.len(),
             ),
             None => (
                 vis.positions(),

@@ -273,7 +273,7 @@ impl Scene {
     }
 
     /// The surfaces as groups of their elements: their outlines tagged with the surface,
-    /// blockers with [`NO_ELEMENT`], the surfaces' areas.
+    /// blockers with [`NO_ELEMENT`].
     pub fn groups(&self) -> Groups {
         let mut g = Groups::default();
         g.member_offsets.push(0);
@@ -281,7 +281,6 @@ impl Scene {
             g.element_groups.extend(range.clone().map(|_| k as u32));
             g.members.extend(range.clone().map(|j| j as u32));
             g.member_offsets.push(g.members.len() as u32);
-            g.areas.push(self.areas[range.clone()].iter().sum());
         }
         for (k, outline) in self.outlines.iter().enumerate() {
             for v in 1..outline.len() - 1 {
@@ -467,7 +466,6 @@ pub struct Groups {
     pub triangles: Vec<[Vec3; 3]>,
     pub triangle_groups: Vec<u32>,
     pub back_to_back: Vec<bool>,
-    pub areas: Vec<f32>,
 }
 
 impl Groups {
@@ -479,7 +477,6 @@ impl Groups {
             triangles: &self.triangles,
             triangle_groups: &self.triangle_groups,
             back_to_back: &self.back_to_back,
-            areas: &self.areas,
         }
     }
 }

@@ -16,8 +16,6 @@ pub(super) struct Burial {
     pub(super) buried: Vec<bool>,
     /// Per patch: the area of its leaves that are not buried.
     pub(super) open_area: Vec<f64>,
-    /// `open_area` in f32, the area over which a grouped shot spreads a patch's share.
-    pub(super) open_area_f32: Vec<f32>,
     /// Per patch partly buried: the area centroid of its open leaves.
     pub(super) open_centroid: Vec<Option<Vec3>>,
     /// Per patch partly buried: its buried leaves merged into convex pieces in its plane (see
@@ -74,7 +72,6 @@ impl Burial {
             dark_parts.push(parts);
         }
         Self {
-            open_area_f32: open_area.iter().map(|&a| a as f32).collect(),
             buried,
             open_area,
             open_centroid,

@@ -400,7 +400,6 @@ fn receivers(geometry: &Geometry, grouped: bool) -> Receivers<'_> {
                 triangles: geometry.visibility.occluders(),
                 triangle_groups: &geometry.occluders.patch,
                 back_to_back: &geometry.occluders.back_to_back,
-                areas: &geometry.burial.open_area_f32,
             },
         )
     } else {
