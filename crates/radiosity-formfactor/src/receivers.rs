@@ -55,13 +55,8 @@ pub struct GroupLinks<'a> {
 
 impl GroupLinks<'_> {
     /// The number of groups: one fewer than the member offsets (0 for none).
-    pub fn len(&self) -> usize {
+    pub fn n_groups(&self) -> usize {
         self.member_offsets.len().saturating_sub(1)
-    }
-
-    /// Whether there are no groups.
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
     }
 
     /// Lengths and group ids for `n` receivers: what a shot needs to index safely.
@@ -75,7 +70,7 @@ impl GroupLinks<'_> {
                 actual: self.triangle_groups.len().min(self.back_to_back.len()),
             });
         }
-        let n_groups = self.len();
+        let n_groups = self.n_groups();
         let offsets = self.member_offsets;
         if offsets.first() != Some(&0)
             || offsets.windows(2).any(|w| w[0] > w[1])
@@ -266,7 +261,7 @@ impl GroupLinks<'_> {
                 reason: "every receiver must be a member of one group",
             });
         }
-        for k in 0..self.len() {
+        for k in 0..self.n_groups() {
             let row = self.member_offsets[k] as usize..self.member_offsets[k + 1] as usize;
             if self.members[row]
                 .iter()

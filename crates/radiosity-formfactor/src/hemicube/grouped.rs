@@ -94,7 +94,7 @@ impl Hemicube {
             .powi(2)
             .max(reach_squared);
         self.group.far.clear();
-        self.group.far.resize(g.len(), true);
+        self.group.far.resize(g.n_groups(), true);
         // Run by run: a run whose box is far leaves its groups as they are.
         let chunks = &self.group.chunks;
         for c in 0..chunks.len() {
@@ -154,9 +154,9 @@ impl Hemicube {
         };
         self.group.member_values.clear();
         self.group.member_values.resize(members.len(), 0.0);
-        let mut rows: Vec<(usize, &mut [f32])> = Vec::with_capacity(g.len());
+        let mut rows: Vec<(usize, &mut [f32])> = Vec::with_capacity(g.n_groups());
         let mut rest = &mut self.group.member_values[..];
-        for k in 0..g.len() {
+        for k in 0..g.n_groups() {
             let (head, tail) = rest.split_at_mut(row(k).len());
             rows.push((k, head));
             rest = tail;
@@ -184,7 +184,7 @@ impl Hemicube {
             })
             .sum();
         out.fill(0.0);
-        for k in (0..g.len()).filter(|&k| !skipped(k)) {
+        for k in (0..g.n_groups()).filter(|&k| !skipped(k)) {
             for (&j, &v) in members[row(k)]
                 .iter()
                 .zip(&self.group.member_values[row(k)])
@@ -255,10 +255,9 @@ impl GroupedShot<'_> {
         if fraction == 0.0 {
             return (0.0, 0); // the whole group is hidden
         }
-        // A group that covers no pixel centre (seen edge-on) gets nothing by
-        // reciprocity, as in the classic hemicube (its neighbours took its pixels'
-        // share: far groups were skipped), nor one in the shooter's plane; other such
-        // groups take exact values and rays.
+        // A group that covers no pixel centre (seen edge-on, or smaller than a pixel):
+        // with reciprocity a far one was skipped above and gets nothing; one in the
+        // shooter's plane gets nothing either; the others take exact values and rays.
         if fraction < 0.0
             && (pt - self.centroid).dot(self.point.shooter.normal()) <= self.plane_tolerance
         {

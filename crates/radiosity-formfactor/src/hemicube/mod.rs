@@ -142,7 +142,7 @@ impl Hemicube {
                 &self.group.positions[..],
                 &self.group.indices[..],
                 g.triangle_groups,
-                g.len(),
+                g.n_groups(),
             ),
             None => (
                 vis.positions(),
